@@ -1,0 +1,40 @@
+# invland: `make reproduce` regenerates every figure and report; `make test` runs the tests.
+# Both set up .venv first when it is missing (or when pyproject.toml changed).
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+PROFILE ?= quick
+export MUJOCO_GL ?= egl
+
+.PHONY: setup test reproduce bench clean-outputs help
+
+help:
+	@echo "make reproduce [PROFILE=quick|paper]  regenerate figures, tables and reports/index.html"
+	@echo "make test                             run the test suite"
+	@echo "make bench                            simulator and training benchmarks"
+	@echo "make setup                            create .venv with the pinned dependencies"
+
+setup: $(STAMP)
+
+# torch goes in on its own, first: any looser torch request pulls a multi-GB CUDA build.
+$(STAMP): pyproject.toml
+	@bash scripts/system-deps.sh || echo "note: headless rendering packages could not be installed; rendering tests will skip"
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet torch==2.13.0
+	$(PY) -m pip install --quiet -e ".[dev]"
+	touch $(STAMP)
+
+test: $(STAMP)
+	$(PY) -m pytest -q
+
+reproduce: $(STAMP)
+	$(VENV)/bin/invland reproduce --profile $(PROFILE)
+
+bench: $(STAMP)
+	$(PY) benchmarks/bench_sim.py
+	$(PY) benchmarks/bench_sac.py
+
+clean-outputs:
+	rm -rf data/*.parquet data/runs figures/*.png figures/*.pdf figures/*.svg reports/*.html reports/*.ipynb

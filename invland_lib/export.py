@@ -1,0 +1,669 @@
+"""Export a trained SAC actor for on-board use: a self-contained C99 header and an ONNX file.
+
+The deployed policy of the paper is tiny (SPEC.md, "Training": network [12, 12], ReLU; actor
+3 -> 12 -> 12 -> (2 means, 2 log-stds), "small enough to run on the Crazyflie's MCU"). This
+module turns a Stable-Baselines3 SAC checkpoint into
+
+* a C header with the weights as ``static const float`` arrays and two ``static inline``
+  functions (only ``<math.h>`` is needed):
+
+  - ``void invland_policy_forward(const float obs[3], float out[4])``: the actor's pre-tanh
+    outputs ``{mu_Trg, mu_My, log_std_Trg, log_std_My}`` (log-stds clamped to SB3's
+    [-20, 2], as SB3's ``Actor.get_action_dist_params`` does);
+  - ``int invland_policy_decide(const float obs[3], float *my_nmm)``: the firmware decision
+    with the deterministic (mean) action. Returns 1 when the flip triggers, i.e.
+    ``tanh(mu_Trg) >= threshold`` (SPEC.md, "Policy and actions": authors'
+    ``atanh(a_Trg) >= 1.5``, threshold ``tanh(1.5)``) and, when the gate is enabled,
+    ``tau <= tau_gate`` (SPEC.md: "the authors' firmware also required tau <= 0.4 s").
+    ``*my_nmm`` receives ``(tanh(mu_My) + 1) / 2 * my_max_nmm`` (SPEC.md: a_My mapped from
+    [-1, 1] to My in [0, 8] N mm);
+
+* an ONNX graph mapping ``obs`` (batch, 3) to ``out`` (batch, 4) with the same four numbers.
+
+Observation order is (tau [s], theta_x [1/s], D_ceil [m]) (SPEC.md, "Observations"); there is
+no observation normalisation. Units are SI except where a name says otherwise (``my_nmm``).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import datetime as _dt
+import hashlib
+import math
+import os
+import re
+import subprocess
+import tempfile
+import warnings
+import zipfile
+from collections.abc import Iterator, Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+#: SPEC.md "Policy and actions": the authors trigger when atanh(a_Trg) >= 1.5.
+DEFAULT_TRIGGER_THRESHOLD: float = math.tanh(1.5)  # 0.9051482536448664
+#: SPEC.md "Policy and actions": the authors' firmware also required tau <= 0.4 s.
+DEFAULT_TAU_GATE_S: float = 0.4
+#: SPEC.md "Motors"/"Policy and actions": flip moment My in [0, 8] N mm.
+DEFAULT_MY_MAX_NMM: float = 8.0
+
+#: SPEC.md "Training": actor 3 -> 12 -> 12 -> (2 means, 2 log-stds), ReLU.
+EXPECTED_N_OBS: int = 3
+EXPECTED_HIDDEN: tuple[int, ...] = (12, 12)
+EXPECTED_N_ACT: int = 2
+
+#: Clamp SB3's SAC actor applies to its log-std head (stable_baselines3.sac.policies).
+LOG_STD_MIN: float = -20.0
+LOG_STD_MAX: float = 2.0
+
+DEFAULT_ONNX_OPSET: int = 17
+
+__all__ = [
+    "DEFAULT_MY_MAX_NMM",
+    "DEFAULT_TAU_GATE_S",
+    "DEFAULT_TRIGGER_THRESHOLD",
+    "actor_weights",
+    "export_policy",
+    "load_sac",
+    "write_c_header",
+    "write_onnx",
+]
+
+
+# --------------------------------------------------------------------------------------------
+# Loading and weight extraction
+# --------------------------------------------------------------------------------------------
+
+
+def load_sac(checkpoint_path: str | os.PathLike[str]) -> Any:
+    """Load an SB3 SAC checkpoint (.zip) on the CPU.
+
+    Raises ``FileNotFoundError`` (naming the path) when it does not exist and ``ValueError``
+    ("checkpoint is corrupt ...") when it is not a loadable SB3 SAC zip.
+    """
+    from stable_baselines3 import SAC
+
+    path = Path(checkpoint_path)
+    if not path.is_file():
+        raise FileNotFoundError(f"SAC checkpoint not found: {path}")
+    if not zipfile.is_zipfile(path):
+        raise ValueError(f"checkpoint is corrupt: {path} is not a zip archive (expected an SB3 .zip)")
+    # The learning-rate schedules are pickled callables that may not unpickle elsewhere; the
+    # actor does not need them.
+    custom_objects = {"learning_rate": 0.0, "lr_schedule": lambda _progress: 0.0}
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return SAC.load(path, device="cpu", custom_objects=custom_objects)
+    except Exception as exc:  # SB3 raises many types for broken archives
+        raise ValueError(
+            f"checkpoint is corrupt: {path} could not be loaded as an SB3 SAC model "
+            f"({type(exc).__name__}: {exc})"
+        ) from exc
+
+
+def _resolve_actor(model_or_policy: Any) -> Any:
+    """Return the SB3 SAC ``Actor`` of a SAC model, SACPolicy, Actor or checkpoint path."""
+    obj = model_or_policy
+    if isinstance(obj, (str, os.PathLike)):
+        obj = load_sac(obj)
+    if hasattr(obj, "policy") and hasattr(obj.policy, "actor"):
+        obj = obj.policy
+    if hasattr(obj, "actor") and hasattr(obj.actor, "latent_pi"):
+        obj = obj.actor
+    if not (hasattr(obj, "latent_pi") and hasattr(obj, "mu") and hasattr(obj, "log_std")):
+        raise TypeError(
+            "expected an SB3 SAC model, SACPolicy, SAC Actor or a path to a SAC .zip, "
+            f"got {type(model_or_policy).__name__}"
+        )
+    return obj
+
+
+def _check_spaces(actor: Any) -> None:
+    """Check the actor's spaces against SPEC.md (obs (3,), action Box[-1, 1]^2)."""
+    import gymnasium as gym
+
+    obs_space = getattr(actor, "observation_space", None)
+    act_space = getattr(actor, "action_space", None)
+    if obs_space is not None and tuple(obs_space.shape) != (EXPECTED_N_OBS,):
+        raise ValueError(
+            f"architecture mismatch: observation space shape {tuple(obs_space.shape)}, "
+            f"expected ({EXPECTED_N_OBS},) = (tau, theta_x, D_ceil)"
+        )
+    if act_space is not None:
+        if not isinstance(act_space, gym.spaces.Box) or tuple(act_space.shape) != (EXPECTED_N_ACT,):
+            raise ValueError(
+                f"architecture mismatch: action space {act_space}, expected Box[-1, 1]^{EXPECTED_N_ACT}"
+            )
+        if not (np.allclose(act_space.low, -1.0) and np.allclose(act_space.high, 1.0)):
+            raise ValueError(
+                f"architecture mismatch: action bounds low={act_space.low}, high={act_space.high}; "
+                "expected [-1, 1] (the exported mapping assumes unscaled actions)"
+            )
+
+
+def actor_weights(model_or_policy: Any, *, check_arch: bool = True) -> dict[str, np.ndarray]:
+    """Extract the SAC actor's weights as float32 numpy arrays.
+
+    Accepts a ``stable_baselines3.SAC`` instance, its ``SACPolicy``, its ``Actor``, or a path to
+    a saved ``.zip`` (see :func:`load_sac` for the errors). Returns keys ``W1, b1, W2, b2, ...``
+    (one pair per hidden layer, weight shape (out, in) as in ``torch.nn.Linear``) and
+    ``W_mu, b_mu, W_logstd, b_logstd``.
+
+    With ``check_arch`` (default) the network must be SPEC.md's "Training" row: 3 -> 12 -> 12 ->
+    (2 means, 2 log-stds) with ReLU, no gSDE, flatten features; otherwise ``ValueError`` names
+    the mismatch. Layer structure (Linear/ReLU alternation, no gSDE) is always checked.
+    """
+    import torch
+    from stable_baselines3.common.torch_layers import FlattenExtractor
+
+    actor = _resolve_actor(model_or_policy)
+    if getattr(actor, "use_sde", False):
+        raise ValueError("architecture mismatch: actor uses gSDE (use_sde=True); expected plain SAC")
+    fe = getattr(actor, "features_extractor", None)
+    if fe is not None and not isinstance(fe, FlattenExtractor):
+        raise ValueError(
+            f"architecture mismatch: features extractor {type(fe).__name__}, expected FlattenExtractor"
+        )
+
+    layers = list(actor.latent_pi)
+    if len(layers) % 2 != 0 or len(layers) == 0:
+        raise ValueError(
+            f"architecture mismatch: latent_pi has {len(layers)} modules, expected Linear/ReLU pairs"
+        )
+    weights: dict[str, np.ndarray] = {}
+    for k in range(0, len(layers), 2):
+        lin, act = layers[k], layers[k + 1]
+        if not isinstance(lin, torch.nn.Linear):
+            raise ValueError(f"architecture mismatch: latent_pi[{k}] is {type(lin).__name__}, expected Linear")
+        if not isinstance(act, torch.nn.ReLU):
+            raise ValueError(
+                f"architecture mismatch: latent_pi[{k + 1}] is {type(act).__name__}, expected ReLU"
+            )
+        i = k // 2 + 1
+        weights[f"W{i}"] = lin.weight.detach().cpu().numpy().astype(np.float32).copy()
+        weights[f"b{i}"] = lin.bias.detach().cpu().numpy().astype(np.float32).copy()
+    for head, key in ((actor.mu, "mu"), (actor.log_std, "logstd")):
+        if not isinstance(head, torch.nn.Linear):
+            raise ValueError(f"architecture mismatch: actor.{key} is {type(head).__name__}, expected Linear")
+        weights[f"W_{key}"] = head.weight.detach().cpu().numpy().astype(np.float32).copy()
+        weights[f"b_{key}"] = head.bias.detach().cpu().numpy().astype(np.float32).copy()
+
+    sizes = _layer_sizes(weights)  # validates chaining
+    if check_arch:
+        expected = (EXPECTED_N_OBS, *EXPECTED_HIDDEN, EXPECTED_N_ACT)
+        if sizes != expected:
+            raise ValueError(
+                "architecture mismatch: actor is "
+                + " -> ".join(map(str, sizes[:-1]))
+                + f" -> ({sizes[-1]}, {sizes[-1]}), expected "
+                + " -> ".join(map(str, expected[:-1]))
+                + f" -> ({expected[-1]}, {expected[-1]}) (SPEC.md 'Training': net_arch [12, 12])"
+            )
+        _check_spaces(actor)
+    for name, arr in weights.items():
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"actor weight {name} contains non-finite values")
+    return weights
+
+
+def _n_hidden(weights: Mapping[str, np.ndarray]) -> int:
+    n = 0
+    while f"W{n + 1}" in weights:
+        n += 1
+    if n == 0:
+        raise ValueError("weights have no hidden layers (expected keys W1, b1, ...)")
+    return n
+
+
+def _layer_sizes(weights: Mapping[str, np.ndarray]) -> tuple[int, ...]:
+    """(n_obs, hidden..., n_act) read from the weights; checks shapes chain together."""
+    n_hidden = _n_hidden(weights)
+    sizes = [int(np.asarray(weights["W1"]).shape[1])]
+    for i in range(1, n_hidden + 1):
+        W, b = np.asarray(weights[f"W{i}"]), np.asarray(weights[f"b{i}"])
+        if W.ndim != 2 or W.shape[1] != sizes[-1] or b.shape != (W.shape[0],):
+            raise ValueError(f"weight shapes do not chain at layer {i}: W{i} {W.shape}, b{i} {b.shape}")
+        sizes.append(int(W.shape[0]))
+    for key in ("mu", "logstd"):
+        W, b = np.asarray(weights[f"W_{key}"]), np.asarray(weights[f"b_{key}"])
+        if W.ndim != 2 or W.shape[1] != sizes[-1] or b.shape != (W.shape[0],):
+            raise ValueError(f"weight shapes do not chain at head {key}: W {W.shape}, b {b.shape}")
+    n_act = int(np.asarray(weights["W_mu"]).shape[0])
+    if np.asarray(weights["W_logstd"]).shape[0] != n_act:
+        raise ValueError("mean and log-std heads have different sizes")
+    return (*sizes, n_act)
+
+
+# --------------------------------------------------------------------------------------------
+# Atomic writes and provenance
+# --------------------------------------------------------------------------------------------
+
+
+@contextlib.contextmanager
+def _atomic_target(path: Path) -> Iterator[Path]:
+    """Yield a temp path in ``path``'s directory; on success ``os.replace`` it onto ``path``."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    tmp = Path(tmp_name)
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def _git_commit() -> str:
+    try:
+        out = subprocess.run(
+            ["git", "rev-parse", "HEAD"],
+            cwd=Path(__file__).resolve().parent,
+            capture_output=True,
+            text=True,
+            timeout=5,
+            check=False,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return out.stdout.strip() if out.returncode == 0 and out.stdout.strip() else "unknown"
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def default_provenance(checkpoint_path: str | os.PathLike[str] | None = None) -> dict[str, str]:
+    """Source checkpoint (+ sha256), git commit, UTC date and library versions."""
+    import stable_baselines3
+    import torch
+
+    try:
+        from invland_lib import __version__ as invland_version
+    except ImportError:  # pragma: no cover
+        invland_version = "unknown"
+    prov: dict[str, str] = {}
+    if checkpoint_path is not None:
+        p = Path(checkpoint_path)
+        prov["source_checkpoint"] = str(p)
+        if p.is_file():
+            prov["source_sha256"] = _sha256(p)
+    prov["git_commit"] = _git_commit()
+    prov["date_utc"] = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    prov["invland_version"] = str(invland_version)
+    prov["torch_version"] = torch.__version__
+    prov["stable_baselines3_version"] = stable_baselines3.__version__
+    prov["numpy_version"] = np.__version__
+    return prov
+
+
+def _comment_safe(text: Any) -> str:
+    """Make a value safe inside a C block comment (no ``*/``, no newlines)."""
+    return re.sub(r"\s+", " ", str(text)).replace("*/", "* /").replace("/*", "/ *")
+
+
+# --------------------------------------------------------------------------------------------
+# C header
+# --------------------------------------------------------------------------------------------
+
+
+def _c_float(x: float) -> str:
+    """A C float literal that round-trips float32 exactly (``%.9g``)."""
+    v = float(np.float32(x))
+    if not math.isfinite(v):
+        raise ValueError(f"cannot write non-finite value {v} as a C literal")
+    s = "%.9g" % v
+    if not any(c in s for c in ".eE"):
+        s += ".0"
+    return s + "f"
+
+
+def _c_double(x: float) -> str:
+    """A C double literal that round-trips exactly (``%.17g``)."""
+    v = float(x)
+    if not math.isfinite(v):
+        raise ValueError(f"cannot write non-finite value {v} as a C literal")
+    s = "%.17g" % v
+    if not any(c in s for c in ".eE"):
+        s += ".0"
+    return f"({s})" if v < 0 else s
+
+
+def _c_array(name: str, arr: np.ndarray, shape_doc: str) -> str:
+    flat = np.asarray(arr, dtype=np.float32).ravel()
+    items = [_c_float(v) for v in flat]
+    lines = []
+    per_line = 6
+    for k in range(0, len(items), per_line):
+        lines.append("    " + ", ".join(items[k : k + per_line]) + ",")
+    body = "\n".join(lines)
+    return f"/* {shape_doc} */\nstatic const float {name}[{len(flat)}] = {{\n{body}\n}};\n"
+
+
+def write_c_header(
+    weights: Mapping[str, np.ndarray],
+    path: str | os.PathLike[str],
+    threshold: float = DEFAULT_TRIGGER_THRESHOLD,
+    tau_gate_s: float | None = DEFAULT_TAU_GATE_S,
+    my_max_nmm: float = DEFAULT_MY_MAX_NMM,
+    provenance: Mapping[str, Any] | None = None,
+) -> Path:
+    """Write a self-contained C99 header implementing the actor and the trigger decision.
+
+    ``weights`` is :func:`actor_weights`' output (any layer sizes; the generator reads them from
+    the arrays). ``threshold`` applies to the squashed trigger action, tanh(mu_Trg) (SPEC.md
+    "Policy and actions": tanh(1.5) by default). ``tau_gate_s``: the firmware's additional
+    ``tau <= tau_gate_s`` condition (0.4 s, SPEC.md); ``None`` or ``<= 0`` disables it.
+    ``my_max_nmm``: top of the My range in N mm (SPEC.md: 8). ``provenance`` entries go into a
+    comment block at the top. The file is written atomically. Returns the path.
+
+    Generated API (all ``static inline``, only ``<math.h>``)::
+
+        void invland_policy_forward(const float obs[INVLAND_POLICY_N_OBS],
+                                    float out[INVLAND_POLICY_N_OUT]);
+        int  invland_policy_decide(const float obs[INVLAND_POLICY_N_OBS], float *my_nmm);
+    """
+    path = Path(path)
+    sizes = _layer_sizes(weights)
+    n_obs, hidden, n_act = sizes[0], sizes[1:-1], sizes[-1]
+    if n_act < 2:
+        raise ValueError(f"need at least 2 action heads (a_Trg, a_My), got {n_act}")
+    if not (0.0 < float(threshold) < 1.0):
+        raise ValueError(f"threshold must lie in (0, 1) (it applies to tanh(mu_Trg)), got {threshold}")
+    if not (math.isfinite(my_max_nmm) and my_max_nmm > 0):
+        raise ValueError(f"my_max_nmm must be positive, got {my_max_nmm}")
+    gate_on = tau_gate_s is not None and float(tau_gate_s) > 0.0
+    gate_val = float(tau_gate_s) if gate_on else 0.0
+    n_out = 2 * n_act
+    max_width = max((n_obs, *hidden))
+    n_hidden = len(hidden)
+
+    prov = dict(provenance) if provenance is not None else {}
+    prov_lines = "\n".join(f" *   {_comment_safe(k)}: {_comment_safe(v)}" for k, v in prov.items())
+    if not prov_lines:
+        prov_lines = " *   (none given)"
+    arch = " -> ".join(map(str, sizes[:-1])) + f" -> ({n_act} means, {n_act} log-stds)"
+
+    parts: list[str] = []
+    parts.append(
+        f"""/*
+ * invland_policy.h -- SAC actor for the inverted-landing flip trigger (generated; do not edit).
+ *
+ * Generated by invland_lib.export from a Stable-Baselines3 SAC checkpoint.
+ * Provenance:
+{prov_lines}
+ *
+ * Network: {arch}, ReLU hidden layers; weights row-major [out][in].
+ * Observation (no normalisation): obs[0] = tau [s], obs[1] = theta_x [1/s], obs[2] = D_ceil [m].
+ * forward(): out = {{mu_Trg, mu_My, log_std_Trg, log_std_My}} (pre-tanh; log-stds clamped to
+ *   [{LOG_STD_MIN:g}, {LOG_STD_MAX:g}] like SB3's SAC actor).
+ * decide(): deterministic (mean) action. Triggers (returns 1) when tanh(mu_Trg) >= threshold
+ *   {('and tau <= tau_gate' if gate_on else '(tau gate disabled)')}; *my_nmm = (tanh(mu_My) + 1) / 2 * my_max [N mm].
+ *   threshold = {float(threshold)!r}, tau_gate = {(repr(gate_val) + ' s') if gate_on else 'disabled'}, my_max = {float(my_max_nmm)!r} N mm.
+ *
+ * Self-contained C99; needs only <math.h> (link with -lm).
+ */
+#ifndef INVLAND_POLICY_H
+#define INVLAND_POLICY_H
+
+#include <math.h>
+
+#define INVLAND_POLICY_N_OBS {n_obs}
+#define INVLAND_POLICY_N_ACT {n_act}
+#define INVLAND_POLICY_N_OUT {n_out}
+#define INVLAND_POLICY_N_HIDDEN_LAYERS {n_hidden}
+#define INVLAND_POLICY_MAX_WIDTH {max_width}
+#define INVLAND_POLICY_TRG_THRESHOLD {_c_double(threshold)}
+#define INVLAND_POLICY_TAU_GATE_ENABLED {1 if gate_on else 0}
+#define INVLAND_POLICY_TAU_GATE_S {_c_double(gate_val)}
+#define INVLAND_POLICY_MY_MAX_NMM {_c_float(my_max_nmm)}
+#define INVLAND_POLICY_LOG_STD_MIN ({_c_float(LOG_STD_MIN)})
+#define INVLAND_POLICY_LOG_STD_MAX ({_c_float(LOG_STD_MAX)})
+"""
+    )
+    for i in range(1, n_hidden + 1):
+        W = np.asarray(weights[f"W{i}"])
+        parts.append(_c_array(f"INVLAND_POLICY_W{i}", W, f"hidden layer {i} weight [{W.shape[0]}][{W.shape[1]}]"))
+        parts.append(_c_array(f"INVLAND_POLICY_B{i}", np.asarray(weights[f"b{i}"]), f"hidden layer {i} bias [{W.shape[0]}]"))
+    for key, cname, doc in (("mu", "MU", "mean head"), ("logstd", "LOGSTD", "log-std head")):
+        W = np.asarray(weights[f"W_{key}"])
+        parts.append(_c_array(f"INVLAND_POLICY_W_{cname}", W, f"{doc} weight [{W.shape[0]}][{W.shape[1]}]"))
+        parts.append(_c_array(f"INVLAND_POLICY_B_{cname}", np.asarray(weights[f"b_{key}"]), f"{doc} bias [{W.shape[0]}]"))
+
+    # Forward pass, unrolled over layers (sizes from the weights), loops inside each layer.
+    calls = []
+    src, dst = "x0", "x1"
+    width_in = n_obs
+    for i in range(1, n_hidden + 1):
+        calls.append(
+            f"    invland_policy__dense(INVLAND_POLICY_W{i}, INVLAND_POLICY_B{i}, {src}, {dst}, "
+            f"{hidden[i - 1]}, {width_in}, 1);"
+        )
+        width_in = hidden[i - 1]
+        src, dst = dst, src
+    calls.append(
+        f"    invland_policy__dense(INVLAND_POLICY_W_MU, INVLAND_POLICY_B_MU, {src}, out, "
+        f"{n_act}, {width_in}, 0);"
+    )
+    calls.append(
+        f"    invland_policy__dense(INVLAND_POLICY_W_LOGSTD, INVLAND_POLICY_B_LOGSTD, {src}, out + {n_act}, "
+        f"{n_act}, {width_in}, 0);"
+    )
+    calls_src = "\n".join(calls)
+
+    parts.append(
+        f"""
+/* y[i] = b[i] + sum_j W[i*n_in + j] * x[j], then ReLU if relu != 0. */
+static inline void invland_policy__dense(const float *W, const float *b, const float *x,
+                                         float *y, int n_out, int n_in, int relu)
+{{
+    int i, j;
+    for (i = 0; i < n_out; ++i) {{
+        float acc = b[i];
+        for (j = 0; j < n_in; ++j) {{
+            acc += W[i * n_in + j] * x[j];
+        }}
+        y[i] = (relu && acc < 0.0f) ? 0.0f : acc;
+    }}
+}}
+
+/* Actor outputs: out = {{mu_Trg, mu_My, ..., log_std_Trg, log_std_My, ...}} (pre-tanh). */
+static inline void invland_policy_forward(const float obs[INVLAND_POLICY_N_OBS],
+                                          float out[INVLAND_POLICY_N_OUT])
+{{
+    float x0[INVLAND_POLICY_MAX_WIDTH];
+    float x1[INVLAND_POLICY_MAX_WIDTH];
+    int k;
+    for (k = 0; k < INVLAND_POLICY_N_OBS; ++k) {{
+        x0[k] = obs[k];
+    }}
+{calls_src}
+    for (k = INVLAND_POLICY_N_ACT; k < INVLAND_POLICY_N_OUT; ++k) {{
+        if (out[k] < INVLAND_POLICY_LOG_STD_MIN) out[k] = INVLAND_POLICY_LOG_STD_MIN;
+        if (out[k] > INVLAND_POLICY_LOG_STD_MAX) out[k] = INVLAND_POLICY_LOG_STD_MAX;
+    }}
+    (void)x1;
+}}
+
+/* Firmware decision with the deterministic (mean) action.
+ * Returns 1 when the flip triggers: tanh(mu_Trg) >= INVLAND_POLICY_TRG_THRESHOLD and, if
+ * INVLAND_POLICY_TAU_GATE_ENABLED, tau = obs[0] <= INVLAND_POLICY_TAU_GATE_S; else 0.
+ * (The two comparisons are done in double against the exact configured values; the
+ * network itself runs in float.)
+ * If my_nmm is not NULL it always receives the commanded flip moment
+ * My = (tanh(mu_My) + 1) / 2 * INVLAND_POLICY_MY_MAX_NMM, in N mm (0 .. my_max). */
+static inline int invland_policy_decide(const float obs[INVLAND_POLICY_N_OBS], float *my_nmm)
+{{
+    float out[INVLAND_POLICY_N_OUT];
+    float a_trg, a_my;
+    int trig;
+    invland_policy_forward(obs, out);
+    a_trg = tanhf(out[0]);
+    a_my = tanhf(out[1]);
+    if (my_nmm) {{
+        *my_nmm = 0.5f * (a_my + 1.0f) * INVLAND_POLICY_MY_MAX_NMM;
+    }}
+    trig = ((double)a_trg >= INVLAND_POLICY_TRG_THRESHOLD);
+#if INVLAND_POLICY_TAU_GATE_ENABLED
+    trig = trig && ((double)obs[0] <= INVLAND_POLICY_TAU_GATE_S);
+#endif
+    return trig;
+}}
+
+#endif /* INVLAND_POLICY_H */
+"""
+    )
+    text = "\n".join(parts)
+    with _atomic_target(path) as tmp:
+        tmp.write_text(text, encoding="ascii")
+    return path
+
+
+# --------------------------------------------------------------------------------------------
+# ONNX
+# --------------------------------------------------------------------------------------------
+
+
+def _torch_module_from_weights(weights: Mapping[str, np.ndarray]) -> Any:
+    """A float32 torch module obs (batch, n_obs) -> (batch, 2 n_act) = [mu..., log_std...]."""
+    import torch
+
+    sizes = _layer_sizes(weights)
+    n_hidden = len(sizes) - 2
+
+    class _ActorExport(torch.nn.Module):
+        def __init__(self) -> None:
+            super().__init__()
+            mods: list[torch.nn.Module] = []
+            for i in range(1, n_hidden + 1):
+                W = torch.as_tensor(np.asarray(weights[f"W{i}"], dtype=np.float32))
+                lin = torch.nn.Linear(W.shape[1], W.shape[0])
+                with torch.no_grad():
+                    lin.weight.copy_(W)
+                    lin.bias.copy_(torch.as_tensor(np.asarray(weights[f"b{i}"], dtype=np.float32)))
+                mods += [lin, torch.nn.ReLU()]
+            self.latent_pi = torch.nn.Sequential(*mods)
+            heads = []
+            for key in ("mu", "logstd"):
+                W = torch.as_tensor(np.asarray(weights[f"W_{key}"], dtype=np.float32))
+                lin = torch.nn.Linear(W.shape[1], W.shape[0])
+                with torch.no_grad():
+                    lin.weight.copy_(W)
+                    lin.bias.copy_(torch.as_tensor(np.asarray(weights[f"b_{key}"], dtype=np.float32)))
+                heads.append(lin)
+            self.mu, self.log_std = heads
+
+        def forward(self, obs: torch.Tensor) -> torch.Tensor:
+            h = self.latent_pi(obs)
+            log_std = torch.clamp(self.log_std(h), LOG_STD_MIN, LOG_STD_MAX)
+            return torch.cat([self.mu(h), log_std], dim=-1)
+
+    return _ActorExport().eval()
+
+
+def write_onnx(
+    model_or_policy: Any,
+    path: str | os.PathLike[str],
+    *,
+    opset: int = DEFAULT_ONNX_OPSET,
+    provenance: Mapping[str, Any] | None = None,
+    check_arch: bool = True,
+) -> Path:
+    """Export the actor to ONNX: input ``obs`` (batch, 3) float32 -> output ``out`` (batch, 4).
+
+    ``out`` = [mu_Trg, mu_My, log_std_Trg, log_std_My] (pre-tanh, log-stds clamped like SB3),
+    matching ``invland_policy_forward`` in the C header (SPEC.md "Training": actor 3 -> 12 ->
+    12 -> (2, 2)). ``model_or_policy``: anything :func:`actor_weights` takes, or its output dict.
+    Uses the TorchScript exporter (``dynamo=False``; the dynamo exporter needs onnxscript), a
+    dynamic batch axis, and the given opset. Provenance goes into the model's metadata_props.
+    Written atomically; returns the path.
+    """
+    import onnx
+    import torch
+
+    path = Path(path)
+    if isinstance(model_or_policy, Mapping):
+        weights = {k: np.asarray(v, dtype=np.float32) for k, v in model_or_policy.items()}
+    else:
+        weights = actor_weights(model_or_policy, check_arch=check_arch)
+    n_obs = _layer_sizes(weights)[0]
+    module = _torch_module_from_weights(weights)
+    dummy = torch.zeros(1, n_obs, dtype=torch.float32)
+    with _atomic_target(path) as tmp:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            torch.onnx.export(
+                module,
+                (dummy,),
+                str(tmp),
+                input_names=["obs"],
+                output_names=["out"],
+                dynamic_axes={"obs": {0: "batch"}, "out": {0: "batch"}},
+                opset_version=opset,
+                dynamo=False,
+            )
+        proto = onnx.load(str(tmp))
+        proto.doc_string = (
+            "invland SAC actor: obs (batch, 3) = (tau [s], theta_x [1/s], D_ceil [m]) -> out (batch, 4) "
+            "= (mu_Trg, mu_My, log_std_Trg, log_std_My), pre-tanh"
+        )
+        for k, v in (provenance or {}).items():
+            entry = proto.metadata_props.add()
+            entry.key, entry.value = str(k), str(v)
+        onnx.checker.check_model(proto)
+        onnx.save(proto, str(tmp))
+    return path
+
+
+# --------------------------------------------------------------------------------------------
+# One-call export
+# --------------------------------------------------------------------------------------------
+
+
+def export_policy(
+    checkpoint_path: str | os.PathLike[str],
+    out_dir: str | os.PathLike[str],
+    *,
+    stem: str = "invland_policy",
+    threshold: float = DEFAULT_TRIGGER_THRESHOLD,
+    tau_gate_s: float | None = DEFAULT_TAU_GATE_S,
+    my_max_nmm: float = DEFAULT_MY_MAX_NMM,
+    provenance: Mapping[str, Any] | None = None,
+    opset: int = DEFAULT_ONNX_OPSET,
+) -> dict[str, Path]:
+    """Export a SAC checkpoint to ``<out_dir>/<stem>.h`` and ``<out_dir>/<stem>.onnx``.
+
+    Loads the checkpoint once (errors as in :func:`load_sac`), checks the architecture (SPEC.md
+    "Training"), and writes both files atomically. ``provenance`` entries are added to (and
+    override) :func:`default_provenance` (checkpoint path and sha256, git commit, UTC date,
+    versions); the decision parameters are recorded as well. Returns
+    ``{"c_header": Path, "onnx": Path}``.
+    """
+    ckpt = Path(checkpoint_path)
+    model = load_sac(ckpt)
+    weights = actor_weights(model)
+    prov: dict[str, Any] = default_provenance(ckpt)
+    prov.update(
+        {
+            "trigger_threshold": repr(float(threshold)),
+            "tau_gate_s": "disabled" if tau_gate_s is None or float(tau_gate_s) <= 0 else repr(float(tau_gate_s)),
+            "my_max_nmm": repr(float(my_max_nmm)),
+        }
+    )
+    if provenance:
+        prov.update(provenance)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    header = write_c_header(
+        weights, out / f"{stem}.h", threshold=threshold, tau_gate_s=tau_gate_s,
+        my_max_nmm=my_max_nmm, provenance=prov,
+    )
+    onnx_path = write_onnx(weights, out / f"{stem}.onnx", opset=opset, provenance=prov)
+    return {"c_header": header, "onnx": onnx_path}

@@ -1,0 +1,386 @@
+"""The landing simulator: launch, approach, flip, Velcro and the episode rules.
+
+It knows physics only: no observations' noise, no rewards, no policy. Usage::
+
+    sim = LandingSim()
+    sim.launch(v_mps=2.5, phi_deg=60.0, seed=0)
+    while not sim.done and not sim.triggered:
+        if sim.true_tau_s <= 0.2:
+            sim.flip(my_nmm=8.0)
+        else:
+            sim.step_decision()
+    outcome = sim.finish()
+
+Rules (SPEC.md "World and episode"):
+
+* launch: level, at time-to-contact ``tau0_s`` = 0.4 s of the sensor, velocity
+  (V cos phi, 0, V sin phi); thrust balances gravity, so the approach is at constant velocity.
+* ``flip(my_nmm)``: collective thrust zero, the front pair makes a nose-up moment ``My``; once
+  the body has pitched past 90 deg all motors are commanded off (each thrust decays with the
+  0.15 s lag).
+* a pad whose sphere touches the ceiling is pinned there for good (a ``connect`` constraint at
+  the pad's centre: the authors' "fixed joint on contact"). A pad that never touched never holds.
+* before a flip the run ends at 0.7 s, at any ceiling contact, or on falling away
+  (Vz <= -0.5 m/s below 1.5 m); after a flip, at 1.0 s in all, 0.5 s after the first impact, or
+  on falling away.
+
+Speed: contacts and the 90-degree cut are events that must be seen at the step they happen, but
+most of an episode is far from both. The simulator bounds how many steps are certainly event-free
+(distance to the ceiling against the fastest possible climb, pitch against the fastest possible
+spin, the next time limit) and hands those to MuJoCo in one ``mj_step(..., nstep=k)`` call;
+only near an event does it step one at a time. ``make bench`` measures the cost against raw
+stepping.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import mujoco
+import numpy as np
+
+from .config import GRAVITY, MotorParams, Randomization, RobotParams, WorldParams
+from .model import LEG_NAMES, build_model, nominal_totals, set_base_inertial
+from .motors import Mixer, lag_time_constants
+
+# Bounds used to prove a stretch of steps event-free (conservative on purpose).
+ROBOT_REACH_M = 0.12  # no part of the robot is further than this from the CoM (legs splayed)
+MAX_LINEAR_ACCEL = 4 * GRAVITY  # m/s^2, thrust/weight < 2 plus margin
+MAX_ANGULAR_ACCEL = 600.0  # rad/s^2, about twice the largest My / Iyy
+MAX_CHUNK_STEPS = 50
+# Four pinned pads and the robot at rest: nothing can change before the rule's end, so the run
+# ends there (end_reason "settled"). Speeds below these count as rest.
+SETTLED_SPEED_MPS = 0.02
+SETTLED_RATE_RADPS = 0.2
+
+
+@dataclass
+class Outcome:
+    """What happened in one landing run. Times are from launch, in s; angles in degrees."""
+
+    v_mps: float
+    phi_deg: float
+    total_mass_kg: float
+    total_iyy: float
+    triggered: bool = False
+    t_trigger_s: float = math.nan
+    my_nmm: float = math.nan
+    # True state at the trigger (sensing turns these into observations).
+    d_ceil_trg_m: float = math.nan
+    vz_trg_mps: float = math.nan
+    vx_trg_mps: float = math.nan
+    t_motor_cut_s: float = math.nan
+    t_first_impact_s: float = math.nan
+    pitch_first_impact_deg: float = math.nan
+    first_impact_part: str = ""
+    pads_attached: int = 0
+    pad_attach_times_s: list[float] = field(default_factory=lambda: [math.nan] * 4)
+    body_contact: bool = False
+    t_body_contact_s: float = math.nan
+    d_min_m: float = math.inf  # least CoM-to-ceiling distance
+    end_reason: str = ""
+    t_end_s: float = math.nan
+
+    @property
+    def four_leg(self) -> bool:
+        """A landing on 3 or 4 pads without body contact (the paper's "four-leg" class)."""
+        return self.pads_attached >= 3 and not self.body_contact
+
+    @property
+    def two_leg(self) -> bool:
+        return 1 <= self.pads_attached <= 2 and not self.body_contact
+
+    def as_dict(self) -> dict:
+        out = asdict(self)
+        out["pad_attach_times_s"] = list(self.pad_attach_times_s)
+        out["four_leg"] = self.four_leg
+        out["two_leg"] = self.two_leg
+        return out
+
+
+def _check_launch(v_mps: float, phi_deg: float) -> None:
+    for name, value in (("v_mps", v_mps), ("phi_deg", phi_deg)):
+        if not isinstance(value, (int, float, np.floating)) or not math.isfinite(value):
+            raise ValueError(f"{name} must be a finite number, got {value!r}")
+    if v_mps <= 0:
+        raise ValueError(f"v_mps must be > 0, got {v_mps!r}")
+    if not 0 < phi_deg <= 90:
+        raise ValueError(f"phi_deg must be in (0, 90] degrees (a collision course with the ceiling), got {phi_deg!r}")
+
+
+class LandingSim:
+    """One robot, one ceiling; reusable across runs (``launch`` resets it)."""
+
+    def __init__(self, robot: RobotParams | None = None, motors: MotorParams | None = None,
+                 world: WorldParams | None = None, randomization: Randomization | None = None):
+        self.robot = robot or RobotParams()
+        self.motor_params = motors or MotorParams()
+        self.world = world or WorldParams()
+        self.randomization = randomization or Randomization(enabled=False)
+        self.model = build_model(self.robot, self.motor_params, self.world)
+        self.data = mujoco.MjData(self.model)
+        self.mixer = Mixer(self.robot, self.motor_params)
+        self.nominal_mass_kg, nominal_inertia = nominal_totals(self.robot)
+        self.nominal_iyy = nominal_inertia[1]
+        m = self.model
+        self._pad_bodies = [m.body(f"pad_{n}").id for n in LEG_NAMES]
+
+        self._velcro = [m.equality(f"velcro_{n}").id for n in LEG_NAMES]
+        # sensordata layout, from model.py: body, base, 4 pads, 4 leg rods
+        self._sd = self.data.sensordata  # a view: read each step without re-wrapping
+        self._dt = m.opt.timestep
+        self._h = self.world.ceiling_height_m
+        self._sensor_z = self.robot.sensor_height_m
+        self.outcome: Outcome | None = None
+        self._done = True
+
+    # ----------------------------------------------------------------------------------- state
+    @property
+    def time_s(self) -> float:
+        return float(self.data.time)
+
+    @property
+    def done(self) -> bool:
+        return self._done
+
+    @property
+    def triggered(self) -> bool:
+        return self.outcome is not None and self.outcome.triggered
+
+    @property
+    def position_m(self) -> np.ndarray:
+        return self.data.qpos[0:3].copy()
+
+    @property
+    def velocity_mps(self) -> np.ndarray:
+        return self.data.qvel[0:3].copy()
+
+    @property
+    def pitch_deg(self) -> float:
+        """Nose-up pitch, from the body z axis in the world x-z plane (continuous through 90)."""
+        return math.degrees(self._pitch_rad())
+
+    def _pitch_rad(self) -> float:
+        w, x, y, z = self.data.qpos[3:7]
+        zx = 2.0 * (x * z + w * y)
+        zz = 1.0 - 2.0 * (x * x + y * y)
+        return math.atan2(-zx, zz)
+
+    @property
+    def ceiling_distance_m(self) -> float:
+        """D_ceil: ceiling height minus the sensor's height (sensor 12 mm above the CoM)."""
+        w, x, y, z = self.data.qpos[3:7]
+        zz = 1.0 - 2.0 * (x * x + y * y)
+        return self._h - (self.data.qpos[2] + self._sensor_z * zz)
+
+    @property
+    def true_tau_s(self) -> float:
+        """True time to contact D_ceil / Vz (inf when not climbing)."""
+        vz = self.data.qvel[2]
+        return self.ceiling_distance_m / vz if vz > 0 else math.inf
+
+    @property
+    def motor_thrusts_n(self) -> np.ndarray:
+        return self.data.act.copy()
+
+    # ------------------------------------------------------------------------------ launching
+    def draw_inertia(self, rng: np.random.Generator) -> tuple[float, float]:
+        """Total mass and Iyy for one run (SPEC.md domain randomization), nominal when off."""
+        r = self.randomization
+        if not r.enabled:
+            return self.nominal_mass_kg, self.nominal_iyy
+        z = np.clip(rng.standard_normal(2), -r.clip_std, r.clip_std)
+        return self.nominal_mass_kg + r.mass_std_kg * z[0], self.nominal_iyy + r.iyy_std * z[1]
+
+    def launch(self, v_mps: float, phi_deg: float, seed: int | None = None,
+               rng: np.random.Generator | None = None, total_mass_kg: float | None = None,
+               total_iyy: float | None = None) -> None:
+        """Start a run: level, on a constant-velocity collision course at tau0 (SPEC.md)."""
+        _check_launch(v_mps, phi_deg)
+        if rng is None:
+            rng = np.random.default_rng(seed)
+        mass, iyy = self.draw_inertia(rng)
+        if total_mass_kg is not None:
+            mass = total_mass_kg
+        if total_iyy is not None:
+            iyy = total_iyy
+        for name, value in (("total_mass_kg", mass), ("total_iyy", iyy)):
+            if not math.isfinite(value) or value <= 0:
+                raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+        set_base_inertial(self.model, self.robot, mass, iyy)
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        mujoco.mj_setConst(m, d)
+        phi = math.radians(phi_deg)
+        vx, vz = v_mps * math.cos(phi), v_mps * math.sin(phi)
+        d.qpos[0:3] = (0.0, 0.0, self._h - self.world.tau0_s * vz - self._sensor_z)
+        d.qpos[3:7] = (1.0, 0.0, 0.0, 0.0)
+        d.qvel[0:3] = (vx, 0.0, vz)
+        d.eq_active[:] = 0
+        hover = np.full(4, mass * GRAVITY / 4)
+        d.act[:] = hover
+        self._command(hover)
+        mujoco.mj_forward(m, d)
+        self.mass_kg, self.iyy = mass, iyy
+        self.outcome = Outcome(v_mps=float(v_mps), phi_deg=float(phi_deg), total_mass_kg=float(mass),
+                               total_iyy=float(iyy))
+        self.outcome.d_min_m = self._h - d.qpos[2]
+        self._attached = [False] * 4
+        self._flipping = False
+        self._impact = False
+        self._done = False
+
+    def _command(self, thrust_n: np.ndarray) -> None:
+        """Set motor commands and the lag's time constant for this constant-command interval."""
+        self.model.actuator_dynprm[:, 0] = lag_time_constants(thrust_n, self.data.act, self.motor_params)
+        self.data.ctrl[:] = thrust_n
+
+    # ------------------------------------------------------------------------------- actions
+    def flip(self, my_nmm: float) -> None:
+        """Trigger the flip now with a nose-up moment ``my_nmm`` (N mm, SPEC.md [0, 8])."""
+        if self._done:
+            raise RuntimeError("flip() called on a finished run; call launch() first")
+        if self.triggered:
+            raise RuntimeError("flip() called twice in one run")
+        if not isinstance(my_nmm, (int, float, np.floating)) or not math.isfinite(my_nmm) or my_nmm < 0:
+            raise ValueError(f"my_nmm must be a finite number >= 0, got {my_nmm!r}")
+        o = self.outcome
+        o.triggered = True
+        o.t_trigger_s = self.time_s
+        o.my_nmm = float(my_nmm)
+        o.d_ceil_trg_m = self.ceiling_distance_m
+        o.vz_trg_mps = float(self.data.qvel[2])
+        o.vx_trg_mps = float(self.data.qvel[0])
+        self._command(self.mixer.flip(float(my_nmm)))
+        self._flipping = True
+
+    def step_decision(self) -> None:
+        """Advance one decision period (10 physics steps at 100 Hz), or to the run's end."""
+        self.advance(self.world.steps_per_decision)
+
+    def finish(self) -> Outcome:
+        """Run to the end by the rules and return the outcome."""
+        while not self._done:
+            self.advance(MAX_CHUNK_STEPS * 20)
+        return self.outcome
+
+    # ------------------------------------------------------------------------------ stepping
+    def _time_limit_s(self) -> float:
+        o, w = self.outcome, self.world
+        if not o.triggered:
+            return w.max_time_before_trigger_s
+        limit = w.max_time_after_trigger_total_s
+        if self._impact:
+            limit = min(limit, o.t_first_impact_s + w.max_time_after_impact_s)
+        return limit
+
+    def _event_free_steps(self, remaining: int) -> int:
+        """Steps that certainly hold no contact and no 90-degree crossing."""
+        d, dt = self.data, self._dt
+        if self._impact:
+            return 1
+        gap = self._h - d.qpos[2] - ROBOT_REACH_M
+        if gap <= 0:
+            return 1
+        k = remaining
+        # climb bound: vz t + a t^2 / 2 < gap  =>  t < (-vz + sqrt(vz^2 + 2 a gap)) / a
+        vz = max(d.qvel[2], 0.0)
+        t_free = (-vz + math.sqrt(vz * vz + 2 * MAX_LINEAR_ACCEL * gap)) / MAX_LINEAR_ACCEL
+        k = min(k, int(t_free / dt))
+        if self._flipping:
+            left = math.pi / 2 - self._pitch_rad()
+            if left <= 0:
+                return 1
+            w = abs(d.qvel[4])
+            t_spin = (-w + math.sqrt(w * w + 2 * MAX_ANGULAR_ACCEL * left)) / MAX_ANGULAR_ACCEL
+            k = min(k, int(t_spin / dt))
+        return max(1, min(k, MAX_CHUNK_STEPS))
+
+    def advance(self, n_steps: int) -> None:
+        """Advance up to ``n_steps`` physics steps, handling events; stops early at the end."""
+        if self._done:
+            return
+        m, d, sd, dt = self.model, self.data, self._sd, self._dt
+        o = self.outcome
+        end_t = self._time_limit_s()
+        left = n_steps
+        while left > 0 and not self._done:
+            steps_to_limit = int(round((end_t - d.time) / dt))
+            if steps_to_limit <= 0:
+                self._end("timeout" if not self._impact else "settled")
+                return
+            k = min(self._event_free_steps(left), steps_to_limit)
+            mujoco.mj_step(m, d, k)
+            left -= k
+            dist = self._h - d.qpos[2]
+            if dist < o.d_min_m:
+                o.d_min_m = dist
+            if self._flipping and self._pitch_rad() >= math.pi / 2:
+                self._flipping = False
+                o.t_motor_cut_s = float(d.time)
+                self._command(np.zeros(4))
+            if sd.any():
+                self._contacts()
+                if self._done:
+                    return
+                end_t = self._time_limit_s()
+            if o.pads_attached == 4 and self._at_rest():
+                self._end("settled")
+                return
+            if d.qvel[2] <= self.world.fall_vz_mps and d.qpos[2] < self.world.fall_height_m:
+                self._end("fell")
+                return
+
+    def _contacts(self) -> None:
+        """Record impacts, pin touching pads, end a pre-flip run on contact."""
+        d, sd, o = self.data, self._sd, self.outcome
+        # Contacts (and touch sensors) were found at the positions before the step just taken.
+        t = float(d.time) - self._dt
+        if not self._impact:
+            self._impact = True
+            o.t_first_impact_s = t
+            o.pitch_first_impact_deg = self.pitch_deg
+            parts = ["body", "base"] + [f"pad_{n}" for n in LEG_NAMES] + [f"leg_{n}" for n in LEG_NAMES]
+            o.first_impact_part = parts[int(np.argmax(sd > 0))]
+        if (sd[0] > 0 or sd[1] > 0) and not o.body_contact:
+            o.body_contact = True
+            o.t_body_contact_s = t
+        for i in range(4):
+            if not self._attached[i] and sd[2 + i] > 0:
+                self._pin(i)
+        if not o.triggered:
+            self._end("contact_before_trigger")
+
+    def _at_rest(self) -> bool:
+        v = self.data.qvel
+        return (abs(v[0]) + abs(v[1]) + abs(v[2]) < SETTLED_SPEED_MPS
+                and abs(v[3]) + abs(v[4]) + abs(v[5]) < SETTLED_RATE_RADPS)
+
+    def _pin(self, i: int) -> None:
+        """Velcro: fix pad i's centre where it is now (eq_data[3:6] is the anchor in the world)."""
+        m, d = self.model, self.data
+        eq = self._velcro[i]
+        m.eq_data[eq, 0:3] = 0.0
+        m.eq_data[eq, 3:6] = d.xpos[self._pad_bodies[i]]
+        d.eq_active[eq] = 1
+        self._attached[i] = True
+        self.outcome.pads_attached += 1
+        self.outcome.pad_attach_times_s[i] = float(d.time) - self._dt
+
+    def _end(self, reason: str) -> None:
+        self.outcome.end_reason = reason
+        self.outcome.t_end_s = float(self.data.time)
+        self._done = True
+
+
+def fly_scripted(sim: LandingSim, v_mps: float, phi_deg: float, tau_trigger_s: float = 0.2,
+                 my_nmm: float = 8.0, seed: int | None = None, **launch_kwargs) -> Outcome:
+    """Launch, flip once the true tau falls to ``tau_trigger_s`` (checked at 100 Hz), finish."""
+    sim.launch(v_mps, phi_deg, seed=seed, **launch_kwargs)
+    while not sim.done:
+        if sim.true_tau_s <= tau_trigger_s + 1e-4:  # tau falls in 10 ms steps; leg sway adds ~1e-6 s
+            sim.flip(my_nmm)
+            break
+        sim.step_decision()
+    return sim.finish()
