@@ -7,3 +7,9 @@ Importing the package registers the Gymnasium environment ``invland/InvertedLand
 """
 
 __version__ = "0.1.0"
+
+import gymnasium as _gym
+
+ENV_ID = "invland/InvertedLanding-v0"
+if ENV_ID not in _gym.registry:
+    _gym.register(id=ENV_ID, entry_point="invland_lib.env:InvertedLandingEnv")

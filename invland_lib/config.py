@@ -110,6 +110,11 @@ class RobotParams:
     # Weld the legs to the body instead of hinging them (a design-study option; it also makes
     # the robot one rigid body, the case in which pitch acceleration is exactly My / Iyy).
     rigid_legs: bool = False
+    # A separate ball joint between leg tip and pad (SPEC.md "pad ... on a ball joint"). Off by
+    # default: once pinned, the Velcro connect constraint is itself a ball joint at the pad's
+    # centre, and before that the sphere's spin changes no contact. The joint's 12 extra DOFs
+    # cost ~30% of the step time and change no outcome (tests/test_sim.py checks this).
+    pad_ball_joints: bool = False
 
     def __post_init__(self) -> None:
         _check_positive("total_mass_kg", self.total_mass_kg)

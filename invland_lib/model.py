@@ -13,7 +13,7 @@ Bodies::
       geoms body_box, base_box collision shapes; ceiling contact with either is "body contact"
       sites rotor_0..3, sensor
       leg_i (2 hinges: splay and swing, spring-damped)   rigid rod, hip to pad
-        pad_i (ball joint)     2 mm sphere carrying the Velcro
+        pad_i (ball joint, optional) 2 mm sphere carrying the Velcro
 
 Velcro is modelled as one inactive ``connect`` equality per pad; the simulator switches it on,
 anchored where the pad is, at the pad's first touch of the ceiling (the authors made a fixed joint
@@ -201,7 +201,7 @@ def build_mjcf(robot: RobotParams | None = None, motors: MotorParams | None = No
     add('    <light name="top" pos="0 -1.5 1" dir="0 1 0.4" diffuse="0.8 0.8 0.8"/>')
     # A plane's collision side is its +z; flip it to face down.
     add(f'    <geom name="ceiling" type="plane" size="6 6 0.01" pos="0 0 {world.ceiling_height_m:.9g}" '
-        f'quat="0 1 0 0" contype="0" conaffinity="{_CEILING_CONAFFINITY}" '
+        f'quat="0 1 0 0" contype="0" conaffinity="{_CEILING_CONAFFINITY}" rgba="1 1 1 1" '
         f'friction="{world.ceiling_friction:.9g} 0.005 0.0001" material="ceiling"/>')
     add('    <body name="base" pos="0 0 1">')
     add('      <freejoint name="root"/>')
@@ -231,7 +231,8 @@ def build_mjcf(robot: RobotParams | None = None, motors: MotorParams | None = No
         add(f'        <geom name="leg_{name}" type="capsule" fromto="0 0 0 0 0 {length - robot.pad_radius_m:.9g}" size="{robot.leg_radius_m:.9g}" mass="0" rgba="0.15 0.15 0.15 1"/>')
         add(f'        <site name="touch_leg_{name}" type="capsule" fromto="0 0 0 0 0 {length - robot.pad_radius_m:.9g}" size="{robot.leg_radius_m + 1e-3:.9g}" rgba="0 0 0 0"/>')
         add(f'        <body name="pad_{name}" pos="0 0 {length:.9g}">')
-        add(f'          <joint name="pad_{name}_ball" type="ball" armature="{PAD_ARMATURE:.9g}" damping="{PAD_DAMPING:.9g}"/>')
+        if robot.pad_ball_joints:
+            add(f'          <joint name="pad_{name}_ball" type="ball" armature="{PAD_ARMATURE:.9g}" damping="{PAD_DAMPING:.9g}"/>')
         pad_i = 0.4 * robot.pad_mass_kg * robot.pad_radius_m**2
         add(f'          <inertial pos="0 0 0" mass="{robot.pad_mass_kg:.9g}" diaginertia="{pad_i:.9g} {pad_i:.9g} {pad_i:.9g}"/>')
         add(f'          <geom name="pad_{name}" type="sphere" size="{robot.pad_radius_m:.9g}" mass="0" condim="1" rgba="0.9 0.75 0.2 1"/>')
@@ -275,14 +276,16 @@ def build_model(robot: RobotParams | None = None, motors: MotorParams | None = N
 
 
 def set_base_inertial(model: mujoco.MjModel, robot: RobotParams, total_mass_kg: float,
-                      total_iyy: float) -> BaseInertial:
+                      total_iyy: float, gear: MassProperties | None = None,
+                      nominal_inertia: tuple[float, float, float] | None = None) -> BaseInertial:
     """Give the robot new totals (domain randomization, SPEC.md): the base absorbs the change.
 
     Ixx and Izz stay at their nominal totals; the legs and pads are untouched. The base CoM offset
-    is re-solved so the robot's CoM stays at the body origin.
+    is re-solved so the robot's CoM stays at the body origin. ``gear`` and ``nominal_inertia``
+    may be passed in precomputed (they depend only on ``robot``).
     """
-    ixx, _, izz = nominal_totals(robot)[1]
-    gear = gear_mass_properties(robot)
+    ixx, _, izz = nominal_inertia or nominal_totals(robot)[1]
+    gear = gear or gear_mass_properties(robot)
     base = base_inertial(gear, total_mass_kg, (ixx, total_iyy, izz))
     bid = model.body("base").id
     model.body_mass[bid] = base.mass_kg

@@ -14,12 +14,20 @@ candidate in a throw-away subprocess and only then binds the one that worked her
 
 or from a shell: ``python -m invland_lib.render frame|clip|robot OUT``.
 
-The model (model.py) has one spotlight, so MuJoCo's headlight is "auto" = off, and its free
-camera's default pose looks down onto the back of the ceiling plane: a naive render is almost
-black. Here the headlight is switched on while rendering, the camera sits beside the flight
-path looking along +y and slightly up (so the underside of the ceiling shows at the top of the
-frame), and a light backdrop is drawn behind the robot (a scene-only geom, not part of the model)
-so that its thin dark legs stand out.
+Why a naive render of the model (model.py) is almost black, and what is done about it here
+without changing the model:
+
+* the model has one spotlight, so MuJoCo's headlight ("auto") is off: it is switched on, softly,
+  while rendering (``model.vis.headlight``, restored afterwards);
+* the ceiling geom inherits ``rgba="0.2 0.2 0.25"`` from the model's default class, which
+  overrides its material's white, so the checker renders near black: the scene copy of that geom
+  (``mjvScene.geoms``) gets the material's white back;
+* the free camera's default pose looks down onto the back of the ceiling plane: the camera sits
+  beside the flight path looking along +y and slightly up, so the underside of the ceiling shows
+  at the top of the frame;
+* the background is black: a light backdrop wall is added to the scene (not the model) behind the
+  robot so that its thin dark legs stand out; the spotlight's shadows, which fall far from the
+  robot and read as a second robot, are switched off.
 """
 
 from __future__ import annotations
@@ -110,9 +118,10 @@ def unavailable_message(failures: dict[str, str]) -> str:
 
 def _bind(backend: str) -> None:
     """Make this process use ``backend`` for every mujoco.Renderer created from now on."""
-    os.environ.update({k: v for k, v in _gl_env(backend).items() if k in ("MUJOCO_GL", "PYOPENGL_PLATFORM")})
-    if backend not in ("egl", "osmesa"):
-        os.environ.pop("PYOPENGL_PLATFORM", None)
+    # Set in os.environ too, so that subprocesses (e.g. vector-env workers) inherit the choice.
+    os.environ["MUJOCO_GL"] = backend
+    if backend in ("egl", "osmesa"):
+        os.environ["PYOPENGL_PLATFORM"] = backend
     if "mujoco" not in sys.modules:
         return  # mujoco will read MUJOCO_GL when it is imported
     # mujoco is usually imported already (sim.py needs it) and has chosen its GL context class
@@ -160,7 +169,8 @@ def setup_gl(preferred: str | None = None) -> str:
     if env_choice:
         candidates = [env_choice]
     else:
-        candidates = ([preferred.lower()] if preferred else []) + [b for b in BACKENDS if b != preferred]
+        first = [preferred.strip().lower()] if preferred else []
+        candidates = first + [b for b in BACKENDS if b not in first]
     failures: dict[str, str] = {}
     for backend in candidates:
         reason = probe_backend(backend)
@@ -174,7 +184,8 @@ def setup_gl(preferred: str | None = None) -> str:
             return backend
         failures[backend] = reason
     if env_choice:
-        msg = unavailable_message(failures) + " MUJOCO_GL was set, so no other backend was tried."
+        msg = (unavailable_message(failures) + f" MUJOCO_GL={env_choice} was set, so no other backend "
+               f"was tried; unset it to try {', '.join(BACKENDS)}.")
     else:
         msg = unavailable_message(failures)
     _cached = RenderUnavailable(msg)
@@ -186,15 +197,16 @@ def setup_gl(preferred: str | None = None) -> str:
 # and the x-z plane of the flip faces the camera. A few degrees of upward tilt show the underside
 # of the ceiling as a textured band at the top of the frame.
 SIDE_AZIMUTH_DEG = 90.0
-SIDE_ELEVATION_DEG = 6.0
-MIN_DISTANCE_M = 0.45  # closest the tracking camera comes: the robot is ~0.16 m across
+SIDE_ELEVATION_DEG = 5.0
+MIN_DISTANCE_M = 0.5  # closest the tracking camera comes: the robot is ~0.16 m across
 ROBOT_HALF_SPAN_M = 0.09  # robot extent around its CoM, for framing
-CEILING_HEADROOM_M = 0.06  # how much ceiling (in height at the robot's depth) shows above it
-BACKDROP_Y_M = 1.2  # a light wall this far behind the flight path (scene-only)
-BACKDROP_RGBA = (0.88, 0.9, 0.93, 1.0)
+CEILING_HEADROOM_M = 0.09  # how much ceiling (in height at the robot's depth) shows above it
+BACKDROP_Y_M = 0.15  # a light wall just behind the robot (scene-only): the ceiling band ends near its depth
+BACKDROP_RGBA = (0.78, 0.8, 0.84, 1.0)
+CEILING_RGBA = (1.0, 1.0, 1.0, 1.0)  # the ceiling material's own colour
 
 
-def tracking_camera(sim: LandingSim, aspect: float = 4 / 3) -> dict[str, Any]:
+def tracking_camera(sim: LandingSim) -> dict[str, Any]:
     """Free-camera pose that frames the robot and the ceiling above it, following the robot.
 
     The camera looks at the middle of the span from just below the robot to just above the
@@ -215,12 +227,23 @@ def tracking_camera(sim: LandingSim, aspect: float = 4 / 3) -> dict[str, Any]:
             "azimuth": SIDE_AZIMUTH_DEG, "elevation": SIDE_ELEVATION_DEG}
 
 
+CAMERA_KEYS = frozenset({"lookat", "distance", "azimuth", "elevation", "backdrop", "backdrop_y"})
+
+
+def _has_geom(model: mujoco.MjModel, name: str) -> bool:
+    try:
+        model.geom(name)
+    except KeyError:
+        return False
+    return True
+
+
 def _make_camera(pose: dict[str, Any]) -> mujoco.MjvCamera:
     import mujoco
 
-    unknown = set(pose) - {"lookat", "distance", "azimuth", "elevation", "backdrop"}
+    unknown = set(pose) - CAMERA_KEYS
     if unknown:
-        raise ValueError(f"unknown camera keys {sorted(unknown)}; use lookat, distance, azimuth, elevation, backdrop")
+        raise ValueError(f"unknown camera keys {sorted(unknown)}; use {sorted(CAMERA_KEYS)}")
     cam = mujoco.MjvCamera()
     cam.type = mujoco.mjtCamera.mjCAMERA_FREE
     cam.lookat[:] = np.asarray(pose["lookat"], dtype=float)
@@ -252,6 +275,7 @@ class _Viewer:
         hl.diffuse[:] = (0.55, 0.55, 0.55)
         hl.specular[:] = (0.15, 0.15, 0.15)
         self.option = mujoco.MjvOption()
+        self._ceiling = model.geom("ceiling").id if _has_geom(model, "ceiling") else -1
         try:
             self.renderer = mujoco.Renderer(model, height=height, width=width)
         except Exception:
@@ -268,15 +292,25 @@ class _Viewer:
         import mujoco
 
         self.renderer.update_scene(data, camera=_make_camera(pose), scene_option=self.option)
-        if pose.get("backdrop", True):
-            scene = self.renderer.scene
-            if scene.ngeom < scene.maxgeom:
-                # A thin wall parallel to the x-z plane behind the robot, centred on the view.
-                x = float(pose["lookat"][0])
-                mujoco.mjv_initGeom(scene.geoms[scene.ngeom], mujoco.mjtGeom.mjGEOM_BOX,
-                                    np.array([8.0, 0.01, 4.0]), np.array([x, BACKDROP_Y_M, 1.0]),
-                                    np.eye(3).ravel(), np.array(BACKDROP_RGBA, dtype=np.float32))
-                scene.ngeom += 1
+        scene = self.renderer.scene
+        # The model's spotlight shadows land on the ceiling and backdrop far from the robot and
+        # read as a second robot: leave them out.
+        scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+        for i in range(scene.ngeom):
+            g = scene.geoms[i]
+            if g.objtype == mujoco.mjtObj.mjOBJ_GEOM and g.objid == self._ceiling:
+                # The ceiling geom inherits rgba="0.2 0.2 0.25" from the model's default class,
+                # which overrides its material's white and turns the checker nearly black. Undo
+                # that in the scene copy only (no model field changes).
+                g.rgba[:] = CEILING_RGBA
+        if pose.get("backdrop", True) and scene.ngeom < scene.maxgeom:
+            # A thin wall parallel to the x-z plane behind the robot, centred on the view.
+            x = float(pose["lookat"][0])
+            mujoco.mjv_initGeom(scene.geoms[scene.ngeom], mujoco.mjtGeom.mjGEOM_BOX,
+                                np.array([8.0, 0.01, 4.0]),
+                                np.array([x, float(pose.get("backdrop_y", BACKDROP_Y_M)), 1.0]),
+                                np.eye(3).ravel(), np.array(BACKDROP_RGBA, dtype=np.float32))
+            scene.ngeom += 1
         return self.renderer.render().copy()
 
     def close(self) -> None:
@@ -295,8 +329,8 @@ def _viewer(model: mujoco.MjModel, width: int, height: int) -> Iterator[_Viewer]
         v.close()
 
 
-def _pose(sim: LandingSim, width: int, height: int, camera: dict | None) -> dict[str, Any]:
-    pose = tracking_camera(sim, width / height)
+def _pose(sim: LandingSim, camera: dict | None) -> dict[str, Any]:
+    pose = tracking_camera(sim)
     pose.update(camera or {})
     return pose
 
@@ -307,11 +341,12 @@ def render_frame(sim: LandingSim, width: int = 640, height: int = 480,
 
     The default view is the side view of :func:`tracking_camera`. ``camera`` overrides any of its
     keys: ``lookat`` (x, y, z), ``distance`` (m), ``azimuth`` and ``elevation`` (deg, MuJoCo's
-    free camera: elevation > 0 looks up) and ``backdrop`` (bool, the light wall behind the robot).
+    free camera: elevation > 0 looks up), ``backdrop`` (bool, the light wall behind the robot) and
+    ``backdrop_y`` (m, where that wall stands).
     Give all four pose keys for a fixed camera that does not follow the robot.
     """
     with _viewer(sim.model, width, height) as v:
-        return v.render(sim.data, _pose(sim, width, height, camera))
+        return v.render(sim.data, _pose(sim, camera))
 
 
 # ------------------------------------------------------------------------------------- clips
@@ -329,6 +364,10 @@ def _write_atomic(path: Path, frames: list[np.ndarray], fps: float) -> None:
     fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
     os.close(fd)
     try:
+        # mkstemp makes the file 0600; give it the mode a plain open() would (figures are shared).
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         if path.suffix.lower() == ".mp4":
             iio.imwrite(tmp, np.stack(frames), plugin="FFMPEG", fps=fps, codec="libx264",
                         macro_block_size=1)
@@ -343,66 +382,83 @@ def _write_atomic(path: Path, frames: list[np.ndarray], fps: float) -> None:
         raise
 
 
+def _launch_scripted(sim: LandingSim, v_mps: float, phi_deg: float, tau_trigger_s: float,
+                     my_nmm: float, seed: int | None = None) -> int | None:
+    """Launch the run fly_scripted flies and return the physics step it flips at (None: never).
+
+    fly_scripted owns the trigger rule (its 100 Hz check and tolerance); rather than copy it, fly
+    it once, note when it flipped, and launch again with the same inertia, so the caller can
+    replay exactly that run while stopping wherever it likes (stepping is deterministic).
+    """
+    from .sim import fly_scripted
+
+    mass, iyy = sim.draw_inertia(np.random.default_rng(seed))
+    o = fly_scripted(sim, v_mps, phi_deg, tau_trigger_s, my_nmm, total_mass_kg=mass, total_iyy=iyy)
+    sim.launch(v_mps, phi_deg, total_mass_kg=mass, total_iyy=iyy)
+    return int(round(o.t_trigger_s / sim.model.opt.timestep)) if o.triggered else None
+
+
+def _advance_to(sim: LandingSim, step: int, trigger_step: int | None, my_nmm: float) -> None:
+    """Advance a replay to physics step ``step`` (or the run's end), flipping at ``trigger_step``."""
+    dt = sim.model.opt.timestep
+    while not sim.done:
+        now = int(round(sim.time_s / dt))
+        if trigger_step is not None and not sim.triggered and now >= trigger_step:
+            sim.flip(my_nmm)
+        if now >= step:
+            return
+        target = step if (sim.triggered or trigger_step is None) else min(step, trigger_step)
+        sim.advance(target - now)
+
+
 def render_landing_clip(path: str | os.PathLike, v_mps: float = 2.5, phi_deg: float = 60.0,
                         tau_trigger_s: float = 0.24, my_nmm: float = 8.0, fps: float = 30,
                         slowmo: float = 4.0, width: int = 480, height: int = 360,
-                        sim: LandingSim | None = None) -> Path:
-    """Fly the scripted landing (as :func:`~invland_lib.sim.fly_scripted`) and write a clip.
+                        sim: LandingSim | None = None, seed: int | None = None) -> Path:
+    """Fly the scripted landing of :func:`~invland_lib.sim.fly_scripted` and write a clip of it.
 
-    A frame is captured every ``1 / (fps * slowmo)`` s of sim time from launch to the run's end,
-    so the clip plays ``slowmo`` times slower than real time at ``fps``. The trigger is checked at
-    the 100 Hz decision times exactly as ``fly_scripted`` does, so the flight is the same one; the
-    outcome is left in ``sim.outcome`` when a ``sim`` is passed.
+    A frame is captured every ``1 / (fps * slowmo)`` s of sim time from launch to the run's end
+    (plus the final state), so the clip plays ``slowmo`` times slower than real time at ``fps``.
+    The flight is the very run ``fly_scripted(sim, v_mps, phi_deg, tau_trigger_s, my_nmm)`` flies
+    (same trigger step, same outcome); with a ``sim`` passed in, its outcome is left in
+    ``sim.outcome``. ``seed`` only matters when the sim's domain randomization is on.
 
     The format follows the suffix: ``.gif`` (Pillow, always available) or ``.mp4`` when imageio's
     ffmpeg plugin (``imageio-ffmpeg``) is installed. Without it an ``.mp4`` request writes a GIF
-    next to it (same name, ``.gif`` suffix) with a warning. The file is written atomically.
+    instead, next to it (same name, ``.gif`` suffix), with a warning. GIF stores frame delays in
+    1/100 s, so 30 fps plays at 33 fps. The file is written atomically (temp file + os.replace).
     Returns the path actually written.
     """
     from tqdm.auto import tqdm
 
     from .sim import LandingSim
 
-    if fps <= 0 or slowmo <= 0:
+    if not (fps > 0 and slowmo > 0):
         raise ValueError(f"fps and slowmo must be > 0, got fps={fps!r}, slowmo={slowmo!r}")
     path = Path(path)
     if path.suffix.lower() == ".mp4" and not _mp4_writer_available():
-        warnings.warn(f"imageio's ffmpeg plugin is not installed; writing a GIF instead of {path}",
-                      stacklevel=2)
+        warnings.warn(f"imageio's ffmpeg plugin (imageio-ffmpeg) is not installed; writing a GIF "
+                      f"instead of {path}", stacklevel=2)
         path = path.with_suffix(".gif")
     elif path.suffix.lower() not in (".gif", ".mp4"):
         raise ValueError(f"clip path must end in .gif or .mp4, got {path}")
     sim = sim or LandingSim()
     dt = sim.model.opt.timestep
-    per_decision = sim.world.steps_per_decision
-    frame_dt = 1.0 / (fps * slowmo)
-    # Upper bound on the run's length, for the progress bar (runs usually end sooner).
+    frame_dt = 1.0 / (fps * slowmo)  # sim seconds between frames
+    # The longest a run can last, for the progress bar (most end sooner; the total is fixed up).
     max_t = max(sim.world.max_time_after_trigger_total_s, sim.world.max_time_before_trigger_s)
-    expected = int(max_t / frame_dt) + 1
+    expected = int(max_t / frame_dt) + 2
 
-    sim.launch(v_mps, phi_deg)
+    trigger_step = _launch_scripted(sim, v_mps, phi_deg, tau_trigger_s, my_nmm, seed)
     frames: list[np.ndarray] = []
     with _viewer(sim.model, width, height) as v, \
             tqdm(total=expected, desc="render", unit="frame", disable=expected < 60, leave=False) as bar:
-        def grab() -> None:
-            frames.append(v.render(sim.data, _pose(sim, width, height, None)))
+        while True:
+            frames.append(v.render(sim.data, _pose(sim, None)))
             bar.update(1)
-
-        grab()
-        while not sim.done:
-            step = int(round(sim.time_s / dt))
-            next_frame = int(round(len(frames) * frame_dt / dt))
-            if not sim.triggered:
-                if step % per_decision == 0 and sim.true_tau_s <= tau_trigger_s:
-                    sim.flip(my_nmm)
-                    continue
-                next_decision = (step // per_decision + 1) * per_decision
-                target = min(next_frame, next_decision)
-            else:
-                target = next_frame
-            sim.advance(max(1, target - step))
-            if sim.done or int(round(sim.time_s / dt)) >= next_frame:
-                grab()
+            if sim.done:
+                break
+            _advance_to(sim, int(round(len(frames) * frame_dt / dt)), trigger_step, my_nmm)
         bar.total = len(frames)
         bar.refresh()
     _write_atomic(path, frames, fps)
@@ -410,23 +466,28 @@ def render_landing_clip(path: str | os.PathLike, v_mps: float = 2.5, phi_deg: fl
 
 
 # ------------------------------------------------------------------------------------ stills
-# A three-quarter view from below and in front-left of the hanging robot: all four legs and pads
-# and the base read clearly against the ceiling's checker.
-ROBOT_PICTURE_CAMERA = {"distance": 0.36, "azimuth": 60.0, "elevation": 22.0, "backdrop": True}
+# A three-quarter view from slightly below, in front and to the left of the hanging robot: the
+# legs reaching up to the ceiling, the pads, the base and the rotor discs all read clearly, and the
+# ceiling/backdrop corner says which way is up.
+ROBOT_PICTURE_CAMERA = {"distance": 0.27, "azimuth": 70.0, "elevation": 20.0, "backdrop": True,
+                        "backdrop_y": 1.0}
+# A clean four-leg landing (4 pads, no body contact) with the scripted policy.
+ROBOT_PICTURE_FLIGHT = {"v_mps": 2.5, "phi_deg": 60.0, "tau_trigger_s": 0.21, "my_nmm": 8.0}
 
 
 def save_robot_picture(path: str | os.PathLike = "figures/robot.png", width: int = 640,
                        height: int = 480, sim: LandingSim | None = None) -> Path:
-    """A still of the robot hanging inverted from the ceiling after a scripted landing.
+    """A still of the robot hanging inverted from the ceiling after a scripted four-leg landing.
 
     Writes a PNG (atomically) and returns its path.
     """
     from .sim import LandingSim, fly_scripted
 
     sim = sim or LandingSim()
-    fly_scripted(sim, v_mps=2.5, phi_deg=60.0, tau_trigger_s=0.24, my_nmm=8.0)
+    fly_scripted(sim, **ROBOT_PICTURE_FLIGHT)
     x, y, z = sim.data.qpos[0:3]
-    pose = dict(ROBOT_PICTURE_CAMERA, lookat=(float(x), float(y), float(z) - 0.01))
+    # Aim between the body and the pads (the legs reach ~6 cm up to the ceiling).
+    pose = dict(ROBOT_PICTURE_CAMERA, lookat=(float(x), float(y), float(z) + 0.03))
     img = render_frame(sim, width, height, camera=pose)
     path = Path(path)
     _write_atomic(path, [img], fps=1)
@@ -437,12 +498,8 @@ def save_robot_picture(path: str | os.PathLike = "figures/robot.png", width: int
 def _state_at(sim: LandingSim, t_s: float, v_mps: float, phi_deg: float, tau_trigger_s: float,
               my_nmm: float) -> None:
     """Fly the scripted landing up to sim time ``t_s`` (or the run's end)."""
-    sim.launch(v_mps, phi_deg)
-    while not sim.done and sim.time_s < t_s - 1e-9:
-        if not sim.triggered and sim.true_tau_s <= tau_trigger_s:
-            sim.flip(my_nmm)
-        n = sim.world.steps_per_decision if not sim.triggered else 1
-        sim.advance(min(n, max(1, int(round((t_s - sim.time_s) / sim.model.opt.timestep)))))
+    trigger_step = _launch_scripted(sim, v_mps, phi_deg, tau_trigger_s, my_nmm)
+    _advance_to(sim, int(round(t_s / sim.model.opt.timestep)), trigger_step, my_nmm)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -473,11 +530,8 @@ def main(argv: list[str] | None = None) -> int:
     if a.what == "frame":
         sim = LandingSim()
         _state_at(sim, a.at, a.v, a.phi, a.tau, a.my)
-        import imageio.v3 as iio
-
-        a.out.parent.mkdir(parents=True, exist_ok=True)
-        iio.imwrite(a.out, render_frame(sim, a.width or 640, a.height or 480))
         out = a.out
+        _write_atomic(out, [render_frame(sim, a.width or 640, a.height or 480)], fps=1)
     elif a.what == "clip":
         out = render_landing_clip(a.out, a.v, a.phi, a.tau, a.my, a.fps, a.slowmo,
                                   a.width or 480, a.height or 360)

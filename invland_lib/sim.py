@@ -41,13 +41,16 @@ import mujoco
 import numpy as np
 
 from .config import GRAVITY, MotorParams, Randomization, RobotParams, WorldParams
-from .model import LEG_NAMES, build_model, nominal_totals, set_base_inertial
+from .model import LEG_NAMES, build_model, gear_mass_properties, nominal_totals, set_base_inertial
 from .motors import Mixer, lag_time_constants
 
 # Bounds used to prove a stretch of steps event-free (conservative on purpose).
 ROBOT_REACH_M = 0.12  # no part of the robot is further than this from the CoM (legs splayed)
 MAX_LINEAR_ACCEL = 4 * GRAVITY  # m/s^2, thrust/weight < 2 plus margin
 MAX_ANGULAR_ACCEL = 600.0  # rad/s^2, about twice the largest My / Iyy
+MAX_POINT_ACCEL = 1000.0  # m/s^2, any point of the robot after impact (sprung legs ring hard)
+BODY_REACH_M = 0.09  # farthest point of the body and base boxes from the CoM
+PAD_REACH_M = 0.09  # farthest a pad's hip-side anchor can be from the CoM, plus margin
 MAX_CHUNK_STEPS = 50
 # Four pinned pads and the robot at rest: nothing can change before the rule's end, so the run
 # ends there (end_reason "settled"). Speeds below these count as rest.
@@ -99,6 +102,13 @@ class Outcome:
         return out
 
 
+def _time_to_cover(gap: float, speed: float, accel: float) -> float:
+    """Shortest time in which a point at ``speed`` with acceleration <= ``accel`` closes ``gap``."""
+    if gap <= 0:
+        return 0.0
+    return (-speed + math.sqrt(speed * speed + 2.0 * accel * gap)) / accel
+
+
 def _check_launch(v_mps: float, phi_deg: float) -> None:
     for name, value in (("v_mps", v_mps), ("phi_deg", phi_deg)):
         if not isinstance(value, (int, float, np.floating)) or not math.isfinite(value):
@@ -121,10 +131,17 @@ class LandingSim:
         self.model = build_model(self.robot, self.motor_params, self.world)
         self.data = mujoco.MjData(self.model)
         self.mixer = Mixer(self.robot, self.motor_params)
-        self.nominal_mass_kg, nominal_inertia = nominal_totals(self.robot)
-        self.nominal_iyy = nominal_inertia[1]
+        self.nominal_mass_kg, self._nominal_inertia = nominal_totals(self.robot)
+        self.nominal_iyy = self._nominal_inertia[1]
+        self._gear = gear_mass_properties(self.robot)
         m = self.model
         self._pad_bodies = [m.body(f"pad_{n}").id for n in LEG_NAMES]
+        self._base_id = m.body("base").id
+        self._boxes = [(self.robot.body_box_half_m, self.robot.body_box_z_m),
+                       (self.robot.base_box_half_m, self.robot.base_box_z_m)]
+        # Velocity indices of each leg's two hip hinges (none when the legs are welded).
+        self._hip_dofs = [[int(m.jnt_dofadr[m.joint(f"hip_{n}_{axis}").id]) for axis in ("splay", "swing")]
+                          if not self.robot.rigid_legs else [] for n in LEG_NAMES]
 
         self._velcro = [m.equality(f"velcro_{n}").id for n in LEG_NAMES]
         # sensordata layout, from model.py: body, base, 4 pads, 4 leg rods
@@ -208,7 +225,7 @@ class LandingSim:
         for name, value in (("total_mass_kg", mass), ("total_iyy", iyy)):
             if not math.isfinite(value) or value <= 0:
                 raise ValueError(f"{name} must be a positive finite number, got {value!r}")
-        set_base_inertial(self.model, self.robot, mass, iyy)
+        set_base_inertial(self.model, self.robot, mass, iyy, self._gear, self._nominal_inertia)
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
         mujoco.mj_setConst(m, d)
@@ -275,42 +292,72 @@ class LandingSim:
             limit = min(limit, o.t_first_impact_s + w.max_time_after_impact_s)
         return limit
 
-    def _event_free_steps(self, remaining: int) -> int:
-        """Steps that certainly hold no contact and no 90-degree crossing."""
+    def _event_free_steps(self) -> int:
+        """Steps that certainly hold no new event: contact, pad touch, 90-degree crossing."""
         d, dt = self.data, self._dt
-        if self._impact:
-            return 1
-        gap = self._h - d.qpos[2] - ROBOT_REACH_M
-        if gap <= 0:
-            return 1
-        k = remaining
-        # climb bound: vz t + a t^2 / 2 < gap  =>  t < (-vz + sqrt(vz^2 + 2 a gap)) / a
-        vz = max(d.qvel[2], 0.0)
-        t_free = (-vz + math.sqrt(vz * vz + 2 * MAX_LINEAR_ACCEL * gap)) / MAX_LINEAR_ACCEL
-        k = min(k, int(t_free / dt))
+        v = d.qvel
+        k = MAX_CHUNK_STEPS
         if self._flipping:
             left = math.pi / 2 - self._pitch_rad()
             if left <= 0:
                 return 1
-            w = abs(d.qvel[4])
-            t_spin = (-w + math.sqrt(w * w + 2 * MAX_ANGULAR_ACCEL * left)) / MAX_ANGULAR_ACCEL
-            k = min(k, int(t_spin / dt))
-        return max(1, min(k, MAX_CHUNK_STEPS))
+            w = abs(v[4])
+            k = min(k, int(_time_to_cover(left, w, MAX_ANGULAR_ACCEL) / dt))
+        if not self._impact:
+            # Before any contact: the whole robot fits in a sphere of ROBOT_REACH_M about the CoM.
+            gap = self._h - d.qpos[2] - ROBOT_REACH_M
+            if gap <= 0:
+                return 1
+            return max(1, min(k, int(_time_to_cover(gap, max(v[2], 0.0), MAX_LINEAR_ACCEL) / dt)))
+        # After the first impact only two things can still happen: a free pad touches, or the
+        # body touches for the first time. Bound each gap by the fastest its point can close.
+        spin = math.sqrt(v[3] * v[3] + v[4] * v[4] + v[5] * v[5])
+        speed = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+        if not self.outcome.body_contact:
+            top = self._box_top_z()
+            k = min(k, int(_time_to_cover(self._h - top, speed + spin * BODY_REACH_M, MAX_POINT_ACCEL) / dt))
+        for i in range(4):
+            if self._attached[i]:
+                continue
+            gap = self._h - d.xpos[self._pad_bodies[i], 2] - self.robot.pad_radius_m
+            hips = self._hip_dofs[i]
+            leg_rate = abs(v[hips[0]]) + abs(v[hips[1]]) if hips else 0.0
+            pad_speed = speed + spin * PAD_REACH_M + leg_rate * self.robot.gear.leg_length_m
+            k = min(k, int(_time_to_cover(gap, pad_speed, MAX_POINT_ACCEL) / dt))
+        return max(1, k)
+
+    def _box_top_z(self) -> float:
+        """World height of the highest point of the body and base boxes."""
+        d = self.data
+        r = d.xmat[self._base_id]  # row-major 3x3: world z row is r[6:9]
+        zx, zy, zz = abs(r[6]), abs(r[7]), abs(r[8])
+        top = -math.inf
+        for (hx, hy, hz), cz in self._boxes:
+            centre = d.xpos[self._base_id, 2] + r[8] * cz
+            top = max(top, centre + hx * zx + hy * zy + hz * zz)
+        return top
 
     def advance(self, n_steps: int) -> None:
-        """Advance up to ``n_steps`` physics steps, handling events; stops early at the end."""
+        """Advance up to ``n_steps`` physics steps, handling events; stops early at the end.
+
+        Event-free stretches never cross a 100 Hz decision boundary, so a run's chunks (and
+        with them the sampled d_min and the falling-away check) do not depend on how the caller
+        splits its calls.
+        """
         if self._done:
             return
         m, d, sd, dt = self.model, self.data, self._sd, self._dt
         o = self.outcome
+        per_decision = self.world.steps_per_decision
         end_t = self._time_limit_s()
         left = n_steps
-        while left > 0 and not self._done:
-            steps_to_limit = int(round((end_t - d.time) / dt))
+        while left > 0:
+            now = int(round(d.time / dt))
+            steps_to_limit = int(round(end_t / dt)) - now
             if steps_to_limit <= 0:
                 self._end("timeout" if not self._impact else "settled")
                 return
-            k = min(self._event_free_steps(left), steps_to_limit)
+            k = min(left, steps_to_limit, per_decision - now % per_decision, self._event_free_steps())
             mujoco.mj_step(m, d, k)
             left -= k
             dist = self._h - d.qpos[2]

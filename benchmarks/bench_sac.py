@@ -1,0 +1,206 @@
+"""SAC training speed: plain Stable-Baselines3 SAC vs invland_lib.fast_sac.FastSAC.
+
+Both run in this process, on the same environment, with the authors' settings (net_arch
+[12, 12] ReLU, gamma 0.999, learning rate 2e-3, everything else SB3 defaults: one gradient
+step per env step, batch 256, learning_starts 100). Each model first collects its
+learning_starts random steps (untimed), then N more env steps (each with one gradient step)
+are timed. Printed: env steps/s, ms per step, and how those ms split into train(), the env's
+own step() and the rest (action selection, VecEnv/Monitor, replay buffer, callbacks).
+
+    python benchmarks/bench_sac.py                      # invland env if importable, else surrogate
+    python benchmarks/bench_sac.py --env surrogate --steps 3000
+    python benchmarks/bench_sac.py --variants all       # also the single tricks
+
+The surrogate env: obs Box(3,) float32, action Box([-1, 1]^2), an episode ends when
+action[0] > 0.905 (terminated, reward in [0, 1]) or after 40 steps (truncated, reward 0),
+about 17 steps per episode under random actions, and ~0.3 ms of small-array NumPy work per
+step (calibrated at start; the measured cost is printed).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+import gymnasium as gym
+import numpy as np
+import torch as th
+from gymnasium import spaces
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+if ROOT not in sys.path:
+    sys.path.insert(0, ROOT)
+
+from stable_baselines3 import SAC  # noqa: E402
+
+from invland_lib.fast_sac import FastSAC  # noqa: E402
+
+AUTHORS = dict(learning_rate=2e-3, gamma=0.999, policy_kwargs=dict(net_arch=[12, 12]))
+
+
+class SurrogateLandingEnv(gym.Env):
+    """Stand-in with the invland env's shapes, episode lengths and per-step cost."""
+
+    metadata: dict = {"render_modes": []}
+
+    def __init__(self, n_substeps: int = 40, max_steps: int = 40, trigger: float = 0.905):
+        self.observation_space = spaces.Box(-np.inf, np.inf, (3,), np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
+        self.n_substeps, self.max_steps, self.trigger = n_substeps, max_steps, trigger
+        self._M = np.array([[0.999, 0.01, 0.0], [-0.01, 0.999, 0.0], [0.0, 0.0, 1.0]])
+        self._x = np.zeros(3)
+        self._t = 0
+
+    def _work(self) -> None:
+        # a small-array integrator, like a physics step: many cheap NumPy calls
+        x, M = self._x, self._M
+        for _ in range(self.n_substeps):
+            x = M @ x + 1e-3 * np.cos(x)
+            x = np.clip(x, -10.0, 10.0)
+        self._x = x
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        self._t = 0
+        self._x = self.np_random.uniform(-1.0, 1.0, 3)
+        return self._x.astype(np.float32), {}
+
+    def step(self, action):
+        self._t += 1
+        self._work()
+        obs = self._x.astype(np.float32)
+        terminated = bool(action[0] > self.trigger)
+        truncated = not terminated and self._t >= self.max_steps
+        reward = float(np.clip(1.0 - 0.5 * abs(obs[0] - action[1]), 0.0, 1.0)) if terminated else 0.0
+        return obs, reward, terminated, truncated, {}
+
+
+def calibrate_substeps(target_ms: float) -> int:
+    env = SurrogateLandingEnv(n_substeps=1)
+    env.reset(seed=0)
+    n = 2000
+    t0 = time.perf_counter()
+    for _ in range(n):
+        env._work()
+    per = (time.perf_counter() - t0) / n * 1e3
+    return max(1, round(target_ms / per))
+
+
+class TimedEnv(gym.Wrapper):
+    """Accumulates the wall time spent inside the wrapped env's step/reset."""
+
+    def __init__(self, env: gym.Env):
+        super().__init__(env)
+        self.seconds = 0.0
+
+    def step(self, action):
+        t0 = time.perf_counter()
+        out = self.env.step(action)
+        self.seconds += time.perf_counter() - t0
+        return out
+
+    def reset(self, **kwargs):
+        t0 = time.perf_counter()
+        out = self.env.reset(**kwargs)
+        self.seconds += time.perf_counter() - t0
+        return out
+
+
+def make_env(kind: str, n_substeps: int) -> gym.Env:
+    if kind == "invland":
+        import invland_lib  # noqa: F401  (registers the env)
+
+        return gym.make("invland/InvertedLanding-v0")
+    return SurrogateLandingEnv(n_substeps=n_substeps)
+
+
+# name -> (class, extra kwargs, torch threads to set before, description)
+VARIANTS = {
+    "sac": (SAC, {}, None, "SB3 SAC, defaults (torch threads as found)"),
+    "sac_1thread": (SAC, {}, 1, "SB3 SAC, torch.set_num_threads(1)"),
+    "fast_collect_only": (FastSAC, dict(fast_train=False), None, "FastSAC, SB3 train() (1 thread)"),
+    "fast_train_only": (FastSAC, dict(fast_collect=False), None, "FastSAC, SB3 rollout loop (1 thread)"),
+    "fast_sac": (FastSAC, {}, None, "FastSAC (default)"),
+}
+
+
+def run(variant: str, env_kind: str, n_substeps: int, steps: int, seed: int, extra: dict) -> dict:
+    cls, kwargs, threads, _ = VARIANTS[variant]
+    env = TimedEnv(make_env(env_kind, n_substeps))
+    old_threads = th.get_num_threads()
+    if threads is not None:
+        th.set_num_threads(threads)
+    try:
+        model = cls("MlpPolicy", env, seed=seed, verbose=0, **AUTHORS, **extra, **kwargs)
+        model.learn(model.learning_starts)  # random warm-up, untimed
+        train_s = [0.0]
+        orig_train = model.train
+
+        def timed_train(*a, **k):
+            t0 = time.perf_counter()
+            orig_train(*a, **k)
+            train_s[0] += time.perf_counter() - t0
+
+        model.train = timed_train  # type: ignore[method-assign]
+        env.seconds = 0.0
+        t0 = time.perf_counter()
+        model.learn(steps, reset_num_timesteps=False)
+        wall = time.perf_counter() - t0
+        n_updates = model._n_updates
+    finally:
+        th.set_num_threads(old_threads)
+    return dict(
+        variant=variant, steps_per_s=steps / wall, ms=wall / steps * 1e3, train_ms=train_s[0] / steps * 1e3,
+        env_ms=env.seconds / steps * 1e3, other_ms=(wall - train_s[0] - env.seconds) / steps * 1e3,
+        updates=n_updates, episodes=model._episode_num,
+    )  # fmt: skip
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--env", choices=["auto", "surrogate", "invland"], default="auto")
+    ap.add_argument("--steps", type=int, default=3000, help="timed env steps after learning_starts")
+    ap.add_argument("--variants", default="sac,fast_sac", help=f"comma list of {list(VARIANTS)} or 'all'")
+    ap.add_argument("--env-ms", type=float, default=0.3, help="surrogate: target NumPy work per step [ms]")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--repeats", type=int, default=1, help="run the variant list this many times (interleaved)")
+    args = ap.parse_args(argv)
+
+    env_kind = args.env
+    if env_kind == "auto":
+        try:
+            make_env("invland", 0).close()
+            env_kind = "invland"
+        except Exception as e:  # noqa: BLE001
+            print(f"invland env not usable ({type(e).__name__}: {e}); using the surrogate")
+            env_kind = "surrogate"
+    n_sub = calibrate_substeps(args.env_ms) if env_kind == "surrogate" else 0
+    variants = list(VARIANTS) if args.variants == "all" else [v.strip() for v in args.variants.split(",")]
+    for v in variants:
+        if v not in VARIANTS:
+            ap.error(f"unknown variant {v!r}")
+
+    print(f"env={env_kind}" + (f" (surrogate, {n_sub} substeps)" if n_sub else "")
+          + f"  steps={args.steps}  torch {th.__version__}, {th.get_num_threads()} threads found, "
+          f"{os.cpu_count()} cpus")  # fmt: skip
+    for v in variants:
+        print(f"  {v:18s} {VARIANTS[v][3]}")
+    print(f"{'variant':18s} {'steps/s':>8s} {'ms/step':>8s} {'train':>7s} {'env':>6s} {'other':>6s} {'updates':>8s} {'episodes':>8s}")
+    results: dict[str, list[dict]] = {v: [] for v in variants}
+    for _ in range(args.repeats):
+        for v in variants:
+            r = run(v, env_kind, n_sub, args.steps, args.seed, {})
+            results[v].append(r)
+            print(f"{v:18s} {r['steps_per_s']:8.1f} {r['ms']:8.3f} {r['train_ms']:7.3f} {r['env_ms']:6.3f} "
+                  f"{r['other_ms']:6.3f} {r['updates']:8d} {r['episodes']:8d}", flush=True)  # fmt: skip
+    best = {v: max(r["steps_per_s"] for r in rs) for v, rs in results.items()}
+    if "sac" in best and "fast_sac" in best:
+        print(f"\nFastSAC / SAC speed ratio: {best['fast_sac'] / best['sac']:.2f}x "
+              f"({best['fast_sac']:.0f} vs {best['sac']:.0f} env steps/s, best of {args.repeats})")  # fmt: skip
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,128 @@
+"""Simulator benchmark (`make bench`): episode machinery against raw mj_step, and episodes/s.
+
+1. Fly N scripted landings (random V, phi; trigger at tau <= 0.21 s, My = 8 N mm) and time them.
+2. Fly the same landings again while recording every ``mj_step(m, d, k)`` call the simulator
+   makes, with the full physics state and the model fields it changes (motor lag constants,
+   Velcro anchors) just before the call.
+3. Replay those calls alone: restore each state, time only ``mj_step``. That is raw stepping on
+   the same model, over the very same states, in the same process.
+
+The ratio (1) / (3) is what the episode machinery (event checks, Velcro, bookkeeping) costs on
+top of the physics. Target: <= 1.5x. Also printed: episodes per second on one core, for the
+simulator alone and for whole Gymnasium episodes with a policy in the loop. Target: >= 100.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import mujoco
+import numpy as np
+
+import invland_lib.sim as sim_module
+from invland_lib.env import InvertedLandingEnv
+from invland_lib.evaluation import run_episode
+from invland_lib.policies import ScriptedPolicy
+from invland_lib.sim import LandingSim, fly_scripted
+
+STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
+
+
+class _RecordingMujoco:
+    """Stands in for the ``mujoco`` module inside sim.py and records each mj_step call."""
+
+    def __init__(self, sim: LandingSim, calls: list):
+        self._sim, self._calls = sim, calls
+
+    def __getattr__(self, name):
+        return getattr(mujoco, name)
+
+    def mj_step(self, m, d, nstep=1):
+        state = np.empty(mujoco.mj_stateSize(m, STATE_SPEC))
+        mujoco.mj_getState(m, d, state, STATE_SPEC)
+        self._calls.append((state, nstep, m.actuator_dynprm[:, 0].copy(), m.eq_data.copy()))
+        mujoco.mj_step(m, d, nstep)
+
+
+def conditions(n: int, seed: int) -> list[tuple[float, float]]:
+    rng = np.random.default_rng(seed)
+    return [(float(rng.uniform(1.5, 3.5)), float(rng.uniform(30.0, 90.0))) for _ in range(n)]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--episodes", type=int, default=300)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--json", type=str, default="", help="also write the figures to this JSON file")
+    args = parser.parse_args()
+    conds = conditions(args.episodes, args.seed)
+    sim = LandingSim()
+    fly_scripted(sim, 2.5, 60.0, tau_trigger_s=0.21)  # warm up
+
+    # 1. whole episodes
+    t0 = time.perf_counter()
+    steps = 0
+    four = 0
+    for v, phi in conds:
+        out = fly_scripted(sim, v, phi, tau_trigger_s=0.21)
+        steps += int(round(out.t_end_s / sim.world.timestep_s))
+        four += out.four_leg
+    t_episodes = time.perf_counter() - t0
+
+    # 2. record the calls
+    calls: list = []
+    sim_module.mujoco = _RecordingMujoco(sim, calls)
+    try:
+        for v, phi in conds:
+            fly_scripted(sim, v, phi, tau_trigger_s=0.21)
+    finally:
+        sim_module.mujoco = mujoco
+    recorded_steps = sum(c[1] for c in calls)
+
+    # 3. replay: raw mj_step over the same states
+    m, d = sim.model, sim.data
+    t_raw = 0.0
+    for state, nstep, dynprm, eq_data in calls:
+        m.actuator_dynprm[:, 0] = dynprm
+        m.eq_data[:] = eq_data
+        mujoco.mj_setState(m, d, state, STATE_SPEC)
+        t = time.perf_counter()
+        mujoco.mj_step(m, d, nstep)
+        t_raw += time.perf_counter() - t
+
+    # whole Gymnasium episodes with a policy in the loop
+    env = InvertedLandingEnv()
+    policy = ScriptedPolicy(tau_trigger_s=0.21)
+    t0 = time.perf_counter()
+    for k in range(args.episodes):
+        run_episode(env, policy, seed=k)
+    t_env = time.perf_counter() - t0
+
+    figures = {
+        "episodes": args.episodes,
+        "physics_steps": steps,
+        "recorded_steps": recorded_steps,
+        "mj_step_calls": len(calls),
+        "episode_steps_per_s": steps / t_episodes,
+        "raw_mj_step_steps_per_s": recorded_steps / t_raw,
+        "machinery_cost_ratio": t_episodes / t_raw * recorded_steps / steps,
+        "sim_episodes_per_s": args.episodes / t_episodes,
+        "env_episodes_per_s": args.episodes / t_env,
+        "scripted_four_leg_rate": four / args.episodes,
+    }
+    print(f"simulator benchmark, {args.episodes} scripted landings (1 core)")
+    print(f"  physics steps/s in whole episodes : {figures['episode_steps_per_s']:10.0f}")
+    print(f"  raw mj_step, same model and states: {figures['raw_mj_step_steps_per_s']:10.0f}"
+          f"  ({len(calls)} calls, {recorded_steps / len(calls):.1f} steps per call)")
+    print(f"  episode machinery cost            : {figures['machinery_cost_ratio']:10.2f} x raw stepping (target <= 1.5)")
+    print(f"  landing episodes/s, simulator     : {figures['sim_episodes_per_s']:10.1f}  (target >= 100)")
+    print(f"  landing episodes/s, env + policy  : {figures['env_episodes_per_s']:10.1f}")
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(figures, fh, indent=2)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,398 @@
+"""The paper's figures, from the bundle's tables. Every function returns a matplotlib Figure.
+
+Nothing here reads or writes files except :func:`save_figure`, which writes ``<stem>.png``
+(150 dpi) and ``<stem>.pdf`` atomically, with a one-line provenance string in each file's
+metadata (PNG text chunk ``Description``, PDF ``Subject``).
+
+==========================  =====================================================================
+function                    figure
+==========================  =====================================================================
+:func:`reward_convergence`  Fig. 3: trailing-mean training reward per seed, their mean, the paper's
+                            published mean curve, the 0.8 level and optional baselines
+:func:`landing_rate_polar`  Fig. 4a: a (V, phi) map on polar axes, angle = flight angle phi,
+                            radius = speed V, colour = a per-cell value (four-leg rate by default)
+:func:`landing_rate_panels` four polar maps: four-leg rate, two-leg rate, mean tau and My at trigger
+:func:`experiment_comparison`  Fig. 4b: the simulated four-leg map with the real trials as markers
+:func:`policy_region`       Fig. 6: the trigger head over (theta_x, tau) at fixed D_ceil, with
+                            trajectories through observation space
+==========================  =====================================================================
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+import seaborn as sns
+from matplotlib.figure import Figure
+
+from .provenance import atomic_path
+
+# SPEC.md "Published results", Fig. 3: mean reward of the authors' 5 runs by episode.
+PAPER_FIG3: dict[int, float] = {500: 0.19, 1000: 0.19, 1500: 0.40, 2000: 0.62, 2500: 0.75, 3000: 0.81,
+                                4000: 0.85, 6000: 0.87}
+CONVERGENCE_LEVEL = 0.8
+
+# Default colour scales per landing-rate column: (vmin, vmax, colour-bar label, colormap).
+VALUE_STYLES: dict[str, tuple[float | None, float | None, str, str]] = {
+    "four_leg_rate": (0.0, 1.0, "four-leg landing rate", "viridis"),
+    "two_leg_rate": (0.0, 1.0, "two-leg landing rate", "viridis"),
+    "body_contact_rate": (0.0, 1.0, "body-contact rate", "viridis"),
+    "trigger_rate": (0.0, 1.0, "trigger rate", "viridis"),
+    "mean_tau_trg_s": (None, None, "mean tau at trigger (s)", "cividis"),
+    "mean_my_nmm": (0.0, 8.0, "mean My at trigger (N mm)", "cividis"),
+    "mean_reward": (0.0, 1.0, "mean reward", "viridis"),
+}
+
+
+# ------------------------------------------------------------------------------ saving
+def provenance_text(prov: Mapping[str, Any] | str | None) -> str:
+    """A one-line summary of a provenance record (package version, commit, date, profile, seeds)."""
+    if prov is None:
+        return ""
+    if isinstance(prov, str):
+        return prov
+    parts = []
+    version = (prov.get("versions") or {}).get("invland")
+    if version:
+        parts.append(f"invland {version}")
+    commit = prov.get("git_commit")
+    if commit:
+        parts.append(f"git {str(commit)[:10]}{' (dirty)' if prov.get('git_dirty') else ''}")
+    if prov.get("date_utc"):
+        parts.append(str(prov["date_utc"]))
+    for key in ("profile", "notebook", "kind"):
+        if prov.get(key) is not None:
+            parts.append(f"{key} {prov[key]}")
+    if prov.get("seeds") is not None:
+        parts.append(f"seeds {prov['seeds']}")
+    return " | ".join(parts)
+
+
+def save_figure(fig: Figure, stem: str, out_dir: str | os.PathLike[str],
+                provenance: Mapping[str, Any] | str | None = None, dpi: int = 150) -> list[Path]:
+    """Write ``out_dir/<stem>.png`` and ``out_dir/<stem>.pdf`` atomically; returns both paths.
+
+    ``provenance`` (a record from :func:`invland_lib.provenance.provenance`, or a string) is
+    embedded as one line of text in the PNG (``Description``) and the PDF (``Subject``).
+    """
+    if not stem or Path(stem).name != stem or stem.startswith("."):
+        raise ValueError(f"stem must be a plain file name without directories, got {stem!r}")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    text = provenance_text(provenance)
+    paths = []
+    for ext, key in (("png", "Description"), ("pdf", "Subject")):
+        path = out / f"{stem}.{ext}"
+        metadata = {"Title": stem}
+        if text:
+            metadata[key] = text
+        with atomic_path(path, suffix=f".{ext}") as tmp:
+            fig.savefig(tmp, format=ext, dpi=dpi, metadata=metadata, bbox_inches="tight")
+            os.chmod(tmp, 0o644)  # mkstemp makes 0600; a figure should be readable like any other
+        paths.append(path)
+    return paths
+
+
+# ------------------------------------------------------------------------------ Fig. 3
+def choose_window(logs: pd.DataFrame, window: int = 500) -> int:
+    """The trailing-mean window: ``window``, or a quarter of the shortest run when runs are short.
+
+    A run needs at least two windows for its curve to show anything; shorter runs get
+    ``max(10, shortest // 4)`` (a 600-episode run gets 150, a 3000-episode run keeps 500).
+    """
+    if not isinstance(window, (int, np.integer)) or isinstance(window, bool) or window < 1:
+        raise ValueError(f"window must be a positive integer, got {window!r}")
+    if logs.empty:
+        raise ValueError("the training log is empty")
+    shortest = int(logs.groupby("seed")["episode"].size().min())
+    if shortest >= 2 * window:
+        return int(window)
+    return int(max(1, min(window, max(10, shortest // 4))))
+
+
+def trailing_mean_rewards(logs: pd.DataFrame, window: int, min_periods: int | None = None) -> pd.DataFrame:
+    """Wide table: index = episode, one column per seed, the mean reward of the last ``window`` episodes.
+
+    ``min_periods`` defaults to ``window`` (NaN until a full window exists, as
+    :func:`invland_lib.training.episodes_to_reach` counts).
+    """
+    missing = {"seed", "episode", "reward"} - set(logs.columns)
+    if missing:
+        raise ValueError(f"training log lacks column(s) {sorted(missing)}")
+    min_periods = window if min_periods is None else min_periods
+    out = {}
+    for seed, grp in logs.sort_values(["seed", "episode"]).groupby("seed", sort=True):
+        series = pd.Series(grp["reward"].to_numpy(dtype=float), index=grp["episode"].to_numpy())
+        out[seed] = series.rolling(window, min_periods=min_periods).mean()
+    wide = pd.DataFrame(out)
+    wide.index.name = "episode"
+    return wide
+
+
+def reward_convergence(logs: pd.DataFrame, window: int = 500,
+                       published: Mapping[int, float] | None = PAPER_FIG3,
+                       baselines: Mapping[str, float] | None = None, title: str | None = None) -> Figure:
+    """Fig. 3: trailing-mean reward vs episode per seed (faint), their mean (bold), the paper's curve.
+
+    ``window`` is shortened for short runs (:func:`choose_window`); curves start once a fifth of a
+    window exists. ``baselines`` maps a name to a mean reward, drawn as a horizontal line.
+    """
+    win = choose_window(logs, window)
+    wide = trailing_mean_rewards(logs, win, min_periods=max(1, win // 5))
+    n_seeds = wide.shape[1]
+    with sns.axes_style("whitegrid"):
+        fig, ax = plt.subplots(figsize=(7.0, 4.2), layout="constrained")
+        palette = sns.color_palette("tab10", max(n_seeds, 1))
+        for colour, seed in zip(palette, wide.columns):
+            ax.plot(wide.index, wide[seed], color=colour, alpha=0.35, lw=1.0, label=f"seed {seed}")
+        if n_seeds:
+            ax.plot(wide.index, wide.mean(axis=1, skipna=True), color="black", lw=2.4,
+                    label=f"mean of {n_seeds} seed{'s' if n_seeds != 1 else ''}")
+        if published:
+            eps = sorted(published)
+            ax.plot(eps, [published[e] for e in eps], ls="--", marker="o", color="tab:red", lw=1.5, ms=5,
+                    label="paper (mean of 5 runs)")
+        ax.axhline(CONVERGENCE_LEVEL, color="0.4", ls=":", lw=1.2, label=f"{CONVERGENCE_LEVEL:g} level")
+        for (name, value), colour in zip((baselines or {}).items(), sns.color_palette("Dark2", 8)):
+            if value is not None and math.isfinite(float(value)):
+                ax.axhline(float(value), color=colour, ls="-.", lw=1.2, label=f"{name} ({float(value):.2f})")
+        x_max = max([wide.index.max() if len(wide.index) else 0] + (list(published) if published else []))
+        ax.set_xlim(0, x_max * 1.02 if x_max else 1)
+        ax.set_ylim(0.0, 1.02)
+        ax.set_xlabel("episode")
+        ax.set_ylabel(f"reward, trailing mean of {win} episodes")
+        ax.set_title(title or "Reward convergence (paper Fig. 3)")
+        ax.legend(loc="lower right", fontsize=8, ncols=2 if n_seeds > 3 else 1, framealpha=0.9)
+    return fig
+
+
+# ------------------------------------------------------------------------------ Fig. 4
+def _edges(values: np.ndarray, lo: float | None, hi: float | None, half_default: float) -> np.ndarray:
+    """Cell edges half-way between sorted grid values; the outer cells are as wide as their neighbours."""
+    v = np.unique(np.asarray(values, dtype=float))
+    if v.size == 1:
+        edges = np.array([v[0] - half_default, v[0] + half_default])
+    else:
+        mids = (v[1:] + v[:-1]) / 2.0
+        edges = np.concatenate([[v[0] - (mids[0] - v[0])], mids, [v[-1] + (v[-1] - mids[-1])]])
+    return np.clip(edges, lo if lo is not None else -np.inf, hi if hi is not None else np.inf)
+
+
+def _rate_grid(rates: pd.DataFrame, value: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    for col in ("v_mps", "phi_deg", value):
+        if col not in rates.columns:
+            raise ValueError(f"rates table lacks column {col!r} (columns: {list(rates.columns)})")
+    if rates.empty:
+        raise ValueError("rates table is empty")
+    v = np.unique(rates["v_mps"].to_numpy(dtype=float))
+    phi = np.unique(rates["phi_deg"].to_numpy(dtype=float))
+    grid = rates.pivot_table(index="v_mps", columns="phi_deg", values=value, aggfunc="mean")
+    grid = grid.reindex(index=v, columns=phi)
+    return v, phi, grid.to_numpy(dtype=float)
+
+
+def landing_rate_polar(rates: pd.DataFrame, value: str = "four_leg_rate", ax=None, title: str | None = None,
+                       vmin: float | None = None, vmax: float | None = None, cmap: str | None = None,
+                       label: str | None = None, colorbar: bool = True) -> Figure:
+    """Fig. 4a: ``value`` per (V, phi) cell on polar axes (angle = phi, radius = V).
+
+    Cells span half-way to their neighbours; phi is clipped to [0, 90] deg. The radial axis starts
+    at 0 m/s, so every cell sits where the tip of its velocity vector (V cos phi, V sin phi) is.
+    Cells missing from ``rates`` are left blank. ``ax`` must be a polar axes when given.
+    """
+    v, phi, grid = _rate_grid(rates, value)
+    d_vmin, d_vmax, d_label, d_cmap = VALUE_STYLES.get(value, (None, None, value, "viridis"))
+    vmin = d_vmin if vmin is None else vmin
+    vmax = d_vmax if vmax is None else vmax
+    finite = grid[np.isfinite(grid)]
+    if vmin is None:
+        vmin = float(finite.min()) if finite.size else 0.0
+    if vmax is None:
+        vmax = float(finite.max()) if finite.size else 1.0
+    if vmax <= vmin:
+        vmin, vmax = vmin - 0.05, vmax + 0.05
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(5.6, 5.6), subplot_kw={"projection": "polar"}, layout="constrained")
+    else:
+        if getattr(ax, "name", "") != "polar":
+            raise ValueError("landing_rate_polar needs a polar axes (subplot_kw={'projection': 'polar'})")
+        fig = ax.figure
+    r_edges = _edges(v, 0.0, None, 0.1)
+    t_edges = _edges(phi, 0.0, 90.0, 2.0)
+    cmap_obj = plt.get_cmap(cmap or d_cmap).copy()
+    cmap_obj.set_bad("0.85")
+    # pcolormesh joins a cell's corners with straight lines; split each cell into <= 1 deg slices
+    # so that its inner and outer edges follow the arcs of constant V.
+    fine_t, cols = [t_edges[0]], []
+    for j in range(len(t_edges) - 1):
+        k = max(1, math.ceil(t_edges[j + 1] - t_edges[j]))
+        fine_t.extend(np.linspace(t_edges[j], t_edges[j + 1], k + 1)[1:])
+        cols.extend([j] * k)
+    mesh = ax.pcolormesh(np.radians(fine_t), r_edges, np.ma.masked_invalid(grid[:, cols]), cmap=cmap_obj,
+                         vmin=vmin, vmax=vmax, shading="flat", edgecolors="face", linewidth=0.2)
+    ax.set_thetamin(float(t_edges[0]))
+    ax.set_thetamax(float(t_edges[-1]))
+    ax.set_rorigin(0.0)
+    ax.set_rlim(float(r_edges[0]), float(r_edges[-1]))
+    ticks = [t for t in (0, 15, 30, 45, 60, 75, 90) if t_edges[0] - 1e-9 <= t <= t_edges[-1] + 1e-9]
+    ax.set_xticks(np.radians(ticks))
+    ax.set_xticklabels([f"{t}°" for t in ticks])
+    r_ticks = [r for r in np.arange(0.0, 10.01, 0.5) if r_edges[0] - 1e-9 <= r <= r_edges[-1] + 1e-9]
+    if len(r_ticks) > 6:
+        r_ticks = r_ticks[::2]
+    ax.set_yticks(r_ticks)
+    ax.set_yticklabels([f"{r:g}" for r in r_ticks], fontsize=8)
+    ax.set_rlabel_position(float(t_edges[0]) - 4.0)
+    ax.grid(True, color="white", alpha=0.5, lw=0.6)
+    ax.text(np.radians(float(t_edges[0]) - 12.0), float(np.mean(r_edges[[0, -1]])), "V (m/s)",
+            ha="center", va="center", rotation=float(t_edges[0]), fontsize=9)
+    ax.text(np.radians(float(np.mean(t_edges[[0, -1]]))), float(r_edges[-1]) * 1.16, "flight angle φ",
+            ha="center", va="center", fontsize=9, rotation=float(np.mean(t_edges[[0, -1]])) - 90.0)
+    if title is not None:
+        ax.set_title(title, fontsize=10)
+    if colorbar:
+        fig.colorbar(mesh, ax=ax, shrink=0.65, pad=0.08, label=label or d_label)
+    return fig
+
+
+def landing_rate_panels(rates: pd.DataFrame, title: str | None = None) -> Figure:
+    """Four polar maps: four-leg rate, two-leg rate, mean tau at trigger, mean My at trigger."""
+    panels = [("four_leg_rate", "four-leg landing rate"), ("two_leg_rate", "two-leg landing rate"),
+              ("mean_tau_trg_s", "mean τ at trigger (s)"), ("mean_my_nmm", "mean My at trigger (N mm)")]
+    fig, axes = plt.subplots(2, 2, figsize=(10.0, 10.0), subplot_kw={"projection": "polar"}, layout="constrained")
+    for ax, (value, name) in zip(axes.ravel(), panels):
+        landing_rate_polar(rates, value=value, ax=ax, title=name, label=name)
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+OUTCOME_STYLES = {
+    "four_leg": {"marker": "o", "s": 70, "facecolors": "black", "edgecolors": "white", "linewidths": 1.2,
+                 "label": "experiment: four-leg landing"},
+    "two_leg": {"marker": "o", "s": 70, "facecolors": "0.8", "edgecolors": "black", "linewidths": 1.4,
+                "label": "experiment: two-leg landing"},
+    "failure": {"marker": "x", "s": 80, "c": "red", "linewidths": 2.2, "label": "experiment: failure"},
+}
+
+
+def experiment_comparison(rates: pd.DataFrame, trials_df: pd.DataFrame, title: str | None = None,
+                          annotate: bool = True) -> Figure:
+    """Fig. 4b: the simulated four-leg map with one marker per real trial at (phi, V).
+
+    ``trials_df`` needs ``V_mps``, ``phi_deg`` and ``outcome`` (four_leg / two_leg / failure), as
+    :func:`invland_lib.trials.load_trials` returns. Black dot = four-leg, grey open = two-leg,
+    red x = failure.
+    """
+    for col in ("V_mps", "phi_deg", "outcome"):
+        if col not in trials_df.columns:
+            raise ValueError(f"trials table lacks column {col!r}")
+    unknown = sorted(set(trials_df["outcome"]) - set(OUTCOME_STYLES))
+    if unknown:
+        raise ValueError(f"unknown outcome(s) {unknown}; expected {sorted(OUTCOME_STYLES)}")
+    fig = landing_rate_polar(rates, "four_leg_rate", title=title or "Simulation vs experiment (paper Fig. 4b)")
+    ax = fig.axes[0]
+    r_lo, r_hi = ax.get_ylim()
+    for outcome, style in OUTCOME_STYLES.items():
+        sel = trials_df[trials_df["outcome"] == outcome]
+        if sel.empty:
+            continue
+        ax.scatter(np.radians(sel["phi_deg"].to_numpy(float)), sel["V_mps"].to_numpy(float), zorder=5,
+                   clip_on=False, **style)
+        if annotate:
+            for _, row in sel.iterrows():
+                ax.annotate(f"{row['V_mps']:g} m/s, {row['phi_deg']:g}°",
+                            (math.radians(row["phi_deg"]), row["V_mps"]), xytext=(6, 6),
+                            textcoords="offset points", fontsize=7, color="black",
+                            bbox={"boxstyle": "round,pad=0.15", "fc": "white", "alpha": 0.7, "lw": 0})
+    outside = trials_df[(trials_df["V_mps"] < r_lo) | (trials_df["V_mps"] > r_hi)]
+    handles, labels = ax.get_legend_handles_labels()
+    if handles:
+        fig.legend(handles, labels, loc="outside lower center", ncols=min(3, len(handles)), fontsize=8,
+                   frameon=False)
+    if not outside.empty:
+        fig.text(0.01, 0.01, f"{len(outside)} trial(s) outside the simulated speed range", fontsize=7)
+    return fig
+
+
+# ------------------------------------------------------------------------------ Fig. 6
+def _trigger_fields(policy, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray | None, float]:
+    """Per obs: the trigger probability, the mean a_Trg (None for policies without heads), threshold."""
+    threshold = float(getattr(policy, "trigger_threshold", math.tanh(1.5)))
+    if hasattr(policy, "trigger_probability") and hasattr(policy, "mean_action"):
+        return (np.asarray(policy.trigger_probability(obs), dtype=float),
+                np.asarray(policy.mean_action(obs), dtype=float)[..., 0], threshold)
+    # A policy without Gaussian heads (e.g. the scripted one): probability = its action crosses.
+    acts = np.array([policy.act(o.astype(np.float32), np.random.default_rng(0)) for o in obs], dtype=float)
+    return (acts[:, 0] >= threshold).astype(float), acts[:, 0], threshold
+
+
+def policy_region(policy, d_ceil_values: Iterable[float] = (0.3, 0.5, 0.8),
+                  tau_range: tuple[float, float] = (0.0, 0.5), theta_x_range: tuple[float, float] = (0.0, 15.0),
+                  trajectories: Mapping[str, pd.DataFrame] | None = None, n_grid: int = 121,
+                  title: str | None = None) -> Figure:
+    """Fig. 6: one panel per D_ceil over (theta_x, tau), coloured by the trigger head.
+
+    Colour = probability that one step's sampled a_Trg crosses the threshold
+    (``policy.trigger_probability``). The black line is where the mean action tanh(mu_Trg) equals
+    the threshold: the deterministic policy triggers inside it. ``trajectories`` (label ->
+    DataFrame with ``theta_x_per_s``, ``tau_s`` and optional ``triggered_here`` / ``d_ceil_m``,
+    as :func:`invland_lib.evaluation.run_episode` records) are drawn, projected, on every panel,
+    with a star at the trigger.
+    """
+    d_values = [float(d) for d in d_ceil_values]
+    if not d_values:
+        raise ValueError("d_ceil_values is empty")
+    (t0, t1), (x0, x1) = tau_range, theta_x_range
+    if not (t1 > t0 and x1 > x0):
+        raise ValueError(f"ranges must be increasing, got tau {tau_range}, theta_x {theta_x_range}")
+    taus = np.linspace(t0, t1, n_grid)
+    thetas = np.linspace(x0, x1, n_grid)
+    TH, TA = np.meshgrid(thetas, taus)  # rows = tau, columns = theta_x
+    n = len(d_values)
+    fig, axes = plt.subplots(1, n, figsize=(4.2 * n + 1.2, 4.4), squeeze=False, sharey=True, layout="constrained")
+    colours = sns.color_palette("Set1", max(3, len(trajectories or {})))
+    # Trajectories of the same phi coincide in (theta_x, tau) (both depend on phi only on a
+    # straight approach); line styles keep them apart.
+    styles = [("-", "."), ("--", "^"), (":", "s"), ("-.", "v")]
+    mesh = None
+    for ax, d in zip(axes[0], d_values):
+        obs = np.stack([TA.ravel(), TH.ravel(), np.full(TA.size, d)], axis=1)
+        prob, mean_trg, threshold = _trigger_fields(policy, obs)
+        prob = prob.reshape(TA.shape)
+        mesh = ax.pcolormesh(TH, TA, prob, cmap="Blues", vmin=0.0, vmax=1.0, shading="auto", rasterized=True)
+        if mean_trg is not None:
+            mean_trg = mean_trg.reshape(TA.shape)
+            if np.nanmin(mean_trg) < threshold < np.nanmax(mean_trg):
+                ax.contour(TH, TA, mean_trg, levels=[threshold], colors="black", linewidths=1.6)
+        for i, (colour, (label, traj)) in enumerate(zip(colours, (trajectories or {}).items())):
+            if traj is None or traj.empty:
+                continue
+            ls, marker = styles[i % len(styles)]
+            ax.plot(traj["theta_x_per_s"], traj["tau_s"], color=colour, lw=1.8, ls=ls, marker=marker, ms=3,
+                    markevery=3, label=label)
+            if "triggered_here" in traj.columns and traj["triggered_here"].any():
+                trg = traj[traj["triggered_here"].astype(bool)]
+                ax.plot(trg["theta_x_per_s"], trg["tau_s"], marker="*", ms=13, color=colour,
+                        markeredgecolor="black", ls="none")
+        ax.set_xlim(x0, x1)
+        ax.set_ylim(t0, t1)
+        ax.set_xlabel("θx = Vx / D_ceil (1/s)")
+        ax.set_title(f"D_ceil = {d:g} m", fontsize=10)
+    axes[0][0].set_ylabel("τ = D_ceil / Vz (s)")
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    handles.append(plt.Line2D([], [], color="black", lw=1.6))
+    labels.append("mean tanh(μ_Trg) = threshold")
+    handles.append(plt.Line2D([], [], marker="*", color="0.5", markeredgecolor="black", ms=11, ls="none"))
+    labels.append("trigger")
+    fig.legend(handles, labels, loc="outside lower center", ncols=min(5, len(handles)), fontsize=8, frameon=False)
+    fig.colorbar(mesh, ax=axes[0].tolist(), shrink=0.85, label="P(trigger) per 10 ms step")
+    fig.suptitle(title or "Policy region: trigger head over (θx, τ) (paper Fig. 6); trajectories projected",
+                 fontsize=11)
+    return fig

@@ -1,0 +1,141 @@
+"""Policies behind one interface: the trained SAC actor and two baselines.
+
+Every policy maps an observation (tau, theta_x, D_ceil) to an action (a_Trg, a_My) in [-1, 1]^2,
+exactly what the environment takes, so a sweep or a plot never cares which one it runs:
+
+* :class:`SACPolicy` — the trained actor, evaluated in numpy (3 -> 12 -> 12 -> 4, ReLU). By default
+  deterministic (the mean action tanh(mu), as the firmware runs it); ``stochastic=True`` samples
+  SAC's squashed Gaussian instead.
+* :class:`ScriptedPolicy` — the issue's reference: trigger once tau <= 0.2 s with My = 8 N mm.
+* :class:`RandomPolicy` — uniform random actions (it triggers on ~5% of steps).
+
+Policies are plain picklable objects (numpy arrays, no torch), so sweeps can ship them to worker
+processes.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+from .env import TRIGGER_THRESHOLD
+
+LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0  # SB3's clamp on the actor's log-std
+_erfc = np.vectorize(math.erfc, otypes=[float])
+
+
+class Policy(Protocol):
+    name: str
+
+    def act(self, obs: np.ndarray, rng: np.random.Generator | None = None) -> np.ndarray: ...
+
+    def describe(self) -> dict[str, Any]: ...
+
+
+@dataclass
+class ScriptedPolicy:
+    """Trigger at the first decision with tau <= ``tau_trigger_s``, flip with ``my_nmm``."""
+
+    tau_trigger_s: float = 0.2
+    my_nmm: float = 8.0
+    my_max_nmm: float = 8.0
+    name: str = "scripted"
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.tau_trigger_s) and self.tau_trigger_s > 0):
+            raise ValueError(f"tau_trigger_s must be > 0, got {self.tau_trigger_s!r}")
+        if not (0.0 <= self.my_nmm <= self.my_max_nmm):
+            raise ValueError(f"my_nmm must be in [0, {self.my_max_nmm}], got {self.my_nmm!r}")
+
+    def act(self, obs: np.ndarray, rng: np.random.Generator | None = None) -> np.ndarray:
+        # tau falls in exact 10 ms steps on a straight approach; allow float32 rounding.
+        trigger = 1.0 if obs[0] <= self.tau_trigger_s + 1e-4 else -1.0
+        return np.array([trigger, 2.0 * self.my_nmm / self.my_max_nmm - 1.0], dtype=np.float32)
+
+    def describe(self) -> dict[str, Any]:
+        return {"policy": self.name, "tau_trigger_s": self.tau_trigger_s, "my_nmm": self.my_nmm}
+
+
+@dataclass
+class RandomPolicy:
+    """Uniform random actions: the floor any learner must beat."""
+
+    name: str = "random"
+
+    def act(self, obs: np.ndarray, rng: np.random.Generator | None = None) -> np.ndarray:
+        rng = rng if rng is not None else np.random.default_rng()
+        return rng.uniform(-1.0, 1.0, size=2).astype(np.float32)
+
+    def describe(self) -> dict[str, Any]:
+        return {"policy": self.name}
+
+
+@dataclass
+class SACPolicy:
+    """The trained SB3 SAC actor in numpy. Build with :meth:`load` from a ``policy.zip``."""
+
+    weights: dict[str, np.ndarray]
+    stochastic: bool = False
+    source: str = ""
+    name: str = "sac"
+    trigger_threshold: float = TRIGGER_THRESHOLD
+    _layers: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list, repr=False)
+
+    def __post_init__(self) -> None:
+        w = {k: np.asarray(v, dtype=np.float64) for k, v in self.weights.items()}
+        hidden = sorted(int(k[1:]) for k in w if k.startswith("W") and k[1:].isdigit())
+        self._layers = [(w[f"W{i}"], w[f"b{i}"]) for i in hidden]
+        self._mu = (w["W_mu"], w["b_mu"])
+        self._log_std = (w["W_logstd"], w["b_logstd"])
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str], stochastic: bool = False) -> "SACPolicy":
+        from .export import actor_weights  # raises FileNotFoundError / ValueError with the path
+
+        path = Path(path)
+        return cls(weights=actor_weights(path), stochastic=stochastic, source=str(path))
+
+    def heads(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Pre-tanh means and log-stds of (a_Trg, a_My), for one obs (3,) or a batch (n, 3)."""
+        h = np.asarray(obs, dtype=np.float64)
+        for W, b in self._layers:
+            h = np.maximum(h @ W.T + b, 0.0)
+        mu = h @ self._mu[0].T + self._mu[1]
+        log_std = np.clip(h @ self._log_std[0].T + self._log_std[1], LOG_STD_MIN, LOG_STD_MAX)
+        return mu, log_std
+
+    def mean_action(self, obs: np.ndarray) -> np.ndarray:
+        return np.tanh(self.heads(obs)[0])
+
+    def trigger_probability(self, obs: np.ndarray) -> np.ndarray:
+        """P(sampled a_Trg >= threshold) = P(u >= atanh(threshold)), u ~ N(mu, sigma^2)."""
+        mu, log_std = self.heads(obs)
+        z = (math.atanh(self.trigger_threshold) - mu[..., 0]) / np.exp(log_std[..., 0])
+        return 0.5 * _erfc(z / math.sqrt(2.0))
+
+    def act(self, obs: np.ndarray, rng: np.random.Generator | None = None) -> np.ndarray:
+        mu, log_std = self.heads(obs)
+        if self.stochastic:
+            rng = rng if rng is not None else np.random.default_rng()
+            mu = mu + np.exp(log_std) * rng.standard_normal(mu.shape)
+        return np.tanh(mu).astype(np.float32)
+
+    def describe(self) -> dict[str, Any]:
+        return {"policy": self.name, "source": self.source, "stochastic": self.stochastic}
+
+
+def make_policy(spec: str | os.PathLike[str], stochastic: bool = False) -> Policy:
+    """``"scripted"``, ``"random"`` or a path to a trained ``policy.zip``."""
+    if str(spec) == "scripted":
+        return ScriptedPolicy()
+    if str(spec) == "random":
+        return RandomPolicy()
+    path = Path(spec)
+    if not path.exists():
+        raise FileNotFoundError(f"policy not found: {path} (or use 'scripted' / 'random')")
+    return SACPolicy.load(path, stochastic=stochastic)

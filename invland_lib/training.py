@@ -1,0 +1,365 @@
+"""SAC training with per-episode logs, checkpoints, resume and provenance.
+
+A run lives in one directory::
+
+    out/
+      config.json         the resolved config (a resume must match it)
+      provenance.json     config, seed, versions, git commit, date
+      episodes.parquet    one row per finished episode (written at each checkpoint and at the end)
+      checkpoint/         model.zip, replay.pkl, state.json (state.json is written last: the commit point)
+      policy.zip          the final policy (SB3 format)
+
+Configs are YAML files (``invland_lib/configs/<profile>.yaml``): the SAC settings of SPEC.md's
+"Training" table, the environment options and the run length. Unknown keys are errors.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import inspect
+import json
+import math
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import yaml
+
+from .env import InvertedLandingEnv
+from .provenance import atomic_path, provenance, write_json_atomic, write_parquet_atomic
+
+CONFIG_DIR = Path(__file__).resolve().parent / "configs"
+
+# SPEC.md "Training": the authors' SB3 SAC settings; everything else is SB3's default.
+PAPER_SAC = {"gamma": 0.999, "learning_rate": 0.002, "net_arch": [12, 12], "learning_starts": 100,
+             "batch_size": 256, "buffer_size": 1_000_000}
+
+LOG_COLUMNS = ["episode", "steps", "total_steps", "reward", "r_d", "r_tau", "r_theta", "r_legs", "triggered",
+               "pads_attached", "body_contact", "four_leg", "two_leg", "tau_trg_s", "theta_x_trg_per_s",
+               "d_ceil_trg_m", "my_nmm", "pitch_impact_deg", "v_mps", "phi_deg", "total_mass_kg", "total_iyy",
+               "end_reason", "wall_s"]
+
+
+class ConfigError(ValueError):
+    """A config file or value that cannot be used; the message names the key."""
+
+
+@dataclass
+class TrainConfig:
+    """What one training run needs. ``sac`` goes to the SAC constructor, ``env`` to the env."""
+
+    name: str = "paper"
+    algo: str = "fast_sac"  # "fast_sac" (same update, less overhead) or "sac" (plain SB3)
+    episodes: int = 3000
+    seeds: list[int] = field(default_factory=lambda: [0, 1, 2, 3, 4])
+    checkpoint_every: int = 500  # episodes
+    torch_threads: int = 1
+    sac: dict[str, Any] = field(default_factory=lambda: dict(PAPER_SAC))
+    env: dict[str, Any] = field(default_factory=dict)
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        if self.algo not in ("sac", "fast_sac"):
+            raise ConfigError(f"algo must be 'sac' or 'fast_sac', got {self.algo!r}")
+        for key in ("episodes", "checkpoint_every", "torch_threads"):
+            value = getattr(self, key)
+            if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+                raise ConfigError(f"{key} must be a positive integer, got {value!r}")
+        if not isinstance(self.seeds, list) or not self.seeds or not all(isinstance(s, int) for s in self.seeds):
+            raise ConfigError(f"seeds must be a non-empty list of integers, got {self.seeds!r}")
+        _check_keys("sac", self.sac, _sac_parameters())
+        _check_keys("env", self.env, _env_parameters())
+        if "policy_kwargs" in self.sac:
+            raise ConfigError("sac.policy_kwargs: use sac.net_arch (a list of hidden sizes) instead")
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    def replace(self, **changes: Any) -> "TrainConfig":
+        return dataclasses.replace(self, **changes)
+
+
+def _sac_parameters() -> set[str]:
+    from stable_baselines3 import SAC
+
+    names = set(inspect.signature(SAC.__init__).parameters) - {"self", "policy", "env", "seed", "device",
+                                                               "_init_setup_model", "verbose", "tensorboard_log"}
+    return names | {"net_arch"}
+
+
+def _env_parameters() -> set[str]:
+    return set(inspect.signature(InvertedLandingEnv.__init__).parameters) - {"self", "render_mode"}
+
+
+def _check_keys(section: str, values: dict[str, Any], allowed: set[str]) -> None:
+    if not isinstance(values, dict):
+        raise ConfigError(f"{section} must be a mapping, got {values!r}")
+    unknown = sorted(set(values) - allowed)
+    if unknown:
+        raise ConfigError(f"unknown {section} key(s) {unknown}; allowed: {sorted(allowed)}")
+
+
+def load_config(path_or_profile: str | os.PathLike[str]) -> TrainConfig:
+    """Load a YAML config by path, or by profile name from ``invland_lib/configs``."""
+    path = Path(path_or_profile)
+    if not path.suffix and not path.exists():
+        path = CONFIG_DIR / f"{path_or_profile}.yaml"
+    if not path.is_file():
+        available = sorted(p.stem for p in CONFIG_DIR.glob("*.yaml"))
+        raise FileNotFoundError(f"config not found: {path_or_profile} (profiles: {available})")
+    try:
+        raw = yaml.safe_load(path.read_text()) or {}
+    except yaml.YAMLError as err:
+        raise ConfigError(f"config {path} is not valid YAML: {err}") from None
+    if not isinstance(raw, dict):
+        raise ConfigError(f"config {path} must be a mapping at the top level")
+    allowed = {f.name for f in dataclasses.fields(TrainConfig)}
+    unknown = sorted(set(raw) - allowed)
+    if unknown:
+        raise ConfigError(f"unknown config key(s) {unknown} in {path}; allowed: {sorted(allowed)}")
+    sac = dict(PAPER_SAC)
+    sac.update(raw.pop("sac", {}) or {})
+    return TrainConfig(sac=sac, **raw)
+
+
+def make_env(config: TrainConfig) -> InvertedLandingEnv:
+    return InvertedLandingEnv(**config.env)
+
+
+def _algo_class(name: str):
+    if name == "fast_sac":
+        from .fast_sac import FastSAC
+
+        return FastSAC
+    from stable_baselines3 import SAC
+
+    return SAC
+
+
+def build_model(config: TrainConfig, env, seed: int):
+    sac = dict(config.sac)
+    net_arch = sac.pop("net_arch", [12, 12])
+    # ReLU, as the authors' [12, 12] network (SPEC.md); small enough for the Crazyflie's MCU.
+    import torch
+
+    policy_kwargs = {"net_arch": list(net_arch), "activation_fn": torch.nn.ReLU}
+    return _algo_class(config.algo)("MlpPolicy", env, seed=seed, policy_kwargs=policy_kwargs, device="cpu",
+                                    verbose=0, **sac)
+
+
+# ------------------------------------------------------------------------------ the run
+def _make_callback(run: "TrainingRun"):
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class EpisodeLogger(BaseCallback):
+        def _on_step(self) -> bool:
+            for done, info in zip(self.locals["dones"], self.locals["infos"]):
+                if done:
+                    run.record_episode(info, self.num_timesteps)
+                    if run.episodes_done % run.config.checkpoint_every == 0 and run.episodes_done < run.target:
+                        run.checkpoint(self.model)
+            return run.episodes_done < run.target and not run.should_stop()
+
+    return EpisodeLogger()
+
+
+class TrainingRun:
+    """Train one seed into ``out_dir``, resuming from its checkpoint when there is one."""
+
+    def __init__(self, config: TrainConfig, seed: int, out_dir: str | os.PathLike[str],
+                 episodes: int | None = None, progress: bool = True, stop_after: int | None = None,
+                 position: int = 0):
+        self.config = config
+        self.seed = int(seed)
+        self.out = Path(out_dir)
+        self.target = int(episodes if episodes is not None else config.episodes)
+        if self.target < 1:
+            raise ConfigError(f"episodes must be >= 1, got {self.target}")
+        self.progress = progress
+        self.position = position
+        self.stop_after = stop_after  # for tests: simulate an interruption after this many episodes
+        self.rows: list[dict[str, Any]] = []
+        self._t0 = time.perf_counter()
+        self._bar = None
+
+    # paths
+    @property
+    def ckpt_dir(self) -> Path:
+        return self.out / "checkpoint"
+
+    @property
+    def log_path(self) -> Path:
+        return self.out / "episodes.parquet"
+
+    @property
+    def policy_path(self) -> Path:
+        return self.out / "policy.zip"
+
+    @property
+    def episodes_done(self) -> int:
+        return len(self.rows)
+
+    def should_stop(self) -> bool:
+        return self.stop_after is not None and self.episodes_done >= self.stop_after
+
+    def _run_identity(self) -> dict[str, Any]:
+        cfg = self.config.to_dict()
+        cfg.pop("episodes")  # a run may be extended
+        cfg.pop("seeds")
+        cfg.pop("description", None)
+        return {"config": cfg, "seed": self.seed}
+
+    def _check_or_write_identity(self) -> None:
+        ident_path = self.out / "config.json"
+        ident = json.loads(json.dumps(self._run_identity()))
+        if ident_path.exists():
+            stored = json.loads(ident_path.read_text())
+            if stored != ident:
+                diff = sorted(k for k in set(stored["config"]) | set(ident["config"])
+                              if stored["config"].get(k) != ident["config"].get(k))
+                if stored.get("seed") != ident["seed"]:
+                    diff.append("seed")
+                raise ConfigError(f"{self.out} holds a run with a different config ({', '.join(diff)}); "
+                                  f"use another --out so nothing logged is overwritten")
+        else:
+            write_json_atomic(ident_path, ident)
+
+    def record_episode(self, info: dict[str, Any], total_steps: int) -> None:
+        row = {k: info.get(k, math.nan) for k in LOG_COLUMNS if k not in ("episode", "total_steps", "wall_s")}
+        row["episode"] = self.episodes_done + 1
+        row["total_steps"] = int(total_steps)
+        row["wall_s"] = self._wall_offset + time.perf_counter() - self._t0
+        self.rows.append(row)
+        if self._bar is not None:
+            self._bar.update(1)
+            if self.episodes_done % 50 == 0:
+                recent = [r["reward"] for r in self.rows[-500:]]
+                self._bar.set_postfix(reward500=f"{np.mean(recent):.3f}")
+
+    def log_frame(self) -> pd.DataFrame:
+        df = pd.DataFrame(self.rows, columns=LOG_COLUMNS)
+        for col in ("body_contact", "four_leg", "two_leg", "triggered"):
+            df[col] = df[col].fillna(False).astype(bool)
+        for col in ("episode", "steps", "total_steps", "pads_attached"):
+            df[col] = df[col].astype("int64")
+        df["end_reason"] = df["end_reason"].astype(str)
+        df.insert(1, "seed", self.seed)
+        return df
+
+    def _write_log(self) -> None:
+        write_parquet_atomic(self.log_frame(), self.log_path,
+                             provenance(self.config.to_dict(), [self.seed], kind="training_log"))
+
+    def checkpoint(self, model) -> None:
+        """Model, replay buffer, log, then state.json: a crash at any point leaves a usable set."""
+        self.ckpt_dir.mkdir(parents=True, exist_ok=True)
+        with atomic_path(self.ckpt_dir / "model.zip", suffix=".zip") as tmp:
+            model.save(tmp)
+        with atomic_path(self.ckpt_dir / "replay.pkl", suffix=".pkl") as tmp:
+            model.save_replay_buffer(tmp)
+        self._write_log()
+        write_json_atomic(self.ckpt_dir / "state.json", {
+            "episodes": self.episodes_done, "num_timesteps": int(model.num_timesteps),
+            "wall_s": self.rows[-1]["wall_s"] if self.rows else 0.0})
+
+    def _resume(self, env):
+        """Load the checkpoint if there is one; a corrupt one is an error, never silently replaced."""
+        state_path = self.ckpt_dir / "state.json"
+        if not state_path.exists():
+            return None
+        try:
+            state = json.loads(state_path.read_text())
+            n = int(state["episodes"])
+        except (ValueError, KeyError, TypeError) as err:
+            raise ValueError(f"corrupt checkpoint {state_path}: {err}") from None
+        model_path = self.ckpt_dir / "model.zip"
+        if not model_path.exists():
+            raise FileNotFoundError(f"checkpoint {self.ckpt_dir} has state.json but no model.zip")
+        try:
+            model = _algo_class(self.config.algo).load(model_path, env=env, device="cpu")
+            model.load_replay_buffer(self.ckpt_dir / "replay.pkl")
+        except Exception as err:  # SB3 raises many kinds for a damaged zip or pickle
+            raise ValueError(f"corrupt checkpoint in {self.ckpt_dir}: {type(err).__name__}: {err}") from None
+        log = pd.read_parquet(self.log_path) if self.log_path.exists() else pd.DataFrame(columns=LOG_COLUMNS)
+        if len(log) < n:
+            raise ValueError(f"corrupt checkpoint: {self.log_path} has {len(log)} episodes, state.json says {n}")
+        self.rows = log.iloc[:n].drop(columns=["seed"], errors="ignore").to_dict("records")
+        self._wall_offset = float(state.get("wall_s", 0.0))
+        return model
+
+    def run(self) -> Path:
+        """Train to ``self.target`` episodes; returns the policy path. Skips a finished run."""
+        import torch
+
+        self.out.mkdir(parents=True, exist_ok=True)
+        self._check_or_write_identity()
+        self._wall_offset = 0.0
+        if self.policy_path.exists() and self.log_path.exists():
+            done = len(pd.read_parquet(self.log_path, columns=["episode"]))
+            if done >= self.target:
+                return self.policy_path
+        torch.set_num_threads(self.config.torch_threads)
+        env = make_env(self.config)
+        model = self._resume(env)
+        if model is None:
+            model = build_model(self.config, env, self.seed)
+        else:
+            # A resumed run draws new approaches from a seed tied to where it stopped.
+            model.set_random_seed(self.seed + 100_003 * self.episodes_done)
+            model.env.seed(self.seed + 100_003 * self.episodes_done)
+        write_json_atomic(self.out / "provenance.json",
+                          provenance(self.config.to_dict(), [self.seed], kind="training_run", out=str(self.out)))
+        if self.progress:
+            from tqdm.auto import tqdm
+
+            import sys
+
+            self._bar = tqdm(total=self.target, initial=self.episodes_done, desc=f"seed {self.seed}",
+                             unit="ep", dynamic_ncols=True, position=self.position,
+                             mininterval=0.5 if sys.stderr.isatty() else 15.0)
+        self._t0 = time.perf_counter()
+        try:
+            if self.episodes_done < self.target:
+                model.learn(total_timesteps=10**9, callback=_make_callback(self),
+                            reset_num_timesteps=self.episodes_done == 0, progress_bar=False)
+            if self.should_stop() and self.episodes_done < self.target:
+                self.checkpoint(model)
+                return self.policy_path
+            self._write_log()
+            with atomic_path(self.policy_path, suffix=".zip") as tmp:
+                model.save(tmp)
+            self.checkpoint(model)
+        finally:
+            if self._bar is not None:
+                self._bar.close()
+            env.close()
+        return self.policy_path
+
+
+def train(config: TrainConfig | str, seed: int, out_dir: str | os.PathLike[str], episodes: int | None = None,
+          progress: bool = True, position: int = 0) -> Path:
+    """Train one seed; see :class:`TrainingRun`."""
+    if not isinstance(config, TrainConfig):
+        config = load_config(config)
+    return TrainingRun(config, seed, out_dir, episodes=episodes, progress=progress, position=position).run()
+
+
+def read_log(run_dir: str | os.PathLike[str]) -> pd.DataFrame:
+    path = Path(run_dir) / "episodes.parquet"
+    if not path.exists():
+        raise FileNotFoundError(f"no training log at {path}")
+    return pd.read_parquet(path)
+
+
+def episodes_to_reach(rewards: np.ndarray, level: float = 0.8, window: int = 500) -> int | None:
+    """First episode at which the trailing ``window``-episode mean reward reaches ``level``."""
+    r = np.asarray(rewards, dtype=float)
+    if len(r) < window:
+        return None
+    means = np.convolve(r, np.ones(window) / window, mode="valid")
+    hit = np.flatnonzero(means >= level)
+    return int(hit[0] + window) if hit.size else None

@@ -1,0 +1,172 @@
+"""The Gymnasium environment: spaces, sensing, trigger, reward, seeding and bad input."""
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import invland_lib  # noqa: F401  (registers the environment)
+from invland_lib.env import TRIGGER_THRESHOLD, InvertedLandingEnv, my_from_action
+from invland_lib.policies import ScriptedPolicy
+from invland_lib.evaluation import run_episode
+
+
+def test_registered_and_passes_both_env_checkers():
+    from gymnasium.utils.env_checker import check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    env = gym.make("invland/InvertedLanding-v0")
+    assert isinstance(env.unwrapped, InvertedLandingEnv)
+    check_env(env.unwrapped, skip_render_check=True)
+    sb3_check_env(InvertedLandingEnv(), warn=True)
+
+
+def test_spaces_and_first_observation():
+    env = InvertedLandingEnv(condition=(2.5, 60.0), domain_randomization=False)
+    obs, info = env.reset(seed=0)
+    assert obs.dtype == np.float32 and obs.shape == (3,)
+    assert env.action_space.shape == (2,)
+    vz, vx = 2.5 * math.sin(math.radians(60)), 2.5 * 0.5
+    d = 0.4 * vz
+    assert obs[0] == pytest.approx(d / (vz + 1e-3), rel=1e-5)  # tau, with the authors' 1e-3
+    assert obs[1] == pytest.approx(vx / d, rel=1e-5)  # theta_x = Vx / D_ceil
+    assert obs[2] == pytest.approx(d, rel=1e-5)
+    assert info == {"v_mps": 2.5, "phi_deg": 60.0}
+
+
+def test_no_trigger_ends_with_zero_reward_at_contact():
+    env = InvertedLandingEnv(condition=(2.0, 90.0))
+    env.reset(seed=1)
+    rewards, steps = [], 0
+    while True:
+        obs, r, term, trunc, info = env.step(np.array([-1.0, 0.0]))
+        rewards.append(r)
+        steps += 1
+        if term:
+            break
+    assert set(rewards) == {0.0}
+    assert info["end_reason"] == "contact_before_trigger" and not info["triggered"]
+    assert steps == 40  # the prop box meets the ceiling just before tau = 0
+    assert math.isnan(info["tau_trg_s"]) and info["reward"] == 0.0
+
+
+def test_threshold_is_the_authors_tanh_1_5():
+    assert TRIGGER_THRESHOLD == pytest.approx(0.9051482536)
+    env = InvertedLandingEnv(condition=(2.5, 60.0))
+    env.reset(seed=0)
+    _, r, term, _, _ = env.step(np.array([0.905, 1.0]))
+    assert not term and r == 0.0
+    _, r, term, _, info = env.step(np.array([0.906, 1.0]))
+    assert term and info["triggered"] and info["steps"] == 2
+
+
+def test_my_mapping():
+    assert my_from_action(-1.0) == 0.0
+    assert my_from_action(0.0) == 4.0
+    assert my_from_action(1.0) == 8.0
+    assert my_from_action(5.0) == 8.0  # clipped
+
+
+def test_trigger_step_simulates_the_rest_and_pays_the_paper_reward():
+    env = InvertedLandingEnv(condition=(2.5, 60.0), domain_randomization=False)
+    info, traj = run_episode(env, ScriptedPolicy(tau_trigger_s=0.21), seed=0, record=True)
+    assert info["triggered"] and info["four_leg"] and info["pads_attached"] == 4
+    assert info["steps"] == 20 and len(traj) == 20 and traj["triggered_here"].iloc[-1]
+    assert info["tau_trg_s"] == pytest.approx(0.21, abs=2e-3)
+    assert info["my_nmm"] == pytest.approx(8.0)
+    terms = 0.05 * info["r_d"] + 0.1 * info["r_tau"] + 0.2 * info["r_theta"] + 0.65 * info["r_legs"]
+    assert info["reward"] == pytest.approx(terms)
+    assert info["r_legs"] == 1.0 and info["r_tau"] == 1.0  # |0.21 - 0.2| < 1/15
+    assert info["r_theta"] == pytest.approx(info["pitch_impact_deg"] / 120.0)
+    assert 0.9 < info["reward"] <= 1.0
+
+
+def test_authors_code_variant_changes_the_leg_table():
+    paper = InvertedLandingEnv(condition=(2.5, 60.0), domain_randomization=False)
+    authors = InvertedLandingEnv(condition=(2.5, 60.0), domain_randomization=False, reward_variant="authors_code")
+    a, _ = run_episode(paper, ScriptedPolicy(tau_trigger_s=0.22), seed=0)
+    b, _ = run_episode(authors, ScriptedPolicy(tau_trigger_s=0.22), seed=0)
+    assert a["pads_attached"] == b["pads_attached"] == 2
+    assert a["r_legs"] == 0.5 and b["r_legs"] == pytest.approx(0.4 / 0.65)
+
+
+def test_tau_gate_blocks_an_early_trigger():
+    env = InvertedLandingEnv(condition=(2.5, 60.0), tau_gate_s=0.3)
+    env.reset(seed=0)
+    for _ in range(10):  # tau goes 0.40, 0.39, ..., 0.31: all above the gate
+        _, _, term, _, _ = env.step(np.array([1.0, 1.0]))
+        assert not term
+    _, _, term, _, info = env.step(np.array([1.0, 1.0]))
+    assert term and info["tau_trg_s"] == pytest.approx(0.30, abs=2e-3)
+
+
+def test_seeded_reset_is_reproducible():
+    def episode(seed):
+        env = InvertedLandingEnv(obs_noise_std=(0.01, 0.1, 0.01))
+        obs0, _ = env.reset(seed=seed)
+        info, traj = run_episode(env, ScriptedPolicy(0.21), seed=seed, record=True)
+        return obs0, info, traj
+
+    a, b, c = episode(7), episode(7), episode(8)
+    assert np.array_equal(a[0], b[0])
+    assert a[1]["reward"] == b[1]["reward"] and a[1]["total_mass_kg"] == b[1]["total_mass_kg"]
+    assert a[2].equals(b[2])
+    assert a[1]["v_mps"] != c[1]["v_mps"]
+
+
+def test_ranges_and_randomization_are_honoured():
+    env = InvertedLandingEnv(v_range_mps=(2.0, 2.2), phi_range_deg=(40.0, 45.0))
+    masses = []
+    for seed in range(30):
+        _, info = env.reset(seed=seed)
+        assert 2.0 <= info["v_mps"] <= 2.2 and 40.0 <= info["phi_deg"] <= 45.0
+        masses.append(env.sim.outcome.total_mass_kg)
+    assert np.std(masses) == pytest.approx(0.0005, rel=0.4)
+    env = InvertedLandingEnv(domain_randomization=False)
+    env.reset(seed=3)
+    assert env.sim.outcome.total_mass_kg == pytest.approx(0.0381)
+
+
+def test_observation_noise_has_the_requested_std():
+    env = InvertedLandingEnv(condition=(2.5, 60.0), domain_randomization=False, obs_noise_std=(0.02, 0.0, 0.0))
+    clean = InvertedLandingEnv(condition=(2.5, 60.0), domain_randomization=False)
+    diffs = []
+    for seed in range(300):
+        diffs.append(env.reset(seed=seed)[0] - clean.reset(seed=seed)[0])
+    diffs = np.array(diffs)
+    assert diffs[:, 0].std() == pytest.approx(0.02, rel=0.15)
+    assert np.all(diffs[:, 1:] == 0.0)
+
+
+def test_gear_option_swaps_the_legs():
+    env = InvertedLandingEnv(gear="WS", domain_randomization=False)
+    env.reset(seed=0)
+    assert env.sim.outcome.total_mass_kg == pytest.approx(0.0381 - 4 * 0.37e-3)
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    (dict(reward_variant="bonus"), "reward_variant"),
+    (dict(v_range_mps=(3.0, 1.5)), "v_range_mps"),
+    (dict(v_range_mps=(0.0, 1.5)), "v_range_mps"),
+    (dict(phi_range_deg=(30.0, 120.0)), "phi_range_deg"),
+    (dict(condition=(2.0, 100.0)), "phi"),
+    (dict(obs_noise_std=(0.1, 0.1)), "obs_noise_std"),
+    (dict(obs_noise_std=(-0.1, 0.0, 0.0)), "tau_std_s"),
+    (dict(trigger_threshold=1.5), "trigger_threshold"),
+    (dict(tau_gate_s=-1.0), "tau_gate_s"),
+    (dict(gear="XXL"), "gear preset"),
+])
+def test_bad_options_name_themselves(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        InvertedLandingEnv(**kwargs)
+
+
+def test_bad_actions_and_order():
+    env = InvertedLandingEnv()
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="action"):
+        env.step(np.array([np.nan, 0.0]))
+    env.step(np.array([1.0, 1.0]))
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(np.array([1.0, 1.0]))
