@@ -32,6 +32,60 @@ def _cmd_fly(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_train(args: argparse.Namespace) -> int:
+    from .training import load_config, train
+
+    cfg = load_config(args.config)
+    seeds = [args.seed] if args.seed is not None else cfg.seeds
+    for seed in seeds:
+        out = Path(args.out) if len(seeds) == 1 else Path(args.out) / f"seed_{seed}"
+        policy = train(cfg, seed, out, episodes=args.episodes, progress=not args.no_progress)
+        print(f"seed {seed}: policy {policy}")
+    return 0
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from .evaluation import landing_rates, summarize_rates, sweep
+    from .policies import make_policy
+    from .provenance import provenance, sha256_file, write_parquet_atomic
+
+    policy = make_policy(args.policy)
+    v = np.linspace(args.v_min, args.v_max, args.n_v)
+    phi = np.linspace(args.phi_min, args.phi_max, args.n_phi)
+    trials = sweep(policy, v, phi, trials=args.trials, seed=args.seed, workers=args.workers,
+                   domain_randomization=not args.no_dr, progress=not args.no_progress)
+    rates = landing_rates(trials)
+    inputs = {"policy": policy.describe(), "v": v.tolist(), "phi": phi.tolist(), "trials": args.trials,
+              "seed": args.seed, "domain_randomization": not args.no_dr}
+    if Path(args.policy).is_file():
+        inputs["policy_sha256"] = sha256_file(args.policy)
+    prov = provenance(inputs, [args.seed], kind="landing_rate_sweep")
+    out = Path(args.out)
+    write_parquet_atomic(trials, out.with_name(out.stem + "_trials.parquet"), prov)
+    write_parquet_atomic(rates, out, prov)
+    print(json.dumps(summarize_rates(rates), indent=2))
+    print(f"wrote {out} and {out.with_name(out.stem + '_trials.parquet')}")
+    return 0
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from .export import export_policy
+
+    paths = export_policy(args.policy, args.out, tau_gate_s=args.tau_gate if args.tau_gate > 0 else None)
+    for kind, path in paths.items():
+        print(f"{kind}: {path}")
+    return 0
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from .pipeline import reproduce
+
+    reproduce(args.profile, workers=args.workers)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="invland", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -43,6 +97,41 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument("--my", type=float, default=8.0, help="flip moment, N mm")
     fly.add_argument("--json", action="store_true", help="print the outcome record as JSON")
     fly.set_defaults(func=_cmd_fly)
+
+    tr = sub.add_parser("train", help="train SAC policies (resumes an interrupted run in --out)")
+    tr.add_argument("--config", default="paper", help="profile name (paper, quick, sb3_defaults, no_dr) or YAML path")
+    tr.add_argument("--seed", type=int, default=None, help="one seed (default: every seed of the config)")
+    tr.add_argument("--episodes", type=int, default=None, help="episodes per seed (default: the config's)")
+    tr.add_argument("--out", required=True, help="run directory (per-seed subdirectories when several seeds)")
+    tr.add_argument("--no-progress", action="store_true")
+    tr.set_defaults(func=_cmd_train)
+
+    sw = sub.add_parser("sweep", help="landing-rate sweep of a policy over a (V, phi) grid")
+    sw.add_argument("--policy", required=True, help="policy.zip, 'scripted' or 'random'")
+    sw.add_argument("--out", required=True, help="rates parquet (trials go beside it)")
+    sw.add_argument("--v-min", type=float, default=1.5)
+    sw.add_argument("--v-max", type=float, default=3.5)
+    sw.add_argument("--n-v", type=int, default=21)
+    sw.add_argument("--phi-min", type=float, default=30.0)
+    sw.add_argument("--phi-max", type=float, default=90.0)
+    sw.add_argument("--n-phi", type=int, default=17)
+    sw.add_argument("--trials", type=int, default=30)
+    sw.add_argument("--seed", type=int, default=0)
+    sw.add_argument("--workers", type=int, default=None)
+    sw.add_argument("--no-dr", action="store_true", help="turn domain randomization off")
+    sw.add_argument("--no-progress", action="store_true")
+    sw.set_defaults(func=_cmd_sweep)
+
+    ex = sub.add_parser("export", help="write the actor as a C header and an ONNX file")
+    ex.add_argument("--policy", required=True, help="a trained policy.zip")
+    ex.add_argument("--out", required=True, help="output directory")
+    ex.add_argument("--tau-gate", type=float, default=0.4, help="firmware tau gate, s (<= 0 disables)")
+    ex.set_defaults(func=_cmd_export)
+
+    rp = sub.add_parser("reproduce", help="regenerate every figure and reports/index.html")
+    rp.add_argument("--profile", default="quick", choices=["quick", "paper"])
+    rp.add_argument("--workers", type=int, default=None)
+    rp.set_defaults(func=_cmd_reproduce)
     return parser
 
 

@@ -26,21 +26,18 @@ no observation normalisation. Units are SI except where a name says otherwise (`
 
 from __future__ import annotations
 
-import contextlib
-import datetime as _dt
-import hashlib
 import math
 import os
 import re
-import subprocess
-import tempfile
 import warnings
 import zipfile
-from collections.abc import Iterator, Mapping
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from .provenance import atomic_path, provenance, sha256_file
 
 #: SPEC.md "Policy and actions": the authors trigger when atanh(a_Trg) >= 1.5.
 DEFAULT_TRIGGER_THRESHOLD: float = math.tanh(1.5)  # 0.9051482536448664
@@ -242,65 +239,19 @@ def _layer_sizes(weights: Mapping[str, np.ndarray]) -> tuple[int, ...]:
 # --------------------------------------------------------------------------------------------
 
 
-@contextlib.contextmanager
-def _atomic_target(path: Path) -> Iterator[Path]:
-    """Yield a temp path in ``path``'s directory; on success ``os.replace`` it onto ``path``."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    tmp = Path(tmp_name)
-    try:
-        yield tmp
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-
-
-def _git_commit() -> str:
-    try:
-        out = subprocess.run(
-            ["git", "rev-parse", "HEAD"],
-            cwd=Path(__file__).resolve().parent,
-            capture_output=True,
-            text=True,
-            timeout=5,
-            check=False,
-        )
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
-    return out.stdout.strip() if out.returncode == 0 and out.stdout.strip() else "unknown"
-
-
-def _sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for chunk in iter(lambda: fh.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
-
-
 def default_provenance(checkpoint_path: str | os.PathLike[str] | None = None) -> dict[str, str]:
-    """Source checkpoint (+ sha256), git commit, UTC date and library versions."""
-    import stable_baselines3
-    import torch
-
-    try:
-        from invland_lib import __version__ as invland_version
-    except ImportError:  # pragma: no cover
-        invland_version = "unknown"
+    """Source checkpoint (+ sha256), git commit, UTC date and library versions, as strings."""
+    record = provenance()
     prov: dict[str, str] = {}
     if checkpoint_path is not None:
         p = Path(checkpoint_path)
         prov["source_checkpoint"] = str(p)
         if p.is_file():
-            prov["source_sha256"] = _sha256(p)
-    prov["git_commit"] = _git_commit()
-    prov["date_utc"] = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
-    prov["invland_version"] = str(invland_version)
-    prov["torch_version"] = torch.__version__
-    prov["stable_baselines3_version"] = stable_baselines3.__version__
-    prov["numpy_version"] = np.__version__
+            prov["source_sha256"] = sha256_file(p)
+    prov["git_commit"] = str(record["git_commit"])
+    prov["date_utc"] = record["date_utc"]
+    for name in ("invland", "torch", "stable-baselines3", "numpy"):
+        prov[f"{name.replace('-', '_')}_version"] = record["versions"][name]
     return prov
 
 
@@ -521,7 +472,7 @@ static inline int invland_policy_decide(const float obs[INVLAND_POLICY_N_OBS], f
 """
     )
     text = "\n".join(parts)
-    with _atomic_target(path) as tmp:
+    with atomic_path(path) as tmp:
         tmp.write_text(text, encoding="ascii")
     return path
 
@@ -596,7 +547,7 @@ def write_onnx(
     n_obs = _layer_sizes(weights)[0]
     module = _torch_module_from_weights(weights)
     dummy = torch.zeros(1, n_obs, dtype=torch.float32)
-    with _atomic_target(path) as tmp:
+    with atomic_path(path) as tmp:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             torch.onnx.export(

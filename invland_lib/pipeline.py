@@ -32,7 +32,7 @@ from .provenance import provenance, read_parquet_provenance, sha256_file, write_
 from .training import episodes_to_reach, load_config, read_log, train
 
 REPO = Path(__file__).resolve().parent.parent
-PIPELINE_CONFIG = Path(__file__).resolve().parent / "configs" / "pipeline.yaml"
+PIPELINE_CONFIG = Path(__file__).resolve().parent / "configs" / "pipeline" / "profiles.yaml"
 
 NOTEBOOKS = [
     ("01_reward_convergence", "Reward convergence (Fig. 3)"),

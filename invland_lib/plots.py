@@ -322,7 +322,7 @@ def experiment_comparison(rates: pd.DataFrame, trials_df: pd.DataFrame, title: s
 
 
 # ------------------------------------------------------------------------------ Fig. 6
-def _trigger_fields(policy, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray | None, float]:
+def trigger_fields(policy, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray | None, float]:
     """Per obs: the trigger probability, the mean a_Trg (None for policies without heads), threshold."""
     threshold = float(getattr(policy, "trigger_threshold", math.tanh(1.5)))
     if hasattr(policy, "trigger_probability") and hasattr(policy, "mean_action"):
@@ -364,7 +364,7 @@ def policy_region(policy, d_ceil_values: Iterable[float] = (0.3, 0.5, 0.8),
     mesh = None
     for ax, d in zip(axes[0], d_values):
         obs = np.stack([TA.ravel(), TH.ravel(), np.full(TA.size, d)], axis=1)
-        prob, mean_trg, threshold = _trigger_fields(policy, obs)
+        prob, mean_trg, threshold = trigger_fields(policy, obs)
         prob = prob.reshape(TA.shape)
         mesh = ax.pcolormesh(TH, TA, prob, cmap="Blues", vmin=0.0, vmax=1.0, shading="auto", rasterized=True)
         if mean_trg is not None:

@@ -83,6 +83,17 @@ class TrainConfig:
         return dataclasses.replace(self, **changes)
 
 
+def _flatten(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """{"sac": {"gamma": 1}} -> {"sac.gamma": 1}, to name exactly which setting differs."""
+    out: dict[str, Any] = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(_flatten(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
 def _sac_parameters() -> set[str]:
     from stable_baselines3 import SAC
 
@@ -219,8 +230,8 @@ class TrainingRun:
         if ident_path.exists():
             stored = json.loads(ident_path.read_text())
             if stored != ident:
-                diff = sorted(k for k in set(stored["config"]) | set(ident["config"])
-                              if stored["config"].get(k) != ident["config"].get(k))
+                a, b = _flatten(stored["config"]), _flatten(ident["config"])
+                diff = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
                 if stored.get("seed") != ident["seed"]:
                     diff.append("seed")
                 raise ConfigError(f"{self.out} holds a run with a different config ({', '.join(diff)}); "
