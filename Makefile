@@ -30,7 +30,7 @@ test: $(STAMP)
 	$(PY) -m pytest -q
 
 reproduce: $(STAMP)
-	$(VENV)/bin/invland reproduce --profile $(PROFILE)
+	$(PY) scripts/reproduce.py --profile $(PROFILE)
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_sim.py

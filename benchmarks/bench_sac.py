@@ -53,13 +53,14 @@ class SurrogateLandingEnv(gym.Env):
         self._x = np.zeros(3)
         self._t = 0
 
-    def _work(self) -> None:
-        # a small-array integrator, like a physics step: many cheap NumPy calls
-        x, M = self._x, self._M
+    def _work(self) -> float:
+        # the cost: a small-array integrator, like a physics step (many cheap NumPy calls), on a
+        # scratch state so that the dynamics below do not depend on n_substeps
+        y, M = self._x.copy(), self._M
         for _ in range(self.n_substeps):
-            x = M @ x + 1e-3 * np.cos(x)
-            x = np.clip(x, -10.0, 10.0)
-        self._x = x
+            y = M @ y + 1e-3 * np.cos(y)
+            y = np.clip(y, -10.0, 10.0)
+        return float(y[0])
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
@@ -70,6 +71,7 @@ class SurrogateLandingEnv(gym.Env):
     def step(self, action):
         self._t += 1
         self._work()
+        self._x = self._M @ self._x + 0.02 * np.array([np.sin(self._t), float(action[1]), 1.0])
         obs = self._x.astype(np.float32)
         terminated = bool(action[0] > self.trigger)
         truncated = not terminated and self._t >= self.max_steps

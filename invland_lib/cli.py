@@ -1,6 +1,7 @@
-"""The ``invland`` command line: fly, train, sweep, export, reproduce.
+"""The ``invland`` command line: fly, train, sweep, export.
 
-Each subcommand is a thin wrapper over a library function; ``invland <cmd> --help`` lists its
+(``make reproduce`` runs scripts/reproduce.py, which drives the notebooks.) Each subcommand is a
+thin wrapper over a library function; ``invland <cmd> --help`` lists its
 options. Heavy imports happen inside the subcommand so that ``--help`` is instant.
 """
 
@@ -79,13 +80,6 @@ def _cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from .pipeline import reproduce
-
-    reproduce(args.profile, workers=args.workers)
-    return 0
-
-
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="invland", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -128,10 +122,6 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--tau-gate", type=float, default=0.4, help="firmware tau gate, s (<= 0 disables)")
     ex.set_defaults(func=_cmd_export)
 
-    rp = sub.add_parser("reproduce", help="regenerate every figure and reports/index.html")
-    rp.add_argument("--profile", default="quick", choices=["quick", "paper"])
-    rp.add_argument("--workers", type=int, default=None)
-    rp.set_defaults(func=_cmd_reproduce)
     return parser
 
 

@@ -65,12 +65,16 @@ weights, optimizer states and replay buffer, are given the same NumPy/torch seed
 same minibatch indices and noise), run k gradient steps, and all actor, critic and target
 parameters, Adam moments and ``log_ent_coef`` must agree within 1e-5 (they agree to ~1e-7);
 a save -> ``SAC.load`` / ``FastSAC.load`` round trip must give identical predictions.
-``benchmarks/bench_sac.py`` measures the speed.
+``benchmarks/bench_sac.py`` measures the speed. On this 2-core machine, authors' settings
+([12, 12], batch 256, one update per env step): SB3 SAC about 140-240 env steps/s (its
+``train`` about 3.5-7 ms), FastSAC about 650-1000 (``train`` about 0.5-0.7 ms), i.e. 4-5x;
+the spread is other load on the machine.
 """
 
 from __future__ import annotations
 
 import contextlib
+import copy
 import math
 from typing import Any
 
@@ -188,6 +192,15 @@ def unsupported_reason(model: SAC) -> str | None:
         opts.append(model.ent_coef_optimizer)
     if not all(_adam_supported(o) for o in opts):
         return "optimizer is not plain Adam"
+    owned = [
+        list(actor.latent_pi.parameters()) + list(actor.mu.parameters()) + list(actor.log_std.parameters()),
+        [p for q in pol.critic.q_networks for p in q.parameters()],
+    ]
+    if model.ent_coef_optimizer is not None:
+        owned.append([model.log_ent_coef])
+    for opt, params in zip(opts, owned):
+        if {id(p) for p in opt.param_groups[0]["params"]} != {id(p) for p in params}:
+            return "an optimizer does not hold exactly its network's parameters"
     if any(p.dtype != th.float32 for p in pol.parameters()):
         return "parameters are not float32"
     return None
@@ -544,7 +557,9 @@ class _NumpySACKernel:
             discounts: Any = m.gamma
         else:  # any other buffer: its own sample(), then NumPy
             data = rb.sample(batch_size, env=m._vec_normalize_env)  # type: ignore[union-attr]
-            obs, actions, next_obs = (t.cpu().numpy() for t in (data.observations, data.actions, data.next_observations))
+            obs, actions, next_obs = (
+                t.cpu().numpy() for t in (data.observations, data.actions, data.next_observations)
+            )
             dones, rewards = data.dones.cpu().numpy(), data.rewards.cpu().numpy()
             obs, next_obs = obs.reshape(obs.shape[0], -1), next_obs.reshape(next_obs.shape[0], -1)
             discounts = m.gamma if data.discounts is None else data.discounts.cpu().numpy().astype(_F32)
@@ -640,7 +655,14 @@ class FastSAC(SAC):
     See the module docstring for what is and is not identical to SB3.
     """
 
-    def __init__(self, *args: Any, torch_threads: int | None = 1, fast_train: bool = True, fast_collect: bool = True, **kwargs: Any):
+    def __init__(
+        self,
+        *args: Any,
+        torch_threads: int | None = 1,
+        fast_train: bool = True,
+        fast_collect: bool = True,
+        **kwargs: Any,
+    ):
         self.torch_threads = torch_threads
         self.fast_train = fast_train
         self.fast_collect = fast_collect
@@ -671,7 +693,11 @@ class FastSAC(SAC):
             if self._fast_reason is not None:
                 self._fast_kernel = None
                 return None
-            k = self._fast_kernel = _NumpySACKernel(self)
+            try:
+                k = self._fast_kernel = _NumpySACKernel(self)
+            except ValueError as e:  # e.g. Adam step counts differ between parameters
+                self._fast_kernel, self._fast_reason = None, str(e)
+                return None
         return k
 
     def set_parameters(self, *args: Any, **kwargs: Any) -> None:
@@ -683,8 +709,6 @@ class FastSAC(SAC):
         cls = self.__class__
         new = cls.__new__(cls)
         memo[id(self)] = new
-        import copy
-
         for k, v in self.__dict__.items():
             setattr(new, k, None if k == "_fast_kernel" else copy.deepcopy(v, memo))
         return new

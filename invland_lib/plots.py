@@ -45,7 +45,7 @@ VALUE_STYLES: dict[str, tuple[float | None, float | None, str, str]] = {
     "body_contact_rate": (0.0, 1.0, "body-contact rate", "viridis"),
     "trigger_rate": (0.0, 1.0, "trigger rate", "viridis"),
     "mean_tau_trg_s": (None, None, "mean tau at trigger (s)", "cividis"),
-    "mean_my_nmm": (0.0, 8.0, "mean My at trigger (N mm)", "cividis"),
+    "mean_my_nmm": (None, 8.0, "mean My at trigger (N mm)", "cividis"),  # up to the 8 N mm cap
     "mean_reward": (0.0, 1.0, "mean reward", "viridis"),
 }
 
@@ -150,7 +150,7 @@ def reward_convergence(logs: pd.DataFrame, window: int = 500,
         fig, ax = plt.subplots(figsize=(7.0, 4.2), layout="constrained")
         palette = sns.color_palette("tab10", max(n_seeds, 1))
         for colour, seed in zip(palette, wide.columns):
-            ax.plot(wide.index, wide[seed], color=colour, alpha=0.35, lw=1.0, label=f"seed {seed}")
+            ax.plot(wide.index, wide[seed], color=colour, alpha=0.55, lw=1.2, label=f"seed {seed}")
         if n_seeds:
             ax.plot(wide.index, wide.mean(axis=1, skipna=True), color="black", lw=2.4,
                     label=f"mean of {n_seeds} seed{'s' if n_seeds != 1 else ''}")
@@ -240,15 +240,7 @@ def landing_rate_polar(rates: pd.DataFrame, value: str = "four_leg_rate", ax=Non
     ax.set_thetamax(float(t_edges[-1]))
     ax.set_rorigin(0.0)
     ax.set_rlim(float(r_edges[0]), float(r_edges[-1]))
-    ticks = [t for t in (0, 15, 30, 45, 60, 75, 90) if t_edges[0] - 1e-9 <= t <= t_edges[-1] + 1e-9]
-    ax.set_xticks(np.radians(ticks))
-    ax.set_xticklabels([f"{t}°" for t in ticks])
-    r_ticks = [r for r in np.arange(0.0, 10.01, 0.5) if r_edges[0] - 1e-9 <= r <= r_edges[-1] + 1e-9]
-    if len(r_ticks) > 6:
-        r_ticks = r_ticks[::2]
-    ax.set_yticks(r_ticks)
-    ax.set_yticklabels([f"{r:g}" for r in r_ticks], fontsize=8)
-    ax.set_rlabel_position(float(t_edges[0]) - 4.0)
+    _polar_ticks(ax)
     ax.grid(True, color="white", alpha=0.5, lw=0.6)
     ax.text(np.radians(float(t_edges[0]) - 12.0), float(np.mean(r_edges[[0, -1]])), "V (m/s)",
             ha="center", va="center", rotation=float(t_edges[0]), fontsize=9)
@@ -259,6 +251,21 @@ def landing_rate_polar(rates: pd.DataFrame, value: str = "four_leg_rate", ax=Non
     if colorbar:
         fig.colorbar(mesh, ax=ax, shrink=0.65, pad=0.08, label=label or d_label)
     return fig
+
+
+def _polar_ticks(ax) -> None:
+    """Angle ticks every 15 deg and speed ticks every 0.5 m/s within the axes' current limits."""
+    t_lo, t_hi = np.degrees(ax.get_xlim())
+    r_lo, r_hi = ax.get_ylim()
+    ticks = [t for t in (0, 15, 30, 45, 60, 75, 90) if t_lo - 1e-6 <= t <= t_hi + 1e-6]
+    ax.set_xticks(np.radians(ticks))
+    ax.set_xticklabels([f"{t}°" for t in ticks])
+    r_ticks = [r for r in np.arange(0.0, 10.01, 0.5) if r_lo - 1e-9 <= r <= r_hi + 1e-9]
+    if len(r_ticks) > 6:
+        r_ticks = r_ticks[::2]
+    ax.set_yticks(r_ticks)
+    ax.set_yticklabels([f"{r:g}" for r in r_ticks], fontsize=8)
+    ax.set_rlabel_position(float(t_lo) - 4.0)
 
 
 def landing_rate_panels(rates: pd.DataFrame, title: str | None = None) -> Figure:
@@ -274,7 +281,7 @@ def landing_rate_panels(rates: pd.DataFrame, title: str | None = None) -> Figure
 
 
 OUTCOME_STYLES = {
-    "four_leg": {"marker": "o", "s": 70, "facecolors": "black", "edgecolors": "white", "linewidths": 1.2,
+    "four_leg": {"marker": "o", "s": 80, "facecolors": "black", "edgecolors": "white", "linewidths": 1.8,
                  "label": "experiment: four-leg landing"},
     "two_leg": {"marker": "o", "s": 70, "facecolors": "0.8", "edgecolors": "black", "linewidths": 1.4,
                 "label": "experiment: two-leg landing"},
@@ -299,6 +306,16 @@ def experiment_comparison(rates: pd.DataFrame, trials_df: pd.DataFrame, title: s
     fig = landing_rate_polar(rates, "four_leg_rate", title=title or "Simulation vs experiment (paper Fig. 4b)")
     ax = fig.axes[0]
     r_lo, r_hi = ax.get_ylim()
+    t_lo, t_hi = np.degrees(ax.get_xlim())
+    v_tr = trials_df["V_mps"].to_numpy(float)
+    p_tr = trials_df["phi_deg"].to_numpy(float)
+    outside = trials_df[(v_tr < r_lo) | (v_tr > r_hi) | (p_tr < t_lo) | (p_tr > t_hi)]
+    if len(trials_df):
+        # Widen the axes so that trials outside the simulated grid still show (on a blank background).
+        ax.set_thetamin(float(max(0.0, min(t_lo, 5.0 * math.floor((p_tr.min() - 4.0) / 5.0)))))
+        ax.set_thetamax(float(min(90.0, max(t_hi, 5.0 * math.ceil((p_tr.max() + 4.0) / 5.0)))))
+        ax.set_rlim(float(max(0.0, min(r_lo, v_tr.min() - 0.15))), float(max(r_hi, v_tr.max() + 0.15)))
+        _polar_ticks(ax)
     for outcome, style in OUTCOME_STYLES.items():
         sel = trials_df[trials_df["outcome"] == outcome]
         if sel.empty:
@@ -311,13 +328,11 @@ def experiment_comparison(rates: pd.DataFrame, trials_df: pd.DataFrame, title: s
                             (math.radians(row["phi_deg"]), row["V_mps"]), xytext=(6, 6),
                             textcoords="offset points", fontsize=7, color="black",
                             bbox={"boxstyle": "round,pad=0.15", "fc": "white", "alpha": 0.7, "lw": 0})
-    outside = trials_df[(trials_df["V_mps"] < r_lo) | (trials_df["V_mps"] > r_hi)]
-    handles, labels = ax.get_legend_handles_labels()
-    if handles:
-        fig.legend(handles, labels, loc="outside lower center", ncols=min(3, len(handles)), fontsize=8,
-                   frameon=False)
+    if ax.get_legend_handles_labels()[0]:
+        # The lower left of a sector plot is empty: the legend goes there.
+        ax.legend(loc="lower left", bbox_to_anchor=(-0.02, -0.02), fontsize=8, frameon=True, framealpha=0.9)
     if not outside.empty:
-        fig.text(0.01, 0.01, f"{len(outside)} trial(s) outside the simulated speed range", fontsize=7)
+        fig.text(0.01, 0.01, f"{len(outside)} trial(s) outside the simulated grid", fontsize=7)
     return fig
 
 

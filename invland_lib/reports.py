@@ -29,26 +29,6 @@ from .training import episodes_to_reach
 VERDICTS = ("holds", "partly", "does not hold", "not tested")
 CHECKPOINT_EPISODES = tuple(sorted(PAPER_FIG3))
 
-# The notebooks of a reproduction, in order: (stem, title, description). Rendered HTML is
-# expected at ``reports/<stem>_<profile>.html`` (see :func:`notebook_entries`).
-NOTEBOOKS: tuple[tuple[str, str, str], ...] = (
-    ("01_reward_convergence", "Reward convergence (Fig. 3)",
-     "trailing-mean training reward per seed against the paper's published mean curve"),
-    ("03_landing_rates", "Landing-rate map (Fig. 4a)",
-     "four-leg and two-leg landing rates, trigger tau and My over the (V, phi) grid"),
-    ("04_experiment_comparison", "Simulation vs experiment (Fig. 4b)",
-     "the paper's real-flight trials on the simulated four-leg map"),
-    ("06_policy_region", "Policy region (Fig. 6)",
-     "the trigger head over (theta_x, tau) at fixed D_ceil, with three trajectories"),
-    ("07_summary", "Claims summary", "each published claim against what this reproduction measured"),
-)
-
-
-def notebook_entries(profile: str) -> list[tuple[str, str, str]]:
-    """``(title, html_filename, description)`` for :func:`write_index`, one per notebook."""
-    return [(title, f"{stem}_{profile}.html", desc) for stem, title, desc in NOTEBOOKS]
-
-
 # ------------------------------------------------------------------------------ tables
 def reward_convergence_table(logs: pd.DataFrame, window: int = 500, level: float = CONVERGENCE_LEVEL,
                              episodes: Sequence[int] = CHECKPOINT_EPISODES) -> pd.DataFrame:
@@ -183,15 +163,16 @@ def measure_from_data(data_dir: str | os.PathLike[str], profile: str) -> dict[st
         mean = t[t["run"] == "mean"]
         m["episodes_to_0p8"] = [None if pd.isna(e) else int(e) for e in seeds["episodes_to_0p8"]]
         m["run_lengths"] = [int(n) for n in seeds["n_episodes"]]
-        m["final_reward"] = [float(x) for x in seeds["final_reward"]]
+        m["final_rewards"] = [float(x) for x in seeds["final_reward"]]
+        m["final_reward"] = float(np.mean(m["final_rewards"]))
         if len(mean) and _finite(mean["reward_at_3000"].iloc[0]):
             m["reward_at_3000"] = float(mean["reward_at_3000"].iloc[0])
         taus = [float(x) for x in seeds["final_tau_trg_s"] if _finite(x)]
         mys = [float(x) for x in seeds["final_my_nmm"] if _finite(x)]
         if taus:
-            m["tau_trg_per_run"] = taus
+            m["tau_trg_per_seed"] = taus
         if mys:
-            m["my_per_run"] = mys
+            m["my_per_seed"] = mys
     if path("landing_rates").exists():
         from .evaluation import summarize_rates
 
@@ -218,6 +199,7 @@ def measure_from_data(data_dir: str | os.PathLike[str], profile: str) -> dict[st
         if len(trig):
             m["tau_trg_mean"] = float(trig["tau_trg_s"].mean())
             m["my_mean"] = float(trig["my_nmm"].mean())
+            m["actions_source"] = "landing sweep"
         failures = trials[~trials["four_leg"].astype(bool)]
         if len(failures):
             m["two_leg_share_of_failures"] = float(failures["two_leg"].astype(bool).mean())
@@ -243,7 +225,8 @@ class Claim:
     """One published claim: what it says, the paper's number, and how a measurement is judged.
 
     ``judge(measured)`` returns ``(measured_text, verdict)``; it runs only when every key in
-    ``keys`` is present and not NaN/None (otherwise the verdict is "not tested").
+    ``keys`` is present and not NaN/None (otherwise the verdict is "not tested"); ``"a|b"``
+    means either key will do.
     """
 
     id: str
@@ -304,7 +287,7 @@ def _judge_convergence(m: Mapping[str, Any]) -> tuple[str, str]:
 
 
 def _judge_final(m: Mapping[str, Any]) -> tuple[str, str]:
-    vals = _values(m["final_reward"])
+    vals = _values(m["final_rewards"]) if _present(m.get("final_rewards")) else _values(m["final_reward"])
     if not vals:
         return "", "not tested"
     if all(0.82 <= v <= 0.90 for v in vals):
@@ -314,17 +297,17 @@ def _judge_final(m: Mapping[str, Any]) -> tuple[str, str]:
 
 def _judge_tau(m: Mapping[str, Any]) -> tuple[str, str]:
     x = float(m["tau_trg_mean"])
-    text = f"{x:.3f} s (landing sweep)"
-    if m.get("tau_trg_per_run"):
-        text += f"; end of training {_fmt_range(_values(m['tau_trg_per_run']), 3, ' s')}"
+    text = f"{x:.3f} s" + (f" ({m['actions_source']})" if m.get("actions_source") else "")
+    if _values(m.get("tau_trg_per_seed") or []):
+        text += f"; end of training {_fmt_range(_values(m['tau_trg_per_seed']), 3, ' s')}"
     return text, _band(x, (0.21, 0.26), (0.15, 0.30))
 
 
 def _judge_my(m: Mapping[str, Any]) -> tuple[str, str]:
     x = float(m["my_mean"])
-    text = f"{x:.2f} N mm (landing sweep)"
-    if m.get("my_per_run"):
-        text += f"; end of training {_fmt_range(_values(m['my_per_run']), 2, ' N mm')}"
+    text = f"{x:.2f} N mm" + (f" ({m['actions_source']})" if m.get("actions_source") else "")
+    if _values(m.get("my_per_seed") or []):
+        text += f"; end of training {_fmt_range(_values(m['my_per_seed']), 2, ' N mm')}"
     return text, _band(x, (7.1, 8.0), (6.0, 8.0))
 
 
@@ -372,7 +355,7 @@ CLAIMS: tuple[Claim, ...] = (
           "do, or all do later; not tested if none did and every run that never did was shorter than 3000 "
           "episodes; else does not hold",
           _judge_convergence),
-    Claim("final_reward", "Final per-run mean reward 0.84-0.88", "0.84-0.88", ("final_reward",),
+    Claim("final_reward", "Final per-run mean reward 0.84-0.88", "0.84-0.88", ("final_reward|final_rewards",),
           "holds if every run's final trailing mean is in [0.82, 0.90]; partly if their mean is in "
           "[0.78, 0.94]; else does not hold", _judge_final),
     Claim("tau_trg", "Learned trigger time to contact 0.21-0.26 s", "0.21-0.26 s (mean 0.24)",
@@ -445,11 +428,14 @@ def claims(measured: Mapping[str, Any]) -> pd.DataFrame:
     ``episodes_to_0p8``             list, per seed: first episode whose trailing mean >= 0.8
                                     (None = never)
     ``run_lengths``                 list, per seed: episodes trained (tells "never" from "too short")
-    ``final_reward``                list (or one number), per seed: mean reward of the last window
-    ``tau_trg_mean``                mean tau at trigger over the triggered landing-sweep trials, s
-    ``tau_trg_per_run``             list: mean tau at trigger in each run's last window (shown only)
-    ``my_mean``                     mean My at trigger over the triggered sweep trials, N mm
-    ``my_per_run``                  list: mean My in each run's last window (shown only)
+    ``final_rewards``               list, per seed: mean reward of the last window
+    ``final_reward``                their mean (used when ``final_rewards`` is absent; may be a list)
+    ``per_seed``                    list of dicts with ``episodes`` (fills ``run_lengths``)
+    ``tau_trg_mean``                mean tau at trigger (over the triggered sweep trials), s
+    ``tau_trg_per_seed``            list: mean tau at trigger in each run's last window (shown only)
+    ``my_mean``                     mean My at trigger, N mm
+    ``my_per_seed``                 list: mean My in each run's last window (shown only)
+    ``actions_source``              where tau_trg_mean / my_mean come from, e.g. "landing sweep"
     ``rate_mean``, ``rate_median``  mean and median four-leg rate over the grid's cells
     ``slow_steep_mean``             mean four-leg rate of cells with V <= 2.0, phi >= 60
     ``slow_shallow_mean``           mean four-leg rate of cells with V <= 2.0, 37 <= phi <= 53
@@ -461,11 +447,16 @@ def claims(measured: Mapping[str, Any]) -> pd.DataFrame:
     ``trigger_boundary_tau_median`` median over (D_ceil, theta_x) of the largest triggering tau, s
     ==============================  ===========================================================
     """
+    measured = dict(measured)
+    if not _present(measured.get("run_lengths")) and isinstance(measured.get("per_seed"), list):
+        lengths = [s.get("episodes") for s in measured["per_seed"] if isinstance(s, dict)]
+        if lengths and all(isinstance(n, int) for n in lengths):
+            measured["run_lengths"] = lengths
     rows = []
     for c in CLAIMS:
-        present = all(k in measured and _present(measured[k]) for k in c.keys)
+        present = all(any(_present(measured.get(alt)) for alt in k.split("|")) for k in c.keys)
         if c.judge is None or not present:
-            text, verdict = ("" if not present else str(measured[c.keys[0]])), "not tested"
+            text, verdict = "", "not tested"
         else:
             text, verdict = c.judge(measured)
         assert verdict in VERDICTS, verdict
@@ -531,7 +522,7 @@ def write_index(reports_dir: str | os.PathLike[str], notebooks: Iterable[tuple[s
     """Write ``reports_dir/index.html`` atomically: notebooks, claims, figures, provenance.
 
     ``notebooks`` holds ``(title, html_filename, description)`` with file names relative to
-    ``reports_dir`` (a missing file is listed as "not rendered"). ``figures`` are image paths,
+    ``reports_dir`` (linked whether or not they exist yet). ``figures`` are image paths,
     linked relative to ``reports_dir`` (PNG/SVG/JPG as thumbnails, anything else as a link).
     The page needs no network: plain HTML with inline CSS.
     """
@@ -547,10 +538,8 @@ def write_index(reports_dir: str | os.PathLike[str], notebooks: Iterable[tuple[s
 
     parts.append("<h2>Notebooks</h2><ul>")
     for nb_title, filename, desc in notebooks:
-        exists = (out / filename).exists()
-        link = f"<a href='{_e(filename)}'>{_e(nb_title)}</a>" if exists else \
-            f"{_e(nb_title)} <span class='muted'>(not rendered: {_e(filename)})</span>"
-        parts.append(f"<li>{link} — {_e(desc)}</li>")
+        # Always linked: the page is often written before the last notebook is rendered.
+        parts.append(f"<li><a href='{_e(filename)}'>{_e(nb_title)}</a> — {_e(desc)}</li>")
     parts.append("</ul>")
 
     parts.append("<h2>Claims</h2>")

@@ -123,12 +123,23 @@ class LandingSim:
     """One robot, one ceiling; reusable across runs (``launch`` resets it)."""
 
     def __init__(self, robot: RobotParams | None = None, motors: MotorParams | None = None,
-                 world: WorldParams | None = None, randomization: Randomization | None = None):
+                 world: WorldParams | None = None, randomization: Randomization | None = None,
+                 thrust_gain: float = 1.0):
+        """``thrust_gain`` scales every motor's real thrust against its command (1 = exact).
+
+        It models a robot whose motors are weaker or stronger than identified: the approach
+        controller still holds the velocity (it hovers on feedback), but a flip command gives
+        ``thrust_gain`` times the moment asked for. The training simulator uses 1.
+        """
+        if not (isinstance(thrust_gain, (int, float)) and math.isfinite(thrust_gain) and 0.2 <= thrust_gain <= 2.0):
+            raise ValueError(f"thrust_gain must be in [0.2, 2], got {thrust_gain!r}")
+        self.thrust_gain = float(thrust_gain)
         self.robot = robot or RobotParams()
         self.motor_params = motors or MotorParams()
         self.world = world or WorldParams()
         self.randomization = randomization or Randomization(enabled=False)
         self.model = build_model(self.robot, self.motor_params, self.world)
+        self.model.actuator_gainprm[:, 0] = self.thrust_gain
         self.data = mujoco.MjData(self.model)
         self.mixer = Mixer(self.robot, self.motor_params)
         self.nominal_mass_kg, self._nominal_inertia = nominal_totals(self.robot)
@@ -235,7 +246,7 @@ class LandingSim:
         d.qpos[3:7] = (1.0, 0.0, 0.0, 0.0)
         d.qvel[0:3] = (vx, 0.0, vz)
         d.eq_active[:] = 0
-        hover = np.full(4, mass * GRAVITY / 4)
+        hover = np.full(4, mass * GRAVITY / 4 / self.thrust_gain)  # the approach holds velocity
         d.act[:] = hover
         self._command(hover)
         mujoco.mj_forward(m, d)

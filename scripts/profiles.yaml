@@ -1,0 +1,15 @@
+# `make reproduce` profiles: which training config, how big a sweep, how many baseline episodes.
+# quick: finishes in minutes on 2 cores and still shows the paper's shapes.
+# paper: 5 seeds x the paper's episode counts, the full grid with 30 trials per cell.
+quick:
+  train_config: quick          # 2 seeds x 3000 episodes
+  no_dr: {seed: 0, episodes: 3000}
+  sweep: {n_v: 21, n_phi: 17, trials: 10, seed: 0}
+  baseline_episodes: 400
+  robustness: {n_episodes: 150}
+paper:
+  train_config: paper          # 5 seeds x 7000 episodes
+  no_dr: {seed: 0, episodes: 7000}
+  sweep: {n_v: 21, n_phi: 17, trials: 30, seed: 0}
+  baseline_episodes: 2000
+  robustness: {n_episodes: 600}

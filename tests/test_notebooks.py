@@ -1,0 +1,227 @@
+"""Run every notebook end to end with papermill on tiny inputs (about 45 s in all on 2 cores).
+
+Kernel choice: the tests do not rely on whatever ``python3`` kernel happens to be installed. A
+module fixture writes a kernelspec named ``invland-test`` into a temporary directory, with
+``argv[0] = sys.executable``, and puts that directory first on ``JUPYTER_PATH``; every notebook
+runs with ``kernel_name="invland-test"``, so it runs in exactly the interpreter running pytest
+(the project's venv), with ``cwd`` = the repository root.
+
+Inputs are made here, so nothing outside the temporary directory is needed: a fake two-seed
+training log (600 episodes each), an untrained [12, 12] SB3 SAC policy saved without training
+(it never triggers: a useful edge case for the NaN paths), 2 x 2 sweep cells with 2 trials each.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+papermill = pytest.importorskip("papermill")
+from papermill.exceptions import PapermillExecutionError  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+NOTEBOOKS = REPO / "notebooks"
+KERNEL = "invland-test"
+PROFILE = "quick"
+
+pytestmark = pytest.mark.slow
+
+
+# ------------------------------------------------------------------------------ fixtures
+@pytest.fixture(scope="module")
+def kernel(tmp_path_factory):
+    """A kernelspec pointing at this interpreter, found through JUPYTER_PATH."""
+    root = tmp_path_factory.mktemp("jupyter")
+    spec_dir = root / "kernels" / KERNEL
+    spec_dir.mkdir(parents=True)
+    (spec_dir / "kernel.json").write_text(json.dumps({
+        "argv": [sys.executable, "-m", "ipykernel_launcher", "-f", "{connection_file}"],
+        "display_name": "invland tests", "language": "python"}))
+    mp = pytest.MonkeyPatch()
+    paths = [str(root)] + [p for p in os.environ.get("JUPYTER_PATH", "").split(os.pathsep) if p]
+    mp.setenv("JUPYTER_PATH", os.pathsep.join(paths))
+    from jupyter_client.kernelspec import KernelSpecManager
+
+    spec = KernelSpecManager().get_kernel_spec(KERNEL)
+    assert spec.argv[0] == sys.executable
+    yield KERNEL
+    mp.undo()
+
+
+@pytest.fixture(scope="module")
+def work(tmp_path_factory):
+    root = tmp_path_factory.mktemp("nb")
+    dirs = {name: root / name for name in ("data", "figures", "reports", "out")}
+    for d in dirs.values():
+        d.mkdir()
+    dirs["root"] = root
+    return dirs
+
+
+@pytest.fixture(scope="module")
+def runs_dir(work):
+    """Two fake training runs, seed_0/ and seed_1/, of 600 episodes each."""
+    from invland_lib.provenance import provenance, write_parquet_atomic
+    from invland_lib.training import LOG_COLUMNS
+
+    rng = np.random.default_rng(0)
+    n = 600
+    for seed in (0, 1):
+        ep = np.arange(1, n + 1)
+        reward = np.clip(0.9 / (1 + np.exp(-(ep - 250 - 50 * seed) / 60)) + rng.normal(0, 0.05, n), 0, 1)
+        triggered = rng.random(n) < 0.9
+        four = triggered & (rng.random(n) < reward)
+        df = pd.DataFrame({
+            "episode": ep, "steps": 17, "total_steps": 17 * ep, "reward": reward, "r_d": 0.5, "r_tau": 0.5,
+            "r_theta": 0.5, "r_legs": four.astype(float), "triggered": triggered, "pads_attached": 4 * four,
+            "body_contact": False, "four_leg": four, "two_leg": triggered & ~four,
+            "tau_trg_s": np.where(triggered, rng.uniform(0.18, 0.26, n), np.nan), "theta_x_trg_per_s": 3.0,
+            "d_ceil_trg_m": 0.4, "my_nmm": np.where(triggered, rng.uniform(6.5, 8.0, n), np.nan),
+            "pitch_impact_deg": 120.0, "v_mps": rng.uniform(1.5, 3.5, n), "phi_deg": rng.uniform(30, 90, n),
+            "total_mass_kg": 0.0381, "total_iyy": 30.46e-6, "end_reason": "settled", "wall_s": 0.01 * ep})
+        df.insert(1, "seed", seed)
+        assert list(df.columns) == LOG_COLUMNS[:1] + ["seed"] + LOG_COLUMNS[1:]
+        write_parquet_atomic(df, work["root"] / "runs" / f"seed_{seed}" / "episodes.parquet",
+                             provenance({"name": "fake"}, [seed], kind="training_log"))
+    return work["root"] / "runs"
+
+
+@pytest.fixture(scope="module")
+def policy_path(work):
+    """An untrained SB3 SAC policy with the paper's [12, 12] ReLU network, saved as policy.zip."""
+    from invland_lib.env import InvertedLandingEnv
+    from invland_lib.training import build_model, load_config
+
+    env = InvertedLandingEnv()
+    model = build_model(load_config("quick").replace(algo="sac"), env, seed=0)
+    path = work["root"] / "policy.zip"
+    model.save(path)
+    env.close()
+    return path
+
+
+def run(name: str, work, kernel: str, **params) -> Path:
+    out = work["out"] / f"{name}.{len(list(work['out'].iterdir()))}.ipynb"
+    papermill.execute_notebook(str(NOTEBOOKS / f"{name}.ipynb"), str(out), parameters=params,
+                               kernel_name=kernel, progress_bar=False, cwd=str(REPO))
+    return out
+
+
+def assert_figure(figures: Path, stem: str) -> None:
+    from PIL import Image
+
+    for ext in ("png", "pdf"):
+        path = figures / f"{stem}.{ext}"
+        assert path.is_file() and path.stat().st_size > 1000, path
+    with Image.open(figures / f"{stem}.png") as im:
+        assert f"profile {PROFILE}" in im.text.get("Description", "")
+    assert (figures / f"{stem}.pdf").read_bytes().startswith(b"%PDF")
+
+
+DIRS = lambda work: {"data_dir": str(work["data"]), "figures_dir": str(work["figures"])}  # noqa: E731
+
+
+@pytest.fixture(scope="module")
+def nb01(work, kernel, runs_dir):
+    return run("01_reward_convergence", work, kernel, runs_dir=str(runs_dir), profile=PROFILE, **DIRS(work))
+
+
+@pytest.fixture(scope="module")
+def nb03(work, kernel, policy_path):
+    params = dict(policy=str(policy_path), profile=PROFILE, v_min=2.0, v_max=3.0, n_v=2, phi_min=40.0,
+                  phi_max=70.0, n_phi=2, trials=2, seed=0, workers=1, **DIRS(work))
+    first = run("03_landing_rates", work, kernel, **params)
+    return first, params
+
+
+@pytest.fixture(scope="module")
+def nb04(work, kernel, nb03):
+    rates = work["data"] / f"landing_rates_{PROFILE}.parquet"
+    return run("04_experiment_comparison", work, kernel, rates_path=str(rates), trials_csv="", profile=PROFILE,
+               **DIRS(work))
+
+
+@pytest.fixture(scope="module")
+def nb06(work, kernel, policy_path):
+    return run("06_policy_region", work, kernel, policy=str(policy_path), profile=PROFILE,
+               d_ceil_values=[0.3, 0.8], seed=0, **DIRS(work))
+
+
+# ------------------------------------------------------------------------------ tests
+def test_01_reward_convergence(nb01, work):
+    assert_figure(work["figures"], f"fig3_reward_convergence_{PROFILE}")
+    table = pd.read_parquet(work["data"] / f"reward_convergence_{PROFILE}.parquet")
+    assert list(table["run"]) == ["0", "1", "mean", "paper"]
+    assert (table["window"].dropna() == 150).all()  # 600-episode runs: a quarter of the run
+    assert table.loc[table.run == "0", "episodes_to_0p8"].notna().all()
+    assert table.loc[table.run == "paper", "reward_at_3000"].item() == pytest.approx(0.81)
+
+
+def test_03_landing_rates_and_reuse(nb03, work, kernel):
+    _, params = nb03
+    for stem in (f"fig4a_landing_rates_{PROFILE}", f"fig4a_panels_{PROFILE}"):
+        assert_figure(work["figures"], stem)
+    trials = pd.read_parquet(work["data"] / f"landing_trials_{PROFILE}.parquet")
+    rates = pd.read_parquet(work["data"] / f"landing_rates_{PROFILE}.parquet")
+    assert len(trials) == 2 * 2 * 2 and len(rates) == 4
+    assert rates["four_leg_rate"].between(0, 1).all()
+    # Same inputs again: the sweep is skipped and the tables are left as they were.
+    stamp = (work["data"] / f"landing_rates_{PROFILE}.parquet").stat().st_mtime_ns
+    again = run("03_landing_rates", work, kernel, **params)
+    assert "reusing" in again.read_text()
+    assert (work["data"] / f"landing_rates_{PROFILE}.parquet").stat().st_mtime_ns == stamp
+
+
+def test_04_experiment_comparison(nb04, work):
+    assert_figure(work["figures"], f"fig4b_experiment_comparison_{PROFILE}")
+    comp = pd.read_parquet(work["data"] / f"experiment_comparison_{PROFILE}.parquet")
+    assert set(comp["outcome"]) == {"four_leg", "two_leg"} and len(comp) == 3
+
+
+def test_06_policy_region(nb06, work):
+    assert_figure(work["figures"], f"fig6_policy_region_{PROFILE}")
+    traj = pd.read_parquet(work["data"] / f"policy_region_trajectories_{PROFILE}.parquet")
+    assert set(traj["label"]) == {"2.25 m/s, 70 deg", "2.75 m/s, 40 deg", "2.5 m/s, 40 deg"}
+    region = pd.read_parquet(work["data"] / f"policy_region_{PROFILE}.parquet")
+    assert set(region["d_ceil_m"]) == {0.3, 0.8} and region["p_trigger"].between(0, 1).all()
+
+
+def test_07_summary_and_html(nb01, nb03, nb04, nb06, work, kernel):
+    out = run("07_summary", work, kernel, profile=PROFILE, measured_json="", **DIRS(work))
+    claims = pd.read_parquet(work["data"] / f"claims_{PROFILE}.parquet")
+    assert set(claims["verdict"]) <= {"holds", "partly", "does not hold", "not tested"}
+    assert claims.set_index("id").loc["pgpe_rollouts", "verdict"] == "not tested"
+    assert claims.set_index("id").loc["reward_3000", "verdict"] == "not tested"  # 600-episode runs
+    # The index page (written by scripts/reproduce.py) links the figures and shows the verdicts.
+    from invland_lib.reports import write_index
+
+    figures = sorted(work["figures"].glob(f"*_{PROFILE}.png"))
+    write_index(work["reports"], [("Claims", "07_summary.html", "")], claims, {"profile": PROFILE}, figures)
+    index = (work["reports"] / "index.html").read_text()
+    assert "fig3_reward_convergence_quick.png" in index and "v-not-tested" in index
+    # The executed notebook renders to HTML.
+    from nbconvert import HTMLExporter
+
+    body, _ = HTMLExporter().from_filename(str(out))
+    assert "Claims" in body
+
+
+@pytest.mark.parametrize("name, params, message", [
+    ("03_landing_rates", {"trials": -1}, "trials must be an integer >= 1"),
+    ("06_policy_region", {"policy": "/nonexistent/policy.zip"}, "does not exist"),
+    ("01_reward_convergence", {"profile": "no_such_profile"}, "unknown profile"),
+])
+def test_bad_parameter_fails_in_first_cell(name, params, message, work, kernel, policy_path, runs_dir):
+    base = {"03_landing_rates": {"policy": str(policy_path)}, "06_policy_region": {},
+            "01_reward_convergence": {"runs_dir": str(runs_dir)}}[name]
+    with pytest.raises(PapermillExecutionError) as err:
+        run(name, work, kernel, **{**base, **DIRS(work), **params})
+    assert err.value.ename == "ValueError"
+    assert message in err.value.evalue
+    assert "Validate parameters" in err.value.source

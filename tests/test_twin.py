@@ -1,0 +1,276 @@
+"""The hardware twin (invland_lib.twin) and the robustness studies (invland_lib.robustness).
+
+Pinned with numbers: the observation lag, the cue noise, the weaker and slower motors, the mass
+draw outside the training randomization, the acceleration-limited feasible region (the paper's
+three named trials in, (3.5 m/s, 90 deg) out), trial-log round trips, reproducibility, and the
+08_robustness notebook end to end on tiny inputs.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from invland_lib.env import InvertedLandingEnv
+from invland_lib.policies import ScriptedPolicy
+from invland_lib.robustness import (MISMATCH_COLUMNS, NOISE_COLUMNS, mismatch_study, noise_study,
+                                    wilson_interval)
+from invland_lib.sim import LandingSim
+from invland_lib.trials import load_trials, write_trials
+from invland_lib.twin import (TRAINING_IYY, TRAINING_IYY_STD, TRAINING_MASS_KG, TRAINING_MASS_STD_KG,
+                              HardwareTwinEnv, TwinConfig, approach_plan, default_conditions, feasible,
+                              feasible_region, max_speed_mps, twin_trials)
+
+REPO = Path(__file__).resolve().parents[1]
+NOMINAL = {"total_mass_kg": TRAINING_MASS_KG, "total_iyy": TRAINING_IYY}
+QUIET = TwinConfig(position_noise_std_m=0.0, velocity_noise_std_mps=0.0, speed_error_frac=0.0, angle_error_deg=0.0)
+NO_TRIGGER = np.array([-1.0, 1.0])
+
+
+def _obs_sequence(env, condition, steps: int, seed: int = 0) -> np.ndarray:
+    obs, _ = env.reset(seed=seed, options={"condition": condition, **NOMINAL})
+    out = [obs]
+    for _ in range(steps):
+        obs, _, terminated, _, _ = env.step(NO_TRIGGER)
+        assert not terminated
+        out.append(obs)
+    return np.array(out, dtype=float)
+
+
+# ------------------------------------------------------------------------------ observations
+def test_observation_lags_the_true_cue_by_exactly_the_latency():
+    """Noise off: the twin's obs at step k is the clean env's obs at step k - 2 (20 ms)."""
+    twin, clean = HardwareTwinEnv(QUIET), InvertedLandingEnv(domain_randomization=False)
+    assert QUIET.latency_steps == 2
+    t = _obs_sequence(twin, (2.5, 60.0), 10)
+    c = _obs_sequence(clean, (2.5, 60.0), 10)
+    np.testing.assert_array_equal(t[2:], c[:-2])
+    assert np.abs(t[1:] - c[:-1]).max() > 0.01  # a one-step lag would not match
+    # Before launch the robot was still accelerating: the first cues show a farther, slower robot.
+    assert t[0, 2] > c[0, 2] and t[0, 0] > c[0, 0]
+    # Zero latency: identical to the clean env from the start.
+    t0 = _obs_sequence(HardwareTwinEnv(TwinConfig(latency_s=0.0, position_noise_std_m=0.0,
+                                                  velocity_noise_std_mps=0.0, speed_error_frac=0.0,
+                                                  angle_error_deg=0.0)), (2.5, 60.0), 5)
+    np.testing.assert_array_equal(t0, c[:6])
+
+
+def test_cue_noise_has_the_std_of_the_mocap_errors():
+    """1 mm / 0.03 m/s mocap errors -> the delta-method std of tau, theta_x, D_ceil at launch."""
+    v, phi = 2.5, 60.0
+    cfg = TwinConfig(latency_s=0.0, speed_error_frac=0.0, angle_error_deg=0.0)
+    env = HardwareTwinEnv(cfg)
+    obs = np.array([env.reset(seed=s, options={"condition": (v, phi), **NOMINAL})[0] for s in range(400)], float)
+    vx, vz = v * math.cos(math.radians(phi)), v * math.sin(math.radians(phi))
+    d = 0.4 * vz
+    sd, sv = cfg.position_noise_std_m, cfg.velocity_noise_std_mps
+    tau = d / (vz + 1e-3)
+    expected = np.array([tau * math.hypot(sd / d, sv / vz), vx / d * math.hypot(sv / vx, sd / d), sd])
+    np.testing.assert_allclose(expected, [0.00556, 0.0347, 0.001], rtol=0.02)  # the numbers, pinned
+    measured = obs.std(axis=0, ddof=1)
+    # 400 samples: the sample std is within ~7% (1 sigma 3.5%) of the true one.
+    np.testing.assert_allclose(measured, expected, rtol=0.12)
+    bias = np.abs(obs.mean(axis=0) - [tau, vx / d, d])
+    assert np.all(bias < 4 * expected / math.sqrt(len(obs)) + 1e-6)  # unbiased (first order)
+
+
+# ------------------------------------------------------------------------------ dynamics
+def _pitch_after_flip(sim: LandingSim, t_after_s: float = 0.1) -> float:
+    sim.launch(2.5, 60.0, seed=0, **NOMINAL)
+    sim.flip(8.0)
+    sim.advance(int(round(t_after_s / sim.world.timestep_s)))
+    return sim.pitch_deg
+
+
+def test_twin_motors_are_weaker_and_slower():
+    cfg = TwinConfig()
+    twin = HardwareTwinEnv(cfg).sim
+    assert twin.thrust_gain == pytest.approx(0.95)
+    assert twin.motor_params.tau_rise_s == pytest.approx(0.05 * 1.2)
+    assert twin.motor_params.tau_fall_s == pytest.approx(0.15 * 1.15)
+    train = InvertedLandingEnv(domain_randomization=False).sim
+    p_train, p_twin = _pitch_after_flip(train), _pitch_after_flip(twin)
+    gain_only = _pitch_after_flip(LandingSim(thrust_gain=0.95))
+    lag_only = _pitch_after_flip(LandingSim(motors=cfg.motors()))
+    # 100 ms into an 8 N mm flip: training 18.8 deg, gain alone 17.2, lags alone 16.7, twin 15.2.
+    assert p_train == pytest.approx(18.8, abs=0.5)
+    assert p_twin < gain_only < p_train and p_twin < lag_only < p_train
+    assert p_twin == pytest.approx(0.81 * p_train, abs=0.02 * p_train)
+
+
+def test_mass_and_inertia_are_drawn_outside_the_training_randomization():
+    env = HardwareTwinEnv()
+    masses, iyys = [], []
+    for s in range(200):
+        _, info = env.reset(seed=s, options={"condition": (2.0, 45.0)})
+        masses.append(info["total_mass_kg"])
+        iyys.append(info["total_iyy"])
+        assert env.sim.mass_kg == info["total_mass_kg"] and env.sim.iyy == info["total_iyy"]
+    zm = (np.array(masses) - TRAINING_MASS_KG) / TRAINING_MASS_STD_KG
+    zi = (np.array(iyys) - TRAINING_IYY) / TRAINING_IYY_STD
+    for z in (zm, zi):
+        assert np.all(np.abs(z) > 2.0) and np.all(np.abs(z) <= 3.0)
+        assert 0.3 < np.mean(z > 0) < 0.7  # both directions occur
+    # reset options override the draw
+    _, info = env.reset(seed=0, options={"condition": (2.0, 45.0), **NOMINAL})
+    assert info["total_mass_kg"] == TRAINING_MASS_KG and info["total_iyy"] == TRAINING_IYY
+
+
+def test_tracking_error_and_commanded_condition_in_info():
+    env = HardwareTwinEnv()
+    flown = np.array([[env.reset(seed=s, options={"condition": (2.5, 45.0)})[1][k] for k in ("v_mps", "phi_deg")]
+                      for s in range(200)])
+    assert flown[:, 0].std() == pytest.approx(0.02 * 2.5, rel=0.2)
+    assert flown[:, 1].std() == pytest.approx(1.0, rel=0.2)
+    info = None
+    env.reset(seed=0, options={"condition": (2.5, 45.0)})
+    for _ in range(200):
+        _, _, terminated, _, info = env.step(NO_TRIGGER)
+        if terminated:
+            break
+    assert info["v_cmd_mps"] == 2.5 and info["phi_cmd_deg"] == 45.0 and info["v_mps"] != 2.5
+
+
+# ------------------------------------------------------------------------------ feasibility
+def test_feasible_region_matches_the_paper():
+    for v, phi in ((2.25, 70.0), (2.75, 40.0), (2.50, 40.0), (1.5, 30.0)):
+        assert feasible(v, phi), (v, phi)
+    assert not feasible(3.5, 90.0)
+    plan = approach_plan(3.5, 90.0)
+    assert plan.start_height_m == pytest.approx(2.1 - 0.012 - (3.5**2 / 6 + 0.4 * 3.5))
+    assert max_speed_mps(90.0) == pytest.approx(2.288, abs=1e-3)
+    assert feasible(max_speed_mps(60.0) - 1e-6, 60.0) and not feasible(max_speed_mps(60.0) + 1e-3, 60.0)
+    region = feasible_region()
+    assert 0.4 < region.feasible.mean() < 0.8  # a sub-region, not all of it
+    assert set(default_conditions()) == {(r.v_mps, r.phi_deg) for r in region[region.feasible].itertuples()}
+    # A gentler robot reaches less.
+    assert not feasible(2.25, 70.0, TwinConfig(max_accel_mps2=2.0))
+
+
+def test_infeasible_condition_raises_naming_it():
+    with pytest.raises(ValueError, match=r"V=3\.5 m/s, phi=90 deg.*infeasible"):
+        HardwareTwinEnv(condition=(3.5, 90.0))
+    env = HardwareTwinEnv()
+    with pytest.raises(ValueError, match=r"V=3\.4 m/s, phi=80 deg"):
+        env.reset(seed=0, options={"condition": (3.4, 80.0)})
+    with pytest.raises(ValueError, match=r"V=3\.5 m/s, phi=90 deg"):
+        twin_trials(ScriptedPolicy(), [(1.5, 30.0), (3.5, 90.0)], 1)
+
+
+def test_random_conditions_are_feasible_and_config_is_validated():
+    env = HardwareTwinEnv()
+    for s in range(30):
+        _, info = env.reset(seed=s)
+        assert feasible(info["v_cmd_mps"], info["phi_cmd_deg"])
+    for bad in ({"latency_s": 0.015}, {"thrust_gain": 0.0}, {"max_accel_mps2": -1.0},
+                {"mass_offset_std": (3.0, 2.0)}, {"velocity_noise_std_mps": float("nan")}):
+        with pytest.raises(ValueError, match=next(iter(bad))):
+            TwinConfig(**bad)
+    with pytest.raises(ValueError, match="obs_noise_std"):
+        HardwareTwinEnv(obs_noise_std=(0.01, 0.0, 0.0))
+
+
+# ------------------------------------------------------------------------------ trials
+def test_twin_trials_round_trip_and_reproducible(tmp_path):
+    policy = ScriptedPolicy(tau_trigger_s=0.25)
+    conds = [(2.25, 70.0), (2.75, 40.0), (2.50, 40.0)]
+    df = twin_trials(policy, conds, trials_per_condition=3, seed=7)
+    assert len(df) == 9 and df.trial_id.is_unique
+    assert list(df.columns[:5]) == ["trial_id", "V_mps", "phi_deg", "pads_attached", "body_contact"]
+    assert df.source.str.startswith("hardware twin").all() and "outcome" in df
+    assert set(df.outcome) <= {"four_leg", "two_leg", "failure"}
+    assert df.tau_trg_s.between(0.2, 0.3).all()  # the scripted trigger, seen through the twin's sensing
+    path = write_trials(df, tmp_path / "twin.csv")
+    back = load_trials(path)
+    pd.testing.assert_frame_equal(back[df.columns], df, check_dtype=False)
+    again = twin_trials(policy, conds, trials_per_condition=3, seed=7)
+    pd.testing.assert_frame_equal(again, df)
+    other = twin_trials(policy, conds, trials_per_condition=3, seed=8)
+    assert not other.notes.equals(df.notes)
+
+
+# ------------------------------------------------------------------------------ robustness
+def test_wilson_interval():
+    lo, hi = wilson_interval(8, 10)
+    assert (lo, hi) == pytest.approx((0.4902, 0.9433), abs=1e-4)
+    assert wilson_interval(0, 20)[0] == 0.0 and wilson_interval(20, 20)[1] == 1.0
+
+
+def test_robustness_studies_on_a_tiny_budget():
+    policies = {"early": ScriptedPolicy(tau_trigger_s=0.25), "late": ScriptedPolicy(tau_trigger_s=0.2)}
+    noise = noise_study(policies, [0.0, 2.0], n_episodes=6, seed=0, workers=2, progress=False)
+    assert list(noise.columns) == NOISE_COLUMNS and len(noise) == 4
+    mis = mismatch_study(policies, [0.0, 1.0], [0.0, -3.0], n_episodes=6, seed=0, workers=1, progress=False)
+    assert list(mis.columns) == MISMATCH_COLUMNS and len(mis) == 8
+    for df in (noise, mis):
+        assert (df.n == 6).all()
+        assert df.four_leg_rate.between(0, 1).all()
+        assert (df.ci_low <= df.four_leg_rate).all() and (df.four_leg_rate <= df.ci_high).all()
+        assert (df.ci_low >= 0).all() and (df.ci_high <= 1).all()
+    assert set(mis.offset_std.round(6)) == {0.0, 2.0, -2.0}
+    # Workers do not change results; zero offsets of both parameters are the same robot.
+    serial = noise_study(policies, [0.0, 2.0], n_episodes=6, seed=0, workers=1, progress=False)
+    pd.testing.assert_frame_equal(serial, noise)
+    zero = mis[mis.offset == 0].set_index(["policy", "parameter"]).four_leg_rate.unstack()
+    assert (zero["mass"] == zero["iyy"]).all()
+    with pytest.raises(ValueError, match="n_episodes"):
+        noise_study(policies, [0.0], n_episodes=0)
+    with pytest.raises(ValueError, match="noise_levels"):
+        noise_study(policies, [-1.0], n_episodes=1)
+
+
+# ------------------------------------------------------------------------------ notebook
+@pytest.fixture(scope="module")
+def tiny_policies(tmp_path_factory):
+    """Two untrained [12, 12] SB3 SAC policies (DR on / off envs), saved as policy.zip."""
+    from invland_lib.training import build_model, load_config
+
+    root = tmp_path_factory.mktemp("twin_policies")
+    paths = {}
+    for name, seed in (("quick", 0), ("no_dr", 1)):
+        cfg = load_config(name).replace(algo="sac")
+        env = InvertedLandingEnv(**cfg.env)
+        path = root / f"{name}.zip"
+        build_model(cfg, env, seed=seed).save(path)
+        env.close()
+        paths[name] = path
+    return paths
+
+
+def _run_notebook(tmp_path: Path, **params) -> Path:
+    papermill = pytest.importorskip("papermill")
+    out = tmp_path / "08_out.ipynb"
+    papermill.execute_notebook(str(REPO / "notebooks" / "08_robustness.ipynb"), str(out), parameters=params,
+                               kernel_name="python3", progress_bar=False, cwd=str(REPO))
+    return out
+
+
+def test_robustness_notebook_runs(tmp_path, tiny_policies):
+    from invland_lib.provenance import read_parquet_provenance
+
+    data, figures = tmp_path / "data", tmp_path / "figures"
+    _run_notebook(tmp_path, policy_dr=str(tiny_policies["quick"]), policy_no_dr=str(tiny_policies["no_dr"]),
+                  profile="quick", n_episodes=3, seed=0, workers=1, noise_levels=[0.0, 1.0],
+                  mass_offsets_g=[0.0, 1.5], iyy_offsets=[0.0], data_dir=str(data), figures_dir=str(figures))
+    table = pd.read_parquet(data / "robustness_quick.parquet")
+    assert set(table.study) == {"noise", "mismatch"} and set(table.policy) == {"with DR", "without DR"}
+    assert read_parquet_provenance(data / "robustness_quick.parquet")["notebook"] == "08_robustness"
+    for ext in ("png", "pdf"):
+        assert (figures / f"fig_robustness_quick.{ext}").stat().st_size > 1000
+
+
+def test_robustness_notebook_fails_first_on_a_missing_policy(tmp_path, tiny_policies):
+    from papermill.exceptions import PapermillExecutionError
+
+    with pytest.raises(PapermillExecutionError, match="policy_no_dr .* does not exist") as err:
+        _run_notebook(tmp_path, policy_dr=str(tiny_policies["quick"]),
+                      policy_no_dr=str(tmp_path / "missing.zip"), n_episodes=1,
+                      data_dir=str(tmp_path / "d"), figures_dir=str(tmp_path / "f"))
+    assert err.value.ename == "ValueError"
+    # Execution counts: 1 the parameters cell, 2 the injected parameters, 3 the validation cell (failed).
+    assert err.value.exec_count == 3
+    assert not (tmp_path / "d").exists()
