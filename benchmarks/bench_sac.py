@@ -11,6 +11,11 @@ own step() and the rest (action selection, VecEnv/Monitor, replay buffer, callba
     python benchmarks/bench_sac.py --env surrogate --steps 3000
     python benchmarks/bench_sac.py --variants all       # also the single tricks
 
+"sac" is SB3 exactly as constructed (torch's default thread count, 2 here); "sac_1thread"
+is SB3 after torch.set_num_threads(1), which is what FastSAC does during learn(). With 2
+threads SB3 collapses whenever anything else runs on the machine (OpenMP waits): on a busy
+2-core box it fell from ~200 to under 40 steps/s, so compare against both.
+
 The surrogate env: obs Box(3,) float32, action Box([-1, 1]^2), an episode ends when
 action[0] > 0.905 (terminated, reward in [0, 1]) or after 40 steps (truncated, reward 0),
 about 17 steps per episode under random actions, and ~0.3 ms of small-array NumPy work per
@@ -164,7 +169,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--env", choices=["auto", "surrogate", "invland"], default="auto")
     ap.add_argument("--steps", type=int, default=3000, help="timed env steps after learning_starts")
-    ap.add_argument("--variants", default="sac,fast_sac", help=f"comma list of {list(VARIANTS)} or 'all'")
+    ap.add_argument("--variants", default="sac,sac_1thread,fast_sac", help=f"comma list of {list(VARIANTS)} or 'all'")
     ap.add_argument("--env-ms", type=float, default=0.3, help="surrogate: target NumPy work per step [ms]")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--repeats", type=int, default=1, help="run the variant list this many times (interleaved)")
@@ -198,9 +203,11 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{v:18s} {r['steps_per_s']:8.1f} {r['ms']:8.3f} {r['train_ms']:7.3f} {r['env_ms']:6.3f} "
                   f"{r['other_ms']:6.3f} {r['updates']:8d} {r['episodes']:8d}", flush=True)  # fmt: skip
     best = {v: max(r["steps_per_s"] for r in rs) for v, rs in results.items()}
-    if "sac" in best and "fast_sac" in best:
-        print(f"\nFastSAC / SAC speed ratio: {best['fast_sac'] / best['sac']:.2f}x "
-              f"({best['fast_sac']:.0f} vs {best['sac']:.0f} env steps/s, best of {args.repeats})")  # fmt: skip
+    print()
+    for ref in ("sac", "sac_1thread"):
+        if ref in best and "fast_sac" in best:
+            print(f"FastSAC / {ref} speed ratio: {best['fast_sac'] / best[ref]:.2f}x "
+                  f"({best['fast_sac']:.0f} vs {best[ref]:.0f} env steps/s, best of {args.repeats})")  # fmt: skip
     return 0
 
 

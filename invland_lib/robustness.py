@@ -37,9 +37,10 @@ from .sensing import SensorNoise
 
 BASE_NOISE = SensorNoise(tau_std_s=0.01, theta_x_std_per_s=0.1, d_ceil_std_m=0.01)
 DEFAULT_NOISE_LEVELS = (0.0, 1.0, 2.0, 4.0, 8.0)
-# +-6 training std of each parameter (0.5 g, 1.5e-6 kg m^2): well past the randomization.
-DEFAULT_MASS_OFFSETS_G = (-3.0, -1.5, 0.0, 1.5, 3.0)
-DEFAULT_IYY_OFFSETS = (-9.0, -4.5, 0.0, 4.5, 9.0)  # multiples of 1e-6 kg m^2
+# 0, +-1, +-2, +-4, +-6 training std of each parameter (0.5 g, 1.5e-6 kg m^2): inside the
+# randomization and well past it (a different battery or gear is a gram or two).
+DEFAULT_MASS_OFFSETS_G = (-3.0, -2.0, -1.0, -0.5, 0.0, 0.5, 1.0, 2.0, 3.0)
+DEFAULT_IYY_OFFSETS = (-9.0, -6.0, -3.0, -1.5, 0.0, 1.5, 3.0, 6.0, 9.0)  # multiples of 1e-6 kg m^2
 NOMINAL_MASS_KG = RobotParams().total_mass_kg
 NOMINAL_IYY = RobotParams().total_inertia[1]
 MASS_STD_KG = Randomization().mass_std_kg

@@ -37,8 +37,8 @@ is reachable straight up: a sub-region, as in the paper's Fig. 4b.
 
 Usage::
 
-    env = HardwareTwinEnv()                      # TwinConfig() defaults
-    trials = twin_trials(policy, None, 5, seed=0)  # the feasible cells of a coarse grid
+    env = HardwareTwinEnv(TwinConfig())            # same spaces and step() as InvertedLandingEnv
+    trials = twin_trials(policy, None, 5, seed=0)  # the feasible cells of a coarse grid, 5 trials each
 """
 
 from __future__ import annotations
@@ -49,6 +49,7 @@ from dataclasses import asdict, dataclass, replace
 from typing import Any, Iterable, Sequence
 
 import gymnasium as gym
+import mujoco
 import numpy as np
 import pandas as pd
 
@@ -176,7 +177,7 @@ class ApproachPlan:
     phi_deg: float
     accel_time_s: float  # V / a
     accel_distance_m: float  # V^2 / (2 a), along the flight direction
-    climb_m: float  # height gained from the hover start to the ceiling contact point of the sensor
+    climb_m: float  # sensor's climb from the hover start to the ceiling (run-up + tau_0 cruise)
     start_height_m: float  # CoM height at the hover start (floor at 0)
     floor_clearance_m: float
 
@@ -262,12 +263,11 @@ class HardwareTwinEnv(InvertedLandingEnv):
     (``obs_noise_std``, ``domain_randomization``, ``randomization``) are refused.
     """
 
-    def __init__(self, twin: TwinConfig | None = None, **kwargs: Any):
+    def __init__(self, cfg: TwinConfig | None = None, **kwargs: Any):
         for key in ("obs_noise_std", "domain_randomization", "randomization"):
             if kwargs.get(key) is not None:
                 raise ValueError(f"HardwareTwinEnv sets {key} itself (see TwinConfig); do not pass it")
-        kwargs.pop("domain_randomization", None)
-        self.twin = twin or TwinConfig()
+        self.twin = cfg or TwinConfig()
         super().__init__(domain_randomization=False, **kwargs)
         base = self.sim
         if abs(base.world.decision_dt_s - MOCAP_PERIOD_S) > 1e-12:
@@ -351,8 +351,6 @@ class HardwareTwinEnv(InvertedLandingEnv):
         w, r = sim.world, sim.robot
         z = w.ceiling_height_m - w.tau0_s * v_cmd * math.sin(math.radians(phi_cmd)) - r.sensor_height_m
         sim.data.qpos[2] = z
-        import mujoco  # local: only this helper touches MuJoCo directly
-
         mujoco.mj_forward(sim.model, sim.data)
         sim.outcome.d_min_m = w.ceiling_height_m - z
 
