@@ -82,7 +82,7 @@ class InvertedLandingEnv(gym.Env):
                  c0: float = 15.0, c1: float = 15.0,
                  robot: RobotParams | None = None, motors: MotorParams | None = None,
                  world: WorldParams | None = None, randomization: Randomization | None = None,
-                 render_mode: str | None = None):
+                 thrust_gain: float = 1.0, render_mode: str | None = None):
         super().__init__()
         self.v_range_mps = _check_range("v_range_mps", v_range_mps, 0.0, 10.0, low_open=True)
         self.phi_range_deg = _check_range("phi_range_deg", phi_range_deg, 0.0, 90.0, low_open=True)
@@ -112,7 +112,7 @@ class InvertedLandingEnv(gym.Env):
 
         robot = robot or RobotParams(gear=gear_preset(gear))
         randomization = randomization or Randomization(enabled=bool(domain_randomization))
-        self.sim = LandingSim(robot, motors, world, randomization)
+        self.sim = LandingSim(robot, motors, world, randomization, thrust_gain=thrust_gain)
         self.my_max_nmm = self.sim.motor_params.my_max_nmm
 
         self.observation_space = spaces.Box(OBS_LOW, OBS_HIGH, dtype=np.float32)
@@ -132,10 +132,10 @@ class InvertedLandingEnv(gym.Env):
         else:
             v = rng.uniform(*self.v_range_mps)
             phi = rng.uniform(*self.phi_range_deg)
-        self.sim.launch(float(v), float(phi), rng=rng,
-                        total_mass_kg=options.get("total_mass_kg"), total_iyy=options.get("total_iyy"))
+        self.sim.launch(float(v), float(phi), rng=rng, total_mass_kg=options.get("total_mass_kg"),
+                        total_iyy=options.get("total_iyy"), d_ceil_m=options.get("d_ceil_m"))
         self._steps = 0
-        self._obs = observe(self.sim, self.noise, rng)
+        self._obs = self._observe()
         return self._obs.copy(), {"v_mps": float(v), "phi_deg": float(phi)}
 
     def step(self, action):
@@ -157,11 +157,9 @@ class InvertedLandingEnv(gym.Env):
             return self._obs.copy(), float(terms.total), True, False, info
 
         self.sim.step_decision()
+        self._obs = self._observe()
         if self.sim.done:  # the rules ended the approach before any trigger: reward 0
-            outcome = self.sim.outcome
-            self._obs = observe(self.sim, self.noise, self.np_random)
-            return self._obs.copy(), 0.0, True, False, self._info(outcome, None, None)
-        self._obs = observe(self.sim, self.noise, self.np_random)
+            return self._obs.copy(), 0.0, True, False, self._info(self.sim.outcome, None, None)
         return self._obs.copy(), 0.0, False, False, {}
 
     def render(self):
@@ -172,6 +170,10 @@ class InvertedLandingEnv(gym.Env):
         return render_frame(self.sim)
 
     # ------------------------------------------------------------------------------ helpers
+    def _observe(self) -> np.ndarray:
+        """The observation of the current state (a subclass may model another sensor pipeline)."""
+        return observe(self.sim, self.noise, self.np_random)
+
     def _reward(self, outcome) -> RewardTerms:
         tau_trg = outcome.d_ceil_trg_m / outcome.vz_trg_mps if outcome.vz_trg_mps > 0 else 10.0
         theta = outcome.pitch_first_impact_deg

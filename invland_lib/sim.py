@@ -223,9 +223,15 @@ class LandingSim:
 
     def launch(self, v_mps: float, phi_deg: float, seed: int | None = None,
                rng: np.random.Generator | None = None, total_mass_kg: float | None = None,
-               total_iyy: float | None = None) -> None:
-        """Start a run: level, on a constant-velocity collision course at tau0 (SPEC.md)."""
+               total_iyy: float | None = None, d_ceil_m: float | None = None) -> None:
+        """Start a run: level, on a constant-velocity collision course at tau0 (SPEC.md).
+
+        ``d_ceil_m`` starts the sensor at that distance below the ceiling instead of tau0 * Vz
+        (a run-up controller that steers to a point while its velocity is slightly off).
+        """
         _check_launch(v_mps, phi_deg)
+        if d_ceil_m is not None and not (math.isfinite(d_ceil_m) and 0.0 < d_ceil_m < self._h):
+            raise ValueError(f"d_ceil_m must be in (0, {self._h}) m, got {d_ceil_m!r}")
         if rng is None:
             rng = np.random.default_rng(seed)
         mass, iyy = self.draw_inertia(rng)
@@ -242,7 +248,8 @@ class LandingSim:
         mujoco.mj_setConst(m, d)
         phi = math.radians(phi_deg)
         vx, vz = v_mps * math.cos(phi), v_mps * math.sin(phi)
-        d.qpos[0:3] = (0.0, 0.0, self._h - self.world.tau0_s * vz - self._sensor_z)
+        start_d = self.world.tau0_s * vz if d_ceil_m is None else d_ceil_m
+        d.qpos[0:3] = (0.0, 0.0, self._h - start_d - self._sensor_z)
         d.qpos[3:7] = (1.0, 0.0, 0.0, 0.0)
         d.qvel[0:3] = (vx, 0.0, vz)
         d.eq_active[:] = 0

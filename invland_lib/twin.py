@@ -9,8 +9,9 @@ can be flown on it exactly once, with no further training, as the authors flew t
   streamed at 100 Hz). Each 10 ms the pipeline measures the robot's height and velocity with
   Gaussian noise (``position_noise_std_m`` on the height, ``velocity_noise_std_mps`` on Vx and Vz,
   independent per sample) and computes tau, theta_x and D_ceil from those with
-  :func:`invland_lib.sensing.cues`; the policy sees the cue of ``latency_s`` ago (default 20 ms,
-  two decision periods: mocap processing, radio link and the onboard queue). The training env
+  :func:`invland_lib.sensing.cues`; the policy sees the cue of ``latency_s`` ago (default 10 ms,
+  one decision period: mocap processing and the radio link; 20 ms already turns most of the
+  simulator's four-leg landings into body contacts, which the paper's flights did not show). The training env
   instead sees clean cues of the current state.
 * **Motors off by plausible amounts**: the first-order lag's time constants scaled by
   ``tau_rise_scale`` / ``tau_fall_scale`` and a ``thrust_gain`` < 1 (a flip command yields that
@@ -49,7 +50,6 @@ from dataclasses import asdict, dataclass, replace
 from typing import Any, Iterable, Sequence
 
 import gymnasium as gym
-import mujoco
 import numpy as np
 import pandas as pd
 
@@ -58,7 +58,6 @@ from .env import InvertedLandingEnv
 from .evaluation import run_episode
 from .policies import Policy
 from .sensing import OBS_HIGH, OBS_LOW, TAU_MAX_S, cues
-from .sim import LandingSim
 from .trials import outcome as trial_outcome
 
 MOCAP_PERIOD_S = 0.01  # the paper's Vicon stream: 100 Hz
@@ -86,18 +85,18 @@ class TwinConfig:
     """How the hardware twin differs from the training simulator. Defaults: module docstring."""
 
     # Observation pipeline (motion capture at 100 Hz).
-    latency_s: float = 0.020
+    latency_s: float = 0.010
     """Age of the state behind each observation, s; a multiple of the 10 ms mocap period."""
     position_noise_std_m: float = 0.001
     """Std of the Gaussian error on the measured height, m (Vicon: about 1 mm)."""
     velocity_noise_std_mps: float = 0.03
     """Std of the Gaussian error on each measured velocity component Vx, Vz, m/s."""
     # Motors.
-    tau_rise_scale: float = 1.2
+    tau_rise_scale: float = 1.1
     """Factor on the motor lag's rising time constant (training: 0.05 s)."""
-    tau_fall_scale: float = 1.15
+    tau_fall_scale: float = 1.1
     """Factor on the motor lag's falling time constant (training: 0.15 s)."""
-    thrust_gain: float = 0.95
+    thrust_gain: float = 0.97
     """Real thrust per commanded thrust, dimensionless (training: 1)."""
     # Mass properties, as |offset| ranges in training standard deviations (0.5 g, 1.5e-6 kg m^2).
     mass_offset_std: tuple[float, float] = (2.0, 3.0)
@@ -264,18 +263,17 @@ class HardwareTwinEnv(InvertedLandingEnv):
     """
 
     def __init__(self, cfg: TwinConfig | None = None, **kwargs: Any):
-        for key in ("obs_noise_std", "domain_randomization", "randomization"):
+        for key in ("obs_noise_std", "domain_randomization", "randomization", "thrust_gain"):
             if kwargs.get(key) is not None:
                 raise ValueError(f"HardwareTwinEnv sets {key} itself (see TwinConfig); do not pass it")
         self.twin = cfg or TwinConfig()
-        super().__init__(domain_randomization=False, **kwargs)
-        base = self.sim
-        if abs(base.world.decision_dt_s - MOCAP_PERIOD_S) > 1e-12:
+        # The twin's motors are the training motors made slower and weaker; masses come from
+        # the twin's own out-of-distribution draw, not from domain randomization.
+        kwargs["motors"] = self.twin.motors(kwargs.get("motors") or MotorParams())
+        super().__init__(domain_randomization=False, thrust_gain=self.twin.thrust_gain, **kwargs)
+        if abs(self.sim.world.decision_dt_s - MOCAP_PERIOD_S) > 1e-12:
             raise ValueError(f"the twin's mocap runs at the decision rate (100 Hz); world.decision_dt_s is "
-                             f"{base.world.decision_dt_s!r}")
-        # Rebuild the simulator with the twin's motors; masses come from the twin, not from DR.
-        self.sim = LandingSim(base.robot, self.twin.motors(base.motor_params), base.world,
-                              Randomization(enabled=False), thrust_gain=self.twin.thrust_gain)
+                             f"{self.sim.world.decision_dt_s!r}")
         if self.condition is not None:
             _require_feasible(*self.condition, self.twin, self.sim.world)
         else:
@@ -320,39 +318,30 @@ class HardwareTwinEnv(InvertedLandingEnv):
             mass = float(options["total_mass_kg"])
         if options.get("total_iyy") is not None:
             iyy = float(options["total_iyy"])
+        # The run-up steers to the planned point (tau_0 of the commanded speed); the velocity is off.
+        w = self.sim.world
+        planned_d = w.tau0_s * v * math.sin(math.radians(phi))
+        self._history.clear()  # _observe refills it with the run-up's last samples
         super().reset(seed=None, options={"condition": (v_act, phi_act), "total_mass_kg": mass,
-                                          "total_iyy": iyy})
-        self._arrive_at_planned_point(v, phi)
-        self._history.clear()
-        self._history.extend(self._pre_launch_samples())
-        self._obs = self._observation_from_history()
+                                          "total_iyy": iyy, "d_ceil_m": planned_d})
         return self._obs.copy(), {"v_mps": v_act, "phi_deg": phi_act, "v_cmd_mps": v, "phi_cmd_deg": phi,
                                   "total_mass_kg": mass, "total_iyy": iyy}
 
     def step(self, action):
         obs, reward, terminated, truncated, info = super().step(action)
-        # After a trigger the base step simulated the rest of the run; its terminal observation
-        # is the one the policy triggered on. Otherwise replace the clean cue with mocap's.
-        if not info.get("triggered"):
-            self._obs = self._mocap_observation()
-            obs = self._obs.copy()
         if terminated or truncated:
             info.update(v_cmd_mps=self._cmd[0], phi_cmd_deg=self._cmd[1], latency_s=self.twin.latency_s)
         return obs, reward, terminated, truncated, info
 
     # ------------------------------------------------------------------------------ helpers
-    def _arrive_at_planned_point(self, v_cmd: float, phi_cmd: float) -> None:
-        """Put the CoM where the plan says (tau_0 of the commanded speed), keep the flown velocity.
-
-        The base launch placed the robot at tau_0 of the *flown* velocity; the run-up controller
-        steers to a point, and it is the velocity that is off.
-        """
-        sim = self.sim
-        w, r = sim.world, sim.robot
-        z = w.ceiling_height_m - w.tau0_s * v_cmd * math.sin(math.radians(phi_cmd)) - r.sensor_height_m
-        sim.data.qpos[2] = z
-        mujoco.mj_forward(sim.model, sim.data)
-        sim.outcome.d_min_m = w.ceiling_height_m - z
+    def _observe(self) -> np.ndarray:
+        """Mocap: take this decision's noisy sample; the policy gets the cues of ``latency`` ago."""
+        if not self._history:
+            self._history.extend(self._pre_launch_samples())
+        else:
+            self._history.append(self._noisy(self._true_sample()))  # the deque drops the oldest
+        d, vx, vz = self._history[0]
+        return np.clip(cues(float(d), float(vz), float(vx)), OBS_LOW, OBS_HIGH).astype(np.float32)
 
     def _true_sample(self) -> np.ndarray:
         """(D_ceil, Vx, Vz) of the state now, without noise."""
@@ -383,15 +372,6 @@ class HardwareTwinEnv(InvertedLandingEnv):
             out.append(self._noisy(np.array([d0 + back * ez, vx0 - a * s * ex, vz0 - a * s * ez])))
         out.append(self._noisy(np.array([d0, vx0, vz0])))
         return out
-
-    def _mocap_observation(self) -> np.ndarray:
-        """Take this decision's mocap sample; the policy gets the cues of the sample ``latency`` ago."""
-        self._history.append(self._noisy(self._true_sample()))  # the deque drops the oldest
-        return self._observation_from_history()
-
-    def _observation_from_history(self) -> np.ndarray:
-        d, vx, vz = self._history[0]
-        return np.clip(cues(float(d), float(vz), float(vx)), OBS_LOW, OBS_HIGH).astype(np.float32)
 
 
 # ------------------------------------------------------------------------------ trials

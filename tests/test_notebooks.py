@@ -141,10 +141,10 @@ def nb03(work, kernel, policy_path):
 
 
 @pytest.fixture(scope="module")
-def nb04(work, kernel, nb03):
+def nb04(work, kernel, nb03, policy_path):
     rates = work["data"] / f"landing_rates_{PROFILE}.parquet"
     return run("04_experiment_comparison", work, kernel, rates_path=str(rates), trials_csv="", profile=PROFILE,
-               **DIRS(work))
+               policy=str(policy_path), twin_trials_per_condition=1, **DIRS(work))
 
 
 @pytest.fixture(scope="module")
@@ -182,6 +182,14 @@ def test_04_experiment_comparison(nb04, work):
     assert_figure(work["figures"], f"fig4b_experiment_comparison_{PROFILE}")
     comp = pd.read_parquet(work["data"] / f"experiment_comparison_{PROFILE}.parquet")
     assert set(comp["outcome"]) == {"four_leg", "two_leg"} and len(comp) == 3
+    # The policy flown once per feasible condition of the hardware twin, logged in the trial schema.
+    from invland_lib.trials import load_trials
+
+    assert_figure(work["figures"], f"fig4b_twin_{PROFILE}")
+    twin = load_trials(work["data"] / f"twin_trials_{PROFILE}.csv")
+    assert len(twin) == 38 and twin["source"].str.contains("hardware twin").all()
+    matched = pd.read_parquet(work["data"] / f"twin_comparison_{PROFILE}.parquet")
+    assert matched["twin_four_leg_rate"].between(0, 1).all()
 
 
 def test_06_policy_region(nb06, work):

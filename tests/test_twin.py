@@ -27,7 +27,7 @@ from invland_lib.twin import (TRAINING_IYY, TRAINING_IYY_STD, TRAINING_MASS_KG, 
 
 REPO = Path(__file__).resolve().parents[1]
 NOMINAL = {"total_mass_kg": TRAINING_MASS_KG, "total_iyy": TRAINING_IYY}
-QUIET = TwinConfig(position_noise_std_m=0.0, velocity_noise_std_mps=0.0, speed_error_frac=0.0, angle_error_deg=0.0)
+QUIET = TwinConfig(latency_s=0.020, position_noise_std_m=0.0, velocity_noise_std_mps=0.0, speed_error_frac=0.0, angle_error_deg=0.0)
 NO_TRIGGER = np.array([-1.0, 1.0])
 
 
@@ -45,7 +45,7 @@ def _obs_sequence(env, condition, steps: int, seed: int = 0) -> np.ndarray:
 def test_observation_lags_the_true_cue_by_exactly_the_latency():
     """Noise off: the twin's obs at step k is the clean env's obs at step k - 2 (20 ms)."""
     twin, clean = HardwareTwinEnv(QUIET), InvertedLandingEnv(domain_randomization=False)
-    assert QUIET.latency_steps == 2
+    assert QUIET.latency_steps == 2 and TwinConfig().latency_steps == 1  # default: 10 ms
     t = _obs_sequence(twin, (2.5, 60.0), 10)
     c = _obs_sequence(clean, (2.5, 60.0), 10)
     np.testing.assert_array_equal(t[2:], c[:-2])
@@ -89,17 +89,17 @@ def _pitch_after_flip(sim: LandingSim, t_after_s: float = 0.1) -> float:
 def test_twin_motors_are_weaker_and_slower():
     cfg = TwinConfig()
     twin = HardwareTwinEnv(cfg).sim
-    assert twin.thrust_gain == pytest.approx(0.95)
-    assert twin.motor_params.tau_rise_s == pytest.approx(0.05 * 1.2)
-    assert twin.motor_params.tau_fall_s == pytest.approx(0.15 * 1.15)
+    assert twin.thrust_gain == pytest.approx(0.97)
+    assert twin.motor_params.tau_rise_s == pytest.approx(0.05 * 1.1)
+    assert twin.motor_params.tau_fall_s == pytest.approx(0.15 * 1.1)
     train = InvertedLandingEnv(domain_randomization=False).sim
     p_train, p_twin = _pitch_after_flip(train), _pitch_after_flip(twin)
-    gain_only = _pitch_after_flip(LandingSim(thrust_gain=0.95))
+    gain_only = _pitch_after_flip(LandingSim(thrust_gain=0.97))
     lag_only = _pitch_after_flip(LandingSim(motors=cfg.motors()))
-    # 100 ms into an 8 N mm flip: training 18.8 deg, gain alone 17.2, lags alone 16.7, twin 15.2.
+    # 100 ms into an 8 N mm flip: training 18.8 deg, gain alone 17.8, lags alone 17.5, twin 16.5.
     assert p_train == pytest.approx(18.8, abs=0.5)
     assert p_twin < gain_only < p_train and p_twin < lag_only < p_train
-    assert p_twin == pytest.approx(0.81 * p_train, abs=0.02 * p_train)
+    assert p_twin == pytest.approx(0.88 * p_train, abs=0.02 * p_train)
 
 
 def test_mass_and_inertia_are_drawn_outside_the_training_randomization():
