@@ -35,6 +35,7 @@ reproduce: $(STAMP)
 bench: $(STAMP)
 	$(PY) benchmarks/bench_sim.py
 	$(PY) benchmarks/bench_sac.py
+	$(PY) benchmarks/bench_pipeline.py
 
 clean-outputs:
 	rm -rf data/*.parquet data/runs figures/*.png figures/*.pdf figures/*.svg reports/*.html reports/*.ipynb
