@@ -94,7 +94,6 @@ def save_figure(fig: Figure, stem: str, out_dir: str | os.PathLike[str],
             metadata[key] = text
         with atomic_path(path, suffix=f".{ext}") as tmp:
             fig.savefig(tmp, format=ext, dpi=dpi, metadata=metadata, bbox_inches="tight")
-            os.chmod(tmp, 0o644)  # mkstemp makes 0600; a figure should be readable like any other
         paths.append(path)
     return paths
 

@@ -19,9 +19,6 @@ without changing the model:
 
 * the model has one spotlight, so MuJoCo's headlight ("auto") is off: it is switched on, softly,
   while rendering (``model.vis.headlight``, restored afterwards);
-* the ceiling geom inherits ``rgba="0.2 0.2 0.25"`` from the model's default class, which
-  overrides its material's white, so the checker renders near black: the scene copy of that geom
-  (``mjvScene.geoms``) gets the material's white back;
 * the free camera's default pose looks down onto the back of the ceiling plane: the camera sits
   beside the flight path looking along +y and slightly up, so the underside of the ceiling shows
   at the top of the frame;
@@ -37,7 +34,6 @@ import math
 import os
 import subprocess
 import sys
-import tempfile
 import textwrap
 import warnings
 from collections.abc import Iterator
@@ -46,6 +42,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+from .provenance import atomic_path
 
 if TYPE_CHECKING:  # mujoco is imported lazily so that setup_gl can run before it
     import mujoco
@@ -203,7 +201,6 @@ ROBOT_HALF_SPAN_M = 0.09  # robot extent around its CoM, for framing
 CEILING_HEADROOM_M = 0.09  # how much ceiling (in height at the robot's depth) shows above it
 BACKDROP_Y_M = 0.15  # a light wall just behind the robot (scene-only): the ceiling band ends near its depth
 BACKDROP_RGBA = (0.78, 0.8, 0.84, 1.0)
-CEILING_RGBA = (1.0, 1.0, 1.0, 1.0)  # the ceiling material's own colour
 
 
 def tracking_camera(sim: LandingSim) -> dict[str, Any]:
@@ -228,14 +225,6 @@ def tracking_camera(sim: LandingSim) -> dict[str, Any]:
 
 
 CAMERA_KEYS = frozenset({"lookat", "distance", "azimuth", "elevation", "backdrop", "backdrop_y"})
-
-
-def _has_geom(model: mujoco.MjModel, name: str) -> bool:
-    try:
-        model.geom(name)
-    except KeyError:
-        return False
-    return True
 
 
 def _make_camera(pose: dict[str, Any]) -> mujoco.MjvCamera:
@@ -275,7 +264,6 @@ class _Viewer:
         hl.diffuse[:] = (0.55, 0.55, 0.55)
         hl.specular[:] = (0.15, 0.15, 0.15)
         self.option = mujoco.MjvOption()
-        self._ceiling = model.geom("ceiling").id if _has_geom(model, "ceiling") else -1
         try:
             self.renderer = mujoco.Renderer(model, height=height, width=width)
         except Exception:
@@ -296,13 +284,6 @@ class _Viewer:
         # The model's spotlight shadows land on the ceiling and backdrop far from the robot and
         # read as a second robot: leave them out.
         scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
-        for i in range(scene.ngeom):
-            g = scene.geoms[i]
-            if g.objtype == mujoco.mjtObj.mjOBJ_GEOM and g.objid == self._ceiling:
-                # The ceiling geom inherits rgba="0.2 0.2 0.25" from the model's default class,
-                # which overrides its material's white and turns the checker nearly black. Undo
-                # that in the scene copy only (no model field changes).
-                g.rgba[:] = CEILING_RGBA
         if pose.get("backdrop", True) and scene.ngeom < scene.maxgeom:
             # A thin wall parallel to the x-z plane behind the robot, centred on the view.
             x = float(pose["lookat"][0])
@@ -360,14 +341,7 @@ def _write_atomic(path: Path, frames: list[np.ndarray], fps: float) -> None:
     """Write frames to ``path`` via a temporary file in the same directory and os.replace."""
     import imageio.v3 as iio
 
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    try:
-        # mkstemp makes the file 0600; give it the mode a plain open() would (figures are shared).
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
+    with atomic_path(path, suffix=path.suffix) as tmp:
         if path.suffix.lower() == ".mp4":
             iio.imwrite(tmp, np.stack(frames), plugin="FFMPEG", fps=fps, codec="libx264",
                         macro_block_size=1)
@@ -376,10 +350,6 @@ def _write_atomic(path: Path, frames: list[np.ndarray], fps: float) -> None:
             iio.imwrite(tmp, np.stack(frames), extension=".gif", duration=1000.0 / fps, loop=0)
         else:
             iio.imwrite(tmp, frames[0] if len(frames) == 1 else np.stack(frames), extension=path.suffix)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def _launch_scripted(sim: LandingSim, v_mps: float, phi_deg: float, tau_trigger_s: float,

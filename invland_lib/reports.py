@@ -593,5 +593,4 @@ def write_index(reports_dir: str | os.PathLike[str], notebooks: Iterable[tuple[s
     parts.append("</tbody></table></body></html>\n")
     path = out / "index.html"
     write_text_atomic(path, "\n".join(parts))
-    os.chmod(path, 0o644)
     return path

@@ -75,7 +75,6 @@ import errno
 import io
 import math
 import os
-import tempfile
 import warnings
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -84,6 +83,8 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+
+from .provenance import write_text_atomic
 
 __all__ = [
     "REQUIRED_COLUMNS",
@@ -511,21 +512,7 @@ def write_trials(df: pd.DataFrame, path: str | os.PathLike[str], *, check_units:
     target = Path(path)
     text = _to_csv_text(df)
     _parse_trials(text, f"DataFrame to write to {target}", check_units)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)  # mkstemp makes 0600; a data file should be readable like any other
-        os.replace(tmp, target)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    write_text_atomic(target, text)
     return target
 
 

@@ -9,7 +9,7 @@ Steps, each skipped when its inputs did not change:
    for the robustness study) in parallel, one process per core; finished runs are skipped and
    interrupted ones resume from their checkpoint;
 2. baselines: mean reward of the scripted and random policies on the training distribution;
-3. measurements from the training logs (data/measured_<profile>.json);
+3. the policy to evaluate: the seed with the best final training reward;
 4. the notebooks, executed with papermill into reports/ and rendered to HTML with nbconvert;
 5. a clip of a landing, and reports/index.html with links, figures and the claims table.
 
@@ -34,7 +34,7 @@ import pandas as pd
 import yaml
 
 from invland_lib.provenance import provenance, sha256_file, write_json_atomic
-from invland_lib.training import episodes_to_reach, load_config, read_log, train
+from invland_lib.training import load_config, read_log, train
 
 REPO = Path(__file__).resolve().parent.parent
 PROFILES = Path(__file__).resolve().parent / "profiles.yaml"
@@ -89,39 +89,6 @@ def baseline_rewards(episodes: int, seed: int = 0) -> dict[str, float]:
         rewards = [run_episode(env, policy, seed=seed * 100_000 + k)[0]["reward"] for k in range(episodes)]
         out[f"{policy.name} baseline"] = float(np.mean(rewards))
     return out
-
-
-def training_measurements(run_dirs: list[Path]) -> dict[str, Any]:
-    """Convergence and learned actions from the training logs."""
-    per_seed = []
-    for run in run_dirs:
-        log = read_log(run)
-        r = log["reward"].to_numpy()
-        last = log.tail(500)
-        trig = last[last["triggered"]]
-        per_seed.append({
-            "seed": int(log["seed"].iloc[0]), "episodes": int(len(log)),
-            "reward_at_3000": float(r[2500:3000].mean()) if len(r) >= 3000 else None,
-            "reward_at_1500": float(r[1000:1500].mean()) if len(r) >= 1500 else None,
-            "final_reward": float(r[-500:].mean()),
-            "episodes_to_0p8": episodes_to_reach(r, 0.8, 500),
-            "tau_trg_mean": float(trig["tau_trg_s"].mean()) if len(trig) else None,
-            "my_mean": float(trig["my_nmm"].mean()) if len(trig) else None,
-            "four_leg_rate_last500": float(last["four_leg"].mean()),
-            "wall_s": float(log["wall_s"].iloc[-1]), "total_steps": int(log["total_steps"].iloc[-1]),
-        })
-
-    def mean_of(key):
-        vals = [s[key] for s in per_seed if s[key] is not None]
-        return float(np.mean(vals)) if vals else None
-
-    return {"per_seed": per_seed, "reward_at_3000": mean_of("reward_at_3000"),
-            "reward_at_1500": mean_of("reward_at_1500"), "final_reward": mean_of("final_reward"),
-            "final_rewards": [s["final_reward"] for s in per_seed],
-            "episodes_to_0p8": [s["episodes_to_0p8"] for s in per_seed],
-            "tau_trg_mean": mean_of("tau_trg_mean"), "my_mean": mean_of("my_mean"),
-            "tau_trg_per_seed": [s["tau_trg_mean"] for s in per_seed],
-            "my_per_seed": [s["my_mean"] for s in per_seed]}
 
 
 def best_policy(run_dirs: list[Path]) -> Path:
@@ -204,13 +171,9 @@ def reproduce(profile: str, workers: int | None = None) -> Path:
     rewards_path = data / f"baseline_rewards_{profile}.json"
     write_json_atomic(rewards_path, stored["rewards"])
 
-    print("[3/5] measurements from the training logs")
-    measured = training_measurements(run_dirs)
+    print("[3/5] choosing the policy to evaluate")
     policy = best_policy(run_dirs)
-    measured["policy"] = str(policy)
-    measured["baselines"] = stored["rewards"]
-    measured_path = data / f"measured_{profile}.json"
-    write_json_atomic(measured_path, measured)
+    print(f"  {policy.relative_to(REPO)} (highest mean reward over its last 500 episodes)")
 
     print("[4/5] notebooks")
     sweep = prof["sweep"]
@@ -231,8 +194,9 @@ def reproduce(profile: str, workers: int | None = None) -> Path:
     run_notebook("08_robustness", {**common, "policy_dr": str(policy), "policy_no_dr": str(no_dr_dir / "policy.zip"),
                                    "n_episodes": int(robust.get("n_episodes", 200)), "workers": workers},
                  reports, [policy, no_dr_dir / "policy.zip"])
-    run_notebook("07_summary", {**common, "measured_json": str(measured_path)}, reports,
-                 [measured_path, rates_path])
+    # The claims are measured from the tables the notebooks above wrote.
+    tables = sorted(data.glob(f"*_{profile}.parquet"))
+    run_notebook("07_summary", {**common, "measured_json": ""}, reports, tables)
     timings["notebooks_s"] = time.perf_counter() - t0
 
     print("[5/5] landing clip and reports/index.html")
