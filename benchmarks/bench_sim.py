@@ -55,23 +55,14 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=300)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--repeats", type=int, default=3, help="interleaved repeats; medians are reported")
     parser.add_argument("--json", type=str, default="", help="also write the figures to this JSON file")
     args = parser.parse_args()
     conds = conditions(args.episodes, args.seed)
     sim = LandingSim()
     fly_scripted(sim, 2.5, 60.0, tau_trigger_s=0.21)  # warm up
 
-    # 1. whole episodes
-    t0 = time.perf_counter()
-    steps = 0
-    four = 0
-    for v, phi in conds:
-        out = fly_scripted(sim, v, phi, tau_trigger_s=0.21)
-        steps += int(round(out.t_end_s / sim.world.timestep_s))
-        four += out.four_leg
-    t_episodes = time.perf_counter() - t0
-
-    # 2. record the calls
+    # 2. record the calls (once: the runs are deterministic)
     calls: list = []
     sim_module.mujoco = _RecordingMujoco(sim, calls)
     try:
@@ -80,17 +71,30 @@ def main() -> None:
     finally:
         sim_module.mujoco = mujoco
     recorded_steps = sum(c[1] for c in calls)
-
-    # 3. replay: raw mj_step over the same states
     m, d = sim.model, sim.data
-    t_raw = 0.0
-    for state, nstep, dynprm, eq_data in calls:
-        m.actuator_dynprm[:, 0] = dynprm
-        m.eq_data[:] = eq_data
-        mujoco.mj_setState(m, d, state, STATE_SPEC)
-        t = time.perf_counter()
-        mujoco.mj_step(m, d, nstep)
-        t_raw += time.perf_counter() - t
+
+    # 1 and 3, interleaved and repeated: this machine's speed drifts, so take medians.
+    episode_times, raw_times = [], []
+    for _ in range(args.repeats):
+        t0 = time.perf_counter()
+        steps = 0
+        four = 0
+        for v, phi in conds:
+            out = fly_scripted(sim, v, phi, tau_trigger_s=0.21)
+            steps += int(round(out.t_end_s / sim.world.timestep_s))
+            four += out.four_leg
+        episode_times.append(time.perf_counter() - t0)
+        t_raw = 0.0
+        for state, nstep, dynprm, eq_data in calls:
+            m.actuator_dynprm[:, 0] = dynprm
+            m.eq_data[:] = eq_data
+            mujoco.mj_setState(m, d, state, STATE_SPEC)
+            t = time.perf_counter()
+            mujoco.mj_step(m, d, nstep)
+            t_raw += time.perf_counter() - t
+        raw_times.append(t_raw)
+    t_episodes = float(np.median(episode_times))
+    t_raw = float(np.median(raw_times))
 
     # whole Gymnasium episodes with a policy in the loop
     env = InvertedLandingEnv()
@@ -108,15 +112,17 @@ def main() -> None:
         "episode_steps_per_s": steps / t_episodes,
         "raw_mj_step_steps_per_s": recorded_steps / t_raw,
         "machinery_cost_ratio": t_episodes / t_raw * recorded_steps / steps,
+        "machinery_cost_ratio_per_repeat": [e / r * recorded_steps / steps for e, r in zip(episode_times, raw_times)],
         "sim_episodes_per_s": args.episodes / t_episodes,
         "env_episodes_per_s": args.episodes / t_env,
         "scripted_four_leg_rate": four / args.episodes,
     }
-    print(f"simulator benchmark, {args.episodes} scripted landings (1 core)")
+    print(f"simulator benchmark, {args.episodes} scripted landings (1 core), median of {args.repeats} interleaved runs")
     print(f"  physics steps/s in whole episodes : {figures['episode_steps_per_s']:10.0f}")
     print(f"  raw mj_step, same model and states: {figures['raw_mj_step_steps_per_s']:10.0f}"
           f"  ({len(calls)} calls, {recorded_steps / len(calls):.1f} steps per call)")
-    print(f"  episode machinery cost            : {figures['machinery_cost_ratio']:10.2f} x raw stepping (target <= 1.5)")
+    print(f"  episode machinery cost            : {figures['machinery_cost_ratio']:10.2f} x raw stepping (target <= 1.5;"
+          f" per repeat {', '.join(f'{x:.2f}' for x in figures['machinery_cost_ratio_per_repeat'])})")
     print(f"  landing episodes/s, simulator     : {figures['sim_episodes_per_s']:10.1f}  (target >= 100)")
     print(f"  landing episodes/s, env + policy  : {figures['env_episodes_per_s']:10.1f}")
     if args.json:

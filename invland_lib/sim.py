@@ -45,10 +45,8 @@ from .model import LEG_NAMES, build_model, gear_mass_properties, nominal_totals,
 from .motors import Mixer, lag_time_constants
 
 # Bounds used to prove a stretch of steps event-free (conservative on purpose).
-ROBOT_REACH_M = 0.12  # no part of the robot is further than this from the CoM (legs splayed)
-MAX_LINEAR_ACCEL = 4 * GRAVITY  # m/s^2, thrust/weight < 2 plus margin
 MAX_ANGULAR_ACCEL = 600.0  # rad/s^2, about twice the largest My / Iyy
-MAX_POINT_ACCEL = 1000.0  # m/s^2, any point of the robot after impact (sprung legs ring hard)
+MAX_POINT_ACCEL = 1000.0  # m/s^2, any point of the robot (sprung legs ring hard on impact)
 BODY_REACH_M = 0.09  # farthest point of the body and base boxes from the CoM
 PAD_REACH_M = 0.09  # farthest a pad's hip-side anchor can be from the CoM, plus margin
 MAX_CHUNK_STEPS = 50
@@ -311,7 +309,13 @@ class LandingSim:
         return limit
 
     def _event_free_steps(self) -> int:
-        """Steps that certainly hold no new event: contact, pad touch, 90-degree crossing."""
+        """Steps that certainly hold no new event: a contact, a pad touch, the 90-degree cut.
+
+        Each part that could still make an event (the two boxes until the body first touches, every
+        pad not yet pinned) has a gap to the ceiling; no gap can close faster than that part's
+        speed bound plus MAX_POINT_ACCEL. Leg rods need no bound of their own: a rod's highest
+        point is its pad or its hip, and the hips lie inside the base box.
+        """
         d, dt = self.data, self._dt
         v = d.qvel
         k = MAX_CHUNK_STEPS
@@ -319,23 +323,14 @@ class LandingSim:
             left = math.pi / 2 - self._pitch_rad()
             if left <= 0:
                 return 1
-            w = abs(v[4])
-            k = min(k, int(_time_to_cover(left, w, MAX_ANGULAR_ACCEL) / dt))
-        if not self._impact:
-            # Before any contact: the whole robot fits in a sphere of ROBOT_REACH_M about the CoM.
-            gap = self._h - d.qpos[2] - ROBOT_REACH_M
-            if gap <= 0:
-                return 1
-            return max(1, min(k, int(_time_to_cover(gap, max(v[2], 0.0), MAX_LINEAR_ACCEL) / dt)))
-        # After the first impact only two things can still happen: a free pad touches, or the
-        # body touches for the first time. Bound each gap by the fastest its point can close.
+            k = min(k, int(_time_to_cover(left, abs(v[4]), MAX_ANGULAR_ACCEL) / dt))
         spin = math.sqrt(v[3] * v[3] + v[4] * v[4] + v[5] * v[5])
         speed = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
         if not self.outcome.body_contact:
-            top = self._box_top_z()
-            k = min(k, int(_time_to_cover(self._h - top, speed + spin * BODY_REACH_M, MAX_POINT_ACCEL) / dt))
+            gap = self._h - self._box_top_z()
+            k = min(k, int(_time_to_cover(gap, speed + spin * BODY_REACH_M, MAX_POINT_ACCEL) / dt))
         for i in range(4):
-            if self._attached[i]:
+            if self._attached[i] or k <= 1:
                 continue
             gap = self._h - d.xpos[self._pad_bodies[i], 2] - self.robot.pad_radius_m
             hips = self._hip_dofs[i]
