@@ -5,7 +5,7 @@ It knows physics only: no observations' noise, no rewards, no policy. Usage::
     sim = LandingSim()
     sim.launch(v_mps=2.5, phi_deg=60.0, seed=0)
     while not sim.done and not sim.triggered:
-        if sim.true_tau_s <= 0.2:
+        if sim.true_tau_s <= 0.21:
             sim.flip(my_nmm=8.0)
         else:
             sim.step_decision()
@@ -26,10 +26,10 @@ Rules (SPEC.md "World and episode"):
 
 Speed: contacts and the 90-degree cut are events that must be seen at the step they happen, but
 most of an episode is far from both. The simulator bounds how many steps are certainly event-free
-(distance to the ceiling against the fastest possible climb, pitch against the fastest possible
-spin, the next time limit) and hands those to MuJoCo in one ``mj_step(..., nstep=k)`` call;
-only near an event does it step one at a time. ``make bench`` measures the cost against raw
-stepping.
+(each part's gap to the ceiling against the fastest that part could close it, the pitch against
+the fastest possible spin, the next time limit, the next 100 Hz decision) and hands those to
+MuJoCo in one ``mj_step(..., nstep=k)`` call; only near an event does it step one at a time.
+``make bench`` measures the cost against raw stepping.
 """
 
 from __future__ import annotations
@@ -48,7 +48,7 @@ from .motors import Mixer, lag_time_constants
 MAX_ANGULAR_ACCEL = 600.0  # rad/s^2, about twice the largest My / Iyy
 MAX_POINT_ACCEL = 1000.0  # m/s^2, any point of the robot (sprung legs ring hard on impact)
 BODY_REACH_M = 0.09  # farthest point of the body and base boxes from the CoM
-PAD_REACH_M = 0.09  # farthest a pad's hip-side anchor can be from the CoM, plus margin
+PAD_REACH_M = 0.10  # farthest a pad can be from the CoM: its hip (24 mm out) plus a 75 mm leg
 MAX_CHUNK_STEPS = 50
 # Four pinned pads and the robot at rest: nothing can change before the rule's end, so the run
 # ends there (end_reason "settled"). Speeds below these count as rest.
