@@ -15,6 +15,7 @@ help:
 	@echo "make test                             run the test suite"
 	@echo "make bench                            simulator and training benchmarks"
 	@echo "make setup                            create .venv with the pinned dependencies"
+	@echo "make clean-outputs                    remove what make reproduce wrote"
 
 setup: $(STAMP)
 
@@ -37,5 +38,9 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_sac.py
 	$(PY) benchmarks/bench_pipeline.py
 
+# Everything `make reproduce` wrote (not the committed reference curves in data/ or figures/robot.png).
+# Re-runs skip work whose inputs (config, seed, policy, grid, notebook) did not change; after a
+# change to the library itself, clean first to recompute.
 clean-outputs:
-	rm -rf data/*.parquet data/runs figures/*.png figures/*.pdf figures/*.svg reports/*.html reports/*.ipynb
+	rm -rf data/runs data/*_quick.* data/*_paper.* figures/*_quick.* figures/*_paper.* figures/landing.gif \
+	  reports/*.html reports/*.ipynb reports/.*.inputs.json
