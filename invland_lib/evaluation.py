@@ -28,10 +28,16 @@ TRIAL_COLUMNS = ["v_mps", "phi_deg", "trial", "seed", "triggered", "pads_attache
 
 
 def run_episode(env: InvertedLandingEnv, policy: Policy, condition: tuple[float, float] | None = None,
-                seed: int | None = None, record: bool = False) -> tuple[dict[str, Any], pd.DataFrame | None]:
-    """Fly one episode; returns the final ``info`` and, if ``record``, the per-step trajectory."""
-    options = {"condition": condition} if condition is not None else None
-    obs, _ = env.reset(seed=seed, options=options)
+                seed: int | None = None, record: bool = False,
+                options: dict[str, Any] | None = None) -> tuple[dict[str, Any], pd.DataFrame | None]:
+    """Fly one episode; returns the final ``info`` and, if ``record``, the per-step trajectory.
+
+    ``options`` go to ``env.reset`` (e.g. ``total_mass_kg``); ``condition`` is added to them.
+    """
+    options = dict(options or {})
+    if condition is not None:
+        options["condition"] = condition
+    obs, _ = env.reset(seed=seed, options=options or None)
     rng = np.random.default_rng(None if seed is None else seed + 7_919)
     rows = []
     while True:

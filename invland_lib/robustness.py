@@ -32,6 +32,7 @@ import pandas as pd
 
 from .config import RobotParams, Randomization
 from .env import PHI_RANGE_DEG, V_RANGE_MPS, InvertedLandingEnv
+from .evaluation import run_episode
 from .policies import Policy
 from .sensing import SensorNoise
 
@@ -78,22 +79,12 @@ def episode_plan(n_episodes: int, seed: int) -> list[tuple[float, float, int]]:
     return out
 
 
-def _fly(env: InvertedLandingEnv, policy: Policy, v: float, phi: float, seed: int,
-         options: dict[str, Any]) -> dict[str, Any]:
-    obs, _ = env.reset(seed=seed, options={"condition": (v, phi), **options})
-    rng = np.random.default_rng(seed + 7_919)  # as evaluation.run_episode: stochastic policies repeat
-    while True:
-        obs, _, terminated, truncated, info = env.step(policy.act(obs, rng))
-        if terminated or truncated:
-            return info
-
-
 def _run_job(job: tuple) -> tuple[Any, list[tuple[bool, bool, bool, bool, float]]]:
     key, policy, env_kwargs, options, episodes = job
     env = InvertedLandingEnv(**env_kwargs)
     out = []
     for v, phi, seed in episodes:
-        info = _fly(env, policy, v, phi, seed, options)
+        info, _ = run_episode(env, policy, (v, phi), seed=seed, options=options)
         out.append((bool(info["four_leg"]), bool(info["two_leg"]), bool(info["body_contact"]),
                     bool(info["triggered"]), float(info["tau_trg_s"])))
     env.close()
