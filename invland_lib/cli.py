@@ -48,26 +48,16 @@ def _cmd_train(args: argparse.Namespace) -> int:
 def _cmd_sweep(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from .evaluation import landing_rates, summarize_rates, sweep
-    from .policies import make_policy
-    from .provenance import provenance, sha256_file, write_parquet_atomic
+    from .evaluation import summarize_rates, sweep_tables
 
-    policy = make_policy(args.policy)
-    v = np.linspace(args.v_min, args.v_max, args.n_v)
-    phi = np.linspace(args.phi_min, args.phi_max, args.n_phi)
-    trials = sweep(policy, v, phi, trials=args.trials, seed=args.seed, workers=args.workers,
-                   domain_randomization=not args.no_dr, progress=not args.no_progress)
-    rates = landing_rates(trials)
-    inputs = {"policy": policy.describe(), "v": v.tolist(), "phi": phi.tolist(), "trials": args.trials,
-              "seed": args.seed, "domain_randomization": not args.no_dr}
-    if Path(args.policy).is_file():
-        inputs["policy_sha256"] = sha256_file(args.policy)
-    prov = provenance(inputs, [args.seed], kind="landing_rate_sweep")
     out = Path(args.out)
-    write_parquet_atomic(trials, out.with_name(out.stem + "_trials.parquet"), prov)
-    write_parquet_atomic(rates, out, prov)
+    trials_path = out.with_name(out.stem + "_trials.parquet")
+    _, rates, _ = sweep_tables(args.policy, np.linspace(args.v_min, args.v_max, args.n_v),
+                               np.linspace(args.phi_min, args.phi_max, args.n_phi), args.trials, args.seed,
+                               out, trials_path, workers=args.workers, domain_randomization=not args.no_dr,
+                               reuse=False, progress=not args.no_progress)
     print(json.dumps(summarize_rates(rates), indent=2))
-    print(f"wrote {out} and {out.with_name(out.stem + '_trials.parquet')}")
+    print(f"wrote {out} and {trials_path}")
     return 0
 
 

@@ -8,9 +8,11 @@ sweep seed, the cell and the trial number, so results do not depend on the numbe
 
 from __future__ import annotations
 
+import json
 import math
 import os
 from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 from typing import Any, Iterable
 
 import numpy as np
@@ -122,6 +124,42 @@ def sweep(policy: Policy, v_values: Iterable[float] = PAPER_V_GRID, phi_values: 
             bar.close()
     df = pd.DataFrame(rows, columns=TRIAL_COLUMNS)
     return df.sort_values(["v_mps", "phi_deg", "trial"], kind="stable").reset_index(drop=True)
+
+
+def sweep_tables(policy_spec: str | os.PathLike[str], v_values: Iterable[float], phi_values: Iterable[float],
+                 trials: int, seed: int, rates_path: str | os.PathLike[str],
+                 trials_path: str | os.PathLike[str], workers: int | None = None,
+                 domain_randomization: bool = True, reuse: bool = True, progress: bool = False,
+                 **provenance_extra: Any) -> tuple[pd.DataFrame, pd.DataFrame, bool]:
+    """Sweep ``policy_spec`` ("scripted", "random" or a policy.zip) and write both tables.
+
+    Returns ``(trials, rates, reused)``. The inputs (policy file hash, grid, trials, seed,
+    domain randomization) are stored as each table's provenance config; with ``reuse``, tables
+    made from the same inputs are read back instead of swept again.
+    """
+    from .policies import make_policy
+    from .provenance import provenance, read_parquet_provenance, sha256_file, write_parquet_atomic
+
+    v_arr, phi_arr = np.asarray(list(v_values), float), np.asarray(list(phi_values), float)
+    is_file = Path(policy_spec).is_file()
+    inputs = json.loads(json.dumps({
+        "policy_sha256": sha256_file(policy_spec) if is_file else str(policy_spec),
+        "v_values": v_arr.tolist(), "phi_values": phi_arr.tolist(), "trials": trials, "seed": seed,
+        "domain_randomization": domain_randomization}))
+    rates_path, trials_path = Path(rates_path), Path(trials_path)
+    if reuse:
+        stored = [read_parquet_provenance(p) if p.exists() else None for p in (rates_path, trials_path)]
+        if all(s is not None and s.get("config") == inputs for s in stored):
+            return pd.read_parquet(trials_path), pd.read_parquet(rates_path), True
+    policy = make_policy(policy_spec)  # deterministic for a trained policy: the mean action tanh(mu)
+    trial_rows = sweep(policy, v_arr, phi_arr, trials=trials, seed=seed, workers=workers,
+                       domain_randomization=domain_randomization, progress=progress)
+    rates = landing_rates(trial_rows)
+    prov = provenance(inputs, [seed], kind="landing_sweep", policy=str(policy_spec),
+                      policy_describe=policy.describe(), workers=workers, **provenance_extra)
+    write_parquet_atomic(trial_rows, trials_path, prov)
+    write_parquet_atomic(rates, rates_path, prov)
+    return trial_rows, rates, False
 
 
 def landing_rates(trials: pd.DataFrame) -> pd.DataFrame:
