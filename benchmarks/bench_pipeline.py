@@ -16,9 +16,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from invland_lib.evaluation import PAPER_PHI_GRID, PAPER_V_GRID, landing_rates, summarize_rates, sweep
-from invland_lib.policies import SACPolicy
-from invland_lib.training import episodes_to_reach, load_config, read_log, train
+from invland_lib.analysis.evaluation import PAPER_PHI_GRID, PAPER_V_GRID, landing_rates, summarize_rates, sweep
+from invland_lib.learn.policies import SACPolicy
+from invland_lib.learn.training import episodes_to_reach, load_config, read_log, train
 
 
 def time_training(config: str, episodes: int, seed: int, out: Path) -> dict:

@@ -1,4 +1,4 @@
-"""SAC training speed: plain Stable-Baselines3 SAC vs invland_lib.fast_sac.FastSAC.
+"""SAC training speed: plain Stable-Baselines3 SAC vs invland_lib.learn.fast_sac.FastSAC.
 
 Both run in this process, on the same environment, with the authors' settings (net_arch
 [12, 12] ReLU, gamma 0.999, learning rate 2e-3, everything else SB3 defaults: one gradient
@@ -40,7 +40,7 @@ if ROOT not in sys.path:
 
 from stable_baselines3 import SAC  # noqa: E402
 
-from invland_lib.fast_sac import FastSAC  # noqa: E402
+from invland_lib.learn.fast_sac import FastSAC  # noqa: E402
 
 AUTHORS = dict(learning_rate=2e-3, gamma=0.999, policy_kwargs=dict(net_arch=[12, 12]))
 

@@ -21,11 +21,11 @@ import time
 import mujoco
 import numpy as np
 
-import invland_lib.sim as sim_module
-from invland_lib.env import InvertedLandingEnv
-from invland_lib.evaluation import run_episode
-from invland_lib.policies import ScriptedPolicy
-from invland_lib.sim import LandingSim, fly_scripted
+import invland_lib.sim.simulator as sim_module
+from invland_lib.envs.landing_env import InvertedLandingEnv
+from invland_lib.analysis.evaluation import run_episode
+from invland_lib.learn.policies import ScriptedPolicy
+from invland_lib.sim.simulator import LandingSim, fly_scripted
 
 STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
 

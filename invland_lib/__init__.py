@@ -1,9 +1,20 @@
 """invland: inverted landing of a Crazyflie 2.1 by deep RL, reproduced in MuJoCo.
 
-Data flows one way: config -> model -> sim -> sensing -> env -> training -> policy ->
-evaluation -> tables -> figures. Each module imports only from upstream of itself.
+The subpackages follow the data flow, and each imports only from the ones before it (a layer
+contract in ``pyproject.toml``, checked by ``make lint``)::
 
-Importing the package registers the Gymnasium environment ``invland/InvertedLanding-v0``.
+    sim       parameters -> MJCF model -> motors -> simulator -> sensing (-> rendering)
+    envs      the Gymnasium environment and its reward
+    learn     FastSAC, training runs, the numpy actor and the policies
+    analysis  evaluation and sweeps, robustness, tables, claims, plots, the HTML report
+    hardware  trial logs, the hardware twin, export to C and ONNX
+    cli       the ``invland`` command
+
+``facts`` (the paper's published numbers) and ``provenance`` (what every artifact records, and
+atomic writes) sit under all of them. Sources of every number: ``docs/reference.md``.
+
+Importing the package registers the Gymnasium environment ``invland/InvertedLanding-v0`` and
+re-exports the names most users need.
 """
 
 __version__ = "0.1.0"
@@ -12,4 +23,14 @@ import gymnasium as _gym
 
 ENV_ID = "invland/InvertedLanding-v0"
 if ENV_ID not in _gym.registry:
-    _gym.register(id=ENV_ID, entry_point="invland_lib.env:InvertedLandingEnv")
+    _gym.register(id=ENV_ID, entry_point="invland_lib.envs.landing_env:InvertedLandingEnv")
+
+from invland_lib.analysis.evaluation import landing_rates, run_episode, sweep  # noqa: E402
+from invland_lib.envs.landing_env import InvertedLandingEnv  # noqa: E402
+from invland_lib.learn.policies import SACPolicy, ScriptedPolicy, make_policy  # noqa: E402
+from invland_lib.sim.params import MotorParams, RobotParams, WorldParams  # noqa: E402
+from invland_lib.sim.simulator import LandingSim, fly_scripted  # noqa: E402
+
+__all__ = ["ENV_ID", "InvertedLandingEnv", "LandingSim", "MotorParams", "RobotParams", "SACPolicy",
+           "ScriptedPolicy", "WorldParams", "fly_scripted", "landing_rates", "make_policy", "run_episode",
+           "sweep"]

@@ -14,7 +14,7 @@ from pathlib import Path
 
 
 def _cmd_fly(args: argparse.Namespace) -> int:
-    from .sim import LandingSim, fly_scripted
+    from invland_lib.sim.simulator import LandingSim, fly_scripted
 
     out = fly_scripted(LandingSim(), args.v, args.phi, tau_trigger_s=args.tau, my_nmm=args.my)
     record = out.as_dict()
@@ -34,7 +34,7 @@ def _cmd_fly(args: argparse.Namespace) -> int:
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
-    from .training import load_config, train
+    from invland_lib.learn.training import load_config, train
 
     cfg = load_config(args.config)
     seeds = [args.seed] if args.seed is not None else cfg.seeds
@@ -48,7 +48,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
 def _cmd_sweep(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from .evaluation import summarize_rates, sweep_tables
+    from invland_lib.analysis.evaluation import summarize_rates, sweep_tables
 
     out = Path(args.out)
     trials_path = out.with_name(out.stem + "_trials.parquet")
@@ -62,7 +62,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
-    from .export import export_policy
+    from invland_lib.hardware.export import export_policy
 
     paths = export_policy(args.policy, args.out, tau_gate_s=args.tau_gate if args.tau_gate > 0 else None)
     for kind, path in paths.items():

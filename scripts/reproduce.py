@@ -34,7 +34,7 @@ import pandas as pd
 import yaml
 
 from invland_lib.provenance import provenance, sha256_file, write_json_atomic
-from invland_lib.training import load_config, read_log, train
+from invland_lib.learn.training import load_config, read_log, train
 
 REPO = Path(__file__).resolve().parent.parent
 PROFILES = Path(__file__).resolve().parent / "profiles.yaml"
@@ -79,9 +79,9 @@ def train_all(jobs: list[tuple], workers: int) -> list[Path]:
 
 def baseline_rewards(episodes: int, seed: int = 0) -> dict[str, float]:
     """Mean reward of the scripted and random baselines on the training distribution."""
-    from invland_lib.env import InvertedLandingEnv
-    from invland_lib.evaluation import run_episode
-    from invland_lib.policies import RandomPolicy, ScriptedPolicy
+    from invland_lib.envs.landing_env import InvertedLandingEnv
+    from invland_lib.analysis.evaluation import run_episode
+    from invland_lib.learn.policies import RandomPolicy, ScriptedPolicy
 
     env = InvertedLandingEnv()
     out = {}
@@ -130,7 +130,7 @@ def landing_clip(policy: Path, figures: Path) -> Path | None:
     if clip.exists():
         return clip
     try:
-        from invland_lib.render import RenderUnavailable, render_landing_clip, setup_gl
+        from invland_lib.sim.render import RenderUnavailable, render_landing_clip, setup_gl
 
         setup_gl()
         return render_landing_clip(clip, v_mps=2.5, phi_deg=60.0, tau_trigger_s=0.21, my_nmm=8.0,
@@ -200,7 +200,7 @@ def reproduce(profile: str, workers: int | None = None) -> Path:
     timings["notebooks_s"] = time.perf_counter() - t0
 
     print("[5/5] landing clip and reports/index.html")
-    from invland_lib.reports import write_index
+    from invland_lib.analysis.reports import write_index
 
     clip = landing_clip(policy, figures)
     claims_df = pd.read_parquet(data / f"claims_{profile}.parquet")

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 import invland_lib  # noqa: F401  (registers the environment)
-from invland_lib.env import TRIGGER_THRESHOLD, InvertedLandingEnv, my_from_action
-from invland_lib.policies import ScriptedPolicy
-from invland_lib.evaluation import run_episode
+from invland_lib.envs.landing_env import TRIGGER_THRESHOLD, InvertedLandingEnv, my_from_action
+from invland_lib.learn.policies import ScriptedPolicy
+from invland_lib.analysis.evaluation import run_episode
 
 
 def test_registered_and_passes_both_env_checkers():

@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from invland_lib.env import InvertedLandingEnv
-from invland_lib.evaluation import landing_rates, run_episode, summarize_rates, sweep
-from invland_lib.policies import RandomPolicy, SACPolicy, ScriptedPolicy, make_policy
-from invland_lib.training import build_model, load_config
+from invland_lib.envs.landing_env import InvertedLandingEnv
+from invland_lib.analysis.evaluation import landing_rates, run_episode, summarize_rates, sweep
+from invland_lib.learn.policies import RandomPolicy, SACPolicy, ScriptedPolicy, make_policy
+from invland_lib.learn.training import build_model, load_config
 
 
 @pytest.fixture(scope="module")

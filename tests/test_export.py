@@ -1,4 +1,4 @@
-"""Tests for invland_lib.export: C header and ONNX against the SB3 SAC actor."""
+"""Tests for invland_lib.hardware.export: C header and ONNX against the SB3 SAC actor."""
 
 from __future__ import annotations
 
@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 import torch
 
-from invland_lib import export
+from invland_lib.hardware import export
+from invland_lib.learn.actor import actor_heads, actor_layers
 
 ATOL = 1e-5
 N_OBS = 2000
@@ -87,6 +88,17 @@ def _torch_outputs(actor, obs: np.ndarray) -> np.ndarray:
     with torch.no_grad():
         mu, log_std, _ = actor.get_action_dist_params(torch.as_tensor(obs))
     return torch.cat([mu, log_std], dim=-1).numpy().astype(np.float64)
+
+
+def _numpy_outputs(model, obs: np.ndarray) -> np.ndarray:
+    """The bundle's one numpy actor (invland_lib.learn.actor), which policies and plots also use."""
+    return np.concatenate(actor_heads(actor_layers(export.actor_weights(model)), obs), axis=1)
+
+
+def test_numpy_actor_is_sb3s(trained, obs):
+    """The numpy reference the C and ONNX exports are checked against is SB3's own actor."""
+    model, _ = trained
+    np.testing.assert_allclose(_numpy_outputs(model, obs), _torch_outputs(model.policy.actor, obs), atol=1e-5)
 
 
 @pytest.fixture(scope="module")
@@ -178,7 +190,7 @@ def test_c_header_matches_torch(trained, obs, tmp_path):
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["invland_policy.h", "invland_policy.onnx"]
 
     res = _compile_and_run(header, obs, tmp_path / "c")
-    ref = _torch_outputs(model.policy.actor, obs)
+    ref = _numpy_outputs(model, obs)
     err = np.abs(res[:, :4] - ref).max()
     print(f"max |C - torch| = {err:.3g}")
     assert err <= ATOL
@@ -204,7 +216,7 @@ def test_c_header_gate_and_threshold_options(trained, obs, tmp_path, gate_s, thr
         export.actor_weights(model), tmp_path / "invland_policy.h", threshold=threshold, tau_gate_s=gate_s
     )
     res = _compile_and_run(header, obs, tmp_path / "c")
-    ref = _torch_outputs(model.policy.actor, obs)
+    ref = _numpy_outputs(model, obs)
     trig_ref, _, near = _reference_decide(ref, obs, threshold, gate_s)
     np.testing.assert_array_equal(res[~near, 4].astype(bool), trig_ref[~near])
 
@@ -219,7 +231,7 @@ def test_onnx_matches_torch(trained, obs, tmp_path):
     onnx.checker.check_model(proto)
     assert {p.key: p.value for p in proto.metadata_props}["source"] == str(path)
     sess = ort.InferenceSession(str(onnx_path), providers=["CPUExecutionProvider"])
-    ref = _torch_outputs(model.policy.actor, obs)
+    ref = _numpy_outputs(model, obs)
     out = sess.run(["out"], {"obs": obs})[0]
     assert out.shape == (len(obs), 4)
     err = np.abs(out.astype(np.float64) - ref).max()
@@ -275,11 +287,5 @@ def test_c_generator_general_sizes(tmp_path):
     header = export.write_c_header(w, tmp_path / "g.h")
     x = _random_obs(200, seed=5)
     res = _compile_and_run(header, x, tmp_path / "c")
-    h = x.astype(np.float64)
-    for i in range(1, len(sizes)):
-        h = np.maximum(h @ w[f"W{i}"].T.astype(np.float64) + w[f"b{i}"], 0.0)
-    ref = np.concatenate(
-        [h @ w["W_mu"].T.astype(np.float64) + w["b_mu"],
-         np.clip(h @ w["W_logstd"].T.astype(np.float64) + w["b_logstd"], -20.0, 2.0)], axis=1
-    )
+    ref = np.concatenate(actor_heads(actor_layers(w), x), axis=1)  # the bundle's one numpy actor
     np.testing.assert_allclose(res[:, :4], ref, atol=1e-4, rtol=1e-5)

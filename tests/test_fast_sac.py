@@ -19,7 +19,7 @@ from gymnasium import spaces
 from stable_baselines3 import SAC
 from stable_baselines3.common.logger import configure
 
-from invland_lib.fast_sac import FastSAC
+from invland_lib.learn.fast_sac import FastSAC
 
 ATOL = 1e-5
 K_STEPS = 5

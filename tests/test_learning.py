@@ -8,9 +8,9 @@ The full 5-seed, 3000-episode study is in data/ and the README (it takes minutes
 import numpy as np
 import pytest
 
-from invland_lib.evaluation import landing_rates, sweep
-from invland_lib.policies import ScriptedPolicy, SACPolicy
-from invland_lib.training import load_config, read_log, train
+from invland_lib.analysis.evaluation import landing_rates, sweep
+from invland_lib.learn.policies import ScriptedPolicy, SACPolicy
+from invland_lib.learn.training import load_config, read_log, train
 
 pytestmark = pytest.mark.slow
 

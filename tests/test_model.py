@@ -6,10 +6,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from invland_lib.config import GEAR_PRESETS, GRAVITY, MotorParams, RobotParams, gear_preset
-from invland_lib.model import (build_model, gear_mass_properties, leg_geometry, nominal_totals,
+from invland_lib.sim.params import GEAR_PRESETS, GRAVITY, MotorParams, RobotParams, gear_preset
+from invland_lib.sim.model import (build_model, gear_mass_properties, leg_geometry, nominal_totals,
                                set_base_inertial, total_mass_properties)
-from invland_lib.motors import Mixer
+from invland_lib.sim.motors import Mixer
 
 
 def test_nl_totals_match_spec_within_1_percent():

@@ -68,7 +68,7 @@ def work(tmp_path_factory):
 def runs_dir(work):
     """Two fake training runs, seed_0/ and seed_1/, of 600 episodes each."""
     from invland_lib.provenance import provenance, write_parquet_atomic
-    from invland_lib.training import LOG_COLUMNS
+    from invland_lib.learn.training import LOG_COLUMNS
 
     rng = np.random.default_rng(0)
     n = 600
@@ -95,8 +95,8 @@ def runs_dir(work):
 @pytest.fixture(scope="module")
 def policy_path(work):
     """An untrained SB3 SAC policy with the paper's [12, 12] ReLU network, saved as policy.zip."""
-    from invland_lib.env import InvertedLandingEnv
-    from invland_lib.training import build_model, load_config
+    from invland_lib.envs.landing_env import InvertedLandingEnv
+    from invland_lib.learn.training import build_model, load_config
 
     env = InvertedLandingEnv()
     model = build_model(load_config("quick").replace(algo="sac"), env, seed=0)
@@ -183,7 +183,7 @@ def test_04_experiment_comparison(nb04, work):
     comp = pd.read_parquet(work["data"] / f"experiment_comparison_{PROFILE}.parquet")
     assert set(comp["outcome"]) == {"four_leg", "two_leg"} and len(comp) == 3
     # The policy flown once per feasible condition of the hardware twin, logged in the trial schema.
-    from invland_lib.trials import load_trials
+    from invland_lib.hardware.trials import load_trials
 
     assert_figure(work["figures"], f"fig4b_twin_{PROFILE}")
     twin = load_trials(work["data"] / f"twin_trials_{PROFILE}.csv")
@@ -207,7 +207,7 @@ def test_07_summary_and_html(nb01, nb03, nb04, nb06, work, kernel):
     assert claims.set_index("id").loc["pgpe_rollouts", "verdict"] == "not tested"
     assert claims.set_index("id").loc["reward_3000", "verdict"] == "not tested"  # 600-episode runs
     # The index page (written by scripts/reproduce.py) links the figures and shows the verdicts.
-    from invland_lib.reports import write_index
+    from invland_lib.analysis.reports import write_index
 
     figures = sorted(work["figures"].glob(f"*_{PROFILE}.png"))
     write_index(work["reports"], [("Claims", "07_summary.html", "")], claims, {"profile": PROFILE}, figures)

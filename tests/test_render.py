@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from invland_lib import render
-from invland_lib.render import RenderUnavailable
-from invland_lib.sim import LandingSim
+from invland_lib.sim import render
+from invland_lib.sim.render import RenderUnavailable
+from invland_lib.sim.simulator import LandingSim
 
 pytestmark = pytest.mark.render
 

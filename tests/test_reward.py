@@ -10,8 +10,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from invland_lib import reward
-from invland_lib.reward import (
+from invland_lib.envs import reward
+from invland_lib.envs.reward import (
     REWARD_VARIANTS,
     RewardTerms,
     episode_reward,

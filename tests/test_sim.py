@@ -6,9 +6,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from invland_lib.config import GRAVITY, Randomization, RobotParams
-from invland_lib.model import total_mass_properties
-from invland_lib.sim import LandingSim, fly_scripted
+from invland_lib.sim.params import GRAVITY, Randomization, RobotParams
+from invland_lib.sim.model import total_mass_properties
+from invland_lib.sim.simulator import LandingSim, fly_scripted
 
 
 @pytest.fixture(scope="module")

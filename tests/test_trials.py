@@ -8,8 +8,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from invland_lib import trials as tr
-from invland_lib.trials import (
+from invland_lib.hardware import trials as tr
+from invland_lib.hardware.trials import (
     TrialLogError,
     load_trace,
     load_trials,

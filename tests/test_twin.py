@@ -15,13 +15,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from invland_lib.env import InvertedLandingEnv
-from invland_lib.policies import ScriptedPolicy
-from invland_lib.robustness import (MISMATCH_COLUMNS, NOISE_COLUMNS, mismatch_study, noise_study,
+from invland_lib.envs.landing_env import InvertedLandingEnv
+from invland_lib.learn.policies import ScriptedPolicy
+from invland_lib.analysis.robustness import (MISMATCH_COLUMNS, NOISE_COLUMNS, mismatch_study, noise_study,
                                     wilson_interval)
-from invland_lib.sim import LandingSim
-from invland_lib.trials import load_trials, write_trials
-from invland_lib.twin import (TRAINING_IYY, TRAINING_IYY_STD, TRAINING_MASS_KG, TRAINING_MASS_STD_KG,
+from invland_lib.sim.simulator import LandingSim
+from invland_lib.hardware.trials import load_trials, write_trials
+from invland_lib.hardware.twin import (TRAINING_IYY, TRAINING_IYY_STD, TRAINING_MASS_KG, TRAINING_MASS_STD_KG,
                               HardwareTwinEnv, TwinConfig, approach_plan, default_conditions, feasible,
                               feasible_region, max_speed_mps, twin_trials)
 
@@ -227,7 +227,7 @@ def test_robustness_studies_on_a_tiny_budget():
 @pytest.fixture(scope="module")
 def tiny_policies(tmp_path_factory):
     """Two untrained [12, 12] SB3 SAC policies (DR on / off envs), saved as policy.zip."""
-    from invland_lib.training import build_model, load_config
+    from invland_lib.learn.training import build_model, load_config
 
     root = tmp_path_factory.mktemp("twin_policies")
     paths = {}

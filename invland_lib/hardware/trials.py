@@ -78,13 +78,13 @@ import os
 import warnings
 from collections.abc import Iterable
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from .provenance import write_text_atomic
+from invland_lib.facts import paper_trials_path
+from invland_lib.provenance import write_text_atomic
 
 __all__ = [
     "REQUIRED_COLUMNS",
@@ -118,7 +118,6 @@ TRACE_RATE_HZ = 100.0
 
 _TRUE = frozenset({"true", "1", "yes"})
 _FALSE = frozenset({"false", "0", "no"})
-_FACTS_FILE = "paper_trials.csv"
 
 
 # --------------------------------------------------------------------------------------
@@ -480,9 +479,7 @@ def load_trials(path: str | os.PathLike[str], *, check_units: bool = True) -> pd
 
 def paper_trials() -> pd.DataFrame:
     """The three real-flight trials named in the paper's Fig. 6 caption, as a validated table."""
-    res = resources.files("invland_lib") / "facts" / _FACTS_FILE
-    with resources.as_file(res) as p:
-        return load_trials(p)
+    return load_trials(paper_trials_path())
 
 
 def _to_csv_text(df: pd.DataFrame) -> str:

@@ -40,9 +40,9 @@ from dataclasses import asdict, dataclass, field
 import mujoco
 import numpy as np
 
-from .config import GRAVITY, MotorParams, Randomization, RobotParams, WorldParams
-from .model import LEG_NAMES, build_model, gear_mass_properties, nominal_totals, set_base_inertial
-from .motors import Mixer, lag_time_constants
+from invland_lib.sim.params import GRAVITY, MotorParams, Randomization, RobotParams, WorldParams
+from invland_lib.sim.model import LEG_NAMES, build_model, gear_mass_properties, nominal_totals, set_base_inertial
+from invland_lib.sim.motors import Mixer, lag_time_constants
 
 # Bounds used to prove a stretch of steps event-free (conservative on purpose).
 MAX_ANGULAR_ACCEL = 600.0  # rad/s^2, about twice the largest My / Iyy

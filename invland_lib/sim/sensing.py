@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .sim import LandingSim
+from invland_lib.sim.simulator import LandingSim
 
 TAU_MAX_S = 10.0
 TAU_DENOM_EPS = 1e-3  # m/s, keeps tau finite at the top of a climb (authors' code)

@@ -23,9 +23,9 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from .env import TRIGGER_THRESHOLD
+from invland_lib.envs.landing_env import TRIGGER_THRESHOLD
+from invland_lib.learn.actor import actor_heads, actor_layers, actor_weights
 
-LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0  # SB3's clamp on the actor's log-std
 _erfc = np.vectorize(math.erfc, otypes=[float])
 
 
@@ -84,30 +84,19 @@ class SACPolicy:
     source: str = ""
     name: str = "sac"
     trigger_threshold: float = TRIGGER_THRESHOLD
-    _layers: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list, repr=False)
+    _layers: tuple = field(default=(), repr=False)
 
     def __post_init__(self) -> None:
-        w = {k: np.asarray(v, dtype=np.float64) for k, v in self.weights.items()}
-        hidden = sorted(int(k[1:]) for k in w if k.startswith("W") and k[1:].isdigit())
-        self._layers = [(w[f"W{i}"], w[f"b{i}"]) for i in hidden]
-        self._mu = (w["W_mu"], w["b_mu"])
-        self._log_std = (w["W_logstd"], w["b_logstd"])
+        self._layers = actor_layers(self.weights)
 
     @classmethod
     def load(cls, path: str | os.PathLike[str], stochastic: bool = False) -> "SACPolicy":
-        from .export import actor_weights  # raises FileNotFoundError / ValueError with the path
-
-        path = Path(path)
+        path = Path(path)  # actor_weights raises FileNotFoundError / ValueError naming the path
         return cls(weights=actor_weights(path), stochastic=stochastic, source=str(path))
 
     def heads(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Pre-tanh means and log-stds of (a_Trg, a_My), for one obs (3,) or a batch (n, 3)."""
-        h = np.asarray(obs, dtype=np.float64)
-        for W, b in self._layers:
-            h = np.maximum(h @ W.T + b, 0.0)
-        mu = h @ self._mu[0].T + self._mu[1]
-        log_std = np.clip(h @ self._log_std[0].T + self._log_std[1], LOG_STD_MIN, LOG_STD_MAX)
-        return mu, log_std
+        return actor_heads(self._layers, obs)
 
     def mean_action(self, obs: np.ndarray) -> np.ndarray:
         return np.tanh(self.heads(obs)[0])

@@ -9,7 +9,7 @@ can be flown on it exactly once, with no further training, as the authors flew t
   streamed at 100 Hz). Each 10 ms the pipeline measures the robot's height and velocity with
   Gaussian noise (``position_noise_std_m`` on the height, ``velocity_noise_std_mps`` on Vx and Vz,
   independent per sample) and computes tau, theta_x and D_ceil from those with
-  :func:`invland_lib.sensing.cues`; the policy sees the cue of ``latency_s`` ago (default 10 ms,
+  :func:`invland_lib.sim.sensing.cues`; the policy sees the cue of ``latency_s`` ago (default 10 ms,
   one decision period: mocap processing and the radio link; 20 ms already turns most of the
   simulator's four-leg landings into body contacts, which the paper's flights did not show). The training env
   instead sees clean cues of the current state.
@@ -53,12 +53,12 @@ import gymnasium as gym
 import numpy as np
 import pandas as pd
 
-from .config import MotorParams, Randomization, RobotParams, WorldParams
-from .env import InvertedLandingEnv
-from .evaluation import run_episode
-from .policies import Policy
-from .sensing import OBS_HIGH, OBS_LOW, TAU_MAX_S, cues
-from .trials import outcome as trial_outcome
+from invland_lib.sim.params import MotorParams, Randomization, RobotParams, WorldParams
+from invland_lib.envs.landing_env import InvertedLandingEnv
+from invland_lib.analysis.evaluation import run_episode, trial_seed
+from invland_lib.learn.policies import Policy
+from invland_lib.sim.sensing import OBS_HIGH, OBS_LOW, TAU_MAX_S, cues
+from invland_lib.hardware.trials import outcome as trial_outcome
 
 MOCAP_PERIOD_S = 0.01  # the paper's Vicon stream: 100 Hz
 # Training's domain randomization (SPEC.md; Randomization/RobotParams defaults): the twin's
@@ -375,9 +375,7 @@ class HardwareTwinEnv(InvertedLandingEnv):
 
 
 # ------------------------------------------------------------------------------ trials
-def _trial_seed(base_seed: int, cell: int, trial: int) -> int:
-    # Depends only on (seed, condition index, trial), so a subset of conditions reproduces.
-    return (int(base_seed) * 1_000_003 + cell * 1_009 + trial + 17) % (2**31 - 1)
+TWIN_SEED_STREAM = 17  # twin trials draw seeds apart from the simulated sweep's
 
 
 def default_conditions(cfg: TwinConfig | None = None) -> list[tuple[float, float]]:
@@ -394,8 +392,8 @@ def twin_trials(policy: Policy, conditions: Sequence[tuple[float, float]] | None
     Columns: ``trial_id, V_mps, phi_deg`` (the commanded condition), ``pads_attached,
     body_contact, tau_trg_s`` (the tau the policy saw when it triggered, NaN without a trigger),
     ``my_nmm, source, notes`` (flown speed and angle, mass, Iyy, true tau at the trigger, end
-    reason) and ``outcome`` (:func:`invland_lib.trials.outcome`). It round-trips through
-    :func:`invland_lib.trials.write_trials` / :func:`~invland_lib.trials.load_trials`.
+    reason) and ``outcome`` (:func:`invland_lib.hardware.trials.outcome`). It round-trips through
+    :func:`invland_lib.hardware.trials.write_trials` / :func:`~invland_lib.hardware.trials.load_trials`.
 
     ``conditions`` defaults to :func:`default_conditions`; every one must be feasible (ValueError
     naming the first that is not). Trial seeds depend only on ``seed``, the condition's index and
@@ -432,7 +430,7 @@ def twin_trials(policy: Policy, conditions: Sequence[tuple[float, float]] | None
     try:
         for ci, (v, phi) in enumerate(conds):
             for k in range(int(trials_per_condition)):
-                info, _ = run_episode(env, policy, (v, phi), seed=_trial_seed(seed, ci, k))
+                info, _ = run_episode(env, policy, (v, phi), seed=trial_seed(seed, ci, k, stream=TWIN_SEED_STREAM))
                 rows.append(_trial_row(info, ci, k, v, phi, source))
                 if bar is not None:
                     bar.update(1)

@@ -1,6 +1,6 @@
 """A parametric MJCF model of a Crazyflie 2.1 with spring-loaded legs and Velcro pads.
 
-The model is generated from :class:`~invland_lib.config.RobotParams`, so leg angle, leg length,
+The model is generated from :class:`~invland_lib.sim.params.RobotParams`, so leg angle, leg length,
 masses and inertia are parameters rather than hand-edited XML (SPEC.md "Robot" table).
 
 Frames: world z up, the ceiling is a plane at ``ceiling_height_m`` facing down. The robot's body
@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from .config import MotorParams, RobotParams, WorldParams
+from invland_lib.sim.params import GRAVITY, MotorParams, RobotParams, WorldParams
 
 LEG_NAMES = ("fl", "rl", "rr", "fr")  # front-left, rear-left, rear-right, front-right
 # Diagonal directions (x, y) of the legs and rotors, in the order of LEG_NAMES.
@@ -187,7 +187,7 @@ def build_mjcf(robot: RobotParams | None = None, motors: MotorParams | None = No
     add = parts.append
     add(f'<mujoco model="crazyflie21_{robot.gear.name}">')
     add('  <compiler angle="radian" autolimits="true"/>')
-    add(f'  <option timestep="{world.timestep_s:.9g}" gravity="0 0 {-9.8066:.9g}" integrator="implicitfast" '
+    add(f'  <option timestep="{world.timestep_s:.9g}" gravity="0 0 {-GRAVITY:.9g}" integrator="implicitfast" '
         f'iterations="{SOLVER_ITERATIONS}" ls_iterations="{SOLVER_ITERATIONS}" tolerance="{SOLVER_TOLERANCE:g}"/>')
     add('  <visual><global offwidth="640" offheight="480"/></visual>')
     add('  <default>')

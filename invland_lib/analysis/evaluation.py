@@ -18,8 +18,9 @@ from typing import Any, Iterable
 import numpy as np
 import pandas as pd
 
-from .env import InvertedLandingEnv
-from .policies import Policy
+from invland_lib.envs.landing_env import InvertedLandingEnv
+from invland_lib.facts import REGIONS
+from invland_lib.learn.policies import Policy
 
 PAPER_V_GRID = np.round(np.linspace(1.5, 3.5, 21), 3)
 PAPER_PHI_GRID = np.round(np.linspace(30.0, 90.0, 17), 3)
@@ -59,8 +60,11 @@ def run_episode(env: InvertedLandingEnv, policy: Policy, condition: tuple[float,
     return info, traj
 
 
-def _trial_seed(base_seed: int, cell: int, trial: int) -> int:
-    return (base_seed * 1_000_003 + cell * 1_009 + trial) % (2**31 - 1)
+def trial_seed(base_seed: int, cell: int, trial: int, stream: int = 0) -> int:
+    """Seed of one trial: a function of the base seed, the cell index and the trial number only,
+    so a subset of cells, or any number of workers, reproduces the same trials. ``stream`` keeps
+    independent studies (the hardware twin uses 17) from sharing trial seeds."""
+    return (int(base_seed) * 1_000_003 + cell * 1_009 + trial + stream) % (2**31 - 1)
 
 
 def _run_cells(args: tuple) -> list[dict[str, Any]]:
@@ -69,7 +73,7 @@ def _run_cells(args: tuple) -> list[dict[str, Any]]:
     out = []
     for cell, v, phi in cells:
         for trial in range(trials):
-            seed = _trial_seed(base_seed, cell, trial)
+            seed = trial_seed(base_seed, cell, trial)
             info, _ = run_episode(env, policy, (float(v), float(phi)), seed=seed)
             row = {k: info.get(k, math.nan) for k in TRIAL_COLUMNS}
             row.update(v_mps=float(v), phi_deg=float(phi), trial=trial, seed=seed)
@@ -137,8 +141,8 @@ def sweep_tables(policy_spec: str | os.PathLike[str], v_values: Iterable[float],
     domain randomization) are stored as each table's provenance config; with ``reuse``, tables
     made from the same inputs are read back instead of swept again.
     """
-    from .policies import make_policy
-    from .provenance import provenance, read_parquet_provenance, sha256_file, write_parquet_atomic
+    from invland_lib.learn.policies import make_policy
+    from invland_lib.provenance import provenance, read_parquet_provenance, sha256_file, write_parquet_atomic
 
     v_arr, phi_arr = np.asarray(list(v_values), float), np.asarray(list(phi_values), float)
     is_file = Path(policy_spec).is_file()
@@ -175,8 +179,8 @@ def landing_rates(trials: pd.DataFrame) -> pd.DataFrame:
 def summarize_rates(rates: pd.DataFrame) -> dict[str, float]:
     """Grid-wide figures in the paper's terms (SPEC.md "Landing-rate map")."""
     r = rates["four_leg_rate"]
-    slow_steep = rates[(rates.v_mps <= 2.0) & (rates.phi_deg >= 60)]["four_leg_rate"]
-    fast = rates[rates.v_mps >= 2.6]["four_leg_rate"]
+    slow_steep = rates[REGIONS["slow_steep"].mask(rates.v_mps, rates.phi_deg)]["four_leg_rate"]
+    fast = rates[REGIONS["fast"].mask(rates.v_mps, rates.phi_deg)]["four_leg_rate"]
     by_phi = rates.groupby("phi_deg")["four_leg_rate"].mean()
     return {"mean_four_leg_rate": float(r.mean()), "median_four_leg_rate": float(r.median()),
             "slow_steep_mean": float(slow_steep.mean()) if len(slow_steep) else math.nan,

@@ -31,12 +31,10 @@ import pandas as pd
 import seaborn as sns
 from matplotlib.figure import Figure
 
-from .provenance import atomic_path
+from invland_lib.envs.landing_env import TRIGGER_THRESHOLD
+from invland_lib.facts import CONVERGENCE_LEVEL, PAPER_FIG3
+from invland_lib.provenance import atomic_path
 
-# SPEC.md "Published results", Fig. 3: mean reward of the authors' 5 runs by episode.
-PAPER_FIG3: dict[int, float] = {500: 0.19, 1000: 0.19, 1500: 0.40, 2000: 0.62, 2500: 0.75, 3000: 0.81,
-                                4000: 0.85, 6000: 0.87}
-CONVERGENCE_LEVEL = 0.8
 
 # Default colour scales per landing-rate column: (vmin, vmax, colour-bar label, colormap).
 VALUE_STYLES: dict[str, tuple[float | None, float | None, str, str]] = {
@@ -119,7 +117,7 @@ def trailing_mean_rewards(logs: pd.DataFrame, window: int, min_periods: int | No
     """Wide table: index = episode, one column per seed, the mean reward of the last ``window`` episodes.
 
     ``min_periods`` defaults to ``window`` (NaN until a full window exists, as
-    :func:`invland_lib.training.episodes_to_reach` counts).
+    :func:`invland_lib.learn.training.episodes_to_reach` counts).
     """
     missing = {"seed", "episode", "reward"} - set(logs.columns)
     if missing:
@@ -293,7 +291,7 @@ def experiment_comparison(rates: pd.DataFrame, trials_df: pd.DataFrame, title: s
     """Fig. 4b: the simulated four-leg map with one marker per real trial at (phi, V).
 
     ``trials_df`` needs ``V_mps``, ``phi_deg`` and ``outcome`` (four_leg / two_leg / failure), as
-    :func:`invland_lib.trials.load_trials` returns. Black dot = four-leg, grey open = two-leg,
+    :func:`invland_lib.hardware.trials.load_trials` returns. Black dot = four-leg, grey open = two-leg,
     red x = failure.
     """
     for col in ("V_mps", "phi_deg", "outcome"):
@@ -338,7 +336,7 @@ def experiment_comparison(rates: pd.DataFrame, trials_df: pd.DataFrame, title: s
 # ------------------------------------------------------------------------------ Fig. 6
 def trigger_fields(policy, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray | None, float]:
     """Per obs: the trigger probability, the mean a_Trg (None for policies without heads), threshold."""
-    threshold = float(getattr(policy, "trigger_threshold", math.tanh(1.5)))
+    threshold = float(getattr(policy, "trigger_threshold", TRIGGER_THRESHOLD))
     if hasattr(policy, "trigger_probability") and hasattr(policy, "mean_action"):
         return (np.asarray(policy.trigger_probability(obs), dtype=float),
                 np.asarray(policy.mean_action(obs), dtype=float)[..., 0], threshold)
@@ -357,7 +355,7 @@ def policy_region(policy, d_ceil_values: Iterable[float] = (0.3, 0.5, 0.8),
     (``policy.trigger_probability``). The black line is where the mean action tanh(mu_Trg) equals
     the threshold: the deterministic policy triggers inside it. ``trajectories`` (label ->
     DataFrame with ``theta_x_per_s``, ``tau_s`` and optional ``triggered_here`` / ``d_ceil_m``,
-    as :func:`invland_lib.evaluation.run_episode` records) are drawn, projected, on every panel,
+    as :func:`invland_lib.analysis.evaluation.run_episode` records) are drawn, projected, on every panel,
     with a star at the trigger.
     """
     d_values = [float(d) for d in d_ceil_values]

@@ -17,8 +17,8 @@ import math
 
 import numpy as np
 
-from .config import MotorParams, RobotParams
-from .model import DIAGONALS, ROTOR_SPIN
+from invland_lib.sim.params import MotorParams, RobotParams
+from invland_lib.sim.model import DIAGONALS, ROTOR_SPIN
 
 
 def allocation_matrix(robot: RobotParams, motors: MotorParams) -> np.ndarray:

@@ -22,9 +22,10 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-from .plots import CONVERGENCE_LEVEL, PAPER_FIG3, choose_window, trailing_mean_rewards, trigger_fields
-from .provenance import write_text_atomic
-from .training import episodes_to_reach
+from invland_lib.analysis.plots import choose_window, trailing_mean_rewards, trigger_fields
+from invland_lib.facts import CONVERGENCE_LEVEL, PAPER_FIG3, REGIONS
+from invland_lib.provenance import write_text_atomic
+from invland_lib.learn.training import episodes_to_reach
 
 VERDICTS = ("holds", "partly", "does not hold", "not tested")
 CHECKPOINT_EPISODES = tuple(sorted(PAPER_FIG3))
@@ -35,7 +36,7 @@ def reward_convergence_table(logs: pd.DataFrame, window: int = 500, level: float
     """One row per seed, then ``mean`` (of the seeds) and ``paper`` (SPEC.md Fig. 3).
 
     Columns: ``run`` ("0", "1", ..., "mean", "paper"), ``seed`` (nullable int), ``n_episodes``,
-    ``window`` (the trailing-mean window, :func:`invland_lib.plots.choose_window`),
+    ``window`` (the trailing-mean window, :func:`invland_lib.analysis.plots.choose_window`),
     ``episodes_to_0p8`` (first episode whose trailing mean reaches ``level``; NA if never; the
     ``mean`` row holds the mean over seeds that reached it), ``reward_at_<e>`` (trailing mean
     ending at episode e; NaN when the run is shorter than e or than one window),
@@ -174,7 +175,7 @@ def measure_from_data(data_dir: str | os.PathLike[str], profile: str) -> dict[st
         if mys:
             m["my_per_seed"] = mys
     if path("landing_rates").exists():
-        from .evaluation import summarize_rates
+        from invland_lib.analysis.evaluation import summarize_rates
 
         rates = pd.read_parquet(path("landing_rates"))
         s = summarize_rates(rates)
@@ -183,7 +184,7 @@ def measure_from_data(data_dir: str | os.PathLike[str], profile: str) -> dict[st
         for key in ("slow_steep_mean", "fast_mean"):
             if _finite(s[key]):
                 m[key] = s[key]
-        shallow = rates[(rates.v_mps <= 2.0) & (rates.phi_deg >= 37) & (rates.phi_deg <= 53)]["four_leg_rate"]
+        shallow = rates[REGIONS["slow_shallow"].mask(rates.v_mps, rates.phi_deg)]["four_leg_rate"]
         if len(shallow):
             m["slow_shallow_mean"] = float(shallow.mean())
         phis = np.unique(rates["phi_deg"].to_numpy(float))

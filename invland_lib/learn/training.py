@@ -29,8 +29,8 @@ import numpy as np
 import pandas as pd
 import yaml
 
-from .env import InvertedLandingEnv
-from .provenance import atomic_path, provenance, write_json_atomic, write_parquet_atomic
+from invland_lib.envs.landing_env import InvertedLandingEnv
+from invland_lib.provenance import atomic_path, provenance, write_json_atomic, write_parquet_atomic
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
 
@@ -143,7 +143,7 @@ def make_env(config: TrainConfig) -> InvertedLandingEnv:
 
 def _algo_class(name: str):
     if name == "fast_sac":
-        from .fast_sac import FastSAC
+        from invland_lib.learn.fast_sac import FastSAC
 
         return FastSAC
     from stable_baselines3 import SAC

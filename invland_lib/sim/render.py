@@ -7,7 +7,7 @@ and PyOpenGL picks its platform from ``PYOPENGL_PLATFORM`` when it is first impo
 that is missing can crash or wedge the process that tries it, so :func:`setup_gl` tries each
 candidate in a throw-away subprocess and only then binds the one that worked here. Usage::
 
-    from invland_lib.render import setup_gl, render_frame, render_landing_clip
+    from invland_lib.sim.render import setup_gl, render_frame, render_landing_clip
     setup_gl()                      # "egl" on a machine with Mesa's EGL, else "osmesa"
     img = render_frame(sim)         # uint8 (480, 640, 3), side view of the robot
     render_landing_clip("landing.gif")
@@ -43,12 +43,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .provenance import atomic_path
+from invland_lib.provenance import atomic_path
 
 if TYPE_CHECKING:  # mujoco is imported lazily so that setup_gl can run before it
     import mujoco
 
-    from .sim import LandingSim
+    from invland_lib.sim.simulator import LandingSim
 
 BACKENDS = ("egl", "osmesa")  # tried in this order when MUJOCO_GL is not set
 # Where each backend comes from on Debian/Ubuntu, for the error message.
@@ -360,7 +360,7 @@ def _launch_scripted(sim: LandingSim, v_mps: float, phi_deg: float, tau_trigger_
     it once, note when it flipped, and launch again with the same inertia, so the caller can
     replay exactly that run while stopping wherever it likes (stepping is deterministic).
     """
-    from .sim import fly_scripted
+    from invland_lib.sim.simulator import fly_scripted
 
     mass, iyy = sim.draw_inertia(np.random.default_rng(seed))
     o = fly_scripted(sim, v_mps, phi_deg, tau_trigger_s, my_nmm, total_mass_kg=mass, total_iyy=iyy)
@@ -385,7 +385,7 @@ def render_landing_clip(path: str | os.PathLike, v_mps: float = 2.5, phi_deg: fl
                         tau_trigger_s: float = 0.24, my_nmm: float = 8.0, fps: float = 30,
                         slowmo: float = 4.0, width: int = 480, height: int = 360,
                         sim: LandingSim | None = None, seed: int | None = None) -> Path:
-    """Fly the scripted landing of :func:`~invland_lib.sim.fly_scripted` and write a clip of it.
+    """Fly the scripted landing of :func:`~invland_lib.sim.simulator.fly_scripted` and write a clip of it.
 
     A frame is captured every ``1 / (fps * slowmo)`` s of sim time from launch to the run's end
     (plus the final state), so the clip plays ``slowmo`` times slower than real time at ``fps``.
@@ -401,7 +401,7 @@ def render_landing_clip(path: str | os.PathLike, v_mps: float = 2.5, phi_deg: fl
     """
     from tqdm.auto import tqdm
 
-    from .sim import LandingSim
+    from invland_lib.sim.simulator import LandingSim
 
     if not (fps > 0 and slowmo > 0):
         raise ValueError(f"fps and slowmo must be > 0, got fps={fps!r}, slowmo={slowmo!r}")
@@ -451,7 +451,7 @@ def save_robot_picture(path: str | os.PathLike = "figures/robot.png", width: int
 
     Writes a PNG (atomically) and returns its path.
     """
-    from .sim import LandingSim, fly_scripted
+    from invland_lib.sim.simulator import LandingSim, fly_scripted
 
     sim = sim or LandingSim()
     fly_scripted(sim, **ROBOT_PICTURE_FLIGHT)
@@ -475,7 +475,7 @@ def _state_at(sim: LandingSim, t_s: float, v_mps: float, phi_deg: float, tau_tri
 def main(argv: list[str] | None = None) -> int:
     import time
 
-    from .sim import LandingSim
+    from invland_lib.sim.simulator import LandingSim
 
     p = argparse.ArgumentParser(prog="python -m invland_lib.render", description=__doc__.splitlines()[0])
     p.add_argument("what", choices=("frame", "clip", "robot"),

@@ -9,10 +9,10 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from .config import MotorParams, Randomization, RobotParams, WorldParams, gear_preset
-from .reward import REWARD_VARIANTS, RewardTerms, episode_reward
-from .sensing import OBS_HIGH, OBS_LOW, SensorNoise, cues, observe
-from .sim import LandingSim
+from invland_lib.sim.params import MotorParams, Randomization, RobotParams, WorldParams, gear_preset
+from invland_lib.envs.reward import REWARD_VARIANTS, RewardTerms, episode_reward
+from invland_lib.sim.sensing import OBS_HIGH, OBS_LOW, SensorNoise, cues, observe
+from invland_lib.sim.simulator import LandingSim
 
 TRIGGER_THRESHOLD = math.tanh(1.5)  # authors: atanh(a_Trg) >= 1.5, i.e. a_Trg >= 0.905
 V_RANGE_MPS = (1.5, 3.5)
@@ -165,7 +165,7 @@ class InvertedLandingEnv(gym.Env):
     def render(self):
         if self.render_mode != "rgb_array":
             return None
-        from .render import render_frame  # lazy: rendering needs a GL backend
+        from invland_lib.sim.render import render_frame  # lazy: rendering needs a GL backend
 
         return render_frame(self.sim)
 

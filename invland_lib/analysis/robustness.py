@@ -30,11 +30,11 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-from .config import RobotParams, Randomization
-from .env import PHI_RANGE_DEG, V_RANGE_MPS, InvertedLandingEnv
-from .evaluation import run_episode
-from .policies import Policy
-from .sensing import SensorNoise
+from invland_lib.sim.params import RobotParams, Randomization
+from invland_lib.envs.landing_env import PHI_RANGE_DEG, V_RANGE_MPS, InvertedLandingEnv
+from invland_lib.analysis.evaluation import run_episode
+from invland_lib.learn.policies import Policy
+from invland_lib.sim.sensing import SensorNoise
 
 BASE_NOISE = SensorNoise(tau_std_s=0.01, theta_x_std_per_s=0.1, d_ceil_std_m=0.01)
 DEFAULT_NOISE_LEVELS = (0.0, 1.0, 2.0, 4.0, 8.0)

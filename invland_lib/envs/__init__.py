@@ -1,0 +1,15 @@
+"""Layer 2, the task: the Gymnasium environment and the reward.
+
+May import: ``invland_lib.sim`` and the common modules (``facts``, ``provenance``).
+
+Offers: :class:`InvertedLandingEnv` (registered as ``invland/InvertedLanding-v0``),
+:data:`TRIGGER_THRESHOLD`, :func:`my_from_action`, and the reward's pure functions
+(:func:`episode_reward`, :class:`RewardTerms`, ``REWARD_VARIANTS``).
+"""
+
+from invland_lib.envs.landing_env import (PHI_RANGE_DEG, TRIGGER_THRESHOLD, V_RANGE_MPS, InvertedLandingEnv,
+                                          my_from_action)
+from invland_lib.envs.reward import REWARD_VARIANTS, RewardTerms, episode_reward
+
+__all__ = ["PHI_RANGE_DEG", "REWARD_VARIANTS", "TRIGGER_THRESHOLD", "V_RANGE_MPS", "InvertedLandingEnv",
+           "RewardTerms", "episode_reward", "my_from_action"]
