@@ -8,11 +8,12 @@ STAMP := $(VENV)/.installed
 PROFILE ?= quick
 export MUJOCO_GL ?= egl
 
-.PHONY: setup test reproduce bench clean-outputs help
+.PHONY: setup test lint reproduce bench clean-outputs help
 
 help:
 	@echo "make reproduce [PROFILE=quick|paper]  regenerate figures, tables and reports/index.html"
 	@echo "make test                             run the test suite"
+	@echo "make lint                             ruff (lint + format check) and the layer contract (import-linter)"
 	@echo "make bench                            simulator and training benchmarks"
 	@echo "make setup                            create .venv with the pinned dependencies"
 	@echo "make clean-outputs                    remove what make reproduce wrote"
@@ -29,6 +30,12 @@ $(STAMP): pyproject.toml
 
 test: $(STAMP)
 	$(PY) -m pytest -q
+
+# The codebase's own checks: style, and the layer contract of pyproject.toml [tool.importlinter].
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+	$(VENV)/bin/lint-imports
 
 reproduce: $(STAMP)
 	$(PY) scripts/reproduce.py --profile $(PROFILE)

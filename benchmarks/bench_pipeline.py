@@ -27,9 +27,15 @@ def time_training(config: str, episodes: int, seed: int, out: Path) -> dict:
     wall = time.perf_counter() - t0
     log = read_log(out)
     steps = int(log["total_steps"].iloc[-1])
-    return {"config": config, "episodes": episodes, "wall_s": wall, "env_steps": steps,
-            "steps_per_s": steps / wall, "episodes_to_0p8": episodes_to_reach(log["reward"].to_numpy()),
-            "reward_last500": float(log["reward"].tail(500).mean())}
+    return {
+        "config": config,
+        "episodes": episodes,
+        "wall_s": wall,
+        "env_steps": steps,
+        "steps_per_s": steps / wall,
+        "episodes_to_0p8": episodes_to_reach(log["reward"].to_numpy()),
+        "reward_last500": float(log["reward"].tail(500).mean()),
+    }
 
 
 def main() -> None:
@@ -45,25 +51,36 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         fast = time_training("paper", args.episodes, args.seed, Path(tmp) / "fast")
         results["fast_sac"] = fast
-        print(f"training, FastSAC: {args.episodes} episodes ({fast['env_steps']} steps) in {fast['wall_s']:.0f} s "
-              f"= {fast['steps_per_s']:.0f} steps/s; reward over the last 500: {fast['reward_last500']:.3f}; "
-              f"0.8 reached at episode {fast['episodes_to_0p8']}")
+        print(
+            f"training, FastSAC: {args.episodes} episodes ({fast['env_steps']} steps) in {fast['wall_s']:.0f} s "
+            f"= {fast['steps_per_s']:.0f} steps/s; reward over the last 500: {fast['reward_last500']:.3f}; "
+            f"0.8 reached at episode {fast['episodes_to_0p8']}"
+        )
         if args.with_sb3:
             sb3 = time_training("sb3_defaults", args.episodes, args.seed, Path(tmp) / "sb3")
             results["sb3"] = sb3
-            print(f"training, plain SB3: {sb3['wall_s']:.0f} s = {sb3['steps_per_s']:.0f} steps/s; "
-                  f"reward over the last 500: {sb3['reward_last500']:.3f}; 0.8 at episode {sb3['episodes_to_0p8']}")
+            print(
+                f"training, plain SB3: {sb3['wall_s']:.0f} s = {sb3['steps_per_s']:.0f} steps/s; "
+                f"reward over the last 500: {sb3['reward_last500']:.3f}; 0.8 at episode {sb3['episodes_to_0p8']}"
+            )
             print(f"  FastSAC / SB3 wall-time ratio to {args.episodes} episodes: {sb3['wall_s'] / fast['wall_s']:.2f}x")
         policy = SACPolicy.load(Path(tmp) / "fast" / "policy.zip")
         t0 = time.perf_counter()
         trials = sweep(policy, PAPER_V_GRID, PAPER_PHI_GRID, trials=args.trials, workers=args.workers, progress=False)
         wall = time.perf_counter() - t0
     summary = summarize_rates(landing_rates(trials))
-    results["sweep"] = {"episodes": len(trials), "wall_s": wall, "episodes_per_s": len(trials) / wall,
-                        "workers": args.workers, **summary}
-    print(f"full sweep: {len(trials)} landings on {args.workers} workers in {wall:.0f} s "
-          f"({len(trials) / wall:.0f} episodes/s; target under 120 s); four-leg rate mean "
-          f"{summary['mean_four_leg_rate']:.2f}, median {summary['median_four_leg_rate']:.2f}")
+    results["sweep"] = {
+        "episodes": len(trials),
+        "wall_s": wall,
+        "episodes_per_s": len(trials) / wall,
+        "workers": args.workers,
+        **summary,
+    }
+    print(
+        f"full sweep: {len(trials)} landings on {args.workers} workers in {wall:.0f} s "
+        f"({len(trials) / wall:.0f} episodes/s; target under 120 s); four-leg rate mean "
+        f"{summary['mean_four_leg_rate']:.2f}, median {summary['median_four_leg_rate']:.2f}"
+    )
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=2))
 

@@ -194,7 +194,10 @@ def main(argv: list[str] | None = None) -> int:
           f"{os.cpu_count()} cpus")  # fmt: skip
     for v in variants:
         print(f"  {v:18s} {VARIANTS[v][3]}")
-    print(f"{'variant':18s} {'steps/s':>8s} {'ms/step':>8s} {'train':>7s} {'env':>6s} {'other':>6s} {'updates':>8s} {'episodes':>8s}")
+    print(
+        f"{'variant':18s} {'steps/s':>8s} {'ms/step':>8s} {'train':>7s} {'env':>6s} {'other':>6s} "
+        f"{'updates':>8s} {'episodes':>8s}"
+    )
     results: dict[str, list[dict]] = {v: [] for v in variants}
     for _ in range(args.repeats):
         for v in variants:

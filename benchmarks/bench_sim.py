@@ -22,8 +22,8 @@ import mujoco
 import numpy as np
 
 import invland_lib.sim.simulator as sim_module
-from invland_lib.envs.landing_env import InvertedLandingEnv
 from invland_lib.analysis.evaluation import run_episode
+from invland_lib.envs.landing_env import InvertedLandingEnv
 from invland_lib.learn.policies import ScriptedPolicy
 from invland_lib.sim.simulator import LandingSim, fly_scripted
 
@@ -119,10 +119,14 @@ def main() -> None:
     }
     print(f"simulator benchmark, {args.episodes} scripted landings (1 core), median of {args.repeats} interleaved runs")
     print(f"  physics steps/s in whole episodes : {figures['episode_steps_per_s']:10.0f}")
-    print(f"  raw mj_step, same model and states: {figures['raw_mj_step_steps_per_s']:10.0f}"
-          f"  ({len(calls)} calls, {recorded_steps / len(calls):.1f} steps per call)")
-    print(f"  episode machinery cost            : {figures['machinery_cost_ratio']:10.2f} x raw stepping (target <= 1.5;"
-          f" per repeat {', '.join(f'{x:.2f}' for x in figures['machinery_cost_ratio_per_repeat'])})")
+    print(
+        f"  raw mj_step, same model and states: {figures['raw_mj_step_steps_per_s']:10.0f}"
+        f"  ({len(calls)} calls, {recorded_steps / len(calls):.1f} steps per call)"
+    )
+    print(
+        f"  episode machinery cost            : {figures['machinery_cost_ratio']:10.2f} x raw stepping (target <= 1.5;"
+        f" per repeat {', '.join(f'{x:.2f}' for x in figures['machinery_cost_ratio_per_repeat'])})"
+    )
     print(f"  landing episodes/s, simulator     : {figures['sim_episodes_per_s']:10.1f}  (target >= 100)")
     print(f"  landing episodes/s, env + policy  : {figures['env_episodes_per_s']:10.1f}")
     if args.json:

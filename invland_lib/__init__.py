@@ -31,6 +31,18 @@ from invland_lib.learn.policies import SACPolicy, ScriptedPolicy, make_policy  #
 from invland_lib.sim.params import MotorParams, RobotParams, WorldParams  # noqa: E402
 from invland_lib.sim.simulator import LandingSim, fly_scripted  # noqa: E402
 
-__all__ = ["ENV_ID", "InvertedLandingEnv", "LandingSim", "MotorParams", "RobotParams", "SACPolicy",
-           "ScriptedPolicy", "WorldParams", "fly_scripted", "landing_rates", "make_policy", "run_episode",
-           "sweep"]
+__all__ = [
+    "ENV_ID",
+    "InvertedLandingEnv",
+    "LandingSim",
+    "MotorParams",
+    "RobotParams",
+    "SACPolicy",
+    "ScriptedPolicy",
+    "WorldParams",
+    "fly_scripted",
+    "landing_rates",
+    "make_policy",
+    "run_episode",
+    "sweep",
+]

@@ -22,13 +22,19 @@ def _cmd_fly(args: argparse.Namespace) -> int:
         print(json.dumps(record, default=float, indent=2))
     else:
         verdict = "four-leg landing" if out.four_leg else ("two-leg landing" if out.two_leg else "failure")
-        print(f"scripted landing at V = {args.v} m/s, phi = {args.phi} deg, trigger at tau <= {args.tau} s, "
-              f"My = {args.my} N mm")
+        print(
+            f"scripted landing at V = {args.v} m/s, phi = {args.phi} deg, trigger at tau <= {args.tau} s, "
+            f"My = {args.my} N mm"
+        )
         print(f"  trigger at t = {out.t_trigger_s:.3f} s; motors cut at t = {out.t_motor_cut_s:.3f} s")
-        print(f"  first impact at t = {out.t_first_impact_s:.3f} s, pitch {out.pitch_first_impact_deg:.1f} deg, "
-              f"by {out.first_impact_part or 'nothing'}")
-        print(f"  pads attached: {out.pads_attached}; body contact: {out.body_contact}; "
-              f"least ceiling distance {out.d_min_m * 1000:.1f} mm")
+        print(
+            f"  first impact at t = {out.t_first_impact_s:.3f} s, pitch {out.pitch_first_impact_deg:.1f} deg, "
+            f"by {out.first_impact_part or 'nothing'}"
+        )
+        print(
+            f"  pads attached: {out.pads_attached}; body contact: {out.body_contact}; "
+            f"least ceiling distance {out.d_min_m * 1000:.1f} mm"
+        )
         print(f"  outcome: {verdict} (run ended: {out.end_reason} at t = {out.t_end_s:.3f} s)")
     return 0
 
@@ -52,10 +58,19 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
     out = Path(args.out)
     trials_path = out.with_name(out.stem + "_trials.parquet")
-    _, rates, _ = sweep_tables(args.policy, np.linspace(args.v_min, args.v_max, args.n_v),
-                               np.linspace(args.phi_min, args.phi_max, args.n_phi), args.trials, args.seed,
-                               out, trials_path, workers=args.workers, domain_randomization=not args.no_dr,
-                               reuse=False, progress=not args.no_progress)
+    _, rates, _ = sweep_tables(
+        args.policy,
+        np.linspace(args.v_min, args.v_max, args.n_v),
+        np.linspace(args.phi_min, args.phi_max, args.n_phi),
+        args.trials,
+        args.seed,
+        out,
+        trials_path,
+        workers=args.workers,
+        domain_randomization=not args.no_dr,
+        reuse=False,
+        progress=not args.no_progress,
+    )
     print(json.dumps(summarize_rates(rates), indent=2))
     print(f"wrote {out} and {trials_path}")
     return 0

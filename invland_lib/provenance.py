@@ -16,12 +16,26 @@ import os
 import platform
 import subprocess
 import tempfile
+from collections.abc import Iterator
 from importlib import metadata
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
-PACKAGES = ("invland", "numpy", "torch", "mujoco", "gymnasium", "stable-baselines3", "pandas", "pyarrow",
-            "matplotlib", "seaborn", "papermill", "onnx", "onnxruntime")
+PACKAGES = (
+    "invland",
+    "numpy",
+    "torch",
+    "mujoco",
+    "gymnasium",
+    "stable-baselines3",
+    "pandas",
+    "pyarrow",
+    "matplotlib",
+    "seaborn",
+    "papermill",
+    "onnx",
+    "onnxruntime",
+)
 _REPO = Path(__file__).resolve().parent.parent
 
 
@@ -50,13 +64,17 @@ def git_state() -> dict[str, Any]:
 
 
 def utc_now() -> str:
-    return _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    return _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
 
 
 def provenance(config: Any = None, seeds: Any = None, **extra: Any) -> dict[str, Any]:
     """A JSON-able record of what made an artifact."""
-    record: dict[str, Any] = {"date_utc": utc_now(), **git_state(), "versions": package_versions(),
-                              "host": {"cpus": os.cpu_count(), "machine": platform.machine()}}
+    record: dict[str, Any] = {
+        "date_utc": utc_now(),
+        **git_state(),
+        "versions": package_versions(),
+        "host": {"cpus": os.cpu_count(), "machine": platform.machine()},
+    }
     if config is not None:
         record["config"] = config
     if seeds is not None:

@@ -33,24 +33,39 @@ import numpy as np
 import pandas as pd
 import yaml
 
-from invland_lib.provenance import provenance, sha256_file, write_json_atomic
 from invland_lib.learn.training import load_config, read_log, train
+from invland_lib.provenance import provenance, sha256_file, write_json_atomic
 
 REPO = Path(__file__).resolve().parent.parent
 PROFILES = Path(__file__).resolve().parent / "profiles.yaml"
 
 # (stem, title, description), in the order they run and are listed in reports/index.html.
 NOTEBOOKS = [
-    ("01_reward_convergence", "Reward convergence (Fig. 3)",
-     "trailing-mean training reward per seed against the paper's published mean curve"),
-    ("03_landing_rates", "Landing-rate map (Fig. 4a)",
-     "four-leg and two-leg landing rates, trigger tau and My over the (V, phi) grid"),
-    ("04_experiment_comparison", "Simulation vs experiment (Fig. 4b)",
-     "real-flight and hardware-twin trials on the simulated four-leg map"),
-    ("06_policy_region", "Policy region (Fig. 6)",
-     "the trigger head over (theta_x, tau) at fixed D_ceil, with three trajectories"),
-    ("08_robustness", "Robustness to noise and mismatch",
-     "landing rate against observation noise and mass/inertia mismatch, with and without domain randomization"),
+    (
+        "01_reward_convergence",
+        "Reward convergence (Fig. 3)",
+        "trailing-mean training reward per seed against the paper's published mean curve",
+    ),
+    (
+        "03_landing_rates",
+        "Landing-rate map (Fig. 4a)",
+        "four-leg and two-leg landing rates, trigger tau and My over the (V, phi) grid",
+    ),
+    (
+        "04_experiment_comparison",
+        "Simulation vs experiment (Fig. 4b)",
+        "real-flight and hardware-twin trials on the simulated four-leg map",
+    ),
+    (
+        "06_policy_region",
+        "Policy region (Fig. 6)",
+        "the trigger head over (theta_x, tau) at fixed D_ceil, with three trajectories",
+    ),
+    (
+        "08_robustness",
+        "Robustness to noise and mismatch",
+        "landing rate against observation noise and mass/inertia mismatch, with and without domain randomization",
+    ),
     ("07_summary", "Claims summary", "each published claim against what this reproduction measured"),
 ]
 
@@ -79,8 +94,8 @@ def train_all(jobs: list[tuple], workers: int) -> list[Path]:
 
 def baseline_rewards(episodes: int, seed: int = 0) -> dict[str, float]:
     """Mean reward of the scripted and random baselines on the training distribution."""
-    from invland_lib.envs.landing_env import InvertedLandingEnv
     from invland_lib.analysis.evaluation import run_episode
+    from invland_lib.envs.landing_env import InvertedLandingEnv
     from invland_lib.learn.policies import RandomPolicy, ScriptedPolicy
 
     env = InvertedLandingEnv()
@@ -109,16 +124,43 @@ def run_notebook(name: str, params: dict[str, Any], reports_dir: Path, inputs: l
     out_nb = reports_dir / f"{name}.ipynb"
     html = reports_dir / f"{name}.html"
     stamp = reports_dir / f".{name}.inputs.json"
-    key = _digest({"notebook": sha256_file(src), "params": params,
-                   "inputs": {str(p): sha256_file(p) for p in inputs if Path(p).is_file()}})
+    key = _digest(
+        {
+            "notebook": sha256_file(src),
+            "params": params,
+            "inputs": {str(p): sha256_file(p) for p in inputs if Path(p).is_file()},
+        }
+    )
     if html.exists() and stamp.exists() and json.loads(stamp.read_text()).get("key") == key:
         print(f"  {name}: inputs unchanged, kept {html.name}")
         return html
     t0 = time.perf_counter()
-    pm.execute_notebook(str(src), str(out_nb), parameters=params, cwd=str(REPO), progress_bar=False,
-                        kernel_name="python3", language="python")
-    subprocess.run([sys.executable, "-m", "nbconvert", "--to", "html", "--log-level", "WARN", str(out_nb),
-                    "--output", html.name, "--output-dir", str(reports_dir)], check=True)
+    pm.execute_notebook(
+        str(src),
+        str(out_nb),
+        parameters=params,
+        cwd=str(REPO),
+        progress_bar=False,
+        kernel_name="python3",
+        language="python",
+    )
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "nbconvert",
+            "--to",
+            "html",
+            "--log-level",
+            "WARN",
+            str(out_nb),
+            "--output",
+            html.name,
+            "--output-dir",
+            str(reports_dir),
+        ],
+        check=True,
+    )
     write_json_atomic(stamp, {"key": key, "params": params})
     print(f"  {name}: {time.perf_counter() - t0:.1f} s")
     return html
@@ -133,8 +175,9 @@ def landing_clip(policy: Path, figures: Path) -> Path | None:
         from invland_lib.sim.render import RenderUnavailable, render_landing_clip, setup_gl
 
         setup_gl()
-        return render_landing_clip(clip, v_mps=2.5, phi_deg=60.0, tau_trigger_s=0.21, my_nmm=8.0,
-                                   width=320, height=240, fps=20)
+        return render_landing_clip(
+            clip, v_mps=2.5, phi_deg=60.0, tau_trigger_s=0.21, my_nmm=8.0, width=320, height=240, fps=20
+        )
     except (RenderUnavailable, ImportError) as err:  # rendering is optional for the figures
         print(f"  no landing clip: {err}")
         return None
@@ -155,8 +198,14 @@ def reproduce(profile: str, workers: int | None = None) -> Path:
     t0 = time.perf_counter()
     no_dr = prof.get("no_dr", {})
     jobs = [(cfg.name, s, None, str(runs_dir / f"seed_{s}")) for s in cfg.seeds]
-    jobs.append(("no_dr", int(no_dr.get("seed", 0)), int(no_dr.get("episodes", cfg.episodes)),
-                 str(runs_dir / "no_dr"), ))
+    jobs.append(
+        (
+            "no_dr",
+            int(no_dr.get("seed", 0)),
+            int(no_dr.get("episodes", cfg.episodes)),
+            str(runs_dir / "no_dr"),
+        )
+    )
     dirs = train_all(jobs, workers)
     run_dirs, no_dr_dir = dirs[:-1], dirs[-1]
     timings["train_s"] = time.perf_counter() - t0
@@ -180,20 +229,48 @@ def reproduce(profile: str, workers: int | None = None) -> Path:
     common = {"profile": profile, "data_dir": str(data), "figures_dir": str(figures)}
     rates_path = data / f"landing_rates_{profile}.parquet"
     t0 = time.perf_counter()
-    run_notebook("01_reward_convergence", {**common, "runs_dir": str(runs_dir), "baselines_json": str(rewards_path)},
-                 reports, [r / "episodes.parquet" for r in run_dirs] + [rewards_path])
+    run_notebook(
+        "01_reward_convergence",
+        {**common, "runs_dir": str(runs_dir), "baselines_json": str(rewards_path)},
+        reports,
+        [r / "episodes.parquet" for r in run_dirs] + [rewards_path],
+    )
     t1 = time.perf_counter()
-    run_notebook("03_landing_rates", {**common, "policy": str(policy), "n_v": sweep["n_v"], "n_phi": sweep["n_phi"],
-                                      "trials": sweep["trials"], "seed": sweep["seed"], "workers": workers},
-                 reports, [policy])
+    run_notebook(
+        "03_landing_rates",
+        {
+            **common,
+            "policy": str(policy),
+            "n_v": sweep["n_v"],
+            "n_phi": sweep["n_phi"],
+            "trials": sweep["trials"],
+            "seed": sweep["seed"],
+            "workers": workers,
+        },
+        reports,
+        [policy],
+    )
     timings["landing_rates_s"] = time.perf_counter() - t1
-    run_notebook("04_experiment_comparison", {**common, "rates_path": str(rates_path), "trials_csv": "",
-                                              "policy": str(policy)}, reports, [rates_path, policy])
+    run_notebook(
+        "04_experiment_comparison",
+        {**common, "rates_path": str(rates_path), "trials_csv": "", "policy": str(policy)},
+        reports,
+        [rates_path, policy],
+    )
     run_notebook("06_policy_region", {**common, "policy": str(policy)}, reports, [policy])
     robust = prof.get("robustness", {})
-    run_notebook("08_robustness", {**common, "policy_dr": str(policy), "policy_no_dr": str(no_dr_dir / "policy.zip"),
-                                   "n_episodes": int(robust.get("n_episodes", 200)), "workers": workers},
-                 reports, [policy, no_dr_dir / "policy.zip"])
+    run_notebook(
+        "08_robustness",
+        {
+            **common,
+            "policy_dr": str(policy),
+            "policy_no_dr": str(no_dr_dir / "policy.zip"),
+            "n_episodes": int(robust.get("n_episodes", 200)),
+            "workers": workers,
+        },
+        reports,
+        [policy, no_dr_dir / "policy.zip"],
+    )
     # The claims are measured from the tables the notebooks above wrote.
     tables = sorted(data.glob(f"*_{profile}.parquet"))
     run_notebook("07_summary", {**common, "measured_json": ""}, reports, tables)
@@ -207,8 +284,9 @@ def reproduce(profile: str, workers: int | None = None) -> Path:
     timings["total_s"] = time.perf_counter() - t_all
     prov = provenance(cfg.to_dict(), cfg.seeds, profile=profile, pipeline=prof, timings=timings)
     figs = sorted(figures.glob(f"*_{profile}.png")) + ([clip] if clip else [])
-    index = write_index(reports, [(title, f"{stem}.html", desc) for stem, title, desc in NOTEBOOKS],
-                        claims_df, prov, figs)
+    index = write_index(
+        reports, [(title, f"{stem}.html", desc) for stem, title, desc in NOTEBOOKS], claims_df, prov, figs
+    )
     write_json_atomic(data / f"reproduce_timings_{profile}.json", timings)
     print(f"done in {timings['total_s']:.0f} s: {index}")
     return index

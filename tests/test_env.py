@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 import invland_lib  # noqa: F401  (registers the environment)
+from invland_lib.analysis.evaluation import run_episode
 from invland_lib.envs.landing_env import TRIGGER_THRESHOLD, InvertedLandingEnv, my_from_action
 from invland_lib.learn.policies import ScriptedPolicy
-from invland_lib.analysis.evaluation import run_episode
 
 
 def test_registered_and_passes_both_env_checkers():
@@ -145,18 +145,21 @@ def test_gear_option_swaps_the_legs():
     assert env.sim.outcome.total_mass_kg == pytest.approx(0.0381 - 4 * 0.37e-3)
 
 
-@pytest.mark.parametrize("kwargs, name", [
-    (dict(reward_variant="bonus"), "reward_variant"),
-    (dict(v_range_mps=(3.0, 1.5)), "v_range_mps"),
-    (dict(v_range_mps=(0.0, 1.5)), "v_range_mps"),
-    (dict(phi_range_deg=(30.0, 120.0)), "phi_range_deg"),
-    (dict(condition=(2.0, 100.0)), "phi"),
-    (dict(obs_noise_std=(0.1, 0.1)), "obs_noise_std"),
-    (dict(obs_noise_std=(-0.1, 0.0, 0.0)), "tau_std_s"),
-    (dict(trigger_threshold=1.5), "trigger_threshold"),
-    (dict(tau_gate_s=-1.0), "tau_gate_s"),
-    (dict(gear="XXL"), "gear preset"),
-])
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        (dict(reward_variant="bonus"), "reward_variant"),
+        (dict(v_range_mps=(3.0, 1.5)), "v_range_mps"),
+        (dict(v_range_mps=(0.0, 1.5)), "v_range_mps"),
+        (dict(phi_range_deg=(30.0, 120.0)), "phi_range_deg"),
+        (dict(condition=(2.0, 100.0)), "phi"),
+        (dict(obs_noise_std=(0.1, 0.1)), "obs_noise_std"),
+        (dict(obs_noise_std=(-0.1, 0.0, 0.0)), "tau_std_s"),
+        (dict(trigger_threshold=1.5), "trigger_threshold"),
+        (dict(tau_gate_s=-1.0), "tau_gate_s"),
+        (dict(gear="XXL"), "gear preset"),
+    ],
+)
 def test_bad_options_name_themselves(kwargs, name):
     with pytest.raises(ValueError, match=name):
         InvertedLandingEnv(**kwargs)

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from invland_lib.envs.landing_env import InvertedLandingEnv
 from invland_lib.analysis.evaluation import landing_rates, run_episode, summarize_rates, sweep
+from invland_lib.envs.landing_env import InvertedLandingEnv
 from invland_lib.learn.policies import RandomPolicy, SACPolicy, ScriptedPolicy, make_policy
 from invland_lib.learn.training import build_model, load_config
 
@@ -81,7 +81,11 @@ def test_landing_rates_table():
     trials = sweep(ScriptedPolicy(0.21), [2.5, 3.5], [40.0, 60.0], trials=4, seed=0, workers=1, progress=False)
     rates = landing_rates(trials)
     assert list(rates[["v_mps", "phi_deg"]].itertuples(index=False, name=None)) == [
-        (2.5, 40.0), (2.5, 60.0), (3.5, 40.0), (3.5, 60.0)]
+        (2.5, 40.0),
+        (2.5, 60.0),
+        (3.5, 40.0),
+        (3.5, 60.0),
+    ]
     assert (rates["n"] == 4).all()
     assert rates["four_leg_rate"].between(0, 1).all()
     assert rates["mean_my_nmm"].tolist() == pytest.approx([8.0] * 4)
@@ -90,10 +94,16 @@ def test_landing_rates_table():
     assert not math.isnan(summary["fast_mean"])
 
 
-@pytest.mark.parametrize("kwargs, name", [
-    (dict(trials=0), "trials"), (dict(trials=-3), "trials"), (dict(trials=2.5), "trials"),
-    (dict(v_values=[]), "v_values"), (dict(phi_values=[30.0, 95.0]), "phi_values"),
-])
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        (dict(trials=0), "trials"),
+        (dict(trials=-3), "trials"),
+        (dict(trials=2.5), "trials"),
+        (dict(v_values=[]), "v_values"),
+        (dict(phi_values=[30.0, 95.0]), "phi_values"),
+    ],
+)
 def test_bad_sweep_input(kwargs, name):
     args = dict(v_values=[2.0], phi_values=[45.0], trials=1, progress=False)
     args.update(kwargs)

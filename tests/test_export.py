@@ -78,9 +78,7 @@ def _make_sac(net_arch=(12, 12), seed: int = 0):
 
 def _random_obs(n: int, seed: int) -> np.ndarray:
     rng = np.random.default_rng(seed)
-    obs = np.column_stack(
-        [rng.uniform(0.0, 1.0, n), rng.uniform(-5.0, 15.0, n), rng.uniform(0.0, 2.0, n)]
-    )
+    obs = np.column_stack([rng.uniform(0.0, 1.0, n), rng.uniform(-5.0, 15.0, n), rng.uniform(0.0, 2.0, n)])
     return obs.astype(np.float32)
 
 
@@ -146,16 +144,29 @@ def _compile_and_run(header: Path, obs: np.ndarray, work: Path) -> np.ndarray:
     (work / "driver.c").write_text(DRIVER_C)
     exe = work / "driver"
     cc = subprocess.run(
-        [gcc, "-O2", "-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror",
-         "-o", str(exe), str(work / "driver.c"), "-lm"],
-        capture_output=True, text=True, check=False,
+        [
+            gcc,
+            "-O2",
+            "-std=c99",
+            "-Wall",
+            "-Wextra",
+            "-pedantic",
+            "-Werror",
+            "-o",
+            str(exe),
+            str(work / "driver.c"),
+            "-lm",
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
     )
     assert cc.returncode == 0, f"gcc failed:\n{cc.stderr}"
     obs_file = work / "obs.txt"
     with open(obs_file, "w") as fh:
         fh.write(f"{len(obs)}\n")
         for row in obs:
-            fh.write(" ".join("%.9g" % float(v) for v in row) + "\n")
+            fh.write(" ".join(f"{float(v):.9g}" for v in row) + "\n")
     run = subprocess.run([str(exe), str(obs_file)], capture_output=True, text=True, check=False, timeout=30)
     assert run.returncode == 0, f"driver failed ({run.returncode}): {run.stderr}"
     res = np.loadtxt(run.stdout.splitlines(), dtype=np.float64, ndmin=2)
@@ -167,8 +178,14 @@ def test_actor_weights_shapes(trained):
     model, path = trained
     w = export.actor_weights(model)
     assert {k: v.shape for k, v in w.items()} == {
-        "W1": (12, 3), "b1": (12,), "W2": (12, 12), "b2": (12,),
-        "W_mu": (2, 12), "b_mu": (2,), "W_logstd": (2, 12), "b_logstd": (2,),
+        "W1": (12, 3),
+        "b1": (12,),
+        "W2": (12, 12),
+        "b2": (12,),
+        "W_mu": (2, 12),
+        "b_mu": (2,),
+        "W_logstd": (2, 12),
+        "b_logstd": (2,),
     }
     assert all(v.dtype == np.float32 for v in w.values())
     # Same weights from the saved zip, from the policy and from the actor.

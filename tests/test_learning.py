@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from invland_lib.analysis.evaluation import landing_rates, sweep
-from invland_lib.learn.policies import ScriptedPolicy, SACPolicy
+from invland_lib.learn.policies import SACPolicy, ScriptedPolicy
 from invland_lib.learn.training import load_config, read_log, train
 
 pytestmark = pytest.mark.slow

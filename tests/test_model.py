@@ -1,15 +1,19 @@
 """The model's mass properties, gear presets, motors and bad parameters, pinned with numbers."""
 
-import math
-
 import mujoco
 import numpy as np
 import pytest
 
-from invland_lib.sim.params import GEAR_PRESETS, GRAVITY, MotorParams, RobotParams, gear_preset
-from invland_lib.sim.model import (build_model, gear_mass_properties, leg_geometry, nominal_totals,
-                               set_base_inertial, total_mass_properties)
+from invland_lib.sim.model import (
+    build_model,
+    gear_mass_properties,
+    leg_geometry,
+    nominal_totals,
+    set_base_inertial,
+    total_mass_properties,
+)
 from invland_lib.sim.motors import Mixer
+from invland_lib.sim.params import GEAR_PRESETS, GRAVITY, MotorParams, RobotParams, gear_preset
 
 
 def test_nl_totals_match_spec_within_1_percent():
@@ -77,13 +81,16 @@ def test_randomized_totals_are_absorbed_by_the_base():
     assert model.body("leg_rr").mass[0] == leg_mass
 
 
-@pytest.mark.parametrize("kwargs, name", [
-    (dict(total_mass_kg=-0.01), "total_mass_kg"),
-    (dict(total_mass_kg=float("nan")), "total_mass_kg"),
-    (dict(total_inertia=(27.93e-6, -1.0, 47.12e-6)), "Iyy"),
-    (dict(pad_mass_kg=0.0), "pad_mass_kg"),
-    (dict(hip_stiffness_nm_per_rad=float("inf")), "hip_stiffness_nm_per_rad"),
-])
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        (dict(total_mass_kg=-0.01), "total_mass_kg"),
+        (dict(total_mass_kg=float("nan")), "total_mass_kg"),
+        (dict(total_inertia=(27.93e-6, -1.0, 47.12e-6)), "Iyy"),
+        (dict(pad_mass_kg=0.0), "pad_mass_kg"),
+        (dict(hip_stiffness_nm_per_rad=float("inf")), "hip_stiffness_nm_per_rad"),
+    ],
+)
 def test_bad_robot_parameters_name_themselves(kwargs, name):
     with pytest.raises(ValueError, match=name):
         RobotParams(**kwargs)
@@ -94,10 +101,14 @@ def test_mass_below_the_legs_is_refused():
         set_base_inertial(build_model(), RobotParams(), total_mass_kg=0.003, total_iyy=30e-6)
 
 
-@pytest.mark.parametrize("kwargs, name", [
-    (dict(tau_rise_s=0.0), "tau_rise_s"), (dict(max_thrust_n=-1.0), "max_thrust_n"),
-    (dict(collective_limit_frac=1.5), "collective_limit_frac"),
-])
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        (dict(tau_rise_s=0.0), "tau_rise_s"),
+        (dict(max_thrust_n=-1.0), "max_thrust_n"),
+        (dict(collective_limit_frac=1.5), "collective_limit_frac"),
+    ],
+)
 def test_bad_motor_parameters_name_themselves(kwargs, name):
     with pytest.raises(ValueError, match=name):
         MotorParams(**kwargs)

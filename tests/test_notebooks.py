@@ -40,9 +40,15 @@ def kernel(tmp_path_factory):
     root = tmp_path_factory.mktemp("jupyter")
     spec_dir = root / "kernels" / KERNEL
     spec_dir.mkdir(parents=True)
-    (spec_dir / "kernel.json").write_text(json.dumps({
-        "argv": [sys.executable, "-m", "ipykernel_launcher", "-f", "{connection_file}"],
-        "display_name": "invland tests", "language": "python"}))
+    (spec_dir / "kernel.json").write_text(
+        json.dumps(
+            {
+                "argv": [sys.executable, "-m", "ipykernel_launcher", "-f", "{connection_file}"],
+                "display_name": "invland tests",
+                "language": "python",
+            }
+        )
+    )
     mp = pytest.MonkeyPatch()
     paths = [str(root)] + [p for p in os.environ.get("JUPYTER_PATH", "").split(os.pathsep) if p]
     mp.setenv("JUPYTER_PATH", os.pathsep.join(paths))
@@ -67,8 +73,8 @@ def work(tmp_path_factory):
 @pytest.fixture(scope="module")
 def runs_dir(work):
     """Two fake training runs, seed_0/ and seed_1/, of 600 episodes each."""
-    from invland_lib.provenance import provenance, write_parquet_atomic
     from invland_lib.learn.training import LOG_COLUMNS
+    from invland_lib.provenance import provenance, write_parquet_atomic
 
     rng = np.random.default_rng(0)
     n = 600
@@ -77,18 +83,41 @@ def runs_dir(work):
         reward = np.clip(0.9 / (1 + np.exp(-(ep - 250 - 50 * seed) / 60)) + rng.normal(0, 0.05, n), 0, 1)
         triggered = rng.random(n) < 0.9
         four = triggered & (rng.random(n) < reward)
-        df = pd.DataFrame({
-            "episode": ep, "steps": 17, "total_steps": 17 * ep, "reward": reward, "r_d": 0.5, "r_tau": 0.5,
-            "r_theta": 0.5, "r_legs": four.astype(float), "triggered": triggered, "pads_attached": 4 * four,
-            "body_contact": False, "four_leg": four, "two_leg": triggered & ~four,
-            "tau_trg_s": np.where(triggered, rng.uniform(0.18, 0.26, n), np.nan), "theta_x_trg_per_s": 3.0,
-            "d_ceil_trg_m": 0.4, "my_nmm": np.where(triggered, rng.uniform(6.5, 8.0, n), np.nan),
-            "pitch_impact_deg": 120.0, "v_mps": rng.uniform(1.5, 3.5, n), "phi_deg": rng.uniform(30, 90, n),
-            "total_mass_kg": 0.0381, "total_iyy": 30.46e-6, "end_reason": "settled", "wall_s": 0.01 * ep})
+        df = pd.DataFrame(
+            {
+                "episode": ep,
+                "steps": 17,
+                "total_steps": 17 * ep,
+                "reward": reward,
+                "r_d": 0.5,
+                "r_tau": 0.5,
+                "r_theta": 0.5,
+                "r_legs": four.astype(float),
+                "triggered": triggered,
+                "pads_attached": 4 * four,
+                "body_contact": False,
+                "four_leg": four,
+                "two_leg": triggered & ~four,
+                "tau_trg_s": np.where(triggered, rng.uniform(0.18, 0.26, n), np.nan),
+                "theta_x_trg_per_s": 3.0,
+                "d_ceil_trg_m": 0.4,
+                "my_nmm": np.where(triggered, rng.uniform(6.5, 8.0, n), np.nan),
+                "pitch_impact_deg": 120.0,
+                "v_mps": rng.uniform(1.5, 3.5, n),
+                "phi_deg": rng.uniform(30, 90, n),
+                "total_mass_kg": 0.0381,
+                "total_iyy": 30.46e-6,
+                "end_reason": "settled",
+                "wall_s": 0.01 * ep,
+            }
+        )
         df.insert(1, "seed", seed)
         assert list(df.columns) == LOG_COLUMNS[:1] + ["seed"] + LOG_COLUMNS[1:]
-        write_parquet_atomic(df, work["root"] / "runs" / f"seed_{seed}" / "episodes.parquet",
-                             provenance({"name": "fake"}, [seed], kind="training_log"))
+        write_parquet_atomic(
+            df,
+            work["root"] / "runs" / f"seed_{seed}" / "episodes.parquet",
+            provenance({"name": "fake"}, [seed], kind="training_log"),
+        )
     return work["root"] / "runs"
 
 
@@ -108,8 +137,14 @@ def policy_path(work):
 
 def run(name: str, work, kernel: str, **params) -> Path:
     out = work["out"] / f"{name}.{len(list(work['out'].iterdir()))}.ipynb"
-    papermill.execute_notebook(str(NOTEBOOKS / f"{name}.ipynb"), str(out), parameters=params,
-                               kernel_name=kernel, progress_bar=False, cwd=str(REPO))
+    papermill.execute_notebook(
+        str(NOTEBOOKS / f"{name}.ipynb"),
+        str(out),
+        parameters=params,
+        kernel_name=kernel,
+        progress_bar=False,
+        cwd=str(REPO),
+    )
     return out
 
 
@@ -134,8 +169,20 @@ def nb01(work, kernel, runs_dir):
 
 @pytest.fixture(scope="module")
 def nb03(work, kernel, policy_path):
-    params = dict(policy=str(policy_path), profile=PROFILE, v_min=2.0, v_max=3.0, n_v=2, phi_min=40.0,
-                  phi_max=70.0, n_phi=2, trials=2, seed=0, workers=1, **DIRS(work))
+    params = dict(
+        policy=str(policy_path),
+        profile=PROFILE,
+        v_min=2.0,
+        v_max=3.0,
+        n_v=2,
+        phi_min=40.0,
+        phi_max=70.0,
+        n_phi=2,
+        trials=2,
+        seed=0,
+        workers=1,
+        **DIRS(work),
+    )
     first = run("03_landing_rates", work, kernel, **params)
     return first, params
 
@@ -143,14 +190,31 @@ def nb03(work, kernel, policy_path):
 @pytest.fixture(scope="module")
 def nb04(work, kernel, nb03, policy_path):
     rates = work["data"] / f"landing_rates_{PROFILE}.parquet"
-    return run("04_experiment_comparison", work, kernel, rates_path=str(rates), trials_csv="", profile=PROFILE,
-               policy=str(policy_path), twin_trials_per_condition=1, **DIRS(work))
+    return run(
+        "04_experiment_comparison",
+        work,
+        kernel,
+        rates_path=str(rates),
+        trials_csv="",
+        profile=PROFILE,
+        policy=str(policy_path),
+        twin_trials_per_condition=1,
+        **DIRS(work),
+    )
 
 
 @pytest.fixture(scope="module")
 def nb06(work, kernel, policy_path):
-    return run("06_policy_region", work, kernel, policy=str(policy_path), profile=PROFILE,
-               d_ceil_values=[0.3, 0.8], seed=0, **DIRS(work))
+    return run(
+        "06_policy_region",
+        work,
+        kernel,
+        policy=str(policy_path),
+        profile=PROFILE,
+        d_ceil_values=[0.3, 0.8],
+        seed=0,
+        **DIRS(work),
+    )
 
 
 # ------------------------------------------------------------------------------ tests
@@ -220,14 +284,20 @@ def test_07_summary_and_html(nb01, nb03, nb04, nb06, work, kernel):
     assert "Claims" in body
 
 
-@pytest.mark.parametrize("name, params, message", [
-    ("03_landing_rates", {"trials": -1}, "trials must be an integer >= 1"),
-    ("06_policy_region", {"policy": "/nonexistent/policy.zip"}, "does not exist"),
-    ("01_reward_convergence", {"profile": "no_such_profile"}, "unknown profile"),
-])
+@pytest.mark.parametrize(
+    "name, params, message",
+    [
+        ("03_landing_rates", {"trials": -1}, "trials must be an integer >= 1"),
+        ("06_policy_region", {"policy": "/nonexistent/policy.zip"}, "does not exist"),
+        ("01_reward_convergence", {"profile": "no_such_profile"}, "unknown profile"),
+    ],
+)
 def test_bad_parameter_fails_in_first_cell(name, params, message, work, kernel, policy_path, runs_dir):
-    base = {"03_landing_rates": {"policy": str(policy_path)}, "06_policy_region": {},
-            "01_reward_convergence": {"runs_dir": str(runs_dir)}}[name]
+    base = {
+        "03_landing_rates": {"policy": str(policy_path)},
+        "06_policy_region": {},
+        "01_reward_convergence": {"runs_dir": str(runs_dir)},
+    }[name]
     with pytest.raises(PapermillExecutionError) as err:
         run(name, work, kernel, **{**base, **DIRS(work), **params})
     assert err.value.ename == "ValueError"

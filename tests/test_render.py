@@ -37,8 +37,7 @@ def sim_mid_flight() -> LandingSim:
 def test_unavailable_message_names_backends_and_packages() -> None:
     # Needs no GL: the text a user sees when nothing works.
     msg = render.unavailable_message({"egl": "EGL_NOT_INITIALIZED", "osmesa": "libOSMesa.so not found"})
-    for part in ("egl", "osmesa", "EGL_NOT_INITIALIZED", "libegl1", "libegl-mesa0", "libgl1-mesa-dri",
-                 "libosmesa6"):
+    for part in ("egl", "osmesa", "EGL_NOT_INITIALIZED", "libegl1", "libegl-mesa0", "libgl1-mesa-dri", "libosmesa6"):
         assert part in msg
 
 

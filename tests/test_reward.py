@@ -129,12 +129,8 @@ AUTHORS_TABLE = {0: 0.0, 1: 0.0, 2: TWO_PADS_AUTHORS, 3: 1.0, 4: 1.0}
 
 @pytest.mark.parametrize("body_contact", [False, True])
 @pytest.mark.parametrize("n_pads", [0, 1, 2, 3, 4])
-@pytest.mark.parametrize(
-    ("variant", "table"), [("paper", PAPER_TABLE), ("authors_code", AUTHORS_TABLE)]
-)
-def test_r_legs_table(
-    variant: str, table: dict[int, float], n_pads: int, body_contact: bool
-) -> None:
+@pytest.mark.parametrize(("variant", "table"), [("paper", PAPER_TABLE), ("authors_code", AUTHORS_TABLE)])
+def test_r_legs_table(variant: str, table: dict[int, float], n_pads: int, body_contact: bool) -> None:
     expected = table[n_pads] / (3.0 if body_contact else 1.0)
     assert r_legs(n_pads, body_contact, variant) == pytest.approx(expected, rel=1e-12)
 
@@ -317,9 +313,7 @@ def test_property_all_terms_and_total_in_unit_interval(
     for value in terms.as_dict().values():
         assert not math.isnan(value)
         assert 0.0 <= value <= 1.0
-    recomputed = (
-        0.05 * terms.r_d + 0.1 * terms.r_tau + 0.2 * terms.r_theta + 0.65 * terms.r_legs
-    )
+    recomputed = 0.05 * terms.r_d + 0.1 * terms.r_tau + 0.2 * terms.r_theta + 0.65 * terms.r_legs
     assert terms.total == pytest.approx(recomputed, abs=1e-12)
 
 
@@ -346,9 +340,7 @@ def test_property_r_theta_non_decreasing_in_abs_angle(a: float, b: float) -> Non
 
 @FAST
 @given(a=pads, b=pads, contact=contacts, variant=variants)
-def test_property_more_pads_never_lower_r_legs(
-    a: int, b: int, contact: bool, variant: str
-) -> None:
+def test_property_more_pads_never_lower_r_legs(a: int, b: int, contact: bool, variant: str) -> None:
     fewer, more = sorted((a, b))
     assert r_legs(fewer, contact, variant) <= r_legs(more, contact, variant)
 

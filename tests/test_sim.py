@@ -6,8 +6,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from invland_lib.sim.params import GRAVITY, Randomization, RobotParams
 from invland_lib.sim.model import total_mass_properties
+from invland_lib.sim.params import GRAVITY, Randomization, RobotParams
 from invland_lib.sim.simulator import LandingSim, fly_scripted
 
 
@@ -172,8 +172,17 @@ def test_bookkeeping_is_read_from_the_simulation(sim):
     assert out.t_end_s <= out.t_first_impact_s + 0.5 + 1e-9
     assert out.t_end_s <= 1.0 + 1e-9
     record = out.as_dict()
-    for key in ("pads_attached", "body_contact", "t_first_impact_s", "pitch_first_impact_deg", "d_min_m",
-                "pad_attach_times_s", "end_reason", "my_nmm", "t_trigger_s"):
+    for key in (
+        "pads_attached",
+        "body_contact",
+        "t_first_impact_s",
+        "pitch_first_impact_deg",
+        "d_min_m",
+        "pad_attach_times_s",
+        "end_reason",
+        "my_nmm",
+        "t_trigger_s",
+    ):
         assert key in record
 
 
@@ -200,10 +209,18 @@ def test_domain_randomization_draws_match_spec():
     assert sim.data.act.sum() == pytest.approx(mass * GRAVITY)
 
 
-@pytest.mark.parametrize("v, phi, name", [
-    (0.0, 45.0, "v_mps"), (-1.0, 45.0, "v_mps"), (float("nan"), 45.0, "v_mps"),
-    (2.0, 0.0, "phi_deg"), (2.0, 95.0, "phi_deg"), (2.0, -10.0, "phi_deg"), (2.0, float("nan"), "phi_deg"),
-])
+@pytest.mark.parametrize(
+    "v, phi, name",
+    [
+        (0.0, 45.0, "v_mps"),
+        (-1.0, 45.0, "v_mps"),
+        (float("nan"), 45.0, "v_mps"),
+        (2.0, 0.0, "phi_deg"),
+        (2.0, 95.0, "phi_deg"),
+        (2.0, -10.0, "phi_deg"),
+        (2.0, float("nan"), "phi_deg"),
+    ],
+)
 def test_bad_launch_parameters_name_themselves(sim, v, phi, name):
     with pytest.raises(ValueError, match=name):
         sim.launch(v, phi)

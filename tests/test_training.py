@@ -6,8 +6,17 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from invland_lib.learn.training import (LOG_COLUMNS, ConfigError, TrainConfig, TrainingRun, episodes_to_reach,
-                                  load_config, make_env, read_log, train)
+from invland_lib.learn.training import (
+    LOG_COLUMNS,
+    ConfigError,
+    TrainConfig,
+    TrainingRun,
+    episodes_to_reach,
+    load_config,
+    make_env,
+    read_log,
+    train,
+)
 
 # Small but real: the learner starts after 100 steps (SPEC.md) and takes ~1 gradient step per step.
 TINY = dict(episodes=24, checkpoint_every=8)

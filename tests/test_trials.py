@@ -85,7 +85,9 @@ def test_load_good_log_types_and_outcome(tmp_path: Path) -> None:
     assert df["tau_trg_s"].isna().all()
 
 
-@pytest.mark.parametrize(("text", "value"), [("true", True), ("YES", True), ("1", True), ("False", False), ("no", False), ("0", False)])
+@pytest.mark.parametrize(
+    ("text", "value"), [("true", True), ("YES", True), ("1", True), ("False", False), ("no", False), ("0", False)]
+)
 def test_body_contact_spellings(tmp_path: Path, text: str, value: bool) -> None:
     df = load_trials(_log(tmp_path, [f"t1,2.0,60,4,{text}"]))
     assert bool(df["body_contact"].iloc[0]) is value

@@ -15,19 +15,37 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from invland_lib.analysis.robustness import (
+    MISMATCH_COLUMNS,
+    NOISE_COLUMNS,
+    mismatch_study,
+    noise_study,
+    wilson_interval,
+)
 from invland_lib.envs.landing_env import InvertedLandingEnv
-from invland_lib.learn.policies import ScriptedPolicy
-from invland_lib.analysis.robustness import (MISMATCH_COLUMNS, NOISE_COLUMNS, mismatch_study, noise_study,
-                                    wilson_interval)
-from invland_lib.sim.simulator import LandingSim
 from invland_lib.hardware.trials import load_trials, write_trials
-from invland_lib.hardware.twin import (TRAINING_IYY, TRAINING_IYY_STD, TRAINING_MASS_KG, TRAINING_MASS_STD_KG,
-                              HardwareTwinEnv, TwinConfig, approach_plan, default_conditions, feasible,
-                              feasible_region, max_speed_mps, twin_trials)
+from invland_lib.hardware.twin import (
+    TRAINING_IYY,
+    TRAINING_IYY_STD,
+    TRAINING_MASS_KG,
+    TRAINING_MASS_STD_KG,
+    HardwareTwinEnv,
+    TwinConfig,
+    approach_plan,
+    default_conditions,
+    feasible,
+    feasible_region,
+    max_speed_mps,
+    twin_trials,
+)
+from invland_lib.learn.policies import ScriptedPolicy
+from invland_lib.sim.simulator import LandingSim
 
 REPO = Path(__file__).resolve().parents[1]
 NOMINAL = {"total_mass_kg": TRAINING_MASS_KG, "total_iyy": TRAINING_IYY}
-QUIET = TwinConfig(latency_s=0.020, position_noise_std_m=0.0, velocity_noise_std_mps=0.0, speed_error_frac=0.0, angle_error_deg=0.0)
+QUIET = TwinConfig(
+    latency_s=0.020, position_noise_std_m=0.0, velocity_noise_std_mps=0.0, speed_error_frac=0.0, angle_error_deg=0.0
+)
 NO_TRIGGER = np.array([-1.0, 1.0])
 
 
@@ -53,9 +71,19 @@ def test_observation_lags_the_true_cue_by_exactly_the_latency():
     # Before launch the robot was still accelerating: the first cues show a farther, slower robot.
     assert t[0, 2] > c[0, 2] and t[0, 0] > c[0, 0]
     # Zero latency: identical to the clean env from the start.
-    t0 = _obs_sequence(HardwareTwinEnv(TwinConfig(latency_s=0.0, position_noise_std_m=0.0,
-                                                  velocity_noise_std_mps=0.0, speed_error_frac=0.0,
-                                                  angle_error_deg=0.0)), (2.5, 60.0), 5)
+    t0 = _obs_sequence(
+        HardwareTwinEnv(
+            TwinConfig(
+                latency_s=0.0,
+                position_noise_std_m=0.0,
+                velocity_noise_std_mps=0.0,
+                speed_error_frac=0.0,
+                angle_error_deg=0.0,
+            )
+        ),
+        (2.5, 60.0),
+        5,
+    )
     np.testing.assert_array_equal(t0, c[:6])
 
 
@@ -122,8 +150,12 @@ def test_mass_and_inertia_are_drawn_outside_the_training_randomization():
 
 def test_tracking_error_and_commanded_condition_in_info():
     env = HardwareTwinEnv()
-    flown = np.array([[env.reset(seed=s, options={"condition": (2.5, 45.0)})[1][k] for k in ("v_mps", "phi_deg")]
-                      for s in range(200)])
+    flown = np.array(
+        [
+            [env.reset(seed=s, options={"condition": (2.5, 45.0)})[1][k] for k in ("v_mps", "phi_deg")]
+            for s in range(200)
+        ]
+    )
     assert flown[:, 0].std() == pytest.approx(0.02 * 2.5, rel=0.2)
     assert flown[:, 1].std() == pytest.approx(1.0, rel=0.2)
     info = None
@@ -166,8 +198,13 @@ def test_random_conditions_are_feasible_and_config_is_validated():
     for s in range(30):
         _, info = env.reset(seed=s)
         assert feasible(info["v_cmd_mps"], info["phi_cmd_deg"])
-    for bad in ({"latency_s": 0.015}, {"thrust_gain": 0.0}, {"max_accel_mps2": -1.0},
-                {"mass_offset_std": (3.0, 2.0)}, {"velocity_noise_std_mps": float("nan")}):
+    for bad in (
+        {"latency_s": 0.015},
+        {"thrust_gain": 0.0},
+        {"max_accel_mps2": -1.0},
+        {"mass_offset_std": (3.0, 2.0)},
+        {"velocity_noise_std_mps": float("nan")},
+    ):
         with pytest.raises(ValueError, match=next(iter(bad))):
             TwinConfig(**bad)
     with pytest.raises(ValueError, match="obs_noise_std"):
@@ -244,8 +281,14 @@ def tiny_policies(tmp_path_factory):
 def _run_notebook(tmp_path: Path, **params) -> Path:
     papermill = pytest.importorskip("papermill")
     out = tmp_path / "08_out.ipynb"
-    papermill.execute_notebook(str(REPO / "notebooks" / "08_robustness.ipynb"), str(out), parameters=params,
-                               kernel_name="python3", progress_bar=False, cwd=str(REPO))
+    papermill.execute_notebook(
+        str(REPO / "notebooks" / "08_robustness.ipynb"),
+        str(out),
+        parameters=params,
+        kernel_name="python3",
+        progress_bar=False,
+        cwd=str(REPO),
+    )
     return out
 
 
@@ -253,9 +296,20 @@ def test_robustness_notebook_runs(tmp_path, tiny_policies):
     from invland_lib.provenance import read_parquet_provenance
 
     data, figures = tmp_path / "data", tmp_path / "figures"
-    _run_notebook(tmp_path, policy_dr=str(tiny_policies["quick"]), policy_no_dr=str(tiny_policies["no_dr"]),
-                  profile="quick", n_episodes=3, seed=0, workers=1, noise_levels=[0.0, 1.0],
-                  mass_offsets_g=[0.0, 1.5], iyy_offsets=[0.0], data_dir=str(data), figures_dir=str(figures))
+    _run_notebook(
+        tmp_path,
+        policy_dr=str(tiny_policies["quick"]),
+        policy_no_dr=str(tiny_policies["no_dr"]),
+        profile="quick",
+        n_episodes=3,
+        seed=0,
+        workers=1,
+        noise_levels=[0.0, 1.0],
+        mass_offsets_g=[0.0, 1.5],
+        iyy_offsets=[0.0],
+        data_dir=str(data),
+        figures_dir=str(figures),
+    )
     table = pd.read_parquet(data / "robustness_quick.parquet")
     assert set(table.study) == {"noise", "mismatch"} and set(table.policy) == {"with DR", "without DR"}
     assert read_parquet_provenance(data / "robustness_quick.parquet")["notebook"] == "08_robustness"
@@ -267,9 +321,14 @@ def test_robustness_notebook_fails_first_on_a_missing_policy(tmp_path, tiny_poli
     from papermill.exceptions import PapermillExecutionError
 
     with pytest.raises(PapermillExecutionError, match="policy_no_dr .* does not exist") as err:
-        _run_notebook(tmp_path, policy_dr=str(tiny_policies["quick"]),
-                      policy_no_dr=str(tmp_path / "missing.zip"), n_episodes=1,
-                      data_dir=str(tmp_path / "d"), figures_dir=str(tmp_path / "f"))
+        _run_notebook(
+            tmp_path,
+            policy_dr=str(tiny_policies["quick"]),
+            policy_no_dr=str(tmp_path / "missing.zip"),
+            n_episodes=1,
+            data_dir=str(tmp_path / "d"),
+            figures_dir=str(tmp_path / "f"),
+        )
     assert err.value.ename == "ValueError"
     # Execution counts: 1 the parameters cell, 2 the injected parameters, 3 the validation cell (failed).
     assert err.value.exec_count == 3

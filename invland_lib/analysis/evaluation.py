@@ -11,9 +11,10 @@ from __future__ import annotations
 import json
 import math
 import os
+from collections.abc import Iterable
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -25,14 +26,36 @@ from invland_lib.learn.policies import Policy
 PAPER_V_GRID = np.round(np.linspace(1.5, 3.5, 21), 3)
 PAPER_PHI_GRID = np.round(np.linspace(30.0, 90.0, 17), 3)
 
-TRIAL_COLUMNS = ["v_mps", "phi_deg", "trial", "seed", "triggered", "pads_attached", "body_contact", "four_leg",
-                 "two_leg", "reward", "tau_trg_s", "theta_x_trg_per_s", "d_ceil_trg_m", "my_nmm",
-                 "pitch_impact_deg", "total_mass_kg", "total_iyy", "end_reason"]
+TRIAL_COLUMNS = [
+    "v_mps",
+    "phi_deg",
+    "trial",
+    "seed",
+    "triggered",
+    "pads_attached",
+    "body_contact",
+    "four_leg",
+    "two_leg",
+    "reward",
+    "tau_trg_s",
+    "theta_x_trg_per_s",
+    "d_ceil_trg_m",
+    "my_nmm",
+    "pitch_impact_deg",
+    "total_mass_kg",
+    "total_iyy",
+    "end_reason",
+]
 
 
-def run_episode(env: InvertedLandingEnv, policy: Policy, condition: tuple[float, float] | None = None,
-                seed: int | None = None, record: bool = False,
-                options: dict[str, Any] | None = None) -> tuple[dict[str, Any], pd.DataFrame | None]:
+def run_episode(
+    env: InvertedLandingEnv,
+    policy: Policy,
+    condition: tuple[float, float] | None = None,
+    seed: int | None = None,
+    record: bool = False,
+    options: dict[str, Any] | None = None,
+) -> tuple[dict[str, Any], pd.DataFrame | None]:
     """Fly one episode; returns the final ``info`` and, if ``record``, the per-step trajectory.
 
     ``options`` go to ``env.reset`` (e.g. ``total_mass_kg``); ``condition`` is added to them.
@@ -46,8 +69,16 @@ def run_episode(env: InvertedLandingEnv, policy: Policy, condition: tuple[float,
     while True:
         action = policy.act(obs, rng)
         if record:
-            rows.append({"t_s": env.sim.time_s, "tau_s": float(obs[0]), "theta_x_per_s": float(obs[1]),
-                         "d_ceil_m": float(obs[2]), "a_trg": float(action[0]), "a_my": float(action[1])})
+            rows.append(
+                {
+                    "t_s": env.sim.time_s,
+                    "tau_s": float(obs[0]),
+                    "theta_x_per_s": float(obs[1]),
+                    "d_ceil_m": float(obs[2]),
+                    "a_trg": float(action[0]),
+                    "a_my": float(action[1]),
+                }
+            )
         obs, reward, terminated, truncated, info = env.step(action)
         if terminated or truncated:
             break
@@ -90,9 +121,17 @@ def _check_grid(name: str, values: Iterable[float], low: float, high: float) -> 
     return arr
 
 
-def sweep(policy: Policy, v_values: Iterable[float] = PAPER_V_GRID, phi_values: Iterable[float] = PAPER_PHI_GRID,
-          trials: int = 30, seed: int = 0, workers: int | None = None, domain_randomization: bool = True,
-          env_kwargs: dict[str, Any] | None = None, progress: bool = True) -> pd.DataFrame:
+def sweep(
+    policy: Policy,
+    v_values: Iterable[float] = PAPER_V_GRID,
+    phi_values: Iterable[float] = PAPER_PHI_GRID,
+    trials: int = 30,
+    seed: int = 0,
+    workers: int | None = None,
+    domain_randomization: bool = True,
+    env_kwargs: dict[str, Any] | None = None,
+    progress: bool = True,
+) -> pd.DataFrame:
     """Landing trials over a (V, phi) grid, in parallel; one row per trial."""
     if not isinstance(trials, (int, np.integer)) or isinstance(trials, bool) or trials < 1:
         raise ValueError(f"trials must be a positive integer, got {trials!r}")
@@ -104,7 +143,7 @@ def sweep(policy: Policy, v_values: Iterable[float] = PAPER_V_GRID, phi_values: 
     workers = max(1, min(workers or os.cpu_count() or 1, len(cells)))
     # Small chunks keep both cores busy to the end and the progress bar moving.
     chunk = max(1, min(8, len(cells) // (workers * 4) or 1))
-    jobs = [(policy, cells[k:k + chunk], int(trials), int(seed), env_kwargs) for k in range(0, len(cells), chunk)]
+    jobs = [(policy, cells[k : k + chunk], int(trials), int(seed), env_kwargs) for k in range(0, len(cells), chunk)]
     bar = None
     if progress:
         from tqdm.auto import tqdm
@@ -130,11 +169,20 @@ def sweep(policy: Policy, v_values: Iterable[float] = PAPER_V_GRID, phi_values: 
     return df.sort_values(["v_mps", "phi_deg", "trial"], kind="stable").reset_index(drop=True)
 
 
-def sweep_tables(policy_spec: str | os.PathLike[str], v_values: Iterable[float], phi_values: Iterable[float],
-                 trials: int, seed: int, rates_path: str | os.PathLike[str],
-                 trials_path: str | os.PathLike[str], workers: int | None = None,
-                 domain_randomization: bool = True, reuse: bool = True, progress: bool = False,
-                 **provenance_extra: Any) -> tuple[pd.DataFrame, pd.DataFrame, bool]:
+def sweep_tables(
+    policy_spec: str | os.PathLike[str],
+    v_values: Iterable[float],
+    phi_values: Iterable[float],
+    trials: int,
+    seed: int,
+    rates_path: str | os.PathLike[str],
+    trials_path: str | os.PathLike[str],
+    workers: int | None = None,
+    domain_randomization: bool = True,
+    reuse: bool = True,
+    progress: bool = False,
+    **provenance_extra: Any,
+) -> tuple[pd.DataFrame, pd.DataFrame, bool]:
     """Sweep ``policy_spec`` ("scripted", "random" or a policy.zip) and write both tables.
 
     Returns ``(trials, rates, reused)``. The inputs (policy file hash, grid, trials, seed,
@@ -146,21 +194,44 @@ def sweep_tables(policy_spec: str | os.PathLike[str], v_values: Iterable[float],
 
     v_arr, phi_arr = np.asarray(list(v_values), float), np.asarray(list(phi_values), float)
     is_file = Path(policy_spec).is_file()
-    inputs = json.loads(json.dumps({
-        "policy_sha256": sha256_file(policy_spec) if is_file else str(policy_spec),
-        "v_values": v_arr.tolist(), "phi_values": phi_arr.tolist(), "trials": trials, "seed": seed,
-        "domain_randomization": domain_randomization}))
+    inputs = json.loads(
+        json.dumps(
+            {
+                "policy_sha256": sha256_file(policy_spec) if is_file else str(policy_spec),
+                "v_values": v_arr.tolist(),
+                "phi_values": phi_arr.tolist(),
+                "trials": trials,
+                "seed": seed,
+                "domain_randomization": domain_randomization,
+            }
+        )
+    )
     rates_path, trials_path = Path(rates_path), Path(trials_path)
     if reuse:
         stored = [read_parquet_provenance(p) if p.exists() else None for p in (rates_path, trials_path)]
         if all(s is not None and s.get("config") == inputs for s in stored):
             return pd.read_parquet(trials_path), pd.read_parquet(rates_path), True
     policy = make_policy(policy_spec)  # deterministic for a trained policy: the mean action tanh(mu)
-    trial_rows = sweep(policy, v_arr, phi_arr, trials=trials, seed=seed, workers=workers,
-                       domain_randomization=domain_randomization, progress=progress)
+    trial_rows = sweep(
+        policy,
+        v_arr,
+        phi_arr,
+        trials=trials,
+        seed=seed,
+        workers=workers,
+        domain_randomization=domain_randomization,
+        progress=progress,
+    )
     rates = landing_rates(trial_rows)
-    prov = provenance(inputs, [seed], kind="landing_sweep", policy=str(policy_spec),
-                      policy_describe=policy.describe(), workers=workers, **provenance_extra)
+    prov = provenance(
+        inputs,
+        [seed],
+        kind="landing_sweep",
+        policy=str(policy_spec),
+        policy_describe=policy.describe(),
+        workers=workers,
+        **provenance_extra,
+    )
     write_parquet_atomic(trial_rows, trials_path, prov)
     write_parquet_atomic(rates, rates_path, prov)
     return trial_rows, rates, False
@@ -169,10 +240,16 @@ def sweep_tables(policy_spec: str | os.PathLike[str], v_values: Iterable[float],
 def landing_rates(trials: pd.DataFrame) -> pd.DataFrame:
     """Per (V, phi) cell: four-leg and two-leg rates, mean trigger tau and My, trial count."""
     g = trials.groupby(["v_mps", "phi_deg"], sort=True)
-    out = g.agg(n=("trial", "size"), four_leg_rate=("four_leg", "mean"), two_leg_rate=("two_leg", "mean"),
-                body_contact_rate=("body_contact", "mean"), trigger_rate=("triggered", "mean"),
-                mean_tau_trg_s=("tau_trg_s", "mean"), mean_my_nmm=("my_nmm", "mean"),
-                mean_reward=("reward", "mean")).reset_index()
+    out = g.agg(
+        n=("trial", "size"),
+        four_leg_rate=("four_leg", "mean"),
+        two_leg_rate=("two_leg", "mean"),
+        body_contact_rate=("body_contact", "mean"),
+        trigger_rate=("triggered", "mean"),
+        mean_tau_trg_s=("tau_trg_s", "mean"),
+        mean_my_nmm=("my_nmm", "mean"),
+        mean_reward=("reward", "mean"),
+    ).reset_index()
     return out
 
 
@@ -182,7 +259,11 @@ def summarize_rates(rates: pd.DataFrame) -> dict[str, float]:
     slow_steep = rates[REGIONS["slow_steep"].mask(rates.v_mps, rates.phi_deg)]["four_leg_rate"]
     fast = rates[REGIONS["fast"].mask(rates.v_mps, rates.phi_deg)]["four_leg_rate"]
     by_phi = rates.groupby("phi_deg")["four_leg_rate"].mean()
-    return {"mean_four_leg_rate": float(r.mean()), "median_four_leg_rate": float(r.median()),
-            "slow_steep_mean": float(slow_steep.mean()) if len(slow_steep) else math.nan,
-            "fast_mean": float(fast.mean()) if len(fast) else math.nan,
-            "weakest_phi_deg": float(by_phi.idxmin()), "mean_two_leg_rate": float(rates["two_leg_rate"].mean())}
+    return {
+        "mean_four_leg_rate": float(r.mean()),
+        "median_four_leg_rate": float(r.median()),
+        "slow_steep_mean": float(slow_steep.mean()) if len(slow_steep) else math.nan,
+        "fast_mean": float(fast.mean()) if len(fast) else math.nan,
+        "weakest_phi_deg": float(by_phi.idxmin()),
+        "mean_two_leg_rate": float(rates["two_leg_rate"].mean()),
+    }

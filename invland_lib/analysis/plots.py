@@ -22,8 +22,9 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Iterable, Mapping
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -34,7 +35,6 @@ from matplotlib.figure import Figure
 from invland_lib.envs.landing_env import TRIGGER_THRESHOLD
 from invland_lib.facts import CONVERGENCE_LEVEL, PAPER_FIG3
 from invland_lib.provenance import atomic_path
-
 
 # Default colour scales per landing-rate column: (vmin, vmax, colour-bar label, colormap).
 VALUE_STYLES: dict[str, tuple[float | None, float | None, str, str]] = {
@@ -72,8 +72,13 @@ def provenance_text(prov: Mapping[str, Any] | str | None) -> str:
     return " | ".join(parts)
 
 
-def save_figure(fig: Figure, stem: str, out_dir: str | os.PathLike[str],
-                provenance: Mapping[str, Any] | str | None = None, dpi: int = 150) -> list[Path]:
+def save_figure(
+    fig: Figure,
+    stem: str,
+    out_dir: str | os.PathLike[str],
+    provenance: Mapping[str, Any] | str | None = None,
+    dpi: int = 150,
+) -> list[Path]:
     """Write ``out_dir/<stem>.png`` and ``out_dir/<stem>.pdf`` atomically; returns both paths.
 
     ``provenance`` (a record from :func:`invland_lib.provenance.provenance`, or a string) is
@@ -132,9 +137,13 @@ def trailing_mean_rewards(logs: pd.DataFrame, window: int, min_periods: int | No
     return wide
 
 
-def reward_convergence(logs: pd.DataFrame, window: int = 500,
-                       published: Mapping[int, float] | None = PAPER_FIG3,
-                       baselines: Mapping[str, float] | None = None, title: str | None = None) -> Figure:
+def reward_convergence(
+    logs: pd.DataFrame,
+    window: int = 500,
+    published: Mapping[int, float] | None = PAPER_FIG3,
+    baselines: Mapping[str, float] | None = None,
+    title: str | None = None,
+) -> Figure:
     """Fig. 3: trailing-mean reward vs episode per seed (faint), their mean (bold), the paper's curve.
 
     ``window`` is shortened for short runs (:func:`choose_window`); curves start once a fifth of a
@@ -149,12 +158,25 @@ def reward_convergence(logs: pd.DataFrame, window: int = 500,
         for colour, seed in zip(palette, wide.columns):
             ax.plot(wide.index, wide[seed], color=colour, alpha=0.55, lw=1.2, label=f"seed {seed}")
         if n_seeds:
-            ax.plot(wide.index, wide.mean(axis=1, skipna=True), color="black", lw=2.4,
-                    label=f"mean of {n_seeds} seed{'s' if n_seeds != 1 else ''}")
+            ax.plot(
+                wide.index,
+                wide.mean(axis=1, skipna=True),
+                color="black",
+                lw=2.4,
+                label=f"mean of {n_seeds} seed{'s' if n_seeds != 1 else ''}",
+            )
         if published:
             eps = sorted(published)
-            ax.plot(eps, [published[e] for e in eps], ls="--", marker="o", color="tab:red", lw=1.5, ms=5,
-                    label="paper (mean of 5 runs)")
+            ax.plot(
+                eps,
+                [published[e] for e in eps],
+                ls="--",
+                marker="o",
+                color="tab:red",
+                lw=1.5,
+                ms=5,
+                label="paper (mean of 5 runs)",
+            )
         ax.axhline(CONVERGENCE_LEVEL, color="0.4", ls=":", lw=1.2, label=f"{CONVERGENCE_LEVEL:g} level")
         for (name, value), colour in zip((baselines or {}).items(), sns.color_palette("Dark2", 8)):
             if value is not None and math.isfinite(float(value)):
@@ -194,9 +216,17 @@ def _rate_grid(rates: pd.DataFrame, value: str) -> tuple[np.ndarray, np.ndarray,
     return v, phi, grid.to_numpy(dtype=float)
 
 
-def landing_rate_polar(rates: pd.DataFrame, value: str = "four_leg_rate", ax=None, title: str | None = None,
-                       vmin: float | None = None, vmax: float | None = None, cmap: str | None = None,
-                       label: str | None = None, colorbar: bool = True) -> Figure:
+def landing_rate_polar(
+    rates: pd.DataFrame,
+    value: str = "four_leg_rate",
+    ax=None,
+    title: str | None = None,
+    vmin: float | None = None,
+    vmax: float | None = None,
+    cmap: str | None = None,
+    label: str | None = None,
+    colorbar: bool = True,
+) -> Figure:
     """Fig. 4a: ``value`` per (V, phi) cell on polar axes (angle = phi, radius = V).
 
     Cells span half-way to their neighbours; phi is clipped to [0, 90] deg. The radial axis starts
@@ -231,18 +261,41 @@ def landing_rate_polar(rates: pd.DataFrame, value: str = "four_leg_rate", ax=Non
         k = max(1, math.ceil(t_edges[j + 1] - t_edges[j]))
         fine_t.extend(np.linspace(t_edges[j], t_edges[j + 1], k + 1)[1:])
         cols.extend([j] * k)
-    mesh = ax.pcolormesh(np.radians(fine_t), r_edges, np.ma.masked_invalid(grid[:, cols]), cmap=cmap_obj,
-                         vmin=vmin, vmax=vmax, shading="flat", edgecolors="face", linewidth=0.2)
+    mesh = ax.pcolormesh(
+        np.radians(fine_t),
+        r_edges,
+        np.ma.masked_invalid(grid[:, cols]),
+        cmap=cmap_obj,
+        vmin=vmin,
+        vmax=vmax,
+        shading="flat",
+        edgecolors="face",
+        linewidth=0.2,
+    )
     ax.set_thetamin(float(t_edges[0]))
     ax.set_thetamax(float(t_edges[-1]))
     ax.set_rorigin(0.0)
     ax.set_rlim(float(r_edges[0]), float(r_edges[-1]))
     _polar_ticks(ax)
     ax.grid(True, color="white", alpha=0.5, lw=0.6)
-    ax.text(np.radians(float(t_edges[0]) - 12.0), float(np.mean(r_edges[[0, -1]])), "V (m/s)",
-            ha="center", va="center", rotation=float(t_edges[0]), fontsize=9)
-    ax.text(np.radians(float(np.mean(t_edges[[0, -1]]))), float(r_edges[-1]) * 1.16, "flight angle φ",
-            ha="center", va="center", fontsize=9, rotation=float(np.mean(t_edges[[0, -1]])) - 90.0)
+    ax.text(
+        np.radians(float(t_edges[0]) - 12.0),
+        float(np.mean(r_edges[[0, -1]])),
+        "V (m/s)",
+        ha="center",
+        va="center",
+        rotation=float(t_edges[0]),
+        fontsize=9,
+    )
+    ax.text(
+        np.radians(float(np.mean(t_edges[[0, -1]]))),
+        float(r_edges[-1]) * 1.16,
+        "flight angle φ",
+        ha="center",
+        va="center",
+        fontsize=9,
+        rotation=float(np.mean(t_edges[[0, -1]])) - 90.0,
+    )
     if title is not None:
         ax.set_title(title, fontsize=10)
     if colorbar:
@@ -267,8 +320,12 @@ def _polar_ticks(ax) -> None:
 
 def landing_rate_panels(rates: pd.DataFrame, title: str | None = None) -> Figure:
     """Four polar maps: four-leg rate, two-leg rate, mean tau at trigger, mean My at trigger."""
-    panels = [("four_leg_rate", "four-leg landing rate"), ("two_leg_rate", "two-leg landing rate"),
-              ("mean_tau_trg_s", "mean τ at trigger (s)"), ("mean_my_nmm", "mean My at trigger (N mm)")]
+    panels = [
+        ("four_leg_rate", "four-leg landing rate"),
+        ("two_leg_rate", "two-leg landing rate"),
+        ("mean_tau_trg_s", "mean τ at trigger (s)"),
+        ("mean_my_nmm", "mean My at trigger (N mm)"),
+    ]
     fig, axes = plt.subplots(2, 2, figsize=(10.0, 10.0), subplot_kw={"projection": "polar"}, layout="constrained")
     for ax, (value, name) in zip(axes.ravel(), panels):
         landing_rate_polar(rates, value=value, ax=ax, title=name, label=name)
@@ -278,16 +335,29 @@ def landing_rate_panels(rates: pd.DataFrame, title: str | None = None) -> Figure
 
 
 OUTCOME_STYLES = {
-    "four_leg": {"marker": "o", "s": 80, "facecolors": "black", "edgecolors": "white", "linewidths": 1.8,
-                 "label": "experiment: four-leg landing"},
-    "two_leg": {"marker": "o", "s": 70, "facecolors": "0.8", "edgecolors": "black", "linewidths": 1.4,
-                "label": "experiment: two-leg landing"},
+    "four_leg": {
+        "marker": "o",
+        "s": 80,
+        "facecolors": "black",
+        "edgecolors": "white",
+        "linewidths": 1.8,
+        "label": "experiment: four-leg landing",
+    },
+    "two_leg": {
+        "marker": "o",
+        "s": 70,
+        "facecolors": "0.8",
+        "edgecolors": "black",
+        "linewidths": 1.4,
+        "label": "experiment: two-leg landing",
+    },
     "failure": {"marker": "x", "s": 80, "c": "red", "linewidths": 2.2, "label": "experiment: failure"},
 }
 
 
-def experiment_comparison(rates: pd.DataFrame, trials_df: pd.DataFrame, title: str | None = None,
-                          annotate: bool = True) -> Figure:
+def experiment_comparison(
+    rates: pd.DataFrame, trials_df: pd.DataFrame, title: str | None = None, annotate: bool = True
+) -> Figure:
     """Fig. 4b: the simulated four-leg map with one marker per real trial at (phi, V).
 
     ``trials_df`` needs ``V_mps``, ``phi_deg`` and ``outcome`` (four_leg / two_leg / failure), as
@@ -317,14 +387,20 @@ def experiment_comparison(rates: pd.DataFrame, trials_df: pd.DataFrame, title: s
         sel = trials_df[trials_df["outcome"] == outcome]
         if sel.empty:
             continue
-        ax.scatter(np.radians(sel["phi_deg"].to_numpy(float)), sel["V_mps"].to_numpy(float), zorder=5,
-                   clip_on=False, **style)
+        ax.scatter(
+            np.radians(sel["phi_deg"].to_numpy(float)), sel["V_mps"].to_numpy(float), zorder=5, clip_on=False, **style
+        )
         if annotate:
             for _, row in sel.iterrows():
-                ax.annotate(f"{row['V_mps']:g} m/s, {row['phi_deg']:g}°",
-                            (math.radians(row["phi_deg"]), row["V_mps"]), xytext=(6, 6),
-                            textcoords="offset points", fontsize=7, color="black",
-                            bbox={"boxstyle": "round,pad=0.15", "fc": "white", "alpha": 0.7, "lw": 0})
+                ax.annotate(
+                    f"{row['V_mps']:g} m/s, {row['phi_deg']:g}°",
+                    (math.radians(row["phi_deg"]), row["V_mps"]),
+                    xytext=(6, 6),
+                    textcoords="offset points",
+                    fontsize=7,
+                    color="black",
+                    bbox={"boxstyle": "round,pad=0.15", "fc": "white", "alpha": 0.7, "lw": 0},
+                )
     if ax.get_legend_handles_labels()[0]:
         # The lower left of a sector plot is empty: the legend goes there.
         ax.legend(loc="lower left", bbox_to_anchor=(-0.02, -0.02), fontsize=8, frameon=True, framealpha=0.9)
@@ -338,17 +414,25 @@ def trigger_fields(policy, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray | No
     """Per obs: the trigger probability, the mean a_Trg (None for policies without heads), threshold."""
     threshold = float(getattr(policy, "trigger_threshold", TRIGGER_THRESHOLD))
     if hasattr(policy, "trigger_probability") and hasattr(policy, "mean_action"):
-        return (np.asarray(policy.trigger_probability(obs), dtype=float),
-                np.asarray(policy.mean_action(obs), dtype=float)[..., 0], threshold)
+        return (
+            np.asarray(policy.trigger_probability(obs), dtype=float),
+            np.asarray(policy.mean_action(obs), dtype=float)[..., 0],
+            threshold,
+        )
     # A policy without Gaussian heads (e.g. the scripted one): probability = its action crosses.
     acts = np.array([policy.act(o.astype(np.float32), np.random.default_rng(0)) for o in obs], dtype=float)
     return (acts[:, 0] >= threshold).astype(float), acts[:, 0], threshold
 
 
-def policy_region(policy, d_ceil_values: Iterable[float] = (0.3, 0.5, 0.8),
-                  tau_range: tuple[float, float] = (0.0, 0.5), theta_x_range: tuple[float, float] = (0.0, 15.0),
-                  trajectories: Mapping[str, pd.DataFrame] | None = None, n_grid: int = 121,
-                  title: str | None = None) -> Figure:
+def policy_region(
+    policy,
+    d_ceil_values: Iterable[float] = (0.3, 0.5, 0.8),
+    tau_range: tuple[float, float] = (0.0, 0.5),
+    theta_x_range: tuple[float, float] = (0.0, 15.0),
+    trajectories: Mapping[str, pd.DataFrame] | None = None,
+    n_grid: int = 121,
+    title: str | None = None,
+) -> Figure:
     """Fig. 6: one panel per D_ceil over (theta_x, tau), coloured by the trigger head.
 
     Colour = probability that one step's sampled a_Trg crosses the threshold
@@ -387,12 +471,28 @@ def policy_region(policy, d_ceil_values: Iterable[float] = (0.3, 0.5, 0.8),
             if traj is None or traj.empty:
                 continue
             ls, marker = styles[i % len(styles)]
-            ax.plot(traj["theta_x_per_s"], traj["tau_s"], color=colour, lw=1.8, ls=ls, marker=marker, ms=3,
-                    markevery=3, label=label)
+            ax.plot(
+                traj["theta_x_per_s"],
+                traj["tau_s"],
+                color=colour,
+                lw=1.8,
+                ls=ls,
+                marker=marker,
+                ms=3,
+                markevery=3,
+                label=label,
+            )
             if "triggered_here" in traj.columns and traj["triggered_here"].any():
                 trg = traj[traj["triggered_here"].astype(bool)]
-                ax.plot(trg["theta_x_per_s"], trg["tau_s"], marker="*", ms=13, color=colour,
-                        markeredgecolor="black", ls="none")
+                ax.plot(
+                    trg["theta_x_per_s"],
+                    trg["tau_s"],
+                    marker="*",
+                    ms=13,
+                    color=colour,
+                    markeredgecolor="black",
+                    ls="none",
+                )
         ax.set_xlim(x0, x1)
         ax.set_ylim(t0, t1)
         ax.set_xlabel("θx = Vx / D_ceil (1/s)")
@@ -405,6 +505,7 @@ def policy_region(policy, d_ceil_values: Iterable[float] = (0.3, 0.5, 0.8),
     labels.append("trigger")
     fig.legend(handles, labels, loc="outside lower center", ncols=min(5, len(handles)), fontsize=8, frameon=False)
     fig.colorbar(mesh, ax=axes[0].tolist(), shrink=0.85, label="P(trigger) per 10 ms step")
-    fig.suptitle(title or "Policy region: trigger head over (θx, τ) (paper Fig. 6); trajectories projected",
-                 fontsize=11)
+    fig.suptitle(
+        title or "Policy region: trigger head over (θx, τ) (paper Fig. 6); trajectories projected", fontsize=11
+    )
     return fig

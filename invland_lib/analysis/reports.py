@@ -15,24 +15,30 @@ import html
 import json
 import math
 import os
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
 from invland_lib.analysis.plots import choose_window, trailing_mean_rewards, trigger_fields
 from invland_lib.facts import CONVERGENCE_LEVEL, PAPER_FIG3, REGIONS
-from invland_lib.provenance import write_text_atomic
 from invland_lib.learn.training import episodes_to_reach
+from invland_lib.provenance import write_text_atomic
 
 VERDICTS = ("holds", "partly", "does not hold", "not tested")
 CHECKPOINT_EPISODES = tuple(sorted(PAPER_FIG3))
 
+
 # ------------------------------------------------------------------------------ tables
-def reward_convergence_table(logs: pd.DataFrame, window: int = 500, level: float = CONVERGENCE_LEVEL,
-                             episodes: Sequence[int] = CHECKPOINT_EPISODES) -> pd.DataFrame:
+def reward_convergence_table(
+    logs: pd.DataFrame,
+    window: int = 500,
+    level: float = CONVERGENCE_LEVEL,
+    episodes: Sequence[int] = CHECKPOINT_EPISODES,
+) -> pd.DataFrame:
     """One row per seed, then ``mean`` (of the seeds) and ``paper`` (SPEC.md Fig. 3).
 
     Columns: ``run`` ("0", "1", ..., "mean", "paper"), ``seed`` (nullable int), ``n_episodes``,
@@ -51,8 +57,13 @@ def reward_convergence_table(logs: pd.DataFrame, window: int = 500, level: float
         last = grp.tail(win)
         trig = last[last["triggered"].astype(bool)] if "triggered" in last else last
         reach = episodes_to_reach(rewards, level=level, window=win)
-        row: dict[str, Any] = {"run": str(seed), "seed": int(seed), "n_episodes": int(len(grp)), "window": win,
-                               "episodes_to_0p8": reach}
+        row: dict[str, Any] = {
+            "run": str(seed),
+            "seed": int(seed),
+            "n_episodes": int(len(grp)),
+            "window": win,
+            "episodes_to_0p8": reach,
+        }
         col = wide[seed]
         for e in episodes:
             row[f"reward_at_{e}"] = float(col.get(e, np.nan)) if e in col.index else math.nan
@@ -63,16 +74,29 @@ def reward_convergence_table(logs: pd.DataFrame, window: int = 500, level: float
     table = pd.DataFrame(rows)
     value_cols = [c for c in table.columns if c.startswith(("reward_at_", "final_"))]
     reached = table["episodes_to_0p8"].dropna()
-    mean_row = {"run": "mean", "seed": None, "n_episodes": int(table["n_episodes"].min()), "window": win,
-                "episodes_to_0p8": float(reached.mean()) if len(reached) else None,
-                **{c: float(table[c].mean()) for c in value_cols}}
+    mean_row = {
+        "run": "mean",
+        "seed": None,
+        "n_episodes": int(table["n_episodes"].min()),
+        "window": win,
+        "episodes_to_0p8": float(reached.mean()) if len(reached) else None,
+        **{c: float(table[c].mean()) for c in value_cols},
+    }
     # A checkpoint counts in the mean only when every seed has reached it.
     for e in episodes:
         if table[f"reward_at_{e}"].isna().any():
             mean_row[f"reward_at_{e}"] = math.nan
-    paper_row = {"run": "paper", "seed": None, "n_episodes": None, "window": None, "episodes_to_0p8": None,
-                 **{f"reward_at_{e}": PAPER_FIG3.get(e, math.nan) for e in episodes},
-                 "final_reward": math.nan, "final_tau_trg_s": 0.24, "final_my_nmm": 7.9}
+    paper_row = {
+        "run": "paper",
+        "seed": None,
+        "n_episodes": None,
+        "window": None,
+        "episodes_to_0p8": None,
+        **{f"reward_at_{e}": PAPER_FIG3.get(e, math.nan) for e in episodes},
+        "final_reward": math.nan,
+        "final_tau_trg_s": 0.24,
+        "final_my_nmm": 7.9,
+    }
     table = pd.concat([table, pd.DataFrame([mean_row, paper_row])], ignore_index=True)
     table["seed"] = table["seed"].astype("Int64")
     table["n_episodes"] = table["n_episodes"].astype("Int64")
@@ -96,8 +120,15 @@ def nearest_cell_rates(rates: pd.DataFrame, trials_df: pd.DataFrame) -> pd.DataF
         tv, tp = float(trial["V_mps"]), float(trial["phi_deg"])
         cv, cp = float(v[np.argmin(np.abs(v - tv))]), float(phi[np.argmin(np.abs(phi - tp))])
         inside = (v[0] - dv / 2 <= tv <= v[-1] + dv / 2) and (phi[0] - dphi / 2 <= tp <= phi[-1] + dphi / 2)
-        row = {"trial_id": trial.get("trial_id", ""), "V_mps": tv, "phi_deg": tp, "outcome": trial["outcome"],
-               "cell_v_mps": cv, "cell_phi_deg": cp, "inside_grid": bool(inside)}
+        row = {
+            "trial_id": trial.get("trial_id", ""),
+            "V_mps": tv,
+            "phi_deg": tp,
+            "outcome": trial["outcome"],
+            "cell_v_mps": cv,
+            "cell_phi_deg": cp,
+            "inside_grid": bool(inside),
+        }
         for col in ("four_leg_rate", "two_leg_rate", "n"):
             val = indexed[col].get((cv, cp), math.nan) if col in indexed else math.nan
             row[f"sim_{col}"] = float(val) if inside and val is not None else math.nan
@@ -105,9 +136,14 @@ def nearest_cell_rates(rates: pd.DataFrame, trials_df: pd.DataFrame) -> pd.DataF
     return pd.DataFrame(out)
 
 
-def policy_region_grid(policy, d_ceil_values: Iterable[float], tau_range: tuple[float, float] = (0.0, 0.5),
-                       theta_x_range: tuple[float, float] = (0.0, 15.0), n_tau: int = 51,
-                       n_theta: int = 61) -> pd.DataFrame:
+def policy_region_grid(
+    policy,
+    d_ceil_values: Iterable[float],
+    tau_range: tuple[float, float] = (0.0, 0.5),
+    theta_x_range: tuple[float, float] = (0.0, 15.0),
+    n_tau: int = 51,
+    n_theta: int = 61,
+) -> pd.DataFrame:
     """The trigger head on a (D_ceil, theta_x, tau) grid: one row per point.
 
     Columns ``d_ceil_m, theta_x_per_s, tau_s, p_trigger`` (probability that one step's sampled
@@ -119,8 +155,16 @@ def policy_region_grid(policy, d_ceil_values: Iterable[float], tau_range: tuple[
     D, TH, TA = np.meshgrid(d, th, ta, indexing="ij")
     obs = np.stack([TA.ravel(), TH.ravel(), D.ravel()], axis=1)
     prob, mean_trg, threshold = trigger_fields(policy, obs)
-    return pd.DataFrame({"d_ceil_m": D.ravel(), "theta_x_per_s": TH.ravel(), "tau_s": TA.ravel(),
-                         "p_trigger": prob, "mean_trg": mean_trg, "threshold": threshold})
+    return pd.DataFrame(
+        {
+            "d_ceil_m": D.ravel(),
+            "theta_x_per_s": TH.ravel(),
+            "tau_s": TA.ravel(),
+            "p_trigger": prob,
+            "mean_trg": mean_trg,
+            "threshold": threshold,
+        }
+    )
 
 
 def trigger_boundary_tau(region: pd.DataFrame) -> pd.DataFrame:
@@ -133,8 +177,9 @@ def trigger_boundary_tau(region: pd.DataFrame) -> pd.DataFrame:
     rows = []
     for (d, th), grp in region.groupby(["d_ceil_m", "theta_x_per_s"], sort=True):
         hit = grp[grp["mean_trg"] >= grp["threshold"]]
-        rows.append({"d_ceil_m": d, "theta_x_per_s": th,
-                     "boundary_tau_s": float(hit["tau_s"].max()) if len(hit) else math.nan})
+        rows.append(
+            {"d_ceil_m": d, "theta_x_per_s": th, "boundary_tau_s": float(hit["tau_s"].max()) if len(hit) else math.nan}
+        )
     return pd.DataFrame(rows)
 
 
@@ -208,9 +253,16 @@ def measure_from_data(data_dir: str | os.PathLike[str], profile: str) -> dict[st
     if path("experiment_comparison").exists():
         e = pd.read_parquet(path("experiment_comparison"))
         m["experiment_trials"] = [
-            {"trial_id": str(r.trial_id), "V_mps": float(r.V_mps), "phi_deg": float(r.phi_deg),
-             "outcome": str(r.outcome), "sim_four_leg_rate": float(r.sim_four_leg_rate)}
-            for r in e.itertuples() if _finite(r.sim_four_leg_rate)]
+            {
+                "trial_id": str(r.trial_id),
+                "V_mps": float(r.V_mps),
+                "phi_deg": float(r.phi_deg),
+                "outcome": str(r.outcome),
+                "sim_four_leg_rate": float(r.sim_four_leg_rate),
+            }
+            for r in e.itertuples()
+            if _finite(r.sim_four_leg_rate)
+        ]
         if not m["experiment_trials"]:
             del m["experiment_trials"]
     if path("policy_region").exists():
@@ -254,12 +306,12 @@ def _values(x: Any) -> list[float]:
 def _fmt_range(vals: Sequence[float], digits: int = 2, unit: str = "") -> str:
     if len(vals) == 1:
         return f"{vals[0]:.{digits}f}{unit}"
-    return (f"{min(vals):.{digits}f}-{max(vals):.{digits}f}{unit} (mean {np.mean(vals):.{digits}f}, "
-            f"{len(vals)} runs)")
+    return f"{min(vals):.{digits}f}-{max(vals):.{digits}f}{unit} (mean {np.mean(vals):.{digits}f}, {len(vals)} runs)"
 
 
-def _simple(key: str, holds: tuple[float, float], partly: tuple[float, float], digits: int = 2,
-            unit: str = "") -> Callable[[Mapping[str, Any]], tuple[str, str]]:
+def _simple(
+    key: str, holds: tuple[float, float], partly: tuple[float, float], digits: int = 2, unit: str = ""
+) -> Callable[[Mapping[str, Any]], tuple[str, str]]:
     def judge(m: Mapping[str, Any]) -> tuple[str, str]:
         x = float(m[key])
         return f"{x:.{digits}f}{unit}", _band(x, holds, partly)
@@ -276,8 +328,11 @@ def _judge_convergence(m: Mapping[str, Any]) -> tuple[str, str]:
     text = ", ".join(str(int(e)) if _finite(e) else "never" for e in eps)
     text = f"episode reaching {CONVERGENCE_LEVEL:g}: {text}"
     if lengths and lengths[0] is not None:
-        text += f" (runs of {min(lengths)}-{max(lengths)} episodes)" if min(lengths) != max(lengths) \
+        text += (
+            f" (runs of {min(lengths)}-{max(lengths)} episodes)"
+            if min(lengths) != max(lengths)
             else f" (runs of {lengths[0]} episodes)"
+        )
     if by3000 == len(eps):
         return text, "holds"
     if unknown == len(eps) - by3000 and by3000 == 0:
@@ -331,8 +386,11 @@ def _judge_experiments(m: Mapping[str, Any]) -> tuple[str, str]:
     if not trials:
         return "", "not tested"
     good = [(t["outcome"] == "four_leg") == (float(t["sim_four_leg_rate"]) >= 0.5) for t in trials]
-    parts = [f"{t['V_mps']:g} m/s {t['phi_deg']:g} deg: {t['outcome'].replace('_', '-')} vs sim "
-             f"{float(t['sim_four_leg_rate']):.2f}" for t in trials]
+    parts = [
+        f"{t['V_mps']:g} m/s {t['phi_deg']:g} deg: {t['outcome'].replace('_', '-')} vs sim "
+        f"{float(t['sim_four_leg_rate']):.2f}"
+        for t in trials
+    ]
     text = "; ".join(parts)
     four = [float(t["sim_four_leg_rate"]) for t in trials if t["outcome"] == "four_leg"]
     other = [float(t["sim_four_leg_rate"]) for t in trials if t["outcome"] != "four_leg"]
@@ -345,72 +403,138 @@ def _judge_experiments(m: Mapping[str, Any]) -> tuple[str, str]:
 
 
 CLAIMS: tuple[Claim, ...] = (
-    Claim("reward_3000", "Mean training reward reaches about 0.81 by episode 3000 (Fig. 3)",
-          "0.81 at episode 3000 (5-run mean)", ("reward_at_3000",),
-          "holds if the mean over seeds of the trailing-mean reward at episode 3000 is >= 0.76; "
-          "partly if >= 0.66; else does not hold",
-          _simple("reward_at_3000", (0.76, math.inf), (0.66, math.inf))),
-    Claim("convergence", "Policy convergence typically within 3000 episodes", "<= 3000 episodes",
-          ("episodes_to_0p8",),
-          f"holds if every seed's trailing mean reaches {CONVERGENCE_LEVEL:g} by episode 3000; partly if some "
-          "do, or all do later; not tested if none did and every run that never did was shorter than 3000 "
-          "episodes; else does not hold",
-          _judge_convergence),
-    Claim("final_reward", "Final per-run mean reward 0.84-0.88", "0.84-0.88", ("final_reward|final_rewards",),
-          "holds if every run's final trailing mean is in [0.82, 0.90]; partly if their mean is in "
-          "[0.78, 0.94]; else does not hold", _judge_final),
-    Claim("tau_trg", "Learned trigger time to contact 0.21-0.26 s", "0.21-0.26 s (mean 0.24)",
-          ("tau_trg_mean",),
-          "holds if the mean tau at trigger over triggered sweep trials is in [0.21, 0.26] s; partly if in "
-          "[0.15, 0.30] s; else does not hold", _judge_tau),
-    Claim("my", "Learned flip moment driven to the cap", "7.1-8.0 N mm (mean 7.9; cap 8)", ("my_mean",),
-          "holds if the mean My at trigger is in [7.1, 8.0] N mm; partly if in [6.0, 8.0]; else does not hold",
-          _judge_my),
-    Claim("rate_mean", "Four-leg landing rate over the (V, phi) grid: mean", "about 0.65", ("rate_mean",),
-          "holds if the grid mean is within 0.07 of 0.65; partly if within 0.15; else does not hold",
-          _simple("rate_mean", (0.58, 0.72), (0.50, 0.80))),
-    Claim("rate_median", "Four-leg landing rate over the (V, phi) grid: median", "about 0.75",
-          ("rate_median",),
-          "holds if the grid median is within 0.07 of 0.75; partly if within 0.15; else does not hold",
-          _simple("rate_median", (0.68, 0.82), (0.60, 0.90))),
-    Claim("slow_steep", "Slow and steep approaches (V <= 2.0 m/s, phi >= 60 deg) mostly fail",
-          "four-leg rate 0-0.35", ("slow_steep_mean",),
-          "holds if the mean four-leg rate of those cells is <= 0.35; partly if <= 0.50; else does not hold",
-          _simple("slow_steep_mean", (0.0, 0.35), (0.0, 0.50))),
-    Claim("slow_shallow", "At low speed, landings are best near phi 37-53 deg",
-          "four-leg rate 0.75-0.95 (V <= 2.0, phi 37-53)", ("slow_shallow_mean",),
-          "holds if the mean four-leg rate of cells with V <= 2.0 and 37 <= phi <= 53 is >= 0.75; partly if "
-          ">= 0.60; else does not hold",
-          _simple("slow_shallow_mean", (0.75, 1.0), (0.60, 1.0))),
-    Claim("fast", "Fast approaches (V >= 2.6 m/s) mostly land", "four-leg rate mostly 0.7-1.0",
-          ("fast_mean",),
-          "holds if the mean four-leg rate of cells with V >= 2.6 is >= 0.70; partly if >= 0.55; else does not "
-          "hold", _simple("fast_mean", (0.70, 1.0), (0.55, 1.0))),
-    Claim("phi30", "phi = 30 deg is the weakest column at every speed", "weakest column: phi = 30 deg",
-          ("weakest_phi",),
-          "holds if the column with the lowest mean four-leg rate is phi = 30 and, when known, phi = 30 is "
-          "the lowest (or tied) cell at >= 75% of speeds; partly if only one of the two (share >= 50%); "
-          "else does not hold", _judge_weakest),
-    Claim("two_leg_failures", "Failed landings are mostly two-leg contacts without enough swing",
-          "most failures are two-leg contacts", ("two_leg_share_of_failures",),
-          "holds if > 50% of the non-four-leg sweep trials are two-leg landings; partly if >= 30%; else does "
-          "not hold", _simple("two_leg_share_of_failures", (0.5 + 1e-9, 1.0), (0.30, 1.0))),
-    Claim("experiments", "Real trials match the simulated map (2.25 m/s 70 deg: two-leg; 2.75 and 2.50 m/s "
-          "40 deg: four-leg)", "high-rate regions gave four-leg, low-rate regions two-leg landings",
-          ("experiment_trials",),
-          "a trial agrees when its outcome is four-leg and the nearest simulated cell's four-leg rate is >= 0.5, "
-          "or it is not four-leg and the rate is < 0.5; holds if all agree; partly if at least half agree or "
-          "every four-leg trial's cell rate exceeds every other trial's; else does not hold",
-          _judge_experiments),
-    Claim("trigger_region", "Trigger region of the policy in (theta_x, tau, D_ceil) (Fig. 6)",
-          "tau 0.15-0.30 s", ("trigger_boundary_tau_median",),
-          "per (D_ceil, theta_x) column of the policy-region grid, take the largest tau where the mean "
-          "tanh(mu_Trg) reaches the threshold; holds if the median over columns is in [0.15, 0.30] s; partly "
-          "if in [0.10, 0.35] s; else does not hold",
-          _simple("trigger_boundary_tau_median", (0.15, 0.30), (0.10, 0.35), digits=3, unit=" s")),
-    Claim("pgpe_rollouts", "Deep RL needed about 14% of the rollouts of per-condition PGPE", "about 14%",
-          ("pgpe_rollout_ratio",),
-          "always not tested: the bundle does not re-run the earlier PGPE/EPHE method", None),
+    Claim(
+        "reward_3000",
+        "Mean training reward reaches about 0.81 by episode 3000 (Fig. 3)",
+        "0.81 at episode 3000 (5-run mean)",
+        ("reward_at_3000",),
+        "holds if the mean over seeds of the trailing-mean reward at episode 3000 is >= 0.76; "
+        "partly if >= 0.66; else does not hold",
+        _simple("reward_at_3000", (0.76, math.inf), (0.66, math.inf)),
+    ),
+    Claim(
+        "convergence",
+        "Policy convergence typically within 3000 episodes",
+        "<= 3000 episodes",
+        ("episodes_to_0p8",),
+        f"holds if every seed's trailing mean reaches {CONVERGENCE_LEVEL:g} by episode 3000; partly if some "
+        "do, or all do later; not tested if none did and every run that never did was shorter than 3000 "
+        "episodes; else does not hold",
+        _judge_convergence,
+    ),
+    Claim(
+        "final_reward",
+        "Final per-run mean reward 0.84-0.88",
+        "0.84-0.88",
+        ("final_reward|final_rewards",),
+        "holds if every run's final trailing mean is in [0.82, 0.90]; partly if their mean is in "
+        "[0.78, 0.94]; else does not hold",
+        _judge_final,
+    ),
+    Claim(
+        "tau_trg",
+        "Learned trigger time to contact 0.21-0.26 s",
+        "0.21-0.26 s (mean 0.24)",
+        ("tau_trg_mean",),
+        "holds if the mean tau at trigger over triggered sweep trials is in [0.21, 0.26] s; partly if in "
+        "[0.15, 0.30] s; else does not hold",
+        _judge_tau,
+    ),
+    Claim(
+        "my",
+        "Learned flip moment driven to the cap",
+        "7.1-8.0 N mm (mean 7.9; cap 8)",
+        ("my_mean",),
+        "holds if the mean My at trigger is in [7.1, 8.0] N mm; partly if in [6.0, 8.0]; else does not hold",
+        _judge_my,
+    ),
+    Claim(
+        "rate_mean",
+        "Four-leg landing rate over the (V, phi) grid: mean",
+        "about 0.65",
+        ("rate_mean",),
+        "holds if the grid mean is within 0.07 of 0.65; partly if within 0.15; else does not hold",
+        _simple("rate_mean", (0.58, 0.72), (0.50, 0.80)),
+    ),
+    Claim(
+        "rate_median",
+        "Four-leg landing rate over the (V, phi) grid: median",
+        "about 0.75",
+        ("rate_median",),
+        "holds if the grid median is within 0.07 of 0.75; partly if within 0.15; else does not hold",
+        _simple("rate_median", (0.68, 0.82), (0.60, 0.90)),
+    ),
+    Claim(
+        "slow_steep",
+        "Slow and steep approaches (V <= 2.0 m/s, phi >= 60 deg) mostly fail",
+        "four-leg rate 0-0.35",
+        ("slow_steep_mean",),
+        "holds if the mean four-leg rate of those cells is <= 0.35; partly if <= 0.50; else does not hold",
+        _simple("slow_steep_mean", (0.0, 0.35), (0.0, 0.50)),
+    ),
+    Claim(
+        "slow_shallow",
+        "At low speed, landings are best near phi 37-53 deg",
+        "four-leg rate 0.75-0.95 (V <= 2.0, phi 37-53)",
+        ("slow_shallow_mean",),
+        "holds if the mean four-leg rate of cells with V <= 2.0 and 37 <= phi <= 53 is >= 0.75; partly if "
+        ">= 0.60; else does not hold",
+        _simple("slow_shallow_mean", (0.75, 1.0), (0.60, 1.0)),
+    ),
+    Claim(
+        "fast",
+        "Fast approaches (V >= 2.6 m/s) mostly land",
+        "four-leg rate mostly 0.7-1.0",
+        ("fast_mean",),
+        "holds if the mean four-leg rate of cells with V >= 2.6 is >= 0.70; partly if >= 0.55; else does not hold",
+        _simple("fast_mean", (0.70, 1.0), (0.55, 1.0)),
+    ),
+    Claim(
+        "phi30",
+        "phi = 30 deg is the weakest column at every speed",
+        "weakest column: phi = 30 deg",
+        ("weakest_phi",),
+        "holds if the column with the lowest mean four-leg rate is phi = 30 and, when known, phi = 30 is "
+        "the lowest (or tied) cell at >= 75% of speeds; partly if only one of the two (share >= 50%); "
+        "else does not hold",
+        _judge_weakest,
+    ),
+    Claim(
+        "two_leg_failures",
+        "Failed landings are mostly two-leg contacts without enough swing",
+        "most failures are two-leg contacts",
+        ("two_leg_share_of_failures",),
+        "holds if > 50% of the non-four-leg sweep trials are two-leg landings; partly if >= 30%; else does not hold",
+        _simple("two_leg_share_of_failures", (0.5 + 1e-9, 1.0), (0.30, 1.0)),
+    ),
+    Claim(
+        "experiments",
+        "Real trials match the simulated map (2.25 m/s 70 deg: two-leg; 2.75 and 2.50 m/s 40 deg: four-leg)",
+        "high-rate regions gave four-leg, low-rate regions two-leg landings",
+        ("experiment_trials",),
+        "a trial agrees when its outcome is four-leg and the nearest simulated cell's four-leg rate is >= 0.5, "
+        "or it is not four-leg and the rate is < 0.5; holds if all agree; partly if at least half agree or "
+        "every four-leg trial's cell rate exceeds every other trial's; else does not hold",
+        _judge_experiments,
+    ),
+    Claim(
+        "trigger_region",
+        "Trigger region of the policy in (theta_x, tau, D_ceil) (Fig. 6)",
+        "tau 0.15-0.30 s",
+        ("trigger_boundary_tau_median",),
+        "per (D_ceil, theta_x) column of the policy-region grid, take the largest tau where the mean "
+        "tanh(mu_Trg) reaches the threshold; holds if the median over columns is in [0.15, 0.30] s; partly "
+        "if in [0.10, 0.35] s; else does not hold",
+        _simple("trigger_boundary_tau_median", (0.15, 0.30), (0.10, 0.35), digits=3, unit=" s"),
+    ),
+    Claim(
+        "pgpe_rollouts",
+        "Deep RL needed about 14% of the rollouts of per-condition PGPE",
+        "about 14%",
+        ("pgpe_rollout_ratio",),
+        "always not tested: the bundle does not re-run the earlier PGPE/EPHE method",
+        None,
+    ),
 )
 
 
@@ -461,8 +585,9 @@ def claims(measured: Mapping[str, Any]) -> pd.DataFrame:
         else:
             text, verdict = c.judge(measured)
         assert verdict in VERDICTS, verdict
-        rows.append({"claim": c.claim, "paper": c.paper, "measured": text, "verdict": verdict, "rule": c.rule,
-                     "id": c.id})
+        rows.append(
+            {"claim": c.claim, "paper": c.paper, "measured": text, "verdict": verdict, "rule": c.rule, "id": c.id}
+        )
     return pd.DataFrame(rows, columns=["claim", "paper", "measured", "verdict", "rule", "id"])
 
 
@@ -516,10 +641,14 @@ def _rel(target: Path, base: Path) -> str:
     return Path(os.path.relpath(Path(target).resolve(), Path(base).resolve())).as_posix()
 
 
-def write_index(reports_dir: str | os.PathLike[str], notebooks: Iterable[tuple[str, str, str]],
-                claims_df: pd.DataFrame | None, provenance: Mapping[str, Any],
-                figures: Iterable[str | os.PathLike[str]] | None = None,
-                title: str = "invland: inverted landing by deep RL, reproduced") -> Path:
+def write_index(
+    reports_dir: str | os.PathLike[str],
+    notebooks: Iterable[tuple[str, str, str]],
+    claims_df: pd.DataFrame | None,
+    provenance: Mapping[str, Any],
+    figures: Iterable[str | os.PathLike[str]] | None = None,
+    title: str = "invland: inverted landing by deep RL, reproduced",
+) -> Path:
     """Write ``reports_dir/index.html`` atomically: notebooks, claims, figures, provenance.
 
     ``notebooks`` holds ``(title, html_filename, description)`` with file names relative to
@@ -530,12 +659,14 @@ def write_index(reports_dir: str | os.PathLike[str], notebooks: Iterable[tuple[s
     out = Path(reports_dir)
     out.mkdir(parents=True, exist_ok=True)
     prov = dict(provenance or {})
-    parts = [f"<!DOCTYPE html>\n<html lang='en'><head><meta charset='utf-8'><title>{_e(title)}</title>",
-             f"<meta name='viewport' content='width=device-width, initial-scale=1'><style>{_CSS}</style></head><body>",
-             f"<h1>{_e(title)}</h1>",
-             "<p class='muted'>Replication of Habas, Langelaan, Cheng, <em>Inverted Landing in a Small Aerial Robot "
-             "via Deep Reinforcement Learning for Triggering and Control of Rotational Maneuvers</em>, ICRA 2023 "
-             "(arXiv:2209.11043).</p>"]
+    parts = [
+        f"<!DOCTYPE html>\n<html lang='en'><head><meta charset='utf-8'><title>{_e(title)}</title>",
+        f"<meta name='viewport' content='width=device-width, initial-scale=1'><style>{_CSS}</style></head><body>",
+        f"<h1>{_e(title)}</h1>",
+        "<p class='muted'>Replication of Habas, Langelaan, Cheng, <em>Inverted Landing in a Small Aerial Robot "
+        "via Deep Reinforcement Learning for Triggering and Control of Rotational Maneuvers</em>, ICRA 2023 "
+        "(arXiv:2209.11043).</p>",
+    ]
 
     parts.append("<h2>Notebooks</h2><ul>")
     for nb_title, filename, desc in notebooks:
@@ -548,16 +679,26 @@ def write_index(reports_dir: str | os.PathLike[str], notebooks: Iterable[tuple[s
         parts.append("<p class='muted'>No claims table.</p>")
     else:
         counts = claims_df["verdict"].value_counts()
-        parts.append("<p>" + ", ".join(f"<span class='verdict v-{v.replace(' ', '-')}'>{_e(v)}</span> "
-                                      f"{int(counts.get(v, 0))}" for v in VERDICTS) + "</p>")
-        parts.append("<table><thead><tr><th>claim</th><th>paper</th><th>measured</th><th>verdict</th>"
-                     "<th>rule</th></tr></thead><tbody>")
+        parts.append(
+            "<p>"
+            + ", ".join(
+                f"<span class='verdict v-{v.replace(' ', '-')}'>{_e(v)}</span> {int(counts.get(v, 0))}"
+                for v in VERDICTS
+            )
+            + "</p>"
+        )
+        parts.append(
+            "<table><thead><tr><th>claim</th><th>paper</th><th>measured</th><th>verdict</th>"
+            "<th>rule</th></tr></thead><tbody>"
+        )
         for row in claims_df.itertuples():
             v = str(row.verdict)
             rule = getattr(row, "rule", "")
-            parts.append(f"<tr><td>{_e(row.claim)}</td><td>{_e(row.paper)}</td><td>{_e(row.measured)}</td>"
-                         f"<td><span class='verdict v-{_e(v.replace(' ', '-'))}'>{_e(v)}</span></td>"
-                         f"<td class='rule'>{_e(rule)}</td></tr>")
+            parts.append(
+                f"<tr><td>{_e(row.claim)}</td><td>{_e(row.paper)}</td><td>{_e(row.measured)}</td>"
+                f"<td><span class='verdict v-{_e(v.replace(' ', '-'))}'>{_e(v)}</span></td>"
+                f"<td class='rule'>{_e(rule)}</td></tr>"
+            )
         parts.append("</tbody></table>")
 
     figs = [Path(f) for f in (figures or [])]
@@ -568,8 +709,10 @@ def write_index(reports_dir: str | os.PathLike[str], notebooks: Iterable[tuple[s
             pdf = f.with_suffix(".pdf")
             extra = f" · <a href='{_e(_rel(pdf, out))}'>PDF</a>" if f.suffix.lower() != ".pdf" and pdf.exists() else ""
             if f.suffix.lower() in (".png", ".svg", ".jpg", ".jpeg"):
-                parts.append(f"<figure><a href='{_e(rel)}'><img src='{_e(rel)}' alt='{_e(f.stem)}' loading='lazy'>"
-                             f"</a><figcaption>{_e(f.stem)}{extra}</figcaption></figure>")
+                parts.append(
+                    f"<figure><a href='{_e(rel)}'><img src='{_e(rel)}' alt='{_e(f.stem)}' loading='lazy'>"
+                    f"</a><figcaption>{_e(f.stem)}{extra}</figcaption></figure>"
+                )
             else:
                 parts.append(f"<figure><a href='{_e(rel)}'>{_e(f.name)}</a></figure>")
         parts.append("</div>")
@@ -577,11 +720,17 @@ def write_index(reports_dir: str | os.PathLike[str], notebooks: Iterable[tuple[s
     parts.append("<h2>Provenance</h2><table><tbody>")
     commit = prov.get("git_commit", "unknown")
     dirty = prov.get("git_dirty")
-    rows = [("date (UTC)", prov.get("date_utc", "")),
-            ("git commit", f"{commit}{' (uncommitted changes)' if dirty else ''}"),
-            ("profile", prov.get("profile", (prov.get("config") or {}).get("profile", "")
-                                 if isinstance(prov.get("config"), dict) else "")),
-            ("seeds", prov.get("seeds", ""))]
+    rows = [
+        ("date (UTC)", prov.get("date_utc", "")),
+        ("git commit", f"{commit}{' (uncommitted changes)' if dirty else ''}"),
+        (
+            "profile",
+            prov.get(
+                "profile", (prov.get("config") or {}).get("profile", "") if isinstance(prov.get("config"), dict) else ""
+            ),
+        ),
+        ("seeds", prov.get("seeds", "")),
+    ]
     host = prov.get("host")
     if isinstance(host, dict):
         rows.append(("host", ", ".join(f"{k} {v}" for k, v in host.items())))
@@ -589,8 +738,11 @@ def write_index(reports_dir: str | os.PathLike[str], notebooks: Iterable[tuple[s
         parts.append(f"<tr><th>{_e(k)}</th><td><code>{_e(v)}</code></td></tr>")
     versions = prov.get("versions") or {}
     if versions:
-        parts.append("<tr><th>versions</th><td>" + ", ".join(f"{_e(k)} <code>{_e(v)}</code>"
-                                                             for k, v in versions.items()) + "</td></tr>")
+        parts.append(
+            "<tr><th>versions</th><td>"
+            + ", ".join(f"{_e(k)} <code>{_e(v)}</code>" for k, v in versions.items())
+            + "</td></tr>"
+        )
     parts.append("</tbody></table></body></html>\n")
     path = out / "index.html"
     write_text_atomic(path, "\n".join(parts))

@@ -24,16 +24,17 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from invland_lib.sim.params import RobotParams, Randomization
-from invland_lib.envs.landing_env import PHI_RANGE_DEG, V_RANGE_MPS, InvertedLandingEnv
 from invland_lib.analysis.evaluation import run_episode
+from invland_lib.envs.landing_env import PHI_RANGE_DEG, V_RANGE_MPS, InvertedLandingEnv
 from invland_lib.learn.policies import Policy
+from invland_lib.sim.params import Randomization, RobotParams
 from invland_lib.sim.sensing import SensorNoise
 
 BASE_NOISE = SensorNoise(tau_std_s=0.01, theta_x_std_per_s=0.1, d_ceil_std_m=0.01)
@@ -49,11 +50,27 @@ IYY_STD = Randomization().iyy_std
 WILSON_Z = 1.959963984540054  # two-sided 95%
 CHUNK = 50  # episodes per job: small enough to keep 2 workers busy and the bar moving
 
-RATE_COLUMNS = ["n", "four_leg", "four_leg_rate", "ci_low", "ci_high", "two_leg_rate", "body_contact_rate",
-                "trigger_rate", "mean_tau_trg_s"]
+RATE_COLUMNS = [
+    "n",
+    "four_leg",
+    "four_leg_rate",
+    "ci_low",
+    "ci_high",
+    "two_leg_rate",
+    "body_contact_rate",
+    "trigger_rate",
+    "mean_tau_trg_s",
+]
 NOISE_COLUMNS = ["policy", "noise_level", "tau_std_s", "theta_x_std_per_s", "d_ceil_std_m"] + RATE_COLUMNS
-MISMATCH_COLUMNS = ["policy", "parameter", "offset", "offset_unit", "offset_std", "total_mass_kg",
-                    "total_iyy"] + RATE_COLUMNS
+MISMATCH_COLUMNS = [
+    "policy",
+    "parameter",
+    "offset",
+    "offset_unit",
+    "offset_std",
+    "total_mass_kg",
+    "total_iyy",
+] + RATE_COLUMNS
 
 
 def wilson_interval(successes: int, n: int, z: float = WILSON_Z) -> tuple[float, float]:
@@ -85,8 +102,15 @@ def _run_job(job: tuple) -> tuple[Any, list[tuple[bool, bool, bool, bool, float]
     out = []
     for v, phi, seed in episodes:
         info, _ = run_episode(env, policy, (v, phi), seed=seed, options=options)
-        out.append((bool(info["four_leg"]), bool(info["two_leg"]), bool(info["body_contact"]),
-                    bool(info["triggered"]), float(info["tau_trg_s"])))
+        out.append(
+            (
+                bool(info["four_leg"]),
+                bool(info["two_leg"]),
+                bool(info["body_contact"]),
+                bool(info["triggered"]),
+                float(info["tau_trg_s"]),
+            )
+        )
     env.close()
     return key, out
 
@@ -119,11 +143,15 @@ def _check_levels(name: str, values: Sequence[float], nonnegative: bool) -> list
     return out
 
 
-def _run(specs: dict[Any, tuple[Policy, dict[str, Any], dict[str, Any]]], plan: list, workers: int,
-         progress: bool, desc: str) -> dict[Any, list]:
+def _run(
+    specs: dict[Any, tuple[Policy, dict[str, Any], dict[str, Any]]], plan: list, workers: int, progress: bool, desc: str
+) -> dict[Any, list]:
     """Fly ``plan`` under every spec; returns spec key -> per-episode results in plan order."""
-    jobs = [((key, k), pol, env_kwargs, options, plan[k:k + CHUNK])
-            for key, (pol, env_kwargs, options) in specs.items() for k in range(0, len(plan), CHUNK)]
+    jobs = [
+        ((key, k), pol, env_kwargs, options, plan[k : k + CHUNK])
+        for key, (pol, env_kwargs, options) in specs.items()
+        for k in range(0, len(plan), CHUNK)
+    ]
     results: dict[Any, dict[int, list]] = {key: {} for key in specs}
     bar = None
     if progress:
@@ -154,10 +182,17 @@ def _rates(episodes: list[tuple[bool, bool, bool, bool, float]]) -> dict[str, fl
     taus = np.array([e[4] for e in episodes], dtype=float)
     n, k = len(arr), int(arr[:, 0].sum())
     lo, hi = wilson_interval(k, n)
-    return {"n": n, "four_leg": k, "four_leg_rate": k / n, "ci_low": lo, "ci_high": hi,
-            "two_leg_rate": float(arr[:, 1].mean()), "body_contact_rate": float(arr[:, 2].mean()),
-            "trigger_rate": float(arr[:, 3].mean()),
-            "mean_tau_trg_s": float(np.nanmean(taus)) if np.isfinite(taus).any() else math.nan}
+    return {
+        "n": n,
+        "four_leg": k,
+        "four_leg_rate": k / n,
+        "ci_low": lo,
+        "ci_high": hi,
+        "two_leg_rate": float(arr[:, 1].mean()),
+        "body_contact_rate": float(arr[:, 2].mean()),
+        "trigger_rate": float(arr[:, 3].mean()),
+        "mean_tau_trg_s": float(np.nanmean(taus)) if np.isfinite(taus).any() else math.nan,
+    }
 
 
 def _workers(workers: int | None) -> int:
@@ -166,9 +201,15 @@ def _workers(workers: int | None) -> int:
     return _check_count("workers", workers)
 
 
-def noise_study(policies: Mapping[str, Policy], noise_levels: Sequence[float] = DEFAULT_NOISE_LEVELS,
-                n_episodes: int = 500, seed: int = 0, workers: int | None = 2, progress: bool = True,
-                base: SensorNoise = BASE_NOISE) -> pd.DataFrame:
+def noise_study(
+    policies: Mapping[str, Policy],
+    noise_levels: Sequence[float] = DEFAULT_NOISE_LEVELS,
+    n_episodes: int = 500,
+    seed: int = 0,
+    workers: int | None = 2,
+    progress: bool = True,
+    base: SensorNoise = BASE_NOISE,
+) -> pd.DataFrame:
     """Four-leg landing rate vs observation noise, one row per (policy, level).
 
     Level ``x`` adds Gaussian noise of ``x * base`` std to (tau, theta_x, D_ceil) independently
@@ -187,15 +228,28 @@ def noise_study(policies: Mapping[str, Policy], noise_levels: Sequence[float] = 
     rows = []
     for (name, i), episodes in res.items():
         x = levels[i]
-        rows.append({"policy": name, "noise_level": x, "tau_std_s": x * base.tau_std_s,
-                     "theta_x_std_per_s": x * base.theta_x_std_per_s, "d_ceil_std_m": x * base.d_ceil_std_m,
-                     **_rates(episodes)})
+        rows.append(
+            {
+                "policy": name,
+                "noise_level": x,
+                "tau_std_s": x * base.tau_std_s,
+                "theta_x_std_per_s": x * base.theta_x_std_per_s,
+                "d_ceil_std_m": x * base.d_ceil_std_m,
+                **_rates(episodes),
+            }
+        )
     return pd.DataFrame(rows, columns=NOISE_COLUMNS)
 
 
-def mismatch_study(policies: Mapping[str, Policy], mass_offsets_g: Sequence[float] = DEFAULT_MASS_OFFSETS_G,
-                   iyy_offsets: Sequence[float] = DEFAULT_IYY_OFFSETS, n_episodes: int = 500, seed: int = 0,
-                   workers: int | None = 2, progress: bool = True) -> pd.DataFrame:
+def mismatch_study(
+    policies: Mapping[str, Policy],
+    mass_offsets_g: Sequence[float] = DEFAULT_MASS_OFFSETS_G,
+    iyy_offsets: Sequence[float] = DEFAULT_IYY_OFFSETS,
+    n_episodes: int = 500,
+    seed: int = 0,
+    workers: int | None = 2,
+    progress: bool = True,
+) -> pd.DataFrame:
     """Four-leg landing rate vs mass and Iyy mismatch, one row per (policy, parameter, offset).
 
     ``mass_offsets_g`` are added to the nominal 38.1 g (Iyy nominal), ``iyy_offsets`` (in units of
@@ -214,21 +268,34 @@ def mismatch_study(policies: Mapping[str, Policy], mass_offsets_g: Sequence[floa
         if NOMINAL_IYY + di * 1e-6 <= 0.5 * NOMINAL_IYY:
             raise ValueError(f"Iyy offset {di:g}e-6 leaves less than half the nominal {NOMINAL_IYY:g} kg m^2")
     plan = episode_plan(n_episodes, seed)
-    levels = ([("mass", dm, NOMINAL_MASS_KG + dm * 1e-3, NOMINAL_IYY) for dm in masses]
-              + [("iyy", di, NOMINAL_MASS_KG, NOMINAL_IYY + di * 1e-6) for di in iyys])
+    levels = [("mass", dm, NOMINAL_MASS_KG + dm * 1e-3, NOMINAL_IYY) for dm in masses] + [
+        ("iyy", di, NOMINAL_MASS_KG, NOMINAL_IYY + di * 1e-6) for di in iyys
+    ]
     specs = {}
     for name, pol in policies.items():
         for _, _, mass, iyy in levels:
             # Both zero offsets are the same robot: fly it once (the dict key dedups it).
             specs[(name, round(mass, 12), round(iyy, 15))] = (
-                pol, {"domain_randomization": False}, {"total_mass_kg": mass, "total_iyy": iyy})
+                pol,
+                {"domain_randomization": False},
+                {"total_mass_kg": mass, "total_iyy": iyy},
+            )
     res = _run(specs, plan, _workers(workers), progress, "mismatch study")
     rows = []
     for name in policies:
         for param, off, mass, iyy in levels:
             episodes = res[(name, round(mass, 12), round(iyy, 15))]
             std = off * 1e-3 / MASS_STD_KG if param == "mass" else off * 1e-6 / IYY_STD
-            rows.append({"policy": name, "parameter": param, "offset": off,
-                         "offset_unit": "g" if param == "mass" else "1e-6 kg m^2", "offset_std": std,
-                         "total_mass_kg": mass, "total_iyy": iyy, **_rates(episodes)})
+            rows.append(
+                {
+                    "policy": name,
+                    "parameter": param,
+                    "offset": off,
+                    "offset_unit": "g" if param == "mass" else "1e-6 kg m^2",
+                    "offset_std": std,
+                    "total_mass_kg": mass,
+                    "total_iyy": iyy,
+                    **_rates(episodes),
+                }
+            )
     return pd.DataFrame(rows, columns=MISMATCH_COLUMNS)

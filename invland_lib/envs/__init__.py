@@ -7,9 +7,22 @@ Offers: :class:`InvertedLandingEnv` (registered as ``invland/InvertedLanding-v0`
 (:func:`episode_reward`, :class:`RewardTerms`, ``REWARD_VARIANTS``).
 """
 
-from invland_lib.envs.landing_env import (PHI_RANGE_DEG, TRIGGER_THRESHOLD, V_RANGE_MPS, InvertedLandingEnv,
-                                          my_from_action)
+from invland_lib.envs.landing_env import (
+    PHI_RANGE_DEG,
+    TRIGGER_THRESHOLD,
+    V_RANGE_MPS,
+    InvertedLandingEnv,
+    my_from_action,
+)
 from invland_lib.envs.reward import REWARD_VARIANTS, RewardTerms, episode_reward
 
-__all__ = ["PHI_RANGE_DEG", "REWARD_VARIANTS", "TRIGGER_THRESHOLD", "V_RANGE_MPS", "InvertedLandingEnv",
-           "RewardTerms", "episode_reward", "my_from_action"]
+__all__ = [
+    "PHI_RANGE_DEG",
+    "REWARD_VARIANTS",
+    "TRIGGER_THRESHOLD",
+    "V_RANGE_MPS",
+    "InvertedLandingEnv",
+    "RewardTerms",
+    "episode_reward",
+    "my_from_action",
+]

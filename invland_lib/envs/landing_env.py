@@ -9,8 +9,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from invland_lib.sim.params import MotorParams, Randomization, RobotParams, WorldParams, gear_preset
 from invland_lib.envs.reward import REWARD_VARIANTS, RewardTerms, episode_reward
+from invland_lib.sim.params import MotorParams, Randomization, RobotParams, WorldParams, gear_preset
 from invland_lib.sim.sensing import OBS_HIGH, OBS_LOW, SensorNoise, cues, observe
 from invland_lib.sim.simulator import LandingSim
 
@@ -70,19 +70,26 @@ class InvertedLandingEnv(gym.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 25}
 
-    def __init__(self, v_range_mps: tuple[float, float] = V_RANGE_MPS,
-                 phi_range_deg: tuple[float, float] = PHI_RANGE_DEG,
-                 condition: tuple[float, float] | None = None,
-                 domain_randomization: bool = True,
-                 reward_variant: str = "paper",
-                 trigger_threshold: float = TRIGGER_THRESHOLD,
-                 tau_gate_s: float | None = None,
-                 obs_noise_std: tuple[float, float, float] | SensorNoise | None = None,
-                 gear: str = "NL",
-                 c0: float = 15.0, c1: float = 15.0,
-                 robot: RobotParams | None = None, motors: MotorParams | None = None,
-                 world: WorldParams | None = None, randomization: Randomization | None = None,
-                 thrust_gain: float = 1.0, render_mode: str | None = None):
+    def __init__(
+        self,
+        v_range_mps: tuple[float, float] = V_RANGE_MPS,
+        phi_range_deg: tuple[float, float] = PHI_RANGE_DEG,
+        condition: tuple[float, float] | None = None,
+        domain_randomization: bool = True,
+        reward_variant: str = "paper",
+        trigger_threshold: float = TRIGGER_THRESHOLD,
+        tau_gate_s: float | None = None,
+        obs_noise_std: tuple[float, float, float] | SensorNoise | None = None,
+        gear: str = "NL",
+        c0: float = 15.0,
+        c1: float = 15.0,
+        robot: RobotParams | None = None,
+        motors: MotorParams | None = None,
+        world: WorldParams | None = None,
+        randomization: Randomization | None = None,
+        thrust_gain: float = 1.0,
+        render_mode: str | None = None,
+    ):
         super().__init__()
         self.v_range_mps = _check_range("v_range_mps", v_range_mps, 0.0, 10.0, low_open=True)
         self.phi_range_deg = _check_range("phi_range_deg", phi_range_deg, 0.0, 90.0, low_open=True)
@@ -132,8 +139,14 @@ class InvertedLandingEnv(gym.Env):
         else:
             v = rng.uniform(*self.v_range_mps)
             phi = rng.uniform(*self.phi_range_deg)
-        self.sim.launch(float(v), float(phi), rng=rng, total_mass_kg=options.get("total_mass_kg"),
-                        total_iyy=options.get("total_iyy"), d_ceil_m=options.get("d_ceil_m"))
+        self.sim.launch(
+            float(v),
+            float(phi),
+            rng=rng,
+            total_mass_kg=options.get("total_mass_kg"),
+            total_iyy=options.get("total_iyy"),
+            d_ceil_m=options.get("d_ceil_m"),
+        )
         self._steps = 0
         self._obs = self._observe()
         return self._obs.copy(), {"v_mps": float(v), "phi_deg": float(phi)}
@@ -178,22 +191,34 @@ class InvertedLandingEnv(gym.Env):
         tau_trg = outcome.d_ceil_trg_m / outcome.vz_trg_mps if outcome.vz_trg_mps > 0 else 10.0
         theta = outcome.pitch_first_impact_deg
         return episode_reward(
-            d_min_m=float(outcome.d_min_m), tau_trg_s=float(min(tau_trg, 10.0)),
+            d_min_m=float(outcome.d_min_m),
+            tau_trg_s=float(min(tau_trg, 10.0)),
             theta_impact_deg=0.0 if math.isnan(theta) else float(theta),
-            n_pads=int(outcome.pads_attached), body_contact=bool(outcome.body_contact),
-            variant=self.reward_variant, c0=self.c0, c1=self.c1)
+            n_pads=int(outcome.pads_attached),
+            body_contact=bool(outcome.body_contact),
+            variant=self.reward_variant,
+            c0=self.c0,
+            c1=self.c1,
+        )
 
     def _info(self, outcome, terms: RewardTerms | None, obs_trg: np.ndarray | None) -> dict[str, Any]:
         info: dict[str, Any] = {
-            "v_mps": outcome.v_mps, "phi_deg": outcome.phi_deg,
-            "total_mass_kg": outcome.total_mass_kg, "total_iyy": outcome.total_iyy,
-            "triggered": outcome.triggered, "steps": self._steps,
-            "pads_attached": outcome.pads_attached, "body_contact": outcome.body_contact,
-            "four_leg": outcome.four_leg, "two_leg": outcome.two_leg,
+            "v_mps": outcome.v_mps,
+            "phi_deg": outcome.phi_deg,
+            "total_mass_kg": outcome.total_mass_kg,
+            "total_iyy": outcome.total_iyy,
+            "triggered": outcome.triggered,
+            "steps": self._steps,
+            "pads_attached": outcome.pads_attached,
+            "body_contact": outcome.body_contact,
+            "four_leg": outcome.four_leg,
+            "two_leg": outcome.two_leg,
             "my_nmm": outcome.my_nmm if outcome.triggered else math.nan,
             "pitch_impact_deg": outcome.pitch_first_impact_deg,
-            "t_trigger_s": outcome.t_trigger_s, "t_first_impact_s": outcome.t_first_impact_s,
-            "d_min_m": float(outcome.d_min_m), "end_reason": outcome.end_reason,
+            "t_trigger_s": outcome.t_trigger_s,
+            "t_first_impact_s": outcome.t_first_impact_s,
+            "d_min_m": float(outcome.d_min_m),
+            "end_reason": outcome.end_reason,
         }
         if obs_trg is not None:
             info["tau_trg_s"], info["theta_x_trg_per_s"], info["d_ceil_trg_m"] = (float(x) for x in obs_trg)
@@ -202,8 +227,11 @@ class InvertedLandingEnv(gym.Env):
         else:
             info["tau_trg_s"] = info["theta_x_trg_per_s"] = info["d_ceil_trg_m"] = math.nan
             info["tau_trg_true_s"] = math.nan
-        reward_terms = terms.as_dict() if terms is not None else {"r_d": 0.0, "r_tau": 0.0, "r_theta": 0.0,
-                                                                    "r_legs": 0.0, "total": 0.0}
+        reward_terms = (
+            terms.as_dict()
+            if terms is not None
+            else {"r_d": 0.0, "r_tau": 0.0, "r_theta": 0.0, "r_legs": 0.0, "total": 0.0}
+        )
         info.update({k if k != "total" else "reward": v for k, v in reward_terms.items()})
         info["outcome"] = outcome.as_dict()
         return info

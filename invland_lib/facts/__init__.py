@@ -19,28 +19,36 @@ from pathlib import Path
 import numpy as np
 
 #: docs/reference.md §8.1: mean reward of 5 runs by episode (paper Fig. 3).
-PAPER_FIG3: dict[int, float] = {500: 0.19, 1000: 0.19, 1500: 0.40, 2000: 0.62, 2500: 0.75, 3000: 0.81,
-                                4000: 0.85, 6000: 0.87}
+PAPER_FIG3: dict[int, float] = {
+    500: 0.19,
+    1000: 0.19,
+    1500: 0.40,
+    2000: 0.62,
+    2500: 0.75,
+    3000: 0.81,
+    4000: 0.85,
+    6000: 0.87,
+}
 #: The trailing-mean reward level this bundle calls "converged" (the paper's curve passes it near 3000).
 CONVERGENCE_LEVEL = 0.8
 
 #: Published values and bands (docs/reference.md §8). Units in the names.
 PUBLISHED: dict[str, float | tuple[float, float]] = {
-    "reward_at_3000": 0.81,                  # §8.1, Fig. 3
-    "final_reward_band": (0.84, 0.88),       # §8.1, per-run final means
-    "convergence_episodes": 3000,            # §8.1, "typically within 3000 episodes"
-    "tau_trg_band_s": (0.21, 0.26),          # §8.2
-    "tau_trg_mean_s": 0.24,                  # §8.2
-    "my_band_nmm": (7.1, 8.0),               # §8.2
-    "my_mean_nmm": 7.9,                      # §8.2
-    "rate_mean": 0.65,                       # §8.3, Fig. 4a grid mean
-    "rate_median": 0.75,                     # §8.3, Fig. 4a grid median
-    "slow_steep_band": (0.0, 0.35),          # §8.3
-    "slow_shallow_band": (0.75, 0.95),       # §8.3
-    "fast_band": (0.7, 1.0),                 # §8.3
-    "weakest_phi_deg": 30.0,                 # §8.3
+    "reward_at_3000": 0.81,  # §8.1, Fig. 3
+    "final_reward_band": (0.84, 0.88),  # §8.1, per-run final means
+    "convergence_episodes": 3000,  # §8.1, "typically within 3000 episodes"
+    "tau_trg_band_s": (0.21, 0.26),  # §8.2
+    "tau_trg_mean_s": 0.24,  # §8.2
+    "my_band_nmm": (7.1, 8.0),  # §8.2
+    "my_mean_nmm": 7.9,  # §8.2
+    "rate_mean": 0.65,  # §8.3, Fig. 4a grid mean
+    "rate_median": 0.75,  # §8.3, Fig. 4a grid median
+    "slow_steep_band": (0.0, 0.35),  # §8.3
+    "slow_shallow_band": (0.75, 0.95),  # §8.3
+    "fast_band": (0.7, 1.0),  # §8.3
+    "weakest_phi_deg": 30.0,  # §8.3
     "trigger_region_tau_band_s": (0.15, 0.30),  # §8.5, Fig. 6
-    "rollout_ratio": 0.14,                   # §8.6
+    "rollout_ratio": 0.14,  # §8.6
 }
 
 

@@ -30,7 +30,6 @@ import math
 import os
 import re
 import warnings
-import zipfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -38,8 +37,13 @@ from typing import Any
 import numpy as np
 
 from invland_lib.envs.landing_env import TRIGGER_THRESHOLD
-from invland_lib.learn.actor import (EXPECTED_HIDDEN, EXPECTED_N_ACT, EXPECTED_N_OBS, LOG_STD_MAX, LOG_STD_MIN,
-                                     actor_weights, layer_sizes, load_sac)
+from invland_lib.learn.actor import (
+    LOG_STD_MAX,
+    LOG_STD_MIN,
+    actor_weights,
+    layer_sizes,
+    load_sac,
+)
 from invland_lib.provenance import atomic_path, provenance, sha256_file
 
 #: SPEC.md "Policy and actions": the authors trigger when atanh(a_Trg) >= 1.5.
@@ -99,7 +103,7 @@ def _c_float(x: float) -> str:
     v = float(np.float32(x))
     if not math.isfinite(v):
         raise ValueError(f"cannot write non-finite value {v} as a C literal")
-    s = "%.9g" % v
+    s = f"{v:.9g}"
     if not any(c in s for c in ".eE"):
         s += ".0"
     return s + "f"
@@ -110,7 +114,7 @@ def _c_double(x: float) -> str:
     v = float(x)
     if not math.isfinite(v):
         raise ValueError(f"cannot write non-finite value {v} as a C literal")
-    s = "%.17g" % v
+    s = f"{v:.17g}"
     if not any(c in s for c in ".eE"):
         s += ".0"
     return f"({s})" if v < 0 else s
@@ -185,8 +189,9 @@ def write_c_header(
  * forward(): out = {{mu_Trg, mu_My, log_std_Trg, log_std_My}} (pre-tanh; log-stds clamped to
  *   [{LOG_STD_MIN:g}, {LOG_STD_MAX:g}] like SB3's SAC actor).
  * decide(): deterministic (mean) action. Triggers (returns 1) when tanh(mu_Trg) >= threshold
- *   {('and tau <= tau_gate' if gate_on else '(tau gate disabled)')}; *my_nmm = (tanh(mu_My) + 1) / 2 * my_max [N mm].
- *   threshold = {float(threshold)!r}, tau_gate = {(repr(gate_val) + ' s') if gate_on else 'disabled'}, my_max = {float(my_max_nmm)!r} N mm.
+ *   {("and tau <= tau_gate" if gate_on else "(tau gate disabled)")}; *my_nmm = (tanh(mu_My) + 1) / 2 * my_max [N mm].
+ *   threshold = {float(threshold)!r}, tau_gate = {(repr(gate_val) + " s") if gate_on else "disabled"},
+ *   my_max = {float(my_max_nmm)!r} N mm.
  *
  * Self-contained C99; needs only <math.h> (link with -lm).
  */
@@ -211,11 +216,15 @@ def write_c_header(
     for i in range(1, n_hidden + 1):
         W = np.asarray(weights[f"W{i}"])
         parts.append(_c_array(f"INVLAND_POLICY_W{i}", W, f"hidden layer {i} weight [{W.shape[0]}][{W.shape[1]}]"))
-        parts.append(_c_array(f"INVLAND_POLICY_B{i}", np.asarray(weights[f"b{i}"]), f"hidden layer {i} bias [{W.shape[0]}]"))
+        parts.append(
+            _c_array(f"INVLAND_POLICY_B{i}", np.asarray(weights[f"b{i}"]), f"hidden layer {i} bias [{W.shape[0]}]")
+        )
     for key, cname, doc in (("mu", "MU", "mean head"), ("logstd", "LOGSTD", "log-std head")):
         W = np.asarray(weights[f"W_{key}"])
         parts.append(_c_array(f"INVLAND_POLICY_W_{cname}", W, f"{doc} weight [{W.shape[0]}][{W.shape[1]}]"))
-        parts.append(_c_array(f"INVLAND_POLICY_B_{cname}", np.asarray(weights[f"b_{key}"]), f"{doc} bias [{W.shape[0]}]"))
+        parts.append(
+            _c_array(f"INVLAND_POLICY_B_{cname}", np.asarray(weights[f"b_{key}"]), f"{doc} bias [{W.shape[0]}]")
+        )
 
     # Forward pass, unrolled over layers (sizes from the weights), loops inside each layer.
     calls = []
@@ -229,8 +238,7 @@ def write_c_header(
         width_in = hidden[i - 1]
         src, dst = dst, src
     calls.append(
-        f"    invland_policy__dense(INVLAND_POLICY_W_MU, INVLAND_POLICY_B_MU, {src}, out, "
-        f"{n_act}, {width_in}, 0);"
+        f"    invland_policy__dense(INVLAND_POLICY_W_MU, INVLAND_POLICY_B_MU, {src}, out, {n_act}, {width_in}, 0);"
     )
     calls.append(
         f"    invland_policy__dense(INVLAND_POLICY_W_LOGSTD, INVLAND_POLICY_B_LOGSTD, {src}, out + {n_act}, "
@@ -442,8 +450,12 @@ def export_policy(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     header = write_c_header(
-        weights, out / f"{stem}.h", threshold=threshold, tau_gate_s=tau_gate_s,
-        my_max_nmm=my_max_nmm, provenance=prov,
+        weights,
+        out / f"{stem}.h",
+        threshold=threshold,
+        tau_gate_s=tau_gate_s,
+        my_max_nmm=my_max_nmm,
+        provenance=prov,
     )
     onnx_path = write_onnx(weights, out / f"{stem}.onnx", opset=opset, provenance=prov)
     return {"c_header": header, "onnx": onnx_path}

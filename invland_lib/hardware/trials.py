@@ -310,7 +310,10 @@ def _speed_hint(v: float) -> str:
 
 def _phi_hint(phi: float) -> str:
     if 90 < phi <= 180:
-        return f"phi is measured from the horizontal with 90 = straight up; approaching from the other side? use 180 - phi = {180 - phi:g}"
+        return (
+            "phi is measured from the horizontal with 90 = straight up; approaching from the other side? "
+            f"use 180 - phi = {180 - phi:g}"
+        )
     if phi < 0:
         return "phi is measured upward from the horizontal; the robot must climb toward the ceiling"
     return ""
@@ -378,23 +381,44 @@ def _parse_trials(text: str, where: str, check_units: bool) -> pd.DataFrame:
 
         raw_v = _raw_float(rec, "V_mps")
         v = _parse_float(
-            rec, "V_mps", probs, required=True, lo=0.0, hi=V_MAX_MPS, lo_open=True,
+            rec,
+            "V_mps",
+            probs,
+            required=True,
+            lo=0.0,
+            hi=V_MAX_MPS,
+            lo_open=True,
             hint=_speed_hint(raw_v) if raw_v is not None else "",
         )
         raw_phi = _raw_float(rec, "phi_deg")
         phi = _parse_float(
-            rec, "phi_deg", probs, required=True, lo=PHI_RANGE_DEG[0], hi=PHI_RANGE_DEG[1],
+            rec,
+            "phi_deg",
+            probs,
+            required=True,
+            lo=PHI_RANGE_DEG[0],
+            hi=PHI_RANGE_DEG[1],
             hint=_phi_hint(raw_phi) if raw_phi is not None else "",
         )
         pads = _parse_pads(rec, probs)
         body = _parse_bool(rec, "body_contact", probs)
         raw_tau = _raw_float(rec, "tau_trg_s")
         tau = _parse_float(
-            rec, "tau_trg_s", probs, required=False, lo=TAU_RANGE_S[0], hi=TAU_RANGE_S[1],
+            rec,
+            "tau_trg_s",
+            probs,
+            required=False,
+            lo=TAU_RANGE_S[0],
+            hi=TAU_RANGE_S[1],
             hint="looks like milliseconds" if raw_tau is not None and raw_tau > TAU_RANGE_S[1] else "",
         )
         my = _parse_float(
-            rec, "my_nmm", probs, required=False, lo=MY_RANGE_NMM[0], hi=MY_RANGE_NMM[1],
+            rec,
+            "my_nmm",
+            probs,
+            required=False,
+            lo=MY_RANGE_NMM[0],
+            hi=MY_RANGE_NMM[1],
             hint="My is in N mm (0..8 commanded; about 9.6 N mm is the physical maximum)",
         )
 
@@ -410,8 +434,15 @@ def _parse_trials(text: str, where: str, check_units: bool) -> pd.DataFrame:
         if len(probs.items) > n_before:
             continue
         ok_records.append(rec)
-        for c, val in (("trial_id", tid), ("V_mps", v), ("phi_deg", phi), ("pads_attached", pads),
-                       ("body_contact", body), ("tau_trg_s", tau), ("my_nmm", my)):
+        for c, val in (
+            ("trial_id", tid),
+            ("V_mps", v),
+            ("phi_deg", phi),
+            ("pads_attached", pads),
+            ("body_contact", body),
+            ("tau_trg_s", tau),
+            ("my_nmm", my),
+        ):
             out[c].append(val)
         for c in ("source", "notes", *extras):
             out[c].append(rec.cells.get(c, "").strip())
@@ -447,9 +478,7 @@ def _parse_trials(text: str, where: str, check_units: bool) -> pd.DataFrame:
             **{c: pd.Series(out[c], dtype="str") for c in ("source", "notes", *extras)},
         }
     )
-    df["outcome"] = pd.Series(
-        [outcome(p, b) for p, b in zip(out["pads_attached"], out["body_contact"])], dtype="str"
-    )
+    df["outcome"] = pd.Series([outcome(p, b) for p, b in zip(out["pads_attached"], out["body_contact"])], dtype="str")
     return df
 
 
@@ -555,14 +584,27 @@ def load_trace(
         t = _parse_float(rec, "t_s", probs, required=True)
         raw_tau = _raw_float(rec, "tau_s")
         tau = _parse_float(
-            rec, "tau_s", probs, required=True, lo=TAU_RANGE_S[0], hi=TAU_RANGE_S[1],
-            hint=("looks like milliseconds" if raw_tau is not None and raw_tau > TAU_RANGE_S[1]
-                  else "clamp tau to [0, 10] s as the emulated sensor does"),
+            rec,
+            "tau_s",
+            probs,
+            required=True,
+            lo=TAU_RANGE_S[0],
+            hi=TAU_RANGE_S[1],
+            hint=(
+                "looks like milliseconds"
+                if raw_tau is not None and raw_tau > TAU_RANGE_S[1]
+                else "clamp tau to [0, 10] s as the emulated sensor does"
+            ),
         )
         th = _parse_float(rec, "theta_x_per_s", probs, required=True)
         raw_d = _raw_float(rec, "d_ceil_m")
         d = _parse_float(
-            rec, "d_ceil_m", probs, required=True, lo=D_CEIL_RANGE_M[0], hi=D_CEIL_RANGE_M[1],
+            rec,
+            "d_ceil_m",
+            probs,
+            required=True,
+            lo=D_CEIL_RANGE_M[0],
+            hi=D_CEIL_RANGE_M[1],
             hint="looks like mm or cm" if raw_d is not None and raw_d > D_CEIL_RANGE_M[1] else "",
         )
         if t is not None and tid:

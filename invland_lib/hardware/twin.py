@@ -46,19 +46,20 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass, replace
-from typing import Any, Iterable, Sequence
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 import pandas as pd
 
-from invland_lib.sim.params import MotorParams, Randomization, RobotParams, WorldParams
-from invland_lib.envs.landing_env import InvertedLandingEnv
 from invland_lib.analysis.evaluation import run_episode, trial_seed
-from invland_lib.learn.policies import Policy
-from invland_lib.sim.sensing import OBS_HIGH, OBS_LOW, TAU_MAX_S, cues
+from invland_lib.envs.landing_env import InvertedLandingEnv
 from invland_lib.hardware.trials import outcome as trial_outcome
+from invland_lib.learn.policies import Policy
+from invland_lib.sim.params import MotorParams, Randomization, RobotParams, WorldParams
+from invland_lib.sim.sensing import OBS_HIGH, OBS_LOW, TAU_MAX_S, cues
 
 MOCAP_PERIOD_S = 0.01  # the paper's Vicon stream: 100 Hz
 # Training's domain randomization (SPEC.md; Randomization/RobotParams defaults): the twin's
@@ -114,22 +115,31 @@ class TwinConfig:
     """Std of the error of the arrival flight angle, deg (clipped to <= 90 deg)."""
 
     def __post_init__(self) -> None:
-        for name in ("latency_s", "position_noise_std_m", "velocity_noise_std_mps", "floor_clearance_m",
-                     "speed_error_frac", "angle_error_deg"):
+        for name in (
+            "latency_s",
+            "position_noise_std_m",
+            "velocity_noise_std_mps",
+            "floor_clearance_m",
+            "speed_error_frac",
+            "angle_error_deg",
+        ):
             if _finite(name, getattr(self, name)) < 0:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)!r}")
         periods = self.latency_s / MOCAP_PERIOD_S
         if abs(periods - round(periods)) > 1e-6:
-            raise ValueError(f"latency_s must be a multiple of the {MOCAP_PERIOD_S * 1e3:g} ms mocap period, "
-                             f"got {self.latency_s!r}")
+            raise ValueError(
+                f"latency_s must be a multiple of the {MOCAP_PERIOD_S * 1e3:g} ms mocap period, got {self.latency_s!r}"
+            )
         for name in ("tau_rise_scale", "tau_fall_scale", "max_accel_mps2"):
             if _finite(name, getattr(self, name)) <= 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)!r}")
         if not 0.2 <= _finite("thrust_gain", self.thrust_gain) <= 2.0:
             raise ValueError(f"thrust_gain must be in [0.2, 2], got {self.thrust_gain!r}")
         if self.speed_error_frac >= 0.5:
-            raise ValueError(f"speed_error_frac must be < 0.5 (a tracking error, not a different speed), "
-                             f"got {self.speed_error_frac!r}")
+            raise ValueError(
+                f"speed_error_frac must be < 0.5 (a tracking error, not a different speed), "
+                f"got {self.speed_error_frac!r}"
+            )
         for name in ("mass_offset_std", "iyy_offset_std"):
             pair = getattr(self, name)
             try:
@@ -154,8 +164,9 @@ class TwinConfig:
     def motors(self, base: MotorParams | None = None) -> MotorParams:
         """The twin's motors: ``base`` (training's by default) with the lags scaled."""
         base = base or MotorParams()
-        return replace(base, tau_rise_s=base.tau_rise_s * self.tau_rise_scale,
-                       tau_fall_s=base.tau_fall_s * self.tau_fall_scale)
+        return replace(
+            base, tau_rise_s=base.tau_rise_s * self.tau_rise_scale, tau_fall_s=base.tau_fall_s * self.tau_fall_scale
+        )
 
     def draw_mass_properties(self, rng: np.random.Generator) -> tuple[float, float]:
         """(total mass kg, total Iyy kg m^2) for one trial: each 2-3 training std off, random sign."""
@@ -190,14 +201,20 @@ class ApproachPlan:
         return self.start_height_m - self.floor_clearance_m
 
 
-def approach_plan(v_mps: float, phi_deg: float, cfg: TwinConfig | None = None,
-                  world: WorldParams | None = None, robot: RobotParams | None = None) -> ApproachPlan:
+def approach_plan(
+    v_mps: float,
+    phi_deg: float,
+    cfg: TwinConfig | None = None,
+    world: WorldParams | None = None,
+    robot: RobotParams | None = None,
+) -> ApproachPlan:
     """Where the run-up to (V, phi) must start so that the robot arrives at tau_0 at speed V."""
     cfg, world, robot = cfg or TwinConfig(), world or WorldParams(), robot or RobotParams()
     v, phi = _finite("v_mps", v_mps), _finite("phi_deg", phi_deg)
     if v <= 0 or not 0 < phi <= 90:
-        raise ValueError(f"condition (V={v_mps!r} m/s, phi={phi_deg!r} deg) is impossible: V must be > 0 and "
-                         "phi in (0, 90] deg")
+        raise ValueError(
+            f"condition (V={v_mps!r} m/s, phi={phi_deg!r} deg) is impossible: V must be > 0 and phi in (0, 90] deg"
+        )
     s = math.sin(math.radians(phi))
     a = cfg.max_accel_mps2
     accel_distance = v * v / (2.0 * a)
@@ -207,14 +224,14 @@ def approach_plan(v_mps: float, phi_deg: float, cfg: TwinConfig | None = None,
     return ApproachPlan(v, phi, v / a, accel_distance, climb, start, cfg.floor_clearance_m)
 
 
-def feasible(v_mps: float, phi_deg: float, cfg: TwinConfig | None = None,
-             world: WorldParams | None = None) -> bool:
+def feasible(v_mps: float, phi_deg: float, cfg: TwinConfig | None = None, world: WorldParams | None = None) -> bool:
     """Can the acceleration-limited robot reach (V, phi) with tau_0 of constant velocity left?"""
     return approach_plan(v_mps, phi_deg, cfg, world).feasible
 
 
-def max_speed_mps(phi_deg: float, cfg: TwinConfig | None = None, world: WorldParams | None = None,
-                  robot: RobotParams | None = None) -> float:
+def max_speed_mps(
+    phi_deg: float, cfg: TwinConfig | None = None, world: WorldParams | None = None, robot: RobotParams | None = None
+) -> float:
     """The fastest feasible approach at flight angle ``phi_deg`` (closed form of :func:`feasible`)."""
     cfg, world, robot = cfg or TwinConfig(), world or WorldParams(), robot or RobotParams()
     s = math.sin(math.radians(_finite("phi_deg", phi_deg)))
@@ -224,15 +241,26 @@ def max_speed_mps(phi_deg: float, cfg: TwinConfig | None = None, world: WorldPar
     return a * (-t0 + math.sqrt(t0 * t0 + 2.0 * height / (a * s)))
 
 
-def feasible_region(v_values: Iterable[float] = COARSE_V_GRID, phi_values: Iterable[float] = COARSE_PHI_GRID,
-                    cfg: TwinConfig | None = None, world: WorldParams | None = None) -> pd.DataFrame:
+def feasible_region(
+    v_values: Iterable[float] = COARSE_V_GRID,
+    phi_values: Iterable[float] = COARSE_PHI_GRID,
+    cfg: TwinConfig | None = None,
+    world: WorldParams | None = None,
+) -> pd.DataFrame:
     """One row per (V, phi) cell: ``v_mps, phi_deg, feasible, start_height_m, margin_m``."""
     rows = []
     for v in v_values:
         for phi in phi_values:
             plan = approach_plan(float(v), float(phi), cfg, world)
-            rows.append({"v_mps": float(v), "phi_deg": float(phi), "feasible": plan.feasible,
-                         "start_height_m": plan.start_height_m, "margin_m": plan.margin_m})
+            rows.append(
+                {
+                    "v_mps": float(v),
+                    "phi_deg": float(phi),
+                    "feasible": plan.feasible,
+                    "start_height_m": plan.start_height_m,
+                    "margin_m": plan.margin_m,
+                }
+            )
     return pd.DataFrame(rows, columns=["v_mps", "phi_deg", "feasible", "start_height_m", "margin_m"])
 
 
@@ -243,7 +271,8 @@ def _require_feasible(v: float, phi: float, cfg: TwinConfig, world: WorldParams)
             f"condition (V={v:g} m/s, phi={phi:g} deg) is infeasible on the hardware twin: reaching it at "
             f"{cfg.max_accel_mps2:g} m/s^2 with {world.tau0_s:g} s of constant velocity left needs a start "
             f"{plan.start_height_m:.3f} m above the floor (minimum {cfg.floor_clearance_m:g} m); the fastest "
-            f"feasible speed at {phi:g} deg is {max_speed_mps(phi, cfg, world):.2f} m/s")
+            f"feasible speed at {phi:g} deg is {max_speed_mps(phi, cfg, world):.2f} m/s"
+        )
 
 
 # ------------------------------------------------------------------------------ the env
@@ -272,8 +301,10 @@ class HardwareTwinEnv(InvertedLandingEnv):
         kwargs["motors"] = self.twin.motors(kwargs.get("motors") or MotorParams())
         super().__init__(domain_randomization=False, thrust_gain=self.twin.thrust_gain, **kwargs)
         if abs(self.sim.world.decision_dt_s - MOCAP_PERIOD_S) > 1e-12:
-            raise ValueError(f"the twin's mocap runs at the decision rate (100 Hz); world.decision_dt_s is "
-                             f"{self.sim.world.decision_dt_s!r}")
+            raise ValueError(
+                f"the twin's mocap runs at the decision rate (100 Hz); world.decision_dt_s is "
+                f"{self.sim.world.decision_dt_s!r}"
+            )
         if self.condition is not None:
             _require_feasible(*self.condition, self.twin, self.sim.world)
         else:
@@ -286,8 +317,10 @@ class HardwareTwinEnv(InvertedLandingEnv):
         phi_lo, _ = self.phi_range_deg
         # The slowest, shallowest corner needs the least height: if it fails, everything does.
         if not feasible(v_lo, phi_lo, self.twin, self.sim.world):
-            raise ValueError(f"no condition in V {self.v_range_mps} m/s x phi {self.phi_range_deg} deg is "
-                             "feasible on the hardware twin")
+            raise ValueError(
+                f"no condition in V {self.v_range_mps} m/s x phi {self.phi_range_deg} deg is "
+                "feasible on the hardware twin"
+            )
 
     def _draw_condition(self, rng: np.random.Generator) -> tuple[float, float]:
         for _ in range(10_000):
@@ -322,10 +355,18 @@ class HardwareTwinEnv(InvertedLandingEnv):
         w = self.sim.world
         planned_d = w.tau0_s * v * math.sin(math.radians(phi))
         self._history.clear()  # _observe refills it with the run-up's last samples
-        super().reset(seed=None, options={"condition": (v_act, phi_act), "total_mass_kg": mass,
-                                          "total_iyy": iyy, "d_ceil_m": planned_d})
-        return self._obs.copy(), {"v_mps": v_act, "phi_deg": phi_act, "v_cmd_mps": v, "phi_cmd_deg": phi,
-                                  "total_mass_kg": mass, "total_iyy": iyy}
+        super().reset(
+            seed=None,
+            options={"condition": (v_act, phi_act), "total_mass_kg": mass, "total_iyy": iyy, "d_ceil_m": planned_d},
+        )
+        return self._obs.copy(), {
+            "v_mps": v_act,
+            "phi_deg": phi_act,
+            "v_cmd_mps": v,
+            "phi_cmd_deg": phi,
+            "total_mass_kg": mass,
+            "total_iyy": iyy,
+        }
 
     def step(self, action):
         obs, reward, terminated, truncated, info = super().step(action)
@@ -352,8 +393,7 @@ class HardwareTwinEnv(InvertedLandingEnv):
         """What mocap reports for one true sample: noisy height (so D_ceil) and velocity."""
         cfg = self.twin
         n = self.np_random.standard_normal(3)
-        return sample + np.array([cfg.position_noise_std_m, cfg.velocity_noise_std_mps,
-                                  cfg.velocity_noise_std_mps]) * n
+        return sample + np.array([cfg.position_noise_std_m, cfg.velocity_noise_std_mps, cfg.velocity_noise_std_mps]) * n
 
     def _pre_launch_samples(self) -> list[np.ndarray]:
         """Mocap samples of the last ``latency`` periods of the run-up, oldest first, then now.
@@ -384,9 +424,14 @@ def default_conditions(cfg: TwinConfig | None = None) -> list[tuple[float, float
     return [(float(r.v_mps), float(r.phi_deg)) for r in region[region.feasible].itertuples()]
 
 
-def twin_trials(policy: Policy, conditions: Sequence[tuple[float, float]] | None = None,
-                trials_per_condition: int = 5, seed: int = 0, cfg: TwinConfig | None = None,
-                progress: bool = False) -> pd.DataFrame:
+def twin_trials(
+    policy: Policy,
+    conditions: Sequence[tuple[float, float]] | None = None,
+    trials_per_condition: int = 5,
+    seed: int = 0,
+    cfg: TwinConfig | None = None,
+    progress: bool = False,
+) -> pd.DataFrame:
     """Fly ``policy`` once per trial on the hardware twin; a table in the trial-log schema.
 
     Columns: ``trial_id, V_mps, phi_deg`` (the commanded condition), ``pads_attached,
@@ -399,8 +444,11 @@ def twin_trials(policy: Policy, conditions: Sequence[tuple[float, float]] | None
     naming the first that is not). Trial seeds depend only on ``seed``, the condition's index and
     the trial number.
     """
-    if isinstance(trials_per_condition, bool) or not isinstance(trials_per_condition, (int, np.integer)) \
-            or trials_per_condition < 1:
+    if (
+        isinstance(trials_per_condition, bool)
+        or not isinstance(trials_per_condition, (int, np.integer))
+        or trials_per_condition < 1
+    ):
         raise ValueError(f"trials_per_condition must be a positive integer, got {trials_per_condition!r}")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
         raise ValueError(f"seed must be an integer, got {seed!r}")
@@ -446,10 +494,19 @@ def twin_trials(policy: Policy, conditions: Sequence[tuple[float, float]] | None
 def _trial_row(info: dict[str, Any], ci: int, k: int, v: float, phi: float, source: str) -> dict[str, Any]:
     triggered = bool(info["triggered"])
     tau = float(np.clip(info["tau_trg_s"], 0.0, TAU_MAX_S)) if triggered else math.nan
-    notes = (f"flown V={info['v_mps']:.4f} m/s phi={info['phi_deg']:.3f} deg; "
-             f"mass={info['total_mass_kg'] * 1e3:.3f} g; Iyy={info['total_iyy'] * 1e6:.3f}e-6 kg m^2; "
-             f"true tau at trigger={info['tau_trg_true_s']:.4f} s; end={info['end_reason']}")
-    return {"trial_id": f"twin_c{ci:03d}_V{v:.2f}_phi{phi:g}_t{k:02d}", "V_mps": v, "phi_deg": phi,
-            "pads_attached": int(info["pads_attached"]), "body_contact": bool(info["body_contact"]),
-            "tau_trg_s": tau, "my_nmm": float(info["my_nmm"]) if triggered else math.nan,
-            "source": source, "notes": notes}
+    notes = (
+        f"flown V={info['v_mps']:.4f} m/s phi={info['phi_deg']:.3f} deg; "
+        f"mass={info['total_mass_kg'] * 1e3:.3f} g; Iyy={info['total_iyy'] * 1e6:.3f}e-6 kg m^2; "
+        f"true tau at trigger={info['tau_trg_true_s']:.4f} s; end={info['end_reason']}"
+    )
+    return {
+        "trial_id": f"twin_c{ci:03d}_V{v:.2f}_phi{phi:g}_t{k:02d}",
+        "V_mps": v,
+        "phi_deg": phi,
+        "pads_attached": int(info["pads_attached"]),
+        "body_contact": bool(info["body_contact"]),
+        "tau_trg_s": tau,
+        "my_nmm": float(info["my_nmm"]) if triggered else math.nan,
+        "source": source,
+        "notes": notes,
+    }

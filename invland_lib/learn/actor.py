@@ -29,8 +29,6 @@ LOG_STD_MIN: float = -20.0
 LOG_STD_MAX: float = 2.0
 
 
-
-
 def load_sac(checkpoint_path: str | os.PathLike[str]) -> Any:
     """Load an SB3 SAC checkpoint (.zip) on the CPU.
 
@@ -53,8 +51,7 @@ def load_sac(checkpoint_path: str | os.PathLike[str]) -> Any:
             return SAC.load(path, device="cpu", custom_objects=custom_objects)
     except Exception as exc:  # SB3 raises many types for broken archives
         raise ValueError(
-            f"checkpoint is corrupt: {path} could not be loaded as an SB3 SAC model "
-            f"({type(exc).__name__}: {exc})"
+            f"checkpoint is corrupt: {path} could not be loaded as an SB3 SAC model ({type(exc).__name__}: {exc})"
         ) from exc
 
 
@@ -88,9 +85,7 @@ def _check_spaces(actor: Any) -> None:
         )
     if act_space is not None:
         if not isinstance(act_space, gym.spaces.Box) or tuple(act_space.shape) != (EXPECTED_N_ACT,):
-            raise ValueError(
-                f"architecture mismatch: action space {act_space}, expected Box[-1, 1]^{EXPECTED_N_ACT}"
-            )
+            raise ValueError(f"architecture mismatch: action space {act_space}, expected Box[-1, 1]^{EXPECTED_N_ACT}")
         if not (np.allclose(act_space.low, -1.0) and np.allclose(act_space.high, 1.0)):
             raise ValueError(
                 f"architecture mismatch: action bounds low={act_space.low}, high={act_space.high}; "
@@ -118,24 +113,18 @@ def actor_weights(model_or_policy: Any, *, check_arch: bool = True) -> dict[str,
         raise ValueError("architecture mismatch: actor uses gSDE (use_sde=True); expected plain SAC")
     fe = getattr(actor, "features_extractor", None)
     if fe is not None and not isinstance(fe, FlattenExtractor):
-        raise ValueError(
-            f"architecture mismatch: features extractor {type(fe).__name__}, expected FlattenExtractor"
-        )
+        raise ValueError(f"architecture mismatch: features extractor {type(fe).__name__}, expected FlattenExtractor")
 
     layers = list(actor.latent_pi)
     if len(layers) % 2 != 0 or len(layers) == 0:
-        raise ValueError(
-            f"architecture mismatch: latent_pi has {len(layers)} modules, expected Linear/ReLU pairs"
-        )
+        raise ValueError(f"architecture mismatch: latent_pi has {len(layers)} modules, expected Linear/ReLU pairs")
     weights: dict[str, np.ndarray] = {}
     for k in range(0, len(layers), 2):
         lin, act = layers[k], layers[k + 1]
         if not isinstance(lin, torch.nn.Linear):
             raise ValueError(f"architecture mismatch: latent_pi[{k}] is {type(lin).__name__}, expected Linear")
         if not isinstance(act, torch.nn.ReLU):
-            raise ValueError(
-                f"architecture mismatch: latent_pi[{k + 1}] is {type(act).__name__}, expected ReLU"
-            )
+            raise ValueError(f"architecture mismatch: latent_pi[{k + 1}] is {type(act).__name__}, expected ReLU")
         i = k // 2 + 1
         weights[f"W{i}"] = lin.weight.detach().cpu().numpy().astype(np.float32).copy()
         weights[f"b{i}"] = lin.bias.detach().cpu().numpy().astype(np.float32).copy()
@@ -199,8 +188,9 @@ def actor_layers(weights: Mapping[str, np.ndarray]) -> tuple[list[tuple[np.ndarr
     return hidden, (w["W_mu"], w["b_mu"]), (w["W_logstd"], w["b_logstd"])
 
 
-def actor_heads(layers: tuple[list[tuple[np.ndarray, np.ndarray]], tuple, tuple],
-                obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def actor_heads(
+    layers: tuple[list[tuple[np.ndarray, np.ndarray]], tuple, tuple], obs: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Pre-tanh means and clamped log-stds of (a_Trg, a_My) for one obs (3,) or a batch (n, 3).
 
     ``layers`` is what :func:`actor_layers` returns. float64 throughout: the float32 C and ONNX

@@ -242,7 +242,7 @@ class _FlatGroup:
         self.steps_t = th.zeros(len(self.params), dtype=th.float32)
         self.m, self.v, self.steps = self.m_t.numpy(), self.v_t.numpy(), self.steps_t.numpy()
         step_vals = set()
-        for i, (p, o) in enumerate(zip(self.params, self.offsets)):
+        for p, o in zip(self.params, self.offsets):
             st = optimizer.state.get(p)
             n = p.numel()
             if st:
@@ -538,17 +538,17 @@ class _NumpySACKernel:
                 env_inds, flat = None, inds
             key = (id(rb), id(rb.observations), id(rb.actions))
             if self._rb_cache is None or self._rb_cache[0] != key:
-                O = rb.observations.reshape(size * n_envs, -1)
+                OBS = rb.observations.reshape(size * n_envs, -1)
                 NO = None if rb.optimize_memory_usage else rb.next_observations.reshape(size * n_envs, -1)
                 self._rb_cache = (
-                    key, O, NO, rb.actions.reshape(size * n_envs, -1), rb.rewards.reshape(-1),
+                    key, OBS, NO, rb.actions.reshape(size * n_envs, -1), rb.rewards.reshape(-1),
                     rb.dones.reshape(-1), rb.timeouts.reshape(-1),
                 )  # fmt: skip
-            _, O, NO, ACT, REW, DONE, TO = self._rb_cache
-            obs = O.take(flat, axis=0)
+            _, OBS, NO, ACT, REW, DONE, TO = self._rb_cache
+            obs = OBS.take(flat, axis=0)
             if NO is None:
                 nflat = (inds + 1) % size if env_inds is None else ((inds + 1) % size) * n_envs + env_inds
-                next_obs = O.take(nflat, axis=0)
+                next_obs = OBS.take(nflat, axis=0)
             else:
                 next_obs = NO.take(flat, axis=0)
             actions = ACT.take(flat, axis=0)
@@ -826,7 +826,9 @@ class FastSAC(SAC):
             callback.update_locals(locals())
             # Only stop training if return value is False, not when it is None.
             if not callback.on_step():
-                return RolloutReturn(num_collected_steps * env.num_envs, num_collected_episodes, continue_training=False)
+                return RolloutReturn(
+                    num_collected_steps * env.num_envs, num_collected_episodes, continue_training=False
+                )
 
             # Retrieve reward and episode length if using Monitor wrapper
             self._update_info_buffer(infos, dones)

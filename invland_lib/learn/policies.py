@@ -90,7 +90,7 @@ class SACPolicy:
         self._layers = actor_layers(self.weights)
 
     @classmethod
-    def load(cls, path: str | os.PathLike[str], stochastic: bool = False) -> "SACPolicy":
+    def load(cls, path: str | os.PathLike[str], stochastic: bool = False) -> SACPolicy:
         path = Path(path)  # actor_weights raises FileNotFoundError / ValueError naming the path
         return cls(weights=actor_weights(path), stochastic=stochastic, source=str(path))
 

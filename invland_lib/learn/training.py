@@ -35,13 +35,41 @@ from invland_lib.provenance import atomic_path, provenance, write_json_atomic, w
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
 
 # SPEC.md "Training": the authors' SB3 SAC settings; everything else is SB3's default.
-PAPER_SAC = {"gamma": 0.999, "learning_rate": 0.002, "net_arch": [12, 12], "learning_starts": 100,
-             "batch_size": 256, "buffer_size": 1_000_000}
+PAPER_SAC = {
+    "gamma": 0.999,
+    "learning_rate": 0.002,
+    "net_arch": [12, 12],
+    "learning_starts": 100,
+    "batch_size": 256,
+    "buffer_size": 1_000_000,
+}
 
-LOG_COLUMNS = ["episode", "steps", "total_steps", "reward", "r_d", "r_tau", "r_theta", "r_legs", "triggered",
-               "pads_attached", "body_contact", "four_leg", "two_leg", "tau_trg_s", "theta_x_trg_per_s",
-               "d_ceil_trg_m", "my_nmm", "pitch_impact_deg", "v_mps", "phi_deg", "total_mass_kg", "total_iyy",
-               "end_reason", "wall_s"]
+LOG_COLUMNS = [
+    "episode",
+    "steps",
+    "total_steps",
+    "reward",
+    "r_d",
+    "r_tau",
+    "r_theta",
+    "r_legs",
+    "triggered",
+    "pads_attached",
+    "body_contact",
+    "four_leg",
+    "two_leg",
+    "tau_trg_s",
+    "theta_x_trg_per_s",
+    "d_ceil_trg_m",
+    "my_nmm",
+    "pitch_impact_deg",
+    "v_mps",
+    "phi_deg",
+    "total_mass_kg",
+    "total_iyy",
+    "end_reason",
+    "wall_s",
+]
 
 
 class ConfigError(ValueError):
@@ -79,7 +107,7 @@ class TrainConfig:
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
 
-    def replace(self, **changes: Any) -> "TrainConfig":
+    def replace(self, **changes: Any) -> TrainConfig:
         return dataclasses.replace(self, **changes)
 
 
@@ -97,8 +125,16 @@ def _flatten(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
 def _sac_parameters() -> set[str]:
     from stable_baselines3 import SAC
 
-    names = set(inspect.signature(SAC.__init__).parameters) - {"self", "policy", "env", "seed", "device",
-                                                               "_init_setup_model", "verbose", "tensorboard_log"}
+    names = set(inspect.signature(SAC.__init__).parameters) - {
+        "self",
+        "policy",
+        "env",
+        "seed",
+        "device",
+        "_init_setup_model",
+        "verbose",
+        "tensorboard_log",
+    }
     return names | {"net_arch"}
 
 
@@ -158,12 +194,13 @@ def build_model(config: TrainConfig, env, seed: int):
     import torch
 
     policy_kwargs = {"net_arch": list(net_arch), "activation_fn": torch.nn.ReLU}
-    return _algo_class(config.algo)("MlpPolicy", env, seed=seed, policy_kwargs=policy_kwargs, device="cpu",
-                                    verbose=0, **sac)
+    return _algo_class(config.algo)(
+        "MlpPolicy", env, seed=seed, policy_kwargs=policy_kwargs, device="cpu", verbose=0, **sac
+    )
 
 
 # ------------------------------------------------------------------------------ the run
-def _make_callback(run: "TrainingRun"):
+def _make_callback(run: TrainingRun):
     from stable_baselines3.common.callbacks import BaseCallback
 
     class EpisodeLogger(BaseCallback):
@@ -181,9 +218,16 @@ def _make_callback(run: "TrainingRun"):
 class TrainingRun:
     """Train one seed into ``out_dir``, resuming from its checkpoint when there is one."""
 
-    def __init__(self, config: TrainConfig, seed: int, out_dir: str | os.PathLike[str],
-                 episodes: int | None = None, progress: bool = True, stop_after: int | None = None,
-                 position: int = 0):
+    def __init__(
+        self,
+        config: TrainConfig,
+        seed: int,
+        out_dir: str | os.PathLike[str],
+        episodes: int | None = None,
+        progress: bool = True,
+        stop_after: int | None = None,
+        position: int = 0,
+    ):
         self.config = config
         self.seed = int(seed)
         self.out = Path(out_dir)
@@ -234,8 +278,10 @@ class TrainingRun:
                 diff = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
                 if stored.get("seed") != ident["seed"]:
                     diff.append("seed")
-                raise ConfigError(f"{self.out} holds a run with a different config ({', '.join(diff)}); "
-                                  f"use another --out so nothing logged is overwritten")
+                raise ConfigError(
+                    f"{self.out} holds a run with a different config ({', '.join(diff)}); "
+                    f"use another --out so nothing logged is overwritten"
+                )
         else:
             write_json_atomic(ident_path, ident)
 
@@ -262,8 +308,9 @@ class TrainingRun:
         return df
 
     def _write_log(self) -> None:
-        write_parquet_atomic(self.log_frame(), self.log_path,
-                             provenance(self.config.to_dict(), [self.seed], kind="training_log"))
+        write_parquet_atomic(
+            self.log_frame(), self.log_path, provenance(self.config.to_dict(), [self.seed], kind="training_log")
+        )
 
     def checkpoint(self, model) -> None:
         """Model, replay buffer, log, then state.json: a crash at any point leaves a usable set."""
@@ -273,9 +320,14 @@ class TrainingRun:
         with atomic_path(self.ckpt_dir / "replay.pkl", suffix=".pkl") as tmp:
             model.save_replay_buffer(tmp)
         self._write_log()
-        write_json_atomic(self.ckpt_dir / "state.json", {
-            "episodes": self.episodes_done, "num_timesteps": int(model.num_timesteps),
-            "wall_s": self.rows[-1]["wall_s"] if self.rows else 0.0})
+        write_json_atomic(
+            self.ckpt_dir / "state.json",
+            {
+                "episodes": self.episodes_done,
+                "num_timesteps": int(model.num_timesteps),
+                "wall_s": self.rows[-1]["wall_s"] if self.rows else 0.0,
+            },
+        )
 
     def _resume(self, env):
         """Load the checkpoint if there is one; a corrupt one is an error, never silently replaced."""
@@ -322,21 +374,33 @@ class TrainingRun:
             # A resumed run draws new approaches from a seed tied to where it stopped.
             model.set_random_seed(self.seed + 100_003 * self.episodes_done)
             model.env.seed(self.seed + 100_003 * self.episodes_done)
-        write_json_atomic(self.out / "provenance.json",
-                          provenance(self.config.to_dict(), [self.seed], kind="training_run", out=str(self.out)))
+        write_json_atomic(
+            self.out / "provenance.json",
+            provenance(self.config.to_dict(), [self.seed], kind="training_run", out=str(self.out)),
+        )
         if self.progress:
-            from tqdm.auto import tqdm
-
             import sys
 
-            self._bar = tqdm(total=self.target, initial=self.episodes_done, desc=f"seed {self.seed}",
-                             unit="ep", dynamic_ncols=True, position=self.position,
-                             mininterval=0.5 if sys.stderr.isatty() else 15.0)
+            from tqdm.auto import tqdm
+
+            self._bar = tqdm(
+                total=self.target,
+                initial=self.episodes_done,
+                desc=f"seed {self.seed}",
+                unit="ep",
+                dynamic_ncols=True,
+                position=self.position,
+                mininterval=0.5 if sys.stderr.isatty() else 15.0,
+            )
         self._t0 = time.perf_counter()
         try:
             if self.episodes_done < self.target:
-                model.learn(total_timesteps=10**9, callback=_make_callback(self),
-                            reset_num_timesteps=self.episodes_done == 0, progress_bar=False)
+                model.learn(
+                    total_timesteps=10**9,
+                    callback=_make_callback(self),
+                    reset_num_timesteps=self.episodes_done == 0,
+                    progress_bar=False,
+                )
             if self.should_stop() and self.episodes_done < self.target:
                 self.checkpoint(model)
                 return self.policy_path
@@ -351,8 +415,14 @@ class TrainingRun:
         return self.policy_path
 
 
-def train(config: TrainConfig | str, seed: int, out_dir: str | os.PathLike[str], episodes: int | None = None,
-          progress: bool = True, position: int = 0) -> Path:
+def train(
+    config: TrainConfig | str,
+    seed: int,
+    out_dir: str | os.PathLike[str],
+    episodes: int | None = None,
+    progress: bool = True,
+    position: int = 0,
+) -> Path:
     """Train one seed; see :class:`TrainingRun`."""
     if not isinstance(config, TrainConfig):
         config = load_config(config)

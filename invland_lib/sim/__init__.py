@@ -16,5 +16,19 @@ from invland_lib.sim.params import GRAVITY, MotorParams, Randomization, RobotPar
 from invland_lib.sim.sensing import SensorNoise, cues, observe
 from invland_lib.sim.simulator import LandingSim, Outcome, fly_scripted
 
-__all__ = ["GRAVITY", "LandingSim", "Mixer", "MotorParams", "Outcome", "Randomization", "RobotParams",
-           "SensorNoise", "WorldParams", "build_model", "cues", "fly_scripted", "gear_preset", "observe"]
+__all__ = [
+    "GRAVITY",
+    "LandingSim",
+    "Mixer",
+    "MotorParams",
+    "Outcome",
+    "Randomization",
+    "RobotParams",
+    "SensorNoise",
+    "WorldParams",
+    "build_model",
+    "cues",
+    "fly_scripted",
+    "gear_preset",
+    "observe",
+]

@@ -127,16 +127,16 @@ class BaseInertial:
     diag_inertia: np.ndarray  # about the base CoM
 
 
-def base_inertial(gear: MassProperties, total_mass_kg: float,
-                  total_inertia: tuple[float, float, float]) -> BaseInertial:
+def base_inertial(
+    gear: MassProperties, total_mass_kg: float, total_inertia: tuple[float, float, float]
+) -> BaseInertial:
     """Solve for the base so that base + gear has the given totals about the origin.
 
     The gear is symmetric on the diagonals, so its tensor is diagonal and so is the base's.
     """
     base_mass = total_mass_kg - gear.gear_mass_kg
     if base_mass <= 0:
-        raise ValueError(f"total_mass_kg={total_mass_kg!r} is less than the legs and pads "
-                         f"({gear.gear_mass_kg:.6f} kg)")
+        raise ValueError(f"total_mass_kg={total_mass_kg!r} is less than the legs and pads ({gear.gear_mass_kg:.6f} kg)")
     com = -gear.gear_first_moment / base_mass
     about_origin = np.diag(total_inertia) - gear.gear_inertia
     diag = np.diag(about_origin - _point_shift(base_mass, com)).copy()
@@ -165,8 +165,9 @@ def _vec(v) -> str:
     return " ".join(f"{float(x):.9g}" for x in v)
 
 
-def build_mjcf(robot: RobotParams | None = None, motors: MotorParams | None = None,
-               world: WorldParams | None = None) -> str:
+def build_mjcf(
+    robot: RobotParams | None = None, motors: MotorParams | None = None, world: WorldParams | None = None
+) -> str:
     """The MJCF text of the robot, its four motors, the Velcro constraints and the ceiling."""
     robot = robot or RobotParams()
     motors = motors or MotorParams()
@@ -187,36 +188,52 @@ def build_mjcf(robot: RobotParams | None = None, motors: MotorParams | None = No
     add = parts.append
     add(f'<mujoco model="crazyflie21_{robot.gear.name}">')
     add('  <compiler angle="radian" autolimits="true"/>')
-    add(f'  <option timestep="{world.timestep_s:.9g}" gravity="0 0 {-GRAVITY:.9g}" integrator="implicitfast" '
-        f'iterations="{SOLVER_ITERATIONS}" ls_iterations="{SOLVER_ITERATIONS}" tolerance="{SOLVER_TOLERANCE:g}"/>')
+    add(
+        f'  <option timestep="{world.timestep_s:.9g}" gravity="0 0 {-GRAVITY:.9g}" integrator="implicitfast" '
+        f'iterations="{SOLVER_ITERATIONS}" ls_iterations="{SOLVER_ITERATIONS}" tolerance="{SOLVER_TOLERANCE:g}"/>'
+    )
     add('  <visual><global offwidth="640" offheight="480"/></visual>')
-    add('  <default>')
+    add("  <default>")
     add(f'    <geom contype="{_ROBOT_CONTYPE}" conaffinity="0" condim="3" solref="{solref}" rgba="0.2 0.2 0.25 1"/>')
-    add('  </default>')
-    add('  <asset>')
-    add('    <texture name="grid" type="2d" builtin="checker" width="256" height="256" rgb1="0.8 0.8 0.8" rgb2="0.65 0.65 0.7"/>')
+    add("  </default>")
+    add("  <asset>")
+    add(
+        '    <texture name="grid" type="2d" builtin="checker" width="256" height="256" rgb1="0.8 0.8 0.8" rgb2="0.65 0.65 0.7"/>'
+    )
     add('    <material name="ceiling" texture="grid" texrepeat="20 20" rgba="1 1 1 1"/>')
-    add('  </asset>')
-    add('  <worldbody>')
+    add("  </asset>")
+    add("  <worldbody>")
     add('    <light name="top" pos="0 -1.5 1" dir="0 1 0.4" diffuse="0.8 0.8 0.8"/>')
     # A plane's collision side is its +z; flip it to face down.
-    add(f'    <geom name="ceiling" type="plane" size="6 6 0.01" pos="0 0 {world.ceiling_height_m:.9g}" '
+    add(
+        f'    <geom name="ceiling" type="plane" size="6 6 0.01" pos="0 0 {world.ceiling_height_m:.9g}" '
         f'quat="0 1 0 0" contype="0" conaffinity="{_CEILING_CONAFFINITY}" rgba="1 1 1 1" '
-        f'friction="{world.ceiling_friction:.9g} 0.005 0.0001" material="ceiling"/>')
+        f'friction="{world.ceiling_friction:.9g} 0.005 0.0001" material="ceiling"/>'
+    )
     add('    <body name="base" pos="0 0 1">')
     add('      <freejoint name="root"/>')
     add(f'      <inertial pos="{_vec(base.com_m)}" mass="{base.mass_kg:.9g}" diaginertia="{_vec(placeholder)}"/>')
     bx, by, bz = robot.body_box_half_m
-    add(f'      <geom name="body_box" type="box" size="{bx:.9g} {by:.9g} {bz:.9g}" pos="0 0 {robot.body_box_z_m:.9g}" rgba="0.3 0.3 0.35 0.35"/>')
+    add(
+        f'      <geom name="body_box" type="box" size="{bx:.9g} {by:.9g} {bz:.9g}" pos="0 0 {robot.body_box_z_m:.9g}" rgba="0.3 0.3 0.35 0.35"/>'
+    )
     lx, ly, lz = robot.base_box_half_m
-    add(f'      <geom name="base_box" type="box" size="{lx:.9g} {ly:.9g} {lz:.9g}" pos="0 0 {robot.base_box_z_m:.9g}" rgba="0.1 0.5 0.2 1"/>')
+    add(
+        f'      <geom name="base_box" type="box" size="{lx:.9g} {ly:.9g} {lz:.9g}" pos="0 0 {robot.base_box_z_m:.9g}" rgba="0.1 0.5 0.2 1"/>'
+    )
     # Touch sensors read contact force inside their site: the cheap way to see contacts each step.
-    add(f'      <site name="touch_body" type="box" size="{bx + 1e-3:.9g} {by + 1e-3:.9g} {bz + 1e-3:.9g}" pos="0 0 {robot.body_box_z_m:.9g}" rgba="0 0 0 0"/>')
-    add(f'      <site name="touch_base" type="box" size="{lx + 1e-3:.9g} {ly + 1e-3:.9g} {lz + 1e-3:.9g}" pos="0 0 {robot.base_box_z_m:.9g}" rgba="0 0 0 0"/>')
+    add(
+        f'      <site name="touch_body" type="box" size="{bx + 1e-3:.9g} {by + 1e-3:.9g} {bz + 1e-3:.9g}" pos="0 0 {robot.body_box_z_m:.9g}" rgba="0 0 0 0"/>'
+    )
+    add(
+        f'      <site name="touch_base" type="box" size="{lx + 1e-3:.9g} {ly + 1e-3:.9g} {lz + 1e-3:.9g}" pos="0 0 {robot.base_box_z_m:.9g}" rgba="0 0 0 0"/>'
+    )
     add(f'      <site name="sensor" pos="0 0 {robot.sensor_height_m:.9g}" size="0.003" rgba="1 0.5 0 1"/>')
     for i, (dx, dy) in enumerate(DIAGONALS):
         pos = (dx * robot.rotor_arm_m, dy * robot.rotor_arm_m, robot.rotor_height_m)
-        add(f'      <site name="rotor_{i}" type="cylinder" size="0.023 0.001" pos="{_vec(pos)}" rgba="0.8 0.2 0.2 0.5"/>')
+        add(
+            f'      <site name="rotor_{i}" type="cylinder" size="0.023 0.001" pos="{_vec(pos)}" rgba="0.8 0.2 0.2 0.5"/>'
+        )
     for name, leg in zip(LEG_NAMES, legs):
         frame = leg.frame
         xyaxes = _vec(np.concatenate([frame[:, 0], frame[:, 1]]))
@@ -225,48 +242,71 @@ def build_mjcf(robot: RobotParams | None = None, motors: MotorParams | None = No
         stiff, damp = robot.hip_stiffness_nm_per_rad, robot.hip_damping_nms_per_rad
         add(f'      <body name="leg_{name}" pos="{_vec(leg.hip)}" xyaxes="{xyaxes}">')
         if not robot.rigid_legs:
-            add(f'        <joint name="hip_{name}_splay" type="hinge" axis="1 0 0" stiffness="{stiff:.9g}" damping="{damp:.9g}"/>')
-            add(f'        <joint name="hip_{name}_swing" type="hinge" axis="0 1 0" stiffness="{stiff:.9g}" damping="{damp:.9g}"/>')
-        add(f'        <inertial pos="0 0 {length / 2:.9g}" mass="{robot.leg_mass_kg:.9g}" diaginertia="{rod_i:.9g} {rod_i:.9g} {rod_a:.9g}"/>')
-        add(f'        <geom name="leg_{name}" type="capsule" fromto="0 0 0 0 0 {length - robot.pad_radius_m:.9g}" size="{robot.leg_radius_m:.9g}" mass="0" rgba="0.15 0.15 0.15 1"/>')
-        add(f'        <site name="touch_leg_{name}" type="capsule" fromto="0 0 0 0 0 {length - robot.pad_radius_m:.9g}" size="{robot.leg_radius_m + 1e-3:.9g}" rgba="0 0 0 0"/>')
+            add(
+                f'        <joint name="hip_{name}_splay" type="hinge" axis="1 0 0" stiffness="{stiff:.9g}" damping="{damp:.9g}"/>'
+            )
+            add(
+                f'        <joint name="hip_{name}_swing" type="hinge" axis="0 1 0" stiffness="{stiff:.9g}" damping="{damp:.9g}"/>'
+            )
+        add(
+            f'        <inertial pos="0 0 {length / 2:.9g}" mass="{robot.leg_mass_kg:.9g}" diaginertia="{rod_i:.9g} {rod_i:.9g} {rod_a:.9g}"/>'
+        )
+        add(
+            f'        <geom name="leg_{name}" type="capsule" fromto="0 0 0 0 0 {length - robot.pad_radius_m:.9g}" size="{robot.leg_radius_m:.9g}" mass="0" rgba="0.15 0.15 0.15 1"/>'
+        )
+        add(
+            f'        <site name="touch_leg_{name}" type="capsule" fromto="0 0 0 0 0 {length - robot.pad_radius_m:.9g}" size="{robot.leg_radius_m + 1e-3:.9g}" rgba="0 0 0 0"/>'
+        )
         add(f'        <body name="pad_{name}" pos="0 0 {length:.9g}">')
         if robot.pad_ball_joints:
-            add(f'          <joint name="pad_{name}_ball" type="ball" armature="{PAD_ARMATURE:.9g}" damping="{PAD_DAMPING:.9g}"/>')
+            add(
+                f'          <joint name="pad_{name}_ball" type="ball" armature="{PAD_ARMATURE:.9g}" damping="{PAD_DAMPING:.9g}"/>'
+            )
         pad_i = 0.4 * robot.pad_mass_kg * robot.pad_radius_m**2
-        add(f'          <inertial pos="0 0 0" mass="{robot.pad_mass_kg:.9g}" diaginertia="{pad_i:.9g} {pad_i:.9g} {pad_i:.9g}"/>')
-        add(f'          <geom name="pad_{name}" type="sphere" size="{robot.pad_radius_m:.9g}" mass="0" condim="1" rgba="0.9 0.75 0.2 1"/>')
-        add(f'          <site name="touch_pad_{name}" type="sphere" size="{robot.pad_radius_m + 1e-3:.9g}" rgba="0 0 0 0"/>')
-        add('        </body>')
-        add('      </body>')
-    add('    </body>')
-    add('  </worldbody>')
-    add('  <equality>')
+        add(
+            f'          <inertial pos="0 0 0" mass="{robot.pad_mass_kg:.9g}" diaginertia="{pad_i:.9g} {pad_i:.9g} {pad_i:.9g}"/>'
+        )
+        add(
+            f'          <geom name="pad_{name}" type="sphere" size="{robot.pad_radius_m:.9g}" mass="0" condim="1" rgba="0.9 0.75 0.2 1"/>'
+        )
+        add(
+            f'          <site name="touch_pad_{name}" type="sphere" size="{robot.pad_radius_m + 1e-3:.9g}" rgba="0 0 0 0"/>'
+        )
+        add("        </body>")
+        add("      </body>")
+    add("    </body>")
+    add("  </worldbody>")
+    add("  <equality>")
     for name in LEG_NAMES:
-        add(f'    <connect name="velcro_{name}" body1="pad_{name}" anchor="0 0 0" active="false" solref="{_vec(VELCRO_SOLREF)}"/>')
-    add('  </equality>')
+        add(
+            f'    <connect name="velcro_{name}" body1="pad_{name}" anchor="0 0 0" active="false" solref="{_vec(VELCRO_SOLREF)}"/>'
+        )
+    add("  </equality>")
     # Thrust along each rotor's z, with its reaction torque about the same axis. The thrust lag is
     # a first-order filter whose time constant the simulator sets to rise or fall (motors.py).
-    add('  <actuator>')
+    add("  <actuator>")
     for i, spin in enumerate(ROTOR_SPIN):
         gear = f"0 0 1 0 0 {spin * motors.yaw_torque_per_n:.9g}"
-        add(f'    <general name="motor_{i}" site="rotor_{i}" gear="{gear}" dyntype="filterexact" '
-            f'dynprm="{motors.tau_rise_s:.9g}" ctrlrange="0 {motors.max_thrust_n:.9g}" actrange="0 {motors.max_thrust_n:.9g}"/>')
-    add('  </actuator>')
-    add('  <sensor>')
+        add(
+            f'    <general name="motor_{i}" site="rotor_{i}" gear="{gear}" dyntype="filterexact" '
+            f'dynprm="{motors.tau_rise_s:.9g}" ctrlrange="0 {motors.max_thrust_n:.9g}" actrange="0 {motors.max_thrust_n:.9g}"/>'
+        )
+    add("  </actuator>")
+    add("  <sensor>")
     add('    <touch name="touch_body" site="touch_body"/>')
     add('    <touch name="touch_base" site="touch_base"/>')
     for name in LEG_NAMES:
         add(f'    <touch name="touch_pad_{name}" site="touch_pad_{name}"/>')
     for name in LEG_NAMES:
         add(f'    <touch name="touch_leg_{name}" site="touch_leg_{name}"/>')
-    add('  </sensor>')
-    add('</mujoco>')
+    add("  </sensor>")
+    add("</mujoco>")
     return "\n".join(parts)
 
 
-def build_model(robot: RobotParams | None = None, motors: MotorParams | None = None,
-                world: WorldParams | None = None) -> mujoco.MjModel:
+def build_model(
+    robot: RobotParams | None = None, motors: MotorParams | None = None, world: WorldParams | None = None
+) -> mujoco.MjModel:
     """Compile the MJCF of :func:`build_mjcf` and give it the robot's nominal totals."""
     robot = robot or RobotParams()
     model = mujoco.MjModel.from_xml_string(build_mjcf(robot, motors, world))
@@ -275,9 +315,14 @@ def build_model(robot: RobotParams | None = None, motors: MotorParams | None = N
     return model
 
 
-def set_base_inertial(model: mujoco.MjModel, robot: RobotParams, total_mass_kg: float,
-                      total_iyy: float, gear: MassProperties | None = None,
-                      nominal_inertia: tuple[float, float, float] | None = None) -> BaseInertial:
+def set_base_inertial(
+    model: mujoco.MjModel,
+    robot: RobotParams,
+    total_mass_kg: float,
+    total_iyy: float,
+    gear: MassProperties | None = None,
+    nominal_inertia: tuple[float, float, float] | None = None,
+) -> BaseInertial:
     """Give the robot new totals (domain randomization, SPEC.md): the base absorbs the change.
 
     Ixx and Izz stay at their nominal totals; the legs and pads are untouched. The base CoM offset

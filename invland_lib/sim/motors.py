@@ -17,8 +17,8 @@ import math
 
 import numpy as np
 
-from invland_lib.sim.params import MotorParams, RobotParams
 from invland_lib.sim.model import DIAGONALS, ROTOR_SPIN
+from invland_lib.sim.params import MotorParams, RobotParams
 
 
 def allocation_matrix(robot: RobotParams, motors: MotorParams) -> np.ndarray:
@@ -48,10 +48,13 @@ class Mixer:
         self.matrix = allocation_matrix(self.robot, self.motors)
         self.inverse = np.linalg.inv(self.matrix)
 
-    def mix(self, thrust_n: float, tau_x_nm: float = 0.0, tau_y_nm: float = 0.0,
-            tau_z_nm: float = 0.0) -> np.ndarray:
-        for name, value in (("thrust_n", thrust_n), ("tau_x_nm", tau_x_nm),
-                            ("tau_y_nm", tau_y_nm), ("tau_z_nm", tau_z_nm)):
+    def mix(self, thrust_n: float, tau_x_nm: float = 0.0, tau_y_nm: float = 0.0, tau_z_nm: float = 0.0) -> np.ndarray:
+        for name, value in (
+            ("thrust_n", thrust_n),
+            ("tau_x_nm", tau_x_nm),
+            ("tau_y_nm", tau_y_nm),
+            ("tau_z_nm", tau_z_nm),
+        ):
             if not math.isfinite(value):
                 raise ValueError(f"{name} must be finite, got {value!r}")
         if thrust_n < 0:

@@ -122,8 +122,14 @@ class RobotParams:
             raise ValueError("total_inertia must be (Ixx, Iyy, Izz)")
         for axis, value in zip(("Ixx", "Iyy", "Izz"), self.total_inertia):
             _check_positive(f"total_inertia {axis}", value)
-        for name in ("rotor_arm_m", "leg_radius_m", "pad_mass_kg", "pad_radius_m",
-                     "hip_stiffness_nm_per_rad", "leg_mass_per_m"):
+        for name in (
+            "rotor_arm_m",
+            "leg_radius_m",
+            "pad_mass_kg",
+            "pad_radius_m",
+            "hip_stiffness_nm_per_rad",
+            "leg_mass_per_m",
+        ):
             _check_positive(name, getattr(self, name))
         _check_nonnegative("hip_damping_nms_per_rad", self.hip_damping_nms_per_rad)
 
@@ -131,7 +137,7 @@ class RobotParams:
     def leg_mass_kg(self) -> float:
         return self.leg_mass_per_m * self.gear.leg_length_m
 
-    def with_gear(self, name: str) -> "RobotParams":
+    def with_gear(self, name: str) -> RobotParams:
         return replace(self, gear=gear_preset(name))
 
 
@@ -171,8 +177,15 @@ class WorldParams:
     fall_height_m: float = 1.5  # ... while below this height
 
     def __post_init__(self) -> None:
-        for name in ("ceiling_height_m", "timestep_s", "tau0_s", "max_time_before_trigger_s",
-                     "max_time_after_trigger_total_s", "max_time_after_impact_s", "ceiling_friction"):
+        for name in (
+            "ceiling_height_m",
+            "timestep_s",
+            "tau0_s",
+            "max_time_before_trigger_s",
+            "max_time_after_trigger_total_s",
+            "max_time_after_impact_s",
+            "ceiling_friction",
+        ):
             _check_positive(name, getattr(self, name))
         if not isinstance(self.steps_per_decision, int) or self.steps_per_decision < 1:
             raise ValueError(f"steps_per_decision must be a positive int, got {self.steps_per_decision!r}")

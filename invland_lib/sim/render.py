@@ -95,8 +95,13 @@ def _gl_env(backend: str) -> dict[str, str]:
 def probe_backend(backend: str, timeout_s: float = PROBE_TIMEOUT_S) -> str | None:
     """Try ``backend`` in a fresh interpreter; None if it rendered, else the reason it did not."""
     try:
-        proc = subprocess.run([sys.executable, "-c", _PROBE_SCRIPT], env=_gl_env(backend),
-                              capture_output=True, text=True, timeout=timeout_s)
+        proc = subprocess.run(
+            [sys.executable, "-c", _PROBE_SCRIPT],
+            env=_gl_env(backend),
+            capture_output=True,
+            text=True,
+            timeout=timeout_s,
+        )
     except subprocess.TimeoutExpired:
         return f"timed out after {timeout_s:.0f} s"
     if proc.returncode == 0 and proc.stdout.strip().endswith("ok"):
@@ -109,9 +114,11 @@ def unavailable_message(failures: dict[str, str]) -> str:
     """The RenderUnavailable text: what was tried, why each failed, what would provide it."""
     tried = "; ".join(f"{b}: {why}" for b, why in failures.items())
     hints = "; ".join(f"{b} needs {DEBIAN_PACKAGES.get(b, 'a working OpenGL driver')}" for b in failures)
-    return (f"no headless OpenGL backend works (tried {tried}). On Debian/Ubuntu: {hints} "
-            f"(e.g. apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri, or libosmesa6 and "
-            f"MUJOCO_GL=osmesa).")
+    return (
+        f"no headless OpenGL backend works (tried {tried}). On Debian/Ubuntu: {hints} "
+        f"(e.g. apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri, or libosmesa6 and "
+        f"MUJOCO_GL=osmesa)."
+    )
 
 
 def _bind(backend: str) -> None:
@@ -134,7 +141,8 @@ def _bind(backend: str) -> None:
         raise RenderUnavailable(
             f"PyOpenGL was already initialised for {type(platform).__name__} in this process, so "
             f"MUJOCO_GL={backend} cannot be used; set MUJOCO_GL={backend} and "
-            f"PYOPENGL_PLATFORM={backend} before importing mujoco or OpenGL")
+            f"PYOPENGL_PLATFORM={backend} before importing mujoco or OpenGL"
+        )
     if backend == "egl":
         from mujoco.egl import GLContext
     elif backend == "osmesa":
@@ -182,8 +190,10 @@ def setup_gl(preferred: str | None = None) -> str:
             return backend
         failures[backend] = reason
     if env_choice:
-        msg = (unavailable_message(failures) + f" MUJOCO_GL={env_choice} was set, so no other backend "
-               f"was tried; unset it to try {', '.join(BACKENDS)}.")
+        msg = (
+            unavailable_message(failures) + f" MUJOCO_GL={env_choice} was set, so no other backend "
+            f"was tried; unset it to try {', '.join(BACKENDS)}."
+        )
     else:
         msg = unavailable_message(failures)
     _cached = RenderUnavailable(msg)
@@ -220,8 +230,12 @@ def tracking_camera(sim: LandingSim) -> dict[str, Any]:
     # Centre vertically so that the ceiling line sits near the top of the frame at the robot's depth.
     half_h = distance * math.tan(fovy / 2)
     lookat_z = top - half_h
-    return {"lookat": (float(x), 0.0, float(lookat_z)), "distance": float(distance),
-            "azimuth": SIDE_AZIMUTH_DEG, "elevation": SIDE_ELEVATION_DEG}
+    return {
+        "lookat": (float(x), 0.0, float(lookat_z)),
+        "distance": float(distance),
+        "azimuth": SIDE_AZIMUTH_DEG,
+        "elevation": SIDE_ELEVATION_DEG,
+    }
 
 
 CAMERA_KEYS = frozenset({"lookat", "distance", "azimuth", "elevation", "backdrop", "backdrop_y"})
@@ -252,8 +266,14 @@ class _Viewer:
         self.model = model
         vis = model.vis
         hl = vis.headlight
-        self._saved = (hl.active, hl.ambient.copy(), hl.diffuse.copy(), hl.specular.copy(),
-                       vis.global_.offwidth, vis.global_.offheight)
+        self._saved = (
+            hl.active,
+            hl.ambient.copy(),
+            hl.diffuse.copy(),
+            hl.specular.copy(),
+            vis.global_.offwidth,
+            vis.global_.offheight,
+        )
         # The offscreen buffer is sized from these when the context is made: grow it if needed.
         vis.global_.offwidth = max(vis.global_.offwidth, width)
         vis.global_.offheight = max(vis.global_.offheight, height)
@@ -287,10 +307,14 @@ class _Viewer:
         if pose.get("backdrop", True) and scene.ngeom < scene.maxgeom:
             # A thin wall parallel to the x-z plane behind the robot, centred on the view.
             x = float(pose["lookat"][0])
-            mujoco.mjv_initGeom(scene.geoms[scene.ngeom], mujoco.mjtGeom.mjGEOM_BOX,
-                                np.array([8.0, 0.01, 4.0]),
-                                np.array([x, float(pose.get("backdrop_y", BACKDROP_Y_M)), 1.0]),
-                                np.eye(3).ravel(), np.array(BACKDROP_RGBA, dtype=np.float32))
+            mujoco.mjv_initGeom(
+                scene.geoms[scene.ngeom],
+                mujoco.mjtGeom.mjGEOM_BOX,
+                np.array([8.0, 0.01, 4.0]),
+                np.array([x, float(pose.get("backdrop_y", BACKDROP_Y_M)), 1.0]),
+                np.eye(3).ravel(),
+                np.array(BACKDROP_RGBA, dtype=np.float32),
+            )
             scene.ngeom += 1
         return self.renderer.render().copy()
 
@@ -316,8 +340,7 @@ def _pose(sim: LandingSim, camera: dict | None) -> dict[str, Any]:
     return pose
 
 
-def render_frame(sim: LandingSim, width: int = 640, height: int = 480,
-                 camera: dict | None = None) -> np.ndarray:
+def render_frame(sim: LandingSim, width: int = 640, height: int = 480, camera: dict | None = None) -> np.ndarray:
     """One RGB frame (uint8, height x width x 3) of the sim's current state.
 
     The default view is the side view of :func:`tracking_camera`. ``camera`` overrides any of its
@@ -343,8 +366,7 @@ def _write_atomic(path: Path, frames: list[np.ndarray], fps: float) -> None:
 
     with atomic_path(path, suffix=path.suffix) as tmp:
         if path.suffix.lower() == ".mp4":
-            iio.imwrite(tmp, np.stack(frames), plugin="FFMPEG", fps=fps, codec="libx264",
-                        macro_block_size=1)
+            iio.imwrite(tmp, np.stack(frames), plugin="FFMPEG", fps=fps, codec="libx264", macro_block_size=1)
         elif path.suffix.lower() == ".gif":
             # Pillow's GIF writer: duration per frame in ms, loop=0 loops forever.
             iio.imwrite(tmp, np.stack(frames), extension=".gif", duration=1000.0 / fps, loop=0)
@@ -352,8 +374,9 @@ def _write_atomic(path: Path, frames: list[np.ndarray], fps: float) -> None:
             iio.imwrite(tmp, frames[0] if len(frames) == 1 else np.stack(frames), extension=path.suffix)
 
 
-def _launch_scripted(sim: LandingSim, v_mps: float, phi_deg: float, tau_trigger_s: float,
-                     my_nmm: float, seed: int | None = None) -> int | None:
+def _launch_scripted(
+    sim: LandingSim, v_mps: float, phi_deg: float, tau_trigger_s: float, my_nmm: float, seed: int | None = None
+) -> int | None:
     """Launch the run fly_scripted flies and return the physics step it flips at (None: never).
 
     fly_scripted owns the trigger rule (its 100 Hz check and tolerance); rather than copy it, fly
@@ -381,10 +404,19 @@ def _advance_to(sim: LandingSim, step: int, trigger_step: int | None, my_nmm: fl
         sim.advance(target - now)
 
 
-def render_landing_clip(path: str | os.PathLike, v_mps: float = 2.5, phi_deg: float = 60.0,
-                        tau_trigger_s: float = 0.24, my_nmm: float = 8.0, fps: float = 30,
-                        slowmo: float = 4.0, width: int = 480, height: int = 360,
-                        sim: LandingSim | None = None, seed: int | None = None) -> Path:
+def render_landing_clip(
+    path: str | os.PathLike,
+    v_mps: float = 2.5,
+    phi_deg: float = 60.0,
+    tau_trigger_s: float = 0.24,
+    my_nmm: float = 8.0,
+    fps: float = 30,
+    slowmo: float = 4.0,
+    width: int = 480,
+    height: int = 360,
+    sim: LandingSim | None = None,
+    seed: int | None = None,
+) -> Path:
     """Fly the scripted landing of :func:`~invland_lib.sim.simulator.fly_scripted` and write a clip of it.
 
     A frame is captured every ``1 / (fps * slowmo)`` s of sim time from launch to the run's end
@@ -407,8 +439,9 @@ def render_landing_clip(path: str | os.PathLike, v_mps: float = 2.5, phi_deg: fl
         raise ValueError(f"fps and slowmo must be > 0, got fps={fps!r}, slowmo={slowmo!r}")
     path = Path(path)
     if path.suffix.lower() == ".mp4" and not _mp4_writer_available():
-        warnings.warn(f"imageio's ffmpeg plugin (imageio-ffmpeg) is not installed; writing a GIF "
-                      f"instead of {path}", stacklevel=2)
+        warnings.warn(
+            f"imageio's ffmpeg plugin (imageio-ffmpeg) is not installed; writing a GIF instead of {path}", stacklevel=2
+        )
         path = path.with_suffix(".gif")
     elif path.suffix.lower() not in (".gif", ".mp4"):
         raise ValueError(f"clip path must end in .gif or .mp4, got {path}")
@@ -421,8 +454,10 @@ def render_landing_clip(path: str | os.PathLike, v_mps: float = 2.5, phi_deg: fl
 
     trigger_step = _launch_scripted(sim, v_mps, phi_deg, tau_trigger_s, my_nmm, seed)
     frames: list[np.ndarray] = []
-    with _viewer(sim.model, width, height) as v, \
-            tqdm(total=expected, desc="render", unit="frame", disable=expected < 60, leave=False) as bar:
+    with (
+        _viewer(sim.model, width, height) as v,
+        tqdm(total=expected, desc="render", unit="frame", disable=expected < 60, leave=False) as bar,
+    ):
         while True:
             frames.append(v.render(sim.data, _pose(sim, None)))
             bar.update(1)
@@ -439,14 +474,14 @@ def render_landing_clip(path: str | os.PathLike, v_mps: float = 2.5, phi_deg: fl
 # A three-quarter view from slightly below, in front and to the left of the hanging robot: the
 # legs reaching up to the ceiling, the pads, the base and the rotor discs all read clearly, and the
 # ceiling/backdrop corner says which way is up.
-ROBOT_PICTURE_CAMERA = {"distance": 0.27, "azimuth": 70.0, "elevation": 20.0, "backdrop": True,
-                        "backdrop_y": 1.0}
+ROBOT_PICTURE_CAMERA = {"distance": 0.27, "azimuth": 70.0, "elevation": 20.0, "backdrop": True, "backdrop_y": 1.0}
 # A clean four-leg landing (4 pads, no body contact) with the scripted policy.
 ROBOT_PICTURE_FLIGHT = {"v_mps": 2.5, "phi_deg": 60.0, "tau_trigger_s": 0.21, "my_nmm": 8.0}
 
 
-def save_robot_picture(path: str | os.PathLike = "figures/robot.png", width: int = 640,
-                       height: int = 480, sim: LandingSim | None = None) -> Path:
+def save_robot_picture(
+    path: str | os.PathLike = "figures/robot.png", width: int = 640, height: int = 480, sim: LandingSim | None = None
+) -> Path:
     """A still of the robot hanging inverted from the ceiling after a scripted four-leg landing.
 
     Writes a PNG (atomically) and returns its path.
@@ -465,8 +500,7 @@ def save_robot_picture(path: str | os.PathLike = "figures/robot.png", width: int
 
 
 # --------------------------------------------------------------------------------------- CLI
-def _state_at(sim: LandingSim, t_s: float, v_mps: float, phi_deg: float, tau_trigger_s: float,
-              my_nmm: float) -> None:
+def _state_at(sim: LandingSim, t_s: float, v_mps: float, phi_deg: float, tau_trigger_s: float, my_nmm: float) -> None:
     """Fly the scripted landing up to sim time ``t_s`` (or the run's end)."""
     trigger_step = _launch_scripted(sim, v_mps, phi_deg, tau_trigger_s, my_nmm)
     _advance_to(sim, int(round(t_s / sim.model.opt.timestep)), trigger_step, my_nmm)
@@ -478,8 +512,11 @@ def main(argv: list[str] | None = None) -> int:
     from invland_lib.sim.simulator import LandingSim
 
     p = argparse.ArgumentParser(prog="python -m invland_lib.render", description=__doc__.splitlines()[0])
-    p.add_argument("what", choices=("frame", "clip", "robot"),
-                   help="frame: one PNG at --at s; clip: GIF/MP4 of the landing; robot: the README still")
+    p.add_argument(
+        "what",
+        choices=("frame", "clip", "robot"),
+        help="frame: one PNG at --at s; clip: GIF/MP4 of the landing; robot: the README still",
+    )
     p.add_argument("out", type=Path)
     p.add_argument("--v", type=float, default=2.5, help="launch speed, m/s")
     p.add_argument("--phi", type=float, default=60.0, help="launch angle, deg")
@@ -503,8 +540,7 @@ def main(argv: list[str] | None = None) -> int:
         out = a.out
         _write_atomic(out, [render_frame(sim, a.width or 640, a.height or 480)], fps=1)
     elif a.what == "clip":
-        out = render_landing_clip(a.out, a.v, a.phi, a.tau, a.my, a.fps, a.slowmo,
-                                  a.width or 480, a.height or 360)
+        out = render_landing_clip(a.out, a.v, a.phi, a.tau, a.my, a.fps, a.slowmo, a.width or 480, a.height or 360)
     else:
         out = save_robot_picture(a.out, a.width or 640, a.height or 480)
     print(f"wrote {out} ({backend}, {time.perf_counter() - t0:.1f} s)")

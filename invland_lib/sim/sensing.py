@@ -46,7 +46,7 @@ class SensorNoise:
                 raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
 
     @classmethod
-    def from_sequence(cls, std: "SensorNoise | tuple[float, float, float] | list[float] | None") -> "SensorNoise":
+    def from_sequence(cls, std: SensorNoise | tuple[float, float, float] | list[float] | None) -> SensorNoise:
         if std is None:
             return cls()
         if isinstance(std, SensorNoise):
@@ -73,8 +73,7 @@ def cues(d_ceil_m: float, vz_mps: float, vx_mps: float) -> np.ndarray:
     return np.array([tau, theta_x, d_ceil_m], dtype=np.float64)
 
 
-def observe(sim: LandingSim, noise: SensorNoise | None = None,
-            rng: np.random.Generator | None = None) -> np.ndarray:
+def observe(sim: LandingSim, noise: SensorNoise | None = None, rng: np.random.Generator | None = None) -> np.ndarray:
     """The policy's observation now, as float32, with optional noise, clipped to the Box."""
     v = sim.data.qvel
     obs = cues(sim.ceiling_distance_m, float(v[2]), float(v[0]))

@@ -40,9 +40,9 @@ from dataclasses import asdict, dataclass, field
 import mujoco
 import numpy as np
 
-from invland_lib.sim.params import GRAVITY, MotorParams, Randomization, RobotParams, WorldParams
 from invland_lib.sim.model import LEG_NAMES, build_model, gear_mass_properties, nominal_totals, set_base_inertial
 from invland_lib.sim.motors import Mixer, lag_time_constants
+from invland_lib.sim.params import GRAVITY, MotorParams, Randomization, RobotParams, WorldParams
 
 # Bounds used to prove a stretch of steps event-free (conservative on purpose).
 MAX_ANGULAR_ACCEL = 600.0  # rad/s^2, about twice the largest My / Iyy
@@ -120,9 +120,14 @@ def _check_launch(v_mps: float, phi_deg: float) -> None:
 class LandingSim:
     """One robot, one ceiling; reusable across runs (``launch`` resets it)."""
 
-    def __init__(self, robot: RobotParams | None = None, motors: MotorParams | None = None,
-                 world: WorldParams | None = None, randomization: Randomization | None = None,
-                 thrust_gain: float = 1.0):
+    def __init__(
+        self,
+        robot: RobotParams | None = None,
+        motors: MotorParams | None = None,
+        world: WorldParams | None = None,
+        randomization: Randomization | None = None,
+        thrust_gain: float = 1.0,
+    ):
         """``thrust_gain`` scales every motor's real thrust against its command (1 = exact).
 
         It models a robot whose motors are weaker or stronger than identified: the approach
@@ -146,11 +151,17 @@ class LandingSim:
         m = self.model
         self._pad_bodies = [m.body(f"pad_{n}").id for n in LEG_NAMES]
         self._base_id = m.body("base").id
-        self._boxes = [(self.robot.body_box_half_m, self.robot.body_box_z_m),
-                       (self.robot.base_box_half_m, self.robot.base_box_z_m)]
+        self._boxes = [
+            (self.robot.body_box_half_m, self.robot.body_box_z_m),
+            (self.robot.base_box_half_m, self.robot.base_box_z_m),
+        ]
         # Velocity indices of each leg's two hip hinges (none when the legs are welded).
-        self._hip_dofs = [[int(m.jnt_dofadr[m.joint(f"hip_{n}_{axis}").id]) for axis in ("splay", "swing")]
-                          if not self.robot.rigid_legs else [] for n in LEG_NAMES]
+        self._hip_dofs = [
+            [int(m.jnt_dofadr[m.joint(f"hip_{n}_{axis}").id]) for axis in ("splay", "swing")]
+            if not self.robot.rigid_legs
+            else []
+            for n in LEG_NAMES
+        ]
 
         self._velcro = [m.equality(f"velcro_{n}").id for n in LEG_NAMES]
         # sensordata layout, from model.py: body, base, 4 pads, 4 leg rods
@@ -219,9 +230,16 @@ class LandingSim:
         z = np.clip(rng.standard_normal(2), -r.clip_std, r.clip_std)
         return self.nominal_mass_kg + r.mass_std_kg * z[0], self.nominal_iyy + r.iyy_std * z[1]
 
-    def launch(self, v_mps: float, phi_deg: float, seed: int | None = None,
-               rng: np.random.Generator | None = None, total_mass_kg: float | None = None,
-               total_iyy: float | None = None, d_ceil_m: float | None = None) -> None:
+    def launch(
+        self,
+        v_mps: float,
+        phi_deg: float,
+        seed: int | None = None,
+        rng: np.random.Generator | None = None,
+        total_mass_kg: float | None = None,
+        total_iyy: float | None = None,
+        d_ceil_m: float | None = None,
+    ) -> None:
         """Start a run: level, on a constant-velocity collision course at tau0 (SPEC.md).
 
         ``d_ceil_m`` starts the sensor at that distance below the ceiling instead of tau0 * Vz
@@ -256,8 +274,9 @@ class LandingSim:
         self._command(hover)
         mujoco.mj_forward(m, d)
         self.mass_kg, self.iyy = mass, iyy
-        self.outcome = Outcome(v_mps=float(v_mps), phi_deg=float(phi_deg), total_mass_kg=float(mass),
-                               total_iyy=float(iyy))
+        self.outcome = Outcome(
+            v_mps=float(v_mps), phi_deg=float(phi_deg), total_mass_kg=float(mass), total_iyy=float(iyy)
+        )
         self.outcome.d_min_m = self._h - d.qpos[2]
         self._attached = [False] * 4
         self._flipping = False
@@ -414,8 +433,10 @@ class LandingSim:
 
     def _at_rest(self) -> bool:
         v = self.data.qvel
-        return (abs(v[0]) + abs(v[1]) + abs(v[2]) < SETTLED_SPEED_MPS
-                and abs(v[3]) + abs(v[4]) + abs(v[5]) < SETTLED_RATE_RADPS)
+        return (
+            abs(v[0]) + abs(v[1]) + abs(v[2]) < SETTLED_SPEED_MPS
+            and abs(v[3]) + abs(v[4]) + abs(v[5]) < SETTLED_RATE_RADPS
+        )
 
     def _pin(self, i: int) -> None:
         """Velcro: fix pad i's centre where it is now (eq_data[3:6] is the anchor in the world)."""
@@ -434,8 +455,15 @@ class LandingSim:
         self._done = True
 
 
-def fly_scripted(sim: LandingSim, v_mps: float, phi_deg: float, tau_trigger_s: float = 0.2,
-                 my_nmm: float = 8.0, seed: int | None = None, **launch_kwargs) -> Outcome:
+def fly_scripted(
+    sim: LandingSim,
+    v_mps: float,
+    phi_deg: float,
+    tau_trigger_s: float = 0.2,
+    my_nmm: float = 8.0,
+    seed: int | None = None,
+    **launch_kwargs,
+) -> Outcome:
     """Launch, flip once the true tau falls to ``tau_trigger_s`` (checked at 100 Hz), finish."""
     sim.launch(v_mps, phi_deg, seed=seed, **launch_kwargs)
     while not sim.done:
