@@ -125,7 +125,7 @@ def trained(tmp_path_factory, obs):
 
 
 def _reference_decide(ref: np.ndarray, obs: np.ndarray, threshold: float, gate_s: float | None):
-    """Independent Python reference of the firmware decision (SPEC.md 'Policy and actions')."""
+    """Independent Python reference of the firmware decision (docs/reference.md §5)."""
     a_trg = np.tanh(ref[:, 0])
     trig = a_trg >= threshold
     if gate_s is not None and gate_s > 0:

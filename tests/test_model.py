@@ -128,7 +128,7 @@ def test_flip_uses_the_front_pair_only_and_makes_my():
     collective, tx, ty, tz = mixer.moments(f)
     assert ty == pytest.approx(-8e-3)  # nose-up is a negative moment about +y
     assert tx == pytest.approx(0.0, abs=1e-12) and tz == pytest.approx(0.0, abs=1e-12)
-    # One pair at full thrust: about 9.6 N mm (SPEC.md).
+    # One pair at full thrust: about 9.6 N mm (docs/reference.md §2).
     assert mixer.max_flip_moment_nmm() == pytest.approx(2 * 0.015 * GRAVITY * 32.5, rel=1e-9)
     assert mixer.max_flip_moment_nmm() == pytest.approx(9.56, abs=0.01)
     with pytest.raises(ValueError, match="my_nmm"):

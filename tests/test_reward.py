@@ -1,4 +1,4 @@
-"""Pin the episode reward (paper Eq. r_d, r_tau, r_theta, r_legs; SPEC.md, Reward) to numbers."""
+"""Pin the episode reward (paper Eq. r_d, r_tau, r_theta, r_legs; docs/reference.md §6) to numbers."""
 
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ from invland_lib.envs.reward import (
     r_theta,
 )
 
-TWO_PADS_AUTHORS = 0.4 / 0.65  # SPEC.md: two pads earned 0.4 of the 0.65 leg weight
+TWO_PADS_AUTHORS = 0.4 / 0.65  # docs/reference.md §1: two pads earned 0.4 of the 0.65 leg weight
 
 
 # --------------------------------------------------------------------------- r_d

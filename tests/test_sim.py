@@ -103,7 +103,7 @@ def test_launch_geometry():
 
 
 def test_scripted_flip_at_tau_0_2_lands_on_four_pads_but_grazes_the_props():
-    """With SPEC.md's motor lags the flip at tau = 0.20 s meets the ceiling at ~104 deg of pitch:
+    """With the motor lags of docs/reference.md §2 the flip at tau = 0.20 s meets the ceiling at ~104 deg of pitch:
     the fore pads touch first and all four hold, but the prop box's front edge, only ~2 mm below
     the pads at that pitch, touches too. One 100 Hz decision earlier the landing is clean (next)."""
     out = fly_scripted(LandingSim(), 2.5, 60.0, tau_trigger_s=0.20, my_nmm=8.0)

@@ -18,7 +18,7 @@ from invland_lib.learn.training import (
     train,
 )
 
-# Small but real: the learner starts after 100 steps (SPEC.md) and takes ~1 gradient step per step.
+# Small but real: the learner starts after 100 steps (docs/reference.md §7) and takes ~1 gradient step per step.
 TINY = dict(episodes=24, checkpoint_every=8)
 
 

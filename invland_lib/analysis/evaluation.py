@@ -254,7 +254,7 @@ def landing_rates(trials: pd.DataFrame) -> pd.DataFrame:
 
 
 def summarize_rates(rates: pd.DataFrame) -> dict[str, float]:
-    """Grid-wide figures in the paper's terms (SPEC.md "Landing-rate map")."""
+    """Grid-wide figures in the paper's terms (docs/reference.md §8.3)."""
     r = rates["four_leg_rate"]
     slow_steep = rates[REGIONS["slow_steep"].mask(rates.v_mps, rates.phi_deg)]["four_leg_rate"]
     fast = rates[REGIONS["fast"].mask(rates.v_mps, rates.phi_deg)]["four_leg_rate"]

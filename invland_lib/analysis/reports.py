@@ -4,7 +4,7 @@
   mean at the paper's Fig. 3 episodes, the final mean; plus a ``mean`` row and a ``paper`` row.
 * :func:`measure_from_data` — the ``measured`` dict for :func:`claims`, from the tables that the
   notebooks write into ``data/`` for one profile.
-* :func:`claims` — one row per claim of the paper (SPEC.md "Published results"), with the
+* :func:`claims` — one row per claim of the paper (docs/reference.md §8, with the
   paper's number, ours, a verdict and the rule that gave it.
 * :func:`write_index` — the self-contained HTML landing page of a reproduction.
 """
@@ -39,7 +39,7 @@ def reward_convergence_table(
     level: float = CONVERGENCE_LEVEL,
     episodes: Sequence[int] = CHECKPOINT_EPISODES,
 ) -> pd.DataFrame:
-    """One row per seed, then ``mean`` (of the seeds) and ``paper`` (SPEC.md Fig. 3).
+    """One row per seed, then ``mean`` (of the seeds) and ``paper`` (docs/reference.md §8.1 Fig. 3).
 
     Columns: ``run`` ("0", "1", ..., "mean", "paper"), ``seed`` (nullable int), ``n_episodes``,
     ``window`` (the trailing-mean window, :func:`invland_lib.analysis.plots.choose_window`),

@@ -40,7 +40,7 @@ def _check_range(name: str, rng: tuple[float, float], low: float, high: float, l
 class InvertedLandingEnv(gym.Env):
     """A Crazyflie 2.1 approaching a ceiling decides when to flip and how hard.
 
-    One episode is one approach (SPEC.md "World and episode"): the robot is launched level at
+    One episode is one approach (docs/reference.md §3: the robot is launched level at
     (V, phi), V ~ U[1.5, 3.5] m/s and phi ~ U[30, 90] deg by default, 0.4 s from contact, and
     flies at constant velocity. Each step is one 100 Hz decision.
 

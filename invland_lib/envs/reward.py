@@ -11,7 +11,7 @@ weighted sum of four terms, each in [0, 1]:
 * ``r_theta``  -- Eq. r_theta: body pitch at first impact (fore-legs first).
 * ``r_legs``   -- Eq. r_legs: how many foot pads stuck, cut to a third on body contact.
 
-The paper leaves c0, c1 unstated; SPEC.md ("Reward" section) gives the authors' value
+The paper leaves c0, c1 unstated; docs/reference.md §6 gives the authors' value
 c0 = c1 = 15 and a second leg table from the authors' code, offered here as the
 ``"authors_code"`` variant (the paper's table is the default).
 
@@ -46,7 +46,7 @@ __all__ = [
     "episode_reward",
 ]
 
-# Normalising/clipping constants of Eq. r_d and Eq. r_tau (SPEC.md, Reward: authors used 15).
+# Normalising/clipping constants of Eq. r_d and Eq. r_tau (docs/reference.md §6: authors used 15).
 C0_DEFAULT: Final[float] = 15.0
 C1_DEFAULT: Final[float] = 15.0
 
@@ -72,7 +72,7 @@ N_PADS_MAX: Final[int] = 4
 
 # Leg tables indexed by the number of attached pads (0..4), before the body-contact penalty.
 # "paper": Eq. r_legs as printed.
-# "authors_code": SPEC.md, Reward -- in the authors' code two pads earned 0.4 of the 0.65 leg
+# "authors_code": docs/reference.md §6 -- in the authors' code two pads earned 0.4 of the 0.65 leg
 # weight, i.e. r_legs = 0.4 / 0.65 of full, and a single pad earned nothing.
 _LEG_TABLES: Final[dict[str, tuple[float, ...]]] = {
     "paper": (0.0, 0.5, 0.5, 1.0, 1.0),
@@ -150,7 +150,7 @@ def r_distance(d_min_m: float, c0: float = C0_DEFAULT) -> float:
         d_min_m: least distance from the quadrotor to the ceiling over the episode [m]. It may
             be negative if the contact model lets the body penetrate; the equation uses
             ``|d_min|``, so the sign does not matter.
-        c0: clip level and normaliser (SPEC.md, Reward: 15, i.e. full reward within 1/15 m).
+        c0: clip level and normaliser (docs/reference.md §6: 15, i.e. full reward within 1/15 m).
 
     Returns:
         A value in (0, 1]; 1.0 at ``d_min = 0``.
@@ -168,7 +168,7 @@ def r_tau(tau_trg_s: float, c1: float = C1_DEFAULT) -> float:
 
     Args:
         tau_trg_s: time-to-contact observed at the step the flip was triggered [s].
-        c1: clip level and normaliser (SPEC.md, Reward: 15, i.e. full reward for
+        c1: clip level and normaliser (docs/reference.md §6: 15, i.e. full reward for
             ``|tau_trg - 0.2| <= 1/15 s``).
 
     Returns:
@@ -207,7 +207,7 @@ def r_legs(n_pads: int, body_contact: bool, variant: str = "paper") -> float:
     Variants (see ``REWARD_VARIANTS``):
         ``"paper"``: 1.0 for 3 or 4 pads, 0.5 for 1 or 2, 0 for none (Eq. r_legs).
         ``"authors_code"``: 1.0 for 3 or 4 pads, 0.4/0.65 for 2, 0 for 1 or none
-        (SPEC.md, Reward).
+        (docs/reference.md §6).
 
     In both, the value is divided by 3 when the body or a propeller touched the ceiling, to
     discourage landings that could damage the robot.
@@ -264,7 +264,7 @@ def episode_reward(
     """Reward given at the trigger step: ``0.05 r_d + 0.1 r_tau + 0.2 r_theta + 0.65 r_legs``.
 
     Combines Eq. r_d, Eq. r_tau, Eq. r_theta and Eq. r_legs with the paper's weights
-    (SPEC.md, Reward). Arguments are those of the term functions.
+    (docs/reference.md §6). Arguments are those of the term functions.
 
     Raises:
         ValueError: any argument invalid, as in the term functions.

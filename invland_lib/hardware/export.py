@@ -1,6 +1,6 @@
 """Export a trained SAC actor for on-board use: a self-contained C99 header and an ONNX file.
 
-The deployed policy of the paper is tiny (SPEC.md, "Training": network [12, 12], ReLU; actor
+The deployed policy of the paper is tiny (docs/reference.md §7: network [12, 12], ReLU; actor
 3 -> 12 -> 12 -> (2 means, 2 log-stds), "small enough to run on the Crazyflie's MCU"). This
 module turns a Stable-Baselines3 SAC checkpoint into
 
@@ -12,15 +12,15 @@ module turns a Stable-Baselines3 SAC checkpoint into
     [-20, 2], as SB3's ``Actor.get_action_dist_params`` does);
   - ``int invland_policy_decide(const float obs[3], float *my_nmm)``: the firmware decision
     with the deterministic (mean) action. Returns 1 when the flip triggers, i.e.
-    ``tanh(mu_Trg) >= threshold`` (SPEC.md, "Policy and actions": authors'
+    ``tanh(mu_Trg) >= threshold`` (docs/reference.md §5: authors'
     ``atanh(a_Trg) >= 1.5``, threshold ``tanh(1.5)``) and, when the gate is enabled,
-    ``tau <= tau_gate`` (SPEC.md: "the authors' firmware also required tau <= 0.4 s").
-    ``*my_nmm`` receives ``(tanh(mu_My) + 1) / 2 * my_max_nmm`` (SPEC.md: a_My mapped from
+    ``tau <= tau_gate`` (docs/reference.md §5: the authors' firmware also required tau <= 0.4 s).
+    ``*my_nmm`` receives ``(tanh(mu_My) + 1) / 2 * my_max_nmm`` (docs/reference.md §5: a_My mapped from
     [-1, 1] to My in [0, 8] N mm);
 
 * an ONNX graph mapping ``obs`` (batch, 3) to ``out`` (batch, 4) with the same four numbers.
 
-Observation order is (tau [s], theta_x [1/s], D_ceil [m]) (SPEC.md, "Observations"); there is
+Observation order is (tau [s], theta_x [1/s], D_ceil [m]) (docs/reference.md §4; there is
 no observation normalisation. Units are SI except where a name says otherwise (``my_nmm``).
 """
 
@@ -46,11 +46,11 @@ from invland_lib.learn.actor import (
 )
 from invland_lib.provenance import atomic_path, provenance, sha256_file
 
-#: SPEC.md "Policy and actions": the authors trigger when atanh(a_Trg) >= 1.5.
+#: docs/reference.md §5: the authors trigger when atanh(a_Trg) >= 1.5.
 DEFAULT_TRIGGER_THRESHOLD: float = TRIGGER_THRESHOLD  # tanh(1.5) = 0.9051482536448664
-#: SPEC.md "Policy and actions": the authors' firmware also required tau <= 0.4 s.
+#: docs/reference.md §5: the authors' firmware also required tau <= 0.4 s.
 DEFAULT_TAU_GATE_S: float = 0.4
-#: SPEC.md "Motors"/"Policy and actions": flip moment My in [0, 8] N mm.
+#: docs/reference.md §2: flip moment My in [0, 8] N mm.
 DEFAULT_MY_MAX_NMM: float = 8.0
 
 DEFAULT_ONNX_OPSET: int = 17
@@ -142,10 +142,10 @@ def write_c_header(
     """Write a self-contained C99 header implementing the actor and the trigger decision.
 
     ``weights`` is :func:`actor_weights`' output (any layer sizes; the generator reads them from
-    the arrays). ``threshold`` applies to the squashed trigger action, tanh(mu_Trg) (SPEC.md
+    the arrays). ``threshold`` applies to the squashed trigger action, tanh(mu_Trg) (docs/reference.md §5
     "Policy and actions": tanh(1.5) by default). ``tau_gate_s``: the firmware's additional
-    ``tau <= tau_gate_s`` condition (0.4 s, SPEC.md); ``None`` or ``<= 0`` disables it.
-    ``my_max_nmm``: top of the My range in N mm (SPEC.md: 8). ``provenance`` entries go into a
+    ``tau <= tau_gate_s`` condition (0.4 s, docs/reference.md §5); ``None`` or ``<= 0`` disables it.
+    ``my_max_nmm``: top of the My range in N mm (docs/reference.md §5: 8). ``provenance`` entries go into a
     comment block at the top. The file is written atomically. Returns the path.
 
     Generated API (all ``static inline``, only ``<math.h>``)::
@@ -367,7 +367,7 @@ def write_onnx(
     """Export the actor to ONNX: input ``obs`` (batch, 3) float32 -> output ``out`` (batch, 4).
 
     ``out`` = [mu_Trg, mu_My, log_std_Trg, log_std_My] (pre-tanh, log-stds clamped like SB3),
-    matching ``invland_policy_forward`` in the C header (SPEC.md "Training": actor 3 -> 12 ->
+    matching ``invland_policy_forward`` in the C header (docs/reference.md §7: actor 3 -> 12 ->
     12 -> (2, 2)). ``model_or_policy``: anything :func:`actor_weights` takes, or its output dict.
     Uses the TorchScript exporter (``dynamo=False``; the dynamo exporter needs onnxscript), a
     dynamic batch axis, and the given opset. Provenance goes into the model's metadata_props.
@@ -428,7 +428,7 @@ def export_policy(
 ) -> dict[str, Path]:
     """Export a SAC checkpoint to ``<out_dir>/<stem>.h`` and ``<out_dir>/<stem>.onnx``.
 
-    Loads the checkpoint once (errors as in :func:`load_sac`), checks the architecture (SPEC.md
+    Loads the checkpoint once (errors as in :func:`load_sac`), checks the architecture (docs/reference.md §7
     "Training"), and writes both files atomically. ``provenance`` entries are added to (and
     override) :func:`default_provenance` (checkpoint path and sha256, git commit, UTC date,
     versions); the decision parameters are recorded as well. Returns

@@ -2,7 +2,7 @@
 
 **This is not the training simulator.** It is the same MuJoCo robot deliberately made to differ
 from what the policy was trained on, in the ways the real test flights (paper Sec. III-B,
-SPEC.md "Experiments (Fig. 4b, Fig. 6)") differ from the simulation, so that a trained policy
+docs/reference.md §8.4 differ from the simulation, so that a trained policy
 can be flown on it exactly once, with no further training, as the authors flew theirs:
 
 * **Observations from a motion-capture pipeline** (the paper emulated the cues from Vicon data
@@ -62,7 +62,7 @@ from invland_lib.sim.params import MotorParams, Randomization, RobotParams, Worl
 from invland_lib.sim.sensing import OBS_HIGH, OBS_LOW, TAU_MAX_S, cues
 
 MOCAP_PERIOD_S = 0.01  # the paper's Vicon stream: 100 Hz
-# Training's domain randomization (SPEC.md; Randomization/RobotParams defaults): the twin's
+# Training's domain randomization (docs/reference.md §1; Randomization/RobotParams defaults): the twin's
 # offsets are measured in these standard deviations.
 TRAINING_MASS_KG = RobotParams().total_mass_kg
 TRAINING_IYY = RobotParams().total_inertia[1]

@@ -73,7 +73,7 @@ def _resolve_actor(model_or_policy: Any) -> Any:
 
 
 def _check_spaces(actor: Any) -> None:
-    """Check the actor's spaces against SPEC.md (obs (3,), action Box[-1, 1]^2)."""
+    """Check the actor's spaces against docs/reference.md §4-§5 (obs (3,), action Box[-1, 1]^2)."""
     import gymnasium as gym
 
     obs_space = getattr(actor, "observation_space", None)
@@ -101,7 +101,7 @@ def actor_weights(model_or_policy: Any, *, check_arch: bool = True) -> dict[str,
     (one pair per hidden layer, weight shape (out, in) as in ``torch.nn.Linear``) and
     ``W_mu, b_mu, W_logstd, b_logstd``.
 
-    With ``check_arch`` (default) the network must be SPEC.md's "Training" row: 3 -> 12 -> 12 ->
+    With ``check_arch`` (default) the network must be the one of docs/reference.md §7: 3 -> 12 -> 12 ->
     (2 means, 2 log-stds) with ReLU, no gSDE, flatten features; otherwise ``ValueError`` names
     the mismatch. Layer structure (Linear/ReLU alternation, no gSDE) is always checked.
     """
@@ -143,7 +143,7 @@ def actor_weights(model_or_policy: Any, *, check_arch: bool = True) -> dict[str,
                 + " -> ".join(map(str, sizes[:-1]))
                 + f" -> ({sizes[-1]}, {sizes[-1]}), expected "
                 + " -> ".join(map(str, expected[:-1]))
-                + f" -> ({expected[-1]}, {expected[-1]}) (SPEC.md 'Training': net_arch [12, 12])"
+                + f" -> ({expected[-1]}, {expected[-1]}) (docs/reference.md §7: net_arch [12, 12])"
             )
         _check_spaces(actor)
     for name, arr in weights.items():

@@ -6,7 +6,7 @@ exactly what the environment takes, so a sweep or a plot never cares which one i
 * :class:`SACPolicy` — the trained actor, evaluated in numpy (3 -> 12 -> 12 -> 4, ReLU). By default
   deterministic (the mean action tanh(mu), as the firmware runs it); ``stochastic=True`` samples
   SAC's squashed Gaussian instead.
-* :class:`ScriptedPolicy` — the issue's reference: trigger once tau <= 0.2 s with My = 8 N mm.
+* :class:`ScriptedPolicy` — the scripted baseline: trigger once tau <= 0.2 s with My = 8 N mm.
 * :class:`RandomPolicy` — uniform random actions (it triggers on ~5% of steps).
 
 Policies are plain picklable objects (numpy arrays, no torch), so sweeps can ship them to worker

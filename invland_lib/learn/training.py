@@ -9,7 +9,7 @@ A run lives in one directory::
       checkpoint/         model.zip, replay.pkl, state.json (state.json is written last: the commit point)
       policy.zip          the final policy (SB3 format)
 
-Configs are YAML files (``invland_lib/configs/<profile>.yaml``): the SAC settings of SPEC.md's
+Configs are YAML files (``invland_lib/configs/<profile>.yaml``): the SAC settings of docs/reference.md §7 (the
 "Training" table, the environment options and the run length. Unknown keys are errors.
 """
 
@@ -34,7 +34,7 @@ from invland_lib.provenance import atomic_path, provenance, write_json_atomic, w
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
 
-# SPEC.md "Training": the authors' SB3 SAC settings; everything else is SB3's default.
+# docs/reference.md §7: the authors' SB3 SAC settings; everything else is SB3's default.
 PAPER_SAC = {
     "gamma": 0.999,
     "learning_rate": 0.002,
@@ -190,7 +190,7 @@ def _algo_class(name: str):
 def build_model(config: TrainConfig, env, seed: int):
     sac = dict(config.sac)
     net_arch = sac.pop("net_arch", [12, 12])
-    # ReLU, as the authors' [12, 12] network (SPEC.md); small enough for the Crazyflie's MCU.
+    # ReLU, as the authors' [12, 12] network (docs/reference.md §7); small enough for the Crazyflie's MCU.
     import torch
 
     policy_kwargs = {"net_arch": list(net_arch), "activation_fn": torch.nn.ReLU}

@@ -1,7 +1,7 @@
 """A parametric MJCF model of a Crazyflie 2.1 with spring-loaded legs and Velcro pads.
 
 The model is generated from :class:`~invland_lib.sim.params.RobotParams`, so leg angle, leg length,
-masses and inertia are parameters rather than hand-edited XML (SPEC.md "Robot" table).
+masses and inertia are parameters rather than hand-edited XML (docs/reference.md §1).
 
 Frames: world z up, the ceiling is a plane at ``ceiling_height_m`` facing down. The robot's body
 frame is x forward, y left, z up through the props, with its origin at the centre of mass of the
@@ -9,7 +9,7 @@ whole robot. A nose-up pitch is a rotation about -y.
 
 Bodies::
 
-    base (free joint)          inertia chosen so the robot's totals match SPEC.md
+    base (free joint)          inertia chosen so the robot's totals match docs/reference.md §1
       geoms body_box, base_box collision shapes; ceiling contact with either is "body contact"
       sites rotor_0..3, sensor
       leg_i (2 hinges: splay and swing, spring-damped)   rigid rod, hip to pad
@@ -66,7 +66,7 @@ class LegGeometry:
 
 
 def leg_geometry(params: RobotParams) -> list[LegGeometry]:
-    """Hip positions and leg directions for the four legs (SPEC.md "leg hips", "leg")."""
+    """Hip positions and leg directions for the four legs (docs/reference.md §1, "leg")."""
     angle = np.deg2rad(params.gear.leg_angle_deg)
     legs = []
     for dx, dy in DIAGONALS:
@@ -148,7 +148,7 @@ def base_inertial(
 def nominal_totals(robot: RobotParams) -> tuple[float, tuple[float, float, float]]:
     """Total mass and (Ixx, Iyy, Izz) of a robot with this gear, about its CoM.
 
-    NL gives SPEC.md's totals by construction. Other gears keep the NL base (mass and inertia
+    NL gives the totals of docs/reference.md §1 by construction. Other gears keep the NL base (mass and inertia
     about its own CoM) and swap the legs, as a real gear swap would.
     """
     nl = robot.with_gear("NL")
@@ -174,7 +174,7 @@ def build_mjcf(
     world = world or WorldParams()
     mass, inertia = nominal_totals(robot)
     base = base_inertial(gear_mass_properties(robot), mass, inertia)
-    # SPEC.md's totals cannot come from a physical base with these legs: Ixx + Iyy - Izz of the
+    # The totals of docs/reference.md §1 cannot come from a physical base with these legs: Ixx + Iyy - Izz of the
     # whole robot (2 * sum m z^2 = 11.3e-6 kg m^2) is less than the legs and pads alone give
     # (16.6e-6), so the base would break the triangle inequality that MuJoCo checks when
     # compiling. The dynamics need only a positive inertia, so compile with a balanced
@@ -323,7 +323,7 @@ def set_base_inertial(
     gear: MassProperties | None = None,
     nominal_inertia: tuple[float, float, float] | None = None,
 ) -> BaseInertial:
-    """Give the robot new totals (domain randomization, SPEC.md): the base absorbs the change.
+    """Give the robot new totals (domain randomization, docs/reference.md §7): the base absorbs the change.
 
     Ixx and Izz stay at their nominal totals; the legs and pads are untouched. The base CoM offset
     is re-solved so the robot's CoM stays at the body origin. ``gear`` and ``nominal_inertia``

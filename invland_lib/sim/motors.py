@@ -1,8 +1,8 @@
-"""Motor model: the mixer and the first-order thrust lag (SPEC.md "Motors" table).
+"""Motor model: the mixer and the first-order thrust lag (docs/reference.md §2).
 
 Rotor order and geometry follow :mod:`invland_lib.model`: rotors on the diagonals
 (fl, rl, rr, fr) at (+-32.5, +-32.5, +14) mm, with alternating spin. Body moments are about the
-body axes (x forward, y left, z up), in N m. A nose-up flip moment ``My`` (SPEC.md's positive flip
+body axes (x forward, y left, z up), in N m. A nose-up flip moment ``My`` (docs/reference.md §2: the positive flip
 moment) is a *negative* torque about +y, made by the front rotor pair.
 
 The lag itself runs inside MuJoCo (each actuator is a ``filterexact`` filter on its thrust); this
@@ -38,7 +38,7 @@ class Mixer:
     When a moment asks for a negative rotor thrust, every rotor is raised by the same amount:
     equal thrust on all four adds no moment (the spins cancel), so the moments survive and only
     the collective grows. A pure flip moment with zero collective thus comes out as one rotor
-    pair pushing and the other off (SPEC.md "flip moment"). Thrusts are then clipped to
+    pair pushing and the other off (docs/reference.md §2). Thrusts are then clipped to
     [0, max_thrust_n].
     """
 
@@ -78,7 +78,7 @@ class Mixer:
         return self.matrix @ np.asarray(f, dtype=float)
 
     def max_flip_moment_nmm(self) -> float:
-        """One rotor pair at full thrust: 2 * f_max * arm (about 9.6 N mm, SPEC.md)."""
+        """One rotor pair at full thrust: 2 * f_max * arm (about 9.6 N mm, docs/reference.md §2)."""
         return 2 * self.motors.max_thrust_n * self.robot.rotor_arm_m * 1e3
 
 

@@ -1,6 +1,6 @@
 """Physical parameters of the robot, its motors and the world, as data.
 
-Every number comes from SPEC.md (the tables "Robot", "Motors" and "World and episode") or from the
+Every number comes from docs/reference.md §1 (the tables "Robot", "Motors" and "World and episode") or from the
 paper. Values are SI inside the code; a field whose unit is not SI says so in its name.
 
 The configs are frozen dataclasses, validated on construction, so that a bad value fails where it
@@ -13,7 +13,7 @@ import math
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
-GRAVITY = 9.8066  # m/s^2, SPEC.md "World and episode"
+GRAVITY = 9.8066  # m/s^2, docs/reference.md §3
 G_PER_KG = 1000.0
 
 
@@ -38,7 +38,7 @@ def _check_nonnegative(name: str, value: float) -> None:
 
 @dataclass(frozen=True)
 class GearPreset:
-    """Landing-gear geometry (SPEC.md "gear presets", from the authors' ICRA 2022 study).
+    """Landing-gear geometry (docs/reference.md §1, from the authors' ICRA 2022 study).
 
     ``leg_angle_deg`` is the tilt of each leg outward from the body's -z axis along its diagonal;
     ``leg_length_m`` is hip to pad centre. Leg mass scales with length (uniform rod).
@@ -78,7 +78,7 @@ def gear_preset(name: str) -> GearPreset:
 
 @dataclass(frozen=True)
 class RobotParams:
-    """Crazyflie 2.1 with landing gear (SPEC.md "Robot" table).
+    """Crazyflie 2.1 with landing gear (docs/reference.md §1).
 
     ``total_mass_kg`` and ``total_inertia`` are the whole-robot targets for the Narrow-Long gear:
     the base body absorbs whatever the legs and pads do not carry, so that an NL robot built from
@@ -110,7 +110,7 @@ class RobotParams:
     # Weld the legs to the body instead of hinging them (a design-study option; it also makes
     # the robot one rigid body, the case in which pitch acceleration is exactly My / Iyy).
     rigid_legs: bool = False
-    # A separate ball joint between leg tip and pad (SPEC.md "pad ... on a ball joint"). Off by
+    # A separate ball joint between leg tip and pad (docs/reference.md §1). Off by
     # default: once pinned, the Velcro connect constraint is itself a ball joint at the pad's
     # centre, and before that the sphere's spin changes no contact. The joint's 12 extra DOFs
     # cost ~30% of the step time and change no outcome (tests/test_sim.py checks this).
@@ -143,7 +143,7 @@ class RobotParams:
 
 @dataclass(frozen=True)
 class MotorParams:
-    """Four brushed motors (SPEC.md "Motors" table)."""
+    """Four brushed motors (docs/reference.md §2)."""
 
     max_thrust_n: float = 0.015 * GRAVITY  # 15 g per motor
     collective_limit_frac: float = 0.9  # collective command clamped to 90% of the max
@@ -163,7 +163,7 @@ class MotorParams:
 
 @dataclass(frozen=True)
 class WorldParams:
-    """Ceiling, step size and the episode rules (SPEC.md "World and episode")."""
+    """Ceiling, step size and the episode rules (docs/reference.md §3)."""
 
     ceiling_height_m: float = 2.1
     timestep_s: float = 0.001
@@ -197,7 +197,7 @@ class WorldParams:
 
 @dataclass(frozen=True)
 class Randomization:
-    """Domain randomization of total mass and total Iyy (SPEC.md "domain randomization").
+    """Domain randomization of total mass and total Iyy (docs/reference.md §7).
 
     Each episode draws mass ~ N(mean, std) and Iyy ~ N(mean, std); legs stay fixed and the base
     absorbs the change. Draws are clipped to +-4 std so that a tail draw stays physical.

@@ -1,6 +1,6 @@
 """Emulated onboard sensing: (tau, theta_x, D_ceil) from the simulator's true state.
 
-SPEC.md "Observations" (the paper emulated these cues from motion capture at 100 Hz):
+docs/reference.md §4 (the paper emulated these cues from motion capture at 100 Hz):
 
 * ``tau = D_ceil / (Vz + 1e-3)``, clamped to [0, 10] s: time to contact with the ceiling;
 * ``theta_x = Vx / D_ceil`` (1/s): the fore/aft optical-flow cue. The authors' code logged it with
@@ -66,7 +66,7 @@ class SensorNoise:
 
 
 def cues(d_ceil_m: float, vz_mps: float, vx_mps: float) -> np.ndarray:
-    """Clean (tau, theta_x, D_ceil) from a ceiling distance and a velocity (SPEC.md formulas)."""
+    """Clean (tau, theta_x, D_ceil) from a ceiling distance and a velocity (docs/reference.md §4)."""
     tau = min(max(d_ceil_m / (vz_mps + TAU_DENOM_EPS), 0.0), TAU_MAX_S)
     theta_x = vx_mps / max(d_ceil_m, D_CEIL_FLOOR_M)
     theta_x = min(max(theta_x, -THETA_X_LIMIT), THETA_X_LIMIT)

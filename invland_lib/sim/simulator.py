@@ -11,7 +11,7 @@ It knows physics only: no observations' noise, no rewards, no policy. Usage::
             sim.step_decision()
     outcome = sim.finish()
 
-Rules (SPEC.md "World and episode"):
+Rules (docs/reference.md §3:
 
 * launch: level, at time-to-contact ``tau0_s`` = 0.4 s of the sensor, velocity
   (V cos phi, 0, V sin phi); thrust balances gravity, so the approach is at constant velocity.
@@ -223,7 +223,7 @@ class LandingSim:
 
     # ------------------------------------------------------------------------------ launching
     def draw_inertia(self, rng: np.random.Generator) -> tuple[float, float]:
-        """Total mass and Iyy for one run (SPEC.md domain randomization), nominal when off."""
+        """Total mass and Iyy for one run (docs/reference.md §7 domain randomization), nominal when off."""
         r = self.randomization
         if not r.enabled:
             return self.nominal_mass_kg, self.nominal_iyy
@@ -240,7 +240,7 @@ class LandingSim:
         total_iyy: float | None = None,
         d_ceil_m: float | None = None,
     ) -> None:
-        """Start a run: level, on a constant-velocity collision course at tau0 (SPEC.md).
+        """Start a run: level, on a constant-velocity collision course at tau0 (docs/reference.md §3).
 
         ``d_ceil_m`` starts the sensor at that distance below the ceiling instead of tau0 * Vz
         (a run-up controller that steers to a point while its velocity is slightly off).
@@ -290,7 +290,7 @@ class LandingSim:
 
     # ------------------------------------------------------------------------------- actions
     def flip(self, my_nmm: float) -> None:
-        """Trigger the flip now with a nose-up moment ``my_nmm`` (N mm, SPEC.md [0, 8])."""
+        """Trigger the flip now with a nose-up moment ``my_nmm`` (N mm, in [0, 8], docs/reference.md §2)."""
         if self._done:
             raise RuntimeError("flip() called on a finished run; call launch() first")
         if self.triggered:

@@ -1,4 +1,4 @@
-# The paper's configuration (SPEC.md "Training"): SB3 SAC with the authors' settings,
+# The paper's configuration (docs/reference.md §7: SB3 SAC with the authors' settings,
 # domain randomization on, the paper's reward, V ~ U[1.5, 3.5] m/s, phi ~ U[30, 90] deg.
 name: paper
 description: authors' SAC settings; 5 seeds of 7000 episodes (their runs were 6,900-8,700)
