@@ -98,7 +98,11 @@ def build_parser() -> argparse.ArgumentParser:
     fly.set_defaults(func=_cmd_fly)
 
     tr = sub.add_parser("train", help="train SAC policies (resumes an interrupted run in --out)")
-    tr.add_argument("--config", default="paper", help="profile name (paper, quick, sb3_defaults, no_dr) or YAML path")
+    tr.add_argument(
+        "--config",
+        default="paper",
+        help="train config: a name from invland_lib/learn/configs (paper, quick, sb3_defaults, no_dr) or a YAML path",
+    )
     tr.add_argument("--seed", type=int, default=None, help="one seed (default: every seed of the config)")
     tr.add_argument("--episodes", type=int, default=None, help="episodes per seed (default: the config's)")
     tr.add_argument("--out", required=True, help="run directory (per-seed subdirectories when several seeds)")

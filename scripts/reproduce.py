@@ -5,7 +5,7 @@ is the one place that knows which notebooks make the paper's figures and in what
 
 Steps, each skipped when its inputs did not change:
 
-1. train every seed of the profile's training config (and the no-domain-randomization policy
+1. train every seed of the profile's train config (and the no-domain-randomization policy
    for the robustness study) in parallel, one process per core; finished runs are skipped and
    interrupted ones resume from their checkpoint;
 2. baselines: mean reward of the scripted and random policies on the training distribution;
@@ -13,7 +13,9 @@ Steps, each skipped when its inputs did not change:
 4. the notebooks, executed with papermill into reports/ and rendered to HTML with nbconvert;
 5. a clip of a landing, and reports/index.html with links, figures and the claims table.
 
-Usage: ``python scripts/reproduce.py --profile quick|paper [--workers N]``.
+Usage: ``python scripts/reproduce.py --profile quick|paper [--workers N]``. The pipeline profiles
+(``quick``, ``paper``) are defined in ``invland_lib/analysis/profiles.yaml``
+(:mod:`invland_lib.analysis.profiles`); each names the train config it trains.
 """
 
 from __future__ import annotations
@@ -25,19 +27,18 @@ import os
 import subprocess
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
-import yaml
 
+from invland_lib.analysis.parallel import parallel_map
+from invland_lib.analysis.profiles import load_profile, profile_names
 from invland_lib.learn.training import load_config, read_log, train
 from invland_lib.provenance import provenance, sha256_file, write_json_atomic
 
 REPO = Path(__file__).resolve().parent.parent
-PROFILES = Path(__file__).resolve().parent / "profiles.yaml"
 
 # (stem, title, description), in the order they run and are listed in reports/index.html.
 NOTEBOOKS = [
@@ -70,26 +71,19 @@ NOTEBOOKS = [
 ]
 
 
-def load_profile(name: str) -> dict[str, Any]:
-    profiles = yaml.safe_load(PROFILES.read_text())
-    if name not in profiles:
-        raise SystemExit(f"unknown profile {name!r}; choose one of {sorted(profiles)}")
-    return profiles[name]
-
-
 def _train_one(args: tuple) -> str:
-    config_name, seed, episodes, out_dir, position = args
-    cfg = load_config(config_name)
+    train_config, seed, episodes, out_dir, position = args
+    cfg = load_config(train_config)
     return str(train(cfg, seed, out_dir, episodes=episodes, progress=True, position=position))
 
 
 def train_all(jobs: list[tuple], workers: int) -> list[Path]:
-    """Train (config, seed, episodes, out) jobs, ``workers`` at a time; returns run dirs."""
+    """Train (train config, seed, episodes, out) jobs, ``workers`` at a time; returns run dirs.
+
+    Each run draws its own progress bar (at its own ``position``), so the pool draws none.
+    """
     jobs = [(*job, i) for i, job in enumerate(jobs)]
-    if workers <= 1 or len(jobs) == 1:
-        return [Path(_train_one(j)).parent for j in jobs]
-    with ProcessPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
-        return [Path(p).parent for p in pool.map(_train_one, jobs)]
+    return [Path(p).parent for p in parallel_map(_train_one, jobs, max(1, workers))]
 
 
 def baseline_rewards(episodes: int, seed: int = 0) -> dict[str, float]:
@@ -196,13 +190,13 @@ def reproduce(profile: str, workers: int | None = None) -> Path:
 
     print(f"[1/5] training {len(cfg.seeds)} seeds of '{cfg.name}' (+ 1 without domain randomization)")
     t0 = time.perf_counter()
-    no_dr = prof.get("no_dr", {})
+    no_dr = prof["no_dr"]
     jobs = [(cfg.name, s, None, str(runs_dir / f"seed_{s}")) for s in cfg.seeds]
     jobs.append(
         (
             "no_dr",
-            int(no_dr.get("seed", 0)),
-            int(no_dr.get("episodes", cfg.episodes)),
+            int(no_dr["seed"]),
+            int(no_dr["episodes"]),
             str(runs_dir / "no_dr"),
         )
     )
@@ -258,14 +252,14 @@ def reproduce(profile: str, workers: int | None = None) -> Path:
         [rates_path, policy],
     )
     run_notebook("06_policy_region", {**common, "policy": str(policy)}, reports, [policy])
-    robust = prof.get("robustness", {})
+    robust = prof["robustness"]
     run_notebook(
         "08_robustness",
         {
             **common,
             "policy_dr": str(policy),
             "policy_no_dr": str(no_dr_dir / "policy.zip"),
-            "n_episodes": int(robust.get("n_episodes", 200)),
+            "n_episodes": int(robust["n_episodes"]),
             "workers": workers,
         },
         reports,
@@ -294,7 +288,12 @@ def reproduce(profile: str, workers: int | None = None) -> Path:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description="Regenerate every figure and reports/index.html.")
-    parser.add_argument("--profile", default="quick", help="quick (minutes) or paper (5 seeds, full sweep)")
+    parser.add_argument(
+        "--profile",
+        default="quick",
+        choices=profile_names(),
+        help="pipeline profile (invland_lib/analysis/profiles.yaml): quick (minutes) or paper (5 seeds, full sweep)",
+    )
     parser.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     args = parser.parse_args(argv)
     reproduce(args.profile, workers=args.workers)

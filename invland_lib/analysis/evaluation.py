@@ -12,13 +12,13 @@ import json
 import math
 import os
 from collections.abc import Iterable
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from invland_lib.analysis.parallel import parallel_map
 from invland_lib.envs.landing_env import InvertedLandingEnv
 from invland_lib.facts import REGIONS
 from invland_lib.learn.policies import Policy
@@ -144,27 +144,10 @@ def sweep(
     # Small chunks keep both cores busy to the end and the progress bar moving.
     chunk = max(1, min(8, len(cells) // (workers * 4) or 1))
     jobs = [(policy, cells[k : k + chunk], int(trials), int(seed), env_kwargs) for k in range(0, len(cells), chunk)]
-    bar = None
-    if progress:
-        from tqdm.auto import tqdm
-
-        bar = tqdm(total=len(cells) * trials, desc="sweep", unit="ep", dynamic_ncols=True, mininterval=1.0)
-    rows: list[dict[str, Any]] = []
-    try:
-        if workers == 1:
-            for job in jobs:
-                rows.extend(_run_cells(job))
-                if bar is not None:
-                    bar.update(len(job[1]) * trials)
-        else:
-            with ProcessPoolExecutor(max_workers=workers) as pool:
-                for result in pool.map(_run_cells, jobs):
-                    rows.extend(result)
-                    if bar is not None:
-                        bar.update(len(result))
-    finally:
-        if bar is not None:
-            bar.close()
+    results = parallel_map(
+        _run_cells, jobs, workers, progress, desc="sweep", unit="ep", weight=lambda job: len(job[1]) * job[2]
+    )
+    rows = [row for result in results for row in result]
     df = pd.DataFrame(rows, columns=TRIAL_COLUMNS)
     return df.sort_values(["v_mps", "phi_deg", "trial"], kind="stable").reset_index(drop=True)
 

@@ -25,13 +25,13 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
 from invland_lib.analysis.evaluation import run_episode
+from invland_lib.analysis.parallel import check_workers, parallel_map
 from invland_lib.envs.landing_env import PHI_RANGE_DEG, V_RANGE_MPS, InvertedLandingEnv
 from invland_lib.learn.policies import Policy
 from invland_lib.sim.params import Randomization, RobotParams
@@ -152,29 +152,11 @@ def _run(
         for key, (pol, env_kwargs, options) in specs.items()
         for k in range(0, len(plan), CHUNK)
     ]
-    results: dict[Any, dict[int, list]] = {key: {} for key in specs}
-    bar = None
-    if progress:
-        from tqdm.auto import tqdm
-
-        bar = tqdm(total=len(specs) * len(plan), desc=desc, unit="ep", dynamic_ncols=True, mininterval=1.0)
-    try:
-        if workers == 1 or len(jobs) == 1:
-            done = map(_run_job, jobs)
-            for (key, k), res in done:
-                results[key][k] = res
-                if bar is not None:
-                    bar.update(len(res))
-        else:
-            with ProcessPoolExecutor(max_workers=workers) as pool:
-                for (key, k), res in pool.map(_run_job, jobs):
-                    results[key][k] = res
-                    if bar is not None:
-                        bar.update(len(res))
-    finally:
-        if bar is not None:
-            bar.close()
-    return {key: [r for k in sorted(parts) for r in parts[k]] for key, parts in results.items()}
+    done = parallel_map(_run_job, jobs, workers, progress, desc=desc, unit="ep", weight=lambda job: len(job[4]))
+    results: dict[Any, list] = {key: [] for key in specs}
+    for (key, _), res in done:  # job order: each spec's chunks in plan order
+        results[key].extend(res)
+    return results
 
 
 def _rates(episodes: list[tuple[bool, bool, bool, bool, float]]) -> dict[str, float]:
@@ -198,7 +180,7 @@ def _rates(episodes: list[tuple[bool, bool, bool, bool, float]]) -> dict[str, fl
 def _workers(workers: int | None) -> int:
     if workers is None:
         return max(1, min(2, os.cpu_count() or 1))
-    return _check_count("workers", workers)
+    return check_workers(workers)
 
 
 def noise_study(
@@ -299,3 +281,71 @@ def mismatch_study(
                 }
             )
     return pd.DataFrame(rows, columns=MISMATCH_COLUMNS)
+
+
+# ------------------------------------------------------------------------------ the answer
+DR_NAME = "with DR"
+NO_DR_NAME = "without DR"
+
+
+def pooled_difference(
+    table: pd.DataFrame, perturbed: Sequence[bool] | pd.Series, policy: str = DR_NAME, reference: str = NO_DR_NAME
+) -> tuple[float, float]:
+    """(pooled four-leg rate of ``policy`` - that of ``reference``, conservative 95% half-width).
+
+    Pooled over the rows of ``table`` (a :func:`noise_study` or :func:`mismatch_study` table) where
+    ``perturbed`` is true: rate = sum of ``four_leg`` / sum of ``n`` per policy. The half-width
+    bounds each arm's binomial variance p (1 - p) by its maximum 1/4, so it holds for any rates:
+    ``z * sqrt(1 / (4 n_policy) + 1 / (4 n_reference))``. Both NaN when either policy has no
+    perturbed row.
+    """
+    mask = np.asarray(perturbed, dtype=bool)
+    if mask.shape != (len(table),):
+        raise ValueError(f"perturbed must hold one flag per row of the table ({len(table)}), got shape {mask.shape}")
+    rates, counts = {}, {}
+    for name in (policy, reference):
+        if name not in set(table["policy"]):
+            raise ValueError(f"policy {name!r} is not in the table (policies: {sorted(set(table['policy']))})")
+        sel = table[mask & (table["policy"] == name).to_numpy()]
+        counts[name] = int(sel["n"].sum())
+        rates[name] = float(sel["four_leg"].sum() / counts[name]) if counts[name] else math.nan
+    if not (counts[policy] and counts[reference]):
+        return math.nan, math.nan
+    half = WILSON_Z * math.sqrt(0.25 / counts[policy] + 0.25 / counts[reference])
+    return rates[policy] - rates[reference], half
+
+
+def dr_verdict(difference: float, half_width: float) -> str:
+    """The difference in words: "no different" when ``|difference| <= half_width``."""
+    if math.isnan(difference):
+        return "not measured (no perturbed level)"
+    if abs(difference) <= half_width:
+        return f"no different ({difference:+.3f}, within +-{half_width:.3f})"
+    return f"{'higher' if difference > 0 else 'lower'} by {abs(difference):.3f} (+-{half_width:.3f})"
+
+
+def worst_levels(mismatch: pd.DataFrame) -> str:
+    """Each policy's lowest four-leg rate in a :func:`mismatch_study` table and where it occurs.
+
+    Ties go to the first such row of the table.
+    """
+    worst = mismatch.loc[mismatch.groupby("policy", sort=False)["four_leg_rate"].idxmin()]
+    return "; ".join(
+        f"{r.policy} {r.four_leg_rate:.2f} at {r.parameter} {r.offset_std:+g} std" for r in worst.itertuples()
+    )
+
+
+def dr_answer(noise: pd.DataFrame, mismatch: pd.DataFrame) -> str:
+    """The robustness study's answer in one sentence (Markdown), from its two tables.
+
+    With vs without domain randomization, pooled over the perturbed levels (mass or Iyy offset
+    not 0; noise level above 0), judged by :func:`dr_verdict` on :func:`pooled_difference`.
+    """
+    n = sorted(set(noise["n"]) | set(mismatch["n"]))
+    mis = dr_verdict(*pooled_difference(mismatch, mismatch["offset"] != 0))
+    noi = dr_verdict(*pooled_difference(noise, noise["noise_level"] > 0))
+    return (
+        f"**As measured:** with domain randomization the four-leg rate is {mis} under mass/inertia mismatch and "
+        f"{noi} under sensor noise than without it (pooled over the perturbed levels, "
+        f"{'/'.join(str(int(k)) for k in n)} approaches each; worst level: {worst_levels(mismatch)})."
+    )

@@ -510,3 +510,67 @@ def _trial_row(info: dict[str, Any], ci: int, k: int, v: float, phi: float, sour
         "source": source,
         "notes": notes,
     }
+
+
+# ------------------------------------------------------------------------------ twin vs simulation
+PER_CONDITION_COLUMNS = ["V_mps", "phi_deg", "n_trials", "twin_four_leg_rate", "outcome"]
+
+
+def twin_per_condition(trials: pd.DataFrame) -> pd.DataFrame:
+    """One row per commanded condition of a :func:`twin_trials` table.
+
+    Columns :data:`PER_CONDITION_COLUMNS`: the condition, its number of trials, the fraction that
+    landed on four legs and its most common ``outcome`` (ties go to the outcome flown first), sorted
+    by (V, phi). The table has the ``V_mps, phi_deg, outcome`` columns of a trial log, so it can be
+    drawn and matched like one.
+    """
+    missing = [c for c in ("V_mps", "phi_deg", "outcome") if c not in trials.columns]
+    if missing:
+        raise ValueError(f"trials lacks column(s) {missing}")
+    if trials.empty:
+        raise ValueError("trials is empty")
+    rows = []
+    for (v, phi), grp in trials.groupby(["V_mps", "phi_deg"], sort=True):
+        outcomes = list(grp["outcome"])
+        counts = {o: outcomes.count(o) for o in dict.fromkeys(outcomes)}  # first-flown order
+        rows.append(
+            {
+                "V_mps": float(v),
+                "phi_deg": float(phi),
+                "n_trials": len(outcomes),
+                "twin_four_leg_rate": counts.get("four_leg", 0) / len(outcomes),
+                "outcome": max(counts, key=counts.get),
+            }
+        )
+    return pd.DataFrame(rows, columns=PER_CONDITION_COLUMNS)
+
+
+def twin_vs_sim(per_condition: pd.DataFrame, rates: pd.DataFrame) -> tuple[pd.DataFrame, dict[str, float]]:
+    """Each twin condition beside the simulated rates of its nearest cell, and summary numbers.
+
+    ``per_condition`` comes from :func:`twin_per_condition`, ``rates`` from
+    :func:`invland_lib.analysis.evaluation.landing_rates`. The table is
+    :func:`invland_lib.analysis.reports.nearest_cell_rates` plus ``twin_four_leg_rate`` and
+    ``n_trials``. The summary: ``n_trials``, ``n_conditions``, ``twin_four_leg_rate`` (over all
+    trials), ``sim_four_leg_rate`` (mean over the matched conditions inside the grid) and
+    ``correlation`` (Pearson, over conditions inside the grid; NaN when either side is constant or
+    fewer than two conditions match).
+    """
+    from invland_lib.analysis.reports import nearest_cell_rates  # here: reports imports matplotlib
+
+    for col in ("n_trials", "twin_four_leg_rate"):
+        if col not in per_condition.columns:
+            raise ValueError(f"per_condition lacks column {col!r} (make it with twin_per_condition)")
+    matched = nearest_cell_rates(rates, per_condition)
+    matched["n_trials"] = per_condition["n_trials"].to_numpy()
+    matched["twin_four_leg_rate"] = per_condition["twin_four_leg_rate"].to_numpy()
+    n = int(matched["n_trials"].sum())
+    twin_rate = float((matched["twin_four_leg_rate"] * matched["n_trials"]).sum() / n) if n else math.nan
+    summary = {
+        "n_trials": n,
+        "n_conditions": len(matched),
+        "twin_four_leg_rate": twin_rate,
+        "sim_four_leg_rate": float(matched["sim_four_leg_rate"].mean()),
+        "correlation": float(matched["twin_four_leg_rate"].corr(matched["sim_four_leg_rate"])),
+    }
+    return matched, summary

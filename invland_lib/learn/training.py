@@ -9,8 +9,10 @@ A run lives in one directory::
       checkpoint/         model.zip, replay.pkl, state.json (state.json is written last: the commit point)
       policy.zip          the final policy (SB3 format)
 
-Configs are YAML files (``invland_lib/configs/<profile>.yaml``): the SAC settings of docs/reference.md §7 (the
-"Training" table, the environment options and the run length. Unknown keys are errors.
+Train configs are YAML files (``invland_lib/learn/configs/<name>.yaml``, chosen with ``invland train
+--config NAME``): the SAC settings of docs/reference.md §7 (the "Training" table), the environment
+options and the run length. Unknown keys are errors. (A train config is not a pipeline *profile*:
+see :mod:`invland_lib.analysis.profiles`.)
 """
 
 from __future__ import annotations
@@ -150,14 +152,18 @@ def _check_keys(section: str, values: dict[str, Any], allowed: set[str]) -> None
         raise ConfigError(f"unknown {section} key(s) {unknown}; allowed: {sorted(allowed)}")
 
 
-def load_config(path_or_profile: str | os.PathLike[str]) -> TrainConfig:
-    """Load a YAML config by path, or by profile name from ``invland_lib/configs``."""
-    path = Path(path_or_profile)
+def train_config_names() -> list[str]:
+    """The names of the train configs shipped in ``invland_lib/learn/configs``, sorted."""
+    return sorted(p.stem for p in CONFIG_DIR.glob("*.yaml"))
+
+
+def load_config(path_or_name: str | os.PathLike[str]) -> TrainConfig:
+    """Load a train config: a YAML path, or the name of one in ``invland_lib/learn/configs``."""
+    path = Path(path_or_name)
     if not path.suffix and not path.exists():
-        path = CONFIG_DIR / f"{path_or_profile}.yaml"
+        path = CONFIG_DIR / f"{path_or_name}.yaml"
     if not path.is_file():
-        available = sorted(p.stem for p in CONFIG_DIR.glob("*.yaml"))
-        raise FileNotFoundError(f"config not found: {path_or_profile} (profiles: {available})")
+        raise FileNotFoundError(f"train config not found: {path_or_name} (train configs: {train_config_names()})")
     try:
         raw = yaml.safe_load(path.read_text()) or {}
     except yaml.YAMLError as err:

@@ -1,4 +1,6 @@
-# `make reproduce` profiles: which training config, how big a sweep, how many baseline episodes.
+# Pipeline profiles of `make reproduce` (scripts/reproduce.py --profile NAME): which train config
+# to train (a name from invland_lib/learn/configs/), how big a sweep, how many baseline episodes.
+# A profile also names the outputs (data/*_<profile>.parquet, figures/*_<profile>.png).
 # quick: finishes in minutes on 2 cores and still shows the paper's shapes.
 # paper: 5 seeds x the paper's episode counts, the full grid with 30 trials per cell.
 quick:

@@ -1,0 +1,62 @@
+"""Pipeline profiles: the named settings of a whole ``make reproduce`` run (``quick`` | ``paper``).
+
+A *profile* is not a *train config*. A train config (``invland_lib/learn/configs/<name>.yaml``,
+``invland train --config NAME``, :func:`invland_lib.learn.training.load_config`) sets up one
+training run. A profile (``invland_lib/analysis/profiles.yaml``, ``scripts/reproduce.py --profile
+NAME``, the notebooks' ``profile`` parameter) picks a train config for the pipeline and sizes the
+sweep, the baselines and the robustness study; it also names the pipeline's outputs
+(``data/*_<profile>.parquet``, ``figures/*_<profile>.png``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+PROFILES_PATH = Path(__file__).resolve().parent / "profiles.yaml"
+REQUIRED_KEYS = ("train_config", "no_dr", "sweep", "baseline_episodes", "robustness")
+# The sections that are mappings, with their keys.
+SECTION_KEYS = {
+    "no_dr": ("seed", "episodes"),
+    "sweep": ("n_v", "n_phi", "trials", "seed"),
+    "robustness": ("n_episodes",),
+}
+
+
+def pipeline_profiles(path: str | Path = PROFILES_PATH) -> dict[str, dict[str, Any]]:
+    """Every pipeline profile in ``path``: name -> settings (a ValueError when malformed)."""
+    try:
+        raw = yaml.safe_load(Path(path).read_text())
+    except yaml.YAMLError as err:
+        raise ValueError(f"pipeline profiles {path} are not valid YAML: {err}") from None
+    if not isinstance(raw, dict) or not raw:
+        raise ValueError(f"pipeline profiles {path} must map profile names to settings")
+    for name, prof in raw.items():
+        if not isinstance(prof, dict):
+            raise ValueError(f"profile {name!r} in {path} must be a mapping, got {prof!r}")
+        missing = [k for k in REQUIRED_KEYS if k not in prof]
+        unknown = sorted(set(prof) - set(REQUIRED_KEYS))
+        if missing or unknown:
+            raise ValueError(
+                f"profile {name!r} in {path}: missing key(s) {missing}, unknown key(s) {unknown}; "
+                f"the keys are {list(REQUIRED_KEYS)}"
+            )
+        for section, keys in SECTION_KEYS.items():
+            if not isinstance(prof[section], dict) or sorted(prof[section]) != sorted(keys):
+                raise ValueError(f"profile {name!r} in {path}: {section} must have exactly the keys {list(keys)}")
+    return raw
+
+
+def profile_names(path: str | Path = PROFILES_PATH) -> list[str]:
+    """The names of the pipeline profiles, sorted."""
+    return sorted(pipeline_profiles(path))
+
+
+def load_profile(name: str, path: str | Path = PROFILES_PATH) -> dict[str, Any]:
+    """The settings of pipeline profile ``name``; a ValueError listing the known names otherwise."""
+    profiles = pipeline_profiles(path)
+    if name not in profiles:
+        raise ValueError(f"unknown profile {name!r}; choose one of {sorted(profiles)}")
+    return profiles[name]
