@@ -290,6 +290,13 @@ def test_07_summary_and_html(nb01, nb03, nb04, nb06, work, kernel):
         ("03_landing_rates", {"trials": -1}, "trials must be an integer >= 1"),
         ("06_policy_region", {"policy": "/nonexistent/policy.zip"}, "does not exist"),
         ("01_reward_convergence", {"profile": "no_such_profile"}, "unknown profile"),
+        # A train config is not a pipeline profile.
+        (
+            "03_landing_rates",
+            {"profile": "sb3_defaults"},
+            "unknown profile 'sb3_defaults'; choose one of ['paper', 'quick']",
+        ),
+        ("06_policy_region", {"tau_range": [0.5, 0.1]}, "tau_range must be increasing"),
     ],
 )
 def test_bad_parameter_fails_in_first_cell(name, params, message, work, kernel, policy_path, runs_dir):

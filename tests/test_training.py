@@ -16,6 +16,7 @@ from invland_lib.learn.training import (
     make_env,
     read_log,
     train,
+    train_config_names,
 )
 
 # Small but real: the learner starts after 100 steps (docs/reference.md §7) and takes ~1 gradient step per step.
@@ -27,9 +28,10 @@ def tiny_config():
     return load_config("quick").replace(**TINY)
 
 
-def test_profiles_load_with_the_authors_sac_settings():
-    for profile in ("paper", "quick", "sb3_defaults", "no_dr"):
-        cfg = load_config(profile)
+def test_train_configs_load_with_the_authors_sac_settings():
+    assert train_config_names() == ["no_dr", "paper", "quick", "sb3_defaults"]
+    for name in train_config_names():
+        cfg = load_config(name)
         assert cfg.sac["gamma"] == 0.999
         assert cfg.sac["learning_rate"] == 0.002
         assert cfg.sac["net_arch"] == [12, 12]
@@ -60,7 +62,7 @@ def test_unknown_keys_and_bad_values_are_named(tmp_path):
     bad.write_text("- just\n- a list\n")
     with pytest.raises(ConfigError, match="mapping"):
         load_config(bad)
-    with pytest.raises(FileNotFoundError, match="nonexistent"):
+    with pytest.raises(FileNotFoundError, match=r"train config not found: nonexistent \(train configs: \['no_dr'"):
         load_config("nonexistent")
     # An impossible range is refused when the environment is built.
     with pytest.raises(ValueError, match="phi_range_deg"):

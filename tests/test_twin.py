@@ -18,9 +18,13 @@ import pytest
 from invland_lib.analysis.robustness import (
     MISMATCH_COLUMNS,
     NOISE_COLUMNS,
+    dr_answer,
+    dr_verdict,
     mismatch_study,
     noise_study,
+    pooled_difference,
     wilson_interval,
+    worst_levels,
 )
 from invland_lib.envs.landing_env import InvertedLandingEnv
 from invland_lib.hardware.trials import load_trials, write_trials
@@ -36,7 +40,9 @@ from invland_lib.hardware.twin import (
     feasible,
     feasible_region,
     max_speed_mps,
+    twin_per_condition,
     twin_trials,
+    twin_vs_sim,
 )
 from invland_lib.learn.policies import ScriptedPolicy
 from invland_lib.sim.simulator import LandingSim
@@ -230,7 +236,121 @@ def test_twin_trials_round_trip_and_reproducible(tmp_path):
     assert not other.notes.equals(df.notes)
 
 
+def test_twin_per_condition_and_against_simulation():
+    trials = pd.DataFrame(
+        {
+            "V_mps": [2.0, 2.5, 2.0, 1.5, 2.5, 2.0],
+            "phi_deg": [40.0, 60.0, 40.0, 30.0, 60.0, 40.0],
+            "outcome": ["four_leg", "two_leg", "two_leg", "four_leg", "failure", "four_leg"],
+        }
+    )
+    per = twin_per_condition(trials)
+    assert per[["V_mps", "phi_deg"]].values.tolist() == [[1.5, 30.0], [2.0, 40.0], [2.5, 60.0]]  # sorted
+    assert per["n_trials"].tolist() == [1, 3, 2]
+    assert per["twin_four_leg_rate"].tolist() == pytest.approx([1.0, 2 / 3, 0.0])
+    # (2.5, 60) has one two-leg and one failure: the tie goes to the outcome flown first.
+    assert per["outcome"].tolist() == ["four_leg", "four_leg", "two_leg"]
+    # A 3 x 3 simulated grid; the three conditions sit on cells with rates 0.9, 0.5 and 0.2.
+    grid = [(v, phi) for v in (1.5, 2.0, 2.5) for phi in (30.0, 40.0, 60.0)]
+    sim = {(1.5, 30.0): 0.9, (2.0, 40.0): 0.5, (2.5, 60.0): 0.2}
+    rates = pd.DataFrame(
+        {
+            "v_mps": [v for v, _ in grid],
+            "phi_deg": [p for _, p in grid],
+            "four_leg_rate": [sim.get(c, 0.0) for c in grid],
+            "two_leg_rate": 0.0,
+            "n": 30,
+        }
+    )
+    matched, summary = twin_vs_sim(per, rates)
+    assert matched["sim_four_leg_rate"].tolist() == [0.9, 0.5, 0.2]
+    assert matched["twin_four_leg_rate"].tolist() == pytest.approx([1.0, 2 / 3, 0.0])
+    assert summary["n_trials"] == 6 and summary["n_conditions"] == 3
+    assert summary["twin_four_leg_rate"] == pytest.approx(3 / 6)  # over trials: (1 + 2 + 0) / 6
+    assert summary["sim_four_leg_rate"] == pytest.approx(1.6 / 3)
+    assert summary["correlation"] == pytest.approx(0.96312, abs=1e-5)  # Pearson of (1, 2/3, 0) and (0.9, 0.5, 0.2)
+    # One condition only: no correlation to speak of.
+    _, one = twin_vs_sim(twin_per_condition(trials[trials.V_mps == 2.0]), rates)
+    assert one["twin_four_leg_rate"] == pytest.approx(2 / 3) and math.isnan(one["correlation"])
+    with pytest.raises(ValueError, match="lacks column"):
+        twin_per_condition(trials.drop(columns="outcome"))
+    with pytest.raises(ValueError, match="empty"):
+        twin_per_condition(trials.iloc[:0])
+    with pytest.raises(ValueError, match="twin_per_condition"):
+        twin_vs_sim(trials, rates)
+
+
 # ------------------------------------------------------------------------------ robustness
+def _rate_table(rows):
+    """A study table: (policy, level, n, four_leg) rows, with the rates the studies report."""
+    df = pd.DataFrame(rows, columns=["policy", "level", "n", "four_leg"])
+    return df.assign(four_leg_rate=df.four_leg / df.n)
+
+
+def test_pooled_difference_by_hand():
+    table = _rate_table(
+        [
+            ("with DR", 0, 10, 9),
+            ("with DR", 1, 10, 6),
+            ("with DR", 2, 10, 4),
+            ("without DR", 0, 10, 8),
+            ("without DR", 1, 10, 5),
+            ("without DR", 2, 10, 1),
+        ]
+    )
+    d, half = pooled_difference(table, table.level > 0)
+    # Perturbed rows only: with DR (6 + 4) / 20 = 0.5, without (5 + 1) / 20 = 0.3;
+    # half-width 1.96 sqrt(1/(4*20) + 1/(4*20)) = 0.3099.
+    assert d == pytest.approx(0.2)
+    assert half == pytest.approx(0.30990, abs=1e-5)
+    assert dr_verdict(d, half) == "no different (+0.200, within +-0.310)"
+    # All rows: (19/30 - 14/30) = 1/6, half-width 1.96 sqrt(1/60) = 0.2530.
+    assert pooled_difference(table, [True] * 6) == pytest.approx((1 / 6, 0.25303), abs=1e-5)
+    # Unequal counts: 40 perturbed episodes with DR against 10 without.
+    uneven = _rate_table([("with DR", 1, 40, 30), ("without DR", 1, 10, 5)])
+    assert pooled_difference(uneven, [True, True]) == pytest.approx((0.25, 0.34648), abs=1e-5)
+    # No perturbed level: nothing measured.
+    d, half = pooled_difference(table, table.level > 5)
+    assert math.isnan(d) and math.isnan(half)
+    assert dr_verdict(d, half) == "not measured (no perturbed level)"
+    with pytest.raises(ValueError, match="policy 'no such' is not in the table"):
+        pooled_difference(table, table.level > 0, policy="no such")
+    with pytest.raises(ValueError, match="one flag per row"):
+        pooled_difference(table, [True, False])
+
+
+def test_dr_verdict_at_its_half_width():
+    assert dr_verdict(0.25, 0.25) == "no different (+0.250, within +-0.250)"  # the boundary counts as none
+    assert dr_verdict(-0.25, 0.25) == "no different (-0.250, within +-0.250)"
+    assert dr_verdict(0.2501, 0.25) == "higher by 0.250 (+-0.250)"
+    assert dr_verdict(-0.3, 0.25) == "lower by 0.300 (+-0.250)"
+    assert dr_verdict(0.0, 0.0) == "no different (+0.000, within +-0.000)"
+
+
+def test_worst_levels_and_the_answer_sentence():
+    mismatch = pd.DataFrame(
+        {
+            "policy": ["with DR"] * 3 + ["without DR"] * 3,
+            "parameter": ["mass", "mass", "iyy"] * 2,
+            "offset": [0.0, 3.0, -9.0] * 2,
+            "offset_std": [0.0, 6.0, -6.0] * 2,
+            "n": 20,
+            "four_leg": [18, 10, 12, 17, 12, 4],
+        }
+    ).assign(four_leg_rate=lambda df: df.four_leg / df.n)
+    assert worst_levels(mismatch) == "with DR 0.50 at mass +6 std; without DR 0.20 at iyy -6 std"
+    noise = _rate_table(
+        [("with DR", 0.0, 20, 18), ("with DR", 2.0, 20, 15), ("without DR", 0.0, 20, 17), ("without DR", 2.0, 20, 14)]
+    )
+    noise = noise.rename(columns={"level": "noise_level"})
+    text = dr_answer(noise, mismatch)
+    # Mismatch, perturbed rows: (10 + 12) / 40 - (12 + 4) / 40 = 0.15 within 1.96 sqrt(1/80) = 0.219;
+    # noise: 15/20 - 14/20 = 0.05 within 1.96 sqrt(1/40) = 0.310.
+    assert "no different (+0.150, within +-0.219) under mass/inertia mismatch" in text
+    assert "no different (+0.050, within +-0.310) under sensor noise" in text
+    assert "20 approaches each; worst level: with DR 0.50 at mass +6 std; without DR 0.20 at iyy -6 std" in text
+
+
 def test_wilson_interval():
     lo, hi = wilson_interval(8, 10)
     assert (lo, hi) == pytest.approx((0.4902, 0.9433), abs=1e-4)

@@ -89,9 +89,20 @@ class Param:
             return f"{text} {bounds}" if bounds else text
         if self.kind == "str":
             return "a string"
-        size = f"{self.length}" if self.length is not None else f"at least {self.min_length}"
-        item = self.items.describe() if isinstance(self.items, Param) else "item"
-        return f"a list of {size} {'items, each ' + item if isinstance(self.items, Param) else 'items'}"
+        length = len(self.items) if isinstance(self.items, tuple) else self.length
+        if length is not None:
+            size = f"a list of {length} items"
+        elif self.min_length <= 0:
+            size = "a list"
+        elif self.min_length == 1:
+            size = "a non-empty list"
+        else:
+            size = f"a list of at least {self.min_length} items"
+        if isinstance(self.items, Param):
+            return f"{size}, each {self.items.describe()}"
+        if isinstance(self.items, tuple):
+            return f"{size} ({'; '.join(p.describe() for p in self.items)})"
+        return size
 
     # ------------------------------------------------------------------ checking
     def validate(self, name: str, value: Any) -> None:

@@ -1,0 +1,206 @@
+"""The notebooks' parameter checks (invland_lib.analysis.notebook_params) and the pipeline profiles
+they validate ``profile`` against (invland_lib.analysis.profiles)."""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+import pytest
+
+from invland_lib.analysis.notebook_params import (
+    Param,
+    boolean,
+    check_params,
+    existing_dir,
+    existing_file,
+    integer,
+    json_number_map,
+    list_of,
+    number,
+    number_list,
+    one_of,
+    text,
+)
+from invland_lib.analysis.profiles import PROFILES_PATH, load_profile, pipeline_profiles, profile_names
+from invland_lib.learn.training import load_config, train_config_names
+
+
+def _fails(spec: Param, value, message: str) -> None:
+    with pytest.raises(ValueError, match=re.escape(message)):
+        check_params({"x": value}, {"x": spec})
+
+
+def _passes(spec: Param, value) -> None:
+    assert check_params({"x": value}, {"x": spec}) == {"x": value}
+
+
+# ------------------------------------------------------------------------------ scalars
+def test_integer_bounds_are_inclusive_or_strict_as_asked():
+    _passes(integer(ge=1), 1)
+    _passes(integer(ge=1), np.int64(7))
+    _fails(integer(ge=1), 0, "x must be an integer >= 1, got 0")
+    _fails(integer(ge=1), -1, "x must be an integer >= 1, got -1")
+    _passes(integer(gt=0, le=3), 3)
+    _fails(integer(gt=0, le=3), 4, "x must be an integer > 0 and <= 3, got 4")
+    _fails(integer(gt=0, le=3), 0, "x must be an integer > 0 and <= 3, got 0")
+    _fails(integer(lt=5), 5, "x must be an integer < 5, got 5")
+    # Bools are ints in Python, floats are not integers: both refused.
+    _fails(integer(ge=0), True, "x must be an integer >= 0, got True")
+    _fails(integer(ge=0), 2.0, "x must be an integer >= 0, got 2.0")
+    _fails(integer(), "3", "x must be an integer, got '3'")
+
+
+def test_number_accepts_ints_and_refuses_nan_inf_and_bools():
+    _passes(number(gt=0, le=10), 10)
+    _passes(number(gt=0, le=10), 1e-9)
+    _passes(number(gt=0, le=10), np.float32(2.5))
+    _fails(number(gt=0, le=10), 0.0, "x must be a finite number > 0 and <= 10, got 0.0")
+    _fails(number(gt=0, le=10), 10.000001, "x must be a finite number > 0 and <= 10, got 10.000001")
+    _fails(number(), math.nan, "x must be a finite number, got nan")
+    _fails(number(), math.inf, "x must be a finite number, got inf")
+    _fails(number(), False, "x must be a finite number, got False")
+
+
+def test_boolean_text_and_choices():
+    _passes(boolean(), False)
+    _passes(boolean(), np.bool_(True))
+    _fails(boolean(), 1, "x must be True or False, got 1")
+    _fails(boolean(), "True", "x must be True or False, got 'True'")
+    _passes(text(), "")
+    _fails(text(), 3, "x must be a string, got 3")
+    _passes(one_of(["paper", "quick"]), "quick")
+    _fails(one_of(["paper", "quick"]), "sb3_defaults", "unknown x 'sb3_defaults'; choose one of ['paper', 'quick']")
+    _fails(one_of(["paper", "quick"]), 1, "x must be a string, got 1")
+    _fails(one_of([1, 2]), 3, "unknown x 3; choose one of [1, 2]")
+
+
+# ------------------------------------------------------------------------------ paths
+def test_existing_file_with_special_values_and_a_content_check(tmp_path):
+    good = tmp_path / "b.json"
+    good.write_text('{"scripted baseline": 0.41, "random baseline": 0}')
+    spec = existing_file(special=("",), check=json_number_map, hint='use "" for none')
+    _passes(spec, "")  # special: accepted without a file and without the check
+    _passes(spec, str(good))
+    _fails(
+        spec, str(tmp_path / "missing.json"), f'x {str(tmp_path / "missing.json")!r} does not exist (use "" for none)'
+    )
+    _fails(spec, str(tmp_path), "does not exist")  # a directory is not a file
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"a": "high"}')
+    _fails(spec, str(bad), "must hold a JSON object of name -> number")
+    bad.write_text('{"a": true}')
+    _fails(spec, str(bad), "must hold a JSON object of name -> number")
+    bad.write_text("[0.4]")
+    _fails(spec, str(bad), "must hold a JSON object of name -> number")
+    bad.write_text("{not json")
+    _fails(spec, str(bad), "is not valid JSON")
+    _fails(existing_file(), "", "x '' does not exist")  # "" is only special when asked
+    _fails(existing_file(), None, "x must be a string, got None")
+
+
+def test_existing_dir_and_its_contents(tmp_path):
+    spec = existing_dir(contains="seed_*/episodes.parquet")
+    _fails(spec, str(tmp_path / "nope"), "is not a directory")
+    _fails(spec, str(tmp_path), "holds no seed_*/episodes.parquet")
+    (tmp_path / "seed_3").mkdir()
+    _fails(spec, str(tmp_path), "holds no seed_*/episodes.parquet")  # the directory alone is not enough
+    (tmp_path / "seed_3" / "episodes.parquet").write_bytes(b"")
+    _passes(spec, str(tmp_path))
+    _passes(existing_dir(), str(tmp_path))
+
+
+# ------------------------------------------------------------------------------ lists
+def test_number_lists_length_bounds_and_order():
+    _passes(number_list(gt=0, le=2.1), [0.3, 2.1])
+    _passes(number_list(), (1, 2.5))
+    _fails(number_list(), [], "x must be a non-empty list, each a finite number, got []")
+    _fails(number_list(), 0.3, "x must be a non-empty list, each a finite number, got 0.3")
+    _fails(number_list(gt=0, le=2.1), [0.3, 2.2], "x[1] must be a finite number > 0 and <= 2.1, got 2.2")
+    _fails(number_list(), [1.0, math.nan], "x[1] must be a finite number, got nan")
+    rng = number_list(length=2, increasing=True)
+    _passes(rng, [0.0, 0.5])
+    _fails(rng, [0.0, 0.5, 1.0], "x must be a list of 2 items, each a finite number, got [0.0, 0.5, 1.0]")
+    _fails(rng, [0.5, 0.5], "x must be increasing (each item above the one before), got [0.5, 0.5]")
+    _fails(number_list(min_length=3), [1, 2], "x must be a list of at least 3 items")
+    _passes(number_list(min_length=0), [])
+
+
+def test_per_position_item_specs_name_the_item():
+    pair = list_of([number(gt=0, le=10, hint="V, m/s"), number(gt=0, le=90, hint="phi, deg")])
+    spec = list_of(pair)
+    _passes(spec, [[2.25, 70.0], [2.75, 40]])
+    _fails(spec, [[2.25, 70.0], [2.75, 95.0]], "x[1][1] must be a finite number > 0 and <= 90, got 95.0 (phi, deg)")
+    _fails(
+        spec,
+        [[2.25, 70.0, 1.0]],
+        "x[0] must be a list of 2 items (a finite number > 0 and <= 10; a finite number > 0 and <= 90), "
+        "got [2.25, 70.0, 1.0]",
+    )
+    _fails(spec, [[12.0, 70.0]], "x[0][0] must be a finite number > 0 and <= 10, got 12.0 (V, m/s)")
+    _fails(spec, [], "x must be a non-empty list, each a list of 2 items")
+
+
+# ------------------------------------------------------------------------------ the call
+def test_check_params_order_missing_names_and_the_first_error_wins():
+    spec = {"v_min": number(gt=0, le=10), "v_max": number(gt=0, le=10), "n": integer(ge=1)}
+    ns = {"v_min": 1.5, "v_max": 3.5, "n": 21, "other": object()}
+    assert check_params(ns, spec, ordered=[("v_min", "v_max")]) == {"v_min": 1.5, "v_max": 3.5, "n": 21}
+    assert check_params({**ns, "v_max": 1.5}, spec, ordered=[("v_min", "v_max")])["v_max"] == 1.5  # equal is fine
+    with pytest.raises(ValueError, match=re.escape("need v_min <= v_max, got v_min=3.5, v_max=1.5")):
+        check_params({**ns, "v_min": 3.5, "v_max": 1.5}, spec, ordered=[("v_min", "v_max")])
+    with pytest.raises(ValueError, match="parameter n is not set"):
+        check_params({"v_min": 1.5, "v_max": 3.5}, spec)
+    # Checked in spec order: v_min's error comes before n's.
+    with pytest.raises(ValueError, match="^v_min must"):
+        check_params({"v_min": -1, "v_max": 3.5, "n": 0}, spec)
+    with pytest.raises(ValueError, match="ordered names w"):
+        check_params(ns, spec, ordered=[("v_min", "w")])
+    with pytest.raises(TypeError, match="the spec of n must be a Param"):
+        check_params(ns, {"n": int})
+    with pytest.raises(ValueError, match="kind must be one of"):
+        Param("float")
+
+
+# ------------------------------------------------------------------------------ pipeline profiles
+def test_pipeline_profiles_are_not_train_configs():
+    assert PROFILES_PATH.name == "profiles.yaml" and PROFILES_PATH.parent.name == "analysis"
+    assert profile_names() == ["paper", "quick"]
+    assert set(profile_names()) < set(train_config_names())  # same names, different things
+    quick, paper = load_profile("quick"), load_profile("paper")
+    assert quick["sweep"] == {"n_v": 21, "n_phi": 17, "trials": 10, "seed": 0}
+    assert paper["sweep"]["trials"] == 30 and paper["baseline_episodes"] == 2000
+    # Every profile names a train config that loads, and its no-DR policy trains as long as those
+    # with DR (the robustness study compares the two); the paper profile trains the paper's 5 seeds.
+    for name, prof in pipeline_profiles().items():
+        cfg = load_config(prof["train_config"])
+        assert cfg.name == prof["train_config"], name
+        assert prof["no_dr"]["episodes"] == cfg.episodes, name
+    assert load_config(paper["train_config"]).seeds == [0, 1, 2, 3, 4]
+    with pytest.raises(ValueError, match=re.escape("unknown profile 'sb3_defaults'; choose one of ['paper', 'quick']")):
+        load_profile("sb3_defaults")
+
+
+def test_malformed_pipeline_profiles_are_refused(tmp_path):
+    path = tmp_path / "profiles.yaml"
+    good = PROFILES_PATH.read_text()
+    path.write_text(good)
+    assert pipeline_profiles(path) == pipeline_profiles()
+    path.write_text(good.replace("baseline_episodes: 400", "baseline_episode: 400"))
+    with pytest.raises(
+        ValueError, match=r"profile 'quick' .*missing key\(s\) \['baseline_episodes'\].*\['baseline_episode'\]"
+    ):
+        pipeline_profiles(path)
+    path.write_text(good.replace("trials: 10, ", ""))
+    with pytest.raises(ValueError, match=r"profile 'quick' .*sweep must have exactly the keys"):
+        pipeline_profiles(path)
+    path.write_text("quick: [1, 2]\n")
+    with pytest.raises(ValueError, match="must be a mapping"):
+        pipeline_profiles(path)
+    path.write_text("quick: {a: [\n")
+    with pytest.raises(ValueError, match="not valid YAML"):
+        pipeline_profiles(path)
+    path.write_text("")
+    with pytest.raises(ValueError, match="must map profile names"):
+        pipeline_profiles(path)
