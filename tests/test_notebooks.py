@@ -296,7 +296,7 @@ def test_07_summary_and_html(nb01, nb03, nb04, nb06, work, kernel):
             {"profile": "sb3_defaults"},
             "unknown profile 'sb3_defaults'; choose one of ['paper', 'quick']",
         ),
-        ("06_policy_region", {"tau_range": [0.5, 0.1]}, "tau_range must be increasing"),
+        ("06_policy_region", {"policy": "scripted", "tau_range": [0.5, 0.1]}, "tau_range must be increasing"),
     ],
 )
 def test_bad_parameter_fails_in_first_cell(name, params, message, work, kernel, policy_path, runs_dir):

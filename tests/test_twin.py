@@ -1,4 +1,4 @@
-"""The hardware twin (invland_lib.twin) and the robustness studies (invland_lib.robustness).
+"""The hardware twin (invland_lib.hardware.twin) and the robustness studies (invland_lib.analysis.robustness).
 
 Pinned with numbers: the observation lag, the cue noise, the weaker and slower motors, the mass
 draw outside the training randomization, the acceleration-limited feasible region (the paper's
