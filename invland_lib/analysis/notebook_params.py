@@ -72,6 +72,7 @@ class Param:
 
     # ------------------------------------------------------------------ description
     def bounds_text(self) -> str:
+        """The bounds in words, e.g. ``> 0 and <= 10`` ("" without bounds)."""
         parts = [
             f"{op} {v:g}"
             for op, v in ((">=", self.ge), (">", self.gt), ("<=", self.le), ("<", self.lt))
