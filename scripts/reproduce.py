@@ -277,7 +277,7 @@ def reproduce(profile: str, workers: int | None = None) -> Path:
     timings["notebooks_s"] = time.perf_counter() - t0
 
     print("[5/5] landing clip and reports/index.html")
-    from invland_lib.analysis.reports import write_index
+    from invland_lib.analysis.report import write_index
 
     clip = landing_clip(policy, figures)
     claims_df = pd.read_parquet(data / f"claims_{profile}.parquet")

@@ -271,7 +271,7 @@ def test_07_summary_and_html(nb01, nb03, nb04, nb06, work, kernel):
     assert claims.set_index("id").loc["pgpe_rollouts", "verdict"] == "not tested"
     assert claims.set_index("id").loc["reward_3000", "verdict"] == "not tested"  # 600-episode runs
     # The index page (written by scripts/reproduce.py) links the figures and shows the verdicts.
-    from invland_lib.analysis.reports import write_index
+    from invland_lib.analysis.report import write_index
 
     figures = sorted(work["figures"].glob(f"*_{PROFILE}.png"))
     write_index(work["reports"], [("Claims", "07_summary.html", "")], claims, {"profile": PROFILE}, figures)

@@ -5,7 +5,7 @@ never ``hardware`` or the CLI.
 
 Offers: :func:`run_episode`, :func:`sweep`, :func:`landing_rates`, :func:`summarize_rates`
 (``evaluation``), the robustness studies (``robustness``), the figures (``plots``), and the
-tables, claims and report of ``reports``.
+tables (``tables``), the claims judged against the paper (``claims``) and the HTML page (``report``).
 """
 
 from invland_lib.analysis.evaluation import landing_rates, run_episode, summarize_rates, sweep

@@ -41,6 +41,7 @@ PUBLISHED: dict[str, float | tuple[float, float]] = {
     "tau_trg_mean_s": 0.24,  # §8.2
     "my_band_nmm": (7.1, 8.0),  # §8.2
     "my_mean_nmm": 7.9,  # §8.2
+    "my_cap_nmm": 8.0,  # §2, §5: the flip moment's range is [0, 8] N mm (paper Sec. II-B)
     "rate_mean": 0.65,  # §8.3, Fig. 4a grid mean
     "rate_median": 0.75,  # §8.3, Fig. 4a grid median
     "slow_steep_band": (0.0, 0.35),  # §8.3

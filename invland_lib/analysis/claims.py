@@ -1,0 +1,493 @@
+"""The paper's claims, judged against what this bundle measured.
+
+* :data:`CLAIMS`: one :class:`Claim` per published result (docs/reference.md §8.1-§8.6). Every
+  published number a claim is judged against comes from :data:`invland_lib.facts.PUBLISHED` or
+  :data:`invland_lib.facts.REGIONS`; the tolerances around them (how far off still counts as
+  "holds" or "partly") are this module's constants. A claim's rule text is written from the same
+  :class:`Band` objects its judge uses, so the two cannot disagree.
+* :func:`claims`: the claims table for a ``measured`` dict (see
+  :func:`invland_lib.analysis.tables.measure_from_data`, or :func:`load_measured` for a JSON file).
+* :data:`VERDICTS`: "holds", "partly", "does not hold", "not tested".
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from invland_lib.analysis.tables import is_finite_number
+from invland_lib.facts import CONVERGENCE_LEVEL, PUBLISHED, REGIONS
+
+VERDICTS = ("holds", "partly", "does not hold", "not tested")
+
+# ------------------------------------------------------------------------------ tolerances
+# The bundle's judging rules, not published numbers: how far from the paper's value a measurement
+# may fall and still count as "holds" or "partly".
+#: Grid mean/median four-leg rate (docs/reference.md §8.3): within this of the paper's value.
+RATE_TOL_HOLDS = 0.07
+RATE_TOL_PARTLY = 0.15
+#: Region bands of Fig. 4a (docs/reference.md §8.3): the "partly" band is the band widened by this.
+REGION_TOL_PARTLY = 0.15
+#: Reward at episode 3000 (docs/reference.md §8.1): at least the paper's value minus this.
+REWARD_TOL_HOLDS = 0.05
+REWARD_TOL_PARTLY = 0.15
+#: Final per-run reward (docs/reference.md §8.1): the published band widened by this.
+FINAL_TOL_HOLDS = 0.02
+FINAL_TOL_PARTLY = 0.06
+#: Flip moment (docs/reference.md §8.2): "partly" from this share of the moment cap up.
+MY_PARTLY_SHARE_OF_CAP = 0.75
+#: Trigger region (docs/reference.md §8.5): the "partly" band is the plotted tau window widened by this, s.
+TRIGGER_REGION_TOL_PARTLY_S = 0.05
+#: phi = 30 column (docs/reference.md §8.3): share of speeds at which it must be the row's lowest cell.
+WEAKEST_SHARE_HOLDS = 0.75
+WEAKEST_SHARE_PARTLY = 0.5
+#: "Mostly two-leg" failures (docs/reference.md §8.3): more than this share; "partly" from the second.
+TWO_LEG_SHARE_HOLDS = 0.5
+TWO_LEG_SHARE_PARTLY = 0.30
+#: Experiments (docs/reference.md §8.4): a simulated cell is "high" when its four-leg rate is at least this.
+EXPERIMENT_HIGH_RATE = 0.5
+
+
+def _r(x: float) -> float:
+    """Round away float noise, so that 0.65 - 0.07 is 0.58 (bands are given to a few decimals)."""
+    return round(float(x), 9)
+
+
+@dataclass(frozen=True)
+class Band:
+    """An interval of measured values: ``lo <= x <= hi`` (``lo < x`` when ``lo_open``).
+
+    An infinite end leaves that side open. :meth:`text` writes the band as the rule texts show it.
+    """
+
+    lo: float = -math.inf
+    hi: float = math.inf
+    lo_open: bool = False
+
+    def __contains__(self, x: float) -> bool:
+        x = float(x)
+        above = x > self.lo if self.lo_open else x >= self.lo
+        return above and x <= self.hi
+
+    def text(self, unit: str = "") -> str:
+        lower = f"{'>' if self.lo_open else '>='} {self.lo:g}{unit}"
+        if math.isinf(self.hi):
+            return lower
+        if math.isinf(self.lo):
+            return f"<= {self.hi:g}{unit}"
+        return f"in {'(' if self.lo_open else '['}{self.lo:g}, {self.hi:g}]{unit}"
+
+
+def around(center: float, tol: float) -> Band:
+    """``[center - tol, center + tol]``."""
+    return Band(_r(center - tol), _r(center + tol))
+
+
+def widened(band: tuple[float, float], tol: float) -> Band:
+    """A published ``(lo, hi)`` band widened by ``tol`` on both sides."""
+    return Band(_r(band[0] - tol), _r(band[1] + tol))
+
+
+def verdict_of(x: float, holds: Band, partly: Band) -> str:
+    """"holds" if ``x`` is in ``holds``, else "partly" if in ``partly``, else "does not hold"."""
+    if x in holds:
+        return "holds"
+    if x in partly:
+        return "partly"
+    return "does not hold"
+
+
+def band_rule(what: str, holds: Band, partly: Band, unit: str = "") -> str:
+    """The rule text of a band judge: "holds if <what> is <holds>; partly if <partly>; else ..."."""
+    return f"holds if {what} is {holds.text(unit)}; partly if {partly.text(unit)}; else does not hold"
+
+
+# ------------------------------------------------------------------------------ claims
+@dataclass(frozen=True)
+class Claim:
+    """One published claim: what it says, the paper's number, and how a measurement is judged.
+
+    ``judge(measured)`` returns ``(measured_text, verdict)``; it runs only when every key in
+    ``keys`` is present and not NaN/None (otherwise the verdict is "not tested"); ``"a|b"``
+    means either key will do.
+    """
+
+    id: str
+    claim: str
+    paper: str
+    keys: tuple[str, ...]
+    rule: str
+    judge: Callable[[Mapping[str, Any]], tuple[str, str]] | None
+
+
+def _values(x: Any) -> list[float]:
+    seq = x if isinstance(x, (list, tuple, np.ndarray, pd.Series)) else [x]
+    return [float(v) for v in seq if is_finite_number(v)]
+
+
+def _fmt_range(vals: Sequence[float], digits: int = 2, unit: str = "") -> str:
+    if len(vals) == 1:
+        return f"{vals[0]:.{digits}f}{unit}"
+    return f"{min(vals):.{digits}f}-{max(vals):.{digits}f}{unit} (mean {np.mean(vals):.{digits}f}, {len(vals)} runs)"
+
+
+def _band_claim(
+    id: str,
+    claim: str,
+    paper: str,
+    key: str,
+    what: str,
+    holds: Band,
+    partly: Band,
+    digits: int = 2,
+    unit: str = "",
+) -> Claim:
+    """A claim judged by where one measured number falls; rule and judge share the bands."""
+
+    def judge(m: Mapping[str, Any]) -> tuple[str, str]:
+        x = float(m[key])
+        return f"{x:.{digits}f}{unit}", verdict_of(x, holds, partly)
+
+    return Claim(id, claim, paper, (key,), band_rule(what, holds, partly, unit), judge)
+
+
+# --- reward convergence, docs/reference.md §8.1
+CONVERGENCE_EPISODES = int(PUBLISHED["convergence_episodes"])
+
+
+def _judge_convergence(m: Mapping[str, Any]) -> tuple[str, str]:
+    eps = list(m["episodes_to_0p8"])
+    lengths = list(m.get("run_lengths") or [None] * len(eps))
+    by_limit = sum(1 for e in eps if is_finite_number(e) and float(e) <= CONVERGENCE_EPISODES)
+    # A run that never reached the level but stopped before the limit cannot tell.
+    unknown = sum(
+        1 for e, n in zip(eps, lengths) if not is_finite_number(e) and n is not None and n < CONVERGENCE_EPISODES
+    )
+    text = ", ".join(str(int(e)) if is_finite_number(e) else "never" for e in eps)
+    text = f"episode reaching {CONVERGENCE_LEVEL:g}: {text}"
+    if lengths and lengths[0] is not None:
+        text += (
+            f" (runs of {min(lengths)}-{max(lengths)} episodes)"
+            if min(lengths) != max(lengths)
+            else f" (runs of {lengths[0]} episodes)"
+        )
+    if by_limit == len(eps):
+        return text, "holds"
+    if by_limit == 0 and unknown == len(eps):
+        return text, "not tested"
+    if by_limit >= 1 or all(is_finite_number(e) for e in eps):
+        return text, "partly"
+    return text, "does not hold"
+
+
+FINAL_BAND = tuple(PUBLISHED["final_reward_band"])
+FINAL_HOLDS = widened(FINAL_BAND, FINAL_TOL_HOLDS)
+FINAL_PARTLY = widened(FINAL_BAND, FINAL_TOL_PARTLY)
+
+
+def _judge_final(m: Mapping[str, Any]) -> tuple[str, str]:
+    vals = _values(m["final_rewards"]) if _present(m.get("final_rewards")) else _values(m["final_reward"])
+    if not vals:
+        return "", "not tested"
+    if all(v in FINAL_HOLDS for v in vals):
+        return _fmt_range(vals), "holds"
+    return _fmt_range(vals), "partly" if float(np.mean(vals)) in FINAL_PARTLY else "does not hold"
+
+
+# --- learned actions, docs/reference.md §8.2 (the moment cap: §2, §5)
+TAU_HOLDS = Band(*PUBLISHED["tau_trg_band_s"])
+TAU_PARTLY = Band(*PUBLISHED["trigger_region_tau_band_s"])  # the tau window of the Fig. 6 region, §8.5
+MY_CAP_NMM = float(PUBLISHED["my_cap_nmm"])
+MY_HOLDS = Band(*PUBLISHED["my_band_nmm"])
+MY_PARTLY = Band(_r(MY_PARTLY_SHARE_OF_CAP * MY_CAP_NMM), MY_CAP_NMM)
+
+
+def _actions_text(m: Mapping[str, Any], x: float, per_seed_key: str, digits: int, unit: str) -> str:
+    text = f"{x:.{digits}f}{unit}" + (f" ({m['actions_source']})" if m.get("actions_source") else "")
+    if _values(m.get(per_seed_key) or []):
+        text += f"; end of training {_fmt_range(_values(m[per_seed_key]), digits, unit)}"
+    return text
+
+
+def _judge_tau(m: Mapping[str, Any]) -> tuple[str, str]:
+    x = float(m["tau_trg_mean"])
+    return _actions_text(m, x, "tau_trg_per_seed", 3, " s"), verdict_of(x, TAU_HOLDS, TAU_PARTLY)
+
+
+def _judge_my(m: Mapping[str, Any]) -> tuple[str, str]:
+    x = float(m["my_mean"])
+    return _actions_text(m, x, "my_per_seed", 2, " N mm"), verdict_of(x, MY_HOLDS, MY_PARTLY)
+
+
+# --- landing-rate map, docs/reference.md §8.3
+WEAKEST_PHI_DEG = float(PUBLISHED["weakest_phi_deg"])
+
+
+def _judge_weakest(m: Mapping[str, Any]) -> tuple[str, str]:
+    phi = float(m["weakest_phi"])
+    share = m.get("phi30_weakest_share")
+    text = f"weakest column phi = {phi:g} deg"
+    if is_finite_number(share):
+        text += f"; phi = {WEAKEST_PHI_DEG:g} is the lowest (or tied) cell at {100 * float(share):.0f}% of speeds"
+    is_weakest = math.isclose(phi, WEAKEST_PHI_DEG, abs_tol=1e-6)
+    if is_weakest and (not is_finite_number(share) or float(share) >= WEAKEST_SHARE_HOLDS):
+        return text, "holds"
+    if is_weakest or (is_finite_number(share) and float(share) >= WEAKEST_SHARE_PARTLY):
+        return text, "partly"
+    return text, "does not hold"
+
+
+# --- experiments, docs/reference.md §8.4
+def _judge_experiments(m: Mapping[str, Any]) -> tuple[str, str]:
+    trials = list(m["experiment_trials"])
+    if not trials:
+        return "", "not tested"
+    good = [(t["outcome"] == "four_leg") == (float(t["sim_four_leg_rate"]) >= EXPERIMENT_HIGH_RATE) for t in trials]
+    text = "; ".join(
+        f"{t['V_mps']:g} m/s {t['phi_deg']:g} deg: {t['outcome'].replace('_', '-')} vs sim "
+        f"{float(t['sim_four_leg_rate']):.2f}"
+        for t in trials
+    )
+    four = [float(t["sim_four_leg_rate"]) for t in trials if t["outcome"] == "four_leg"]
+    other = [float(t["sim_four_leg_rate"]) for t in trials if t["outcome"] != "four_leg"]
+    ordered = bool(four) and bool(other) and min(four) > max(other)
+    if all(good):
+        return text, "holds"
+    if ordered or sum(good) * 2 >= len(good):
+        return text, "partly"
+    return text, "does not hold"
+
+
+def _region_claim(id: str, claim: str, band_key: str, side: str) -> Claim:
+    """A Fig. 4a region trend: the mean four-leg rate of the region's cells against its published band.
+
+    ``side`` is "at_most" for a region that mostly fails (only the band's top counts: a lower rate
+    agrees as well) and "at_least" for one that mostly lands (only the band's bottom counts).
+    """
+    lo, hi = PUBLISHED[band_key]
+    label = REGIONS[id].label
+    if side == "at_most":
+        holds, partly = Band(hi=hi), Band(hi=_r(hi + REGION_TOL_PARTLY))
+    elif side == "at_least":
+        holds, partly = Band(lo), Band(_r(lo - REGION_TOL_PARTLY))
+    else:
+        raise ValueError(f"side must be 'at_most' or 'at_least', got {side!r}")
+    return _band_claim(
+        id,
+        claim.format(label=label),
+        f"four-leg rate {lo:g}-{hi:g} ({label})",
+        f"{id}_mean",
+        f"the mean four-leg rate of the cells with {label}",
+        holds,
+        partly,
+    )
+
+
+REWARD_AT = float(PUBLISHED["reward_at_3000"])
+RATE_MEAN, RATE_MEDIAN = float(PUBLISHED["rate_mean"]), float(PUBLISHED["rate_median"])
+TRIGGER_REGION_BAND = tuple(PUBLISHED["trigger_region_tau_band_s"])
+
+CLAIMS: tuple[Claim, ...] = (
+    _band_claim(
+        "reward_3000",
+        f"Mean training reward reaches about {REWARD_AT:g} by episode {CONVERGENCE_EPISODES} (Fig. 3)",
+        f"{REWARD_AT:g} at episode {CONVERGENCE_EPISODES} (5-run mean)",
+        "reward_at_3000",
+        f"the mean over seeds of the trailing-mean reward at episode {CONVERGENCE_EPISODES}",
+        Band(_r(REWARD_AT - REWARD_TOL_HOLDS)),
+        Band(_r(REWARD_AT - REWARD_TOL_PARTLY)),
+    ),
+    Claim(
+        "convergence",
+        f"Policy convergence typically within {CONVERGENCE_EPISODES} episodes",
+        f"<= {CONVERGENCE_EPISODES} episodes",
+        ("episodes_to_0p8",),
+        f"holds if every seed's trailing mean reaches {CONVERGENCE_LEVEL:g} by episode {CONVERGENCE_EPISODES}; "
+        "partly if some do, or all do later; not tested if none did and every run was shorter than "
+        f"{CONVERGENCE_EPISODES} episodes; else does not hold",
+        _judge_convergence,
+    ),
+    Claim(
+        "final_reward",
+        f"Final per-run mean reward {FINAL_BAND[0]:g}-{FINAL_BAND[1]:g}",
+        f"{FINAL_BAND[0]:g}-{FINAL_BAND[1]:g}",
+        ("final_reward|final_rewards",),
+        f"holds if every run's final trailing mean is {FINAL_HOLDS.text()}; partly if their mean is "
+        f"{FINAL_PARTLY.text()}; else does not hold",
+        _judge_final,
+    ),
+    Claim(
+        "tau_trg",
+        f"Learned trigger time to contact {TAU_HOLDS.lo:g}-{TAU_HOLDS.hi:g} s",
+        f"{TAU_HOLDS.lo:g}-{TAU_HOLDS.hi:g} s (mean {PUBLISHED['tau_trg_mean_s']:g})",
+        ("tau_trg_mean",),
+        band_rule("the mean tau at trigger over triggered sweep trials", TAU_HOLDS, TAU_PARTLY, " s")
+        + " (the partly band is the tau window of the paper's Fig. 6)",
+        _judge_tau,
+    ),
+    Claim(
+        "my",
+        "Learned flip moment driven to the cap",
+        f"{MY_HOLDS.lo:g}-{MY_HOLDS.hi:g} N mm (mean {PUBLISHED['my_mean_nmm']:g}; cap {MY_CAP_NMM:g})",
+        ("my_mean",),
+        band_rule("the mean My at trigger", MY_HOLDS, MY_PARTLY, " N mm"),
+        _judge_my,
+    ),
+    _band_claim(
+        "rate_mean",
+        "Four-leg landing rate over the (V, phi) grid: mean",
+        f"about {RATE_MEAN:g}",
+        "rate_mean",
+        "the grid mean",
+        around(RATE_MEAN, RATE_TOL_HOLDS),
+        around(RATE_MEAN, RATE_TOL_PARTLY),
+    ),
+    _band_claim(
+        "rate_median",
+        "Four-leg landing rate over the (V, phi) grid: median",
+        f"about {RATE_MEDIAN:g}",
+        "rate_median",
+        "the grid median",
+        around(RATE_MEDIAN, RATE_TOL_HOLDS),
+        around(RATE_MEDIAN, RATE_TOL_PARTLY),
+    ),
+    _region_claim("slow_steep", "Slow and steep approaches ({label}) mostly fail", "slow_steep_band", "at_most"),
+    _region_claim("slow_shallow", "At low speed, landings are best at middle angles ({label})", "slow_shallow_band", "at_least"),
+    _region_claim("fast", "Fast approaches ({label}) mostly land", "fast_band", "at_least"),
+    Claim(
+        "phi30",
+        f"phi = {WEAKEST_PHI_DEG:g} deg is the weakest column at every speed",
+        f"weakest column: phi = {WEAKEST_PHI_DEG:g} deg",
+        ("weakest_phi",),
+        f"holds if the column with the lowest mean four-leg rate is phi = {WEAKEST_PHI_DEG:g} and, when known, "
+        f"phi = {WEAKEST_PHI_DEG:g} is the lowest (or tied) cell at >= {100 * WEAKEST_SHARE_HOLDS:g}% of speeds; "
+        f"partly if only one of the two (share >= {100 * WEAKEST_SHARE_PARTLY:g}%); else does not hold",
+        _judge_weakest,
+    ),
+    _band_claim(
+        "two_leg_failures",
+        "Failed landings are mostly two-leg contacts without enough swing",
+        "most failures are two-leg contacts",
+        "two_leg_share_of_failures",
+        "the share of two-leg landings among the non-four-leg sweep trials",
+        Band(TWO_LEG_SHARE_HOLDS, lo_open=True),
+        Band(TWO_LEG_SHARE_PARTLY),
+    ),
+    Claim(
+        "experiments",
+        "Real trials match the simulated map (the three named trials of Fig. 6)",
+        "high-rate regions gave four-leg, low-rate regions two-leg landings",
+        ("experiment_trials",),
+        f"a trial agrees when its outcome is four-leg and the nearest simulated cell's four-leg rate is "
+        f">= {EXPERIMENT_HIGH_RATE:g}, or it is not four-leg and the rate is < {EXPERIMENT_HIGH_RATE:g}; holds if "
+        "all agree; partly if at least half agree or every four-leg trial's cell rate exceeds every other "
+        "trial's; else does not hold",
+        _judge_experiments,
+    ),
+    _band_claim(
+        "trigger_region",
+        "Trigger region of the policy in (theta_x, tau, D_ceil) (Fig. 6)",
+        f"tau {TRIGGER_REGION_BAND[0]:g}-{TRIGGER_REGION_BAND[1]:g} s",
+        "trigger_boundary_tau_median",
+        "the largest tau at which the mean tanh(mu_Trg) reaches the threshold, as a median over the "
+        "(D_ceil, theta_x) columns of the policy-region grid,",
+        Band(*TRIGGER_REGION_BAND),
+        widened(TRIGGER_REGION_BAND, TRIGGER_REGION_TOL_PARTLY_S),
+        digits=3,
+        unit=" s",
+    ),
+    Claim(
+        "pgpe_rollouts",
+        f"Deep RL needed about {100 * PUBLISHED['rollout_ratio']:g}% of the rollouts of per-condition PGPE",
+        f"about {100 * PUBLISHED['rollout_ratio']:g}%",
+        ("pgpe_rollout_ratio",),
+        "always not tested: the bundle does not re-run the earlier PGPE/EPHE method",
+        None,
+    ),
+)
+
+
+def claims(measured: Mapping[str, Any]) -> pd.DataFrame:
+    """Judge each of the paper's claims (:data:`CLAIMS`) against ``measured``.
+
+    Returns columns ``claim, paper, measured, verdict, rule, id`` with verdict one of
+    :data:`VERDICTS`. A claim whose keys are missing (or None/NaN) is "not tested". Keys of
+    ``measured`` (all optional; :func:`invland_lib.analysis.tables.measure_from_data` fills them
+    from a profile's tables):
+
+    ==============================  ===========================================================
+    key                             meaning
+    ==============================  ===========================================================
+    ``reward_at_3000``              mean over seeds of the trailing-mean reward at episode 3000
+    ``episodes_to_0p8``             list, per seed: first episode whose trailing mean >= 0.8
+                                    (None = never)
+    ``run_lengths``                 list, per seed: episodes trained (tells "never" from "too short")
+    ``final_rewards``               list, per seed: mean reward of the last window
+    ``final_reward``                their mean (used when ``final_rewards`` is absent; may be a list)
+    ``per_seed``                    list of dicts with ``episodes`` (fills ``run_lengths``)
+    ``tau_trg_mean``                mean tau at trigger (over the triggered sweep trials), s
+    ``tau_trg_per_seed``            list: mean tau at trigger in each run's last window (shown only)
+    ``my_mean``                     mean My at trigger, N mm
+    ``my_per_seed``                 list: mean My in each run's last window (shown only)
+    ``actions_source``              where tau_trg_mean / my_mean come from, e.g. "landing sweep"
+    ``rate_mean``, ``rate_median``  mean and median four-leg rate over the grid's cells
+    ``slow_steep_mean``             mean four-leg rate of the cells in ``REGIONS["slow_steep"]``
+    ``slow_shallow_mean``           mean four-leg rate of the cells in ``REGIONS["slow_shallow"]``
+    ``fast_mean``                   mean four-leg rate of the cells in ``REGIONS["fast"]``
+    ``weakest_phi``                 phi of the column with the lowest mean four-leg rate, deg
+    ``phi30_weakest_share``         share of speeds at which the phi = 30 cell is the row's lowest
+    ``two_leg_share_of_failures``   share of non-four-leg sweep trials that were two-leg landings
+    ``experiment_trials``           list of {trial_id, V_mps, phi_deg, outcome, sim_four_leg_rate}
+    ``trigger_boundary_tau_median`` median over (D_ceil, theta_x) of the largest triggering tau, s
+    ==============================  ===========================================================
+    """
+    measured = dict(measured)
+    if not _present(measured.get("run_lengths")) and isinstance(measured.get("per_seed"), list):
+        lengths = [s.get("episodes") for s in measured["per_seed"] if isinstance(s, dict)]
+        if lengths and all(isinstance(n, int) for n in lengths):
+            measured["run_lengths"] = lengths
+    rows = []
+    for c in CLAIMS:
+        present = all(any(_present(measured.get(alt)) for alt in k.split("|")) for k in c.keys)
+        if c.judge is None or not present:
+            text, verdict = "", "not tested"
+        else:
+            text, verdict = c.judge(measured)
+        if verdict not in VERDICTS:
+            raise RuntimeError(f"claim {c.id!r} gave verdict {verdict!r}, not one of {VERDICTS}")
+        rows.append(
+            {"claim": c.claim, "paper": c.paper, "measured": text, "verdict": verdict, "rule": c.rule, "id": c.id}
+        )
+    return pd.DataFrame(rows, columns=["claim", "paper", "measured", "verdict", "rule", "id"])
+
+
+def _present(x: Any) -> bool:
+    if x is None:
+        return False
+    if isinstance(x, (list, tuple, np.ndarray, pd.Series)):
+        return len(x) > 0
+    if isinstance(x, (int, float, np.floating, np.integer)):
+        return math.isfinite(float(x))
+    return True
+
+
+def load_measured(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """A ``measured`` dict from a JSON file (an object of the keys documented in :func:`claims`)."""
+    p = Path(path)
+    if not p.is_file():
+        raise FileNotFoundError(f"measured_json not found: {p}")
+    try:
+        obj = json.loads(p.read_text())
+    except json.JSONDecodeError as err:
+        raise ValueError(f"measured_json {p} is not valid JSON: {err}") from None
+    if not isinstance(obj, dict):
+        raise ValueError(f"measured_json {p} must hold a JSON object, got {type(obj).__name__}")
+    return obj

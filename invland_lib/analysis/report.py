@@ -1,0 +1,139 @@
+"""``reports/index.html``, the landing page of a reproduction, rendered from a Jinja2 template.
+
+:func:`write_index` gathers what the page shows (links to the rendered notebooks, the claims
+table with its verdict counts, the figures and the landing clip as thumbnails, the provenance
+record) and renders ``templates/index.html.j2`` with autoescaping on, so no value can inject
+markup. The page is self-contained: plain HTML with inline CSS, no network.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+import jinja2
+import pandas as pd
+
+from invland_lib.analysis.claims import VERDICTS
+from invland_lib.provenance import write_text_atomic
+
+TEMPLATE = "index.html.j2"
+#: Shown inline as thumbnails; any other file is listed as a link.
+IMAGE_SUFFIXES = (".png", ".svg", ".jpg", ".jpeg", ".gif")
+
+
+def _environment() -> jinja2.Environment:
+    env = jinja2.Environment(
+        loader=jinja2.PackageLoader("invland_lib.analysis", "templates"),
+        autoescape=True,
+        undefined=jinja2.StrictUndefined,
+        keep_trailing_newline=True,
+    )
+    env.filters["css_class"] = lambda verdict: str(verdict).replace(" ", "-")
+    return env
+
+
+def _rel(target: Path, base: Path) -> str:
+    return Path(os.path.relpath(Path(target).resolve(), Path(base).resolve())).as_posix()
+
+
+def _figure_entries(figures: Iterable[str | os.PathLike[str]], out: Path) -> list[dict[str, Any]]:
+    entries = []
+    for f in (Path(x) for x in figures):
+        pdf = f.with_suffix(".pdf")
+        entries.append(
+            {
+                "href": _rel(f, out),
+                "stem": f.stem,
+                "name": f.name,
+                "is_image": f.suffix.lower() in IMAGE_SUFFIXES,
+                "pdf_href": _rel(pdf, out) if f.suffix.lower() != ".pdf" and pdf.exists() else None,
+            }
+        )
+    return entries
+
+
+def _provenance_rows(prov: Mapping[str, Any]) -> list[tuple[str, Any]]:
+    config = prov.get("config")
+    profile = prov.get("profile", config.get("profile", "") if isinstance(config, dict) else "")
+    commit = prov.get("git_commit", "unknown")
+    rows: list[tuple[str, Any]] = [
+        ("date (UTC)", prov.get("date_utc", "")),
+        ("git commit", f"{commit}{' (uncommitted changes)' if prov.get('git_dirty') else ''}"),
+        ("profile", profile),
+        ("seeds", prov.get("seeds", "")),
+    ]
+    host = prov.get("host")
+    if isinstance(host, dict):
+        rows.append(("host", ", ".join(f"{k} {v}" for k, v in host.items())))
+    return rows
+
+
+def render_index(
+    reports_dir: str | os.PathLike[str],
+    notebooks: Iterable[tuple[str, str, str]],
+    claims_df: pd.DataFrame | None,
+    provenance: Mapping[str, Any] | None,
+    figures: Iterable[str | os.PathLike[str]] | None = None,
+    title: str = "invland: inverted landing by deep RL, reproduced",
+) -> str:
+    """The HTML of ``index.html`` (see :func:`write_index` for the arguments), without writing it."""
+    out = Path(reports_dir)
+    prov = dict(provenance or {})
+    has_claims = claims_df is not None and not claims_df.empty
+    if has_claims:
+        missing = {"claim", "paper", "measured", "verdict"} - set(claims_df.columns)
+        if missing:
+            raise ValueError(f"claims_df lacks column(s) {sorted(missing)}")
+    claim_rows = (
+        [
+            {
+                "claim": r["claim"],
+                "paper": r["paper"],
+                "measured": r["measured"],
+                "verdict": str(r["verdict"]),
+                "rule": r.get("rule", ""),
+            }
+            for r in claims_df.to_dict("records")
+        ]
+        if has_claims
+        else []
+    )
+    counts = claims_df["verdict"].value_counts() if has_claims else pd.Series(dtype=int)
+    context = {
+        "title": title,
+        "notebooks": [{"title": t, "href": f, "description": d} for t, f, d in notebooks],
+        "claims": claim_rows,
+        "verdict_counts": [(v, int(counts.get(v, 0))) for v in VERDICTS],
+        "figures": _figure_entries(figures or [], out),
+        "provenance_rows": _provenance_rows(prov),
+        "versions": list((prov.get("versions") or {}).items()),
+    }
+    return _environment().get_template(TEMPLATE).render(**context)
+
+
+def write_index(
+    reports_dir: str | os.PathLike[str],
+    notebooks: Iterable[tuple[str, str, str]],
+    claims_df: pd.DataFrame | None,
+    provenance: Mapping[str, Any] | None,
+    figures: Iterable[str | os.PathLike[str]] | None = None,
+    title: str = "invland: inverted landing by deep RL, reproduced",
+) -> Path:
+    """Write ``reports_dir/index.html`` atomically: notebooks, claims, figures, provenance.
+
+    ``notebooks`` holds ``(title, html_filename, description)`` with file names relative to
+    ``reports_dir``, linked whether or not they exist yet (the page is often written before the
+    last notebook is rendered). ``claims_df`` is the table of
+    :func:`invland_lib.analysis.claims.claims` (None or empty: "No claims table."). ``figures``
+    are file paths, linked relative to ``reports_dir``: images (PNG, SVG, JPG, GIF, such as the
+    landing clip) as thumbnails with a link to a PDF of the same stem when one exists, anything
+    else as a plain link. ``provenance`` is a :func:`invland_lib.provenance.provenance` record.
+    """
+    out = Path(reports_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "index.html"
+    write_text_atomic(path, render_index(out, notebooks, claims_df, provenance, figures, title))
+    return path

@@ -1,0 +1,270 @@
+"""Tables computed from the bundle's results: the numbers behind the figures and the claims.
+
+* :func:`reward_convergence_table`: per seed, episodes to a trailing mean of 0.8, the trailing
+  mean at the paper's Fig. 3 episodes and the final means; plus a ``mean`` and a ``paper`` row
+  (docs/reference.md §8.1, §8.2).
+* :func:`nearest_cell_rates`: each real trial beside the simulated rates of its nearest
+  (V, phi) cell (docs/reference.md §8.4).
+* :func:`policy_region_grid`: the trigger head on a (D_ceil, theta_x, tau) grid, the table that
+  Fig. 6 is drawn from (docs/reference.md §8.5); :func:`trigger_boundary_tau` reads the
+  trigger boundary off it.
+* :func:`measure_from_data`: the ``measured`` dict that :func:`invland_lib.analysis.claims.claims`
+  judges, from the tables the notebooks write into ``data/`` for one profile.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from invland_lib.analysis.evaluation import summarize_rates
+from invland_lib.analysis.plots import choose_window, trailing_mean_rewards, trigger_fields
+from invland_lib.facts import CONVERGENCE_LEVEL, PAPER_FIG3, PUBLISHED, REGIONS
+from invland_lib.learn.training import episodes_to_reach
+
+#: The episodes at which the paper's Fig. 3 mean curve is read (docs/reference.md §8.1).
+CHECKPOINT_EPISODES = tuple(sorted(PAPER_FIG3))
+
+
+def is_finite_number(x: Any) -> bool:
+    """True when ``x`` converts to a finite float (None, NaN, inf and non-numbers give False)."""
+    try:
+        return x is not None and math.isfinite(float(x))
+    except (TypeError, ValueError):
+        return False
+
+
+def reward_convergence_table(
+    logs: pd.DataFrame,
+    window: int = 500,
+    level: float = CONVERGENCE_LEVEL,
+    episodes: Sequence[int] = CHECKPOINT_EPISODES,
+) -> pd.DataFrame:
+    """One row per seed, then ``mean`` (of the seeds) and ``paper`` (docs/reference.md §8.1 Fig. 3).
+
+    Columns: ``run`` ("0", "1", ..., "mean", "paper"), ``seed`` (nullable int), ``n_episodes``,
+    ``window`` (the trailing-mean window, :func:`invland_lib.analysis.plots.choose_window`),
+    ``episodes_to_0p8`` (first episode whose trailing mean reaches ``level``; NA if never; the
+    ``mean`` row holds the mean over seeds that reached it), ``reward_at_<e>`` (trailing mean
+    ending at episode e; NaN when the run is shorter than e or than one window),
+    ``final_reward`` (mean of the last window), ``final_tau_trg_s`` and ``final_my_nmm``
+    (mean over the triggered episodes of the last window).
+    """
+    win = choose_window(logs, window)
+    wide = trailing_mean_rewards(logs, win)
+    rows = []
+    for seed, grp in logs.sort_values(["seed", "episode"]).groupby("seed", sort=True):
+        rewards = grp["reward"].to_numpy(dtype=float)
+        last = grp.tail(win)
+        trig = last[last["triggered"].astype(bool)] if "triggered" in last else last
+        reach = episodes_to_reach(rewards, level=level, window=win)
+        row: dict[str, Any] = {
+            "run": str(seed),
+            "seed": int(seed),
+            "n_episodes": int(len(grp)),
+            "window": win,
+            "episodes_to_0p8": reach,
+        }
+        col = wide[seed]
+        for e in episodes:
+            row[f"reward_at_{e}"] = float(col.get(e, np.nan)) if e in col.index else math.nan
+        row["final_reward"] = float(last["reward"].mean())
+        row["final_tau_trg_s"] = float(trig["tau_trg_s"].mean()) if "tau_trg_s" in trig and len(trig) else math.nan
+        row["final_my_nmm"] = float(trig["my_nmm"].mean()) if "my_nmm" in trig and len(trig) else math.nan
+        rows.append(row)
+    table = pd.DataFrame(rows)
+    value_cols = [c for c in table.columns if c.startswith(("reward_at_", "final_"))]
+    reached = table["episodes_to_0p8"].dropna()
+    mean_row = {
+        "run": "mean",
+        "seed": None,
+        "n_episodes": int(table["n_episodes"].min()),
+        "window": win,
+        "episodes_to_0p8": float(reached.mean()) if len(reached) else None,
+        **{c: float(table[c].mean()) for c in value_cols},
+    }
+    # A checkpoint counts in the mean only when every seed has reached it.
+    for e in episodes:
+        if table[f"reward_at_{e}"].isna().any():
+            mean_row[f"reward_at_{e}"] = math.nan
+    paper_row = {
+        "run": "paper",
+        "seed": None,
+        "n_episodes": None,
+        "window": None,
+        "episodes_to_0p8": None,
+        **{f"reward_at_{e}": PAPER_FIG3.get(e, math.nan) for e in episodes},
+        "final_reward": math.nan,
+        "final_tau_trg_s": PUBLISHED["tau_trg_mean_s"],
+        "final_my_nmm": PUBLISHED["my_mean_nmm"],
+    }
+    table = pd.concat([table, pd.DataFrame([mean_row, paper_row])], ignore_index=True)
+    table["seed"] = table["seed"].astype("Int64")
+    table["n_episodes"] = table["n_episodes"].astype("Int64")
+    table["window"] = table["window"].astype("Int64")
+    table["episodes_to_0p8"] = pd.to_numeric(table["episodes_to_0p8"], errors="coerce").astype("Float64")
+    return table
+
+
+def nearest_cell_rates(rates: pd.DataFrame, trials_df: pd.DataFrame) -> pd.DataFrame:
+    """Each real trial with the simulated rates of its nearest (V, phi) cell.
+
+    A trial outside the simulated grid (beyond half a grid step from its edge) gets NaN rates.
+    """
+    v = np.unique(rates["v_mps"].to_numpy(float))
+    phi = np.unique(rates["phi_deg"].to_numpy(float))
+    dv = float(np.min(np.diff(v))) if v.size > 1 else 0.1
+    dphi = float(np.min(np.diff(phi))) if phi.size > 1 else 2.0
+    indexed = rates.set_index(["v_mps", "phi_deg"])
+    out = []
+    for _, trial in trials_df.iterrows():
+        tv, tp = float(trial["V_mps"]), float(trial["phi_deg"])
+        cv, cp = float(v[np.argmin(np.abs(v - tv))]), float(phi[np.argmin(np.abs(phi - tp))])
+        inside = (v[0] - dv / 2 <= tv <= v[-1] + dv / 2) and (phi[0] - dphi / 2 <= tp <= phi[-1] + dphi / 2)
+        row = {
+            "trial_id": trial.get("trial_id", ""),
+            "V_mps": tv,
+            "phi_deg": tp,
+            "outcome": trial["outcome"],
+            "cell_v_mps": cv,
+            "cell_phi_deg": cp,
+            "inside_grid": bool(inside),
+        }
+        for col in ("four_leg_rate", "two_leg_rate", "n"):
+            val = indexed[col].get((cv, cp), math.nan) if col in indexed else math.nan
+            row[f"sim_{col}"] = float(val) if inside and val is not None else math.nan
+        out.append(row)
+    return pd.DataFrame(out)
+
+
+def policy_region_grid(
+    policy,
+    d_ceil_values: Iterable[float],
+    tau_range: tuple[float, float] = (0.0, 0.5),
+    theta_x_range: tuple[float, float] = (0.0, 15.0),
+    n_tau: int = 51,
+    n_theta: int = 61,
+) -> pd.DataFrame:
+    """The trigger head on a (D_ceil, theta_x, tau) grid: one row per point.
+
+    Columns ``d_ceil_m, theta_x_per_s, tau_s, p_trigger`` (probability that one step's sampled
+    a_Trg crosses the threshold), ``mean_trg`` (the mean action tanh(mu_Trg)) and ``threshold``.
+    """
+    d = np.asarray([float(x) for x in d_ceil_values])
+    th = np.linspace(float(theta_x_range[0]), float(theta_x_range[1]), n_theta)
+    ta = np.linspace(float(tau_range[0]), float(tau_range[1]), n_tau)
+    D, TH, TA = np.meshgrid(d, th, ta, indexing="ij")
+    obs = np.stack([TA.ravel(), TH.ravel(), D.ravel()], axis=1)
+    prob, mean_trg, threshold = trigger_fields(policy, obs)
+    return pd.DataFrame(
+        {
+            "d_ceil_m": D.ravel(),
+            "theta_x_per_s": TH.ravel(),
+            "tau_s": TA.ravel(),
+            "p_trigger": prob,
+            "mean_trg": mean_trg,
+            "threshold": threshold,
+        }
+    )
+
+
+def trigger_boundary_tau(region: pd.DataFrame) -> pd.DataFrame:
+    """Per (D_ceil, theta_x) column of a policy-region grid: the largest tau at which the mean
+    trigger action reaches the threshold (where an approach, tau falling, first triggers).
+
+    ``region`` has columns ``d_ceil_m, theta_x_per_s, tau_s, mean_trg, threshold``. Columns with
+    no trigger get NaN.
+    """
+    rows = []
+    for (d, th), grp in region.groupby(["d_ceil_m", "theta_x_per_s"], sort=True):
+        hit = grp[grp["mean_trg"] >= grp["threshold"]]
+        rows.append(
+            {"d_ceil_m": d, "theta_x_per_s": th, "boundary_tau_s": float(hit["tau_s"].max()) if len(hit) else math.nan}
+        )
+    return pd.DataFrame(rows)
+
+
+def measure_from_data(data_dir: str | os.PathLike[str], profile: str) -> dict[str, Any]:
+    """The ``measured`` dict for :func:`invland_lib.analysis.claims.claims`, from ``data_dir/*_<profile>.parquet``.
+
+    Reads whichever of these exist (a missing file leaves its keys out, so those claims come out
+    "not tested"): ``reward_convergence_``, ``landing_rates_``, ``landing_trials_``,
+    ``experiment_comparison_`` and ``policy_region_<profile>.parquet``.
+    """
+    d = Path(data_dir)
+    m: dict[str, Any] = {}
+
+    def path(name: str) -> Path:
+        return d / f"{name}_{profile}.parquet"
+
+    if path("reward_convergence").exists():
+        t = pd.read_parquet(path("reward_convergence"))
+        seeds = t[~t["run"].isin(["mean", "paper"])]
+        mean = t[t["run"] == "mean"]
+        m["episodes_to_0p8"] = [None if pd.isna(e) else int(e) for e in seeds["episodes_to_0p8"]]
+        m["run_lengths"] = [int(n) for n in seeds["n_episodes"]]
+        m["final_rewards"] = [float(x) for x in seeds["final_reward"]]
+        m["final_reward"] = float(np.mean(m["final_rewards"]))
+        if len(mean) and is_finite_number(mean["reward_at_3000"].iloc[0]):
+            m["reward_at_3000"] = float(mean["reward_at_3000"].iloc[0])
+        taus = [float(x) for x in seeds["final_tau_trg_s"] if is_finite_number(x)]
+        mys = [float(x) for x in seeds["final_my_nmm"] if is_finite_number(x)]
+        if taus:
+            m["tau_trg_per_seed"] = taus
+        if mys:
+            m["my_per_seed"] = mys
+    if path("landing_rates").exists():
+        rates = pd.read_parquet(path("landing_rates"))
+        s = summarize_rates(rates)
+        m["rate_mean"] = s["mean_four_leg_rate"]
+        m["rate_median"] = s["median_four_leg_rate"]
+        for key in ("slow_steep_mean", "fast_mean"):
+            if is_finite_number(s[key]):
+                m[key] = s[key]
+        shallow = rates[REGIONS["slow_shallow"].mask(rates.v_mps, rates.phi_deg)]["four_leg_rate"]
+        if len(shallow):
+            m["slow_shallow_mean"] = float(shallow.mean())
+        phis = np.unique(rates["phi_deg"].to_numpy(float))
+        if phis.size > 1 and np.isclose(phis.min(), PUBLISHED["weakest_phi_deg"]):
+            m["weakest_phi"] = s["weakest_phi_deg"]
+            wide = rates.pivot_table(index="v_mps", columns="phi_deg", values="four_leg_rate")
+            col_weak = wide.columns[np.isclose(wide.columns.to_numpy(float), PUBLISHED["weakest_phi_deg"])][0]
+            m["phi30_weakest_share"] = float((wide[col_weak] <= wide.min(axis=1) + 1e-12).mean())
+        m["n_cells"] = int(len(rates))
+    if path("landing_trials").exists():
+        trials = pd.read_parquet(path("landing_trials"))
+        trig = trials[trials["triggered"].astype(bool)]
+        if len(trig):
+            m["tau_trg_mean"] = float(trig["tau_trg_s"].mean())
+            m["my_mean"] = float(trig["my_nmm"].mean())
+            m["actions_source"] = "landing sweep"
+        failures = trials[~trials["four_leg"].astype(bool)]
+        if len(failures):
+            m["two_leg_share_of_failures"] = float(failures["two_leg"].astype(bool).mean())
+        m["n_trials"] = int(len(trials))
+    if path("experiment_comparison").exists():
+        e = pd.read_parquet(path("experiment_comparison"))
+        m["experiment_trials"] = [
+            {
+                "trial_id": str(r.trial_id),
+                "V_mps": float(r.V_mps),
+                "phi_deg": float(r.phi_deg),
+                "outcome": str(r.outcome),
+                "sim_four_leg_rate": float(r.sim_four_leg_rate),
+            }
+            for r in e.itertuples()
+            if is_finite_number(r.sim_four_leg_rate)
+        ]
+        if not m["experiment_trials"]:
+            del m["experiment_trials"]
+    if path("policy_region").exists():
+        b = trigger_boundary_tau(pd.read_parquet(path("policy_region")))["boundary_tau_s"].dropna()
+        if len(b):
+            m["trigger_boundary_tau_median"] = float(b.median())
+    return m
