@@ -97,7 +97,7 @@ def widened(band: tuple[float, float], tol: float) -> Band:
 
 
 def verdict_of(x: float, holds: Band, partly: Band) -> str:
-    """"holds" if ``x`` is in ``holds``, else "partly" if in ``partly``, else "does not hold"."""
+    """ "holds" if ``x`` is in ``holds``, else "partly" if in ``partly``, else "does not hold"."""
     if x in holds:
         return "holds"
     if x in partly:
@@ -360,7 +360,9 @@ CLAIMS: tuple[Claim, ...] = (
         around(RATE_MEDIAN, RATE_TOL_PARTLY),
     ),
     _region_claim("slow_steep", "Slow and steep approaches ({label}) mostly fail", "slow_steep_band", "at_most"),
-    _region_claim("slow_shallow", "At low speed, landings are best at middle angles ({label})", "slow_shallow_band", "at_least"),
+    _region_claim(
+        "slow_shallow", "At low speed, landings are best at middle angles ({label})", "slow_shallow_band", "at_least"
+    ),
     _region_claim("fast", "Fast approaches ({label}) mostly land", "fast_band", "at_least"),
     Claim(
         "phi30",

@@ -13,8 +13,8 @@ function                    figure
                             radius = speed V, colour = a per-cell value (four-leg rate by default)
 :func:`landing_rate_panels` four polar maps: four-leg rate, two-leg rate, mean tau and My at trigger
 :func:`experiment_comparison`  Fig. 4b: the simulated four-leg map with the real trials as markers
-:func:`policy_region`       Fig. 6: the trigger head over (theta_x, tau) at fixed D_ceil, with
-                            trajectories through observation space
+:func:`policy_region`       Fig. 6: the saved policy-region table (the trigger head over
+                            (theta_x, tau) at fixed D_ceil), with trajectories through observation space
 ==========================  =====================================================================
 """
 
@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Iterable, Mapping
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -32,7 +32,6 @@ import pandas as pd
 import seaborn as sns
 from matplotlib.figure import Figure
 
-from invland_lib.envs.landing_env import TRIGGER_THRESHOLD
 from invland_lib.facts import CONVERGENCE_LEVEL, PAPER_FIG3
 from invland_lib.provenance import atomic_path
 
@@ -229,9 +228,12 @@ def landing_rate_polar(
 ) -> Figure:
     """Fig. 4a: ``value`` per (V, phi) cell on polar axes (angle = phi, radius = V).
 
-    Cells span half-way to their neighbours; phi is clipped to [0, 90] deg. The radial axis starts
-    at 0 m/s, so every cell sits where the tip of its velocity vector (V cos phi, V sin phi) is.
-    Cells missing from ``rates`` are left blank. ``ax`` must be a polar axes when given.
+    Each (V, phi) cell is one wedge of a single QuadMesh (one value per cell, :func:`_polar_cells`),
+    spanning half-way to its neighbours; phi is clipped to [0, 90] deg. The radial axis starts at
+    0 m/s, so every cell sits where the tip of its velocity vector (V cos phi, V sin phi) is. A
+    wedge's inner and outer sides are drawn as straight chords, at most V (1 - cos(w / 2)) inside
+    the true arcs for a cell w wide: negligible on the paper's 3.75 deg cells, visible on coarse
+    grids. Cells missing from ``rates`` are left blank. ``ax`` must be a polar axes when given.
     """
     v, phi, grid = _rate_grid(rates, value)
     d_vmin, d_vmax, d_label, d_cmap = VALUE_STYLES.get(value, (None, None, value, "viridis"))
@@ -252,26 +254,7 @@ def landing_rate_polar(
         fig = ax.figure
     r_edges = _edges(v, 0.0, None, 0.1)
     t_edges = _edges(phi, 0.0, 90.0, 2.0)
-    cmap_obj = plt.get_cmap(cmap or d_cmap).copy()
-    cmap_obj.set_bad("0.85")
-    # pcolormesh joins a cell's corners with straight lines; split each cell into <= 1 deg slices
-    # so that its inner and outer edges follow the arcs of constant V.
-    fine_t, cols = [t_edges[0]], []
-    for j in range(len(t_edges) - 1):
-        k = max(1, math.ceil(t_edges[j + 1] - t_edges[j]))
-        fine_t.extend(np.linspace(t_edges[j], t_edges[j + 1], k + 1)[1:])
-        cols.extend([j] * k)
-    mesh = ax.pcolormesh(
-        np.radians(fine_t),
-        r_edges,
-        np.ma.masked_invalid(grid[:, cols]),
-        cmap=cmap_obj,
-        vmin=vmin,
-        vmax=vmax,
-        shading="flat",
-        edgecolors="face",
-        linewidth=0.2,
-    )
+    mesh = _polar_cells(ax, t_edges, r_edges, grid, plt.get_cmap(cmap or d_cmap), vmin, vmax)
     ax.set_thetamin(float(t_edges[0]))
     ax.set_thetamax(float(t_edges[-1]))
     ax.set_rorigin(0.0)
@@ -301,6 +284,27 @@ def landing_rate_polar(
     if colorbar:
         fig.colorbar(mesh, ax=ax, shrink=0.65, pad=0.08, label=label or d_label)
     return fig
+
+
+def _polar_cells(ax, t_edges_deg: np.ndarray, r_edges: np.ndarray, grid: np.ndarray, cmap, vmin: float, vmax: float):
+    """One QuadMesh on polar axes: cell (i, j) is the wedge r_edges[i..i+1] x t_edges_deg[j..j+1].
+
+    ``grid`` has one row per V and one column per phi; NaN cells are masked and stay blank (the
+    colormap's "bad" colour is transparent).
+    """
+    cmap = cmap.copy()
+    cmap.set_bad((0.0, 0.0, 0.0, 0.0))
+    return ax.pcolormesh(
+        np.radians(t_edges_deg),
+        r_edges,
+        np.ma.masked_invalid(grid),
+        cmap=cmap,
+        vmin=vmin,
+        vmax=vmax,
+        shading="flat",
+        edgecolors="face",
+        linewidth=0.2,
+    )
 
 
 def _polar_ticks(ax) -> None:
@@ -410,63 +414,75 @@ def experiment_comparison(
 
 
 # ------------------------------------------------------------------------------ Fig. 6
-def trigger_fields(policy, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray | None, float]:
-    """Per obs: the trigger probability, the mean a_Trg (None for policies without heads), threshold."""
-    threshold = float(getattr(policy, "trigger_threshold", TRIGGER_THRESHOLD))
-    if hasattr(policy, "trigger_probability") and hasattr(policy, "mean_action"):
-        return (
-            np.asarray(policy.trigger_probability(obs), dtype=float),
-            np.asarray(policy.mean_action(obs), dtype=float)[..., 0],
-            threshold,
-        )
-    # A policy without Gaussian heads (e.g. the scripted one): probability = its action crosses.
-    acts = np.array([policy.act(o.astype(np.float32), np.random.default_rng(0)) for o in obs], dtype=float)
-    return (acts[:, 0] >= threshold).astype(float), acts[:, 0], threshold
+REGION_COLUMNS = ("d_ceil_m", "theta_x_per_s", "tau_s", "p_trigger", "mean_trg", "threshold")
+
+
+def _region_panels(region: pd.DataFrame) -> list[tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]]:
+    """Per D_ceil of a policy-region table: (D_ceil, theta_x values, tau values, P(trigger), mean a_Trg,
+    threshold), the two fields as (tau, theta_x) arrays (NaN where the table has no row)."""
+    missing = [c for c in REGION_COLUMNS if c not in region.columns]
+    if missing:
+        raise ValueError(f"policy-region table lacks column(s) {missing} (policy_region_grid makes it)")
+    if region.empty:
+        raise ValueError("policy-region table is empty")
+    panels = []
+    for d, grp in region.groupby("d_ceil_m", sort=True):
+        thetas = np.unique(grp["theta_x_per_s"].to_numpy(float))
+        taus = np.unique(grp["tau_s"].to_numpy(float))
+        if thetas.size < 2 or taus.size < 2:
+            raise ValueError(f"policy-region table needs >= 2 theta_x and tau values per D_ceil (D_ceil = {d:g} m)")
+        fields = [
+            grp.pivot_table(index="tau_s", columns="theta_x_per_s", values=col, aggfunc="mean")
+            .reindex(index=taus, columns=thetas)
+            .to_numpy(float)
+            for col in ("p_trigger", "mean_trg")
+        ]
+        thresholds = np.unique(grp["threshold"].to_numpy(float))
+        if thresholds.size != 1:
+            raise ValueError(f"policy-region table has several thresholds at D_ceil = {d:g} m: {thresholds}")
+        panels.append((float(d), thetas, taus, fields[0], fields[1], float(thresholds[0])))
+    return panels
 
 
 def policy_region(
-    policy,
-    d_ceil_values: Iterable[float] = (0.3, 0.5, 0.8),
-    tau_range: tuple[float, float] = (0.0, 0.5),
-    theta_x_range: tuple[float, float] = (0.0, 15.0),
+    region: pd.DataFrame,
     trajectories: Mapping[str, pd.DataFrame] | None = None,
-    n_grid: int = 121,
     title: str | None = None,
 ) -> Figure:
     """Fig. 6: one panel per D_ceil over (theta_x, tau), coloured by the trigger head.
 
-    Colour = probability that one step's sampled a_Trg crosses the threshold
-    (``policy.trigger_probability``). The black line is where the mean action tanh(mu_Trg) equals
-    the threshold: the deterministic policy triggers inside it. ``trajectories`` (label ->
-    DataFrame with ``theta_x_per_s``, ``tau_s`` and optional ``triggered_here`` / ``d_ceil_m``,
-    as :func:`invland_lib.analysis.evaluation.run_episode` records) are drawn, projected, on every panel,
-    with a star at the trigger.
+    ``region`` is the policy-region table of :func:`invland_lib.analysis.tables.policy_region_grid`
+    (columns ``d_ceil_m, theta_x_per_s, tau_s, p_trigger, mean_trg, threshold``), the one the
+    notebook saves, so the figure shows exactly the saved numbers: each grid point is one cell.
+    Colour = probability that one step's sampled a_Trg crosses the threshold. The black line is
+    where the mean action tanh(mu_Trg) equals the threshold: the deterministic policy triggers
+    inside it. ``trajectories`` (label -> DataFrame with ``theta_x_per_s``, ``tau_s`` and optional
+    ``triggered_here``, as :func:`invland_lib.analysis.evaluation.run_episode` records) are drawn,
+    projected, on every panel, with a star at the trigger (docs/reference.md §8.5).
     """
-    d_values = [float(d) for d in d_ceil_values]
-    if not d_values:
-        raise ValueError("d_ceil_values is empty")
-    (t0, t1), (x0, x1) = tau_range, theta_x_range
-    if not (t1 > t0 and x1 > x0):
-        raise ValueError(f"ranges must be increasing, got tau {tau_range}, theta_x {theta_x_range}")
-    taus = np.linspace(t0, t1, n_grid)
-    thetas = np.linspace(x0, x1, n_grid)
-    TH, TA = np.meshgrid(thetas, taus)  # rows = tau, columns = theta_x
-    n = len(d_values)
+    panels = _region_panels(region)
+    x0, x1 = float(region["theta_x_per_s"].min()), float(region["theta_x_per_s"].max())
+    t0, t1 = float(region["tau_s"].min()), float(region["tau_s"].max())
+    n = len(panels)
     fig, axes = plt.subplots(1, n, figsize=(4.2 * n + 1.2, 4.4), squeeze=False, sharey=True, layout="constrained")
     colours = sns.color_palette("Set1", max(3, len(trajectories or {})))
     # Trajectories of the same phi coincide in (theta_x, tau) (both depend on phi only on a
     # straight approach); line styles keep them apart.
     styles = [("-", "."), ("--", "^"), (":", "s"), ("-.", "v")]
     mesh = None
-    for ax, d in zip(axes[0], d_values):
-        obs = np.stack([TA.ravel(), TH.ravel(), np.full(TA.size, d)], axis=1)
-        prob, mean_trg, threshold = trigger_fields(policy, obs)
-        prob = prob.reshape(TA.shape)
-        mesh = ax.pcolormesh(TH, TA, prob, cmap="Blues", vmin=0.0, vmax=1.0, shading="auto", rasterized=True)
-        if mean_trg is not None:
-            mean_trg = mean_trg.reshape(TA.shape)
-            if np.nanmin(mean_trg) < threshold < np.nanmax(mean_trg):
-                ax.contour(TH, TA, mean_trg, levels=[threshold], colors="black", linewidths=1.6)
+    for ax, (d, thetas, taus, prob, mean_trg, threshold) in zip(axes[0], panels):
+        mesh = ax.pcolormesh(
+            _edges(thetas, None, None, 0.5),
+            _edges(taus, None, None, 0.01),
+            np.ma.masked_invalid(prob),
+            cmap="Blues",
+            vmin=0.0,
+            vmax=1.0,
+            shading="flat",
+            rasterized=True,
+        )
+        if np.isfinite(mean_trg).any() and np.nanmin(mean_trg) < threshold < np.nanmax(mean_trg):
+            ax.contour(thetas, taus, mean_trg, levels=[threshold], colors="black", linewidths=1.6)
         for i, (colour, (label, traj)) in enumerate(zip(colours, (trajectories or {}).items())):
             if traj is None or traj.empty:
                 continue

@@ -24,7 +24,8 @@ import numpy as np
 import pandas as pd
 
 from invland_lib.analysis.evaluation import summarize_rates
-from invland_lib.analysis.plots import choose_window, trailing_mean_rewards, trigger_fields
+from invland_lib.analysis.plots import choose_window, trailing_mean_rewards
+from invland_lib.envs.landing_env import TRIGGER_THRESHOLD
 from invland_lib.facts import CONVERGENCE_LEVEL, PAPER_FIG3, PUBLISHED, REGIONS
 from invland_lib.learn.training import episodes_to_reach
 
@@ -141,6 +142,24 @@ def nearest_cell_rates(rates: pd.DataFrame, trials_df: pd.DataFrame) -> pd.DataF
             row[f"sim_{col}"] = float(val) if inside and val is not None else math.nan
         out.append(row)
     return pd.DataFrame(out)
+
+
+def trigger_fields(policy, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """Per observation row (tau, theta_x, D_ceil): the trigger probability, the mean a_Trg and the threshold.
+
+    For a policy without Gaussian heads (e.g. the scripted one) the probability is 1 where its action
+    crosses the threshold and 0 elsewhere, and the "mean" is that action.
+    """
+    threshold = float(getattr(policy, "trigger_threshold", TRIGGER_THRESHOLD))
+    if hasattr(policy, "trigger_probability") and hasattr(policy, "mean_action"):
+        return (
+            np.asarray(policy.trigger_probability(obs), dtype=float),
+            np.asarray(policy.mean_action(obs), dtype=float)[..., 0],
+            threshold,
+        )
+    # A policy without Gaussian heads (e.g. the scripted one): probability = its action crosses.
+    acts = np.array([policy.act(o.astype(np.float32), np.random.default_rng(0)) for o in obs], dtype=float)
+    return (acts[:, 0] >= threshold).astype(float), acts[:, 0], threshold
 
 
 def policy_region_grid(
