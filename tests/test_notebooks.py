@@ -267,9 +267,27 @@ def test_06_policy_region(nb06, work):
 def test_07_summary_and_html(nb01, nb03, nb04, nb06, work, kernel):
     out = run("07_summary", work, kernel, profile=PROFILE, measured_json="", **DIRS(work))
     claims = pd.read_parquet(work["data"] / f"claims_{PROFILE}.parquet")
-    assert set(claims["verdict"]) <= {"holds", "partly", "does not hold", "not tested"}
-    assert claims.set_index("id").loc["pgpe_rollouts", "verdict"] == "not tested"
-    assert claims.set_index("id").loc["reward_3000", "verdict"] == "not tested"  # 600-episode runs
+    # What the tiny inputs must give: two 600-episode runs whose reward rises past 0.8 near episode
+    # 400-500 and ends near 0.88, and an untrained policy that never triggers, so every simulated
+    # four-leg rate (2 x 2 cells, V 2.0 and 3.0 m/s, phi 40 and 70 deg) is 0.
+    expected = {
+        "reward_3000": "not tested",  # runs shorter than 3000 episodes
+        "convergence": "holds",  # both seeds reach 0.8 before episode 600
+        "final_reward": "holds",  # both final means in [0.82, 0.90]
+        "tau_trg": "not tested",  # no sweep trial triggered
+        "my": "not tested",
+        "rate_mean": "does not hold",  # 0
+        "rate_median": "does not hold",  # 0
+        "slow_steep": "holds",  # the (2.0, 70) cell: 0 <= 0.35
+        "slow_shallow": "does not hold",  # the (2.0, 40) cell: 0
+        "fast": "does not hold",  # the V = 3.0 cells: 0
+        "phi30": "not tested",  # the grid has no phi = 30 column
+        "two_leg_failures": "does not hold",  # every failure is a no-contact trial
+        "experiments": "does not hold",  # only the two-leg trial agrees with a 0 rate
+        "trigger_region": "not tested",  # the mean trigger action never reaches the threshold
+        "pgpe_rollouts": "not tested",
+    }
+    assert claims.set_index("id")["verdict"].to_dict() == expected
     # The index page (written by scripts/reproduce.py) links the figures and shows the verdicts.
     from invland_lib.analysis.report import write_index
 

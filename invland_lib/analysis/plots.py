@@ -292,8 +292,7 @@ def _polar_cells(ax, t_edges_deg: np.ndarray, r_edges: np.ndarray, grid: np.ndar
     ``grid`` has one row per V and one column per phi; NaN cells are masked and stay blank (the
     colormap's "bad" colour is transparent).
     """
-    cmap = cmap.copy()
-    cmap.set_bad((0.0, 0.0, 0.0, 0.0))
+    cmap = cmap.with_extremes(bad=(0.0, 0.0, 0.0, 0.0))
     return ax.pcolormesh(
         np.radians(t_edges_deg),
         r_edges,

@@ -1,0 +1,296 @@
+"""The claim judges of invland_lib.analysis.claims, at the edges of their bands (docs/reference.md §8)."""
+
+from __future__ import annotations
+
+import importlib
+import json
+import math
+
+import pytest
+
+from invland_lib.analysis import claims as claims_mod
+from invland_lib.analysis.claims import CLAIMS, VERDICTS, Band, claims, load_measured
+from invland_lib.facts import PUBLISHED
+
+IDS = [c.id for c in CLAIMS]
+
+
+def verdict(measured: dict, claim_id: str) -> str:
+    return claims(measured).set_index("id").loc[claim_id, "verdict"]
+
+
+# ------------------------------------------------------------------------------ bands
+def test_band_contains_and_text():
+    closed = Band(0.58, 0.72)
+    assert 0.58 in closed and 0.72 in closed and 0.579 not in closed and 0.721 not in closed
+    assert closed.text() == "in [0.58, 0.72]"
+    assert Band(0.5, lo_open=True).text() == "> 0.5" and 0.5 not in Band(0.5, lo_open=True)
+    assert Band(hi=0.35).text(" s") == "<= 0.35 s" and -5.0 in Band(hi=0.35)
+    assert Band(0.76).text() == ">= 0.76" and 1e9 in Band(0.76)
+
+
+# (claim id, measured key, value, verdict): just inside and just outside each band edge.
+BAND_CASES = [
+    ("reward_3000", "reward_at_3000", 0.76, "holds"),
+    ("reward_3000", "reward_at_3000", 0.759, "partly"),
+    ("reward_3000", "reward_at_3000", 0.66, "partly"),
+    ("reward_3000", "reward_at_3000", 0.659, "does not hold"),
+    ("tau_trg", "tau_trg_mean", 0.21, "holds"),
+    ("tau_trg", "tau_trg_mean", 0.26, "holds"),
+    ("tau_trg", "tau_trg_mean", 0.209, "partly"),
+    ("tau_trg", "tau_trg_mean", 0.261, "partly"),
+    ("tau_trg", "tau_trg_mean", 0.15, "partly"),
+    ("tau_trg", "tau_trg_mean", 0.149, "does not hold"),
+    ("tau_trg", "tau_trg_mean", 0.30, "partly"),
+    ("tau_trg", "tau_trg_mean", 0.301, "does not hold"),
+    ("my", "my_mean", 7.1, "holds"),
+    ("my", "my_mean", 8.0, "holds"),
+    ("my", "my_mean", 7.099, "partly"),
+    ("my", "my_mean", 6.0, "partly"),
+    ("my", "my_mean", 5.999, "does not hold"),
+    ("rate_mean", "rate_mean", 0.58, "holds"),
+    ("rate_mean", "rate_mean", 0.72, "holds"),
+    ("rate_mean", "rate_mean", 0.579, "partly"),
+    ("rate_mean", "rate_mean", 0.721, "partly"),
+    ("rate_mean", "rate_mean", 0.50, "partly"),
+    ("rate_mean", "rate_mean", 0.80, "partly"),
+    ("rate_mean", "rate_mean", 0.499, "does not hold"),
+    ("rate_mean", "rate_mean", 0.801, "does not hold"),
+    ("rate_median", "rate_median", 0.68, "holds"),
+    ("rate_median", "rate_median", 0.82, "holds"),
+    ("rate_median", "rate_median", 0.679, "partly"),
+    ("rate_median", "rate_median", 0.821, "partly"),
+    ("rate_median", "rate_median", 0.60, "partly"),
+    ("rate_median", "rate_median", 0.90, "partly"),
+    ("rate_median", "rate_median", 0.599, "does not hold"),
+    ("rate_median", "rate_median", 0.901, "does not hold"),
+    ("slow_steep", "slow_steep_mean", 0.0, "holds"),
+    ("slow_steep", "slow_steep_mean", 0.35, "holds"),
+    ("slow_steep", "slow_steep_mean", 0.351, "partly"),
+    ("slow_steep", "slow_steep_mean", 0.50, "partly"),
+    ("slow_steep", "slow_steep_mean", 0.501, "does not hold"),
+    ("slow_shallow", "slow_shallow_mean", 1.0, "holds"),
+    ("slow_shallow", "slow_shallow_mean", 0.75, "holds"),
+    ("slow_shallow", "slow_shallow_mean", 0.749, "partly"),
+    ("slow_shallow", "slow_shallow_mean", 0.60, "partly"),
+    ("slow_shallow", "slow_shallow_mean", 0.599, "does not hold"),
+    ("fast", "fast_mean", 0.70, "holds"),
+    ("fast", "fast_mean", 0.699, "partly"),
+    ("fast", "fast_mean", 0.55, "partly"),
+    ("fast", "fast_mean", 0.549, "does not hold"),
+    ("two_leg_failures", "two_leg_share_of_failures", 0.501, "holds"),
+    ("two_leg_failures", "two_leg_share_of_failures", 0.5, "partly"),  # "mostly" = more than half
+    ("two_leg_failures", "two_leg_share_of_failures", 0.30, "partly"),
+    ("two_leg_failures", "two_leg_share_of_failures", 0.299, "does not hold"),
+    ("trigger_region", "trigger_boundary_tau_median", 0.15, "holds"),
+    ("trigger_region", "trigger_boundary_tau_median", 0.30, "holds"),
+    ("trigger_region", "trigger_boundary_tau_median", 0.149, "partly"),
+    ("trigger_region", "trigger_boundary_tau_median", 0.301, "partly"),
+    ("trigger_region", "trigger_boundary_tau_median", 0.10, "partly"),
+    ("trigger_region", "trigger_boundary_tau_median", 0.35, "partly"),
+    ("trigger_region", "trigger_boundary_tau_median", 0.099, "does not hold"),
+    ("trigger_region", "trigger_boundary_tau_median", 0.351, "does not hold"),
+]
+
+
+@pytest.mark.parametrize("claim_id, key, value, expected", BAND_CASES)
+def test_band_judges_at_their_edges(claim_id, key, value, expected):
+    assert verdict({key: value}, claim_id) == expected
+
+
+@pytest.mark.parametrize(
+    "rewards, expected",
+    [
+        ([0.82, 0.90], "holds"),  # every run inside [0.84 - 0.02, 0.88 + 0.02]
+        ([0.819, 0.85], "partly"),  # one run outside, mean 0.8345 inside [0.78, 0.94]
+        ([0.901, 0.86], "partly"),
+        ([0.78, 0.78], "partly"),
+        ([0.94], "partly"),
+        ([0.779, 0.779], "does not hold"),
+        ([0.941], "does not hold"),
+    ],
+)
+def test_final_reward_every_run_or_the_mean(rewards, expected):
+    assert verdict({"final_rewards": rewards}, "final_reward") == expected
+
+
+@pytest.mark.parametrize("mean, expected", [(0.82, "holds"), (0.819, "partly"), (0.779, "does not hold")])
+def test_final_reward_mean_alone_is_judged_as_one_run(mean, expected):
+    assert verdict({"final_reward": mean}, "final_reward") == expected
+
+
+@pytest.mark.parametrize(
+    "episodes, lengths, expected",
+    [
+        ([3000, 1200], [5000, 5000], "holds"),  # every seed reaches 0.8 by episode 3000
+        ([3000, 3001], [5000, 5000], "partly"),  # some do
+        ([3500, 4000], [5000, 5000], "partly"),  # all do, later
+        ([None, 2500], [5000, 5000], "partly"),
+        ([None, None], [5000, 5000], "does not hold"),  # none did in runs long enough to tell
+        ([None], [3000], "does not hold"),  # a run of exactly 3000 episodes can tell
+        ([None, None], [600, 2999], "not tested"),  # every run that never did was too short
+        ([None, None], [600, 5000], "does not hold"),
+        ([None, None], None, "does not hold"),  # lengths unknown: never counts as never
+    ],
+)
+def test_convergence(episodes, lengths, expected):
+    measured = {"episodes_to_0p8": episodes}
+    if lengths is not None:
+        measured["run_lengths"] = lengths
+    assert verdict(measured, "convergence") == expected
+
+
+def test_convergence_run_lengths_from_per_seed():
+    measured = {"episodes_to_0p8": [None], "per_seed": [{"episodes": 600}]}
+    assert verdict(measured, "convergence") == "not tested"
+    row = claims(measured).set_index("id").loc["convergence"]
+    assert row["measured"] == "episode reaching 0.8: never (runs of 600 episodes)"
+
+
+@pytest.mark.parametrize(
+    "phi, share, expected",
+    [
+        (30.0, None, "holds"),
+        (30.0, 0.75, "holds"),
+        (30.0, 0.749, "partly"),  # weakest column, but not the lowest cell at enough speeds
+        (45.0, 0.5, "partly"),  # another column is weakest on average
+        (45.0, 0.499, "does not hold"),
+        (45.0, None, "does not hold"),
+        (30.0 + 1e-9, 1.0, "holds"),
+    ],
+)
+def test_weakest_column(phi, share, expected):
+    measured = {"weakest_phi": phi}
+    if share is not None:
+        measured["phi30_weakest_share"] = share
+    assert verdict(measured, "phi30") == expected
+
+
+def trial(outcome: str, rate: float, v: float = 2.5, phi: float = 40.0) -> dict:
+    return {"trial_id": "t", "V_mps": v, "phi_deg": phi, "outcome": outcome, "sim_four_leg_rate": rate}
+
+
+@pytest.mark.parametrize(
+    "trials, expected",
+    [
+        ([trial("four_leg", 0.5), trial("four_leg", 0.9), trial("two_leg", 0.499)], "holds"),  # 0.5 counts as high
+        ([trial("four_leg", 0.9), trial("four_leg", 0.8), trial("two_leg", 0.5)], "partly"),  # 2 of 3 agree
+        ([trial("four_leg", 0.9), trial("two_leg", 0.95)], "partly"),  # half agree, not ordered
+        ([trial("four_leg", 0.45), trial("four_leg", 0.4), trial("two_leg", 0.3)], "partly"),  # ordered
+        ([trial("four_leg", 0.3), trial("four_leg", 0.2), trial("two_leg", 0.3)], "does not hold"),
+        ([trial("four_leg", 0.1), trial("failure", 0.9), trial("two_leg", 0.2)], "does not hold"),  # 1 of 3
+    ],
+)
+def test_experiments(trials, expected):
+    assert verdict({"experiment_trials": trials}, "experiments") == expected
+
+
+def test_experiments_text_lists_each_trial():
+    text = claims({"experiment_trials": [trial("four_leg", 0.93, 2.75, 40.0)]}).set_index("id").loc["experiments"]
+    assert text["measured"] == "2.75 m/s 40 deg: four-leg vs sim 0.93"
+
+
+@pytest.mark.parametrize("missing", [None, math.nan, [], float("nan")])
+def test_missing_keys_are_not_tested(missing):
+    table = claims({})
+    assert list(table.columns) == ["claim", "paper", "measured", "verdict", "rule", "id"]
+    assert list(table["id"]) == IDS
+    assert set(table["verdict"]) == {"not tested"} and set(table["measured"]) == {""}
+    keys = {k for c in CLAIMS for alt in c.keys for k in alt.split("|")}
+    assert set(claims(dict.fromkeys(keys, missing))["verdict"]) == {"not tested"}
+
+
+def test_pgpe_is_never_tested():
+    assert verdict({"pgpe_rollout_ratio": 0.14}, "pgpe_rollouts") == "not tested"
+
+
+def test_every_claim_gets_its_expected_verdict():
+    """A measured dict built so that each claim's verdict is known, one of each kind."""
+    measured = {
+        "reward_at_3000": 0.70,  # >= 0.66 but < 0.76
+        "episodes_to_0p8": [2100, 2800, 2950],
+        "run_lengths": [4000, 4000, 4000],
+        "final_rewards": [0.70, 0.72],  # mean 0.71 < 0.78
+        "tau_trg_mean": 0.236,
+        "tau_trg_per_seed": [0.22, 0.25],
+        "my_mean": 7.9,
+        "actions_source": "landing sweep",
+        "rate_mean": 0.30,
+        "rate_median": 0.62,
+        "slow_steep_mean": 0.10,
+        "slow_shallow_mean": 0.65,
+        "fast_mean": 0.40,
+        "weakest_phi": 30.0,
+        "phi30_weakest_share": 0.6,
+        "two_leg_share_of_failures": 0.8,
+        "experiment_trials": [trial("four_leg", 0.9), trial("two_leg", 0.2, 2.25, 70.0)],
+        "trigger_boundary_tau_median": 0.32,
+        "pgpe_rollout_ratio": 0.2,
+    }
+    expected = {
+        "reward_3000": "partly",
+        "convergence": "holds",
+        "final_reward": "does not hold",
+        "tau_trg": "holds",
+        "my": "holds",
+        "rate_mean": "does not hold",
+        "rate_median": "partly",
+        "slow_steep": "holds",
+        "slow_shallow": "partly",
+        "fast": "does not hold",
+        "phi30": "partly",
+        "two_leg_failures": "holds",
+        "experiments": "holds",
+        "trigger_region": "partly",
+        "pgpe_rollouts": "not tested",
+    }
+    table = claims(measured).set_index("id")
+    assert table["verdict"].to_dict() == expected
+    assert (
+        table.loc["tau_trg", "measured"]
+        == "0.236 s (landing sweep); end of training 0.220-0.250 s (mean 0.235, 2 runs)"
+    )
+    assert table.loc["final_reward", "measured"] == "0.70-0.72 (mean 0.71, 2 runs)"
+    assert set(table["verdict"]) <= set(VERDICTS)
+
+
+# ------------------------------------------------------------------------------ one source for the numbers
+def test_rule_texts_show_the_judges_bands():
+    rules = claims({}).set_index("id")["rule"]
+    assert "in [0.58, 0.72]; partly if in [0.5, 0.8]" in rules["rate_mean"]
+    assert "in [0.21, 0.26] s; partly if in [0.15, 0.3] s" in rules["tau_trg"]
+    assert "is <= 0.35; partly if <= 0.5" in rules["slow_steep"]
+    assert "is > 0.5; partly if >= 0.3" in rules["two_leg_failures"]
+    assert ">= 0.76; partly if >= 0.66" in rules["reward_3000"]
+
+
+def test_bands_follow_the_published_numbers(monkeypatch):
+    """Change a published number and the judge and its rule text move with it."""
+    monkeypatch.setitem(PUBLISHED, "rate_mean", 0.50)
+    monkeypatch.setitem(PUBLISHED, "fast_band", (0.8, 1.0))
+    try:
+        mod = importlib.reload(claims_mod)
+        table = mod.claims({"rate_mean": 0.43, "fast_mean": 0.79}).set_index("id")
+        assert table.loc["rate_mean", "verdict"] == "holds"
+        assert "in [0.43, 0.57]" in table.loc["rate_mean", "rule"] and table.loc["rate_mean", "paper"] == "about 0.5"
+        assert table.loc["fast", "verdict"] == "partly" and ">= 0.8;" in table.loc["fast", "rule"]
+    finally:
+        monkeypatch.undo()
+        importlib.reload(claims_mod)
+    assert claims_mod.claims({"rate_mean": 0.43}).set_index("id").loc["rate_mean", "verdict"] == "does not hold"
+
+
+# ------------------------------------------------------------------------------ load_measured
+def test_load_measured(tmp_path):
+    good = tmp_path / "m.json"
+    good.write_text(json.dumps({"rate_mean": 0.6}))
+    assert load_measured(good) == {"rate_mean": 0.6}
+    with pytest.raises(FileNotFoundError, match="measured_json not found"):
+        load_measured(tmp_path / "nope.json")
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    with pytest.raises(ValueError, match="is not valid JSON"):
+        load_measured(bad)
+    bad.write_text("[1, 2]")
+    with pytest.raises(ValueError, match="must hold a JSON object, got list"):
+        load_measured(bad)

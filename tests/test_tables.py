@@ -1,0 +1,120 @@
+"""Tables of invland_lib.analysis.tables, on small inputs whose answers are known."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from invland_lib.analysis.claims import claims
+from invland_lib.analysis.tables import (
+    measure_from_data,
+    nearest_cell_rates,
+    policy_region_grid,
+    reward_convergence_table,
+    trigger_boundary_tau,
+)
+from invland_lib.facts import PAPER_FIG3, PUBLISHED
+from invland_lib.provenance import write_parquet_atomic
+
+
+def step_logs(steps: dict[int, int], n: int) -> pd.DataFrame:
+    """Reward 0 before episode ``steps[seed]`` and 1 from it on; every episode triggers."""
+    frames = []
+    for seed, at in steps.items():
+        ep = np.arange(1, n + 1)
+        frames.append(
+            pd.DataFrame(
+                {
+                    "seed": seed,
+                    "episode": ep,
+                    "reward": (ep >= at).astype(float),
+                    "triggered": True,
+                    "tau_trg_s": 0.2 + 0.01 * seed,
+                    "my_nmm": 7.5,
+                }
+            )
+        )
+    return pd.concat(frames, ignore_index=True)
+
+
+def test_reward_convergence_table():
+    table = reward_convergence_table(step_logs({0: 1001, 1: 2001}, 4000), window=500)
+    assert list(table["run"]) == ["0", "1", "mean", "paper"]
+    by = table.set_index("run")
+    # A step from 0 to 1 at episode s: the 500-episode mean reaches 0.8 at s + 399.
+    assert by.loc["0", "episodes_to_0p8"] == 1400 and by.loc["1", "episodes_to_0p8"] == 2400
+    assert by.loc["mean", "episodes_to_0p8"] == 1900
+    assert by.loc["0", "reward_at_1500"] == 1.0 and by.loc["1", "reward_at_2000"] == 0.0
+    assert by.loc["1", "reward_at_2500"] == pytest.approx(1.0)
+    assert math.isnan(by.loc["0", "reward_at_6000"]) and math.isnan(by.loc["mean", "reward_at_6000"])
+    assert by.loc["mean", "final_tau_trg_s"] == pytest.approx(0.205)
+    assert by.loc["paper", "reward_at_3000"] == PAPER_FIG3[3000]
+    assert by.loc["paper", "final_tau_trg_s"] == PUBLISHED["tau_trg_mean_s"]
+    assert by.loc["paper", "final_my_nmm"] == PUBLISHED["my_mean_nmm"]
+
+
+def grid_rates(v=(2.0, 2.5, 3.0), phi=(30.0, 60.0, 90.0), fn=lambda v, p: 0.5) -> pd.DataFrame:
+    rows = [{"v_mps": a, "phi_deg": b, "four_leg_rate": fn(a, b), "two_leg_rate": 0.1, "n": 10} for a in v for b in phi]
+    return pd.DataFrame(rows)
+
+
+def test_nearest_cell_rates_inside_and_outside():
+    rates = grid_rates(fn=lambda v, p: v / 10 + p / 1000)
+    trials = pd.DataFrame(
+        {"trial_id": ["a", "b", "c"], "V_mps": [2.6, 3.24, 3.26], "phi_deg": [50.0, 90.0, 90.0], "outcome": "four_leg"}
+    )
+    out = nearest_cell_rates(rates, trials).set_index("trial_id")
+    assert out.loc["a", ["cell_v_mps", "cell_phi_deg"]].tolist() == [2.5, 60.0]
+    assert out.loc["a", "sim_four_leg_rate"] == pytest.approx(0.25 + 0.06)
+    assert out.loc["b", "inside_grid"] and out.loc["b", "sim_n"] == 10  # within half a step of the edge
+    assert not out.loc["c", "inside_grid"] and math.isnan(out.loc["c", "sim_four_leg_rate"])
+
+
+class LinearTrigger:
+    """A policy whose mean trigger action is 1 - 2 tau, threshold 0.45: it triggers for tau <= 0.275 s."""
+
+    trigger_threshold = 0.45
+
+    def mean_action(self, obs):
+        obs = np.asarray(obs, float)
+        return np.stack([1.0 - 2.0 * obs[:, 0], np.ones(len(obs))], axis=1)
+
+    def trigger_probability(self, obs):
+        return (self.mean_action(obs)[:, 0] >= self.trigger_threshold).astype(float)
+
+
+def test_policy_region_grid_and_boundary():
+    region = policy_region_grid(LinearTrigger(), [0.3, 0.8], (0.0, 0.5), (0.0, 10.0), n_tau=11, n_theta=3)
+    assert len(region) == 2 * 3 * 11
+    assert list(region.columns) == ["d_ceil_m", "theta_x_per_s", "tau_s", "p_trigger", "mean_trg", "threshold"]
+    assert set(region["threshold"]) == {0.45}
+    row = region[(region.d_ceil_m == 0.8) & (region.theta_x_per_s == 5.0) & np.isclose(region.tau_s, 0.2)]
+    assert row["mean_trg"].item() == pytest.approx(0.6) and row["p_trigger"].item() == 1.0
+    boundary = trigger_boundary_tau(region)
+    assert len(boundary) == 6 and np.allclose(boundary["boundary_tau_s"], 0.25)  # the grid point below 0.275
+    never = trigger_boundary_tau(region.assign(mean_trg=0.0))
+    assert never["boundary_tau_s"].isna().all()
+
+
+def test_measure_from_data_feeds_the_claims(tmp_path):
+    prov = {"config": {}}
+    write_parquet_atomic(
+        reward_convergence_table(step_logs({0: 1001, 1: 2001}, 4000)), tmp_path / "reward_convergence_t.parquet", prov
+    )
+    v = np.round(np.linspace(1.5, 3.5, 5), 3)
+    phi = np.array([30.0, 45.0, 60.0, 75.0, 90.0])
+    # four-leg rate: 0 at phi = 30 (the weakest column at every speed), else V / 4.
+    write_parquet_atomic(
+        grid_rates(v, phi, lambda a, b: 0.0 if b == 30 else a / 4), tmp_path / "landing_rates_t.parquet", prov
+    )
+    measured = measure_from_data(tmp_path, "t")
+    assert measured["episodes_to_0p8"] == [1400, 2400] and measured["run_lengths"] == [4000, 4000]
+    assert measured["weakest_phi"] == 30.0 and measured["phi30_weakest_share"] == 1.0
+    assert measured["fast_mean"] == pytest.approx((4 * 3.0 / 4 + 4 * 3.5 / 4) / 10)  # V 3.0, 3.5; phi 30 is 0
+    assert measured["slow_shallow_mean"] == pytest.approx((1.5 / 4 + 2.0 / 4) / 2)  # V 1.5, 2.0 at phi 45
+    assert "tau_trg_mean" not in measured and "experiment_trials" not in measured
+    table = claims(measured).set_index("id")["verdict"]
+    assert table["convergence"] == "holds" and table["phi30"] == "holds" and table["tau_trg"] == "not tested"
