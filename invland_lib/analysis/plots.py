@@ -395,13 +395,19 @@ def experiment_comparison(
         )
         if annotate:
             for _, row in sel.iterrows():
+                # A label goes below its marker when a faster trial sits just above it at a similar angle.
+                crowded = (
+                    (np.abs(p_tr - row["phi_deg"]) <= 5.0) & (v_tr > row["V_mps"]) & (v_tr - row["V_mps"] <= 0.4)
+                ).any()
                 ax.annotate(
                     f"{row['V_mps']:g} m/s, {row['phi_deg']:g}°",
                     (math.radians(row["phi_deg"]), row["V_mps"]),
-                    xytext=(6, 6),
+                    xytext=(6, -6) if crowded else (6, 6),
                     textcoords="offset points",
+                    va="top" if crowded else "bottom",
                     fontsize=7,
                     color="black",
+                    zorder=6,
                     bbox={"boxstyle": "round,pad=0.15", "fc": "white", "alpha": 0.7, "lw": 0},
                 )
     if ax.get_legend_handles_labels()[0]:
