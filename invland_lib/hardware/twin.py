@@ -550,13 +550,13 @@ def twin_vs_sim(per_condition: pd.DataFrame, rates: pd.DataFrame) -> tuple[pd.Da
 
     ``per_condition`` comes from :func:`twin_per_condition`, ``rates`` from
     :func:`invland_lib.analysis.evaluation.landing_rates`. The table is
-    :func:`invland_lib.analysis.reports.nearest_cell_rates` plus ``twin_four_leg_rate`` and
+    :func:`invland_lib.analysis.tables.nearest_cell_rates` plus ``twin_four_leg_rate`` and
     ``n_trials``. The summary: ``n_trials``, ``n_conditions``, ``twin_four_leg_rate`` (over all
     trials), ``sim_four_leg_rate`` (mean over the matched conditions inside the grid) and
     ``correlation`` (Pearson, over conditions inside the grid; NaN when either side is constant or
     fewer than two conditions match).
     """
-    from invland_lib.analysis.reports import nearest_cell_rates  # here: reports imports matplotlib
+    from invland_lib.analysis.tables import nearest_cell_rates  # here: tables imports matplotlib (via plots)
 
     for col in ("n_trials", "twin_four_leg_rate"):
         if col not in per_condition.columns:
