@@ -85,6 +85,31 @@ def _cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_study(args: argparse.Namespace) -> int:
+    from invland_lib.analysis.study import load_study, plan, run_study
+
+    study = load_study(args.study)
+    out = Path(args.out or study.out or Path("runs") / "studies" / study.name)
+    for note in study.notes:
+        print(f"note: {note}", file=sys.stderr)
+    if args.dry_run:
+        tasks = plan(study, out)
+        counts = tasks.groupby(["kind", "state"]).size()
+        for row in tasks.itertuples():
+            extra = f" (after {row.depends_on})" if row.depends_on else ""
+            extra += " (resumes from its checkpoint)" if row.resumes else ""
+            print(f"{row.state:8s} {row.kind:6s} {row.task_id}{extra}")
+        print(f"{len(tasks)} tasks in {out}: " + ", ".join(f"{k} {s}: {n}" for (k, s), n in counts.items()))
+        return 0
+    table = run_study(study, out, address=args.address, num_cpus=args.num_cpus, progress=not args.no_progress)
+    counts = table["status"].value_counts().to_dict()
+    print(f"wrote {out / 'results.parquet'}: " + ", ".join(f"{n} {s}" for s, n in sorted(counts.items())))
+    failed = table[table.status == "failed"]
+    for row in failed.itertuples():
+        print(f"failed: {row.task_id}: {row.error}", file=sys.stderr)
+    return 1 if len(failed) else 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="invland", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -126,6 +151,15 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--out", required=True, help="output directory")
     ex.add_argument("--tau-gate", type=float, default=0.4, help="firmware tau gate, s (<= 0 disables)")
     ex.set_defaults(func=_cmd_export)
+
+    st = sub.add_parser("study", help="run a study YAML (training, sweeps, per-condition baselines) as Ray tasks")
+    st.add_argument("study", help="study YAML, e.g. studies/legs.yaml")
+    st.add_argument("--out", default=None, help="study directory (default: the YAML's out, else runs/studies/<name>)")
+    st.add_argument("--address", default=None, help="join this Ray cluster (default: RAY_ADDRESS, else a local Ray)")
+    st.add_argument("--num-cpus", type=int, default=None, help="CPUs of the local Ray (default: all cores)")
+    st.add_argument("--dry-run", action="store_true", help="list the tasks and their state; run nothing")
+    st.add_argument("--no-progress", action="store_true")
+    st.set_defaults(func=_cmd_study)
 
     return parser
 

@@ -35,6 +35,8 @@ PACKAGES = (
     "papermill",
     "onnx",
     "onnxruntime",
+    "ray",
+    "evotorch",
 )
 _REPO = Path(__file__).resolve().parent.parent
 

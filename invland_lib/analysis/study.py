@@ -1,0 +1,561 @@
+"""Studies: a grid of training runs, sweeps and per-condition baselines, run as Ray tasks.
+
+A study YAML crosses preset x gear x seed x method (``sac``, ``ephe``, ``pgpe``)::
+
+    name: legs
+    grid:
+      preset: [paper]            # invland_lib.envs.presets names
+      optional_preset: [authors_gazebo]  # included only where that preset exists
+      gear: [NL, NS, WL, WS, XNL, XNS]
+      seed: [0, 1, 2]
+      method: [sac]
+    sac: {config: paper, episodes: 3000}                   # a training task per (preset, gear, seed)
+    sweep: {v: {min: 1.5, max: 3.5, n: 21}, phi: [30, 60, 90], trials: 30, seed: 0}
+    per_condition: {v: ..., phi: ..., eval_landings: 20}   # ephe/pgpe: one task per cell and seed
+
+Tasks: ``train`` (SAC, :func:`invland_lib.learn.training.train`), ``sweep`` (of that run's policy,
+when a ``sweep`` section is given; it waits for its training task), and ``ephe`` / ``pgpe`` (one
+:func:`invland_lib.learn.ephe.run_condition` per cell; the seed is the run index, which picks the
+start threshold, docs/reference.md §13). Every task writes into ``<out>/<task id>/`` and finishes
+by writing ``done.json`` with its config; a re-run skips a task whose ``done.json`` has the same
+config and refuses one whose config differs. An interrupted training task resumes from its
+checkpoint (``train`` does that). All rows gather into ``<out>/results.parquet``, with provenance.
+
+Ray: by default an embedded local Ray with this machine's cores (nothing to start by hand);
+``address`` (or ``RAY_ADDRESS``) joins a running cluster, whose nodes must have this package
+installed. Every input is checked before Ray starts: unknown keys, gears, presets or methods, an
+empty grid, an unreachable address.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import socket
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import yaml
+
+from invland_lib.envs.presets import PRESETS, preset_kwargs
+from invland_lib.learn.ephe import METHODS as PER_CONDITION_METHODS
+from invland_lib.provenance import provenance, write_json_atomic, write_parquet_atomic
+from invland_lib.sim.params import GEAR_PRESETS
+
+METHODS: tuple[str, ...] = ("sac", *PER_CONDITION_METHODS)
+MARKER = "done.json"
+_TOP_KEYS = {"name", "description", "out", "grid", "sac", "sweep", "per_condition"}
+_GRID_KEYS = {"preset", "optional_preset", "gear", "seed", "method"}
+_SAC_KEYS = {"config", "episodes", "checkpoint_every"}
+_SWEEP_KEYS = {"v", "phi", "trials", "seed"}
+_PER_CONDITION_KEYS = {"v", "phi", "eval_landings", "max_episodes"}
+# docs/reference.md §8.3: the Fig. 4a grid; 30 trials per cell in the paper's text.
+_PAPER_V = {"min": 1.5, "max": 3.5, "n": 21}
+_PAPER_PHI = {"min": 30.0, "max": 90.0, "n": 17}
+
+
+class StudyError(ValueError):
+    """A study file or option that cannot be used; the message names the key or option."""
+
+
+# ------------------------------------------------------------------------------- the spec
+@dataclass(frozen=True)
+class Task:
+    """One unit of work. ``config`` is everything its result depends on (compared on re-runs)."""
+
+    task_id: str
+    kind: str  # "train" | "sweep" | "ephe" | "pgpe"
+    config: dict[str, Any]
+    depends_on: str | None = None
+
+    def out_dir(self, root: Path) -> Path:
+        return root / self.task_id
+
+
+@dataclass
+class Study:
+    name: str
+    description: str
+    tasks: list[Task]
+    spec: dict[str, Any]
+    notes: list[str] = field(default_factory=list)
+    out: str | None = None
+
+
+def _axis(spec: dict[str, Any], key: str, default: list | None) -> list:
+    values = spec.get(key, default)
+    if values is None:
+        raise StudyError(f"grid.{key} is required")
+    if not isinstance(values, list):
+        values = [values]
+    if not values:
+        raise StudyError(f"grid.{key} is empty: the study would have no tasks")
+    return values
+
+
+def _values(section: str, key: str, spec: Any) -> list[float]:
+    """A list of numbers, or {min, max, n} for n evenly spaced values."""
+    if isinstance(spec, dict):
+        unknown = sorted(set(spec) - {"min", "max", "n"})
+        if unknown or not {"min", "max", "n"} <= set(spec):
+            raise StudyError(f"{section}.{key} must be a list or {{min, max, n}}, got {spec!r}")
+        n = spec["n"]
+        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+            raise StudyError(f"{section}.{key}.n must be a positive integer, got {n!r}")
+        values = np.round(np.linspace(float(spec["min"]), float(spec["max"]), n), 4).tolist()
+    elif isinstance(spec, list):
+        values = spec
+    else:
+        raise StudyError(f"{section}.{key} must be a list or {{min, max, n}}, got {spec!r}")
+    if not values:
+        raise StudyError(f"{section}.{key} is empty: the study would have no tasks")
+    try:
+        out = [float(v) for v in values]
+    except (TypeError, ValueError):
+        raise StudyError(f"{section}.{key} must hold numbers, got {values!r}") from None
+    if not all(math.isfinite(v) for v in out):
+        raise StudyError(f"{section}.{key} must hold finite numbers, got {values!r}")
+    return out
+
+
+def _section(raw: dict[str, Any], name: str, allowed: set[str]) -> dict[str, Any]:
+    sec = raw.get(name) or {}
+    if not isinstance(sec, dict):
+        raise StudyError(f"{name} must be a mapping, got {sec!r}")
+    unknown = sorted(set(sec) - allowed)
+    if unknown:
+        raise StudyError(f"unknown key(s) {unknown} in {name}; allowed: {sorted(allowed)}")
+    return sec
+
+
+def _positive_int(section: str, key: str, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise StudyError(f"{section}.{key} must be a positive integer, got {value!r}")
+    return value
+
+
+def parse_study(raw: dict[str, Any], source: str = "study") -> Study:
+    """Check a study mapping and expand it into tasks. Every error is a :class:`StudyError`."""
+    from invland_lib.analysis.evaluation import trial_seed
+    from invland_lib.learn.training import ConfigError, load_config
+
+    if not isinstance(raw, dict):
+        raise StudyError(f"{source} must be a mapping at the top level")
+    unknown = sorted(set(raw) - _TOP_KEYS)
+    if unknown:
+        raise StudyError(f"unknown key(s) {unknown} in {source}; allowed: {sorted(_TOP_KEYS)}")
+    grid = _section(raw, "grid", _GRID_KEYS)
+    if not grid:
+        raise StudyError(f"{source} has no grid")
+    notes: list[str] = []
+    presets = _axis(grid, "preset", ["paper"])
+    for p in presets:
+        if p not in PRESETS:
+            raise StudyError(f"unknown preset {p!r} in grid.preset; known presets: {sorted(PRESETS)}")
+    optional = grid.get("optional_preset", []) or []
+    if not isinstance(optional, list):
+        optional = [optional]
+    for p in optional:
+        if p in PRESETS:
+            presets = presets + [p] if p not in presets else presets
+        else:
+            notes.append(f"optional preset {p!r} is not defined here (known: {sorted(PRESETS)}); skipped")
+    gears = _axis(grid, "gear", ["NL"])
+    for g in gears:
+        if g not in GEAR_PRESETS:
+            raise StudyError(f"unknown gear {g!r} in grid.gear; choose from {sorted(GEAR_PRESETS)}")
+    seeds = _axis(grid, "seed", [0])
+    for s in seeds:
+        if isinstance(s, bool) or not isinstance(s, int) or s < 0:
+            raise StudyError(f"grid.seed must hold non-negative integers, got {s!r}")
+    methods = _axis(grid, "method", None)
+    for m in methods:
+        if m not in METHODS:
+            raise StudyError(f"unknown method {m!r} in grid.method; choose from {list(METHODS)}")
+    for axis_name, axis in (("preset", presets), ("gear", gears), ("seed", seeds), ("method", methods)):
+        if len(set(map(str, axis))) != len(axis):
+            raise StudyError(f"grid.{axis_name} lists a value twice: {axis!r}")
+
+    sac = _section(raw, "sac", _SAC_KEYS)
+    sweep = _section(raw, "sweep", _SWEEP_KEYS)
+    pc = _section(raw, "per_condition", _PER_CONDITION_KEYS)
+    if "sac" in raw and "sac" not in methods:
+        notes.append("the sac section is unused: grid.method has no 'sac'")
+    if "sweep" in raw and "sac" not in methods:
+        raise StudyError("sweep sweeps trained SAC policies, but grid.method has no 'sac'")
+
+    tasks: list[Task] = []
+    if "sac" in methods:
+        config_name = sac.get("config", "paper")
+        try:
+            base = load_config(config_name)
+        except (ConfigError, FileNotFoundError) as err:
+            raise StudyError(f"sac.config: {err}") from None
+        episodes = _positive_int("sac", "episodes", sac.get("episodes", base.episodes))
+        ckpt = _positive_int("sac", "checkpoint_every", sac.get("checkpoint_every", base.checkpoint_every))
+        sweep_cfg = None
+        if "sweep" in raw:
+            sweep_cfg = {
+                "v_values": _values("sweep", "v", sweep.get("v", _PAPER_V)),
+                "phi_values": _values("sweep", "phi", sweep.get("phi", _PAPER_PHI)),
+                "trials": _positive_int("sweep", "trials", sweep.get("trials", 30)),
+                "seed": sweep.get("seed", 0),
+            }
+            if isinstance(sweep_cfg["seed"], bool) or not isinstance(sweep_cfg["seed"], int):
+                raise StudyError(f"sweep.seed must be an integer, got {sweep_cfg['seed']!r}")
+        for preset in presets:
+            for gear in gears:
+                for seed in seeds:
+                    env = {**base.env, **preset_kwargs(preset), "gear": gear}
+                    try:
+                        cfg = base.replace(env=env, episodes=episodes, checkpoint_every=ckpt, torch_threads=1)
+                    except ConfigError as err:
+                        raise StudyError(f"sac with preset {preset!r}, gear {gear!r}: {err}") from None
+                    common = {"method": "sac", "preset": preset, "gear": gear, "seed": seed}
+                    tid = f"sac/{preset}/{gear}/seed{seed}"
+                    train_cfg = {**common, "train_config": _jsonable(cfg.to_dict())}
+                    tasks.append(Task(f"{tid}/train", "train", train_cfg))
+                    if sweep_cfg is not None:
+                        tasks.append(
+                            Task(
+                                f"{tid}/sweep",
+                                "sweep",
+                                {**common, **sweep_cfg, "env": _jsonable(preset_kwargs(preset, gear=gear))},
+                                depends_on=f"{tid}/train",
+                            )
+                        )
+    per_condition_methods = [m for m in methods if m in PER_CONDITION_METHODS]
+    if "per_condition" in raw and not per_condition_methods:
+        notes.append("the per_condition section is unused: grid.method has no 'ephe' or 'pgpe'")
+    if per_condition_methods:
+        v_values = _values("per_condition", "v", pc.get("v", _PAPER_V))
+        phi_values = _values("per_condition", "phi", pc.get("phi", _PAPER_PHI))
+        eval_landings = _positive_int("per_condition", "eval_landings", pc.get("eval_landings", 20))
+        max_episodes = _positive_int("per_condition", "max_episodes", pc.get("max_episodes", 15))
+        for method in per_condition_methods:
+            for preset in presets:
+                for gear in gears:
+                    for seed in seeds:
+                        for i, v in enumerate(v_values):
+                            for j, phi in enumerate(phi_values):
+                                cell = i * len(phi_values) + j
+                                cfg = {
+                                    "method": method,
+                                    "preset": preset,
+                                    "gear": gear,
+                                    "seed": seed,
+                                    "v_mps": v,
+                                    "phi_deg": phi,
+                                    "run": seed,
+                                    "run_seed": trial_seed(seed, cell, 0, stream=31),
+                                    "eval_landings": eval_landings,
+                                    "max_episodes": max_episodes,
+                                    "env": _jsonable(preset_kwargs(preset, gear=gear)),
+                                }
+                                tid = f"{method}/{preset}/{gear}/seed{seed}/v{v:.3f}_phi{phi:.3f}"
+                                tasks.append(Task(tid, method, cfg))
+    if not tasks:
+        raise StudyError(f"{source} expands to no tasks")
+    ids = [t.task_id for t in tasks]
+    if len(set(ids)) != len(ids):
+        raise StudyError("two tasks share an id: the grid lists a value twice (e.g. 1.5 and 1.50 in v)")
+    name = raw.get("name", Path(source).stem)
+    if not isinstance(name, str) or not name or "/" in name:
+        raise StudyError(f"name must be a non-empty string without '/', got {name!r}")
+    out = raw.get("out")
+    if out is not None and not isinstance(out, str):
+        raise StudyError(f"out must be a path string, got {out!r}")
+    return Study(name, str(raw.get("description", "")), tasks, json.loads(json.dumps(raw, default=str)), notes, out)
+
+
+def load_study(path: str | os.PathLike[str]) -> Study:
+    """Read and check a study YAML (see the module docstring)."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"study file not found: {path}")
+    try:
+        raw = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as err:
+        raise StudyError(f"study {path} is not valid YAML: {err}") from None
+    return parse_study(raw if raw is not None else {}, source=str(path))
+
+
+def _jsonable(obj: Any) -> Any:
+    return json.loads(json.dumps(obj, default=lambda o: dataclasses.asdict(o) if dataclasses.is_dataclass(o) else str(o)))
+
+
+# ----------------------------------------------------------------------------- task state
+def task_state(task: Task, root: Path) -> str:
+    """``done`` (marker with this config), ``pending`` (no marker); a marker with another config
+    is a :class:`StudyError` (a re-run must not overwrite results made from other inputs)."""
+    marker = task.out_dir(root) / MARKER
+    if not marker.exists():
+        return "pending"
+    try:
+        stored = json.loads(marker.read_text())
+        config = stored["config"]
+    except (ValueError, KeyError, TypeError) as err:
+        raise StudyError(f"corrupt completion marker {marker}: {err}; delete it to re-run the task") from None
+    if config != task.config:
+        a, b = _flat(config), _flat(task.config)
+        diff = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
+        raise StudyError(f"{marker} was made with a different config ({', '.join(diff)}); use another --out")
+    return "done"
+
+
+def _flat(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(_flat(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def execute_task(task: Task, root: str | os.PathLike[str], _dependency: Any = None) -> dict[str, Any]:
+    """Run one task into ``<root>/<task id>/`` and write its marker last; returns its summary row.
+
+    ``_dependency`` is the upstream task's result; Ray passes it so that a sweep starts only after
+    its training run has finished.
+    """
+    out = task.out_dir(Path(root))
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    cfg = task.config
+    if task.kind == "train":
+        summary = _run_train(cfg, out)
+    elif task.kind == "sweep":
+        summary = _run_sweep(cfg, out, task.out_dir(Path(root)).parent / "train" / "policy.zip")
+    elif task.kind in PER_CONDITION_METHODS:
+        summary = _run_per_condition(cfg, out)
+    else:
+        raise StudyError(f"unknown task kind {task.kind!r}")
+    summary["task_wall_s"] = time.perf_counter() - t0
+    write_json_atomic(out / MARKER, {"config": cfg, "summary": summary, "task_id": task.task_id})
+    return summary
+
+
+def _run_train(cfg: dict[str, Any], out: Path) -> dict[str, Any]:
+    from invland_lib.learn.training import TrainConfig, read_log, train
+
+    config = TrainConfig(**cfg["train_config"])
+    policy = train(config, cfg["seed"], out, progress=False)
+    log = read_log(out)
+    tail = log.tail(min(500, len(log)))
+    return {
+        "episodes": len(log),
+        "total_steps": int(log["total_steps"].iloc[-1]),
+        "reward_last500": float(tail["reward"].mean()),
+        "four_leg_last500": float(tail["four_leg"].mean()),
+        "train_wall_s": float(log["wall_s"].iloc[-1]),
+        "policy": str(policy),
+    }
+
+
+def _run_sweep(cfg: dict[str, Any], out: Path, policy_path: Path) -> dict[str, Any]:
+    from invland_lib.analysis.evaluation import landing_rates, summarize_rates, sweep
+    from invland_lib.learn.policies import SACPolicy
+
+    if not policy_path.exists():
+        raise FileNotFoundError(f"sweep needs the trained policy {policy_path}, which is missing")
+    policy = SACPolicy.load(policy_path)
+    trials = sweep(
+        policy,
+        cfg["v_values"],
+        cfg["phi_values"],
+        trials=cfg["trials"],
+        seed=cfg["seed"],
+        workers=1,
+        env_kwargs=cfg["env"],
+        progress=False,
+    )
+    rates = landing_rates(trials)
+    prov = provenance(cfg, [cfg["seed"]], kind="study_sweep", policy=str(policy_path))
+    write_parquet_atomic(trials, out / "trials.parquet", prov)
+    write_parquet_atomic(rates, out / "rates.parquet", prov)
+    return {**summarize_rates(rates), "policy": str(policy_path)}
+
+
+def _run_per_condition(cfg: dict[str, Any], out: Path) -> dict[str, Any]:
+    from invland_lib.learn.ephe import EPHESettings, run_condition
+
+    protocol = EPHESettings(eval_landings=cfg["eval_landings"], max_episodes=cfg["max_episodes"])
+    if cfg["method"] == "ephe":
+        options: dict[str, Any] = {"settings": protocol}
+    else:
+        from invland_lib.learn.pgpe import PGPESettings
+
+        options = {"settings": PGPESettings(max_generations=cfg["max_episodes"], protocol=protocol)}
+    result = run_condition(
+        (cfg["v_mps"], cfg["phi_deg"]),
+        method=cfg["method"],
+        run=cfg["run"],
+        seed=cfg["run_seed"],
+        env_kwargs=cfg["env"],
+        **options,
+    )
+    summary = result.summary()
+    write_parquet_atomic(result.rollouts, out / "rollouts.parquet", provenance(cfg, [cfg["run_seed"]], kind="rollouts"))
+    return summary
+
+
+# ----------------------------------------------------------------------------------- Ray
+def check_address(address: str, timeout_s: float = 3.0) -> None:
+    """Fail fast, naming the option, when a Ray address cannot be reached (TCP connect, short timeout).
+
+    ``host:port`` (a GCS address) and ``ray://host:port`` (Ray Client) are checked; ``auto`` is left to Ray.
+    """
+    if address == "auto":
+        return
+    hostport = address.removeprefix("ray://")
+    host, sep, port = hostport.rpartition(":")
+    if not sep or not host or not port.isdigit():
+        raise StudyError(f"--address must be host:port, ray://host:port or auto, got {address!r}")
+    try:
+        with socket.create_connection((host, int(port)), timeout=timeout_s):
+            pass
+    except OSError as err:
+        raise StudyError(f"--address {address!r} is unreachable ({err}); is a Ray cluster running there?") from None
+
+
+def _init_ray(address: str | None, num_cpus: int | None) -> bool:
+    """Start or join Ray; returns True if this call started it (and so should shut it down)."""
+    import ray
+
+    if ray.is_initialized():
+        return False
+    if address:
+        ray.init(address=address, log_to_driver=False)
+    else:
+        ray.init(num_cpus=num_cpus or os.cpu_count() or 1, include_dashboard=False, log_to_driver=False)
+    return True
+
+
+def plan(study: Study, out: str | os.PathLike[str]) -> pd.DataFrame:
+    """The tasks with their state in ``out`` (what ``--dry-run`` prints); checks every marker."""
+    root = Path(out)
+    rows = []
+    for t in study.tasks:
+        rows.append(
+            {
+                "task_id": t.task_id,
+                "kind": t.kind,
+                "state": task_state(t, root),
+                "depends_on": t.depends_on or "",
+                "resumes": t.kind == "train" and (t.out_dir(root) / "checkpoint" / "state.json").exists(),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def run_study(
+    study: Study | str | os.PathLike[str],
+    out: str | os.PathLike[str] | None = None,
+    address: str | None = None,
+    num_cpus: int | None = None,
+    progress: bool = True,
+) -> pd.DataFrame:
+    """Run every unfinished task of ``study`` on Ray and gather all rows into ``<out>/results.parquet``.
+
+    ``address`` (default: ``RAY_ADDRESS``) joins a running cluster; otherwise a local Ray starts with
+    ``num_cpus`` (default: this machine's cores). Failed tasks get ``status = "failed"`` and their
+    error; the others still run. Returns the results table.
+    """
+    if not isinstance(study, Study):
+        study = load_study(study)
+    root = Path(out if out is not None else (study.out or Path("runs") / "studies" / study.name))
+    if num_cpus is not None and (isinstance(num_cpus, bool) or not isinstance(num_cpus, int) or num_cpus < 1):
+        raise StudyError(f"--num-cpus must be a positive integer, got {num_cpus!r}")
+    address = address or os.environ.get("RAY_ADDRESS") or None
+    states = plan(study, root)  # before Ray starts: a mismatched marker is an error here
+    if address:
+        check_address(address)
+    import ray
+
+    by_id = {t.task_id: t for t in study.tasks}
+    state = dict(zip(states.task_id, states.state))
+    rows: dict[str, dict[str, Any]] = {}
+    for tid, st in state.items():
+        if st == "done":
+            stored = json.loads((by_id[tid].out_dir(root) / MARKER).read_text())
+            rows[tid] = {"status": "skipped", **stored["summary"]}
+    todo = len(study.tasks) - len(rows)
+    started = _init_ray(address, num_cpus) if todo else False  # nothing left to do: no Ray at all
+    remote = ray.remote(num_cpus=1, max_retries=0)(execute_task)
+    refs: dict[str, Any] = {}
+    for t in study.tasks:  # upstream tasks come first in the list
+        if state[t.task_id] == "done":
+            continue
+        dep = refs.get(t.depends_on) if t.depends_on else None
+        refs[t.task_id] = remote.remote(t, str(root), dep)
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=len(study.tasks), initial=len(rows), desc=study.name, unit="task", dynamic_ncols=True)
+    pending = {ref: tid for tid, ref in refs.items()}
+    try:
+        while pending:
+            ready, _ = ray.wait(list(pending), num_returns=1)
+            tid = pending.pop(ready[0])
+            try:
+                rows[tid] = {"status": "done", **ray.get(ready[0])}
+            except Exception as err:  # a task's own error, wrapped by Ray
+                cause = getattr(err, "cause", None) or err
+                rows[tid] = {"status": "failed", "error": f"{type(cause).__name__}: {cause}"}
+            if bar is not None:
+                bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
+        if started:
+            ray.shutdown()
+    table = _results_table(study, root, rows)
+    prov = provenance(
+        study.spec,
+        sorted({t.config.get("seed") for t in study.tasks}),
+        kind="study",
+        study=study.name,
+        ray={"version": ray.__version__, "address": address or "local", "num_cpus": num_cpus},
+        notes=study.notes,
+    )
+    write_parquet_atomic(table, root / "results.parquet", prov)
+    return table
+
+
+def _results_table(study: Study, root: Path, rows: dict[str, dict[str, Any]]) -> pd.DataFrame:
+    records = []
+    for t in study.tasks:
+        base = {
+            "task_id": t.task_id,
+            "kind": t.kind,
+            "method": t.config["method"],
+            "preset": t.config["preset"],
+            "gear": t.config["gear"],
+            "seed": t.config["seed"],
+            "out_dir": str(t.out_dir(root)),
+        }
+        row = {**rows.get(t.task_id, {"status": "failed", "error": "not run"})}
+        for key in ("method", "seed"):  # the task's own keys win over a summary's copies
+            row.pop(key, None)
+        records.append({**base, **row})
+    df = pd.DataFrame(records)
+    if "error" not in df:
+        df["error"] = ""
+    df["error"] = df["error"].fillna("").astype(str)
+    for col in df.columns:  # a column that some kinds lack holds NaN; keep parquet types uniform
+        if df[col].dtype != object:
+            continue
+        present = df[col].map(lambda x: not (x is None or (isinstance(x, float) and math.isnan(x))))
+        if all(isinstance(x, (bool, np.bool_)) for x in df[col][present]):
+            df[col] = df[col].where(present, None).astype("boolean")
+        else:
+            df[col] = df[col].where(present, None).map(lambda x: x if x is None else str(x))
+    return df

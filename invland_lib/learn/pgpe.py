@@ -1,0 +1,160 @@
+"""PGPE (policy gradients with parameter-based exploration) on the per-condition problem, via evotorch.
+
+The problem is EPHE's (docs/reference.md §13, :mod:`invland_lib.learn.ephe`): one (V, phi)
+condition, a two-number policy (trigger threshold tau, moment My) flown by the SAC environment with
+domain randomization, scored with EPHE's reward. Only the search differs: evotorch's
+:class:`~evotorch.algorithms.PGPE` with symmetric (antithetic) sampling, centred-rank fitness
+shaping and plain gradient ascent, 6 rollouts per generation (3 mirrored pairs) as EPHE's 6 per
+episode. docs/reference.md §8.6 names PGPE as the family of the authors' earlier method; its
+learning rates are not given there, so :class:`PGPESettings` holds this module's own choices.
+
+Search space: (10 tau [s], My [N mm]), so that both numbers have a spread of the same order (start
+std 0.5 and 1.5); samples outside tau in [0, 0.6] s, My in [0, 10] N mm are clipped before flying.
+
+**Stopping rule** (documented, not the authors'): stop when both stds are below EPHE's thresholds
+(0.005 s and 0.05 N mm) or after ``max_generations`` generations (default 15, EPHE's episode cap,
+i.e. a budget of 90 rollouts); then fly ``final_episodes`` generations from the final distribution
+without updating it, as EPHE does. The record is EPHE's (:class:`~invland_lib.learn.ephe.ConditionResult`).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from invland_lib.learn.ephe import (
+    _ROLLOUT_COLUMNS,
+    TAU0_CHOICES_S,
+    ConditionResult,
+    EPHESettings,
+    _rollout_row,
+    evaluate,
+    fly,
+    make_condition_env,
+)
+
+_TAU_SCALE = 10.0  # search coordinate = 10 tau
+
+
+@dataclass(frozen=True)
+class PGPESettings:
+    """PGPE's settings. Bounds, start, thresholds, final episodes and evaluation are EPHE's."""
+
+    popsize: int = 6
+    max_generations: int = 15
+    center_learning_rate: float = 1.0
+    stdev_learning_rate: float = 0.2
+    stdev_max_change: float = 0.2  # at most a 20 % change of each std per generation (evotorch's default)
+    protocol: EPHESettings = EPHESettings()
+
+    def __post_init__(self) -> None:
+        if isinstance(self.popsize, bool) or not isinstance(self.popsize, int) or self.popsize < 2 or self.popsize % 2:
+            raise ValueError(f"popsize must be an even integer >= 2 (symmetric sampling), got {self.popsize!r}")
+        if isinstance(self.max_generations, bool) or not isinstance(self.max_generations, int) or self.max_generations < 1:
+            raise ValueError(f"max_generations must be a positive integer, got {self.max_generations!r}")
+        for name in ("center_learning_rate", "stdev_learning_rate", "stdev_max_change"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be > 0, got {value!r}")
+
+
+def run_pgpe(
+    condition: tuple[float, float],
+    run: int = 0,
+    seed: int = 0,
+    env_kwargs: dict[str, Any] | None = None,
+    settings: PGPESettings | None = None,
+    tau0_s: float | None = None,
+) -> ConditionResult:
+    """One PGPE run at one condition; start, seeds and record as :func:`~invland_lib.learn.ephe.run_ephe`."""
+    import torch
+    from evotorch import Problem
+    from evotorch.algorithms import PGPE
+
+    logging.getLogger("evotorch").setLevel(logging.WARNING)  # it logs every Problem's dtype and device
+    s = settings or PGPESettings()
+    p = s.protocol
+    rng = np.random.default_rng([int(seed), 1])
+    tau0 = float(TAU0_CHOICES_S[int(run) % len(TAU0_CHOICES_S)] if tau0_s is None else tau0_s)
+    my0 = float(rng.uniform(*p.my0_range_nmm))
+    scale = np.array([_TAU_SCALE, 1.0])
+    low, high = np.array(p.low) * scale, np.array(p.high) * scale
+    env = make_condition_env(condition, env_kwargs)
+    rows: list[dict] = []
+    phase = {"name": "train", "episode": 0}
+
+    def fitness(x: torch.Tensor) -> torch.Tensor:
+        theta = np.clip(x.detach().cpu().numpy().astype(float), low, high) / scale
+        seed_k = int(rng.integers(2**31 - 1))
+        info = fly(env, theta[0], theta[1], seed_k)
+        k = sum(1 for r in rows if r["phase"] == phase["name"] and r["episode"] == phase["episode"])
+        rows.append(_rollout_row(phase["name"], phase["episode"], k, seed_k, theta, info))
+        return torch.as_tensor(info["ephe_reward"], dtype=torch.float64)
+
+    problem = Problem(
+        "max",
+        fitness,
+        solution_length=2,
+        initial_bounds=(low.tolist(), high.tolist()),
+        dtype=torch.float64,
+        seed=int(np.random.default_rng([int(seed), 3]).integers(2**31 - 1)),
+    )
+    searcher = PGPE(
+        problem,
+        popsize=s.popsize,
+        center_learning_rate=s.center_learning_rate,
+        stdev_learning_rate=s.stdev_learning_rate,
+        stdev_init=(np.array(p.std0) * scale).tolist(),
+        center_init=[tau0 * _TAU_SCALE, my0],
+        optimizer=None,
+        ranking_method="centered",
+        symmetric=True,
+        stdev_max_change=s.stdev_max_change,
+    )
+    stop = np.array(p.std_stop) * scale
+    converged, generations = False, 0
+    for gen in range(s.max_generations):
+        phase["episode"] = gen
+        searcher.step()
+        generations = gen + 1
+        if np.all(searcher.status["stdev"].cpu().numpy() < stop):
+            converged = True
+            break
+    center = np.clip(searcher.status["center"].cpu().numpy(), low, high)
+    stdev = searcher.status["stdev"].cpu().numpy()
+    final_rng = np.random.default_rng([int(seed), 4])
+    for k_ep in range(p.final_episodes):
+        phase.update(name="final", episode=generations + k_ep)
+        for x in final_rng.normal(center, stdev, size=(s.popsize, 2)):
+            fitness(torch.as_tensor(x))
+    mean = center / scale
+    rate, eval_rows = evaluate(env, mean, p.eval_landings, seed)
+    table = pd.DataFrame(rows + eval_rows, columns=_ROLLOUT_COLUMNS)
+    final = table[table.phase == "final"]
+    env.close()
+    return ConditionResult(
+        method="pgpe",
+        v_mps=float(condition[0]),
+        phi_deg=float(condition[1]),
+        run=int(run),
+        seed=int(seed),
+        tau0_s=tau0,
+        my0_nmm=my0,
+        converged=converged,
+        episodes=generations,
+        rollouts_to_convergence=int((table.phase == "train").sum()),
+        rollouts_total=int(table.phase.isin(["train", "final"]).sum()),
+        tau_final_s=float(mean[0]),
+        my_final_nmm=float(mean[1]),
+        tau_std_final_s=float(stdev[0] / _TAU_SCALE),
+        my_std_final_nmm=float(stdev[1]),
+        four_leg_rate=rate,
+        eval_landings=p.eval_landings,
+        final_sample_four_leg_rate=float(final.four_leg.mean()) if len(final) else math.nan,
+        rollouts=table,
+    )

@@ -1,0 +1,290 @@
+"""EPHE (docs/reference.md §13), PGPE on the same problem, and the rollout comparison with SAC (§8.6)."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from invland_lib.analysis.efficiency import (
+    GRIDS,
+    efficiency_table,
+    grid_mean_four_leg,
+    per_condition_rollouts,
+    sac_episodes_to_reach,
+)
+from invland_lib.envs.presets import preset_kwargs
+from invland_lib.learn import ephe, pgpe
+from invland_lib.learn.ephe import (
+    EPHESettings,
+    ephe_reward,
+    ephe_update,
+    fly,
+    make_condition_env,
+    run_condition,
+    run_ephe,
+    sample_truncated_normal,
+)
+from invland_lib.learn.pgpe import PGPESettings, run_pgpe
+
+# ----------------------------------------------------------------------------- the reward
+
+
+def test_reward_of_a_perfect_landing_is_one():
+    # d_min 0 -> 1/0.001 = 1000, clipped to 10 -> 0.1; pitch 90 deg -> 0.3; 4 pads, no body -> 0.6
+    assert ephe_reward(0.0, 90.0, 4, False) == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize(
+    "d_min_m, expected",
+    [
+        (0.099, 0.1),  # 1/0.1 = 10: exactly at the clip
+        (0.199, 0.05),  # 1/0.2 = 5 -> 5/10 x 0.1
+        (0.999, 0.01),  # 1/1 = 1 -> 0.1 x 0.1
+        (math.inf, 0.0),  # never measured
+    ],
+)
+def test_reward_distance_term(d_min_m, expected):
+    assert ephe_reward(d_min_m, math.nan, 0, False) == pytest.approx(expected)
+
+
+@pytest.mark.parametrize(
+    "pitch, expected",
+    [(45.0, 0.15), (-45.0, 0.15), (90.0, 0.3), (180.0, 0.3), (math.nan, 0.0), (0.0, 0.0)],
+)
+def test_reward_pitch_term_uses_magnitude_and_saturates_at_90(pitch, expected):
+    assert ephe_reward(math.inf, pitch, 0, False) == pytest.approx(expected)
+
+
+@pytest.mark.parametrize(
+    "pads, body, expected",
+    [(4, False, 0.6), (3, False, 0.6), (4, True, 0.3), (3, True, 0.3), (2, False, 0.2), (2, True, 0.1)]
+    + [(1, False, 0.0), (1, True, 0.0), (0, False, 0.0), (0, True, 0.0)],
+)
+def test_reward_pad_term(pads, body, expected):
+    assert ephe_reward(math.inf, math.nan, pads, body) == pytest.approx(expected)
+
+
+@pytest.mark.parametrize("bad", [5, -1, 2.0, True])
+def test_reward_rejects_a_bad_pad_count(bad):
+    with pytest.raises(ValueError, match="n_pads"):
+        ephe_reward(0.1, 45.0, bad, False)
+
+
+def test_reward_rejects_nan_distance():
+    with pytest.raises(ValueError, match="d_min_m"):
+        ephe_reward(math.nan, 45.0, 4, False)
+
+
+# ----------------------------------------------------------------------------- the update
+
+
+def test_one_update_matches_a_hand_computation():
+    theta = np.array([[0.20, 5.0], [0.22, 6.0], [0.25, 8.0], [0.18, 4.0], [0.24, 7.0], [0.30, 9.0]])
+    rewards = np.array([0.2, 0.9, 0.5, 0.1, 0.6, 0.0])
+    old_mean = np.array([0.22, 6.0])
+    mean, std = ephe_update(theta, rewards, old_mean, elite=3)
+    # best 3: rollouts 1 (0.9), 4 (0.6), 2 (0.5); sum of weights 2.0, denominator 2.001
+    assert mean[0] == pytest.approx((0.9 * 0.22 + 0.6 * 0.24 + 0.5 * 0.25) / 2.001)  # 0.467 / 2.001
+    assert mean[1] == pytest.approx((0.9 * 6 + 0.6 * 7 + 0.5 * 8) / 2.001)  # 13.6 / 2.001
+    assert mean == pytest.approx([0.2333833, 6.7966017], rel=1e-6)
+    # spread about the mean the samples were drawn from (0.22 s, 6 N mm)
+    assert std[0] == pytest.approx(math.sqrt((0.9 * 0.0**2 + 0.6 * 0.02**2 + 0.5 * 0.03**2) / 2.001))
+    assert std[1] == pytest.approx(math.sqrt((0.9 * 0.0 + 0.6 * 1.0 + 0.5 * 4.0) / 2.001))
+    assert std == pytest.approx([0.0185695, 1.1398905], rel=1e-5)
+
+
+def test_update_input_errors():
+    theta = np.zeros((6, 2))
+    with pytest.raises(ValueError, match="theta"):
+        ephe_update(np.zeros((5, 2)), np.ones(6), np.zeros(2))
+    with pytest.raises(ValueError, match="elite"):
+        ephe_update(theta, np.ones(6), np.zeros(2), elite=7)
+    with pytest.raises(ValueError, match="rewards"):
+        ephe_update(theta, np.array([1, 1, 1, 1, 1, -0.1]), np.zeros(2))
+
+
+def test_truncated_normal_is_seeded_and_stays_in_bounds():
+    args = (np.array([0.05, 9.5]), np.array([0.05, 1.5]), np.array([0.0, 0.0]), np.array([0.6, 10.0]), 500)
+    a = sample_truncated_normal(np.random.default_rng(3), *args)
+    b = sample_truncated_normal(np.random.default_rng(3), *args)
+    np.testing.assert_array_equal(a, b)
+    assert a.shape == (500, 2)
+    assert np.all(a >= 0.0) and np.all(a <= [0.6, 10.0])
+
+
+def test_truncated_normal_at_a_bound_is_a_half_normal():
+    draws = sample_truncated_normal(np.random.default_rng(0), [0.0], [1.0], [0.0], [100.0], 20_000)
+    assert draws.mean() == pytest.approx(math.sqrt(2 / math.pi), abs=0.02)  # half-normal mean
+
+
+def test_truncated_normal_zero_std_and_errors():
+    np.testing.assert_array_equal(sample_truncated_normal(np.random.default_rng(0), [0.2], [0.0], [0], [1], 3), 0.2)
+    with pytest.raises(ValueError, match="mean"):
+        sample_truncated_normal(np.random.default_rng(0), [1.5], [0.1], [0], [1], 3)
+    with pytest.raises(ValueError, match="std"):
+        sample_truncated_normal(np.random.default_rng(0), [0.5], [-0.1], [0], [1], 3)
+
+
+def test_settings_errors():
+    with pytest.raises(ValueError, match="elite"):
+        EPHESettings(elite=7)
+    with pytest.raises(ValueError, match="max_episodes"):
+        EPHESettings(max_episodes=0)
+    with pytest.raises(ValueError, match="popsize"):
+        PGPESettings(popsize=5)
+
+
+# ------------------------------------------------------------------------------ the runner
+
+
+def _peaked_fly(env, tau_trigger_s, my_nmm, seed):
+    """A stand-in rollout whose reward peaks at tau = 0.23 s, My = 7 N mm (no simulation)."""
+    r = math.exp(-(((tau_trigger_s - 0.23) / 0.02) ** 2) - ((my_nmm - 7.0) / 1.0) ** 2)
+    return {"ephe_reward": r, "pads_attached": 4 if r > 0.5 else 0, "four_leg": r > 0.5}
+
+
+def test_ephe_converges_by_the_authors_rule(monkeypatch):
+    monkeypatch.setattr(ephe, "fly", _peaked_fly)
+    res = run_ephe((2.5, 60.0), run=1, seed=4)
+    assert res.converged and res.episodes < 15
+    assert res.tau_std_final_s < 0.005 and res.my_std_final_nmm < 0.05
+    assert res.rollouts_to_convergence == 6 * res.episodes
+    assert res.rollouts_total == 6 * (res.episodes + 3)  # then 3 episodes with the final distribution
+    assert res.tau0_s == 0.22  # run 1 starts at the second threshold
+    assert 3.0 <= res.my0_nmm <= 8.0
+    phases = res.rollouts.phase.value_counts().to_dict()
+    assert phases == {"train": 6 * res.episodes, "final": 18, "eval": 20}
+
+
+def test_ephe_stops_after_15_episodes_when_stds_stay_large(monkeypatch):
+    monkeypatch.setattr(ephe, "fly", _peaked_fly)
+    res = run_ephe((2.5, 60.0), run=0, seed=0, settings=EPHESettings(std_stop=(1e-12, 1e-12)))
+    assert not res.converged
+    assert (res.episodes, res.rollouts_to_convergence, res.rollouts_total) == (15, 90, 108)
+
+
+def test_ephe_in_the_environment_is_reproducible():
+    settings = EPHESettings(max_episodes=1, final_episodes=1, eval_landings=3)
+    a = run_condition((2.5, 60.0), "ephe", run=2, seed=11, settings=settings)
+    b = run_condition((2.5, 60.0), "ephe", run=2, seed=11, settings=settings)
+    pd.testing.assert_frame_equal(a.rollouts, b.rollouts)
+    assert a.summary() == b.summary()
+    assert (a.rollouts_to_convergence, a.rollouts_total, a.eval_landings) == (6, 12, 3)
+    assert a.tau0_s == 0.24
+    assert a.four_leg_rate in (0.0, 1 / 3, 2 / 3, 1.0)
+    assert a.rollouts.reward.between(0.0, 1.0).all()
+
+
+def test_env_options_pass_through_and_randomization_is_on():
+    env = make_condition_env((2.0, 45.0), preset_kwargs("paper", gear="WS"))
+    assert env.condition == (2.0, 45.0)
+    assert env.sim.robot.gear.name == "WS"
+    assert env.sim.randomization.enabled
+
+
+def test_a_moment_above_the_range_is_flown_at_its_top():
+    env = make_condition_env((2.5, 60.0))
+    info = fly(env, 0.22, 9.5, seed=1)
+    assert info["triggered"] and info["my_nmm"] == pytest.approx(env.my_max_nmm)
+    assert info["ephe_reward"] == pytest.approx(
+        ephe_reward(info["d_min_m"], info["pitch_impact_deg"], info["pads_attached"], info["body_contact"])
+    )
+
+
+def test_unknown_method():
+    with pytest.raises(ValueError, match="unknown method"):
+        run_condition((2.5, 60.0), "cma")
+
+
+def test_pgpe_budget_record_and_seeding(monkeypatch):
+    monkeypatch.setattr(pgpe, "fly", _peaked_fly)
+    settings = PGPESettings(max_generations=4, protocol=EPHESettings(eval_landings=5))
+    a = run_pgpe((2.5, 60.0), run=0, seed=2, settings=settings)
+    b = run_pgpe((2.5, 60.0), run=0, seed=2, settings=settings)
+    pd.testing.assert_frame_equal(a.rollouts, b.rollouts)
+    assert a.method == "pgpe" and not a.converged
+    assert (a.episodes, a.rollouts_to_convergence, a.rollouts_total) == (4, 24, 42)
+    assert a.rollouts.tau_s.between(0.0, 0.6).all() and a.rollouts.my_nmm.between(0.0, 10.0).all()
+    assert len(a.rollouts[a.rollouts.phase == "eval"]) == 5
+
+
+def test_pgpe_stops_when_both_stds_are_below_the_thresholds(monkeypatch):
+    monkeypatch.setattr(pgpe, "fly", _peaked_fly)
+    # thresholds above the start stds (0.05 s, 1.5 N mm): the rule fires after the first generation
+    settings = PGPESettings(protocol=EPHESettings(std_stop=(1.0, 10.0), final_episodes=0, eval_landings=1))
+    res = run_pgpe((2.5, 60.0), settings=settings)
+    assert res.converged and res.episodes == 1 and res.rollouts_to_convergence == res.rollouts_total == 6
+
+
+# ------------------------------------------------------------------------ against SAC
+
+
+def _results(rollouts=(54, 90), rates=(0.5, 1.0), method="ephe"):
+    return pd.DataFrame(
+        {
+            "method": method,
+            "v_mps": [2.0, 3.0][: len(rollouts)],
+            "phi_deg": 60.0,
+            "run": 0,
+            "rollouts_to_convergence": list(rollouts),
+            "rollouts_total": [r + 18 for r in rollouts],
+            "four_leg_rate": list(rates),
+        }
+    )
+
+
+def _sac_log():
+    # seed 0 lands on four legs from episode 101 on, seed 1 from episode 201 on
+    rows = [{"seed": s, "episode": e, "four_leg": e > start} for s, start in ((0, 100), (1, 200)) for e in range(1, 301)]
+    return pd.DataFrame(rows)
+
+
+def test_per_condition_rollouts_extrapolate_from_the_mean_run():
+    res = per_condition_rollouts(_results(), n_cells=357, runs_per_cell=3)
+    assert res["rollouts_per_run"] == 72.0  # (54 + 90) / 2
+    assert res["rollouts"] == 72.0 * 357 * 3
+    assert res["extrapolated"] and res["measured_runs"] == 2
+    assert res["grid_mean_four_leg"] == 0.75
+    exact = per_condition_rollouts(_results(), n_cells=2, runs_per_cell=1, count="rollouts_total")
+    assert exact["rollouts"] == (54 + 18) + (90 + 18) and not exact["extrapolated"]
+
+
+def test_grid_mean_averages_runs_within_a_cell_first():
+    df = pd.concat([_results(rates=(0.0, 1.0)), _results(rollouts=(54,), rates=(1.0,))])
+    # cell V=2.0: runs 0.0 and 1.0 -> 0.5; cell V=3.0: 1.0 -> grid mean 0.75
+    assert grid_mean_four_leg(df) == 0.75
+
+
+def test_sac_episodes_to_reach_per_seed():
+    reach = sac_episodes_to_reach(_sac_log(), level=0.5, window=10)
+    # the 10-episode window first holds 5 landings when it ends at episode 105 (205 for seed 1)
+    assert reach.to_dict() == {0: 105.0, 1: 205.0}
+    assert sac_episodes_to_reach(_sac_log(), level=1.01, window=10).isna().all()
+
+
+def test_efficiency_table_ratio():
+    table = efficiency_table(_results(), _sac_log(), level=0.5, window=10)
+    assert list(table.grid) == list(GRIDS)
+    full = table.set_index("grid").loc["21x17, 3 runs per cell (authors)"]
+    assert full.sac_rollouts == 155.0  # mean of 105 and 205
+    assert full.rollouts == 72.0 * 1071
+    assert full.ratio_sac_to_per_condition == pytest.approx(155.0 / (72.0 * 1071))
+    coarse = table.set_index("grid").loc["6x5, 1 run per cell"]
+    assert coarse.ratio_sac_to_per_condition == pytest.approx(155.0 / (72.0 * 30))
+    # by default SAC must reach the per-condition method's own grid mean (0.75 here)
+    auto = efficiency_table(_results(), _sac_log(), window=10)
+    assert (auto.level == 0.75).all() and (auto.sac_rollouts == (108.0 + 208.0) / 2).all()
+
+
+def test_efficiency_input_errors():
+    with pytest.raises(ValueError, match="lack column"):
+        efficiency_table(_results().drop(columns="run"), _sac_log())
+    with pytest.raises(ValueError, match="mix methods"):
+        per_condition_rollouts(pd.concat([_results(), _results(method="pgpe")]), 10, 1)
+    with pytest.raises(ValueError, match="count"):
+        per_condition_rollouts(_results(), 10, 1, count="episodes")
+    with pytest.raises(ValueError, match="runs_per_cell"):
+        per_condition_rollouts(_results(), 10, 0)
+    with pytest.raises(ValueError, match="SAC log"):
+        sac_episodes_to_reach(_sac_log().drop(columns="four_leg"), 0.5)
