@@ -236,8 +236,8 @@ def _results(rollouts=(54, 90), rates=(0.5, 1.0), method="ephe"):
 
 def _sac_log():
     # seed 0 lands on four legs from episode 101 on, seed 1 from episode 201 on
-    rows = [{"seed": s, "episode": e, "four_leg": e > start} for s, start in ((0, 100), (1, 200)) for e in range(1, 301)]
-    return pd.DataFrame(rows)
+    starts = {0: 100, 1: 200}
+    return pd.DataFrame([{"seed": s, "episode": e, "four_leg": e > starts[s]} for s in starts for e in range(1, 301)])
 
 
 def test_per_condition_rollouts_extrapolate_from_the_mean_run():

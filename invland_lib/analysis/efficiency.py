@@ -119,7 +119,7 @@ def efficiency_table(
     if not grids:
         raise ValueError("grids is empty")
     rows = []
-    for method, part in results.groupby("method", sort=True):
+    for _, part in results.groupby("method", sort=True):
         target = grid_mean_four_leg(part) if level is None else float(level)
         reach = sac_episodes_to_reach(sac_log, target, column=column, window=window)
         sac = float(reach.mean()) if reach.notna().any() else math.nan

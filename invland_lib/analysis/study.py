@@ -287,7 +287,12 @@ def load_study(path: str | os.PathLike[str]) -> Study:
 
 
 def _jsonable(obj: Any) -> Any:
-    return json.loads(json.dumps(obj, default=lambda o: dataclasses.asdict(o) if dataclasses.is_dataclass(o) else str(o)))
+    """``obj`` as plain JSON data (a dataclass in a preset becomes its fields)."""
+
+    def default(o: Any) -> Any:
+        return dataclasses.asdict(o) if dataclasses.is_dataclass(o) else str(o)
+
+    return json.loads(json.dumps(obj, default=default))
 
 
 # ----------------------------------------------------------------------------- task state
@@ -489,6 +494,7 @@ def run_study(
     todo = len(study.tasks) - len(rows)
     started = _init_ray(address, num_cpus) if todo else False  # nothing left to do: no Ray at all
     remote = ray.remote(num_cpus=1, max_retries=0)(execute_task)
+    cluster_cpus = ray.cluster_resources().get("CPU") if ray.is_initialized() else None
     refs: dict[str, Any] = {}
     for t in study.tasks:  # upstream tasks come first in the list
         if state[t.task_id] == "done":
@@ -523,7 +529,7 @@ def run_study(
         sorted({t.config.get("seed") for t in study.tasks}),
         kind="study",
         study=study.name,
-        ray={"version": ray.__version__, "address": address or "local", "num_cpus": num_cpus},
+        ray={"version": ray.__version__, "address": address or "local", "cluster_cpus": cluster_cpus},
         notes=study.notes,
     )
     write_parquet_atomic(table, root / "results.parquet", prov)

@@ -53,9 +53,12 @@ class PGPESettings:
     protocol: EPHESettings = EPHESettings()
 
     def __post_init__(self) -> None:
-        if isinstance(self.popsize, bool) or not isinstance(self.popsize, int) or self.popsize < 2 or self.popsize % 2:
+        def positive_int(value: Any) -> bool:
+            return isinstance(value, int) and not isinstance(value, bool) and value >= 1
+
+        if not positive_int(self.popsize) or self.popsize % 2:
             raise ValueError(f"popsize must be an even integer >= 2 (symmetric sampling), got {self.popsize!r}")
-        if isinstance(self.max_generations, bool) or not isinstance(self.max_generations, int) or self.max_generations < 1:
+        if not positive_int(self.max_generations):
             raise ValueError(f"max_generations must be a positive integer, got {self.max_generations!r}")
         for name in ("center_learning_rate", "stdev_learning_rate", "stdev_max_change"):
             value = getattr(self, name)

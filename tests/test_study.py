@@ -1,0 +1,200 @@
+"""Studies: the YAML is checked before anything runs; tasks run on a local Ray; re-runs skip and resume."""
+
+import json
+import socket
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import yaml
+
+from invland_lib.analysis.study import (
+    MARKER,
+    StudyError,
+    check_address,
+    load_study,
+    parse_study,
+    plan,
+    run_study,
+)
+from invland_lib.cli import main
+from invland_lib.learn.training import TrainConfig, TrainingRun, read_log
+from invland_lib.provenance import read_parquet_provenance
+
+REPO = Path(__file__).resolve().parents[1]
+TINY = {
+    "name": "tiny",
+    "grid": {"preset": ["paper"], "gear": ["NL"], "seed": [0], "method": ["sac", "ephe", "pgpe"]},
+    "sac": {"config": "quick", "episodes": 30, "checkpoint_every": 10},
+    "sweep": {"v": [2.5], "phi": [60.0], "trials": 2},
+    "per_condition": {"v": [2.5], "phi": [45.0, 60.0], "eval_landings": 2, "max_episodes": 1},
+}
+
+
+def _with(**changes):
+    raw = json.loads(json.dumps(TINY))
+    for dotted, value in changes.items():
+        section, _, key = dotted.partition("__")
+        if key:
+            raw[section][key] = value
+        else:
+            raw[section] = value
+    return raw
+
+
+def test_tasks_of_the_tiny_study():
+    study = parse_study(TINY)
+    kinds = [t.kind for t in study.tasks]
+    assert kinds == ["train", "sweep", "ephe", "ephe", "pgpe", "pgpe"]
+    sweep = study.tasks[1]
+    assert sweep.depends_on == study.tasks[0].task_id == "sac/paper/NL/seed0/train"
+    train_cfg = study.tasks[0].config["train_config"]
+    assert train_cfg["episodes"] == 30 and train_cfg["env"]["gear"] == "NL" and train_cfg["torch_threads"] == 1
+    ephe = study.tasks[2].config
+    assert (ephe["v_mps"], ephe["phi_deg"], ephe["run"]) == (2.5, 45.0, 0)
+    # the two cells draw from different seeds; ephe and pgpe share them (paired starts)
+    assert study.tasks[2].config["run_seed"] != study.tasks[3].config["run_seed"]
+    assert study.tasks[2].config["run_seed"] == study.tasks[4].config["run_seed"]
+
+
+def test_shipped_studies_parse():
+    legs = load_study(REPO / "studies" / "legs.yaml")
+    assert len(legs.tasks) == 6 * 3 * 2  # gears x seeds x (train, sweep)
+    assert {t.config["gear"] for t in legs.tasks} == {"NL", "NS", "WL", "WS", "XNL", "XNS"}
+    pc = load_study(REPO / "studies" / "per_condition.yaml")
+    presets = {t.config["preset"] for t in pc.tasks}
+    assert len(pc.tasks) == 2 * len(presets) * 3 * 21 * 17  # methods x presets x runs x cells
+    assert {t.kind for t in pc.tasks} == {"ephe", "pgpe"}
+
+
+@pytest.mark.parametrize(
+    "raw, match",
+    [
+        (_with(extra=1), r"unknown key\(s\) \['extra'\]"),
+        (_with(grid__gears=["NL"]), r"unknown key\(s\) \['gears'\] in grid"),
+        (_with(sac__lr=0.1), r"unknown key\(s\) \['lr'\] in sac"),
+        (_with(per_condition__trials=3), r"unknown key\(s\) \['trials'\] in per_condition"),
+        (_with(grid__gear=["NL", "XL"]), r"unknown gear 'XL'"),
+        (_with(grid__preset=["gazebo"]), r"unknown preset 'gazebo'"),
+        (_with(grid__method=["sac", "ppo"]), r"unknown method 'ppo'"),
+        (_with(grid__gear=[]), r"grid.gear is empty"),
+        (_with(grid__seed=[]), r"grid.seed is empty"),
+        (_with(per_condition__v=[]), r"per_condition.v is empty"),
+        (_with(grid__seed=[-1]), r"grid.seed"),
+        (_with(grid__method=None), r"grid.method is required"),
+        (_with(sac__config="nonexistent"), r"sac.config"),
+        (_with(sac__episodes=0), r"sac.episodes"),
+        (_with(grid__method=["ephe"]), r"sweep sweeps trained SAC policies"),
+        (_with(sweep__v={"min": 1.5, "n": 3}), r"sweep.v"),
+        (_with(grid__gear=["NL", "NL"]), r"grid.gear lists a value twice"),
+        ([1, 2], r"mapping"),
+    ],
+)
+def test_bad_study_input_is_a_clear_error(raw, match):
+    with pytest.raises(StudyError, match=match):
+        parse_study(raw)
+
+
+def test_optional_presets_are_included_only_where_defined():
+    raw = _with(grid__optional_preset=["paper", "not_a_preset"])
+    study = parse_study(raw)
+    assert {t.config["preset"] for t in study.tasks} == {"paper"}
+    assert any("not_a_preset" in n for n in study.notes)
+
+
+def test_cli_reports_a_bad_study_before_running(tmp_path, capsys):
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(_with(grid__gear=["ZZ"])))
+    assert main(["study", str(path), "--out", str(tmp_path / "out")]) == 2
+    assert "unknown gear 'ZZ'" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+    assert main(["study", str(tmp_path / "missing.yaml")]) == 2
+    assert "study file not found" in capsys.readouterr().err
+
+
+def test_dry_run_lists_the_tasks(tmp_path, capsys):
+    path = tmp_path / "tiny.yaml"
+    path.write_text(yaml.safe_dump(TINY))
+    assert main(["study", str(path), "--out", str(tmp_path / "out"), "--dry-run"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert sum(line.startswith("pending") for line in out) == 6
+    assert "(after sac/paper/NL/seed0/train)" in out[1]
+    assert not (tmp_path / "out").exists()
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_an_unreachable_address_is_an_error_before_anything_runs(tmp_path):
+    address = f"127.0.0.1:{_free_port()}"
+    with pytest.raises(StudyError, match="unreachable"):
+        check_address(address, timeout_s=1.0)
+    with pytest.raises(StudyError, match="--address must be"):
+        check_address("no-port-here")
+    with pytest.raises(StudyError, match="unreachable"):
+        run_study(parse_study(TINY), tmp_path / "out", address=address, progress=False)
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_marker_with_another_config_is_refused(tmp_path):
+    study = parse_study(TINY)
+    task = study.tasks[2]
+    task.out_dir(tmp_path).mkdir(parents=True)
+    (task.out_dir(tmp_path) / MARKER).write_text(json.dumps({"config": {**task.config, "eval_landings": 99}}))
+    with pytest.raises(StudyError, match=r"different config \(eval_landings\)"):
+        plan(study, tmp_path)
+    (task.out_dir(tmp_path) / MARKER).write_text("{not json")
+    with pytest.raises(StudyError, match="corrupt completion marker"):
+        plan(study, tmp_path)
+
+
+@pytest.mark.slow
+def test_a_tiny_study_on_local_ray_then_skip_and_resume(tmp_path, capsys):
+    study = parse_study(TINY)
+    out = tmp_path / "study"
+    # An interrupted training run (10 of 30 episodes, checkpointed) waits in the train task's dir.
+    train_task = study.tasks[0]
+    cfg = TrainConfig(**train_task.config["train_config"])
+    TrainingRun(cfg, 0, train_task.out_dir(out), progress=False, stop_after=10).run()
+    first10 = read_log(train_task.out_dir(out))
+    assert len(first10) == 10
+    states = plan(study, out)
+    assert states.resumes.tolist() == [True, False, False, False, False, False]
+
+    import ray
+
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)  # run_study uses it and leaves it up
+    try:
+        table = run_study(study, out, progress=False)
+        assert ray.is_initialized()  # a Ray it did not start is left running
+    finally:
+        ray.shutdown()
+    assert (table.status == "done").all(), table[["task_id", "error"]]
+    log = read_log(train_task.out_dir(out))
+    assert len(log) == 30  # resumed to the target
+    pd.testing.assert_frame_equal(log.head(10)[["episode", "reward"]], first10[["episode", "reward"]])
+    per_cond = table[table.kind.isin(["ephe", "pgpe"])]
+    assert (per_cond.rollouts_to_convergence == 6).all() and (per_cond.rollouts_total == 24).all()
+    assert per_cond.four_leg_rate.between(0, 1).all()
+    sweep = table.set_index("kind").loc["sweep"]
+    assert 0.0 <= sweep.mean_four_leg_rate <= 1.0
+    assert (Path(sweep.out_dir) / "rates.parquet").exists()
+    stored = pd.read_parquet(out / "results.parquet")
+    assert len(stored) == 6
+    prov = read_parquet_provenance(out / "results.parquet")
+    assert prov["kind"] == "study" and prov["ray"]["cluster_cpus"] == 2 and prov["config"]["name"] == "tiny"
+
+    # Re-run from the command line (its own local Ray): finished tasks are skipped; a task whose
+    # marker is gone runs again, with the same seeded result.
+    (study.tasks[3].out_dir(out) / MARKER).unlink()
+    path = tmp_path / "tiny.yaml"
+    path.write_text(yaml.safe_dump(TINY))
+    assert main(["study", str(path), "--out", str(out), "--num-cpus", "2", "--no-progress"]) == 0
+    again = pd.read_parquet(out / "results.parquet")
+    assert again.status.tolist() == ["skipped", "skipped", "skipped", "done", "skipped", "skipped"]
+    assert again.loc[3, "four_leg_rate"] == table.loc[3, "four_leg_rate"]
+    assert main(["study", str(path), "--out", str(out), "--no-progress"]) == 0  # all done: Ray is not started
+    assert "6 skipped" in capsys.readouterr().out
