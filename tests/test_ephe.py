@@ -277,7 +277,16 @@ def test_efficiency_table_ratio():
     assert (auto.level == 0.75).all() and (auto.sac_rollouts == (108.0 + 208.0) / 2).all()
 
 
+def test_efficiency_with_a_fixed_sac_count():
+    table = efficiency_table(_results(), None, sac_rollouts=3000)
+    one_run = table.set_index("grid").loc["21x17, 1 run per cell"]
+    assert one_run.ratio_sac_to_per_condition == pytest.approx(3000 / (72.0 * 357))
+    assert one_run.sac_seeds == 0
+
+
 def test_efficiency_input_errors():
+    with pytest.raises(ValueError, match="sac_rollouts"):
+        efficiency_table(_results(), None)
     with pytest.raises(ValueError, match="lack column"):
         efficiency_table(_results().drop(columns="run"), _sac_log())
     with pytest.raises(ValueError, match="mix methods"):

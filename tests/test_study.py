@@ -61,6 +61,8 @@ def test_shipped_studies_parse():
     legs = load_study(REPO / "studies" / "legs.yaml")
     assert len(legs.tasks) == 6 * 3 * 2  # gears x seeds x (train, sweep)
     assert {t.config["gear"] for t in legs.tasks} == {"NL", "NS", "WL", "WS", "XNL", "XNS"}
+    small = load_study(REPO / "studies" / "per_condition_small.yaml")
+    assert len(small.tasks) == 2 * 3 * 3
     pc = load_study(REPO / "studies" / "per_condition.yaml")
     presets = {t.config["preset"] for t in pc.tasks}
     assert len(pc.tasks) == 2 * len(presets) * 3 * 21 * 17  # methods x presets x runs x cells

@@ -100,29 +100,38 @@ def sac_episodes_to_reach(log: pd.DataFrame, level: float, column: str = "four_l
 
 def efficiency_table(
     results: pd.DataFrame,
-    sac_log: pd.DataFrame,
+    sac_log: pd.DataFrame | None,
     level: float | None = None,
     grids: dict[str, tuple[int, int]] | None = None,
     count: str = "rollouts_to_convergence",
     column: str = "four_leg",
     window: int = 500,
+    sac_rollouts: float | None = None,
 ) -> pd.DataFrame:
     """One row per (method, grid): the per-condition method's rollouts, SAC's and their ratio.
 
     ``level`` is the grid mean SAC must reach; by default each method's own measured grid-mean
     four-leg rate (so SAC is asked for the coverage that method achieved). SAC's count is the mean
     over the seeds that reached the level (``sac_seeds_reached`` of ``sac_seeds``); the ratio
-    SAC / per-condition is NaN if no seed reached it.
+    SAC / per-condition is NaN if no seed reached it. ``sac_rollouts`` instead fixes SAC's count
+    (e.g. the paper's "about 3000 episodes", docs/reference.md §8.1); then ``sac_log`` may be None.
     """
     _check_results(results, count)
+    if sac_log is None and sac_rollouts is None:
+        raise ValueError("give a SAC log (sac_log) or a fixed SAC count (sac_rollouts)")
+    if sac_rollouts is not None and not (math.isfinite(sac_rollouts) and sac_rollouts > 0):
+        raise ValueError(f"sac_rollouts must be > 0, got {sac_rollouts!r}")
     grids = GRIDS if grids is None else grids
     if not grids:
         raise ValueError("grids is empty")
     rows = []
     for _, part in results.groupby("method", sort=True):
         target = grid_mean_four_leg(part) if level is None else float(level)
-        reach = sac_episodes_to_reach(sac_log, target, column=column, window=window)
-        sac = float(reach.mean()) if reach.notna().any() else math.nan
+        if sac_rollouts is None:
+            reach = sac_episodes_to_reach(sac_log, target, column=column, window=window)
+            sac = float(reach.mean()) if reach.notna().any() else math.nan
+        else:
+            reach, sac = pd.Series(dtype=float), float(sac_rollouts)
         for name, (cells, runs_per_cell) in grids.items():
             pc = per_condition_rollouts(part, cells, runs_per_cell, count=count)
             rows.append(

@@ -419,6 +419,14 @@ def check_address(address: str, timeout_s: float = 3.0) -> None:
     """
     if address == "auto":
         return
+    if address.startswith("ray://"):
+        import importlib.util
+
+        if importlib.util.find_spec("grpc") is None:
+            raise StudyError(
+                f"--address {address!r} uses Ray Client (ray://), which needs ray[client] (not installed); "
+                "give the cluster's host:port instead"
+            )
     hostport = address.removeprefix("ray://")
     host, sep, port = hostport.rpartition(":")
     if not sep or not host or not port.isdigit():

@@ -17,7 +17,9 @@ The policy is flown by the same environment as SAC
 randomization on by default, docs/reference.md §7) through
 :class:`~invland_lib.learn.policies.ScriptedPolicy`. EPHE samples My up to 10 N mm, but the
 environment's moment range is [0, 8] N mm (docs/reference.md §2), so a sampled My above the range
-is flown at its top (the motors cannot give more); the update uses the sampled value.
+is flown at its top (the motors cannot give more); the update uses the sampled value. The launch
+distance is the environment's (tau_0 = 0.4 s in the paper preset, docs/reference.md §3; the authors'
+EPHE flights started at 0.5 s, §10.1), so a threshold above tau_0 triggers at the first decision.
 
 :func:`run_condition` runs one condition with EPHE or, through :mod:`invland_lib.learn.pgpe`, with
 PGPE, and returns a :class:`ConditionResult`: rollouts to convergence, the final policy, and its
