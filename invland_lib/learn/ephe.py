@@ -5,7 +5,7 @@ and a flip moment My) for each (V, phi) condition on its own, with EPHE (EM-base
 hyperparameter exploration). One EPHE *episode* samples 6 policies from a truncated normal
 (tau in [0, 0.6] s, My in [0, 10] N mm), flies one rollout each, keeps the best 3 and sets the new
 mean and standard deviation to their reward-weighted statistics, with the reward sum + 1e-3 in the
-denominator. The spread is measured about the mean *before* the update, as in the authors' agent.
+denominator. The spread is measured about the mean *before* the update (docs/reference.md §13.1).
 A run starts at mean (tau_0, My_0), tau_0 in {0.18, 0.22, 0.24} s (one run each) and
 My_0 ~ U[3, 8] N mm, with std (0.05 s, 1.5 N mm); it stops when both stds are below
 (0.005 s, 0.05 N mm) or after 15 episodes, and then flies 3 more episodes of 6 rollouts with the
@@ -19,7 +19,7 @@ randomization on by default, docs/reference.md §7) through
 environment's moment range is [0, 8] N mm (docs/reference.md §2), so a sampled My above the range
 is flown at its top (the motors cannot give more); the update uses the sampled value. The launch
 distance is the environment's (tau_0 = 0.4 s in the paper preset, docs/reference.md §3; the authors'
-EPHE flights started at 0.5 s, §10.1), so a threshold above tau_0 triggers at the first decision.
+EPHE flights started at 0.5 s, §13.1), so a threshold above tau_0 triggers at the first decision.
 
 :func:`run_condition` runs one condition with EPHE or, through :mod:`invland_lib.learn.pgpe`, with
 PGPE, and returns a :class:`ConditionResult`: rollouts to convergence, the final policy, and its
@@ -145,7 +145,7 @@ def sample_truncated_normal(
 def ephe_update(
     theta: np.ndarray, rewards: np.ndarray, mean: np.ndarray, elite: int = 3
 ) -> tuple[np.ndarray, np.ndarray]:
-    """One EPHE update (docs/reference.md §13): the new (mean, std) from one episode's rollouts.
+    """One EPHE update (docs/reference.md §13, §13.1): the new (mean, std) from one episode's rollouts.
 
     ``theta`` is (n, d) sampled parameters, ``rewards`` their n rewards, ``mean`` the distribution's
     mean when they were sampled. The ``elite`` best rollouts, with weights w = their rewards, give
