@@ -172,8 +172,17 @@ def test_a_tiny_study_on_local_ray_then_skip_and_resume(tmp_path, capsys):
     try:
         table = run_study(study, out, progress=False)
         assert ray.is_initialized()  # a Ray it did not start is left running
+        # A failing task is recorded and fails the sweep waiting for it; nothing else is lost.
+        sac_only = parse_study(_with(grid__method=["sac"], per_condition=None))
+        bad = tmp_path / "bad"
+        (bad / sac_only.tasks[0].task_id).mkdir(parents=True)
+        (bad / sac_only.tasks[0].task_id / "config.json").write_text(json.dumps({"config": {}, "seed": 0}))
+        failed = run_study(sac_only, bad, progress=False)
     finally:
         ray.shutdown()
+    assert failed.status.tolist() == ["failed", "failed"]
+    assert "different config" in failed.error[0] and "different config" in failed.error[1]
+    assert not (bad / sac_only.tasks[0].task_id / MARKER).exists()
     assert (table.status == "done").all(), table[["task_id", "error"]]
     log = read_log(train_task.out_dir(out))
     assert len(log) == 30  # resumed to the target
