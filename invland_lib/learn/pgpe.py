@@ -9,7 +9,8 @@ episode. docs/reference.md §8.6 names PGPE as the family of the authors' earlie
 learning rates are not given there, so :class:`PGPESettings` holds this module's own choices.
 
 Search space: (10 tau [s], My [N mm]), the authors' EPHE scaling (docs/reference.md §13.1), so that
-both numbers have a spread of the same order (start std 0.5 and 1.5); samples outside tau in [0, 0.6] s, My in [0, 10] N mm are clipped before flying.
+both numbers have a spread of the same order (start std 0.5 and 1.5); samples outside tau in
+[0, 0.6] s, My in [0, 10] N mm are clipped before flying.
 
 **Stopping rule** (documented, not the authors'): stop when both stds are below EPHE's thresholds
 (0.005 s and 0.05 N mm) or after ``max_generations`` generations (default 15, EPHE's episode cap,
