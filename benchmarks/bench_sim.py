@@ -1,15 +1,19 @@
 """Simulator benchmark (`make bench`): episode machinery against raw mj_step, and episodes/s.
 
 1. Fly N scripted landings (random V, phi; trigger at tau <= 0.21 s, My = 8 N mm) and time them.
-2. Fly the same landings again while recording every ``mj_step(m, d, k)`` call the simulator
-   makes, with the full physics state and the model fields it changes (motor lag constants,
-   Velcro anchors) just before the call.
-3. Replay those calls alone: restore each state, time only ``mj_step``. That is raw stepping on
-   the same model, over the very same states, in the same process.
+2. Fly the same landings again while recording every stretch of stepping the simulator does: the
+   full physics state and the model fields it changes (motor lag constants, Velcro anchors) at
+   the stretch's start, and its number of steps. Consecutive ``mj_step`` calls with nothing
+   changed between them (the simulator steps one at a time inside an event-free stretch, to
+   check its state rules after every step) are one stretch.
+3. Replay those stretches alone: restore each state, time only ``mj_step(m, d, k)``. That is raw
+   stepping on the same model, over the very same states, in the same process.
 
 The ratio (1) / (3) is what the episode machinery (event checks, Velcro, bookkeeping) costs on
 top of the physics. Target: <= 1.5x. Also printed: episodes per second on one core, for the
 simulator alone and for whole Gymnasium episodes with a policy in the loop. Target: >= 100.
+Last, what the pads' optional ball joints (``RobotParams(pad_ball_joints=True)``) cost: the time
+of a third of the same landings with them over without them.
 """
 
 from __future__ import annotations
@@ -25,16 +29,18 @@ import invland_lib.sim.simulator as sim_module
 from invland_lib.analysis.evaluation import run_episode
 from invland_lib.envs.landing_env import InvertedLandingEnv
 from invland_lib.learn.policies import ScriptedPolicy
+from invland_lib.sim.params import RobotParams
 from invland_lib.sim.simulator import LandingSim, fly_scripted
 
 STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
 
 
 class _RecordingMujoco:
-    """Stands in for the ``mujoco`` module inside sim.py and records each mj_step call."""
+    """Stands in for the ``mujoco`` module inside sim.py and records each stretch of stepping."""
 
     def __init__(self, sim: LandingSim, calls: list):
         self._sim, self._calls = sim, calls
+        self._end_state: np.ndarray | None = None  # the state the last recorded call left
 
     def __getattr__(self, name):
         return getattr(mujoco, name)
@@ -42,8 +48,20 @@ class _RecordingMujoco:
     def mj_step(self, m, d, nstep=1):
         state = np.empty(mujoco.mj_stateSize(m, STATE_SPEC))
         mujoco.mj_getState(m, d, state, STATE_SPEC)
-        self._calls.append((state, nstep, m.actuator_dynprm[:, 0].copy(), m.eq_data.copy()))
+        dynprm, eq_data = m.actuator_dynprm[:, 0].copy(), m.eq_data.copy()
+        last = self._calls[-1] if self._calls else None
+        if (
+            last is not None
+            and np.array_equal(state, self._end_state)
+            and np.array_equal(dynprm, last[2])
+            and np.array_equal(eq_data, last[3])
+        ):
+            self._calls[-1] = (last[0], last[1] + nstep, last[2], last[3])  # nothing changed: same stretch
+        else:
+            self._calls.append((state, nstep, dynprm, eq_data))
         mujoco.mj_step(m, d, nstep)
+        self._end_state = np.empty_like(state)
+        mujoco.mj_getState(m, d, self._end_state, STATE_SPEC)
 
 
 def conditions(n: int, seed: int) -> list[tuple[float, float]]:
@@ -104,11 +122,24 @@ def main() -> None:
         run_episode(env, policy, seed=k)
     t_env = time.perf_counter() - t0
 
+    # the pads' optional ball joints: the same landings with and without them, interleaved
+    ball_sim = LandingSim(robot=RobotParams(pad_ball_joints=True))
+    fly_scripted(ball_sim, 2.5, 60.0, tau_trigger_s=0.21)  # warm up
+    ball_ratios = []
+    for _ in range(args.repeats):
+        pair = []
+        for s in (sim, ball_sim):
+            t0 = time.perf_counter()
+            for v, phi in conds[: max(1, len(conds) // 3)]:
+                fly_scripted(s, v, phi, tau_trigger_s=0.21)
+            pair.append(time.perf_counter() - t0)
+        ball_ratios.append(pair[1] / pair[0])
+
     figures = {
         "episodes": args.episodes,
         "physics_steps": steps,
         "recorded_steps": recorded_steps,
-        "mj_step_calls": len(calls),
+        "stepping_stretches": len(calls),
         "episode_steps_per_s": steps / t_episodes,
         "raw_mj_step_steps_per_s": recorded_steps / t_raw,
         "machinery_cost_ratio": t_episodes / t_raw * recorded_steps / steps,
@@ -116,12 +147,13 @@ def main() -> None:
         "sim_episodes_per_s": args.episodes / t_episodes,
         "env_episodes_per_s": args.episodes / t_env,
         "scripted_four_leg_rate": four / args.episodes,
+        "pad_ball_joints_time_ratio": float(np.median(ball_ratios)),
     }
     print(f"simulator benchmark, {args.episodes} scripted landings (1 core), median of {args.repeats} interleaved runs")
     print(f"  physics steps/s in whole episodes : {figures['episode_steps_per_s']:10.0f}")
     print(
         f"  raw mj_step, same model and states: {figures['raw_mj_step_steps_per_s']:10.0f}"
-        f"  ({len(calls)} calls, {recorded_steps / len(calls):.1f} steps per call)"
+        f"  ({len(calls)} stretches, {recorded_steps / len(calls):.1f} steps per stretch)"
     )
     print(
         f"  episode machinery cost            : {figures['machinery_cost_ratio']:10.2f} x raw stepping (target <= 1.5;"
@@ -129,6 +161,7 @@ def main() -> None:
     )
     print(f"  landing episodes/s, simulator     : {figures['sim_episodes_per_s']:10.1f}  (target >= 100)")
     print(f"  landing episodes/s, env + policy  : {figures['env_episodes_per_s']:10.1f}")
+    print(f"  pad ball joints on / off          : {figures['pad_ball_joints_time_ratio']:10.2f} x the landing time")
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(figures, fh, indent=2)

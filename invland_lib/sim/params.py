@@ -113,7 +113,8 @@ class RobotParams:
     # A separate ball joint between leg tip and pad (docs/reference.md §1). Off by
     # default: once pinned, the Velcro connect constraint is itself a ball joint at the pad's
     # centre, and before that the sphere's spin changes no contact. The joint's 12 extra DOFs
-    # cost ~30% of the step time and change no outcome (tests/test_sim.py checks this).
+    # slow a landing (benchmarks/bench_sim.py measures by how much) and change no outcome:
+    # tests/test_stepping.py compares 60 random landings with and without them.
     pad_ball_joints: bool = False
 
     def __post_init__(self) -> None:

@@ -27,9 +27,11 @@ Rules (docs/reference.md §3:
 Speed: contacts and the 90-degree cut are events that must be seen at the step they happen, but
 most of an episode is far from both. The simulator bounds how many steps are certainly event-free
 (each part's gap to the ceiling against the fastest that part could close it, the pitch against
-the fastest possible spin, the next time limit, the next 100 Hz decision) and hands those to
-MuJoCo in one ``mj_step(..., nstep=k)`` call; only near an event does it step one at a time.
-``make bench`` measures the cost against raw stepping.
+the fastest possible spin, the next time limit, the next 100 Hz decision) and looks for events
+only at the last step of such a stretch; the steps before it run in a bare loop that keeps d_min
+and checks the settled and falling-away rules after every step. Every outcome, d_min included,
+is therefore the same bit for bit as with ``max_chunk_steps=1`` (every check after every step;
+tests/test_stepping.py compares the two). ``make bench`` measures the cost against raw stepping.
 """
 
 from __future__ import annotations
@@ -49,7 +51,7 @@ MAX_ANGULAR_ACCEL = 600.0  # rad/s^2, about twice the largest My / Iyy
 MAX_POINT_ACCEL = 1000.0  # m/s^2, any point of the robot (sprung legs ring hard on impact)
 BODY_REACH_M = 0.09  # farthest point of the body and base boxes from the CoM
 PAD_REACH_M = 0.10  # farthest a pad can be from the CoM: its hip (24 mm out) plus a 75 mm leg
-MAX_CHUNK_STEPS = 50
+MAX_CHUNK_STEPS = 50  # the default cap on an event-free stretch (LandingSim(max_chunk_steps=...))
 # Four pinned pads and the robot at rest: nothing can change before the rule's end, so the run
 # ends there (end_reason "settled"). Speeds below these count as rest.
 SETTLED_SPEED_MPS = 0.02
@@ -79,7 +81,7 @@ class Outcome:
     pad_attach_times_s: list[float] = field(default_factory=lambda: [math.nan] * 4)
     body_contact: bool = False
     t_body_contact_s: float = math.nan
-    d_min_m: float = math.inf  # least CoM-to-ceiling distance
+    d_min_m: float = math.inf  # least CoM-to-ceiling distance, over the launch state and every physics step
     end_reason: str = ""
     t_end_s: float = math.nan
 
@@ -127,16 +129,21 @@ class LandingSim:
         world: WorldParams | None = None,
         randomization: Randomization | None = None,
         thrust_gain: float = 1.0,
+        max_chunk_steps: int = MAX_CHUNK_STEPS,
     ):
         """``thrust_gain`` scales every motor's real thrust against its command (1 = exact).
 
         It models a robot whose motors are weaker or stronger than identified: the approach
         controller still holds the velocity (it hovers on feedback), but a flip command gives
         ``thrust_gain`` times the moment asked for. The training simulator uses 1.
+
+        ``max_chunk_steps`` caps an event-free stretch (see the module docstring); 1 looks for
+        events after every step. It changes only the speed, never an outcome.
         """
         if not (isinstance(thrust_gain, (int, float)) and math.isfinite(thrust_gain) and 0.2 <= thrust_gain <= 2.0):
             raise ValueError(f"thrust_gain must be in [0.2, 2], got {thrust_gain!r}")
         self.thrust_gain = float(thrust_gain)
+        self.max_chunk_steps = max_chunk_steps
         self.robot = robot or RobotParams()
         self.motor_params = motors or MotorParams()
         self.world = world or WorldParams()
@@ -176,6 +183,17 @@ class LandingSim:
     @property
     def time_s(self) -> float:
         return float(self.data.time)
+
+    @property
+    def max_chunk_steps(self) -> int:
+        """The longest event-free stretch (events are looked for once per stretch); 1 turns it off."""
+        return self._max_chunk
+
+    @max_chunk_steps.setter
+    def max_chunk_steps(self, value: int) -> None:
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+            raise ValueError(f"max_chunk_steps must be an integer >= 1, got {value!r}")
+        self._max_chunk = int(value)
 
     @property
     def done(self) -> bool:
@@ -337,7 +355,7 @@ class LandingSim:
         """
         d, dt = self.data, self._dt
         v = d.qvel
-        k = MAX_CHUNK_STEPS
+        k = self._max_chunk
         if self._flipping:
             left = math.pi / 2 - self._pitch_rad()
             if left <= 0:
@@ -372,9 +390,11 @@ class LandingSim:
     def advance(self, n_steps: int) -> None:
         """Advance up to ``n_steps`` physics steps, handling events; stops early at the end.
 
-        Event-free stretches never cross a 100 Hz decision boundary, so a run's chunks (and
-        with them the sampled d_min and the falling-away check) do not depend on how the caller
-        splits its calls.
+        Every rule that is a condition on the state (d_min, falling away, settled) is evaluated
+        after every physics step, so the outcome is the same, bit for bit, as stepping one at a
+        time (``max_chunk_steps=1``; tests/test_stepping.py compares the two). Only the events
+        (contacts, the 90-degree cut) are looked for once per event-free stretch, after its last
+        step: the stretch's bound proves that none happens before.
         """
         if self._done:
             return
@@ -390,7 +410,11 @@ class LandingSim:
                 self._end("timeout" if not self._impact else "settled")
                 return
             k = min(left, steps_to_limit, per_decision - now % per_decision, self._event_free_steps())
-            mujoco.mj_step(m, d, k)
+            if k > 1:
+                self._event_free_run(k - 1)
+                if self._done:
+                    return
+            mujoco.mj_step(m, d)
             left -= k
             dist = self._h - d.qpos[2]
             if dist < o.d_min_m:
@@ -410,6 +434,33 @@ class LandingSim:
             if d.qvel[2] <= self.world.fall_vz_mps and d.qpos[2] < self.world.fall_height_m:
                 self._end("fell")
                 return
+
+    def _event_free_run(self, n: int) -> None:
+        """Take ``n`` steps known to hold no event, one MuJoCo call each, checking the state rules.
+
+        This is the inner loop of :meth:`advance` for the steps before a stretch's last: the
+        same d_min update and settled/falling-away checks, in the same order, stripped to the
+        few array reads they need, so it costs little next to the physics step itself.
+        """
+        m, d, o, step = self.model, self.data, self.outcome, mujoco.mj_step
+        q, v = d.qpos, d.qvel
+        h, d_min = self._h, o.d_min_m
+        fall_vz, fall_z = self.world.fall_vz_mps, self.world.fall_height_m
+        check_rest = o.pads_attached == 4
+        for _ in range(n):
+            step(m, d)
+            z = q[2]
+            if h - z < d_min:
+                d_min = h - z
+            if check_rest and self._at_rest():
+                o.d_min_m = d_min
+                self._end("settled")
+                return
+            if v[2] <= fall_vz and z < fall_z:
+                o.d_min_m = d_min
+                self._end("fell")
+                return
+        o.d_min_m = d_min
 
     def _contacts(self) -> None:
         """Record impacts, pin touching pads, end a pre-flip run on contact."""
