@@ -136,6 +136,25 @@ def test_d_min_is_the_least_distance_over_every_physics_step(monkeypatch):
     assert missed_by_ends >= 10
 
 
+def test_outcome_does_not_depend_on_how_advance_calls_split_the_steps():
+    """30 landings flown by fly_scripted (10-step decisions, then one long run to the end) and
+    again with each decision split 3 + 7 and the flight after the trigger fed 13 steps at a time:
+    the same outcome record, bit for bit."""
+    sim = LandingSim(randomization=Randomization(enabled=True))
+    for v, phi, tau, my, seed in random_landings(30, seed=2):
+        reference = fly_scripted(sim, v, phi, tau_trigger_s=tau, my_nmm=my, seed=seed).as_dict()
+        sim.launch(v, phi, seed=seed)
+        while not sim.done:
+            if sim.true_tau_s <= tau + 1e-4:  # fly_scripted's trigger test
+                sim.flip(my)
+                break
+            sim.advance(3)
+            sim.advance(7)
+        while not sim.done:
+            sim.advance(13)
+        assert same(sim.outcome.as_dict(), reference)
+
+
 @pytest.mark.parametrize("bad", [0, -3, 2.5, True, "10"])
 def test_bad_max_chunk_steps_names_itself(bad):
     with pytest.raises(ValueError, match="max_chunk_steps"):

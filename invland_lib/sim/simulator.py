@@ -27,11 +27,12 @@ Rules (docs/reference.md §3:
 Speed: contacts and the 90-degree cut are events that must be seen at the step they happen, but
 most of an episode is far from both. The simulator bounds how many steps are certainly event-free
 (each part's gap to the ceiling against the fastest that part could close it, the pitch against
-the fastest possible spin, the next time limit, the next 100 Hz decision) and looks for events
-only at the last step of such a stretch; the steps before it run in a bare loop that keeps d_min
-and checks the settled and falling-away rules after every step. Every outcome, d_min included,
-is therefore the same bit for bit as with ``max_chunk_steps=1`` (every check after every step;
-tests/test_stepping.py compares the two). ``make bench`` measures the cost against raw stepping.
+the fastest possible spin, the next time limit) and looks for events only after the last step of
+such a stretch; the steps before it run in a bare loop that keeps d_min and checks the settled
+and falling-away rules after every step. Every outcome, d_min included, is therefore the same
+bit for bit as with ``max_chunk_steps=1`` (every check after every step; tests/test_stepping.py
+compares the two), and it does not depend on how callers split their ``advance`` calls.
+``make bench`` measures the cost against raw stepping.
 """
 
 from __future__ import annotations
@@ -400,7 +401,6 @@ class LandingSim:
             return
         m, d, sd, dt = self.model, self.data, self._sd, self._dt
         o = self.outcome
-        per_decision = self.world.steps_per_decision
         end_t = self._time_limit_s()
         left = n_steps
         while left > 0:
@@ -409,7 +409,7 @@ class LandingSim:
             if steps_to_limit <= 0:
                 self._end("timeout" if not self._impact else "settled")
                 return
-            k = min(left, steps_to_limit, per_decision - now % per_decision, self._event_free_steps())
+            k = min(left, steps_to_limit, self._event_free_steps())
             if k > 1:
                 self._event_free_run(k - 1)
                 if self._done:
