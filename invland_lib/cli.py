@@ -40,14 +40,26 @@ def _cmd_fly(args: argparse.Namespace) -> int:
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
-    from invland_lib.learn.training import load_config, train
+    from invland_lib.learn.training import load_config, train, train_many
 
     cfg = load_config(args.config)
-    seeds = [args.seed] if args.seed is not None else cfg.seeds
-    for seed in seeds:
-        out = Path(args.out) if len(seeds) == 1 else Path(args.out) / f"seed_{seed}"
-        policy = train(cfg, seed, out, episodes=args.episodes, progress=not args.no_progress)
-        print(f"seed {seed}: policy {policy}")
+    if args.seed is not None and args.seeds is not None:
+        raise ValueError("give --seed or --seeds, not both")
+    seeds = [args.seed] if args.seed is not None else (args.seeds if args.seeds is not None else cfg.seeds)
+    if len(set(seeds)) != len(seeds):
+        raise ValueError(f"--seeds must be distinct, got {seeds}")
+    if len(seeds) == 1:
+        policy = train(cfg, seeds[0], Path(args.out), episodes=args.episodes, progress=not args.no_progress)
+        print(f"seed {seeds[0]}: policy {policy}")
+        return 0
+    batched = not args.no_batch
+    if batched and cfg.algo != "fast_sac":
+        print(f"config algo is {cfg.algo!r}: batching needs fast_sac, training the seeds one after the other")
+        batched = False
+    outs = [Path(args.out) / f"seed_{seed}" for seed in seeds]
+    dirs = train_many(cfg, seeds, outs, episodes=args.episodes, progress=not args.no_progress, batched=batched)
+    for seed, out in zip(seeds, dirs):
+        print(f"seed {seed}: policy {out / 'policy.zip'}")
     return 0
 
 
@@ -100,6 +112,12 @@ def build_parser() -> argparse.ArgumentParser:
     tr = sub.add_parser("train", help="train SAC policies (resumes an interrupted run in --out)")
     tr.add_argument("--config", default="paper", help="profile name (paper, quick, sb3_defaults, no_dr) or YAML path")
     tr.add_argument("--seed", type=int, default=None, help="one seed (default: every seed of the config)")
+    tr.add_argument("--seeds", type=int, nargs="+", default=None, help="several seeds, e.g. --seeds 0 1 2 3 4")
+    tr.add_argument(
+        "--no-batch",
+        action="store_true",
+        help="train several seeds one after the other (default: batched in one process, same results)",
+    )
     tr.add_argument("--episodes", type=int, default=None, help="episodes per seed (default: the config's)")
     tr.add_argument("--out", required=True, help="run directory (per-seed subdirectories when several seeds)")
     tr.add_argument("--no-progress", action="store_true")

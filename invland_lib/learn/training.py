@@ -207,10 +207,8 @@ def _make_callback(run: TrainingRun):
         def _on_step(self) -> bool:
             for done, info in zip(self.locals["dones"], self.locals["infos"]):
                 if done:
-                    run.record_episode(info, self.num_timesteps)
-                    if run.episodes_done % run.config.checkpoint_every == 0 and run.episodes_done < run.target:
-                        run.checkpoint(self.model)
-            return run.episodes_done < run.target and not run.should_stop()
+                    run.on_episode(info, self.num_timesteps, self.model)
+            return run.keep_going()
 
     return EpisodeLogger()
 
@@ -240,6 +238,7 @@ class TrainingRun:
         self.rows: list[dict[str, Any]] = []
         self._t0 = time.perf_counter()
         self._bar = None
+        self._closed_env = None
 
     # paths
     @property
@@ -354,8 +353,12 @@ class TrainingRun:
         self._wall_offset = float(state.get("wall_s", 0.0))
         return model
 
-    def run(self) -> Path:
-        """Train to ``self.target`` episodes; returns the policy path. Skips a finished run."""
+    def start(self, **provenance_extra: Any):
+        """Open the run: identity check, then ``(env, model)`` resumed or built; None if already finished.
+
+        Between this and :meth:`finish` the model learns (``run``: SB3's ``learn``;
+        :func:`train_many`: batched with other seeds). The global RNGs are seeded here.
+        """
         import torch
 
         self.out.mkdir(parents=True, exist_ok=True)
@@ -364,7 +367,7 @@ class TrainingRun:
         if self.policy_path.exists() and self.log_path.exists():
             done = len(pd.read_parquet(self.log_path, columns=["episode"]))
             if done >= self.target:
-                return self.policy_path
+                return None
         torch.set_num_threads(self.config.torch_threads)
         env = make_env(self.config)
         model = self._resume(env)
@@ -376,7 +379,7 @@ class TrainingRun:
             model.env.seed(self.seed + 100_003 * self.episodes_done)
         write_json_atomic(
             self.out / "provenance.json",
-            provenance(self.config.to_dict(), [self.seed], kind="training_run", out=str(self.out)),
+            provenance(self.config.to_dict(), [self.seed], kind="training_run", out=str(self.out), **provenance_extra),
         )
         if self.progress:
             import sys
@@ -393,6 +396,43 @@ class TrainingRun:
                 mininterval=0.5 if sys.stderr.isatty() else 15.0,
             )
         self._t0 = time.perf_counter()
+        return env, model
+
+    def keep_going(self) -> bool:
+        return self.episodes_done < self.target and not self.should_stop()
+
+    def on_episode(self, info: dict[str, Any], total_steps: int, model) -> bool:
+        """Log a finished episode, checkpoint when due; False once the run should stop."""
+        self.record_episode(info, total_steps)
+        if self.episodes_done % self.config.checkpoint_every == 0 and self.episodes_done < self.target:
+            self.checkpoint(model)
+        return self.keep_going()
+
+    def finish(self, model) -> None:
+        """After learning stopped: the final log, policy and checkpoint (or only a checkpoint if interrupted)."""
+        if self.should_stop() and self.episodes_done < self.target:
+            self.checkpoint(model)
+            return
+        self._write_log()
+        with atomic_path(self.policy_path, suffix=".zip") as tmp:
+            model.save(tmp)
+        self.checkpoint(model)
+
+    def close(self, env) -> None:
+        """Close the progress bar and the env (once)."""
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
+        if env is not None and env is not self._closed_env:
+            env.close()
+            self._closed_env = env
+
+    def run(self) -> Path:
+        """Train to ``self.target`` episodes; returns the policy path. Skips a finished run."""
+        started = self.start()
+        if started is None:
+            return self.policy_path
+        env, model = started
         try:
             if self.episodes_done < self.target:
                 model.learn(
@@ -401,17 +441,9 @@ class TrainingRun:
                     reset_num_timesteps=self.episodes_done == 0,
                     progress_bar=False,
                 )
-            if self.should_stop() and self.episodes_done < self.target:
-                self.checkpoint(model)
-                return self.policy_path
-            self._write_log()
-            with atomic_path(self.policy_path, suffix=".zip") as tmp:
-                model.save(tmp)
-            self.checkpoint(model)
+            self.finish(model)
         finally:
-            if self._bar is not None:
-                self._bar.close()
-            env.close()
+            self.close(env)
         return self.policy_path
 
 
@@ -427,6 +459,84 @@ def train(
     if not isinstance(config, TrainConfig):
         config = load_config(config)
     return TrainingRun(config, seed, out_dir, episodes=episodes, progress=progress, position=position).run()
+
+
+def train_many(
+    config: TrainConfig | str,
+    seeds: list[int],
+    out_dirs: list[str | os.PathLike[str]],
+    episodes: int | None = None,
+    progress: bool = True,
+    batched: bool = True,
+    stop_after: int | None = None,
+) -> list[Path]:
+    """Train several seeds, each into its own run directory (as :func:`train`); returns the directories.
+
+    ``batched=True`` (needs ``algo: fast_sac``) trains them in this process in lockstep with
+    one stacked gradient update per env step (:class:`invland_lib.learn.batched_sac.BatchedSAC`):
+    each seed's log, checkpoints and policy are what :func:`train` writes for that seed, its
+    own resume included; a seed is finished (policy written) as soon as it reaches its
+    episode count. ``batched=False`` runs :func:`train` for one seed after the other.
+    ``stop_after`` (tests) interrupts every seed after that many episodes, with a checkpoint.
+    """
+    if not isinstance(config, TrainConfig):
+        config = load_config(config)
+    seeds = list(seeds)
+    out_dirs = [Path(d) for d in out_dirs]
+    if not seeds or not all(isinstance(s, int | np.integer) and not isinstance(s, bool) for s in seeds):
+        raise ConfigError(f"seeds must be a non-empty list of integers, got {seeds!r}")
+    if len(out_dirs) != len(seeds):
+        raise ConfigError(f"out_dirs must hold one directory per seed: {len(out_dirs)} for {len(seeds)} seeds")
+    if len({d.resolve() for d in out_dirs}) != len(out_dirs):
+        raise ConfigError(f"out_dirs must be distinct, got {[str(d) for d in out_dirs]}")
+    if batched and config.algo != "fast_sac":
+        raise ConfigError(f"batched training needs algo 'fast_sac', the config has {config.algo!r}; use batched=False")
+    runs = [
+        TrainingRun(config, int(s), d, episodes=episodes, progress=progress, stop_after=stop_after, position=i)
+        for i, (s, d) in enumerate(zip(seeds, out_dirs))
+    ]
+    if not batched:
+        for run in runs:
+            run.run()
+        return [run.out for run in runs]
+
+    from invland_lib.learn.batched_sac import BatchedSAC, Member, SeedStreams
+
+    opened: list[tuple[TrainingRun, Any]] = []
+    members: list[Member] = []
+    engine: BatchedSAC | None = None
+
+    def on_episode(i: int, run: TrainingRun):
+        return lambda info, total_steps: run.on_episode(info, total_steps, engine.sync(i))  # type: ignore[union-attr]
+
+    def on_stop(run: TrainingRun, env, model):
+        def stop() -> None:
+            run.finish(model)
+            run.close(env)
+
+        return stop
+
+    try:
+        for run in runs:
+            started = run.start(trainer="batched_sac", batch_seeds=[int(s) for s in seeds])
+            if started is None:
+                continue
+            env, model = started
+            opened.append((run, env))
+            # the RNG states a single-seed run would start learn() with
+            members.append(Member(model, SeedStreams.from_global()))
+        for i, (mem, (run, env)) in enumerate(zip(members, opened)):
+            mem.on_episode = on_episode(i, run)
+            mem.on_stop = on_stop(run, env, mem.model)
+            if not run.keep_going():  # nothing left to learn (e.g. resumed at stop_after)
+                mem.on_episode = lambda info, total_steps: False
+        if members:
+            engine = BatchedSAC(members)
+            engine.learn()
+    finally:
+        for run, env in opened:
+            run.close(env)
+    return [run.out for run in runs]
 
 
 def read_log(run_dir: str | os.PathLike[str]) -> pd.DataFrame:
