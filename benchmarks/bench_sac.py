@@ -16,6 +16,16 @@ is SB3 after torch.set_num_threads(1), which is what FastSAC does during learn()
 threads SB3 collapses whenever anything else runs on the machine (OpenMP waits): on a busy
 2-core box it fell from ~200 to under 40 steps/s, so compare against both.
 
+Then (``--batch-seeds``, default 5; 0 skips it) several seeds, two ways, measured side by side:
+5 sequential single-seed FastSAC runs (one after the other, as ``invland train --no-batch``)
+and the same 5 seeds batched in one process with one stacked update per env step
+(invland_lib.learn.batched_sac.BatchedSAC, as ``invland train --seeds ...``; seed k computes
+what its single-seed run computes). Both are timed after their learning_starts warm-up, on
+``--batch-steps`` env steps per seed, ``--repeats`` times interleaved. Reported: seed-steps/s
+(env steps summed over the seeds per wall second: the rate at which training the whole set
+progresses), per-seed env steps/s, and the batched / sequential ratio; the rows, with the
+load average of the machine and provenance, go to ``--out`` (data/bench_sac.parquet).
+
 The surrogate env: obs Box(3,) float32, action Box([-1, 1]^2), an episode ends when
 action[0] > 0.905 (terminated, reward in [0, 1]) or after 40 steps (truncated, reward 0),
 about 17 steps per episode under random actions, and ~0.3 ms of small-array NumPy work per
@@ -28,6 +38,7 @@ import argparse
 import os
 import sys
 import time
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -40,7 +51,9 @@ if ROOT not in sys.path:
 
 from stable_baselines3 import SAC  # noqa: E402
 
+from invland_lib.learn.batched_sac import BatchedSAC, Member, SeedStreams  # noqa: E402
 from invland_lib.learn.fast_sac import FastSAC  # noqa: E402
+from invland_lib.provenance import provenance, write_parquet_atomic  # noqa: E402
 
 AUTHORS = dict(learning_rate=2e-3, gamma=0.999, policy_kwargs=dict(net_arch=[12, 12]))
 
@@ -165,14 +178,84 @@ def run(variant: str, env_kind: str, n_substeps: int, steps: int, seed: int, ext
     )  # fmt: skip
 
 
+def run_sequential(env_kind: str, n_substeps: int, steps: int, seeds: list[int]) -> dict:
+    """Each seed a single-seed FastSAC run, one after the other; only the post-warm-up steps are timed."""
+    wall = 0.0
+    for seed in seeds:
+        model = FastSAC("MlpPolicy", make_env(env_kind, n_substeps), seed=seed, verbose=0, **AUTHORS)
+        model.learn(model.learning_starts)  # random warm-up, untimed
+        t0 = time.perf_counter()
+        model.learn(steps, reset_num_timesteps=False)
+        wall += time.perf_counter() - t0
+        assert model._n_updates == steps
+    return dict(mode="sequential", wall_s=wall)
+
+
+def run_batched(env_kind: str, n_substeps: int, steps: int, seeds: list[int]) -> dict:
+    """The same seeds in one BatchedSAC; the warm-up is untimed, then ``steps`` lockstep env steps."""
+    members = []
+    for seed in seeds:
+        model = FastSAC("MlpPolicy", make_env(env_kind, n_substeps), seed=seed, verbose=0, **AUTHORS)
+        members.append(Member(model, SeedStreams.from_global()))
+    warm = members[0].model.learning_starts
+    BatchedSAC(members).learn(warm)  # random warm-up, untimed
+    engine = BatchedSAC([Member(m.model, m.streams, reset=False) for m in members])
+    t0 = time.perf_counter()
+    engine.learn(warm + steps)
+    wall = time.perf_counter() - t0
+    assert all(m.model._n_updates == steps for m in members)
+    return dict(mode="batched", wall_s=wall)
+
+
+def batched_vs_sequential(env_kind: str, n_sub: int, steps: int, n_seeds: int, repeats: int, out: str) -> float:
+    seeds = list(range(n_seeds))
+    print(f"\n{n_seeds} seeds, {steps} timed env steps each (after warm-up): sequential FastSAC vs batched")
+    print(f"{'mode':12s} {'seed-steps/s':>12s} {'per-seed/s':>10s} {'wall s':>8s} {'load avg':>9s}")
+    rows = []
+    th.set_num_threads(1)
+    for rep in range(repeats):
+        for fn in (run_sequential, run_batched):
+            load0 = os.getloadavg()[0]
+            r = fn(env_kind, n_sub, steps, seeds)
+            load = (load0 + os.getloadavg()[0]) / 2
+            r.update(repeat=rep, env=env_kind, n_seeds=n_seeds, steps_per_seed=steps,
+                     seed_steps_per_s=n_seeds * steps / r["wall_s"], load_avg_1min=load)  # fmt: skip
+            # per-seed env steps/s: how fast one seed's run advances while it runs
+            per_seed_wall = r["wall_s"] / n_seeds if r["mode"] == "sequential" else r["wall_s"]
+            r["per_seed_steps_per_s"] = steps / per_seed_wall
+            rows.append(r)
+            print(f"{r['mode']:12s} {r['seed_steps_per_s']:12.1f} {r['per_seed_steps_per_s']:10.1f} "
+                  f"{r['wall_s']:8.2f} {r['load_avg_1min']:9.2f}", flush=True)  # fmt: skip
+    import pandas as pd
+
+    df = pd.DataFrame(rows)
+    best = df.groupby("mode")["seed_steps_per_s"].max()
+    ratio = float(best["batched"] / best["sequential"])
+    df["ratio_best"] = ratio
+    print(f"batched / sequential (seed-steps/s, best of {repeats}): {ratio:.2f}x "
+          f"({best['batched']:.0f} vs {best['sequential']:.0f}); load average {df['load_avg_1min'].mean():.1f} "
+          f"on {os.cpu_count()} cpus")  # fmt: skip
+    if out:
+        prov = provenance(AUTHORS | {"policy_kwargs": str(AUTHORS["policy_kwargs"])}, seeds, kind="bench_sac",
+                          env=env_kind, n_substeps=n_sub, torch_threads=1)  # fmt: skip
+        write_parquet_atomic(df, Path(out), prov)
+        print(f"wrote {out}")
+    return ratio
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--env", choices=["auto", "surrogate", "invland"], default="auto")
     ap.add_argument("--steps", type=int, default=3000, help="timed env steps after learning_starts")
-    ap.add_argument("--variants", default="sac,sac_1thread,fast_sac", help=f"comma list of {list(VARIANTS)} or 'all'")
+    ap.add_argument(
+        "--variants", default="sac,sac_1thread,fast_sac", help=f"comma list of {list(VARIANTS)}, 'all' or 'none'"
+    )
     ap.add_argument("--env-ms", type=float, default=0.3, help="surrogate: target NumPy work per step [ms]")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--repeats", type=int, default=1, help="run the variant list this many times (interleaved)")
+    ap.add_argument("--batch-seeds", type=int, default=5, help="seeds for batched vs sequential (0: skip)")
+    ap.add_argument("--batch-steps", type=int, default=1000, help="timed env steps per seed, batched vs sequential")
+    ap.add_argument("--out", default=os.path.join(ROOT, "data", "bench_sac.parquet"), help="table ('' for none)")
     args = ap.parse_args(argv)
 
     env_kind = args.env
@@ -184,7 +267,11 @@ def main(argv: list[str] | None = None) -> int:
             print(f"invland env not usable ({type(e).__name__}: {e}); using the surrogate")
             env_kind = "surrogate"
     n_sub = calibrate_substeps(args.env_ms) if env_kind == "surrogate" else 0
-    variants = list(VARIANTS) if args.variants == "all" else [v.strip() for v in args.variants.split(",")]
+    if args.batch_seeds < 0 or args.batch_steps < 1 or args.repeats < 1:
+        ap.error("--batch-seeds must be >= 0, --batch-steps and --repeats >= 1")
+    variants = [] if args.variants == "none" else (
+        list(VARIANTS) if args.variants == "all" else [v.strip() for v in args.variants.split(",")]
+    )  # fmt: skip
     for v in variants:
         if v not in VARIANTS:
             ap.error(f"unknown variant {v!r}")
@@ -211,6 +298,8 @@ def main(argv: list[str] | None = None) -> int:
         if ref in best and "fast_sac" in best:
             print(f"FastSAC / {ref} speed ratio: {best['fast_sac'] / best[ref]:.2f}x "
                   f"({best['fast_sac']:.0f} vs {best[ref]:.0f} env steps/s, best of {args.repeats})")  # fmt: skip
+    if args.batch_seeds:
+        batched_vs_sequential(env_kind, n_sub, args.batch_steps, args.batch_seeds, args.repeats, args.out)
     return 0
 
 

@@ -239,7 +239,7 @@ class _StackedKernel:
         if any(k is None for k in kerns):
             raise ValueError("BatchedSAC: a member lost FastSAC's fast path")
         k0 = kerns[0]
-        self.K = K = len(rows)
+        self.K = len(rows)
         self.obs_dim, self.act_dim, self.act_eps = k0.obs_dim, k0.act_dim, k0.act_eps
         self.n_critics = C = k0.n_critics
         A = self.act_dim
@@ -488,9 +488,9 @@ class BatchedSAC:
 
         # ---- replay buffers: stacked over all members; each model's buffer views its slice
         size = self.size = int(m0.replay_buffer.buffer_size)
-        O = self.obs_dim = int(np.prod(m0.observation_space.shape))
+        D = self.obs_dim = int(np.prod(m0.observation_space.shape))
         A = self.act_dim
-        self.OBS = np.zeros((K, size, O), dtype=m0.replay_buffer.observations.dtype)
+        self.OBS = np.zeros((K, size, D), dtype=m0.replay_buffer.observations.dtype)
         self.NOBS = np.zeros_like(self.OBS)
         self.ACT = np.zeros((K, size, A), dtype=m0.replay_buffer.actions.dtype)
         self.REW = np.zeros((K, size), dtype=np.float32)
@@ -517,14 +517,14 @@ class BatchedSAC:
         self.num_timesteps = np.array([int(m.model.num_timesteps) for m in self.members], dtype=np.int64)
         self.n_updates = [int(m.model._n_updates) for m in self.members]
         self.episode_num = [int(m.model._episode_num) for m in self.members]
-        self.last_obs = np.zeros((K, O), dtype=self.OBS.dtype)
+        self.last_obs = np.zeros((K, D), dtype=self.OBS.dtype)
         for k, mem in enumerate(self.members):
             mem.env = _inner_env(mem.model)
             mem.active = True
             last = mem.model._last_obs
             if mem.reset or last is None:
                 last = mem.model.get_env().reset()  # SB3's _setup_learn: seeds and options of env.seed()
-            self.last_obs[k] = np.asarray(last).reshape(O)
+            self.last_obs[k] = np.asarray(last).reshape(D)
         self.kernel: _StackedKernel | None = None
         self._noise1 = th.empty(0)
 

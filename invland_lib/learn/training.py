@@ -9,6 +9,11 @@ A run lives in one directory::
       checkpoint/         model.zip, replay.pkl, state.json (state.json is written last: the commit point)
       policy.zip          the final policy (SB3 format)
 
+Several seeds: :func:`train_many` writes one such directory per seed, by default training the
+seeds together in one process with one batched update per env step
+(:mod:`invland_lib.learn.batched_sac`; each seed's directory holds what :func:`train` writes
+for it, tested in ``tests/test_batched_sac.py``).
+
 Configs are YAML files (``invland_lib/configs/<profile>.yaml``): the SAC settings of docs/reference.md §7 (the
 "Training" table, the environment options and the run length. Unknown keys are errors.
 """
