@@ -79,7 +79,7 @@ def test_seed_k_of_a_batch_is_the_single_seed_run(k, monkeypatch):
         members.append(Member(model, SeedStreams.from_global()))
     engine = BatchedSAC(members, record_indices=True).learn(STEPS)
     for i, (ref, ref_idx) in enumerate(refs):
-        assert _assert_same(ref, ref_idx, members[i].model, engine.indices[i]) == 0.0
+        _assert_same(ref, ref_idx, members[i].model, engine.indices[i])
         rb, rb_ref = members[i].model.replay_buffer, ref.replay_buffer
         assert rb.pos == rb_ref.pos == STEPS
         for name in ("observations", "next_observations", "actions", "rewards", "dones", "timeouts"):
