@@ -231,10 +231,15 @@ def batched_vs_sequential(env_kind: str, n_sub: int, steps: int, n_seeds: int, r
     df = pd.DataFrame(rows)
     best = df.groupby("mode")["seed_steps_per_s"].max()
     ratio = float(best["batched"] / best["sequential"])
+    paired = (
+        df[df["mode"] == "batched"].set_index("repeat")["seed_steps_per_s"]
+        / df[df["mode"] == "sequential"].set_index("repeat")["seed_steps_per_s"]
+    )
     df["ratio_best"] = ratio
-    print(f"batched / sequential (seed-steps/s, best of {repeats}): {ratio:.2f}x "
-          f"({best['batched']:.0f} vs {best['sequential']:.0f}); load average {df['load_avg_1min'].mean():.1f} "
-          f"on {os.cpu_count()} cpus")  # fmt: skip
+    df["ratio_median_paired"] = float(paired.median())
+    print(f"batched / sequential (seed-steps/s): best of {repeats} {ratio:.2f}x ({best['batched']:.0f} vs "
+          f"{best['sequential']:.0f}); per repeat {', '.join(f'{x:.2f}' for x in paired)}x; "
+          f"load average {df['load_avg_1min'].mean():.1f} on {os.cpu_count()} cpus")  # fmt: skip
     if out:
         prov = provenance(AUTHORS | {"policy_kwargs": str(AUTHORS["policy_kwargs"])}, seeds, kind="bench_sac",
                           env=env_kind, n_substeps=n_sub, torch_threads=1)  # fmt: skip

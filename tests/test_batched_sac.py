@@ -142,6 +142,8 @@ def test_members_that_cannot_be_batched_are_refused():
     sde = FastSAC("MlpPolicy", TinyEnv(), seed=0, use_sde=True)
     with pytest.raises(ValueError, match="fast path"):
         BatchedSAC([Member(sde, SeedStreams.from_global())])
+    with pytest.raises(ValueError, match="FastSAC models"):
+        BatchedSAC([Member(SAC("MlpPolicy", TinyEnv(), seed=0), SeedStreams.from_global())])
     with pytest.raises(ValueError, match="at least one member"):
         BatchedSAC([])
 

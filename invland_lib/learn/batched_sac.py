@@ -40,7 +40,11 @@ Supported: what FastSAC's fast path supports, with one env per model, ``train_fr
 step, no action noise, a plain ``ReplayBuffer`` (not ``optimize_memory_usage``), and the
 same hyper-parameters for every member. Anything else is a ``ValueError`` naming it.
 The environment is stepped directly (the model's Monitor wrapper is bypassed, so infos carry
-no ``"episode"`` entry).
+no ``"episode"`` entry), and SB3's logger is not fed (no ``train/*`` losses are computed).
+
+Speed: the update's NumPy calls are made once for K seeds, but their arithmetic still grows
+with K (at batch 256 about half of a FastSAC update is arithmetic, not call overhead), and
+each seed's env step costs what it costs; ``benchmarks/bench_sac.py`` measures the result.
 """
 
 from __future__ import annotations
@@ -122,6 +126,8 @@ def _inner_env(model: FastSAC) -> gym.Env:
 
 def _settings(model: FastSAC) -> dict[str, Any]:
     """What must agree between members (and what the batched path supports)."""
+    if not isinstance(model, FastSAC):
+        raise ValueError(f"BatchedSAC members must be FastSAC models, got {type(model).__name__}")
     reason = model.fast_path_reason()
     if reason is not None:
         raise ValueError(f"BatchedSAC needs FastSAC's fast path; this model cannot use it: {reason}")
