@@ -42,8 +42,8 @@ same hyper-parameters for every member. Anything else is a ``ValueError`` naming
 The environment is stepped directly (the model's Monitor wrapper is bypassed, so infos carry
 no ``"episode"`` entry), and SB3's logger is not fed (no ``train/*`` losses are computed).
 
-Speed: the update's NumPy calls are made once for K seeds, but their arithmetic still grows
-with K (at batch 256 about half of a FastSAC update is arithmetic, not call overhead), and
+Speed: the update's NumPy calls are made once for K seeds, but their arithmetic (the same
+per-seed BLAS calls and elementwise work, which exactness requires) still grows with K, and
 each seed's env step costs what it costs; ``benchmarks/bench_sac.py`` measures the result.
 """
 
