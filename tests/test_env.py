@@ -23,7 +23,7 @@ def test_registered_and_passes_both_env_checkers():
 
 
 def test_spaces_and_first_observation():
-    env = InvertedLandingEnv(condition=(2.5, 60.0), domain_randomization=False)
+    env = InvertedLandingEnv(condition=(2.5, 60.0), domain_randomization=False, decision_phase=0.0)
     obs, info = env.reset(seed=0)
     assert obs.dtype == np.float32 and obs.shape == (3,)
     assert env.action_space.shape == (2,)
@@ -32,7 +32,7 @@ def test_spaces_and_first_observation():
     assert obs[0] == pytest.approx(d / (vz + 1e-3), rel=1e-5)  # tau, with the authors' 1e-3
     assert obs[1] == pytest.approx(vx / d, rel=1e-5)  # theta_x = Vx / D_ceil
     assert obs[2] == pytest.approx(d, rel=1e-5)
-    assert info == {"v_mps": 2.5, "phi_deg": 60.0}
+    assert info == {"v_mps": 2.5, "phi_deg": 60.0, "clock_phase_s": 0.0, "obs_age_s": 0.0}
 
 
 def test_no_trigger_ends_with_zero_reward_at_contact():
@@ -69,7 +69,7 @@ def test_my_mapping():
 
 
 def test_trigger_step_simulates_the_rest_and_pays_the_paper_reward():
-    env = InvertedLandingEnv(condition=(2.5, 60.0), domain_randomization=False)
+    env = InvertedLandingEnv(condition=(2.5, 60.0), domain_randomization=False, decision_phase=0.0)
     info, traj = run_episode(env, ScriptedPolicy(tau_trigger_s=0.21), seed=0, record=True)
     assert info["triggered"] and info["four_leg"] and info["pads_attached"] == 4
     assert info["steps"] == 20 and len(traj) == 20 and traj["triggered_here"].iloc[-1]
@@ -92,7 +92,7 @@ def test_authors_code_variant_changes_the_leg_table():
 
 
 def test_tau_gate_blocks_an_early_trigger():
-    env = InvertedLandingEnv(condition=(2.5, 60.0), tau_gate_s=0.3)
+    env = InvertedLandingEnv(condition=(2.5, 60.0), tau_gate_s=0.3, decision_phase=0.0)
     env.reset(seed=0)
     for _ in range(10):  # tau goes 0.40, 0.39, ..., 0.31: all above the gate
         _, _, term, _, _ = env.step(np.array([1.0, 1.0]))

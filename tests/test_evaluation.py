@@ -54,7 +54,7 @@ def test_stochastic_actions_are_seeded(sac_zip):
 
 
 def test_baselines_share_the_interface():
-    env = InvertedLandingEnv(condition=(2.5, 60.0), domain_randomization=False)
+    env = InvertedLandingEnv(condition=(2.5, 60.0), domain_randomization=False, decision_phase=0.0)
     info, _ = run_episode(env, ScriptedPolicy(0.2, 8.0), seed=0)
     assert info["my_nmm"] == pytest.approx(8.0) and info["tau_trg_s"] == pytest.approx(0.2, abs=2e-3)
     # Uniform random actions trigger with probability (1 - 0.905) / 2 = 4.7% a step.

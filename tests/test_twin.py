@@ -62,7 +62,7 @@ def _obs_sequence(env, condition, steps: int, seed: int = 0) -> np.ndarray:
 # ------------------------------------------------------------------------------ observations
 def test_observation_lags_the_true_cue_by_exactly_the_latency():
     """Noise off: the twin's obs at step k is the clean env's obs at step k - 2 (20 ms)."""
-    twin, clean = HardwareTwinEnv(QUIET), InvertedLandingEnv(domain_randomization=False)
+    twin, clean = HardwareTwinEnv(QUIET), InvertedLandingEnv(domain_randomization=False, decision_phase=0.0)
     assert QUIET.latency_steps == 2 and TwinConfig().latency_steps == 1  # default: 10 ms
     t = _obs_sequence(twin, (2.5, 60.0), 10)
     c = _obs_sequence(clean, (2.5, 60.0), 10)

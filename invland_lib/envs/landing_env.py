@@ -3,20 +3,45 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from invland_lib.envs.presets import DEFAULTS, PRESETS, preset_kwargs
 from invland_lib.envs.reward import REWARD_VARIANTS, RewardTerms, episode_reward
-from invland_lib.sim.params import MotorParams, Randomization, RobotParams, WorldParams, gear_preset
+from invland_lib.sim.params import MASS_PROPERTIES, MotorParams, Randomization, RobotParams, WorldParams, gear_preset
 from invland_lib.sim.sensing import OBS_HIGH, OBS_LOW, SensorNoise, cues, observe
 from invland_lib.sim.simulator import LandingSim
 
 TRIGGER_THRESHOLD = math.tanh(1.5)  # authors: atanh(a_Trg) >= 1.5, i.e. a_Trg >= 0.905
 V_RANGE_MPS = (1.5, 3.5)
 PHI_RANGE_DEG = (30.0, 90.0)
+LANDING_CLASSES = ("paper", "authors")
+# Preset-able keywords that set fields of WorldParams / RobotParams of the same name.
+WORLD_KEYWORDS = (
+    "tau0_s",
+    "decision_phase",
+    "observation_age",
+    "approach",
+    "approach_ctrl_mass_kg",
+    "approach_vz_gain_n_per_mps",
+    "motor_cut_clock",
+    "ceiling_friction",
+)
+ROBOT_KEYWORDS = ("sensing_frame", "pad_friction", "large_pad", "hip_axis_rotation_rad")
+
+
+class _Unset:
+    """Default of the preset-able keywords: take the preset's value, else docs' default."""
+
+    def __repr__(self) -> str:
+        return "<preset>"
+
+
+UNSET: Any = _Unset()
 
 
 def my_from_action(a_my: float, my_max_nmm: float = 8.0) -> float:
@@ -40,13 +65,13 @@ def _check_range(name: str, rng: tuple[float, float], low: float, high: float, l
 class InvertedLandingEnv(gym.Env):
     """A Crazyflie 2.1 approaching a ceiling decides when to flip and how hard.
 
-    One episode is one approach (docs/reference.md §3: the robot is launched level at
-    (V, phi), V ~ U[1.5, 3.5] m/s and phi ~ U[30, 90] deg by default, 0.4 s from contact, and
-    flies at constant velocity. Each step is one 100 Hz decision.
+    One episode is one approach (docs/reference.md §3): the robot is launched level at (V, phi),
+    V ~ U[1.5, 3.5] m/s and phi ~ U[30, 90] deg by default, ``tau0_s`` from contact. Each step is
+    one 100 Hz decision.
 
-    **Observation** (``Box(3,)``, float32; :mod:`invland_lib.sensing`): time to contact tau [s],
-    optical-flow cue theta_x = Vx / D_ceil [1/s], and ceiling distance D_ceil [m], with optional
-    Gaussian noise per channel.
+    **Observation** (``Box(3,)``, float32; :mod:`invland_lib.sim.sensing`): time to contact tau
+    [s], optical-flow cue theta_x = Vx / D_ceil [1/s], and ceiling distance D_ceil [m], with
+    optional Gaussian noise per channel.
 
     **Action** (``Box([-1, 1]^2)``): ``(a_Trg, a_My)``. The flip triggers on the first step where
     ``a_Trg >= trigger_threshold`` (default tanh(1.5) = 0.905, the authors' value for SAC's
@@ -54,8 +79,8 @@ class InvertedLandingEnv(gym.Env):
     to My in [0, 8] N mm, and everything after the trigger (flip, motor cut at 90 deg, impact,
     Velcro, the end of the run) is simulated inside that one step (paper, Sec. II-B).
 
-    **Reward** (:mod:`invland_lib.reward`): zero on every step but the trigger step, which gets
-    r = 0.05 r_d + 0.1 r_tau + 0.2 r_theta + 0.65 r_legs from the outcome (paper Eqs. r_d..r_legs).
+    **Reward** (:mod:`invland_lib.envs.reward`): zero on every step but the trigger step, which
+    gets r = 0.05 r_d + 0.1 r_tau + 0.2 r_theta + 0.65 r_legs from the outcome (paper Eqs. (3)-(6)).
     ``reward_variant="authors_code"`` swaps in the authors' leg table. tau_trg in r_tau is the true
     time to contact at the trigger; theta_impact is the body pitch at first impact (0 if none).
 
@@ -63,9 +88,49 @@ class InvertedLandingEnv(gym.Env):
     beyond them): after the trigger step; or, without a trigger, at 0.7 s, at any ceiling contact,
     or on falling away (reward 0 in all three).
 
+    **Presets and the authors' simulator.** ``preset`` names a set of the keywords below
+    (:mod:`invland_lib.envs.presets`: ``"paper"``, the default, or ``"authors_gazebo"``); a keyword
+    passed explicitly overrides the preset's value, and one set by neither takes
+    :data:`~invland_lib.envs.presets.DEFAULTS` (or, for keywords that map onto a ``robot`` /
+    ``world`` passed in, that object's own value). Each keyword is one difference between the
+    paper's text and the authors' Gazebo simulator (docs/reference.md §9-§11); a bad value is a
+    ``ValueError`` naming it:
+
+    * ``reward_variant``: ``"paper"`` | ``"authors_code"`` (docs/reference.md §6).
+    * ``tau_gate_s``: None, or the firmware's extra trigger condition tau <= 0.4 s (§5, §9.1).
+    * ``tau0_s``: launch distance as a time to contact, s: 0.4 in training, 0.5 in the authors'
+      sweeps (§10.1).
+    * ``decision_phase``: time from the launch to the first decision, ``"random"`` (default: whole
+      1 ms steps in [0, 10 ms), drawn from the episode's seed) or fixed in s (0 = phase-locked)
+      (§10.3). ``observation_age``: age of the sensor sample a decision acts on, 0 (default),
+      ``"random"`` (0-9 ms, per episode) or fixed in s (§10.3).
+    * ``approach``: ``"constant_velocity"`` (thrust = weight) or ``"velocity_hold"``: a controller
+      with feed-forward mass ``approach_ctrl_mass_kg`` (34.3 g) and z velocity gain
+      ``approach_vz_gain_n_per_mps`` (0.35 N per m/s); a robot heavier than the controller thinks
+      sags below its launch Vz by (m - m_ctrl) g / gain (§10.1).
+    * ``motor_cut_clock``: ``"step"`` or ``"decision"`` (the 90-degree cut seen only at the 100 Hz
+      ticks, §10.3).
+    * ``mass_properties``: ``"paper"`` (38.1 g, Iyy 30.46e-6 kg m^2, CoM at the base origin, §1) or
+      ``"authors_gazebo"`` (41.8 g; Ixx, Iyy, Izz 39.9, 42.4, 55.4e-6 kg m^2; CoM 3.7 mm below the
+      base origin, §10.2). Domain randomization varies mass and Iyy around the chosen values (§7).
+    * ``sensing_frame``: ``"world"`` or ``"body"`` velocities behind tau and theta_x (§4, §10.3).
+    * ``landing_class``: which classes ``info["four_leg"]`` / ``info["two_leg"]`` report:
+      ``"paper"`` (3-4 pads / 1-2 pads, each without body or base-box contact) or ``"authors"``
+      (>= 3 pads / 1-2 pads whatever else touched, §9.2). Both are always in ``info`` as
+      ``four_leg_paper``, ``two_leg_paper``, ``four_leg_authors``, ``two_leg_authors``; the
+      authors' "body contact" (prop box only) is ``prop_contact``.
+    * Contact (§11): ``ceiling_friction`` (1.5 by default; 1 in the authors' world as Gazebo saw
+      it), ``pad_friction`` (None: frictionless pads; 1: the authors'), ``large_pad`` (None or a
+      leg name, "fl" "rl" "rr" "fr": that pad's collision sphere has 4 mm radius) and
+      ``hip_axis_rotation_rad`` (the second hip hinge turned about the first; 0.786 rad in the
+      authors' model).
+
+    :meth:`options_record` returns all of them as resolved, for provenance.
+
     ``info`` on the last step holds the outcome record: pads attached, body contact, the
-    observation (tau, theta_x, D_ceil) at the trigger, My, impact pitch, the reward terms, V, phi,
-    and the drawn mass and inertia.
+    observation (tau, theta_x, D_ceil) at the trigger, the true velocity there, My, impact pitch,
+    the reward terms, V, phi, the drawn mass and inertia and the run's clock phase and
+    observation age.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 25}
@@ -76,9 +141,9 @@ class InvertedLandingEnv(gym.Env):
         phi_range_deg: tuple[float, float] = PHI_RANGE_DEG,
         condition: tuple[float, float] | None = None,
         domain_randomization: bool = True,
-        reward_variant: str = "paper",
+        reward_variant: str = UNSET,
         trigger_threshold: float = TRIGGER_THRESHOLD,
-        tau_gate_s: float | None = None,
+        tau_gate_s: float | None = UNSET,
         obs_noise_std: tuple[float, float, float] | SensorNoise | None = None,
         gear: str = "NL",
         c0: float = 15.0,
@@ -89,8 +154,61 @@ class InvertedLandingEnv(gym.Env):
         randomization: Randomization | None = None,
         thrust_gain: float = 1.0,
         render_mode: str | None = None,
+        preset: str | None = None,
+        tau0_s: float = UNSET,
+        decision_phase: str | float = UNSET,
+        observation_age: str | float = UNSET,
+        approach: str = UNSET,
+        approach_ctrl_mass_kg: float = UNSET,
+        approach_vz_gain_n_per_mps: float = UNSET,
+        motor_cut_clock: str = UNSET,
+        mass_properties: str = UNSET,
+        sensing_frame: str = UNSET,
+        landing_class: str = UNSET,
+        ceiling_friction: float = UNSET,
+        pad_friction: float | None = UNSET,
+        large_pad: str | None = UNSET,
+        hip_axis_rotation_rad: float = UNSET,
     ):
         super().__init__()
+        explicit = {
+            k: v
+            for k, v in dict(
+                reward_variant=reward_variant,
+                tau_gate_s=tau_gate_s,
+                tau0_s=tau0_s,
+                decision_phase=decision_phase,
+                observation_age=observation_age,
+                approach=approach,
+                approach_ctrl_mass_kg=approach_ctrl_mass_kg,
+                approach_vz_gain_n_per_mps=approach_vz_gain_n_per_mps,
+                motor_cut_clock=motor_cut_clock,
+                mass_properties=mass_properties,
+                sensing_frame=sensing_frame,
+                landing_class=landing_class,
+                ceiling_friction=ceiling_friction,
+                pad_friction=pad_friction,
+                large_pad=large_pad,
+                hip_axis_rotation_rad=hip_axis_rotation_rad,
+            ).items()
+            if v is not UNSET
+        }
+        self.preset = "paper" if preset is None else preset
+        if not isinstance(self.preset, str) or self.preset not in PRESETS:
+            raise ValueError(f"unknown preset {preset!r}; known presets: {sorted(PRESETS)}")
+        chosen = preset_kwargs(self.preset, **explicit)
+        # Keywords that map onto a robot / world passed in keep that object's value unless set.
+        opts = dict(chosen)
+        for key, default in DEFAULTS.items():
+            if key in opts:
+                continue
+            if (key in WORLD_KEYWORDS and world is not None) or (
+                (key in ROBOT_KEYWORDS or key == "mass_properties") and robot is not None
+            ):
+                continue
+            opts[key] = default
+        reward_variant = opts["reward_variant"]
+        tau_gate_s = opts["tau_gate_s"]
         self.v_range_mps = _check_range("v_range_mps", v_range_mps, 0.0, 10.0, low_open=True)
         self.phi_range_deg = _check_range("phi_range_deg", phi_range_deg, 0.0, 90.0, low_open=True)
         if condition is not None:
@@ -105,9 +223,14 @@ class InvertedLandingEnv(gym.Env):
         if not (isinstance(trigger_threshold, (int, float)) and -1.0 < trigger_threshold < 1.0):
             raise ValueError(f"trigger_threshold must be in (-1, 1), got {trigger_threshold!r}")
         self.trigger_threshold = float(trigger_threshold)
-        if tau_gate_s is not None and not (math.isfinite(tau_gate_s) and tau_gate_s > 0):
+        if tau_gate_s is not None and not (
+            isinstance(tau_gate_s, (int, float)) and math.isfinite(tau_gate_s) and tau_gate_s > 0
+        ):
             raise ValueError(f"tau_gate_s must be > 0 or None, got {tau_gate_s!r}")
         self.tau_gate_s = tau_gate_s
+        self.landing_class = opts.get("landing_class", DEFAULTS["landing_class"])
+        if self.landing_class not in LANDING_CLASSES:
+            raise ValueError(f"landing_class must be one of {list(LANDING_CLASSES)}, got {self.landing_class!r}")
         self.noise = SensorNoise.from_sequence(obs_noise_std)
         for name, value in (("c0", c0), ("c1", c1)):
             if not (math.isfinite(value) and value > 0):
@@ -118,6 +241,16 @@ class InvertedLandingEnv(gym.Env):
         self.render_mode = render_mode
 
         robot = robot or RobotParams(gear=gear_preset(gear))
+        robot_changes = {k: opts[k] for k in ROBOT_KEYWORDS if k in opts}
+        self.mass_properties = opts.get("mass_properties", "custom")
+        if "mass_properties" in opts:
+            if self.mass_properties not in MASS_PROPERTIES:
+                raise ValueError(
+                    f"mass_properties must be one of {sorted(MASS_PROPERTIES)}, got {self.mass_properties!r}"
+                )
+            robot_changes.update(MASS_PROPERTIES[self.mass_properties])
+        robot = replace(robot, **robot_changes)
+        world = replace(world or WorldParams(), **{k: opts[k] for k in WORLD_KEYWORDS if k in opts})
         randomization = randomization or Randomization(enabled=bool(domain_randomization))
         self.sim = LandingSim(robot, motors, world, randomization, thrust_gain=thrust_gain)
         self.my_max_nmm = self.sim.motor_params.my_max_nmm
@@ -149,7 +282,13 @@ class InvertedLandingEnv(gym.Env):
         )
         self._steps = 0
         self._obs = self._observe()
-        return self._obs.copy(), {"v_mps": float(v), "phi_deg": float(phi)}
+        o = self.sim.outcome
+        return self._obs.copy(), {
+            "v_mps": float(v),
+            "phi_deg": float(phi),
+            "clock_phase_s": o.clock_phase_s,
+            "obs_age_s": o.obs_age_s,
+        }
 
     def step(self, action):
         if self.sim.done:
@@ -182,6 +321,32 @@ class InvertedLandingEnv(gym.Env):
 
         return render_frame(self.sim)
 
+    def options_record(self) -> dict[str, Any]:
+        """Every simulator option of this env as resolved (for provenance; JSON-friendly)."""
+        r, w = self.sim.robot, self.sim.world
+        return {
+            "preset": self.preset,
+            "reward_variant": self.reward_variant,
+            "tau_gate_s": self.tau_gate_s,
+            "trigger_threshold": self.trigger_threshold,
+            "landing_class": self.landing_class,
+            "mass_properties": self.mass_properties,
+            "total_mass_kg": r.total_mass_kg,
+            "total_inertia": list(r.total_inertia),
+            "com_below_origin_m": r.com_below_origin_m,
+            "gear": r.gear.name,
+            **{k: getattr(w, k) for k in WORLD_KEYWORDS},
+            **{k: getattr(r, k) for k in ROBOT_KEYWORDS},
+            "large_pad_radius_m": r.large_pad_radius_m,
+            "domain_randomization": self.sim.randomization.enabled,
+            "mass_std_kg": self.sim.randomization.mass_std_kg,
+            "iyy_std": self.sim.randomization.iyy_std,
+            "obs_noise_std": self.noise.array.tolist(),
+            "thrust_gain": self.sim.thrust_gain,
+            "c0": self.c0,
+            "c1": self.c1,
+        }
+
     # ------------------------------------------------------------------------------ helpers
     def _observe(self) -> np.ndarray:
         """The observation of the current state (a subclass may model another sensor pipeline)."""
@@ -211,8 +376,18 @@ class InvertedLandingEnv(gym.Env):
             "steps": self._steps,
             "pads_attached": outcome.pads_attached,
             "body_contact": outcome.body_contact,
-            "four_leg": outcome.four_leg,
-            "two_leg": outcome.two_leg,
+            "prop_contact": outcome.prop_contact,
+            "landing_class": self.landing_class,
+            "four_leg": outcome.four_leg_authors if self.landing_class == "authors" else outcome.four_leg,
+            "two_leg": outcome.two_leg_authors if self.landing_class == "authors" else outcome.two_leg,
+            "four_leg_paper": outcome.four_leg,
+            "two_leg_paper": outcome.two_leg,
+            "four_leg_authors": outcome.four_leg_authors,
+            "two_leg_authors": outcome.two_leg_authors,
+            "vz_trg_mps": outcome.vz_trg_mps,
+            "vx_trg_mps": outcome.vx_trg_mps,
+            "clock_phase_s": outcome.clock_phase_s,
+            "obs_age_s": outcome.obs_age_s,
             "my_nmm": outcome.my_nmm if outcome.triggered else math.nan,
             "pitch_impact_deg": outcome.pitch_first_impact_deg,
             "t_trigger_s": outcome.t_trigger_s,

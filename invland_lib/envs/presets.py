@@ -1,19 +1,87 @@
 """Named presets: sets of environment keywords that stand for one way of running the simulator.
 
-* ``paper``: the paper's text (docs/reference.md §1-§7), the bundle's default.
+Where the paper's text and the authors' Gazebo simulator differ (docs/reference.md, the table at
+the top, and §9-§11), each difference is its own keyword of
+:class:`~invland_lib.envs.landing_env.InvertedLandingEnv`. A preset names one combination:
 
-A preset is data: a dict of :class:`~invland_lib.envs.landing_env.InvertedLandingEnv` keywords.
-:func:`preset_kwargs` resolves a name and applies overrides on top.
+* ``paper``: the paper's text (docs/reference.md §1-§7), the bundle's default. It is
+  :data:`DEFAULTS` as they are, which includes a random phase of the 100 Hz decision clock against
+  the launch (docs/reference.md §10.3: nothing in the paper locks the clock to the launch, and a
+  locked clock makes every run of one condition trigger at the same tau).
+* ``authors_gazebo``: what the authors' simulator did (values below, each with its section).
+
+A preset is data: a dict of environment keywords. :func:`preset_kwargs` resolves a name and
+applies overrides on top; the environment's ``preset=`` keyword does the same, with any keyword
+passed explicitly taking precedence over the preset's value.
+
+Evaluation differs from training in two ways the environment cannot express, so sweeps take them
+from :data:`SWEEP_PRESETS`: the policy mode (the authors' firmware sampled both action heads at
+every decision, docs/reference.md §9.1) and the sweeps' launch distance tau_0 = 0.5 s (training:
+0.4 s, docs/reference.md §10.1), plus the trials per cell (20 in the authors' data, §9.2).
 """
 
 from __future__ import annotations
 
 from typing import Any
 
+from invland_lib.sim.params import APPROACH_CTRL_MASS_KG, APPROACH_VZ_GAIN_N_PER_MPS, WorldParams
+
+# The value of every preset-able keyword when neither the caller nor the preset sets it.
+DEFAULTS: dict[str, Any] = {
+    "reward_variant": "paper",  # docs/reference.md §6, Eq. (6)
+    "tau_gate_s": None,  # trigger on a_Trg alone (docs/reference.md §5)
+    "tau0_s": WorldParams().tau0_s,  # 0.4 s (docs/reference.md §3)
+    "decision_phase": "random",  # docs/reference.md §10.3
+    "observation_age": 0.0,  # the cue of the state now
+    "approach": "constant_velocity",  # docs/reference.md §3
+    "approach_ctrl_mass_kg": APPROACH_CTRL_MASS_KG,  # used by approach="velocity_hold" only
+    "approach_vz_gain_n_per_mps": APPROACH_VZ_GAIN_N_PER_MPS,
+    "motor_cut_clock": "step",  # the 90-degree cut seen at the physics step it happens
+    "mass_properties": "paper",  # 38.1 g, Iyy 30.46e-6, CoM at the origin (docs/reference.md §1)
+    "sensing_frame": "world",  # docs/reference.md §4
+    "landing_class": "paper",  # four-leg = 3-4 pads and no body contact (paper Sec. II-C)
+    "ceiling_friction": WorldParams().ceiling_friction,  # high (docs/reference.md §3)
+    "pad_friction": None,  # frictionless pads, pinned at first touch
+    "large_pad": None,  # all pads 2 mm (docs/reference.md §1)
+    "hip_axis_rotation_rad": 0.0,  # hip hinges perpendicular to the leg
+}
+
 PRESETS: dict[str, dict[str, Any]] = {
     "paper": {},
+    "authors_gazebo": {
+        "reward_variant": "authors_code",  # their leg table (docs/reference.md §6)
+        "tau_gate_s": 0.4,  # the firmware's gate on tau (docs/reference.md §5, §9.1)
+        "observation_age": "random",  # 0-10 ms old sensor sample (docs/reference.md §10.3)
+        "approach": "velocity_hold",  # controller mass 34.3 g, gain 0.35 N per m/s (§10.1)
+        "motor_cut_clock": "decision",  # the cut-off read the 100 Hz attitude (§10.3)
+        "mass_properties": "authors_gazebo",  # about 41.8 g, Iyy 42.4e-6, CoM 3.7 mm low (§10.2)
+        "sensing_frame": "body",  # the sensor plugin's body-frame velocities (§10.3)
+        "landing_class": "authors",  # >= 3 pads is four-leg; only the prop box is body (§9.2)
+        # Contact (docs/reference.md §11): Gazebo used the smaller of two surfaces' friction, so
+        # every robot-ceiling contact had the robot's coefficient, 1; MuJoCo takes the larger,
+        # so the ceiling is set to 1 as well.
+        "ceiling_friction": 1.0,
+        "pad_friction": 1.0,
+        # One pad's collision sphere has a 4 mm radius (§11); the reference does not say which,
+        # the front-left is the authors' first pad.
+        "large_pad": "fl",
+        "hip_axis_rotation_rad": 0.786,  # the turned universal-joint frame (§11)
+    },
 }
 DEFAULT_PRESET = "paper"
+
+# Evaluation settings per preset (module docstring): the policy mode of sweeps, environment
+# keywords that apply to sweeps only, and the default number of trials per cell.
+SWEEP_PRESETS: dict[str, dict[str, Any]] = {
+    "paper": {"policy_mode": "mean", "env": {}, "trials": 30},  # paper Sec. III-A
+    "authors_gazebo": {"policy_mode": "sampled", "env": {"tau0_s": 0.5}, "trials": 20},  # §9.1, §9.2, §10.1
+}
+POLICY_MODES = ("mean", "sampled")
+
+
+def _check_name(name: str) -> None:
+    if name not in PRESETS:
+        raise ValueError(f"unknown preset {name!r}; known presets: {sorted(PRESETS)}")
 
 
 def preset_kwargs(name: str = DEFAULT_PRESET, **overrides: Any) -> dict[str, Any]:
@@ -21,6 +89,21 @@ def preset_kwargs(name: str = DEFAULT_PRESET, **overrides: Any) -> dict[str, Any
 
     An unknown name is a ``ValueError`` that lists the known presets.
     """
-    if name not in PRESETS:
-        raise ValueError(f"unknown preset {name!r}; known presets: {sorted(PRESETS)}")
+    _check_name(name)
     return {**PRESETS[name], **overrides}
+
+
+def resolved_options(name: str = DEFAULT_PRESET, **overrides: Any) -> dict[str, Any]:
+    """Every preset-able keyword's value under preset ``name`` with ``overrides``: DEFAULTS, then
+    the preset, then the overrides."""
+    unknown = sorted(set(overrides) - set(DEFAULTS))
+    if unknown:
+        raise ValueError(f"not preset-able keyword(s) {unknown}; preset-able: {sorted(DEFAULTS)}")
+    return {**DEFAULTS, **preset_kwargs(name, **overrides)}
+
+
+def sweep_preset(name: str = DEFAULT_PRESET) -> dict[str, Any]:
+    """The evaluation settings of preset ``name``: ``policy_mode``, ``env`` (sweep-only keywords), ``trials``."""
+    _check_name(name)
+    s = SWEEP_PRESETS[name]
+    return {"policy_mode": s["policy_mode"], "env": dict(s["env"]), "trials": s["trials"]}

@@ -299,6 +299,8 @@ class HardwareTwinEnv(InvertedLandingEnv):
         # The twin's motors are the training motors made slower and weaker; masses come from
         # the twin's own out-of-distribution draw, not from domain randomization.
         kwargs["motors"] = self.twin.motors(kwargs.get("motors") or MotorParams())
+        # The twin's mocap and run-up model count from a launch on a decision tick (its own timeline).
+        kwargs.setdefault("decision_phase", 0.0)
         super().__init__(domain_randomization=False, thrust_gain=self.twin.thrust_gain, **kwargs)
         if abs(self.sim.world.decision_dt_s - MOCAP_PERIOD_S) > 1e-12:
             raise ValueError(

@@ -5,7 +5,8 @@ masses and inertia are parameters rather than hand-edited XML (docs/reference.md
 
 Frames: world z up, the ceiling is a plane at ``ceiling_height_m`` facing down. The robot's body
 frame is x forward, y left, z up through the props, with its origin at the centre of mass of the
-whole robot. A nose-up pitch is a rotation about -y.
+whole robot (or ``RobotParams.com_below_origin_m`` above it: the authors' simulated robot had its
+CoM 3.7 mm below the base origin, docs/reference.md §10.2). A nose-up pitch is a rotation about -y.
 
 Bodies::
 
@@ -22,14 +23,15 @@ on contact).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
-from invland_lib.sim.params import GRAVITY, MotorParams, RobotParams, WorldParams
+from invland_lib.sim.params import GRAVITY, LEG_NAMES, MotorParams, RobotParams, WorldParams
 
-LEG_NAMES = ("fl", "rl", "rr", "fr")  # front-left, rear-left, rear-right, front-right
+__all__ = ["LEG_NAMES", "build_mjcf", "build_model", "set_base_inertial", "total_mass_properties"]
 # Diagonal directions (x, y) of the legs and rotors, in the order of LEG_NAMES.
 DIAGONALS = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
 # Propeller spin: diagonal rotors share a direction in an X quadrotor; +1 gives +z reaction torque.
@@ -63,6 +65,17 @@ class LegGeometry:
     def frame(self) -> np.ndarray:
         """Rotation matrix whose columns are the leg frame's (x, y, z) = (splay, swing, axis)."""
         return np.column_stack([self.splay_axis, self.swing_axis, self.axis])
+
+
+def swing_hinge_axis(params: RobotParams) -> np.ndarray:
+    """The second hip hinge's axis in the leg frame: the swing axis turned about the splay axis.
+
+    ``hip_axis_rotation_rad`` = 0 gives (0, 1, 0), perpendicular to the leg. The sign is chosen so
+    that a positive rotation tilts the axis toward body-vertical: the authors' 0.786 rad puts it
+    about 15 deg from vertical (docs/reference.md §11).
+    """
+    a = params.hip_axis_rotation_rad
+    return np.array([0.0, math.cos(a), math.sin(a)])
 
 
 def leg_geometry(params: RobotParams) -> list[LegGeometry]:
@@ -128,17 +141,23 @@ class BaseInertial:
 
 
 def base_inertial(
-    gear: MassProperties, total_mass_kg: float, total_inertia: tuple[float, float, float]
+    gear: MassProperties,
+    total_mass_kg: float,
+    total_inertia: tuple[float, float, float],
+    com_m: tuple[float, float, float] = (0.0, 0.0, 0.0),
 ) -> BaseInertial:
-    """Solve for the base so that base + gear has the given totals about the origin.
+    """Solve for the base so that base + gear has the given totals about the CoM ``com_m``.
 
-    The gear is symmetric on the diagonals, so its tensor is diagonal and so is the base's.
+    ``com_m`` is the whole robot's CoM in the base frame (the origin unless the robot's CoM is
+    meant to sit elsewhere, docs/reference.md §10.2). The gear is symmetric on the diagonals and
+    the CoM on the z axis, so every tensor here is diagonal.
     """
     base_mass = total_mass_kg - gear.gear_mass_kg
     if base_mass <= 0:
         raise ValueError(f"total_mass_kg={total_mass_kg!r} is less than the legs and pads ({gear.gear_mass_kg:.6f} kg)")
-    com = -gear.gear_first_moment / base_mass
-    about_origin = np.diag(total_inertia) - gear.gear_inertia
+    c = np.asarray(com_m, dtype=float)
+    com = (total_mass_kg * c - gear.gear_first_moment) / base_mass
+    about_origin = np.diag(total_inertia) + _point_shift(total_mass_kg, c) - gear.gear_inertia
     diag = np.diag(about_origin - _point_shift(base_mass, com)).copy()
     if np.any(diag <= 0):
         raise ValueError(f"total_inertia={total_inertia!r} is smaller than the legs and pads alone")
@@ -152,13 +171,15 @@ def nominal_totals(robot: RobotParams) -> tuple[float, tuple[float, float, float
     about its own CoM) and swap the legs, as a real gear swap would.
     """
     nl = robot.with_gear("NL")
-    base = base_inertial(gear_mass_properties(nl), robot.total_mass_kg, robot.total_inertia)
+    c = np.asarray(robot.com_m)
+    base = base_inertial(gear_mass_properties(nl), robot.total_mass_kg, robot.total_inertia, robot.com_m)
     if robot.gear.name == "NL":
         return robot.total_mass_kg, tuple(robot.total_inertia)
     gear = gear_mass_properties(robot)
-    com = -gear.gear_first_moment / base.mass_kg  # re-centre: the robot's CoM stays the origin
-    total = np.diag(base.diag_inertia) + _point_shift(base.mass_kg, com) + gear.gear_inertia
-    return base.mass_kg + gear.gear_mass_kg, tuple(float(x) for x in np.diag(total))
+    mass = base.mass_kg + gear.gear_mass_kg
+    com = (mass * c - gear.gear_first_moment) / base.mass_kg  # re-centre: the robot's CoM stays at com_m
+    total = np.diag(base.diag_inertia) + _point_shift(base.mass_kg, com) + gear.gear_inertia - _point_shift(mass, c)
+    return mass, tuple(float(x) for x in np.diag(total))
 
 
 def _vec(v) -> str:
@@ -173,7 +194,7 @@ def build_mjcf(
     motors = motors or MotorParams()
     world = world or WorldParams()
     mass, inertia = nominal_totals(robot)
-    base = base_inertial(gear_mass_properties(robot), mass, inertia)
+    base = base_inertial(gear_mass_properties(robot), mass, inertia, robot.com_m)
     # The totals of docs/reference.md §1 cannot come from a physical base with these legs: Ixx + Iyy - Izz of the
     # whole robot (2 * sum m z^2 = 11.3e-6 kg m^2) is less than the legs and pads alone give
     # (16.6e-6), so the base would break the triangle inequality that MuJoCo checks when
@@ -246,7 +267,7 @@ def build_mjcf(
                 f'        <joint name="hip_{name}_splay" type="hinge" axis="1 0 0" stiffness="{stiff:.9g}" damping="{damp:.9g}"/>'
             )
             add(
-                f'        <joint name="hip_{name}_swing" type="hinge" axis="0 1 0" stiffness="{stiff:.9g}" damping="{damp:.9g}"/>'
+                f'        <joint name="hip_{name}_swing" type="hinge" axis="{_vec(swing_hinge_axis(robot))}" stiffness="{stiff:.9g}" damping="{damp:.9g}"/>'
             )
         add(
             f'        <inertial pos="0 0 {length / 2:.9g}" mass="{robot.leg_mass_kg:.9g}" diaginertia="{rod_i:.9g} {rod_i:.9g} {rod_a:.9g}"/>'
@@ -266,12 +287,11 @@ def build_mjcf(
         add(
             f'          <inertial pos="0 0 0" mass="{robot.pad_mass_kg:.9g}" diaginertia="{pad_i:.9g} {pad_i:.9g} {pad_i:.9g}"/>'
         )
-        add(
-            f'          <geom name="pad_{name}" type="sphere" size="{robot.pad_radius_m:.9g}" mass="0" condim="1" rgba="0.9 0.75 0.2 1"/>'
-        )
-        add(
-            f'          <site name="touch_pad_{name}" type="sphere" size="{robot.pad_radius_m + 1e-3:.9g}" rgba="0 0 0 0"/>'
-        )
+        pad_r = robot.pad_collision_radius_m(name)
+        # Frictionless pads by default; with pad_friction a frictional contact (docs/reference.md §11).
+        contact = 'condim="1"' if robot.pad_friction is None else f'condim="3" friction="{robot.pad_friction:.9g} 0.005 0.0001"'
+        add(f'          <geom name="pad_{name}" type="sphere" size="{pad_r:.9g}" mass="0" {contact} rgba="0.9 0.75 0.2 1"/>')
+        add(f'          <site name="touch_pad_{name}" type="sphere" size="{pad_r + 1e-3:.9g}" rgba="0 0 0 0"/>')
         add("        </body>")
         add("      </body>")
     add("    </body>")
@@ -326,12 +346,13 @@ def set_base_inertial(
     """Give the robot new totals (domain randomization, docs/reference.md §7): the base absorbs the change.
 
     Ixx and Izz stay at their nominal totals; the legs and pads are untouched. The base CoM offset
-    is re-solved so the robot's CoM stays at the body origin. ``gear`` and ``nominal_inertia``
-    may be passed in precomputed (they depend only on ``robot``).
+    is re-solved so the robot's CoM stays at ``robot.com_m`` (the body origin unless the robot is
+    meant to have its CoM below it). ``gear`` and ``nominal_inertia`` may be passed in precomputed
+    (they depend only on ``robot``).
     """
     ixx, _, izz = nominal_inertia or nominal_totals(robot)[1]
     gear = gear or gear_mass_properties(robot)
-    base = base_inertial(gear, total_mass_kg, (ixx, total_iyy, izz))
+    base = base_inertial(gear, total_mass_kg, (ixx, total_iyy, izz), robot.com_m)
     bid = model.body("base").id
     model.body_mass[bid] = base.mass_kg
     model.body_ipos[bid] = base.com_m
@@ -340,10 +361,11 @@ def set_base_inertial(
 
 
 def total_mass_properties(model: mujoco.MjModel, data: mujoco.MjData) -> tuple[float, np.ndarray, np.ndarray]:
-    """Total mass, CoM (world) and 3x3 inertia about the CoM, read back from MuJoCo.
+    """Total mass, CoM (world) and 3x3 inertia about the CoM (body axes), read back from MuJoCo.
 
     The rotational block of the free joint's mass matrix is the composite inertia about the free
-    body's origin in its own frame; with the origin at the CoM that is the inertia about the CoM.
+    body's origin in its own frame; the parallel-axis term of the CoM's offset from that origin
+    turns it into the inertia about the CoM (no change when the CoM is at the origin).
     """
     mujoco.mj_setConst(model, data)  # refresh subtree masses after set_base_inertial
     mujoco.mj_forward(model, data)
@@ -352,4 +374,6 @@ def total_mass_properties(model: mujoco.MjModel, data: mujoco.MjData) -> tuple[f
     full = np.zeros((model.nv, model.nv))
     mujoco.mj_fullM(model, data, full)
     com = data.subtree_com[root].copy()
-    return mass, com, full[3:6, 3:6].copy()
+    rot = data.xmat[root].reshape(3, 3)
+    offset = rot.T @ (com - data.xpos[root])  # CoM in the base frame
+    return mass, com, full[3:6, 3:6] - _point_shift(mass, offset)

@@ -13,8 +13,33 @@ import math
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
+import numpy as np
+
 GRAVITY = 9.8066  # m/s^2, docs/reference.md §3
 G_PER_KG = 1000.0
+
+LEG_NAMES = ("fl", "rl", "rr", "fr")  # front-left, rear-left, rear-right, front-right
+
+# Whole-robot mass properties (mass kg, (Ixx, Iyy, Izz) kg m^2 about the CoM, CoM below the base
+# origin m). "paper": the identified NL robot of docs/reference.md §1. "authors_gazebo": what the
+# authors' simulator actually flew, because its randomization plugin wrote the whole-robot values
+# onto the base link alone and the legs and pads came on top (docs/reference.md §10.2).
+MASS_PROPERTIES: dict[str, dict[str, Any]] = {
+    "paper": {"total_mass_kg": 0.0381, "total_inertia": (27.93e-6, 30.46e-6, 47.12e-6), "com_below_origin_m": 0.0},
+    "authors_gazebo": {
+        "total_mass_kg": 0.0418,
+        "total_inertia": (39.9e-6, 42.4e-6, 55.4e-6),
+        "com_below_origin_m": 0.0037,
+    },
+}
+# The authors' approach controller (docs/reference.md §10.1): the mass it assumed for its thrust
+# feed-forward (a parameter that was never set, so its 34.3 g default) and its z velocity gain.
+APPROACH_CTRL_MASS_KG = 0.0343
+APPROACH_VZ_GAIN_N_PER_MPS = 0.35
+
+SENSING_FRAMES = ("world", "body")
+APPROACH_MODES = ("constant_velocity", "velocity_hold")
+MOTOR_CUT_CLOCKS = ("step", "decision")
 
 
 def _check_finite(name: str, value: float) -> None:
@@ -34,6 +59,26 @@ def _check_nonnegative(name: str, value: float) -> None:
     _check_finite(name, value)
     if value < 0:
         raise ValueError(f"{name} must be >= 0, got {value!r}")
+
+
+def _check_choice(name: str, value: Any, choices: tuple[str, ...]) -> None:
+    if value not in choices:
+        raise ValueError(f"{name} must be one of {list(choices)}, got {value!r}")
+
+
+def _check_clock_offset(name: str, value: Any, timestep_s: float, period_s: float) -> None:
+    """``"random"`` or a time in [0, period) that is a whole number of physics steps."""
+    if isinstance(value, str):
+        if value != "random":
+            raise ValueError(f"{name} must be 'random' or a time in seconds, got {value!r}")
+        return
+    _check_finite(name, value)
+    steps = value / timestep_s
+    if not 0.0 <= value < period_s - 1e-12 or abs(steps - round(steps)) > 1e-6:
+        raise ValueError(
+            f"{name} must be 'random' or a multiple of the {timestep_s:g} s physics step in "
+            f"[0, {period_s:g}) s, got {value!r}"
+        )
 
 
 @dataclass(frozen=True)
@@ -86,8 +131,12 @@ class RobotParams:
     the NL base and swap the legs, so their totals differ, as a real swap would.
     """
 
-    total_mass_kg: float = 0.0381
-    total_inertia: tuple[float, float, float] = (27.93e-6, 30.46e-6, 47.12e-6)  # Ixx Iyy Izz, kg m^2
+    total_mass_kg: float = MASS_PROPERTIES["paper"]["total_mass_kg"]
+    total_inertia: tuple[float, float, float] = MASS_PROPERTIES["paper"]["total_inertia"]  # Ixx Iyy Izz, kg m^2
+    # Where the whole robot's CoM sits below the base origin (the frame in which rotors, boxes,
+    # sensor and hips are placed). 0: the paper's robot, CoM at the origin; the authors' simulated
+    # robot had it about 3.7 mm below (docs/reference.md §10.2).
+    com_below_origin_m: float = 0.0
     gear: GearPreset = field(default_factory=lambda: GEAR_PRESETS["NL"])
     # Rotors: X configuration, (+-32.5, +-32.5, +14) mm.
     rotor_arm_m: float = 0.0325
@@ -115,6 +164,23 @@ class RobotParams:
     # centre, and before that the sphere's spin changes no contact. The joint's 12 extra DOFs
     # cost ~30% of the step time and change no outcome (tests/test_sim.py checks this).
     pad_ball_joints: bool = False
+    # Frame of the velocities behind tau and theta_x: "world" (paper, docs/reference.md §4) or
+    # "body" (the authors' sensor plugin, docs/reference.md §10.3).
+    sensing_frame: str = "world"
+    # Pad-ceiling friction: None = frictionless pads (they pin at first touch anyway); a number
+    # gives the pads a frictional contact with that coefficient (the authors' effective 1,
+    # docs/reference.md §11). MuJoCo takes the larger of two geoms' coefficients, so the
+    # ceiling's own value (WorldParams.ceiling_friction) must not exceed it to take effect.
+    pad_friction: float | None = None
+    # One pad with a larger collision sphere (docs/reference.md §11: one of the authors' pads has
+    # a 4 mm sphere, the others 2 mm): the leg's name (one of LEG_NAMES) or None. Its mass and
+    # inertia stay those of a 2 mm pad.
+    large_pad: str | None = None
+    large_pad_radius_m: float = 0.004
+    # Rotation of the second hip hinge about the first (the splay axis), rad. 0: the two hinges
+    # are perpendicular to the leg; the authors' universal-joint frame was turned 0.786 rad,
+    # which puts the second axis about 15 deg from body-vertical (docs/reference.md §11).
+    hip_axis_rotation_rad: float = 0.0
 
     def __post_init__(self) -> None:
         _check_positive("total_mass_kg", self.total_mass_kg)
@@ -132,6 +198,27 @@ class RobotParams:
         ):
             _check_positive(name, getattr(self, name))
         _check_nonnegative("hip_damping_nms_per_rad", self.hip_damping_nms_per_rad)
+        _check_finite("com_below_origin_m", self.com_below_origin_m)
+        if abs(self.com_below_origin_m) > 0.02:
+            raise ValueError(f"com_below_origin_m must be within +-0.02 m of the base origin, got {self.com_below_origin_m!r}")
+        _check_choice("sensing_frame", self.sensing_frame, SENSING_FRAMES)
+        if self.pad_friction is not None:
+            _check_positive("pad_friction", self.pad_friction)
+        if self.large_pad is not None:
+            _check_choice("large_pad", self.large_pad, LEG_NAMES)
+        _check_positive("large_pad_radius_m", self.large_pad_radius_m)
+        _check_finite("hip_axis_rotation_rad", self.hip_axis_rotation_rad)
+        if abs(self.hip_axis_rotation_rad) > math.pi:
+            raise ValueError(f"hip_axis_rotation_rad must be in [-pi, pi], got {self.hip_axis_rotation_rad!r}")
+
+    def pad_collision_radius_m(self, leg: str) -> float:
+        """Radius of the collision sphere of pad ``leg`` (``large_pad`` may differ)."""
+        return self.large_pad_radius_m if leg == self.large_pad else self.pad_radius_m
+
+    @property
+    def com_m(self) -> tuple[float, float, float]:
+        """The whole robot's CoM in the base frame."""
+        return (0.0, 0.0, -self.com_below_origin_m)
 
     @property
     def leg_mass_kg(self) -> float:
@@ -175,6 +262,24 @@ class WorldParams:
     max_time_after_impact_s: float = 0.5
     fall_vz_mps: float = -0.5  # falling away: Vz <= this ...
     fall_height_m: float = 1.5  # ... while below this height
+    # Decision clock (docs/reference.md §10.3). decision_phase: time from the launch to the first
+    # 100 Hz decision, "random" (drawn per run, whole physics steps in [0, 10 ms)) or a fixed time
+    # in s; 0 is the phase-locked clock of the paper's description (the bare simulator's default;
+    # the environment defaults to "random"). observation_age: how old the sensor sample is that a
+    # decision acts on, "random" (drawn per run the same way) or a fixed time in s; 0 = current.
+    decision_phase: str | float = 0.0
+    observation_age: str | float = 0.0
+    # Approach (docs/reference.md §3, §10.1): "constant_velocity" (thrust exactly balances the
+    # weight) or "velocity_hold" (a controller holding the launch velocity: thrust =
+    # approach_ctrl_mass_kg * g + approach_vz_gain_n_per_mps * (Vz_launch - Vz), updated at each
+    # 100 Hz decision; a controller mass below the real one leaves a steady sag of
+    # (m - m_ctrl) g / gain).
+    approach: str = "constant_velocity"
+    approach_ctrl_mass_kg: float = APPROACH_CTRL_MASS_KG
+    approach_vz_gain_n_per_mps: float = APPROACH_VZ_GAIN_N_PER_MPS
+    # When the 90-degree motor cut is checked: every physics "step" or only at the 100 Hz
+    # "decision" ticks (the authors' cut-off read the 100 Hz attitude, docs/reference.md §10.3).
+    motor_cut_clock: str = "step"
 
     def __post_init__(self) -> None:
         for name in (
@@ -189,6 +294,21 @@ class WorldParams:
             _check_positive(name, getattr(self, name))
         if not isinstance(self.steps_per_decision, int) or self.steps_per_decision < 1:
             raise ValueError(f"steps_per_decision must be a positive int, got {self.steps_per_decision!r}")
+        for name in ("decision_phase", "observation_age"):
+            _check_clock_offset(name, getattr(self, name), self.timestep_s, self.decision_dt_s)
+        _check_choice("approach", self.approach, APPROACH_MODES)
+        _check_positive("approach_ctrl_mass_kg", self.approach_ctrl_mass_kg)
+        _check_positive("approach_vz_gain_n_per_mps", self.approach_vz_gain_n_per_mps)
+        _check_choice("motor_cut_clock", self.motor_cut_clock, MOTOR_CUT_CLOCKS)
+
+    def clock_steps(self, name: str, rng: np.random.Generator | None) -> int:
+        """``decision_phase`` or ``observation_age`` as whole physics steps; "random" draws from ``rng``."""
+        value = getattr(self, name)
+        if value == "random":
+            if rng is None:
+                raise ValueError(f"{name}='random' needs an rng (a seed) at launch")
+            return int(rng.integers(0, self.steps_per_decision))
+        return int(round(value / self.timestep_s))
 
     @property
     def decision_dt_s(self) -> float:

@@ -7,6 +7,15 @@ docs/reference.md §4 (the paper emulated these cues from motion capture at 100 
   the opposite sign ("OFy"); here it is positive when flying forward, toward +x;
 * ``D_ceil``: ceiling height minus the sensor's height (12 mm above the CoM), m.
 
+Two details of the authors' simulator are options of the robot and world (docs/reference.md §10.3):
+
+* ``RobotParams.sensing_frame``: the velocities behind tau and theta_x are world-frame ("world",
+  the paper) or body-frame ("body", the authors' sensor plugin). In body axes Vz is the speed
+  along the body z axis, so a pitch theta with no Vx divides tau's denominator by cos(theta).
+  D_ceil is the sensor's world-vertical distance to the ceiling in both.
+* ``WorldParams.observation_age``: the cue comes from the last 100 Hz sensor sample, up to 10 ms
+  before the decision (:meth:`~invland_lib.sim.simulator.LandingSim.sensor_reading`).
+
 Noise is optional, Gaussian, one standard deviation per channel, added after the clean values are
 computed (a noisy D does not feed into tau: each channel is its own sensor).
 """
@@ -73,10 +82,17 @@ def cues(d_ceil_m: float, vz_mps: float, vx_mps: float) -> np.ndarray:
     return np.array([tau, theta_x, d_ceil_m], dtype=np.float64)
 
 
+def sensed_cues(sim: LandingSim) -> np.ndarray:
+    """Clean (tau, theta_x, D_ceil) of the sensor sample the current decision acts on, in the
+    robot's ``sensing_frame`` (docs/reference.md §4, §10.3)."""
+    d_ceil, v_world, v_body = sim.sensor_reading()
+    v = v_body if sim.robot.sensing_frame == "body" else v_world
+    return cues(d_ceil, float(v[2]), float(v[0]))
+
+
 def observe(sim: LandingSim, noise: SensorNoise | None = None, rng: np.random.Generator | None = None) -> np.ndarray:
     """The policy's observation now, as float32, with optional noise, clipped to the Box."""
-    v = sim.data.qvel
-    obs = cues(sim.ceiling_distance_m, float(v[2]), float(v[0]))
+    obs = sensed_cues(sim)
     if noise is not None and noise.enabled:
         if rng is None:
             raise ValueError("observe() needs an rng when noise is enabled")

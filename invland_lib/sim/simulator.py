@@ -11,13 +11,22 @@ It knows physics only: no observations' noise, no rewards, no policy. Usage::
             sim.step_decision()
     outcome = sim.finish()
 
-Rules (docs/reference.md §3:
+Rules (docs/reference.md §3):
 
-* launch: level, at time-to-contact ``tau0_s`` = 0.4 s of the sensor, velocity
-  (V cos phi, 0, V sin phi); thrust balances gravity, so the approach is at constant velocity.
+* launch: level, at time-to-contact ``tau0_s`` = 0.4 s of the sensor (the authors' sweeps used
+  0.5 s, docs/reference.md §10.1), velocity (V cos phi, 0, V sin phi). With
+  ``approach="constant_velocity"`` thrust balances gravity, so the approach is at constant
+  velocity; with ``"velocity_hold"`` a controller holds the launch velocity with a thrust
+  feed-forward that may be short of the weight, so Vz sags (docs/reference.md §10.1).
+* decision clock (docs/reference.md §10.3): decisions fall every 10 ms from ``decision_phase``
+  after the launch (``launch`` runs the approach up to the first one), and the sensor sample a
+  decision acts on is ``observation_age`` old (``sensor_reading``). Both are whole physics steps,
+  fixed or drawn per run; 0 and 0 are the phase-locked clock of the paper's description.
 * ``flip(my_nmm)``: collective thrust zero, the front pair makes a nose-up moment ``My``; once
   the body has pitched past 90 deg all motors are commanded off (each thrust decays with the
   0.15 s lag).
+* the 90-degree motor cut is checked every physics step, or with ``motor_cut_clock="decision"``
+  only at the 100 Hz ticks (docs/reference.md §10.3).
 * a pad whose sphere touches the ceiling is pinned there for good (a ``connect`` constraint at
   the pad's centre: the authors' "fixed joint on contact"). A pad that never touched never holds.
 * before a flip the run ends at 0.7 s, at any ceiling contact, or on falling away
@@ -77,11 +86,16 @@ class Outcome:
     first_impact_part: str = ""
     pads_attached: int = 0
     pad_attach_times_s: list[float] = field(default_factory=lambda: [math.nan] * 4)
-    body_contact: bool = False
+    body_contact: bool = False  # either box (body/propeller or lower base) touched the ceiling
     t_body_contact_s: float = math.nan
+    prop_contact: bool = False  # the body/propeller box touched (the authors' "body contact", §9.2)
     d_min_m: float = math.inf  # least CoM-to-ceiling distance
     end_reason: str = ""
     t_end_s: float = math.nan
+    # The run's decision clock (docs/reference.md §10.3) and launch distance.
+    clock_phase_s: float = 0.0
+    obs_age_s: float = 0.0
+    tau0_s: float = math.nan
 
     @property
     def four_leg(self) -> bool:
@@ -90,13 +104,26 @@ class Outcome:
 
     @property
     def two_leg(self) -> bool:
+        """1 or 2 pads without body contact (the paper's "two-leg" class)."""
         return 1 <= self.pads_attached <= 2 and not self.body_contact
+
+    @property
+    def four_leg_authors(self) -> bool:
+        """3 or more pads, whatever else touched (the authors' analysis, docs/reference.md §9.2)."""
+        return self.pads_attached >= 3
+
+    @property
+    def two_leg_authors(self) -> bool:
+        """1 or 2 pads, whatever else touched (the authors' analysis, docs/reference.md §9.2)."""
+        return 1 <= self.pads_attached <= 2
 
     def as_dict(self) -> dict:
         out = asdict(self)
         out["pad_attach_times_s"] = list(self.pad_attach_times_s)
         out["four_leg"] = self.four_leg
         out["two_leg"] = self.two_leg
+        out["four_leg_authors"] = self.four_leg_authors
+        out["two_leg_authors"] = self.two_leg_authors
         return out
 
 
@@ -164,6 +191,12 @@ class LandingSim:
         ]
 
         self._velcro = [m.equality(f"velcro_{n}").id for n in LEG_NAMES]
+        self._pad_radii = [self.robot.pad_collision_radius_m(n) for n in LEG_NAMES]
+        # Decision clock of the current run, in physics steps (docs/reference.md §10.3).
+        self._phase_steps = 0
+        self._age_steps = 0
+        self._sample: tuple[float, np.ndarray, np.ndarray] | None = None
+        self._vz_hold = 0.0
         # sensordata layout, from model.py: body, base, 4 pads, 4 leg rods
         self._sd = self.data.sensordata  # a view: read each step without re-wrapping
         self._dt = m.opt.timestep
@@ -221,6 +254,25 @@ class LandingSim:
     def motor_thrusts_n(self) -> np.ndarray:
         return self.data.act.copy()
 
+    def body_velocity_mps(self) -> np.ndarray:
+        """The base's linear velocity in body axes (x forward, z up through the props)."""
+        rot = self.data.xmat[self._base_id].reshape(3, 3)  # world-from-body
+        return rot.T @ self.data.qvel[0:3]
+
+    def sensor_reading(self) -> tuple[float, np.ndarray, np.ndarray]:
+        """(D_ceil m, world velocity, body-frame velocity) of the sample the current decision uses.
+
+        With no observation age that is the state now; otherwise the last 100 Hz sensor sample,
+        taken ``observation_age`` before this decision (docs/reference.md §10.3).
+        """
+        if self._age_steps == 0 or self._sample is None:
+            return self.ceiling_distance_m, self.data.qvel[0:3].copy(), self.body_velocity_mps()
+        d, v_world, v_body = self._sample
+        return d, v_world.copy(), v_body.copy()
+
+    def _take_sample(self) -> None:
+        self._sample = (self.ceiling_distance_m, self.data.qvel[0:3].copy(), self.body_velocity_mps())
+
     # ------------------------------------------------------------------------------ launching
     def draw_inertia(self, rng: np.random.Generator) -> tuple[float, float]:
         """Total mass and Iyy for one run (docs/reference.md §7 domain randomization), nominal when off."""
@@ -240,10 +292,13 @@ class LandingSim:
         total_iyy: float | None = None,
         d_ceil_m: float | None = None,
     ) -> None:
-        """Start a run: level, on a constant-velocity collision course at tau0 (docs/reference.md §3).
+        """Start a run: level, on a collision course at tau0 (docs/reference.md §3, §10.1).
 
         ``d_ceil_m`` starts the sensor at that distance below the ceiling instead of tau0 * Vz
-        (a run-up controller that steers to a point while its velocity is slightly off).
+        (a run-up controller that steers to a point while its velocity is slightly off). The
+        random draws come in this order: mass and Iyy (if randomized), then the decision phase
+        and the observation age (if "random"). The run is then advanced to its first decision,
+        ``decision_phase`` after the launch (no time at all with a phase-locked clock).
         """
         _check_launch(v_mps, phi_deg)
         if d_ceil_m is not None and not (math.isfinite(d_ceil_m) and 0.0 < d_ceil_m < self._h):
@@ -259,29 +314,75 @@ class LandingSim:
             if not math.isfinite(value) or value <= 0:
                 raise ValueError(f"{name} must be a positive finite number, got {value!r}")
         set_base_inertial(self.model, self.robot, mass, iyy, self._gear, self._nominal_inertia)
+        w = self.world
+        self._phase_steps = w.clock_steps("decision_phase", rng)
+        self._age_steps = w.clock_steps("observation_age", rng)
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
         mujoco.mj_setConst(m, d)
         phi = math.radians(phi_deg)
         vx, vz = v_mps * math.cos(phi), v_mps * math.sin(phi)
-        start_d = self.world.tau0_s * vz if d_ceil_m is None else d_ceil_m
+        start_d = w.tau0_s * vz if d_ceil_m is None else d_ceil_m
         d.qpos[0:3] = (0.0, 0.0, self._h - start_d - self._sensor_z)
         d.qpos[3:7] = (1.0, 0.0, 0.0, 0.0)
         d.qvel[0:3] = (vx, 0.0, vz)
         d.eq_active[:] = 0
         hover = np.full(4, mass * GRAVITY / 4 / self.thrust_gain)  # the approach holds velocity
-        d.act[:] = hover
-        self._command(hover)
+        d.act[:] = hover  # velocity_hold: the motors still carry the weight they hovered with
+        self._vz_hold = vz
         mujoco.mj_forward(m, d)
+        self._command(self._approach_thrust() if w.approach == "velocity_hold" else hover)
         self.mass_kg, self.iyy = mass, iyy
+        dt = self._dt
         self.outcome = Outcome(
-            v_mps=float(v_mps), phi_deg=float(phi_deg), total_mass_kg=float(mass), total_iyy=float(iyy)
+            v_mps=float(v_mps),
+            phi_deg=float(phi_deg),
+            total_mass_kg=float(mass),
+            total_iyy=float(iyy),
+            clock_phase_s=self._phase_steps * dt,
+            obs_age_s=self._age_steps * dt,
+            tau0_s=float(start_d / vz),
         )
         self.outcome.d_min_m = self._h - d.qpos[2]
         self._attached = [False] * 4
         self._flipping = False
         self._impact = False
         self._done = False
+        self._sample = None
+        if self._age_steps:
+            lead = self._age_steps - self._phase_steps  # steps from the first decision's sample to the launch
+            if lead >= 0:
+                # Sampled at or before the launch: the robot on the course it was placed on (the
+                # same velocity, lower by the distance it covers in that time).
+                self._take_sample()
+                self._sample = (self._sample[0] + vz * lead * dt, self._sample[1], self._sample[2])
+        if self._phase_steps:
+            self.advance(self._phase_steps)
+
+    def _approach_thrust(self) -> np.ndarray:
+        """Rotor commands of the velocity-holding approach controller (docs/reference.md §10.1)."""
+        w = self.world
+        force = w.approach_ctrl_mass_kg * GRAVITY + w.approach_vz_gain_n_per_mps * (self._vz_hold - self.data.qvel[2])
+        return self.mixer.mix(max(float(force), 0.0))
+
+    def _steps_to_tick(self, now: int) -> int:
+        """Steps from step ``now`` to the next 100 Hz decision or (before the trigger) sensor sample."""
+        per = self.world.steps_per_decision
+        k = per - (now - self._phase_steps) % per
+        if self._age_steps and not self.outcome.triggered:
+            k = min(k, per - (now - self._phase_steps + self._age_steps) % per)
+        return k
+
+    def _on_tick(self, now: int) -> bool:
+        """Work of the 100 Hz loops at step ``now``; True when it is a decision tick."""
+        per = self.world.steps_per_decision
+        o = self.outcome
+        if self._age_steps and not o.triggered and (now - self._phase_steps + self._age_steps) % per == 0:
+            self._take_sample()
+        decision = (now - self._phase_steps) % per == 0
+        if decision and not o.triggered and self.world.approach == "velocity_hold":
+            self._command(self._approach_thrust())
+        return decision
 
     def _command(self, thrust_n: np.ndarray) -> None:
         """Set motor commands and the lag's time constant for this constant-command interval."""
@@ -351,7 +452,7 @@ class LandingSim:
         for i in range(4):
             if self._attached[i] or k <= 1:
                 continue
-            gap = self._h - d.xpos[self._pad_bodies[i], 2] - self.robot.pad_radius_m
+            gap = self._h - d.xpos[self._pad_bodies[i], 2] - self._pad_radii[i]
             hips = self._hip_dofs[i]
             leg_rate = abs(v[hips[0]]) + abs(v[hips[1]]) if hips else 0.0
             pad_speed = speed + spin * PAD_REACH_M + leg_rate * self.robot.gear.leg_length_m
@@ -380,7 +481,7 @@ class LandingSim:
             return
         m, d, sd, dt = self.model, self.data, self._sd, self._dt
         o = self.outcome
-        per_decision = self.world.steps_per_decision
+        cut_every_step = self.world.motor_cut_clock == "step"
         end_t = self._time_limit_s()
         left = n_steps
         while left > 0:
@@ -389,13 +490,14 @@ class LandingSim:
             if steps_to_limit <= 0:
                 self._end("timeout" if not self._impact else "settled")
                 return
-            k = min(left, steps_to_limit, per_decision - now % per_decision, self._event_free_steps())
+            k = min(left, steps_to_limit, self._steps_to_tick(now), self._event_free_steps())
             mujoco.mj_step(m, d, k)
             left -= k
             dist = self._h - d.qpos[2]
             if dist < o.d_min_m:
                 o.d_min_m = dist
-            if self._flipping and self._pitch_rad() >= math.pi / 2:
+            tick = self._on_tick(now + k)
+            if self._flipping and (cut_every_step or tick) and self._pitch_rad() >= math.pi / 2:
                 self._flipping = False
                 o.t_motor_cut_s = float(d.time)
                 self._command(np.zeros(4))
@@ -425,6 +527,8 @@ class LandingSim:
         if (sd[0] > 0 or sd[1] > 0) and not o.body_contact:
             o.body_contact = True
             o.t_body_contact_s = t
+        if sd[0] > 0:
+            o.prop_contact = True
         for i in range(4):
             if not self._attached[i] and sd[2 + i] > 0:
                 self._pin(i)
