@@ -43,6 +43,8 @@ def _cmd_train(args: argparse.Namespace) -> int:
     from invland_lib.learn.training import load_config, train
 
     cfg = load_config(args.config)
+    if args.preset is not None:
+        cfg = cfg.replace(preset=args.preset)
     seeds = [args.seed] if args.seed is not None else cfg.seeds
     for seed in seeds:
         out = Path(args.out) if len(seeds) == 1 else Path(args.out) / f"seed_{seed}"
@@ -55,14 +57,16 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     import numpy as np
 
     from invland_lib.analysis.evaluation import summarize_rates, sweep_tables
+    from invland_lib.envs.presets import sweep_preset
 
     out = Path(args.out)
+    trials = args.trials if args.trials is not None else sweep_preset(args.preset)["trials"]
     trials_path = out.with_name(out.stem + "_trials.parquet")
     _, rates, _ = sweep_tables(
         args.policy,
         np.linspace(args.v_min, args.v_max, args.n_v),
         np.linspace(args.phi_min, args.phi_max, args.n_phi),
-        args.trials,
+        trials,
         args.seed,
         out,
         trials_path,
@@ -70,6 +74,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         domain_randomization=not args.no_dr,
         reuse=False,
         progress=not args.no_progress,
+        preset=args.preset,
+        policy_mode=args.policy_mode,
     )
     print(json.dumps(summarize_rates(rates), indent=2))
     print(f"wrote {out} and {trials_path}")
@@ -102,6 +108,9 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--seed", type=int, default=None, help="one seed (default: every seed of the config)")
     tr.add_argument("--episodes", type=int, default=None, help="episodes per seed (default: the config's)")
     tr.add_argument("--out", required=True, help="run directory (per-seed subdirectories when several seeds)")
+    tr.add_argument(
+        "--preset", default=None, help="environment preset (paper, authors_gazebo; default: the config's `preset`)"
+    )
     tr.add_argument("--no-progress", action="store_true")
     tr.set_defaults(func=_cmd_train)
 
@@ -114,7 +123,14 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--phi-min", type=float, default=30.0)
     sw.add_argument("--phi-max", type=float, default=90.0)
     sw.add_argument("--n-phi", type=int, default=17)
-    sw.add_argument("--trials", type=int, default=30)
+    sw.add_argument("--trials", type=int, default=None, help="trials per cell (default: the preset's, 30 or 20)")
+    sw.add_argument("--preset", default="paper", help="environment preset: paper or authors_gazebo")
+    sw.add_argument(
+        "--policy-mode",
+        choices=["mean", "sampled"],
+        default=None,
+        help="act on the mean or sample the policy at every decision (default: the preset's)",
+    )
     sw.add_argument("--seed", type=int, default=0)
     sw.add_argument("--workers", type=int, default=None)
     sw.add_argument("--no-dr", action="store_true", help="turn domain randomization off")

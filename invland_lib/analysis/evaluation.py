@@ -4,10 +4,24 @@ A sweep flies ``trials`` approaches at every (V, phi) of a grid (the paper's Fig
 V = 1.5..3.5 m/s in 21 values x phi = 30..90 deg in 17 values, 30 trials per cell), with domain
 randomization on by default, and returns one row per trial. Trial seeds depend only on the
 sweep seed, the cell and the trial number, so results do not depend on the number of workers.
+
+Two options say how the authors' simulator was run (docs/reference.md §9-§10):
+
+* ``preset``: the environment preset (:mod:`invland_lib.envs.presets`) plus its sweep-only
+  keywords (``authors_gazebo``: launch at tau_0 = 0.5 s, docs/reference.md §10.1);
+* ``policy_mode``: ``"mean"`` (the deterministic action tanh(mu)) or ``"sampled"`` (both Gaussian
+  heads sampled at every decision, as the authors' firmware did, docs/reference.md §9.1); by
+  default the preset's (paper: mean, authors_gazebo: sampled). Policies without a Gaussian
+  (scripted, random) act the same in both modes and are recorded as ``"fixed"``.
+
+Every trial row carries both landing classes (``four_leg``/``two_leg`` as the env's
+``landing_class`` says, plus ``*_paper`` and ``*_authors``, docs/reference.md §9.2) and the
+policy mode; :func:`landing_rates` gives a rate for each.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -20,6 +34,7 @@ import numpy as np
 import pandas as pd
 
 from invland_lib.envs.landing_env import InvertedLandingEnv
+from invland_lib.envs.presets import DEFAULT_PRESET, POLICY_MODES, sweep_preset
 from invland_lib.facts import REGIONS
 from invland_lib.learn.policies import Policy
 
@@ -34,18 +49,30 @@ TRIAL_COLUMNS = [
     "triggered",
     "pads_attached",
     "body_contact",
+    "prop_contact",
     "four_leg",
     "two_leg",
+    "four_leg_paper",
+    "two_leg_paper",
+    "four_leg_authors",
+    "two_leg_authors",
     "reward",
     "tau_trg_s",
+    "tau_trg_true_s",
     "theta_x_trg_per_s",
     "d_ceil_trg_m",
+    "vz_trg_mps",
+    "vx_trg_mps",
     "my_nmm",
     "pitch_impact_deg",
     "total_mass_kg",
     "total_iyy",
+    "clock_phase_s",
+    "obs_age_s",
     "end_reason",
+    "policy_mode",
 ]
+FIXED_POLICY = "fixed"  # policy_mode of a policy without a Gaussian (scripted, random)
 
 
 def run_episode(
@@ -99,7 +126,7 @@ def trial_seed(base_seed: int, cell: int, trial: int, stream: int = 0) -> int:
 
 
 def _run_cells(args: tuple) -> list[dict[str, Any]]:
-    policy, cells, trials, base_seed, env_kwargs = args
+    policy, cells, trials, base_seed, env_kwargs, mode = args
     env = InvertedLandingEnv(**env_kwargs)
     out = []
     for cell, v, phi in cells:
@@ -107,9 +134,40 @@ def _run_cells(args: tuple) -> list[dict[str, Any]]:
             seed = trial_seed(base_seed, cell, trial)
             info, _ = run_episode(env, policy, (float(v), float(phi)), seed=seed)
             row = {k: info.get(k, math.nan) for k in TRIAL_COLUMNS}
-            row.update(v_mps=float(v), phi_deg=float(phi), trial=trial, seed=seed)
+            row.update(v_mps=float(v), phi_deg=float(phi), trial=trial, seed=seed, policy_mode=mode)
             out.append(row)
     return out
+
+
+def apply_policy_mode(policy: Policy, policy_mode: str, strict: bool = True) -> tuple[Policy, str]:
+    """The policy as it will act under ``policy_mode`` ("mean" | "sampled"), and the mode to record.
+
+    A policy with Gaussian heads (a ``stochastic`` field, :class:`SACPolicy`) is switched to the
+    mode; any other policy is left as it is and recorded as ``"fixed"``. With ``strict``, asking
+    such a policy for ``"sampled"`` is an error (a preset's default is not strict).
+    """
+    if policy_mode not in POLICY_MODES:
+        raise ValueError(f"policy_mode must be one of {list(POLICY_MODES)}, got {policy_mode!r}")
+    if dataclasses.is_dataclass(policy) and "stochastic" in {f.name for f in dataclasses.fields(policy)}:
+        return dataclasses.replace(policy, stochastic=policy_mode == "sampled"), policy_mode
+    if strict and policy_mode == "sampled":
+        raise ValueError(f"policy_mode='sampled' needs a policy with Gaussian heads; {policy.name!r} has none")
+    return policy, FIXED_POLICY
+
+
+def sweep_settings(
+    preset: str = DEFAULT_PRESET, policy_mode: str | None = None, env_kwargs: dict[str, Any] | None = None
+) -> tuple[dict[str, Any], str | None]:
+    """Environment keywords and policy mode of a sweep under ``preset`` (module docstring).
+
+    The preset's sweep-only keywords (e.g. tau_0 = 0.5 s) come first and ``env_kwargs`` override
+    them; a ``policy_mode`` given wins over the preset's.
+    """
+    settings = sweep_preset(preset)
+    kwargs = {"preset": preset, **settings["env"], **dict(env_kwargs or {})}
+    if kwargs["preset"] != preset:
+        raise ValueError(f"env_kwargs preset {kwargs['preset']!r} differs from preset {preset!r}")
+    return kwargs, policy_mode if policy_mode is not None else settings["policy_mode"]
 
 
 def _check_grid(name: str, values: Iterable[float], low: float, high: float) -> np.ndarray:
@@ -131,19 +189,29 @@ def sweep(
     domain_randomization: bool = True,
     env_kwargs: dict[str, Any] | None = None,
     progress: bool = True,
+    preset: str = DEFAULT_PRESET,
+    policy_mode: str | None = None,
 ) -> pd.DataFrame:
-    """Landing trials over a (V, phi) grid, in parallel; one row per trial."""
+    """Landing trials over a (V, phi) grid, in parallel; one row per trial.
+
+    ``preset`` and ``policy_mode``: see the module docstring (the policy mode defaults to the
+    preset's; ``env_kwargs`` override the preset's keywords).
+    """
     if not isinstance(trials, (int, np.integer)) or isinstance(trials, bool) or trials < 1:
         raise ValueError(f"trials must be a positive integer, got {trials!r}")
     v_arr = _check_grid("v_values", v_values, 0.0, 10.0)
     phi_arr = _check_grid("phi_values", phi_values, 0.0, 90.0)
-    env_kwargs = dict(env_kwargs or {})
+    env_kwargs, mode = sweep_settings(preset, policy_mode, env_kwargs)
+    policy, mode = apply_policy_mode(policy, mode, strict=policy_mode is not None)
     env_kwargs.setdefault("domain_randomization", domain_randomization)
+    InvertedLandingEnv(**env_kwargs).close()  # a bad option fails here, naming itself, not in a worker
     cells = [(i * len(phi_arr) + j, v, phi) for i, v in enumerate(v_arr) for j, phi in enumerate(phi_arr)]
     workers = max(1, min(workers or os.cpu_count() or 1, len(cells)))
     # Small chunks keep both cores busy to the end and the progress bar moving.
     chunk = max(1, min(8, len(cells) // (workers * 4) or 1))
-    jobs = [(policy, cells[k : k + chunk], int(trials), int(seed), env_kwargs) for k in range(0, len(cells), chunk)]
+    jobs = [
+        (policy, cells[k : k + chunk], int(trials), int(seed), env_kwargs, mode) for k in range(0, len(cells), chunk)
+    ]
     bar = None
     if progress:
         from tqdm.auto import tqdm
@@ -181,19 +249,30 @@ def sweep_tables(
     domain_randomization: bool = True,
     reuse: bool = True,
     progress: bool = False,
+    preset: str = DEFAULT_PRESET,
+    policy_mode: str | None = None,
+    env_kwargs: dict[str, Any] | None = None,
     **provenance_extra: Any,
 ) -> tuple[pd.DataFrame, pd.DataFrame, bool]:
     """Sweep ``policy_spec`` ("scripted", "random" or a policy.zip) and write both tables.
 
     Returns ``(trials, rates, reused)``. The inputs (policy file hash, grid, trials, seed,
-    domain randomization) are stored as each table's provenance config; with ``reuse``, tables
-    made from the same inputs are read back instead of swept again.
+    domain randomization, preset, policy mode and every simulator option as the environment
+    resolved it) are stored as each table's provenance config; with ``reuse``, tables made from
+    the same inputs are read back instead of swept again.
     """
     from invland_lib.learn.policies import make_policy
     from invland_lib.provenance import provenance, read_parquet_provenance, sha256_file, write_parquet_atomic
 
     v_arr, phi_arr = np.asarray(list(v_values), float), np.asarray(list(phi_values), float)
     is_file = Path(policy_spec).is_file()
+    policy = make_policy(policy_spec)  # deterministic for a trained policy; sweep() applies the mode
+    kwargs, mode = sweep_settings(preset, policy_mode, env_kwargs)
+    kwargs.setdefault("domain_randomization", domain_randomization)
+    acting, mode = apply_policy_mode(policy, mode, strict=policy_mode is not None)
+    env = InvertedLandingEnv(**kwargs)
+    env_options = env.options_record()
+    env.close()
     inputs = json.loads(
         json.dumps(
             {
@@ -203,6 +282,9 @@ def sweep_tables(
                 "trials": trials,
                 "seed": seed,
                 "domain_randomization": domain_randomization,
+                "preset": preset,
+                "policy_mode": mode,
+                "env_options": env_options,
             }
         )
     )
@@ -211,7 +293,6 @@ def sweep_tables(
         stored = [read_parquet_provenance(p) if p.exists() else None for p in (rates_path, trials_path)]
         if all(s is not None and s.get("config") == inputs for s in stored):
             return pd.read_parquet(trials_path), pd.read_parquet(rates_path), True
-    policy = make_policy(policy_spec)  # deterministic for a trained policy: the mean action tanh(mu)
     trial_rows = sweep(
         policy,
         v_arr,
@@ -220,7 +301,10 @@ def sweep_tables(
         seed=seed,
         workers=workers,
         domain_randomization=domain_randomization,
+        env_kwargs=env_kwargs,
         progress=progress,
+        preset=preset,
+        policy_mode=policy_mode,
     )
     rates = landing_rates(trial_rows)
     prov = provenance(
@@ -228,7 +312,7 @@ def sweep_tables(
         [seed],
         kind="landing_sweep",
         policy=str(policy_spec),
-        policy_describe=policy.describe(),
+        policy_describe=acting.describe(),
         workers=workers,
         **provenance_extra,
     )
@@ -237,24 +321,41 @@ def sweep_tables(
     return trial_rows, rates, False
 
 
+# Rate column -> trial column it averages; the optional ones are used when the trials have them
+# (sweeps always do; older or other trial tables may not).
+_RATE_COLUMNS = {
+    "four_leg_rate": "four_leg",
+    "two_leg_rate": "two_leg",
+    "four_leg_rate_paper": "four_leg_paper",
+    "two_leg_rate_paper": "two_leg_paper",
+    "four_leg_rate_authors": "four_leg_authors",
+    "two_leg_rate_authors": "two_leg_authors",
+    "body_contact_rate": "body_contact",
+    "prop_contact_rate": "prop_contact",
+    "trigger_rate": "triggered",
+    "mean_tau_trg_s": "tau_trg_s",
+    "mean_my_nmm": "my_nmm",
+    "mean_vz_trg_mps": "vz_trg_mps",
+    "mean_vx_trg_mps": "vx_trg_mps",
+    "mean_reward": "reward",
+}
+
+
 def landing_rates(trials: pd.DataFrame) -> pd.DataFrame:
-    """Per (V, phi) cell: four-leg and two-leg rates, mean trigger tau and My, trial count."""
+    """Per (V, phi) cell: landing rates (as the trials' landing class says, and under both the
+    paper's and the authors' classes, docs/reference.md §9.2), contact and trigger rates, mean
+    trigger tau, My and velocity, mean reward, trial count, and the policy mode."""
     g = trials.groupby(["v_mps", "phi_deg"], sort=True)
-    out = g.agg(
-        n=("trial", "size"),
-        four_leg_rate=("four_leg", "mean"),
-        two_leg_rate=("two_leg", "mean"),
-        body_contact_rate=("body_contact", "mean"),
-        trigger_rate=("triggered", "mean"),
-        mean_tau_trg_s=("tau_trg_s", "mean"),
-        mean_my_nmm=("my_nmm", "mean"),
-        mean_reward=("reward", "mean"),
-    ).reset_index()
+    aggs = {name: (col, "mean") for name, col in _RATE_COLUMNS.items() if col in trials.columns}
+    out = g.agg(n=("trial", "size"), **aggs).reset_index()
+    if "policy_mode" in trials.columns:
+        out["policy_mode"] = g["policy_mode"].agg(lambda m: "+".join(sorted(set(map(str, m))))).to_numpy()
     return out
 
 
 def summarize_rates(rates: pd.DataFrame) -> dict[str, float]:
-    """Grid-wide figures in the paper's terms (docs/reference.md §8.3)."""
+    """Grid-wide figures in the paper's terms (docs/reference.md §8.3), of ``four_leg_rate`` (the
+    sweep's landing class); with the authors' classes in the table, also their mean."""
     r = rates["four_leg_rate"]
     slow_steep = rates[REGIONS["slow_steep"].mask(rates.v_mps, rates.phi_deg)]["four_leg_rate"]
     fast = rates[REGIONS["fast"].mask(rates.v_mps, rates.phi_deg)]["four_leg_rate"]
@@ -266,4 +367,12 @@ def summarize_rates(rates: pd.DataFrame) -> dict[str, float]:
         "fast_mean": float(fast.mean()) if len(fast) else math.nan,
         "weakest_phi_deg": float(by_phi.idxmin()),
         "mean_two_leg_rate": float(rates["two_leg_rate"].mean()),
+        **(
+            {
+                "mean_four_leg_rate_paper": float(rates["four_leg_rate_paper"].mean()),
+                "mean_four_leg_rate_authors": float(rates["four_leg_rate_authors"].mean()),
+            }
+            if "four_leg_rate_authors" in rates.columns and "four_leg_rate_paper" in rates.columns
+            else {}
+        ),
     }

@@ -10,7 +10,9 @@ A run lives in one directory::
       policy.zip          the final policy (SB3 format)
 
 Configs are YAML files (``invland_lib/configs/<profile>.yaml``): the SAC settings of docs/reference.md §7 (the
-"Training" table, the environment options and the run length. Unknown keys are errors.
+"Training" table), the environment preset (``preset:``, :mod:`invland_lib.envs.presets`, default
+``paper``), the environment options on top of it (``env:``) and the run length. Unknown keys are
+errors. Each run's provenance records every simulator option as the environment resolved it.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ import pandas as pd
 import yaml
 
 from invland_lib.envs.landing_env import InvertedLandingEnv
+from invland_lib.envs.presets import DEFAULT_PRESET, PRESETS
 from invland_lib.provenance import atomic_path, provenance, write_json_atomic, write_parquet_atomic
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
@@ -88,6 +91,7 @@ class TrainConfig:
     torch_threads: int = 1
     sac: dict[str, Any] = field(default_factory=lambda: dict(PAPER_SAC))
     env: dict[str, Any] = field(default_factory=dict)
+    preset: str = DEFAULT_PRESET  # environment preset; ``env`` overrides its keywords
     description: str = ""
 
     def __post_init__(self) -> None:
@@ -101,6 +105,8 @@ class TrainConfig:
             raise ConfigError(f"seeds must be a non-empty list of integers, got {self.seeds!r}")
         _check_keys("sac", self.sac, _sac_parameters())
         _check_keys("env", self.env, _env_parameters())
+        if self.preset not in PRESETS:
+            raise ConfigError(f"preset must be one of {sorted(PRESETS)}, got {self.preset!r}")
         if "policy_kwargs" in self.sac:
             raise ConfigError("sac.policy_kwargs: use sac.net_arch (a list of hidden sizes) instead")
 
@@ -139,7 +145,7 @@ def _sac_parameters() -> set[str]:
 
 
 def _env_parameters() -> set[str]:
-    return set(inspect.signature(InvertedLandingEnv.__init__).parameters) - {"self", "render_mode"}
+    return set(inspect.signature(InvertedLandingEnv.__init__).parameters) - {"self", "render_mode", "preset"}
 
 
 def _check_keys(section: str, values: dict[str, Any], allowed: set[str]) -> None:
@@ -174,7 +180,7 @@ def load_config(path_or_profile: str | os.PathLike[str]) -> TrainConfig:
 
 
 def make_env(config: TrainConfig) -> InvertedLandingEnv:
-    return InvertedLandingEnv(**config.env)
+    return InvertedLandingEnv(preset=config.preset, **config.env)
 
 
 def _algo_class(name: str):
@@ -240,6 +246,7 @@ class TrainingRun:
         self.rows: list[dict[str, Any]] = []
         self._t0 = time.perf_counter()
         self._bar = None
+        self._env_options: dict[str, Any] = {}
 
     # paths
     @property
@@ -309,7 +316,9 @@ class TrainingRun:
 
     def _write_log(self) -> None:
         write_parquet_atomic(
-            self.log_frame(), self.log_path, provenance(self.config.to_dict(), [self.seed], kind="training_log")
+            self.log_frame(),
+            self.log_path,
+            provenance(self.config.to_dict(), [self.seed], kind="training_log", env_options=self._env_options),
         )
 
     def checkpoint(self, model) -> None:
@@ -367,6 +376,7 @@ class TrainingRun:
                 return self.policy_path
         torch.set_num_threads(self.config.torch_threads)
         env = make_env(self.config)
+        self._env_options = env.options_record()
         model = self._resume(env)
         if model is None:
             model = build_model(self.config, env, self.seed)
@@ -376,7 +386,13 @@ class TrainingRun:
             model.env.seed(self.seed + 100_003 * self.episodes_done)
         write_json_atomic(
             self.out / "provenance.json",
-            provenance(self.config.to_dict(), [self.seed], kind="training_run", out=str(self.out)),
+            provenance(
+                self.config.to_dict(),
+                [self.seed],
+                kind="training_run",
+                out=str(self.out),
+                env_options=self._env_options,
+            ),
         )
         if self.progress:
             import sys

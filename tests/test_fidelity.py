@@ -1,0 +1,407 @@
+"""The options that switch between the paper's text and the authors' Gazebo simulator, and the
+presets that combine them (docs/reference.md §9-§11), pinned with numbers."""
+
+import json
+import math
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pandas as pd
+import pytest
+
+import invland_lib  # noqa: F401  (registers the env)
+from invland_lib.analysis.evaluation import apply_policy_mode, landing_rates, run_episode, sweep, sweep_tables
+from invland_lib.envs.landing_env import InvertedLandingEnv
+from invland_lib.envs.presets import DEFAULTS, PRESETS, SWEEP_PRESETS, preset_kwargs, resolved_options
+from invland_lib.learn.policies import ScriptedPolicy
+from invland_lib.learn.training import ConfigError, load_config, make_env
+from invland_lib.provenance import read_parquet_provenance
+from invland_lib.sim import simulator as simulator_module
+from invland_lib.sim.model import gear_mass_properties, leg_geometry, swing_hinge_axis, total_mass_properties
+from invland_lib.sim.params import GRAVITY, MASS_PROPERTIES, RobotParams, WorldParams
+from invland_lib.sim.sensing import TAU_DENOM_EPS, sensed_cues
+from invland_lib.sim.simulator import LandingSim, Outcome, fly_scripted
+
+SCRIPTED = ScriptedPolicy(0.236, 7.8)  # the deployed network's trigger tau and a near-cap moment (§8.2, §12)
+
+
+# ------------------------------------------------------------------------------ decision clock
+def test_random_phase_spreads_tau_at_the_trigger_by_one_decision_period():
+    env = InvertedLandingEnv(condition=(2.5, 60.0), domain_randomization=False)  # phase "random" by default
+    taus, phases = [], []
+    for seed in range(60):
+        info, _ = run_episode(env, SCRIPTED, seed=seed)
+        taus.append(info["tau_trg_s"])
+        phases.append(info["clock_phase_s"])
+    spread = max(taus) - min(taus)
+    assert 0.007 <= spread <= 0.0105  # one 10 ms period, in whole 1 ms steps
+    assert set(np.round(np.array(phases) * 1000).astype(int)) <= set(range(10))
+    assert len(set(phases)) >= 8
+    # The phase comes from the episode's seed.
+    assert run_episode(env, SCRIPTED, seed=7)[0]["clock_phase_s"] == phases[7]
+    # Phase-locked: every run of the cell triggers at the same tau.
+    locked = InvertedLandingEnv(condition=(2.5, 60.0), domain_randomization=False, decision_phase=0.0)
+    assert len({run_episode(locked, SCRIPTED, seed=s)[0]["tau_trg_s"] for s in range(5)}) == 1
+
+
+def test_phase_zero_reproduces_the_phase_locked_simulator_exactly():
+    """Numbers recorded with the simulator before the clock options existed (same seeds)."""
+    env = InvertedLandingEnv(condition=(2.3, 50.0), decision_phase=0.0)
+    before = [
+        (18, 0.22986261546611786, 4, False, 156.0730051237425, 0.03912045956069259, 0.384, 5.66666042804718),
+        (18, 0.22986237704753876, 4, False, 127.47989022519839, 0.03811709638362659, 0.382, 5.666657119989395),
+    ]
+    for seed, want in zip((3, 11), before):
+        info, traj = run_episode(env, SCRIPTED, seed=seed, record=True)
+        got = (
+            info["steps"],
+            info["tau_trg_s"],
+            info["pads_attached"],
+            info["body_contact"],
+            info["pitch_impact_deg"],
+            info["total_mass_kg"],
+            info["t_first_impact_s"],
+            float(traj.tau_s.sum()),
+        )
+        assert got[:4] == want[:4] and got[5] == want[5]
+        assert got[4] == pytest.approx(want[4], rel=1e-12) and got[7] == pytest.approx(want[7], rel=1e-12)
+        assert got[6] == pytest.approx(want[6], abs=1e-9)
+        assert info["clock_phase_s"] == 0.0 and info["obs_age_s"] == 0.0
+
+
+def test_observation_age_shows_the_state_of_that_long_ago():
+    """Phase 3 ms, age 6 ms: each decision sees the state 6 ms before it, i.e. exactly what a
+    phase-7 ms clock without age sees one period earlier."""
+    v, phi = 2.5, 60.0
+    vz = v * math.sin(math.radians(phi))
+    kw = {"condition": (v, phi), "domain_randomization": False}
+    aged = InvertedLandingEnv(decision_phase=0.003, observation_age=0.006, **kw)
+    fresh = InvertedLandingEnv(decision_phase=0.007, **kw)
+    obs, info = aged.reset(seed=0)
+    assert info["clock_phase_s"] == pytest.approx(0.003) and info["obs_age_s"] == pytest.approx(0.006)
+    assert aged.sim.time_s == pytest.approx(0.003)  # launch ran the approach to the first decision
+    # The first sample falls 3 ms before the launch: the launch state moved back along its course.
+    assert obs[2] == pytest.approx(0.4 * vz + vz * 0.003, rel=1e-6)
+    aged_seq, fresh_seq = [], [fresh.reset(seed=0)[0]]
+    for _ in range(6):
+        aged_seq.append(aged.step(np.array([-1.0, 0.0]))[0])
+        fresh_seq.append(fresh.step(np.array([-1.0, 0.0]))[0])
+    np.testing.assert_array_equal(np.array(aged_seq), np.array(fresh_seq[:6]))
+    assert np.abs(np.array(aged_seq)[:, 2] - np.array(fresh_seq[1:])[:, 2]).min() > 0.02  # 10 ms apart
+    env = InvertedLandingEnv(observation_age="random")
+    ages_ms = [env.reset(seed=s)[1]["obs_age_s"] * 1000 for s in range(40)]
+    assert np.allclose(ages_ms, np.round(ages_ms)) and set(np.round(ages_ms).astype(int)) <= set(range(10))
+    assert len(set(np.round(ages_ms))) >= 7
+
+
+# ------------------------------------------------------------------------------ approach
+@pytest.mark.parametrize("mass_set", ["paper", "authors_gazebo"])
+def test_velocity_hold_settles_at_the_feed_forward_deficit_over_the_gain(mass_set):
+    robot = RobotParams(**MASS_PROPERTIES[mass_set])
+    world = WorldParams(approach="velocity_hold", max_time_before_trigger_s=2.0)
+    sim = LandingSim(robot=robot, world=world)
+    sim.launch(0.3, 90.0, d_ceil_m=2.0)
+    for _ in range(150):
+        sim.step_decision()
+    deficit_n = (robot.total_mass_kg - world.approach_ctrl_mass_kg) * GRAVITY
+    predicted = deficit_n / world.approach_vz_gain_n_per_mps  # 0.106 (paper) or 0.210 m/s (authors)
+    assert 0.3 - sim.velocity_mps[2] == pytest.approx(predicted, rel=0.005)
+    assert predicted == pytest.approx({"paper": 0.1065, "authors_gazebo": 0.2101}[mass_set], abs=5e-4)
+
+
+@pytest.mark.parametrize("phi", [30.0, 90.0])
+@pytest.mark.parametrize("v", [2.0, 3.0])
+def test_authors_approach_sags_within_the_published_range(v, phi):
+    """docs/reference.md §10.1: vz at the flip 0.07-0.30 m/s below V sin(phi), about 0.14-0.27 by phi."""
+    env = InvertedLandingEnv(preset="authors_gazebo", condition=(v, phi), domain_randomization=False, tau0_s=0.5)
+    info, _ = run_episode(env, SCRIPTED, seed=0)
+    sag = v * math.sin(math.radians(phi)) - info["vz_trg_mps"]
+    assert 0.14 <= sag <= 0.27
+    # The paper's approach holds the launch velocity exactly.
+    paper = InvertedLandingEnv(condition=(v, phi), domain_randomization=False)
+    assert run_episode(paper, SCRIPTED, seed=0)[0]["vz_trg_mps"] == pytest.approx(v * math.sin(math.radians(phi)), abs=2e-5)
+
+
+def test_tau0_sets_the_launch_distance():
+    for tau0 in (0.4, 0.5):
+        env = InvertedLandingEnv(condition=(2.0, 45.0), decision_phase=0.0, tau0_s=tau0)
+        obs, _ = env.reset(seed=0)
+        assert obs[2] == pytest.approx(tau0 * 2.0 * math.sin(math.radians(45.0)), rel=1e-6)
+        assert env.sim.outcome.tau0_s == pytest.approx(tau0)
+
+
+# ------------------------------------------------------------------------------ mass properties
+def test_authors_mass_properties_read_back_from_mujoco():
+    sim = InvertedLandingEnv(mass_properties="authors_gazebo", domain_randomization=False).sim
+    sim.launch(2.0, 60.0, seed=0)
+    mass, com, inertia = total_mass_properties(sim.model, sim.data)
+    assert mass == pytest.approx(0.0418, rel=1e-9)
+    assert np.diag(inertia) == pytest.approx([39.9e-6, 42.4e-6, 55.4e-6], rel=1e-6)
+    assert np.abs(inertia - np.diag(np.diag(inertia))).max() < 1e-12
+    assert com - sim.data.xpos[sim.model.body("base").id] == pytest.approx([0.0, 0.0, -0.0037], abs=1e-9)
+
+
+def test_authors_totals_are_what_the_base_link_bug_predicts():
+    """The whole-robot values written onto the base link alone, the legs added (§10.2)."""
+    gear = gear_mass_properties(RobotParams())
+    mass = 0.0381 + gear.gear_mass_kg
+    com = gear.gear_first_moment / mass
+    about_com = np.diag([27.93e-6, 30.46e-6, 47.12e-6]) + gear.gear_inertia
+    about_com -= mass * (com @ com * np.eye(3) - np.outer(com, com))
+    want = MASS_PROPERTIES["authors_gazebo"]
+    assert mass == pytest.approx(want["total_mass_kg"], rel=0.005)
+    assert np.diag(about_com) == pytest.approx(want["total_inertia"], rel=0.005)
+    assert -com[2] == pytest.approx(want["com_below_origin_m"], abs=1e-4)
+
+
+def test_randomization_centres_on_the_authors_values():
+    env = InvertedLandingEnv(condition=(2.0, 60.0), mass_properties="authors_gazebo")
+    draws = []
+    for seed in range(400):
+        env.reset(seed=seed)
+        draws.append((env.sim.mass_kg, env.sim.iyy))
+    draws = np.array(draws)
+    assert draws[:, 0].mean() == pytest.approx(0.0418, abs=1e-4)
+    assert draws[:, 0].std() == pytest.approx(0.0005, rel=0.12)
+    assert draws[:, 1].mean() == pytest.approx(42.4e-6, abs=3e-7)
+    assert draws[:, 1].std() == pytest.approx(1.5e-6, rel=0.12)
+
+
+# ------------------------------------------------------------------------------ sensing frame
+@pytest.mark.parametrize("pitch_deg", [-2.0, 10.0])
+def test_body_frame_tau_differs_by_the_factor_the_pitch_predicts(pitch_deg):
+    world_env = InvertedLandingEnv(decision_phase=0.0, domain_randomization=False)
+    body_env = InvertedLandingEnv(decision_phase=0.0, domain_randomization=False, sensing_frame="body")
+    vx, vz, th = 1.2, 2.0, math.radians(pitch_deg)
+    results = []
+    for env in (world_env, body_env):
+        sim = env.sim
+        sim.launch(2.0, 60.0, seed=0)
+        # Nose-up pitch is a rotation about -y: quaternion (cos th/2, 0, -sin th/2, 0).
+        sim.data.qpos[3:7] = (math.cos(th / 2), 0.0, -math.sin(th / 2), 0.0)
+        sim.data.qvel[0:3] = (vx, 0.0, vz)
+        mujoco.mj_forward(sim.model, sim.data)
+        assert sim.pitch_deg == pytest.approx(pitch_deg)
+        results.append((sim.ceiling_distance_m, sensed_cues(sim)))
+    (d, world), (_, body) = results
+    assert world[0] == pytest.approx(d / (vz + TAU_DENOM_EPS))
+    vz_body = vz * math.cos(th) - vx * math.sin(th)  # the velocity along the tilted body z axis
+    vx_body = vx * math.cos(th) + vz * math.sin(th)
+    assert body[0] / world[0] == pytest.approx((vz + TAU_DENOM_EPS) / (vz_body + TAU_DENOM_EPS), rel=1e-9)
+    assert body[1] == pytest.approx(vx_body / d, rel=1e-9)
+    assert body[2] == world[2] == pytest.approx(d)
+
+
+# ------------------------------------------------------------------------------ landing classes
+def _outcome(pads: int, body_box: bool = False, base_box: bool = False) -> Outcome:
+    o = Outcome(v_mps=2.0, phi_deg=60.0, total_mass_kg=0.0381, total_iyy=30.46e-6, pads_attached=pads)
+    o.body_contact = body_box or base_box
+    o.prop_contact = body_box
+    return o
+
+
+@pytest.mark.parametrize(
+    "pads, body_box, base_box, paper, authors",
+    [
+        (4, False, False, ("four", False), ("four", False)),
+        (4, True, False, (None, True), ("four", True)),  # prop strike: the authors still count four legs
+        (3, False, True, (None, True), ("four", False)),  # base box only: not body contact to them
+        (2, False, False, ("two", False), ("two", False)),
+        (1, True, False, (None, True), ("two", True)),
+        (0, True, True, (None, True), (None, True)),
+    ],
+)
+def test_landing_classes_on_constructed_outcomes(pads, body_box, base_box, paper, authors):
+    o = _outcome(pads, body_box, base_box)
+    assert (o.four_leg, o.two_leg) == (paper[0] == "four", paper[0] == "two")
+    assert (o.four_leg_authors, o.two_leg_authors) == (authors[0] == "four", authors[0] == "two")
+    assert o.body_contact == paper[1] and o.prop_contact == authors[1]
+
+
+def test_rates_carry_both_classes():
+    rows = [_outcome(p, b, c).as_dict() for p, b, c in [(4, True, False), (4, False, False), (3, False, True), (2, False, False)]]
+    trials = pd.DataFrame(rows).assign(trial=range(4), triggered=True, reward=0.5, tau_trg_s=0.23)
+    trials["policy_mode"] = "mean"
+    rates = landing_rates(trials)
+    assert rates.loc[0, "four_leg_rate"] == 0.25  # the as_dict four_leg is the paper's
+    assert rates.loc[0, "four_leg_rate_authors"] == 0.75
+    assert rates.loc[0, "two_leg_rate_authors"] == 0.25 and rates.loc[0, "prop_contact_rate"] == 0.25
+    assert rates.loc[0, "policy_mode"] == "mean"
+
+
+def test_landing_class_option_sets_the_reported_class():
+    kw = {"condition": (2.5, 90.0), "domain_randomization": False, "decision_phase": 0.0}
+    paper, _ = run_episode(InvertedLandingEnv(**kw), ScriptedPolicy(0.20, 8.0), seed=0)
+    authors, _ = run_episode(InvertedLandingEnv(landing_class="authors", **kw), ScriptedPolicy(0.20, 8.0), seed=0)
+    assert paper["pads_attached"] == authors["pads_attached"] >= 3 and paper["body_contact"]
+    assert not paper["four_leg"] and authors["four_leg"]  # the same landing, two verdicts
+    assert paper["four_leg_authors"] and not authors["four_leg_paper"]
+
+
+# ------------------------------------------------------------------------------ contact details
+def test_contact_options_reach_the_model():
+    env = InvertedLandingEnv(pad_friction=1.0, ceiling_friction=1.0, large_pad="fl", hip_axis_rotation_rad=0.786)
+    m = env.sim.model
+    assert m.geom("pad_fl").size[0] == pytest.approx(0.004) and m.geom("pad_rr").size[0] == pytest.approx(0.002)
+    assert m.geom("pad_fr").condim[0] == 3 and m.geom("pad_fr").friction[0] == pytest.approx(1.0)
+    assert m.geom("ceiling").friction[0] == pytest.approx(1.0)
+    assert InvertedLandingEnv().sim.model.geom("pad_fr").condim[0] == 1  # default: frictionless pads
+    # The turned hip frame puts the second hinge 15 deg from body-vertical (docs/reference.md §11).
+    robot = env.sim.robot
+    axis = leg_geometry(robot)[0].frame @ swing_hinge_axis(robot)
+    assert math.degrees(math.acos(abs(axis[2]))) == pytest.approx(15.0, abs=0.1)
+    straight = RobotParams()
+    axis0 = leg_geometry(straight)[0].frame @ swing_hinge_axis(straight)
+    assert math.degrees(math.acos(abs(axis0[2]))) == pytest.approx(60.0, abs=1e-6)
+    jid = m.joint("hip_fl_swing").id
+    assert m.jnt_axis[jid] == pytest.approx(swing_hinge_axis(robot))
+
+
+def test_the_large_pad_is_caught_by_event_free_stepping(monkeypatch):
+    """Chunked stepping must see the 4 mm pad's first touch at the same step as single steps."""
+    robot = RobotParams(large_pad="fl", pad_friction=1.0, hip_axis_rotation_rad=0.786)
+    chunked = fly_scripted(LandingSim(robot=robot), 2.2, 50.0, tau_trigger_s=0.24, my_nmm=7.8).as_dict()
+    monkeypatch.setattr(simulator_module, "MAX_CHUNK_STEPS", 1)
+    single = fly_scripted(LandingSim(robot=robot), 2.2, 50.0, tau_trigger_s=0.24, my_nmm=7.8).as_dict()
+    for key in ("pads_attached", "pad_attach_times_s", "t_first_impact_s", "first_impact_part", "body_contact"):
+        assert chunked[key] == single[key], key
+
+
+def test_motor_cut_on_the_decision_clock_waits_for_a_tick():
+    step_sim, tick_sim = LandingSim(), LandingSim(world=WorldParams(motor_cut_clock="decision"))
+    delays = []
+    for my in (7.8, 7.0, 6.0):
+        step = fly_scripted(step_sim, 2.5, 60.0, tau_trigger_s=0.236, my_nmm=my)
+        tick = fly_scripted(tick_sim, 2.5, 60.0, tau_trigger_s=0.236, my_nmm=my)
+        delay = tick.t_motor_cut_s - step.t_motor_cut_s
+        assert 0.0 <= delay < 0.010
+        assert round(tick.t_motor_cut_s * 1000) % 10 == 0  # on a 100 Hz tick (phase 0)
+        delays.append(delay)
+    assert delays == pytest.approx([0.008, 0.005, 0.005], abs=1e-9)  # the 1 ms cut waits for the tick
+
+
+# ------------------------------------------------------------------------------ presets
+def test_gym_make_with_a_preset_and_overrides():
+    env = gym.make("invland/InvertedLanding-v0", preset="authors_gazebo")
+    rec = env.unwrapped.options_record()
+    for key, value in PRESETS["authors_gazebo"].items():
+        assert rec[key] == value, key
+    assert rec["total_mass_kg"] == 0.0418 and rec["decision_phase"] == "random"
+    json.dumps(rec)  # provenance-ready
+    over = gym.make("invland/InvertedLanding-v0", preset="authors_gazebo", sensing_frame="world", tau_gate_s=None)
+    assert over.unwrapped.sim.robot.sensing_frame == "world" and over.unwrapped.tau_gate_s is None
+    assert over.unwrapped.sim.world.approach == "velocity_hold"
+    paper = InvertedLandingEnv().options_record()
+    assert {k: paper[k] for k in DEFAULTS} == DEFAULTS  # paper = the defaults, random phase included
+    with pytest.raises(ValueError, match=r"unknown preset 'gazebo'; known presets: \['authors_gazebo', 'paper'\]"):
+        gym.make("invland/InvertedLanding-v0", preset="gazebo")
+    with pytest.raises(ValueError, match="known presets"):
+        preset_kwargs("gazebo")
+
+
+def test_presets_only_use_preset_able_keywords():
+    for name, kwargs in PRESETS.items():
+        assert set(kwargs) <= set(DEFAULTS), name
+        assert set(resolved_options(name)) == set(DEFAULTS)
+        assert set(SWEEP_PRESETS[name]["env"]) <= set(DEFAULTS)
+    with pytest.raises(ValueError, match="not preset-able"):
+        resolved_options("paper", gear="WL")
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        ({"decision_phase": "sometimes"}, "decision_phase"),
+        ({"decision_phase": 0.0105}, "decision_phase"),
+        ({"decision_phase": 0.0025}, "decision_phase"),  # not a whole 1 ms step
+        ({"observation_age": -0.001}, "observation_age"),
+        ({"approach": "pid"}, "approach"),
+        ({"approach_ctrl_mass_kg": 0.0}, "approach_ctrl_mass_kg"),
+        ({"approach_vz_gain_n_per_mps": -0.35}, "approach_vz_gain_n_per_mps"),
+        ({"motor_cut_clock": "50Hz"}, "motor_cut_clock"),
+        ({"mass_properties": "heavy"}, "mass_properties"),
+        ({"sensing_frame": "camera"}, "sensing_frame"),
+        ({"landing_class": "three_leg"}, "landing_class"),
+        ({"ceiling_friction": 0.0}, "ceiling_friction"),
+        ({"pad_friction": -1.0}, "pad_friction"),
+        ({"large_pad": "front"}, "large_pad"),
+        ({"hip_axis_rotation_rad": 4.0}, "hip_axis_rotation_rad"),
+        ({"tau0_s": 0.0}, "tau0_s"),
+        ({"tau_gate_s": -0.4}, "tau_gate_s"),
+    ],
+)
+def test_bad_option_values_name_the_option(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        InvertedLandingEnv(**kwargs)
+
+
+# ------------------------------------------------------------------------------ sweeps and training
+def test_sweep_tables_record_preset_policy_mode_and_both_classes(tmp_path):
+    kw = dict(v_values=[2.5], phi_values=[90.0], trials=3, seed=0, workers=1)
+    trials, rates, _ = sweep_tables(
+        "scripted", rates_path=tmp_path / "r.parquet", trials_path=tmp_path / "t.parquet", preset="authors_gazebo", **kw
+    )
+    config = read_parquet_provenance(tmp_path / "r.parquet")["config"]
+    assert config["preset"] == "authors_gazebo" and config["policy_mode"] == "fixed"  # scripted: no Gaussian
+    assert config["env_options"]["tau0_s"] == 0.5 and config["env_options"]["approach"] == "velocity_hold"
+    assert set(trials.policy_mode) == {"fixed"} and rates.loc[0, "policy_mode"] == "fixed"
+    for col in ("four_leg_rate", "four_leg_rate_paper", "four_leg_rate_authors", "two_leg_rate_authors"):
+        assert col in rates.columns
+    # landing_class "authors": the headline class is theirs.
+    assert rates.loc[0, "four_leg_rate"] == rates.loc[0, "four_leg_rate_authors"]
+    with pytest.raises(ValueError, match="policy_mode='sampled' needs a policy with Gaussian heads"):
+        sweep(ScriptedPolicy(), policy_mode="sampled", progress=False, **kw)
+    with pytest.raises(ValueError, match="policy_mode must be one of"):
+        sweep(ScriptedPolicy(), policy_mode="greedy", progress=False, **kw)
+
+
+def test_sampled_policy_mode_samples_the_sac_heads():
+    from invland_lib.learn.policies import SACPolicy
+
+    rng = np.random.default_rng(0)
+    shapes = {"1": (12, 3), "2": (12, 12), "_mu": (2, 12), "_logstd": (2, 12)}
+    weights = {}
+    for tag, (n_out, n_in) in shapes.items():
+        weights[f"W{tag}"] = rng.normal(0.0, 1.0, (n_out, n_in))
+        weights[f"b{tag}"] = rng.normal(0.0, 0.5, n_out)
+    policy = SACPolicy(weights=weights)
+    mean, mode = apply_policy_mode(policy, "mean")
+    sampled, mode_s = apply_policy_mode(policy, "sampled")
+    assert (mode, mode_s) == ("mean", "sampled") and not mean.stochastic and sampled.stochastic
+    obs = np.array([0.3, 2.0, 0.5], dtype=np.float32)
+    assert np.array_equal(mean.act(obs, np.random.default_rng(1)), mean.act(obs))
+    assert not np.array_equal(sampled.act(obs, np.random.default_rng(1)), mean.act(obs))
+    # In a sweep the mode reaches every trial row.
+    kw = dict(v_values=[2.5], phi_values=[60.0], trials=2, seed=0, workers=1, progress=False)
+    assert set(sweep(policy, preset="authors_gazebo", **kw).policy_mode) == {"sampled"}
+    assert set(sweep(policy, **kw).policy_mode) == {"mean"}
+
+
+def test_training_config_preset_key(tmp_path):
+    path = tmp_path / "cfg.yaml"
+    path.write_text("name: t\nepisodes: 1\nseeds: [0]\npreset: authors_gazebo\nenv:\n  domain_randomization: false\n")
+    cfg = load_config(path)
+    assert cfg.preset == "authors_gazebo"
+    env = make_env(cfg)
+    assert env.preset == "authors_gazebo" and env.sim.world.approach == "velocity_hold"
+    assert not env.sim.randomization.enabled
+    path.write_text("name: t\npreset: gazebo\n")
+    with pytest.raises(ConfigError, match="preset must be one of"):
+        load_config(path)
+    assert load_config("quick").preset == "paper"
+
+
+def test_cli_sweep_with_a_preset(tmp_path, capsys):
+    from invland_lib.cli import build_parser, main
+
+    out = tmp_path / "rates.parquet"
+    argv = ["sweep", "--policy", "scripted", "--out", str(out), "--n-v", "1", "--v-min", "2.5", "--v-max", "2.5"]
+    argv += ["--n-phi", "1", "--phi-min", "60", "--phi-max", "60", "--workers", "1", "--no-progress"]
+    assert main([*argv, "--preset", "authors_gazebo"]) == 0
+    config = read_parquet_provenance(out)["config"]
+    assert config["preset"] == "authors_gazebo" and config["trials"] == 20  # the preset's trials per cell
+    assert "mean_four_leg_rate_authors" in capsys.readouterr().out
+    assert main([*argv, "--preset", "gazebo"]) == 2
+    args = build_parser().parse_args(["train", "--out", str(tmp_path), "--preset", "authors_gazebo"])
+    assert args.preset == "authors_gazebo"
