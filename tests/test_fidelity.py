@@ -120,7 +120,9 @@ def test_authors_approach_sags_within_the_published_range(v, phi):
     assert 0.14 <= sag <= 0.27
     # The paper's approach holds the launch velocity exactly.
     paper = InvertedLandingEnv(condition=(v, phi), domain_randomization=False)
-    assert run_episode(paper, SCRIPTED, seed=0)[0]["vz_trg_mps"] == pytest.approx(v * math.sin(math.radians(phi)), abs=2e-5)
+    assert run_episode(paper, SCRIPTED, seed=0)[0]["vz_trg_mps"] == pytest.approx(
+        v * math.sin(math.radians(phi)), abs=2e-5
+    )
 
 
 def test_tau0_sets_the_launch_distance():
@@ -220,7 +222,10 @@ def test_landing_classes_on_constructed_outcomes(pads, body_box, base_box, paper
 
 
 def test_rates_carry_both_classes():
-    rows = [_outcome(p, b, c).as_dict() for p, b, c in [(4, True, False), (4, False, False), (3, False, True), (2, False, False)]]
+    rows = [
+        _outcome(p, b, c).as_dict()
+        for p, b, c in [(4, True, False), (4, False, False), (3, False, True), (2, False, False)]
+    ]
     trials = pd.DataFrame(rows).assign(trial=range(4), triggered=True, reward=0.5, tau_trg_s=0.23)
     trials["policy_mode"] = "mean"
     rates = landing_rates(trials)

@@ -289,8 +289,14 @@ def build_mjcf(
         )
         pad_r = robot.pad_collision_radius_m(name)
         # Frictionless pads by default; with pad_friction a frictional contact (docs/reference.md §11).
-        contact = 'condim="1"' if robot.pad_friction is None else f'condim="3" friction="{robot.pad_friction:.9g} 0.005 0.0001"'
-        add(f'          <geom name="pad_{name}" type="sphere" size="{pad_r:.9g}" mass="0" {contact} rgba="0.9 0.75 0.2 1"/>')
+        contact = (
+            'condim="1"'
+            if robot.pad_friction is None
+            else f'condim="3" friction="{robot.pad_friction:.9g} 0.005 0.0001"'
+        )
+        add(
+            f'          <geom name="pad_{name}" type="sphere" size="{pad_r:.9g}" mass="0" {contact} rgba="0.9 0.75 0.2 1"/>'
+        )
         add(f'          <site name="touch_pad_{name}" type="sphere" size="{pad_r + 1e-3:.9g}" rgba="0 0 0 0"/>')
         add("        </body>")
         add("      </body>")

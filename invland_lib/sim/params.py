@@ -200,7 +200,9 @@ class RobotParams:
         _check_nonnegative("hip_damping_nms_per_rad", self.hip_damping_nms_per_rad)
         _check_finite("com_below_origin_m", self.com_below_origin_m)
         if abs(self.com_below_origin_m) > 0.02:
-            raise ValueError(f"com_below_origin_m must be within +-0.02 m of the base origin, got {self.com_below_origin_m!r}")
+            raise ValueError(
+                f"com_below_origin_m must be within +-0.02 m of the base origin, got {self.com_below_origin_m!r}"
+            )
         _check_choice("sensing_frame", self.sensing_frame, SENSING_FRAMES)
         if self.pad_friction is not None:
             _check_positive("pad_friction", self.pad_friction)
