@@ -410,3 +410,19 @@ def test_cli_sweep_with_a_preset(tmp_path, capsys):
     assert main([*argv, "--preset", "gazebo"]) == 2
     args = build_parser().parse_args(["train", "--out", str(tmp_path), "--preset", "authors_gazebo"])
     assert args.preset == "authors_gazebo"
+
+
+def test_cli_train_with_a_preset_records_the_options(tmp_path):
+    from invland_lib.cli import main
+
+    out = tmp_path / "run"
+    argv = ["train", "--config", "quick", "--seed", "0", "--episodes", "8", "--out", str(out), "--no-progress"]
+    assert main([*argv, "--preset", "authors_gazebo"]) == 0
+    prov = json.loads((out / "provenance.json").read_text())
+    assert prov["config"]["preset"] == "authors_gazebo"
+    opts = prov["env_options"]
+    assert opts["preset"] == "authors_gazebo" and opts["mass_properties"] == "authors_gazebo"
+    assert opts["approach"] == "velocity_hold" and opts["tau0_s"] == 0.4  # training launches at 0.4 s
+    assert read_parquet_provenance(out / "episodes.parquet")["env_options"]["sensing_frame"] == "body"
+    # The run directory now belongs to that preset: another one is refused, naming the key.
+    assert main([*argv, "--preset", "paper"]) == 2

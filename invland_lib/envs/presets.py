@@ -62,8 +62,8 @@ PRESETS: dict[str, dict[str, Any]] = {
         # so the ceiling is set to 1 as well.
         "ceiling_friction": 1.0,
         "pad_friction": 1.0,
-        # One pad's collision sphere has a 4 mm radius (§11); the reference does not say which,
-        # the front-left is the authors' first pad.
+        # One pad's collision sphere has a 4 mm radius (§11). The reference does not say which;
+        # the preset takes the front-left pad (+x, +y), the first leg of the authors' model.
         "large_pad": "fl",
         "hip_axis_rotation_rad": 0.786,  # the turned universal-joint frame (§11)
     },
