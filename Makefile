@@ -1,31 +1,39 @@
 # invland: `make reproduce` regenerates every figure and report; `make test` runs the tests.
-# Both set up .venv first when it is missing (or when pyproject.toml changed).
+# Both set up .venv first when it is missing (or when pyproject.toml or requirements.lock changed).
 SHELL := /bin/bash
 PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
+LOCK := requirements.lock
+# torch's pin comes from the lock file, the one place that names exact versions.
+TORCH := $(shell grep -m1 '^torch==' $(LOCK))
 PROFILE ?= quick
+DRY_RUN ?=
 export MUJOCO_GL ?= egl
 
-.PHONY: setup test lint reproduce bench clean-outputs help
+.PHONY: setup test lint reproduce results bench clean-outputs help
 
 help:
-	@echo "make reproduce [PROFILE=quick|paper]  regenerate figures, tables and reports/index.html"
+	@echo "make reproduce [PROFILE=quick|paper]  regenerate figures, tables, reports/index.html and README's results"
+	@echo "make reproduce DRY_RUN=1              list each step, whether it would run or be reused, and why"
+	@echo "make results                          rewrite README's results block from the tables in data/"
 	@echo "make test                             run the test suite"
 	@echo "make lint                             ruff (lint + format check) and the layer contract (import-linter)"
 	@echo "make bench                            simulator and training benchmarks"
-	@echo "make setup                            create .venv with the pinned dependencies"
+	@echo "make setup                            create .venv with the exact versions of requirements.lock"
 	@echo "make clean-outputs                    remove what make reproduce wrote"
 
 setup: $(STAMP)
 
-# torch goes in on its own, first: any looser torch request pulls a multi-GB CUDA build.
-$(STAMP): pyproject.toml
+# torch goes in on its own, first: any looser torch request pulls a multi-GB CUDA build. Then the
+# exact versions of the lock file, then the package itself without resolving anything again.
+$(STAMP): pyproject.toml $(LOCK)
 	@bash scripts/system-deps.sh || echo "note: headless rendering packages could not be installed; rendering tests will skip"
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet torch==2.13.0
-	$(PY) -m pip install --quiet -e ".[dev]"
+	$(PY) -m pip install --quiet "$(TORCH)"
+	$(PY) -m pip install --quiet -r $(LOCK)
+	$(PY) -m pip install --quiet --no-deps -e .
 	touch $(STAMP)
 
 test: $(STAMP)
@@ -37,17 +45,26 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff format --check .
 	$(VENV)/bin/lint-imports
 
+# Ends by rewriting README's results block (scripts/results.py); DRY_RUN=1 only says what would run.
 reproduce: $(STAMP)
-	$(PY) scripts/reproduce.py --profile $(PROFILE)
+	$(PY) scripts/reproduce.py --profile $(PROFILE) $(if $(DRY_RUN),--dry-run)
 
+# README's "What was measured" block from data/summary_<profile>.parquet, claims and bench tables.
+results: $(STAMP)
+	$(PY) scripts/results.py
+
+# Each benchmark writes its figures to data/bench_*.parquet (with provenance); then the README.
 bench: $(STAMP)
 	$(PY) benchmarks/bench_sim.py
 	$(PY) benchmarks/bench_sac.py
 	$(PY) benchmarks/bench_pipeline.py
+	$(PY) scripts/results.py
 
-# Everything `make reproduce` wrote (not the committed reference curves in data/ or figures/robot.png).
-# Re-runs skip work whose inputs (config, seed, policy, grid, notebook) did not change; after a
-# change to the library itself, clean first to recompute.
+# Everything `make reproduce` wrote, except what is kept in git (the reference curves and the
+# summary and claims tables in data/, figures/robot.png). Cleaning is never needed for
+# correctness: re-runs redo every step whose inputs, config or code digest changed.
 clean-outputs:
-	rm -rf data/runs data/*_quick.* data/*_paper.* figures/*_quick.* figures/*_paper.* figures/landing.gif \
+	rm -rf data/runs figures/*_quick.* figures/*_paper.* figures/landing.gif figures/.landing.inputs.json \
 	  reports/*.html reports/*.ipynb reports/.*.inputs.json
+	find data -maxdepth 1 -type f \( -name '*_quick.*' -o -name '*_paper.*' \) \
+	  ! -name 'summary_*.parquet' ! -name 'claims_*.parquet' -delete

@@ -10,6 +10,9 @@
 The ratio (1) / (3) is what the episode machinery (event checks, Velcro, bookkeeping) costs on
 top of the physics. Target: <= 1.5x. Also printed: episodes per second on one core, for the
 simulator alone and for whole Gymnasium episodes with a policy in the loop. Target: >= 100.
+
+The figures go to ``data/bench_sim.parquet`` (columns key, value; provenance in the file's
+metadata), which ``scripts/results.py`` turns into README's simulator line.
 """
 
 from __future__ import annotations
@@ -17,16 +20,20 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from pathlib import Path
 
 import mujoco
 import numpy as np
+import pandas as pd
 
 import invland_lib.sim.simulator as sim_module
 from invland_lib.analysis.evaluation import run_episode
 from invland_lib.envs.landing_env import InvertedLandingEnv
 from invland_lib.learn.policies import ScriptedPolicy
+from invland_lib.provenance import provenance, write_parquet_atomic
 from invland_lib.sim.simulator import LandingSim, fly_scripted
 
+OUT = Path(__file__).resolve().parent.parent / "data" / "bench_sim.parquet"
 STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
 
 
@@ -56,6 +63,7 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=300)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--repeats", type=int, default=3, help="interleaved repeats; medians are reported")
+    parser.add_argument("--out", type=str, default=str(OUT), help="the figures table (parquet with provenance)")
     parser.add_argument("--json", type=str, default="", help="also write the figures to this JSON file")
     args = parser.parse_args()
     conds = conditions(args.episodes, args.seed)
@@ -129,6 +137,18 @@ def main() -> None:
     )
     print(f"  landing episodes/s, simulator     : {figures['sim_episodes_per_s']:10.1f}  (target >= 100)")
     print(f"  landing episodes/s, env + policy  : {figures['env_episodes_per_s']:10.1f}")
+    per_repeat = figures["machinery_cost_ratio_per_repeat"]
+    flat = {k: float(v) for k, v in figures.items() if k != "machinery_cost_ratio_per_repeat"}
+    flat.update(
+        repeats=float(args.repeats),
+        machinery_cost_ratio_min=float(min(per_repeat)),
+        machinery_cost_ratio_max=float(max(per_repeat)),
+    )
+    prov = provenance(
+        {"episodes": args.episodes, "repeats": args.repeats, "tau_trigger_s": 0.21}, [args.seed], kind="bench_sim"
+    )
+    out = write_parquet_atomic(pd.DataFrame({"key": list(flat), "value": list(flat.values())}), args.out, prov)
+    print(f"wrote {out}")
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(figures, fh, indent=2)

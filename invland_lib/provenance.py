@@ -1,7 +1,8 @@
 """Provenance records and atomic file writes, shared by every artifact the bundle writes.
 
 Every table, figure, checkpoint and report carries: the config that made it, its seeds, the
-package versions, the git commit (and whether the tree was dirty) and the UTC date.
+package versions, the git commit (and whether the tree was dirty), the code digest of the
+library (:func:`code_digest`) and the UTC date.
 Results are written to a temporary file in the target directory and renamed into place, so an
 interrupted run never leaves a half-written file where a good one was.
 """
@@ -16,7 +17,7 @@ import os
 import platform
 import subprocess
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -36,7 +37,21 @@ PACKAGES = (
     "onnx",
     "onnxruntime",
 )
-_REPO = Path(__file__).resolve().parent.parent
+_PACKAGE = Path(__file__).resolve().parent
+_REPO = _PACKAGE.parent
+
+# The layers of the contract in pyproject.toml [tool.importlinter], lowest first: a module may
+# import only from its own layer and those before it, so what a layer computes depends only on
+# the files of the layers up to it (a test checks this order against pyproject.toml).
+LAYERS: tuple[tuple[str, ...], ...] = (
+    ("facts", "provenance"),
+    ("sim",),
+    ("envs",),
+    ("learn",),
+    ("analysis",),
+    ("hardware",),
+    ("cli",),
+)
 
 
 def package_versions() -> dict[str, str]:
@@ -67,11 +82,111 @@ def utc_now() -> str:
     return _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
 
 
+def _layer_of(rel: Path) -> str | None:
+    """The layer module a library file belongs to (``sim`` for sim/model.py), None for others."""
+    top = rel.parts[0] if len(rel.parts) > 1 else rel.stem
+    return top if any(top in names for names in LAYERS) else None
+
+
+def library_files(upto: str | None = None, root: str | os.PathLike[str] | None = None) -> list[Path]:
+    """The library's source files (code, configs, templates, facts) that layer ``upto`` depends on.
+
+    ``upto=None`` gives every file of the package. Otherwise the files of ``upto``'s layer and
+    those below it, plus every file outside the known layers (``__init__.py``, a new module):
+    those might be imported by anything. ``root`` is the package directory (default: this one).
+    Caches (``__pycache__``, ``*.pyc``) and hidden files are left out.
+    """
+    pkg = Path(root) if root is not None else _PACKAGE
+    allowed: set[str] | None = None
+    if upto is not None:
+        names = [n for layer in LAYERS for n in layer]
+        if upto not in names:
+            raise ValueError(f"upto must be one of {names} or None, got {upto!r}")
+        allowed = set()
+        for layer in LAYERS:
+            allowed.update(layer)
+            if upto in layer:
+                break
+    out = []
+    for path in sorted(pkg.rglob("*")):
+        rel = path.relative_to(pkg)
+        if not path.is_file() or "__pycache__" in rel.parts or path.suffix == ".pyc":
+            continue
+        if any(part.startswith(".") for part in rel.parts):
+            continue
+        layer = _layer_of(rel)
+        if allowed is None or layer is None or layer in allowed:
+            out.append(path)
+    return out
+
+
+_FILE_HASHES: dict[tuple[str, int, int], str] = {}
+
+
+def _cached_sha256(path: Path) -> str:
+    st = path.stat()
+    key = (str(path), st.st_mtime_ns, st.st_size)
+    if key not in _FILE_HASHES:
+        _FILE_HASHES[key] = sha256_file(path)
+    return _FILE_HASHES[key]
+
+
+def code_digest(
+    upto: str | None = None,
+    extra: Sequence[str | os.PathLike[str]] = (),
+    root: str | os.PathLike[str] | None = None,
+) -> str:
+    """A 16-hex-digit digest of the library source that a layer's results depend on.
+
+    Covers the files :func:`library_files` lists (every ``*.py``, the training configs, the
+    report templates and the facts of the package, or those of ``upto``'s layer and below) and
+    any ``extra`` files (a notebook, a profile file), by relative path and content: editing,
+    adding, renaming or removing one changes the digest. Caches keyed on it (training runs,
+    sweeps, notebook runs) therefore follow the code.
+    """
+    pkg = Path(root) if root is not None else _PACKAGE
+    h = hashlib.sha256()
+    for path in library_files(upto, pkg):
+        h.update(f"{path.relative_to(pkg).as_posix()}\0{_cached_sha256(path)}\n".encode())
+    for path in extra:
+        path = Path(path)
+        h.update(f"extra:{path.name}\0{_cached_sha256(path)}\n".encode())
+    return h.hexdigest()[:16]
+
+
+def describe_change(old: Any, new: Any, prefix: str = "") -> str:
+    """What differs between two JSON-able records, for cache messages.
+
+    ``"code_digest: 1a2b -> 3c4d; trials: 10 -> 30"``; long values are named, not shown.
+    Empty when the records are equal.
+    """
+    if old == new:
+        return ""
+    if isinstance(old, dict) and isinstance(new, dict):
+        parts = []
+        for key in sorted(set(old) | set(new), key=str):
+            if key not in old:
+                parts.append(f"{prefix}{key} added")
+            elif key not in new:
+                parts.append(f"{prefix}{key} removed")
+            else:
+                sub = describe_change(old[key], new[key], f"{prefix}{key}.")
+                if sub:
+                    parts.append(sub)
+        return "; ".join(parts)
+    name = prefix[:-1] if prefix.endswith(".") else prefix or "value"
+    a, b = json.dumps(old, default=str), json.dumps(new, default=str)
+    if len(a) + len(b) <= 60:
+        return f"{name}: {a.strip(chr(34))} -> {b.strip(chr(34))}"
+    return f"{name} changed"
+
+
 def provenance(config: Any = None, seeds: Any = None, **extra: Any) -> dict[str, Any]:
-    """A JSON-able record of what made an artifact."""
+    """A JSON-able record of what made an artifact (with the library's :func:`code_digest`)."""
     record: dict[str, Any] = {
         "date_utc": utc_now(),
         **git_state(),
+        "code_digest": code_digest(),
         "versions": package_versions(),
         "host": {"cpus": os.cpu_count(), "machine": platform.machine()},
     }

@@ -1,31 +1,42 @@
-"""`make reproduce`: train, evaluate, run every notebook, render the reports.
+"""`make reproduce`: train, evaluate, run every notebook, render the reports, rewrite README's results.
 
 This script sits outside the library on purpose: ``invland_lib`` knows nothing of notebooks; this
 is the one place that knows which notebooks make the paper's figures and in what order.
 
-Steps, each skipped when its inputs did not change:
+Steps, each reused when its inputs did not change, and redone when they did:
 
 1. train every seed of the profile's training config (and the no-domain-randomization policy
-   for the robustness study) in parallel, one process per core; finished runs are skipped and
-   interrupted ones resume from their checkpoint;
+   for the robustness study) in parallel, one process per core; finished runs are reused,
+   interrupted ones resume from their checkpoint, and a run made by another config or other
+   code (a different code digest of the learn layer and below) is moved to ``.stale/`` and redone;
 2. baselines: mean reward of the scripted and random policies on the training distribution;
 3. the policy to evaluate: the seed with the best final training reward;
-4. the notebooks, executed with papermill into reports/ and rendered to HTML with nbconvert;
-5. a clip of a landing, and reports/index.html with links, figures and the claims table.
+4. the scripted baseline's landing-rate map over the same grid as the learned policy's;
+5. the notebooks, executed with papermill into reports/ and rendered to HTML with nbconvert;
+6. the small summary table (``data/summary_<profile>.parquet``), a clip of a landing,
+   reports/index.html, and README's "What was measured" block (``scripts/results.py``).
 
-Usage: ``python scripts/reproduce.py --profile quick|paper [--workers N]``.
+Every cache key holds a code digest (:func:`invland_lib.provenance.code_digest`): of the layers
+a step's result depends on (the import contract in pyproject.toml makes that well defined), plus
+the notebook file and the configs for a notebook. ``--dry-run`` prints each step, whether it would
+run or be reused, and why.
+
+Usage: ``python scripts/reproduce.py --profile quick|paper [--workers N] [--dry-run]``.
 """
 
 from __future__ import annotations
 
 import argparse
 import hashlib
+import importlib.util
 import json
 import os
+import shutil
 import subprocess
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -33,8 +44,8 @@ import numpy as np
 import pandas as pd
 import yaml
 
-from invland_lib.learn.training import load_config, read_log, train
-from invland_lib.provenance import provenance, sha256_file, write_json_atomic
+from invland_lib.learn.training import TrainingRun, load_config, read_log, train
+from invland_lib.provenance import code_digest, describe_change, provenance, sha256_file, write_json_atomic
 
 REPO = Path(__file__).resolve().parent.parent
 PROFILES = Path(__file__).resolve().parent / "profiles.yaml"
@@ -68,6 +79,66 @@ NOTEBOOKS = [
     ),
     ("07_summary", "Claims summary", "each published claim against what this reproduction measured"),
 ]
+
+# What each notebook writes into data/ (as <stem>_<profile>.<ext>): a step whose input one of
+# these is reruns when the notebook does.
+NOTEBOOK_OUTPUTS = {
+    "01_reward_convergence": ["reward_convergence.parquet"],
+    "03_landing_rates": ["landing_rates.parquet", "landing_trials.parquet"],
+    "04_experiment_comparison": ["experiment_comparison.parquet", "twin_trials.csv", "twin_comparison.parquet"],
+    "06_policy_region": ["policy_region.parquet", "policy_region_trajectories.parquet"],
+    "08_robustness": ["robustness.parquet"],
+    "07_summary": ["claims.parquet"],
+}
+# The tables invland_lib.analysis.reports.measure_from_data reads for the claims (07_summary).
+CLAIM_INPUTS = ["reward_convergence", "landing_rates", "landing_trials", "experiment_comparison", "policy_region"]
+# Parameters that change how fast a step runs, never what it writes: left out of cache keys.
+NOT_IN_KEY = ("workers",)
+
+
+@dataclass
+class Decision:
+    """One step of the pipeline: what it will do (run, rerun, resume, reuse, always) and why."""
+
+    step: str
+    action: str
+    reason: str
+
+    def __str__(self) -> str:
+        return f"{self.step}: {self.action} ({self.reason})"
+
+
+@dataclass
+class Plan:
+    """The decisions so far, and which files the steps that run will rewrite (path -> step)."""
+
+    dry_run: bool = False
+    decisions: list[Decision] = field(default_factory=list)
+    changing: dict[str, str] = field(default_factory=dict)
+
+    def add(self, step: str, action: str, reason: str, outputs: list[Path] | None = None) -> Decision:
+        decision = Decision(step, action, reason)
+        self.decisions.append(decision)
+        if action != "reuse":
+            for out in outputs or []:
+                self.changing[str(Path(out).resolve())] = step
+        print(f"  {decision}", flush=True)
+        return decision
+
+    def changed_input(self, inputs: list[Path]) -> str:
+        """Reason naming the first input an earlier step will rewrite ("" if none)."""
+        for path in inputs:
+            step = self.changing.get(str(Path(path).resolve()))
+            if step:
+                return f"input {_rel(path)} is rewritten by step {step!r}"
+        return ""
+
+
+def _rel(path: Path | str) -> str:
+    try:
+        return str(Path(path).resolve().relative_to(REPO))
+    except ValueError:
+        return str(path)
 
 
 def load_profile(name: str) -> dict[str, Any]:
@@ -116,27 +187,61 @@ def _digest(obj: Any) -> str:
     return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
-def run_notebook(name: str, params: dict[str, Any], reports_dir: Path, inputs: list[Path]) -> Path:
-    """Execute notebooks/<name>.ipynb into reports/ and render HTML; skip if nothing changed."""
-    import papermill as pm
+def _stamp_parts(src: Path, params: dict[str, Any], inputs: list[Path]) -> dict[str, Any]:
+    """What a notebook run depends on: its file, the whole library's code digest (configs,
+    templates and facts included), its parameters and the hashes of its input files."""
+    return json.loads(
+        json.dumps(
+            {
+                "notebook_sha256": sha256_file(src),
+                "code_digest": code_digest(),
+                "params": {k: v for k, v in params.items() if k not in NOT_IN_KEY},
+                "inputs": {_rel(p): sha256_file(p) if Path(p).is_file() else None for p in inputs},
+            },
+            default=str,
+        )
+    )
 
+
+def notebook_decision(name: str, params: dict[str, Any], reports_dir: Path, inputs: list[Path], plan: Plan):
+    """Whether notebooks/<name>.ipynb must run again, and why: (action, reason, parts)."""
     src = REPO / "notebooks" / f"{name}.ipynb"
+    html = reports_dir / f"{name}.html"
+    stamp = reports_dir / f".{name}.inputs.json"
+    parts = _stamp_parts(src, params, inputs)
+    if not html.exists():
+        return "run", f"no {html.name} yet", parts
+    pending = plan.changed_input(inputs)
+    if pending:
+        return "rerun", pending, parts
+    if not stamp.exists():
+        return "rerun", "no input stamp", parts
+    try:
+        stored = json.loads(stamp.read_text()).get("parts")
+    except ValueError:
+        stored = None
+    if stored is None:
+        return "rerun", "stamp without a code digest (made by an older pipeline)", parts
+    if stored != parts:
+        return "rerun", describe_change(stored, parts), parts
+    return "reuse", f"notebook, parameters, inputs and code digest {parts['code_digest']} unchanged", parts
+
+
+def run_notebook(name: str, params: dict[str, Any], reports_dir: Path, inputs: list[Path], plan: Plan) -> Path:
+    """Execute notebooks/<name>.ipynb into reports/ and render HTML, unless nothing changed."""
     out_nb = reports_dir / f"{name}.ipynb"
     html = reports_dir / f"{name}.html"
     stamp = reports_dir / f".{name}.inputs.json"
-    key = _digest(
-        {
-            "notebook": sha256_file(src),
-            "params": params,
-            "inputs": {str(p): sha256_file(p) for p in inputs if Path(p).is_file()},
-        }
-    )
-    if html.exists() and stamp.exists() and json.loads(stamp.read_text()).get("key") == key:
-        print(f"  {name}: inputs unchanged, kept {html.name}")
+    action, reason, parts = notebook_decision(name, params, reports_dir, inputs, plan)
+    outputs = [REPO / "data" / _profiled(o, params["profile"]) for o in NOTEBOOK_OUTPUTS.get(name, [])]
+    plan.add(f"notebook {name}", action, reason, outputs + [html])
+    if plan.dry_run or action == "reuse":
         return html
+    import papermill as pm
+
     t0 = time.perf_counter()
     pm.execute_notebook(
-        str(src),
+        str(REPO / "notebooks" / f"{name}.ipynb"),
         str(out_nb),
         parameters=params,
         cwd=str(REPO),
@@ -161,41 +266,69 @@ def run_notebook(name: str, params: dict[str, Any], reports_dir: Path, inputs: l
         ],
         check=True,
     )
-    write_json_atomic(stamp, {"key": key, "params": params})
-    print(f"  {name}: {time.perf_counter() - t0:.1f} s")
+    write_json_atomic(stamp, {"key": _digest(parts), "parts": parts, "params": params})
+    print(f"    {name}: {time.perf_counter() - t0:.1f} s", flush=True)
     return html
 
 
-def landing_clip(policy: Path, figures: Path) -> Path | None:
-    """A slow-motion GIF of one scripted landing for the report (skipped without a GL backend)."""
+def _profiled(output: str, profile: str) -> str:
+    stem, ext = output.rsplit(".", 1)
+    return f"{stem}_{profile}.{ext}"
+
+
+def landing_clip(figures: Path, plan: Plan) -> Path | None:
+    """A slow-motion GIF of one scripted landing for the report (skipped without a GL backend).
+
+    Remade when the code digest of the simulator layer changes (the clip is a scripted flight).
+    """
     clip = figures / "landing.gif"
-    if clip.exists():
+    stamp = figures / ".landing.inputs.json"
+    key = {"code_digest": code_digest("sim")}
+    stored = json.loads(stamp.read_text()) if stamp.exists() else None
+    if clip.exists() and stored == key:
+        plan.add("landing clip", "reuse", f"simulator code digest {key['code_digest']} unchanged")
         return clip
+    reason = "no clip yet" if not clip.exists() else describe_change(stored or {}, key) or "no stamp"
+    plan.add("landing clip", "run" if not clip.exists() else "rerun", reason, [clip])
+    if plan.dry_run:
+        return clip if clip.exists() else None
     try:
         from invland_lib.sim.render import RenderUnavailable, render_landing_clip, setup_gl
 
         setup_gl()
-        return render_landing_clip(
+        out = render_landing_clip(
             clip, v_mps=2.5, phi_deg=60.0, tau_trigger_s=0.21, my_nmm=8.0, width=320, height=240, fps=20
         )
+        write_json_atomic(stamp, key)
+        return out
     except (RenderUnavailable, ImportError) as err:  # rendering is optional for the figures
-        print(f"  no landing clip: {err}")
+        print(f"    no landing clip: {err}")
         return None
 
 
-def reproduce(profile: str, workers: int | None = None) -> Path:
-    prof = load_profile(profile)
-    workers = workers or os.cpu_count() or 1
-    data, figures, reports = REPO / "data", REPO / "figures", REPO / "reports"
-    for d in (data, figures, reports):
-        d.mkdir(parents=True, exist_ok=True)
-    runs_dir = data / "runs" / profile
-    timings: dict[str, float] = {}
-    t_all = time.perf_counter()
-    cfg = load_config(prof["train_config"])
+def _load_results():
+    """scripts/results.py as a module (it is a script, not part of the library)."""
+    spec = importlib.util.spec_from_file_location("invland_results", Path(__file__).resolve().parent / "results.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
-    print(f"[1/5] training {len(cfg.seeds)} seeds of '{cfg.name}' (+ 1 without domain randomization)")
-    t0 = time.perf_counter()
+
+def _grid(sweep: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+    """The landing-rate grid of a profile: the paper's V and phi ranges (docs/reference.md §8.3)."""
+    from invland_lib.analysis.evaluation import PAPER_PHI_GRID, PAPER_V_GRID
+
+    v = np.round(np.linspace(float(PAPER_V_GRID[0]), float(PAPER_V_GRID[-1]), int(sweep["n_v"])), 3)
+    phi = np.round(np.linspace(float(PAPER_PHI_GRID[0]), float(PAPER_PHI_GRID[-1]), int(sweep["n_phi"])), 3)
+    return v, phi
+
+
+def _stale_dir(run_dir: Path) -> Path:
+    return run_dir.parent / ".stale" / run_dir.name
+
+
+def step_training(cfg, prof: dict[str, Any], runs_dir: Path, workers: int, plan: Plan) -> tuple[list[Path], Path]:
+    """Train every seed and the no-DR policy; returns (seed run dirs, no-DR run dir)."""
     no_dr = prof.get("no_dr", {})
     jobs = [(cfg.name, s, None, str(runs_dir / f"seed_{s}")) for s in cfg.seeds]
     jobs.append(
@@ -206,49 +339,205 @@ def reproduce(profile: str, workers: int | None = None) -> Path:
             str(runs_dir / "no_dr"),
         )
     )
-    dirs = train_all(jobs, workers)
-    run_dirs, no_dr_dir = dirs[:-1], dirs[-1]
+    stale = []
+    for name, seed, episodes, out in jobs:
+        run = TrainingRun(load_config(name), seed, out, episodes=episodes, progress=False)
+        action, reason = run.status()
+        if action == "stale":
+            action = "rerun"
+            stale.append(Path(out))
+        plan.add(f"train {Path(out).name}", action, reason, [run.log_path, run.policy_path])
+    dirs = [Path(j[3]) for j in jobs]
+    if not plan.dry_run:
+        for out in stale:  # made by another config or other code: kept aside, then trained anew
+            target = _stale_dir(out)
+            if target.exists():
+                shutil.rmtree(target)
+            target.parent.mkdir(parents=True, exist_ok=True)
+            out.rename(target)
+            print(f"    moved {_rel(out)} to {_rel(target)}")
+        if any(d.step.startswith("train ") and d.action != "reuse" for d in plan.decisions):
+            dirs = train_all(jobs, workers)
+    return dirs[:-1], dirs[-1]
+
+
+def step_baselines(path: Path, episodes: int, plan: Plan) -> Path:
+    """Mean reward of the scripted and random policies, cached in ``path`` with provenance."""
+    inputs = {"episodes": episodes, "seed": 0, "code_digest": code_digest("analysis")}
+    stored = None
+    if path.exists():
+        try:
+            stored = json.loads(path.read_text())
+        except ValueError:
+            stored = None
+    old = stored.get("inputs") if isinstance(stored, dict) else None
+    if old == inputs and isinstance(stored.get("rewards"), dict):
+        plan.add("baselines", "reuse", f"same episodes and code digest {inputs['code_digest']}")
+        return path
+    reason = "no baselines yet" if stored is None else describe_change(old or {}, inputs)
+    plan.add("baselines", "run" if stored is None else "rerun", reason, [path])
+    if not plan.dry_run:
+        rewards = baseline_rewards(episodes, seed=inputs["seed"])
+        prov = provenance(inputs, [inputs["seed"]], kind="baseline_rewards")
+        write_json_atomic(path, {"inputs": inputs, "rewards": rewards, "provenance": prov})
+    return path
+
+
+def step_sweep(
+    step: str,
+    policy: str | Path,
+    sweep: dict[str, Any],
+    rates: Path,
+    trials: Path,
+    workers: int,
+    plan: Plan,
+    execute: bool = True,
+) -> None:
+    """A landing-rate sweep of ``policy`` over the profile's grid (reused when unchanged).
+
+    ``execute=False`` only records the decision (for a sweep a notebook makes).
+    """
+    from invland_lib.analysis.evaluation import sweep_inputs, sweep_status, sweep_tables
+
+    v, phi = _grid(sweep)
+    pending = plan.changed_input([Path(policy)]) if Path(policy).suffix == ".zip" else ""
+    exists = rates.exists() and trials.exists()
+    if pending:
+        plan.add(step, "rerun" if exists else "run", pending if exists else f"no {rates.name} yet", [rates, trials])
+        reusable = False
+    else:
+        if Path(policy).suffix == ".zip" and not Path(policy).is_file():
+            plan.add(step, "run", f"{_rel(policy)} does not exist yet", [rates, trials])
+            return
+        inputs = sweep_inputs(str(policy), v, phi, int(sweep["trials"]), int(sweep["seed"]))
+        reusable, reason = sweep_status(inputs, rates, trials)
+        plan.add(step, "reuse" if reusable else ("rerun" if exists else "run"), reason, [rates, trials])
+    if plan.dry_run or reusable or not execute:
+        return
+    sweep_tables(
+        str(policy),
+        v,
+        phi,
+        int(sweep["trials"]),
+        int(sweep["seed"]),
+        rates,
+        trials,
+        workers=workers,
+        progress=True,
+        profile=rates.stem.rsplit("_", 1)[-1],
+        step=step,
+    )
+
+
+def step_summary(results, data: Path, profile: str, plan: Plan) -> Path:
+    """The small summary table README's results block is made from (scripts/results.py)."""
+    inputs = results.summary_inputs(data, profile)
+    path = data / f"summary_{profile}.parquet"
+    key = {_rel(p): sha256_file(p) if p.is_file() else None for p in inputs}
+    pending = plan.changed_input(inputs)
+    stored = None
+    if path.exists():
+        from invland_lib.provenance import read_parquet_provenance
+
+        stored = ((read_parquet_provenance(path) or {}).get("config") or {}).get("inputs")
+    if not path.exists():
+        plan.add("summary", "run", f"no {path.name} yet", [path])
+    elif pending:
+        plan.add("summary", "rerun", pending, [path])
+    elif stored == key:
+        plan.add("summary", "reuse", "its input tables are unchanged")
+        return path
+    else:
+        plan.add("summary", "rerun", describe_change(stored or {}, key), [path])
+    if not plan.dry_run:
+        results.write_summary(data, profile)
+    return path
+
+
+def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -> Path | list[Decision]:
+    """Run the pipeline for ``profile``; with ``dry_run``, only say what would run and why."""
+    prof = load_profile(profile)
+    workers = workers or os.cpu_count() or 1
+    data, figures, reports = REPO / "data", REPO / "figures", REPO / "reports"
+    if not dry_run:
+        for d in (data, figures, reports):
+            d.mkdir(parents=True, exist_ok=True)
+    plan = Plan(dry_run=dry_run)
+    if dry_run:
+        print(f"dry run of profile {profile!r}: nothing is run or written")
+    runs_dir = data / "runs" / profile
+    timings: dict[str, float] = {}
+    t_all = time.perf_counter()
+    cfg = load_config(prof["train_config"])
+    results = _load_results()
+
+    print(f"[1/6] training {len(cfg.seeds)} seeds of '{cfg.name}' (+ 1 without domain randomization)")
+    t0 = time.perf_counter()
+    run_dirs, no_dr_dir = step_training(cfg, prof, runs_dir, workers, plan)
     timings["train_s"] = time.perf_counter() - t0
 
-    print("[2/5] baselines")
-    baselines_path = data / f"baselines_{profile}.json"
-    n_base = int(prof["baseline_episodes"])
-    stored = json.loads(baselines_path.read_text()) if baselines_path.exists() else {}
-    if stored.get("episodes") != n_base:
-        stored = {"episodes": n_base, "rewards": baseline_rewards(n_base)}
-        write_json_atomic(baselines_path, stored)
-    rewards_path = data / f"baseline_rewards_{profile}.json"
-    write_json_atomic(rewards_path, stored["rewards"])
+    print("[2/6] baselines")
+    baselines_path = step_baselines(data / f"baselines_{profile}.json", int(prof["baseline_episodes"]), plan)
 
-    print("[3/5] choosing the policy to evaluate")
-    policy = best_policy(run_dirs)
-    print(f"  {policy.relative_to(REPO)} (highest mean reward over its last 500 episodes)")
+    print("[3/6] choosing the policy to evaluate")
+    retrained = [d.step for d in plan.decisions if d.step.startswith("train seed_") and d.action != "reuse"]
+    if dry_run and retrained:
+        policy = run_dirs[0] / "policy.zip"
+        print(f"  chosen after training ({', '.join(retrained)} will train)")
+        for r in run_dirs:  # whichever seed wins, its policy is new
+            plan.changing[str((r / "policy.zip").resolve())] = "training"
+    else:
+        policy = best_policy(run_dirs)
+        print(f"  {_rel(policy)} (highest mean reward over its last 500 episodes)")
 
-    print("[4/5] notebooks")
+    print("[4/6] the scripted baseline's landing-rate map")
     sweep = prof["sweep"]
+    t0 = time.perf_counter()
+    step_sweep(
+        "sweep scripted",
+        "scripted",
+        sweep,
+        data / f"landing_rates_scripted_{profile}.parquet",
+        data / f"landing_trials_scripted_{profile}.parquet",
+        workers,
+        plan,
+    )
+    timings["scripted_sweep_s"] = time.perf_counter() - t0
+
+    print("[5/6] notebooks")
+    v, phi = _grid(sweep)
     common = {"profile": profile, "data_dir": str(data), "figures_dir": str(figures)}
     rates_path = data / f"landing_rates_{profile}.parquet"
     t0 = time.perf_counter()
     run_notebook(
         "01_reward_convergence",
-        {**common, "runs_dir": str(runs_dir), "baselines_json": str(rewards_path)},
+        {**common, "runs_dir": str(runs_dir), "baselines_json": str(baselines_path)},
         reports,
-        [r / "episodes.parquet" for r in run_dirs] + [rewards_path],
+        [r / "episodes.parquet" for r in run_dirs] + [baselines_path],
+        plan,
     )
     t1 = time.perf_counter()
+    # The learned policy's sweep runs inside 03_landing_rates (sweep_tables, same reuse rule).
+    learned = (rates_path, data / f"landing_trials_{profile}.parquet")
+    step_sweep("sweep learned (in 03_landing_rates)", policy, sweep, *learned, workers, plan, execute=False)
     run_notebook(
         "03_landing_rates",
         {
             **common,
             "policy": str(policy),
-            "n_v": sweep["n_v"],
-            "n_phi": sweep["n_phi"],
+            "v_min": float(v[0]),
+            "v_max": float(v[-1]),
+            "n_v": int(sweep["n_v"]),
+            "phi_min": float(phi[0]),
+            "phi_max": float(phi[-1]),
+            "n_phi": int(sweep["n_phi"]),
             "trials": sweep["trials"],
             "seed": sweep["seed"],
             "workers": workers,
         },
         reports,
         [policy],
+        plan,
     )
     timings["landing_rates_s"] = time.perf_counter() - t1
     run_notebook(
@@ -256,8 +545,9 @@ def reproduce(profile: str, workers: int | None = None) -> Path:
         {**common, "rates_path": str(rates_path), "trials_csv": "", "policy": str(policy)},
         reports,
         [rates_path, policy],
+        plan,
     )
-    run_notebook("06_policy_region", {**common, "policy": str(policy)}, reports, [policy])
+    run_notebook("06_policy_region", {**common, "policy": str(policy)}, reports, [policy], plan)
     robust = prof.get("robustness", {})
     run_notebook(
         "08_robustness",
@@ -270,16 +560,29 @@ def reproduce(profile: str, workers: int | None = None) -> Path:
         },
         reports,
         [policy, no_dr_dir / "policy.zip"],
+        plan,
     )
-    # The claims are measured from the tables the notebooks above wrote.
-    tables = sorted(data.glob(f"*_{profile}.parquet"))
-    run_notebook("07_summary", {**common, "measured_json": ""}, reports, tables)
+    # The claims are measured from the tables the notebooks above wrote (not from its own output).
+    claim_inputs = [data / f"{name}_{profile}.parquet" for name in CLAIM_INPUTS]
+    run_notebook("07_summary", {**common, "measured_json": ""}, reports, claim_inputs, plan)
     timings["notebooks_s"] = time.perf_counter() - t0
 
-    print("[5/5] landing clip and reports/index.html")
+    print("[6/6] summary table, landing clip, reports/index.html, README results block")
+    timings_path = data / f"reproduce_timings_{profile}.json"
+    if not dry_run:
+        timings["total_s"] = time.perf_counter() - t_all
+        prov = provenance(cfg.to_dict(), cfg.seeds, profile=profile, pipeline=prof, kind="reproduce_timings")
+        write_json_atomic(timings_path, {"timings": timings, "provenance": prov})
+    plan.changing.setdefault(str(timings_path.resolve()), "reproduce")  # wall times change on every run
+    step_summary(results, data, profile, plan)
+    clip = landing_clip(figures, plan)
+    plan.add("reports/index.html", "always", "links, figures and claims of this run")
+    plan.add("README results block", "always", f"regenerated by scripts/results.py from data/*_{profile}.parquet")
+    if dry_run:
+        return plan.decisions
+
     from invland_lib.analysis.reports import write_index
 
-    clip = landing_clip(policy, figures)
     claims_df = pd.read_parquet(data / f"claims_{profile}.parquet")
     timings["total_s"] = time.perf_counter() - t_all
     prov = provenance(cfg.to_dict(), cfg.seeds, profile=profile, pipeline=prof, timings=timings)
@@ -287,7 +590,7 @@ def reproduce(profile: str, workers: int | None = None) -> Path:
     index = write_index(
         reports, [(title, f"{stem}.html", desc) for stem, title, desc in NOTEBOOKS], claims_df, prov, figs
     )
-    write_json_atomic(data / f"reproduce_timings_{profile}.json", timings)
+    results.write_readme_block(REPO / "README.md", data, profile)
     print(f"done in {timings['total_s']:.0f} s: {index}")
     return index
 
@@ -296,8 +599,11 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description="Regenerate every figure and reports/index.html.")
     parser.add_argument("--profile", default="quick", help="quick (minutes) or paper (5 seeds, full sweep)")
     parser.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    parser.add_argument(
+        "--dry-run", action="store_true", help="list each step, whether it would run or be reused, and why"
+    )
     args = parser.parse_args(argv)
-    reproduce(args.profile, workers=args.workers)
+    reproduce(args.profile, workers=args.workers, dry_run=args.dry_run)
     return 0
 
 

@@ -169,6 +169,54 @@ def sweep(
     return df.sort_values(["v_mps", "phi_deg", "trial"], kind="stable").reset_index(drop=True)
 
 
+def sweep_inputs(
+    policy_spec: str | os.PathLike[str],
+    v_values: Iterable[float],
+    phi_values: Iterable[float],
+    trials: int,
+    seed: int,
+    domain_randomization: bool = True,
+) -> dict[str, Any]:
+    """What a sweep's tables depend on, as stored in their provenance ``config``: the policy
+    (its file's hash), the grid, trials, seed, domain randomization, and the code digest of the
+    analysis layer and below (:func:`invland_lib.provenance.code_digest`)."""
+    from invland_lib.provenance import code_digest, sha256_file
+
+    v_arr, phi_arr = np.asarray(list(v_values), float), np.asarray(list(phi_values), float)
+    is_file = Path(policy_spec).is_file()
+    return json.loads(
+        json.dumps(
+            {
+                "policy_sha256": sha256_file(policy_spec) if is_file else str(policy_spec),
+                "v_values": v_arr.tolist(),
+                "phi_values": phi_arr.tolist(),
+                "trials": trials,
+                "seed": seed,
+                "domain_randomization": domain_randomization,
+                "code_digest": code_digest("analysis"),
+            }
+        )
+    )
+
+
+def sweep_status(
+    inputs: dict[str, Any], rates_path: str | os.PathLike[str], trials_path: str | os.PathLike[str]
+) -> tuple[bool, str]:
+    """Whether the tables at the two paths were made from ``inputs`` (:func:`sweep_inputs`),
+    and why not: ``(reusable, reason)``."""
+    from invland_lib.provenance import describe_change, read_parquet_provenance
+
+    for path in (Path(rates_path), Path(trials_path)):
+        if not path.exists():
+            return False, f"no {path.name}"
+        stored = (read_parquet_provenance(path) or {}).get("config")
+        if stored != inputs:
+            if not isinstance(stored, dict):
+                return False, f"{path.name} has no provenance"
+            return False, describe_change(stored, inputs)
+    return True, f"same policy, grid, trials, seed and code digest {inputs['code_digest']}"
+
+
 def sweep_tables(
     policy_spec: str | os.PathLike[str],
     v_values: Iterable[float],
@@ -185,32 +233,19 @@ def sweep_tables(
 ) -> tuple[pd.DataFrame, pd.DataFrame, bool]:
     """Sweep ``policy_spec`` ("scripted", "random" or a policy.zip) and write both tables.
 
-    Returns ``(trials, rates, reused)``. The inputs (policy file hash, grid, trials, seed,
-    domain randomization) are stored as each table's provenance config; with ``reuse``, tables
-    made from the same inputs are read back instead of swept again.
+    Returns ``(trials, rates, reused)``. The inputs (:func:`sweep_inputs`: policy file hash,
+    grid, trials, seed, domain randomization, code digest) are stored as each table's
+    provenance config; with ``reuse``, tables made from the same inputs are read back instead
+    of swept again, so a change to the simulator, environment or policy code sweeps again.
     """
     from invland_lib.learn.policies import make_policy
-    from invland_lib.provenance import provenance, read_parquet_provenance, sha256_file, write_parquet_atomic
+    from invland_lib.provenance import provenance, write_parquet_atomic
 
     v_arr, phi_arr = np.asarray(list(v_values), float), np.asarray(list(phi_values), float)
-    is_file = Path(policy_spec).is_file()
-    inputs = json.loads(
-        json.dumps(
-            {
-                "policy_sha256": sha256_file(policy_spec) if is_file else str(policy_spec),
-                "v_values": v_arr.tolist(),
-                "phi_values": phi_arr.tolist(),
-                "trials": trials,
-                "seed": seed,
-                "domain_randomization": domain_randomization,
-            }
-        )
-    )
+    inputs = sweep_inputs(policy_spec, v_arr, phi_arr, trials, seed, domain_randomization)
     rates_path, trials_path = Path(rates_path), Path(trials_path)
-    if reuse:
-        stored = [read_parquet_provenance(p) if p.exists() else None for p in (rates_path, trials_path)]
-        if all(s is not None and s.get("config") == inputs for s in stored):
-            return pd.read_parquet(trials_path), pd.read_parquet(rates_path), True
+    if reuse and sweep_status(inputs, rates_path, trials_path)[0]:
+        return pd.read_parquet(trials_path), pd.read_parquet(rates_path), True
     policy = make_policy(policy_spec)  # deterministic for a trained policy: the mean action tanh(mu)
     trial_rows = sweep(
         policy,

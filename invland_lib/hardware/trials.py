@@ -25,6 +25,9 @@ column             required  unit      rule
 =================  ========  ========  ==============================================
 
 Empty cells are allowed only in optional columns. Unknown extra columns are kept as text.
+Lines before the header that start with ``#`` are comments; :func:`write_trials` puts the
+file's provenance record there, as one line ``# invland_provenance: {...json...}``
+(:func:`read_trials_provenance` reads it back).
 An ``outcome`` column in the file is optional; if present it must agree with
 :func:`outcome`, and it is always recomputed on load (it is derived, so
 :func:`write_trials` does not store it).
@@ -73,6 +76,7 @@ import csv
 import difflib
 import errno
 import io
+import json
 import math
 import os
 import warnings
@@ -84,7 +88,7 @@ import numpy as np
 import pandas as pd
 
 from invland_lib.facts import paper_trials_path
-from invland_lib.provenance import write_text_atomic
+from invland_lib.provenance import provenance, write_text_atomic
 
 __all__ = [
     "REQUIRED_COLUMNS",
@@ -97,6 +101,7 @@ __all__ = [
     "load_trials",
     "load_trace",
     "paper_trials",
+    "read_trials_provenance",
     "write_trials",
 ]
 
@@ -115,6 +120,8 @@ TAU_RANGE_S = (0.0, 10.0)  # same clamp as the emulated tau sensor
 MY_RANGE_NMM = (0.0, 10.0)  # one rotor pair at full thrust gives about 9.6 N mm
 D_CEIL_RANGE_M = (-0.05, 10.0)
 TRACE_RATE_HZ = 100.0
+
+PROVENANCE_PREFIX = "# invland_provenance: "
 
 _TRUE = frozenset({"true", "1", "yes"})
 _FALSE = frozenset({"false", "0", "no"})
@@ -202,7 +209,24 @@ def _open_text(path: str | os.PathLike[str], what: str) -> str:
         raise TrialLogError(str(p), [f"file is not UTF-8 text ({exc})"]) from None
 
 
+def _strip_comments(text: str) -> tuple[list[str], str]:
+    """Split off the ``#`` lines before the header: (those lines, text with them blanked).
+
+    Blank lines keep every later record on its own line number in error messages.
+    """
+    lines = text.split("\n")
+    comments = []
+    for i, line in enumerate(lines):
+        if line.startswith("#"):
+            comments.append(line)
+            lines[i] = ""
+        elif line.strip():
+            break
+    return comments, "\n".join(lines)
+
+
 def _read_records(text: str, probs: _Problems) -> tuple[list[str], list[_Record]]:
+    _, text = _strip_comments(text)
     reader = csv.reader(io.StringIO(text, newline=""))
     header: list[str] | None = None
     records: list[_Record] = []
@@ -527,16 +551,44 @@ def _to_csv_text(df: pd.DataFrame) -> str:
     return buf.getvalue()
 
 
-def write_trials(df: pd.DataFrame, path: str | os.PathLike[str], *, check_units: bool = True) -> Path:
-    """Validate ``df`` and write it as a trial-log CSV, atomically.
+def read_trials_provenance(path: str | os.PathLike[str]) -> dict | None:
+    """The provenance record in a trial log's comment header (None when it has none).
 
+    Raises TrialLogError when the header is there but is not a JSON object.
+    """
+    comments, _ = _strip_comments(_open_text(path, "trial log"))
+    for line in comments:
+        if line.startswith(PROVENANCE_PREFIX):
+            try:
+                record = json.loads(line[len(PROVENANCE_PREFIX) :])
+            except ValueError as err:
+                raise TrialLogError(str(path), [f"provenance header is not valid JSON ({err})"]) from None
+            if not isinstance(record, dict):
+                raise TrialLogError(str(path), ["provenance header is not a JSON object"])
+            return record
+    return None
+
+
+def write_trials(
+    df: pd.DataFrame,
+    path: str | os.PathLike[str],
+    *,
+    check_units: bool = True,
+    prov: dict | None = None,
+) -> Path:
+    """Validate ``df`` and write it as a trial-log CSV, atomically, with its provenance.
+
+    ``prov`` (default: a bare :func:`invland_lib.provenance.provenance` record of kind
+    ``trial_log``) goes in a one-line comment header (see :func:`read_trials_provenance`).
     The exact text that will land on disk is parsed with the same validator as
     :func:`load_trials` first, so a written file always loads back. The file is written to
     a temporary sibling and moved into place with ``os.replace``, so readers never see a
     half-written log and a failed validation leaves any existing file untouched.
     """
     target = Path(path)
-    text = _to_csv_text(df)
+    record = prov if prov is not None else provenance(kind="trial_log", rows=len(df))
+    header = PROVENANCE_PREFIX + json.dumps(record, sort_keys=True, default=str).replace("\n", " ") + "\n"
+    text = header + _to_csv_text(df)
     _parse_trials(text, f"DataFrame to write to {target}", check_units)
     write_text_atomic(target, text)
     return target

@@ -3,7 +3,8 @@
 A run lives in one directory::
 
     out/
-      config.json         the resolved config (a resume must match it)
+      config.json         the resolved config and the code digest of the learn layer and below
+                          (a resume must match both)
       provenance.json     config, seed, versions, git commit, date
       episodes.parquet    one row per finished episode (written at each checkpoint and at the end)
       checkpoint/         model.zip, replay.pkl, state.json (state.json is written last: the commit point)
@@ -30,7 +31,14 @@ import pandas as pd
 import yaml
 
 from invland_lib.envs.landing_env import InvertedLandingEnv
-from invland_lib.provenance import atomic_path, provenance, write_json_atomic, write_parquet_atomic
+from invland_lib.provenance import (
+    atomic_path,
+    code_digest,
+    describe_change,
+    provenance,
+    write_json_atomic,
+    write_parquet_atomic,
+)
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
 
@@ -262,25 +270,68 @@ class TrainingRun:
         return self.stop_after is not None and self.episodes_done >= self.stop_after
 
     def _run_identity(self) -> dict[str, Any]:
+        """What a run directory must match to be resumed or reused: config, seed and code.
+
+        ``code_digest`` covers the learn layer and the layers below it (the simulator, the
+        environment, the reward, the facts): a run made by other code is never taken for this one.
+        """
         cfg = self.config.to_dict()
         cfg.pop("episodes")  # a run may be extended
         cfg.pop("seeds")
         cfg.pop("description", None)
-        return {"config": cfg, "seed": self.seed}
+        return {"config": cfg, "seed": self.seed, "code_digest": code_digest("learn")}
+
+    def _stale_reason(self, stored: dict[str, Any], ident: dict[str, Any]) -> str:
+        """Why a stored identity does not match this run's ("" when it does)."""
+        if stored == ident:
+            return ""
+        if stored.get("config") != ident["config"] or stored.get("seed") != ident["seed"]:
+            a, b = _flatten(stored.get("config") or {}), _flatten(ident["config"])
+            diff = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
+            if stored.get("seed") != ident["seed"]:
+                diff.append("seed")
+            return f"config changed ({', '.join(diff)})"
+        if "code_digest" not in stored:
+            return "no code digest recorded"
+        return describe_change(stored.get("code_digest"), ident["code_digest"], "code digest.")
+
+    def status(self) -> tuple[str, str]:
+        """What :meth:`run` would do, without doing it: ``(action, reason)``.
+
+        ``action`` is ``"run"`` (nothing there yet), ``"reuse"`` (finished with this config and
+        code), ``"resume"`` (a checkpoint or a shorter finished run of the same config and code)
+        or ``"stale"`` (made by another config or other code: :meth:`run` refuses it, a caller
+        that wants it redone must move it away first).
+        """
+        ident_path = self.out / "config.json"
+        if not ident_path.exists():
+            return "run", "no previous run"
+        try:
+            stored = json.loads(ident_path.read_text())
+        except ValueError as err:
+            return "stale", f"unreadable {ident_path.name}: {err}"
+        digest = code_digest("learn")
+        reason = self._stale_reason(stored, json.loads(json.dumps(self._run_identity())))
+        if reason:
+            return "stale", reason
+        done = len(pd.read_parquet(self.log_path, columns=["episode"])) if self.log_path.exists() else 0
+        if self.policy_path.exists() and done >= self.target:
+            return "reuse", f"finished, {done} episodes, code digest {digest} unchanged"
+        state_path = self.ckpt_dir / "state.json"
+        if state_path.exists():
+            return "resume", f"{done} of {self.target} episodes done, code digest {digest} unchanged"
+        return "run", "started but no checkpoint"
 
     def _check_or_write_identity(self) -> None:
         ident_path = self.out / "config.json"
         ident = json.loads(json.dumps(self._run_identity()))
         if ident_path.exists():
             stored = json.loads(ident_path.read_text())
-            if stored != ident:
-                a, b = _flatten(stored["config"]), _flatten(ident["config"])
-                diff = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
-                if stored.get("seed") != ident["seed"]:
-                    diff.append("seed")
+            reason = self._stale_reason(stored, ident)
+            if reason:
                 raise ConfigError(
-                    f"{self.out} holds a run with a different config ({', '.join(diff)}); "
-                    f"use another --out so nothing logged is overwritten"
+                    f"{self.out} holds a run made by another config or other code ({reason}); "
+                    f"use another --out (or move that run away) so nothing logged is overwritten"
                 )
         else:
             write_json_atomic(ident_path, ident)

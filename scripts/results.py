@@ -1,0 +1,539 @@
+"""`make results`: README's "What was measured" block, generated from small committed tables.
+
+Every figure in the block comes from a table under ``data/`` that carries its provenance (in
+the parquet metadata, :func:`invland_lib.provenance.read_parquet_provenance`); the paper's own
+numbers come from :mod:`invland_lib.facts` (docs/reference.md §8):
+
+* ``summary_<profile>.parquet``: key/value rows that ``make reproduce`` writes at its end
+  (:func:`write_summary`) from the pipeline's large tables (training convergence, the learned and
+  the scripted landing-rate maps, the hardware twin, robustness, wall times) and from the two
+  committed reference training logs (``convergence_*_3000ep.parquet``);
+* ``claims_<profile>.parquet``: the paper's claims with verdicts (notebook 07_summary);
+* ``bench_pipeline.parquet`` and ``bench_sim.parquet``: what ``make bench`` measured.
+
+The block sits between ``<!-- results:begin profile=... -->`` and ``<!-- results:end -->`` in
+README.md. ``--check`` exits 1 when the README's block is not what the tables give (the test
+suite does the same). The profile shown is ``paper`` when its summary exists, else ``quick``.
+
+Usage: ``python scripts/results.py [--profile auto|quick|paper] [--check]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import difflib
+import json
+import math
+import re
+import sys
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from invland_lib.facts import CONVERGENCE_LEVEL, PAPER_FIG3, PUBLISHED, REGIONS
+from invland_lib.provenance import provenance, read_parquet_provenance, sha256_file, write_parquet_atomic
+
+REPO = Path(__file__).resolve().parent.parent
+DATA = REPO / "data"
+README = REPO / "README.md"
+BEGIN = "<!-- results:begin"
+END = "<!-- results:end -->"
+BLOCK_RE = re.compile(r"<!-- results:begin profile=(?P<profile>\w+) -->\n(?P<body>.*?)<!-- results:end -->", re.S)
+REFERENCE_LOGS = {"fast_sac": "convergence_paper_3000ep.parquet", "sb3": "convergence_sb3_defaults_3000ep.parquet"}
+BENCH_TABLES = ("bench_pipeline.parquet", "bench_sim.parquet")
+NUMBER_RE = re.compile(r"(?<![\w.])[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
+
+
+class ResultsError(ValueError):
+    """A table the block needs is missing or unreadable; the message names it."""
+
+
+# ------------------------------------------------------------------------------ summary tables
+def summary_inputs(data: Path, profile: str) -> list[Path]:
+    """The tables :func:`write_summary` reads for ``profile`` (present or not)."""
+    p = profile
+    names = [
+        f"reward_convergence_{p}.parquet",
+        f"landing_rates_{p}.parquet",
+        f"landing_trials_{p}.parquet",
+        f"landing_rates_scripted_{p}.parquet",
+        f"twin_comparison_{p}.parquet",
+        f"twin_trials_{p}.csv",
+        f"robustness_{p}.parquet",
+        f"reproduce_timings_{p}.json",
+        *REFERENCE_LOGS.values(),
+    ]
+    return [Path(data) / n for n in names]
+
+
+def _need(path: Path) -> pd.DataFrame:
+    if not path.is_file():
+        raise ResultsError(f"{path} is missing: run `make reproduce` (it writes it)")
+    return pd.read_parquet(path)
+
+
+def pooled_difference(table: pd.DataFrame, perturbed: pd.Series) -> tuple[float, float, int]:
+    """Pooled four-leg rate of "with DR" minus "without DR" over the rows ``perturbed``, and a
+    conservative 95% half-width for it, 1.96 sqrt(0.5 / n) (each rate's variance at most 1/(4 n)),
+    as notebook 08_robustness states it; returns ``(difference, half_width, n per policy)``."""
+    rates, n = {}, 0
+    for name in ("with DR", "without DR"):
+        sel = table[(table["policy"] == name) & perturbed]
+        rates[name] = float(sel["four_leg"].sum() / sel["n"].sum()) if len(sel) else math.nan
+        n = int(sel["n"].sum())
+    return rates["with DR"] - rates["without DR"], 1.96 * math.sqrt(0.5 / max(n, 1)), n
+
+
+def cells_at_least_as_good(learned: pd.DataFrame, scripted: pd.DataFrame) -> float:
+    """Share of the (V, phi) cells where the learned four-leg rate >= the scripted one.
+
+    Both tables must cover the same cells (the same sweep grid); otherwise an error names them.
+    """
+    keys = ["v_mps", "phi_deg"]
+    merged = learned[keys + ["four_leg_rate"]].merge(scripted[keys + ["four_leg_rate"]], on=keys, how="outer")
+    if merged.isna().any().any() or len(merged) != len(learned):
+        raise ResultsError("the learned and scripted landing-rate tables cover different (V, phi) cells")
+    return float((merged["four_leg_rate_x"] >= merged["four_leg_rate_y"] - 1e-12).mean())
+
+
+def build_summary(data: Path, profile: str) -> dict[str, float]:
+    """The summary figures of one profile's run, from its tables in ``data`` (key -> value)."""
+    from invland_lib.analysis.evaluation import summarize_rates
+    from invland_lib.learn.training import episodes_to_reach
+
+    data = Path(data)
+    out: dict[str, float] = {}
+    conv = _need(data / f"reward_convergence_{profile}.parquet")
+    seeds = conv[~conv["run"].isin(["mean", "paper"])]
+    out["conv.n_seeds"] = len(seeds)
+    out["conv.n_episodes"] = int(seeds["n_episodes"].min())
+    out["conv.window"] = int(seeds["window"].iloc[0])
+    for r in seeds.itertuples():
+        k = f"conv.seed{int(r.seed)}"
+        out[f"{k}.episodes_to_0p8"] = math.nan if pd.isna(r.episodes_to_0p8) else float(r.episodes_to_0p8)
+        out[f"{k}.reward_at_3000"] = float(r.reward_at_3000)
+        out[f"{k}.final_reward"] = float(r.final_reward)
+        out[f"{k}.final_tau_trg_s"] = float(r.final_tau_trg_s)
+        out[f"{k}.final_my_nmm"] = float(r.final_my_nmm)
+
+    rates = _need(data / f"landing_rates_{profile}.parquet")
+    trials = _need(data / f"landing_trials_{profile}.parquet")
+    scripted = _need(data / f"landing_rates_scripted_{profile}.parquet")
+    s = summarize_rates(rates)
+    out["map.n_v"] = rates["v_mps"].nunique()
+    out["map.n_phi"] = rates["phi_deg"].nunique()
+    out["map.trials_per_cell"] = int(rates["n"].min())
+    out["map.mean"] = s["mean_four_leg_rate"]
+    out["map.median"] = s["median_four_leg_rate"]
+    out["map.fast_mean"] = s["fast_mean"]
+    out["map.slow_steep_mean"] = s["slow_steep_mean"]
+    out["map.weakest_phi_deg"] = s["weakest_phi_deg"]
+    failures = trials[~trials["four_leg"].astype(bool)]
+    out["map.two_leg_share_of_failures"] = float(failures["two_leg"].astype(bool).mean()) if len(failures) else math.nan
+    out["map.domain_randomization"] = float(
+        bool(
+            (read_parquet_provenance(data / f"landing_rates_{profile}.parquet") or {})
+            .get("config", {})
+            .get("domain_randomization", True)
+        )
+    )
+    out["scripted.mean"] = float(scripted["four_leg_rate"].mean())
+    out["scripted.share_cells_learned_at_least_as_good"] = cells_at_least_as_good(rates, scripted)
+    described = (read_parquet_provenance(data / f"landing_rates_scripted_{profile}.parquet") or {}).get(
+        "policy_describe", {}
+    )
+    out["scripted.tau_trigger_s"] = float(described.get("tau_trigger_s", math.nan))
+    out["scripted.my_nmm"] = float(described.get("my_nmm", math.nan))
+
+    twin_path, twin_csv = data / f"twin_comparison_{profile}.parquet", data / f"twin_trials_{profile}.csv"
+    if twin_path.is_file() and twin_csv.is_file():
+        from invland_lib.hardware.trials import load_trials
+
+        twin = pd.read_parquet(twin_path)
+        logs = load_trials(twin_csv)
+        fail = logs[logs["outcome"] != "four_leg"]
+        out["twin.n_trials"] = len(logs)
+        out["twin.n_conditions"] = len(twin)
+        out["twin.four_leg_rate"] = float(logs["outcome"].eq("four_leg").mean())
+        out["twin.sim_four_leg_rate"] = float(twin["sim_four_leg_rate"].mean())
+        out["twin.correlation"] = float(twin["twin_four_leg_rate"].corr(twin["sim_four_leg_rate"]))
+        out["twin.body_contact_share_of_failures"] = float(fail["body_contact"].mean()) if len(fail) else math.nan
+
+    robust_path = data / f"robustness_{profile}.parquet"
+    if robust_path.is_file():
+        rob = pd.read_parquet(robust_path)
+        noise, mismatch = rob[rob["study"] == "noise"], rob[rob["study"] == "mismatch"]
+        for name, sub, perturbed in (
+            ("noise", noise, noise["noise_level"] > 0),
+            ("mismatch", mismatch, mismatch["offset"] != 0),
+        ):
+            d, half, n = pooled_difference(sub, perturbed)
+            out[f"robust.{name}.dr_minus_no_dr"] = d
+            out[f"robust.{name}.half_width"] = half
+            out[f"robust.{name}.n"] = n
+        out["robust.n_episodes"] = int(rob["n"].min())
+
+    timings_path = data / f"reproduce_timings_{profile}.json"
+    if timings_path.is_file():
+        stored = json.loads(timings_path.read_text())
+        timings = stored.get("timings", stored)
+        for key in ("total_s", "train_s", "notebooks_s"):
+            if key in timings:
+                out[f"time.{key}"] = float(timings[key])
+
+    for algo, name in REFERENCE_LOGS.items():
+        path = data / name
+        if path.is_file():
+            log = pd.read_parquet(path, columns=["seed", "episode", "reward"])
+            for seed, grp in log.sort_values(["seed", "episode"]).groupby("seed"):
+                reach = episodes_to_reach(grp["reward"].to_numpy(), level=CONVERGENCE_LEVEL)
+                out[f"ref.{algo}.seed{int(seed)}.episodes_to_0p8"] = math.nan if reach is None else float(reach)
+    return {k: float(v) for k, v in out.items()}
+
+
+def write_summary(data: Path, profile: str) -> Path:
+    """Write ``data/summary_<profile>.parquet`` (columns key, value) with provenance naming the
+    hashes of the tables it came from."""
+    data = Path(data)
+    values = build_summary(data, profile)
+    inputs = {_rel(p): sha256_file(p) if p.is_file() else None for p in summary_inputs(data, profile)}
+    conv_prov = read_parquet_provenance(data / f"reward_convergence_{profile}.parquet") or {}
+    rates_prov = read_parquet_provenance(data / f"landing_rates_{profile}.parquet") or {}
+    prov = provenance(
+        {"inputs": inputs},
+        conv_prov.get("seeds"),
+        kind="summary",
+        profile=profile,
+        training_config=conv_prov.get("config", {}).get("training_config"),
+        sweep_config=rates_prov.get("config"),
+    )
+    frame = pd.DataFrame({"key": list(values), "value": list(values.values())})
+    return write_parquet_atomic(frame, data / f"summary_{profile}.parquet", prov)
+
+
+def _rel(path: Path) -> str:
+    try:
+        return str(Path(path).resolve().relative_to(REPO))
+    except ValueError:
+        return Path(path).name
+
+
+def read_table(path: Path) -> tuple[dict[str, float], dict[str, Any]]:
+    """A key/value table and its provenance; an error names a missing or corrupt file."""
+    if not path.is_file():
+        raise ResultsError(f"{path} is missing")
+    try:
+        frame = pd.read_parquet(path)
+        prov = read_parquet_provenance(path)
+    except Exception as err:  # pyarrow raises several kinds for a damaged file
+        raise ResultsError(f"{path} is not a readable parquet table: {err}") from None
+    if prov is None:
+        raise ResultsError(f"{path} has no provenance in its metadata")
+    if list(frame.columns[:2]) != ["key", "value"]:
+        raise ResultsError(f"{path} must have columns key, value; has {list(frame.columns)}")
+    return dict(zip(frame["key"], frame["value"].astype(float))), prov
+
+
+# ------------------------------------------------------------------------------ the README block
+def _f(x: float, digits: int = 2) -> str:
+    return "n/a" if x is None or not math.isfinite(x) else f"{x:.{digits}f}"
+
+
+def _pct(x: float) -> str:
+    return "n/a" if not math.isfinite(x) else f"{100 * x:.0f}%"
+
+
+def _ep(x: float) -> str:
+    return "never" if not math.isfinite(x) else f"{x:.0f}"
+
+
+def _range(values: list[float], digits: int = 3) -> str:
+    vals = [v for v in values if math.isfinite(v)]
+    if not vals:
+        return "n/a"
+    if len(vals) == 1:
+        return _f(vals[0], digits)
+    return f"{_f(min(vals), digits)}-{_f(max(vals), digits)}"
+
+
+def _list(items: list[str]) -> str:
+    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
+
+
+def _per_seed(s: Mapping[str, float], prefix: str, field: str) -> list[float]:
+    keys = sorted((k for k in s if k.startswith(prefix) and k.endswith("." + field)), key=_seed_of)
+    return [s[k] for k in keys]
+
+
+def _seed_of(key: str) -> int:
+    return int(re.search(r"\.seed(\d+)\.", key).group(1))
+
+
+def _stamp(prov: Mapping[str, Any]) -> str:
+    commit = str(prov.get("git_commit", "unknown"))[:7]
+    dirty = " with uncommitted changes" if prov.get("git_dirty") else ""
+    date = str(prov.get("date_utc", ""))[:10]
+    return f"code digest `{prov.get('code_digest', 'unknown')}`, commit `{commit}`{dirty}, {date}"
+
+
+def _learning(s: Mapping[str, float], prov: Mapping[str, Any]) -> str:
+    n_ep, win = s["conv.n_episodes"], int(s["conv.window"])
+    at3000 = _per_seed(s, "conv.seed", "reward_at_3000")
+    final = _per_seed(s, "conv.seed", "final_reward")
+    reach = _per_seed(s, "conv.seed", "episodes_to_0p8")
+    taus = _per_seed(s, "conv.seed", "final_tau_trg_s")
+    mys = _per_seed(s, "conv.seed", "final_my_nmm")
+    cfg = (prov.get("training_config") or {}).get("name", "?")
+    lines = [f"- **Learning** ({int(s['conv.n_seeds'])} seeds x {n_ep:.0f} episodes of the `{cfg}` training config):"]
+    if all(math.isfinite(x) for x in at3000):
+        lines.append(
+            f"  - mean reward over episodes {3001 - win}-3000: {_range(at3000)} per seed, mean "
+            f"{_f(float(np.mean(at3000)), 3)} (paper: {PAPER_FIG3[3000]:.2f} at episode 3000);"
+        )
+    lines.append(
+        f"  - the trailing {win}-episode mean reaches {CONVERGENCE_LEVEL:g} at episodes "
+        f"{_list([_ep(x) for x in reach])} ({sum(1 for x in reach if math.isfinite(x) and x <= 1500)} of "
+        f"{len(reach)} seeds by episode 1500; the paper's mean curve is {PAPER_FIG3[1500]:.2f} at 1500);"
+    )
+    lo, hi = PUBLISHED["final_reward_band"]
+    lines.append(
+        f"  - final mean reward (last {win} of {n_ep:.0f}): {_range(final)} (paper: {lo:.2f}-{hi:.2f} per run);"
+    )
+    (tlo, thi), (mlo, mhi) = PUBLISHED["tau_trg_band_s"], PUBLISHED["my_band_nmm"]
+    lines.append(
+        f"  - learned actions over the last {win} episodes: trigger tau {_range(taus)} s and My "
+        f"{_range(mys, 2)} N mm (paper: {tlo:.2f}-{thi:.2f} s and {mlo:.1f}-{mhi:.1f} N mm)."
+    )
+    return "\n".join(lines)
+
+
+def _landing(s: Mapping[str, float]) -> str:
+    dr = "on" if s.get("map.domain_randomization", 1.0) else "off"
+    text = (
+        f"- **Landing-rate map** (best seed, {s['map.n_v']:.0f} x {s['map.n_phi']:.0f} grid, "
+        f"{s['map.trials_per_cell']:.0f} trials per cell, domain randomization {dr}): four-leg rate mean "
+        f"{_f(s['map.mean'])}, median {_f(s['map.median'])} (paper: about {PUBLISHED['rate_mean']:.2f} and "
+        f"{PUBLISHED['rate_median']:.2f}); {REGIONS['fast'].label}: {_f(s['map.fast_mean'])}; slow and steep "
+        f"({REGIONS['slow_steep'].label}): {_f(s['map.slow_steep_mean'])} (paper: "
+        f"{PUBLISHED['slow_steep_band'][0]:g}-{PUBLISHED['slow_steep_band'][1]:g}); "
+        f"{_pct(s['map.two_leg_share_of_failures'])} of failures are two-leg contacts; the weakest column is "
+        f"phi = {s['map.weakest_phi_deg']:.0f} deg (paper: {PUBLISHED['weakest_phi_deg']:.0f} deg)."
+    )
+    text += (
+        f" The scripted baseline (trigger at tau <= {_f(s['scripted.tau_trigger_s'])} s, "
+        f"{s['scripted.my_nmm']:g} N mm) lands on four legs in {_pct(s['scripted.mean'])} of the same cells' "
+        f"trials; the learned policy does at least as well in "
+        f"{_pct(s['scripted.share_cells_learned_at_least_as_good'])} of the cells."
+    )
+    return text
+
+
+def _claims(claims: pd.DataFrame, profile: str) -> str:
+    counts = claims["verdict"].value_counts()
+    parts = [f"{int(counts[v])} {v}" for v in ("holds", "partly", "does not hold", "not tested") if v in counts]
+    failing = claims.loc[claims["verdict"] == "does not hold", "id"].tolist()
+    text = (
+        f"- **Claims** (`data/claims_{profile}.parquet`, listed in `reports/index.html`): of "
+        f"{len(claims)} claims of the paper, {', '.join(parts)}"
+    )
+    return text + (f" (does not hold: {', '.join(f'`{c}`' for c in failing)})." if failing else ".")
+
+
+def _transfer(s: Mapping[str, float]) -> str:
+    if "twin.n_trials" not in s:
+        return "- **Transfer**: not measured in this run (notebook 04 flies the hardware twin when given a policy)."
+    per = s["twin.n_trials"] / max(s["twin.n_conditions"], 1)
+    return (
+        f"- **Transfer** (hardware twin, `invland_lib.hardware.twin`, one-shot, {per:.0f} trials at each of "
+        f"{s['twin.n_conditions']:.0f} feasible conditions): {_pct(s['twin.four_leg_rate'])} four-leg landings "
+        f"against {_pct(s['twin.sim_four_leg_rate'])} in simulation at the same conditions (per-condition "
+        f"correlation {_f(s['twin.correlation'])}); {_pct(s['twin.body_contact_share_of_failures'])} of the twin's "
+        f"failures are body contacts."
+    )
+
+
+def _robustness(s: Mapping[str, float]) -> str:
+    if "robust.noise.dr_minus_no_dr" not in s:
+        return "- **Robustness**: not measured in this run."
+
+    def one(name: str) -> str:
+        d, half = s[f"robust.{name}.dr_minus_no_dr"], s[f"robust.{name}.half_width"]
+        verdict = "no measurable difference" if abs(d) <= half else ("DR better" if d > 0 else "DR worse")
+        what = "observation noise" if name == "noise" else "mass/inertia mismatch"
+        return f"{d:+.3f} +- {half:.3f} under {what} ({verdict})"
+
+    return (
+        f"- **Robustness** (`08_robustness`, {s['robust.n_episodes']:.0f} approaches per level and policy): "
+        f"four-leg rate with domain randomization minus without, pooled over the perturbed levels: "
+        f"{one('noise')}; {one('mismatch')}."
+    )
+
+
+def _reference(s: Mapping[str, float]) -> str:
+    fast = _per_seed(s, "ref.fast_sac.seed", "episodes_to_0p8")
+    sb3 = _per_seed(s, "ref.sb3.seed", "episodes_to_0p8")
+    if not fast or not sb3:
+        return ""
+    n = len(sb3)
+    return (
+        f"- **Sample efficiency** (the committed reference logs, 3000 episodes each, made at the commits their "
+        f"provenance names): plain SB3 SAC reached {CONVERGENCE_LEVEL:g} at episodes {_list([_ep(x) for x in sb3])} "
+        f"on seeds {_list([str(i) for i in range(n)])} (`data/{REFERENCE_LOGS['sb3']}`), FastSAC at "
+        f"{_list([_ep(x) for x in fast[:n]])} (`data/{REFERENCE_LOGS['fast_sac']}`): the same algorithm, the "
+        f"same sample efficiency."
+    )
+
+
+def _bench(data: Path) -> str:
+    lines = []
+    path = data / "bench_pipeline.parquet"
+    if path.is_file():
+        b, prov = read_table(path)
+        text = f"- **Speed** (`make bench`, `data/bench_pipeline.parquet`, {_stamp(prov)}): "
+        if "sb3.wall_s" in b:
+            text += (
+                f"FastSAC trains at {b['fast_sac.steps_per_s']:.0f} env steps/s against {b['sb3.steps_per_s']:.0f} "
+                f"for plain SB3 SAC ({b['sb3.wall_s'] / b['fast_sac.wall_s']:.1f}x; authors' settings, one gradient "
+                f"step per env step); {b['episodes']:.0f} episodes took {b['fast_sac.wall_s']:.0f} s with FastSAC "
+                f"and {b['sb3.wall_s']:.0f} s with plain SB3 for the same seed. "
+            )
+        else:
+            text += (
+                f"FastSAC trains at {b['fast_sac.steps_per_s']:.0f} env steps/s; {b['episodes']:.0f} episodes took "
+                f"{b['fast_sac.wall_s']:.0f} s. "
+            )
+        text += (
+            f"The full {b['sweep.episodes']:,.0f}-landing sweep took {b['sweep.wall_s']:.0f} s on "
+            f"{b['sweep.workers']:.0f} workers."
+        )
+        lines.append(text)
+    else:
+        lines.append("- **Speed**: not measured in this tree (`make bench` writes `data/bench_pipeline.parquet`).")
+    path = data / "bench_sim.parquet"
+    if path.is_file():
+        b, prov = read_table(path)
+        lines.append(
+            f"- **Simulator** (`make bench`, `data/bench_sim.parquet`, {_stamp(prov)}): the episode machinery costs "
+            f"{b['machinery_cost_ratio_min']:.2f}-{b['machinery_cost_ratio_max']:.2f}x raw `mj_step` over the same "
+            f"states (median {b['machinery_cost_ratio']:.2f}x of {b['repeats']:.0f} interleaved runs), and a core "
+            f"flies {b['sim_episodes_per_s']:.0f} scripted landings per second ({b['env_episodes_per_s']:.0f} as "
+            f"Gymnasium episodes with a policy in the loop)."
+        )
+    else:
+        lines.append("- **Simulator**: not measured in this tree (`make bench` writes `data/bench_sim.parquet`).")
+    return "\n".join(lines)
+
+
+def render_block(data: Path, profile: str) -> str:
+    """The block's body (between the markers) from the tables in ``data``."""
+    data = Path(data)
+    s, prov = read_table(data / f"summary_{profile}.parquet")
+    claims_path = data / f"claims_{profile}.parquet"
+    if not claims_path.is_file():
+        raise ResultsError(f"{claims_path} is missing: run `make reproduce PROFILE={profile}`")
+    claims = pd.read_parquet(claims_path)
+    head = (
+        f"<!-- Generated by `make results` (scripts/results.py) from data/summary_{profile}.parquet, "
+        f"data/claims_{profile}.parquet and data/bench_*.parquet: edit those, not this block. -->\n"
+        f"Profile `{profile}` (`make reproduce PROFILE={profile}`), {_stamp(prov)}; `make reproduce` rewrites "
+        f"this block from your own run, `make bench` re-measures the speeds."
+    )
+    parts = [head, "", _learning(s, prov), _landing(s), _claims(claims, profile), _transfer(s), _robustness(s)]
+    ref = _reference(s)
+    if ref:
+        parts.append(ref)
+    parts.append(_bench(data))
+    if "time.total_s" in s:
+        parts.append(
+            f"- **Wall time**: this `make reproduce PROFILE={profile}` run took {s['time.total_s'] / 60:.1f} minutes "
+            f"on {prov.get('host', {}).get('cpus', '?')} cores (training {s['time.train_s'] / 60:.1f} minutes), "
+            f"reusing whatever earlier runs it could."
+        )
+    return "\n".join(parts) + "\n"
+
+
+def choose_profile(data: Path, profile: str = "auto") -> str:
+    if profile != "auto":
+        return profile
+    return "paper" if (Path(data) / "summary_paper.parquet").is_file() else "quick"
+
+
+def replace_block(text: str, profile: str, body: str) -> str:
+    """README text with its results block replaced by ``body`` (an error if there are no markers)."""
+    block = f"{BEGIN} profile={profile} -->\n{body}{END}"
+    start, end = text.find(BEGIN), text.find(END)
+    if start < 0 or end < start:
+        raise ResultsError(f"README has no {BEGIN} profile=... --> ... {END} markers")
+    return text[:start] + block + text[end + len(END) :]
+
+
+def readme_block(text: str) -> tuple[str, str]:
+    """(profile, body) of the results block in README text."""
+    m = BLOCK_RE.search(text)
+    if not m:
+        raise ResultsError(f"README has no {BEGIN} profile=... --> ... {END} block")
+    return m.group("profile"), m.group("body")
+
+
+def numbers(text: str) -> list[str]:
+    """The numbers in a text, in order (what the README test compares)."""
+    return NUMBER_RE.findall(text)
+
+
+def check_readme(readme: Path, data: Path) -> list[str]:
+    """Differences between README's block and the block the tables give ([] when they agree)."""
+    profile, body = readme_block(Path(readme).read_text())
+    expected = render_block(data, profile)
+    if body == expected:
+        return []
+    problems = []
+    got, want = numbers(body), numbers(expected)
+    for i, (a, b) in enumerate(zip(got, want)):
+        if a != b:
+            problems.append(f"number {i + 1} of the block: README says {a}, the tables give {b}")
+    if len(got) != len(want):
+        problems.append(f"README's block has {len(got)} numbers, the tables give {len(want)}")
+    diff = difflib.unified_diff(body.splitlines(), expected.splitlines(), "README", "tables", lineterm="", n=0)
+    return problems + ["\n".join(diff)]
+
+
+def write_readme_block(readme: Path, data: Path, profile: str = "auto") -> Path:
+    """Rewrite README's block from the tables (the profile: ``auto`` = paper if summarised, else quick)."""
+    from invland_lib.provenance import write_text_atomic
+
+    profile = choose_profile(data, profile)
+    text = Path(readme).read_text()
+    new = replace_block(text, profile, render_block(data, profile))
+    if new != text:
+        write_text_atomic(readme, new)
+    return Path(readme)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--profile", default="auto", help="auto (paper if data/summary_paper.parquet exists), quick, paper"
+    )
+    parser.add_argument("--check", action="store_true", help="exit 1 if README's block disagrees with the tables")
+    parser.add_argument("--readme", default=str(README))
+    parser.add_argument("--data", default=str(DATA))
+    args = parser.parse_args(argv)
+    try:
+        if args.check:
+            problems = check_readme(Path(args.readme), Path(args.data))
+            for p in problems:
+                print(p)
+            return 1 if problems else 0
+        write_readme_block(Path(args.readme), Path(args.data), args.profile)
+    except ResultsError as err:
+        print(f"results: {err}", file=sys.stderr)
+        return 2
+    print(f"wrote the results block of {args.readme}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
