@@ -310,6 +310,7 @@ def _load_results():
     """scripts/results.py as a module (it is a script, not part of the library)."""
     spec = importlib.util.spec_from_file_location("invland_results", Path(__file__).resolve().parent / "results.py")
     module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
     spec.loader.exec_module(module)
     return module
 

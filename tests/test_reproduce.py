@@ -1,0 +1,215 @@
+"""`make reproduce`'s caching: each step is reused only when its inputs and code digest are unchanged.
+
+The fast tests drive single steps (baselines, a scripted sweep, a notebook's decision) with an
+injected code digest; the slow one runs the whole pipeline on a tiny profile in a copy of the
+repository, then checks what a dry run says after nothing changed, after an edit to a plot and
+after an edit to the simulator.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+import invland_lib.provenance as provenance_module
+from invland_lib.provenance import code_digest, read_parquet_provenance
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _load(name: str, path: Path):
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module  # dataclasses look their module up there
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="module")
+def rp():
+    return _load("invland_reproduce", REPO / "scripts" / "reproduce.py")
+
+
+def _last(plan):
+    return plan.decisions[-1].action, plan.decisions[-1].reason
+
+
+def test_baselines_are_reused_until_their_code_or_size_changes(rp, tmp_path, monkeypatch):
+    path = tmp_path / "baselines_quick.json"
+    plan = rp.Plan()
+    rp.step_baselines(path, 3, plan)
+    assert _last(plan) == ("run", "no baselines yet")
+    stored = json.loads(path.read_text())
+    assert set(stored["rewards"]) == {"scripted baseline", "random baseline"}
+    assert stored["provenance"]["code_digest"] == code_digest() and stored["inputs"]["episodes"] == 3
+    before = path.read_bytes()
+    rp.step_baselines(path, 3, plan)
+    assert plan.decisions[-1].action == "reuse" and path.read_bytes() == before
+    dry = rp.Plan(dry_run=True)
+    rp.step_baselines(path, 4, dry)
+    assert _last(dry) == ("rerun", "episodes: 3 -> 4") and path.read_bytes() == before
+    monkeypatch.setattr(rp, "code_digest", lambda upto=None: "feedfeedfeedfeed")
+    rp.step_baselines(path, 3, dry)
+    assert _last(dry) == ("rerun", f"code_digest: {code_digest('analysis')} -> feedfeedfeedfeed")
+
+
+def test_a_sweep_is_reused_until_the_simulator_code_changes(rp, tmp_path, monkeypatch):
+    rates, trials = (
+        tmp_path / "landing_rates_scripted_quick.parquet",
+        tmp_path / "landing_trials_scripted_quick.parquet",
+    )
+    sweep = {"n_v": 2, "n_phi": 2, "trials": 1, "seed": 0}
+    plan = rp.Plan()
+    rp.step_sweep("sweep scripted", "scripted", sweep, rates, trials, 1, plan)
+    assert _last(plan)[0] == "run"
+    prov = read_parquet_provenance(rates)
+    assert prov["config"]["code_digest"] == code_digest("analysis") and prov["code_digest"] == code_digest()
+    assert prov["config"]["v_values"] == [1.5, 3.5] and prov["config"]["phi_values"] == [30.0, 90.0]
+    rp.step_sweep("sweep scripted", "scripted", sweep, rates, trials, 1, plan)
+    assert plan.decisions[-1].action == "reuse"
+    dry = rp.Plan(dry_run=True)
+    rp.step_sweep("sweep scripted", "scripted", {**sweep, "trials": 2}, rates, trials, 1, dry)
+    assert _last(dry) == ("rerun", "trials: 1 -> 2")
+    monkeypatch.setattr(provenance_module, "code_digest", lambda upto=None: "0000111122223333")
+    rp.step_sweep("sweep scripted", "scripted", sweep, rates, trials, 1, dry)
+    assert _last(dry) == ("rerun", f"code_digest: {code_digest('analysis')} -> 0000111122223333")
+
+
+def test_a_notebook_reruns_when_its_code_inputs_or_upstream_steps_change(rp, tmp_path, monkeypatch):
+    reports, table = tmp_path / "reports", tmp_path / "input.parquet"
+    reports.mkdir()
+    table.write_bytes(b"one")
+    name, params = "07_summary", {"profile": "quick", "data_dir": str(tmp_path), "workers": 2}
+    plan = rp.Plan(dry_run=True)
+    assert rp.notebook_decision(name, params, reports, [table], plan)[:2] == ("run", "no 07_summary.html yet")
+    (reports / f"{name}.html").write_text("<html></html>")
+    _, _, parts = rp.notebook_decision(name, params, reports, [table], plan)
+    (reports / f".{name}.inputs.json").write_text(json.dumps({"parts": parts}))
+    action, reason, _ = rp.notebook_decision(name, params, reports, [table], plan)
+    assert action == "reuse" and code_digest() in reason
+    # Only the number of workers differs: still the same results.
+    assert rp.notebook_decision(name, {**params, "workers": 1}, reports, [table], plan)[0] == "reuse"
+    table.write_bytes(b"two")
+    action, reason, _ = rp.notebook_decision(name, params, reports, [table], plan)
+    assert action == "rerun" and reason.startswith("inputs.") and reason.endswith("changed")
+    table.write_bytes(b"one")
+    plan.changing[str(table.resolve())] = "notebook 01_reward_convergence"
+    action, reason, _ = rp.notebook_decision(name, params, reports, [table], plan)
+    assert (action, reason.split(" is ")[1]) == ("rerun", "rewritten by step 'notebook 01_reward_convergence'")
+    monkeypatch.setattr(rp, "code_digest", lambda upto=None: "abcdabcdabcdabcd")
+    action, reason, _ = rp.notebook_decision(name, params, reports, [table], rp.Plan(dry_run=True))
+    assert (action, reason) == ("rerun", f"code_digest: {code_digest()} -> abcdabcdabcdabcd")
+
+
+def test_the_claims_notebook_does_not_take_its_own_output_as_input(rp):
+    own = {o.rsplit(".", 1)[0] for o in rp.NOTEBOOK_OUTPUTS["07_summary"]}
+    assert own == {"claims"} and not own & set(rp.CLAIM_INPUTS)
+    written = {o.rsplit(".", 1)[0] for nb, outs in rp.NOTEBOOK_OUTPUTS.items() if nb != "07_summary" for o in outs}
+    assert set(rp.CLAIM_INPUTS) <= written
+
+
+# ------------------------------------------------------------------------------ the whole pipeline
+TINY_PROFILE = {
+    "train_config": "quick",
+    "no_dr": {"seed": 0, "episodes": 20},
+    "sweep": {"n_v": 2, "n_phi": 2, "trials": 1, "seed": 0},
+    "baseline_episodes": 3,
+    "robustness": {"n_episodes": 1},
+}
+
+
+def _steps(output: str) -> dict[str, tuple[str, str]]:
+    out = {}
+    for line in output.splitlines():
+        m = re.match(r"  (.+?): (run|rerun|resume|reuse|always) \((.*)\)$", line)
+        if m:
+            out[m.group(1)] = (m.group(2), m.group(3))
+    return out
+
+
+@pytest.fixture(scope="module")
+def repo_copy(tmp_path_factory):
+    """A copy of the repository whose quick profile is tiny, after one full `make reproduce`."""
+    root = tmp_path_factory.mktemp("repo")
+    for item in ("invland_lib", "scripts", "notebooks", "README.md", "pyproject.toml"):
+        src = REPO / item
+        if src.is_dir():
+            shutil.copytree(src, root / item, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+        else:
+            shutil.copy2(src, root / item)
+    cfg_path = root / "invland_lib" / "learn" / "configs" / "quick.yaml"
+    cfg = yaml.safe_load(cfg_path.read_text())
+    cfg.update(seeds=[0], episodes=20, checkpoint_every=10)
+    cfg_path.write_text(yaml.safe_dump(cfg))
+    profile_files = sorted(p for p in root.rglob("profiles.yaml"))
+    assert profile_files, "no profiles.yaml in the repository"
+    for path in profile_files:
+        profiles = yaml.safe_load(path.read_text())
+        profiles["quick"] = TINY_PROFILE
+        path.write_text(yaml.safe_dump(profiles))
+    env = {**os.environ, "PYTHONPATH": str(root), "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    run = subprocess.run(
+        [sys.executable, "scripts/reproduce.py", "--profile", "quick", "--workers", "1"],
+        cwd=root,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=1200,
+    )
+    assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
+    return root, env
+
+
+def _dry_run(root: Path, env: dict) -> dict[str, tuple[str, str]]:
+    run = subprocess.run(
+        [sys.executable, "scripts/reproduce.py", "--profile", "quick", "--dry-run"],
+        cwd=root,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
+    return _steps(run.stdout)
+
+
+@pytest.mark.slow
+def test_dry_run_names_what_an_edit_reruns(repo_copy):
+    root, env = repo_copy
+    readme = (root / "README.md").read_text()
+    assert "- **Landing-rate map**" in readme and "<!-- results:end -->" in readme
+    steps = _dry_run(root, env)
+    cached = {k: v for k, v in steps.items() if v[0] != "always"}
+    assert "notebook 07_summary" in cached and "train seed_0" in cached and "sweep scripted" in cached
+    assert {k for k, v in cached.items() if v[0] != "reuse"} <= {"landing clip"}  # no GL backend: no clip
+
+    # An edit to a plot: the notebooks rerun, the training runs are reused.
+    plots = root / "invland_lib" / "analysis" / "plots.py"
+    original = plots.read_text()
+    plots.write_text(original + "\n# touched\n")
+    steps = _dry_run(root, env)
+    assert steps["train seed_0"][0] == "reuse" and steps["train no_dr"][0] == "reuse"
+    assert steps["notebook 01_reward_convergence"] == ("rerun", steps["notebook 01_reward_convergence"][1])
+    assert steps["notebook 01_reward_convergence"][1].startswith("code_digest: ")
+    assert steps["sweep scripted"][0] == "rerun" and steps["sweep scripted"][1].startswith("code_digest: ")
+    plots.write_text(original)
+    assert all(v[0] in ("reuse", "always") for k, v in _dry_run(root, env).items() if k != "landing clip")
+
+    # An edit to the simulator: everything that depends on it reruns, and says why.
+    sim = root / "invland_lib" / "sim" / "simulator.py"
+    sim.write_text(sim.read_text() + "\n# touched\n")
+    steps = _dry_run(root, env)
+    for step in ("train seed_0", "train no_dr", "baselines", "sweep scripted"):
+        assert steps[step][0] == "rerun" and re.fullmatch(r"code.digest: \w{16} -> \w{16}", steps[step][1]), steps[step]
+    for step in ("notebook 01_reward_convergence", "notebook 03_landing_rates", "notebook 07_summary", "summary"):
+        assert steps[step][0] == "rerun", steps[step]
+    assert "rewritten by step" in steps["notebook 07_summary"][1]

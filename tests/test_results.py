@@ -1,0 +1,186 @@
+"""README's "What was measured" block is generated from committed tables, and must agree with them."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from invland_lib.analysis import reports
+from invland_lib.analysis.evaluation import landing_rates
+from invland_lib.provenance import code_digest, provenance, read_parquet_provenance, write_parquet_atomic
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def results():
+    spec = importlib.util.spec_from_file_location("invland_results", REPO / "scripts" / "results.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+# ------------------------------------------------------------------------------ the committed README
+def test_readme_block_agrees_with_the_committed_tables(results):
+    profile, body = results.readme_block((REPO / "README.md").read_text())
+    for name in (f"summary_{profile}.parquet", f"claims_{profile}.parquet"):
+        prov = read_parquet_provenance(REPO / "data" / name)
+        assert prov is not None and len(prov["code_digest"]) == 16, name
+    problems = results.check_readme(REPO / "README.md", REPO / "data")
+    assert problems == [], "\n".join(problems) + "\nrun `make results` after `make reproduce` or `make bench`"
+    assert results.numbers(body) == results.numbers(results.render_block(REPO / "data", profile))
+
+
+def test_a_number_changed_by_hand_is_caught(results, tmp_path):
+    text = (REPO / "README.md").read_text()
+    profile, body = results.readme_block(text)
+    line = next(ln for ln in body.splitlines() if ln.startswith("- **Landing-rate map**"))
+    number = results.numbers(line)[-1]  # the share of cells where the learned policy is at least as good
+    tampered = line[::-1].replace(number[::-1], str(int(number) - 1)[::-1], 1)[::-1]
+    readme = tmp_path / "README.md"
+    readme.write_text(text.replace(line, tampered))
+    problems = results.check_readme(readme, REPO / "data")
+    assert problems and f"README says {int(number) - 1}, the tables give {number}" in problems[0]
+
+
+# ------------------------------------------------------------------------------ summary from tables
+def _trials(counts_four: list[int], counts_two: list[int], n: int) -> pd.DataFrame:
+    rows = []
+    cells = [(1.5, 30.0), (1.5, 90.0), (3.5, 30.0), (3.5, 90.0)]
+    for (v, phi), four, two in zip(cells, counts_four, counts_two):
+        for k in range(n):
+            rows.append(
+                {
+                    "v_mps": v,
+                    "phi_deg": phi,
+                    "trial": k,
+                    "triggered": True,
+                    "four_leg": k < four,
+                    "two_leg": four <= k < four + two,
+                    "body_contact": k >= four + two,
+                    "tau_trg_s": 0.22,
+                    "my_nmm": 7.9,
+                    "reward": 0.5,
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+@pytest.fixture
+def data(tmp_path):
+    """A data directory with every table write_summary needs, for a 2 x 2 grid of 4 trials."""
+    rng = np.random.default_rng(0)
+    n = 3000
+    logs = pd.concat(
+        [
+            pd.DataFrame(
+                {
+                    "seed": s,
+                    "episode": np.arange(1, n + 1),
+                    "reward": np.clip(np.linspace(0.0, 1.0, n) + rng.normal(0, 0.05, n), 0, 1),
+                    "triggered": True,
+                    "tau_trg_s": 0.225,
+                    "my_nmm": 7.95,
+                }
+            )
+            for s in (0, 1)
+        ],
+        ignore_index=True,
+    )
+    prov = provenance({"training_config": {"name": "quick"}}, [0, 1])
+    write_parquet_atomic(reports.reward_convergence_table(logs), tmp_path / "reward_convergence_quick.parquet", prov)
+    learned = _trials([4, 2, 0, 1], [0, 1, 3, 2], 4)  # rates 1, 0.5, 0, 0.25; 9 failures, 6 two-leg
+    scripted = _trials([2, 2, 1, 0], [0, 0, 0, 0], 4)  # rates 0.5, 0.5, 0.25, 0
+    sweep_prov = provenance({"domain_randomization": True}, [0])
+    write_parquet_atomic(learned, tmp_path / "landing_trials_quick.parquet", sweep_prov)
+    write_parquet_atomic(landing_rates(learned), tmp_path / "landing_rates_quick.parquet", sweep_prov)
+    scripted_prov = provenance(
+        {"domain_randomization": True}, [0], policy_describe={"tau_trigger_s": 0.2, "my_nmm": 8.0}
+    )
+    write_parquet_atomic(landing_rates(scripted), tmp_path / "landing_rates_scripted_quick.parquet", scripted_prov)
+    claims = reports.claims(reports.measure_from_data(tmp_path, "quick"))
+    write_parquet_atomic(claims, tmp_path / "claims_quick.parquet", provenance(kind="claims"))
+    return tmp_path
+
+
+def test_summary_values_come_from_the_tables(results, data):
+    path = results.write_summary(data, "quick")
+    values, prov = results.read_table(path)
+    assert prov["code_digest"] == code_digest() and prov["kind"] == "summary"
+    assert prov["config"]["inputs"]  # the hashes of the tables it was made from
+    assert values["map.mean"] == pytest.approx((1 + 0.5 + 0 + 0.25) / 4)
+    assert values["map.median"] == pytest.approx(0.375)
+    assert values["map.two_leg_share_of_failures"] == pytest.approx(6 / 9)
+    assert values["scripted.mean"] == pytest.approx(0.3125)
+    assert values["scripted.share_cells_learned_at_least_as_good"] == pytest.approx(0.75)
+    assert values["scripted.tau_trigger_s"] == 0.2 and values["scripted.my_nmm"] == 8.0
+    assert values["conv.n_seeds"] == 2 and values["conv.seed1.final_tau_trg_s"] == pytest.approx(0.225)
+    assert "twin.n_trials" not in values and "robust.noise.dr_minus_no_dr" not in values
+    body = results.render_block(data, "quick")
+    assert "lands on four legs in 31% of the same cells' trials" in body
+    assert "the learned policy does at least as well in 75% of the cells" in body
+    assert "four-leg rate mean 0.44, median 0.38" in body and "67% of failures are two-leg contacts" in body
+    assert "- **Speed**: not measured in this tree" in body
+
+
+def test_the_block_round_trips_through_the_readme(results, data, tmp_path):
+    results.write_summary(data, "quick")
+    readme = tmp_path / "README.md"
+    readme.write_text(
+        "# t\n\n## What was measured\n\n<!-- results:begin profile=quick -->\nold\n<!-- results:end -->\n\nrest\n"
+    )
+    results.write_readme_block(readme, data, "auto")
+    assert results.check_readme(readme, data) == []
+    text = readme.read_text()
+    assert text.startswith("# t\n") and text.endswith("<!-- results:end -->\n\nrest\n") and "\nold\n" not in text
+    with pytest.raises(results.ResultsError, match="markers"):
+        results.replace_block("no block here", "quick", "x")
+
+
+def test_bench_figures_come_from_the_bench_table(results, data):
+    results.write_summary(data, "quick")
+    figures = {
+        "episodes": 3000.0,
+        "fast_sac.steps_per_s": 719.0,
+        "fast_sac.wall_s": 85.0,
+        "sb3.steps_per_s": 157.0,
+        "sb3.wall_s": 350.0,
+        "sweep.episodes": 10710.0,
+        "sweep.wall_s": 70.0,
+        "sweep.workers": 2.0,
+    }
+    frame = pd.DataFrame({"key": list(figures), "value": list(figures.values())})
+    write_parquet_atomic(frame, data / "bench_pipeline.parquet", provenance(kind="bench_pipeline"))
+    body = results.render_block(data, "quick")
+    assert "FastSAC trains at 719 env steps/s against 157 for plain SB3 SAC (4.1x" in body
+    assert "3000 episodes took 85 s with FastSAC and 350 s with plain SB3" in body
+    assert "The full 10,710-landing sweep took 70 s on 2 workers" in body
+    write_parquet_atomic(frame, data / "bench_pipeline.parquet")  # no provenance: refused
+    with pytest.raises(results.ResultsError, match="no provenance"):
+        results.render_block(data, "quick")
+
+
+def test_learned_and_scripted_maps_must_cover_the_same_cells(results):
+    a = pd.DataFrame({"v_mps": [1.5, 2.0], "phi_deg": [30.0, 30.0], "four_leg_rate": [1.0, 0.0]})
+    b = pd.DataFrame({"v_mps": [1.5, 2.5], "phi_deg": [30.0, 30.0], "four_leg_rate": [0.0, 0.0]})
+    with pytest.raises(results.ResultsError, match="different"):
+        results.cells_at_least_as_good(a, b)
+
+
+def test_pooled_difference_of_the_robustness_study(results):
+    table = pd.DataFrame(
+        {
+            "policy": ["with DR"] * 3 + ["without DR"] * 3,
+            "noise_level": [0.0, 1.0, 2.0] * 2,
+            "four_leg": [10, 8, 6, 10, 5, 5],
+            "n": [10] * 6,
+        }
+    )
+    d, half, n = results.pooled_difference(table, table["noise_level"] > 0)
+    assert d == pytest.approx(0.7 - 0.5) and n == 20 and half == pytest.approx(1.96 * (0.5 / 20) ** 0.5)
