@@ -6,8 +6,9 @@ name: invland
 channels:
   - conda-forge
 dependencies:
-  - python=3.11
+  - python=3.11  # 3.12 and 3.13 work too (every pinned package has wheels for them)
   - pip
   - pip:
       - torch==2.13.0
-      - -e .[dev]
+      - -r requirements.lock
+      - -e .

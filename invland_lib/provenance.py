@@ -157,7 +157,8 @@ def code_digest(
 def describe_change(old: Any, new: Any, prefix: str = "") -> str:
     """What differs between two JSON-able records, for cache messages.
 
-    ``"code_digest: 1a2b -> 3c4d; trials: 10 -> 30"``; long values are named, not shown.
+    ``"code_digest changed: 1a2b -> 3c4d; trials changed: 10 -> 30"``; long values are named,
+    not shown.
     Empty when the records are equal.
     """
     if old == new:
@@ -177,7 +178,7 @@ def describe_change(old: Any, new: Any, prefix: str = "") -> str:
     name = prefix[:-1] if prefix.endswith(".") else prefix or "value"
     a, b = json.dumps(old, default=str), json.dumps(new, default=str)
     if len(a) + len(b) <= 60:
-        return f"{name}: {a.strip(chr(34))} -> {b.strip(chr(34))}"
+        return f"{name} changed: {a.strip(chr(34))} -> {b.strip(chr(34))}"
     return f"{name} changed"
 
 

@@ -569,12 +569,14 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
     timings["notebooks_s"] = time.perf_counter() - t0
 
     print("[6/6] summary table, landing clip, reports/index.html, README results block")
+    # Wall times are kept from the last run that did some work (one that reused everything says nothing).
     timings_path = data / f"reproduce_timings_{profile}.json"
-    if not dry_run:
-        timings["total_s"] = time.perf_counter() - t_all
-        prov = provenance(cfg.to_dict(), cfg.seeds, profile=profile, pipeline=prof, kind="reproduce_timings")
-        write_json_atomic(timings_path, {"timings": timings, "provenance": prov})
-    plan.changing.setdefault(str(timings_path.resolve()), "reproduce")  # wall times change on every run
+    if any(d.action not in ("reuse", "always") for d in plan.decisions):
+        plan.changing.setdefault(str(timings_path.resolve()), "reproduce")
+        if not dry_run:
+            timings["total_s"] = time.perf_counter() - t_all
+            prov = provenance(cfg.to_dict(), cfg.seeds, profile=profile, pipeline=prof, kind="reproduce_timings")
+            write_json_atomic(timings_path, {"timings": timings, "provenance": prov})
     step_summary(results, data, profile, plan)
     clip = landing_clip(figures, plan)
     plan.add("reports/index.html", "always", "links, figures and claims of this run")

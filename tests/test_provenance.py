@@ -79,7 +79,7 @@ def test_describe_change_names_what_differs():
         {"code_digest": "abc", "trials": 10, "grid": list(range(30))},
         {"code_digest": "def", "trials": 30, "grid": list(range(31)), "new": 1},
     )
-    assert text == "code_digest: abc -> def; grid changed; new added; trials: 10 -> 30"
+    assert text == "code_digest changed: abc -> def; grid changed; new added; trials changed: 10 -> 30"
 
 
 # ------------------------------------------------------------------------------ trial logs
@@ -133,7 +133,7 @@ def test_a_run_made_by_other_code_is_stale_not_reused(tmp_path, monkeypatch):
     monkeypatch.setattr(training, "code_digest", lambda upto=None: "0123456789abcdef")
     assert TrainingRun(cfg, 0, out, progress=False).status() == (
         "stale",
-        f"code digest: {digest} -> 0123456789abcdef",
+        f"code digest changed: {digest} -> 0123456789abcdef",
     )
     mtime = (out / "policy.zip").stat().st_mtime_ns
     with pytest.raises(ConfigError, match="other code"):

@@ -56,10 +56,10 @@ def test_baselines_are_reused_until_their_code_or_size_changes(rp, tmp_path, mon
     assert plan.decisions[-1].action == "reuse" and path.read_bytes() == before
     dry = rp.Plan(dry_run=True)
     rp.step_baselines(path, 4, dry)
-    assert _last(dry) == ("rerun", "episodes: 3 -> 4") and path.read_bytes() == before
+    assert _last(dry) == ("rerun", "episodes changed: 3 -> 4") and path.read_bytes() == before
     monkeypatch.setattr(rp, "code_digest", lambda upto=None: "feedfeedfeedfeed")
     rp.step_baselines(path, 3, dry)
-    assert _last(dry) == ("rerun", f"code_digest: {code_digest('analysis')} -> feedfeedfeedfeed")
+    assert _last(dry) == ("rerun", f"code_digest changed: {code_digest('analysis')} -> feedfeedfeedfeed")
 
 
 def test_a_sweep_is_reused_until_the_simulator_code_changes(rp, tmp_path, monkeypatch):
@@ -78,10 +78,10 @@ def test_a_sweep_is_reused_until_the_simulator_code_changes(rp, tmp_path, monkey
     assert plan.decisions[-1].action == "reuse"
     dry = rp.Plan(dry_run=True)
     rp.step_sweep("sweep scripted", "scripted", {**sweep, "trials": 2}, rates, trials, 1, dry)
-    assert _last(dry) == ("rerun", "trials: 1 -> 2")
+    assert _last(dry) == ("rerun", "trials changed: 1 -> 2")
     monkeypatch.setattr(provenance_module, "code_digest", lambda upto=None: "0000111122223333")
     rp.step_sweep("sweep scripted", "scripted", sweep, rates, trials, 1, dry)
-    assert _last(dry) == ("rerun", f"code_digest: {code_digest('analysis')} -> 0000111122223333")
+    assert _last(dry) == ("rerun", f"code_digest changed: {code_digest('analysis')} -> 0000111122223333")
 
 
 def test_a_notebook_reruns_when_its_code_inputs_or_upstream_steps_change(rp, tmp_path, monkeypatch):
@@ -107,7 +107,7 @@ def test_a_notebook_reruns_when_its_code_inputs_or_upstream_steps_change(rp, tmp
     assert (action, reason.split(" is ")[1]) == ("rerun", "rewritten by step 'notebook 01_reward_convergence'")
     monkeypatch.setattr(rp, "code_digest", lambda upto=None: "abcdabcdabcdabcd")
     action, reason, _ = rp.notebook_decision(name, params, reports, [table], rp.Plan(dry_run=True))
-    assert (action, reason) == ("rerun", f"code_digest: {code_digest()} -> abcdabcdabcdabcd")
+    assert (action, reason) == ("rerun", f"code_digest changed: {code_digest()} -> abcdabcdabcdabcd")
 
 
 def test_the_claims_notebook_does_not_take_its_own_output_as_input(rp):
@@ -198,9 +198,13 @@ def test_dry_run_names_what_an_edit_reruns(repo_copy):
     plots.write_text(original + "\n# touched\n")
     steps = _dry_run(root, env)
     assert steps["train seed_0"][0] == "reuse" and steps["train no_dr"][0] == "reuse"
-    assert steps["notebook 01_reward_convergence"] == ("rerun", steps["notebook 01_reward_convergence"][1])
-    assert steps["notebook 01_reward_convergence"][1].startswith("code_digest: ")
-    assert steps["sweep scripted"][0] == "rerun" and steps["sweep scripted"][1].startswith("code_digest: ")
+    assert steps["baselines"][0] == "rerun" and steps["notebook 01_reward_convergence"] == (
+        "rerun",
+        "input data/baselines_quick.json is rewritten by step 'baselines'",
+    )
+    assert steps["notebook 06_policy_region"][0] == "rerun"
+    assert steps["notebook 06_policy_region"][1].startswith("code_digest changed: ")
+    assert steps["sweep scripted"][0] == "rerun" and steps["sweep scripted"][1].startswith("code_digest changed: ")
     plots.write_text(original)
     assert all(v[0] in ("reuse", "always") for k, v in _dry_run(root, env).items() if k != "landing clip")
 
@@ -209,7 +213,8 @@ def test_dry_run_names_what_an_edit_reruns(repo_copy):
     sim.write_text(sim.read_text() + "\n# touched\n")
     steps = _dry_run(root, env)
     for step in ("train seed_0", "train no_dr", "baselines", "sweep scripted"):
-        assert steps[step][0] == "rerun" and re.fullmatch(r"code.digest: \w{16} -> \w{16}", steps[step][1]), steps[step]
+        action, reason = steps[step]
+        assert action == "rerun" and re.fullmatch(r"code.digest changed: \w{16} -> \w{16}", reason), (step, reason)
     for step in ("notebook 01_reward_convergence", "notebook 03_landing_rates", "notebook 07_summary", "summary"):
         assert steps[step][0] == "rerun", steps[step]
     assert "rewritten by step" in steps["notebook 07_summary"][1]
