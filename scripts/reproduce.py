@@ -432,21 +432,20 @@ def step_sweep(
 
 def step_summary(results, data: Path, profile: str, plan: Plan) -> Path:
     """The small summary table README's results block is made from (scripts/results.py)."""
-    inputs = results.summary_inputs(data, profile)
     path = data / f"summary_{profile}.parquet"
-    key = {_rel(p): sha256_file(p) if p.is_file() else None for p in inputs}
-    pending = plan.changed_input(inputs)
+    key = results.summary_key(data, profile)
+    pending = plan.changed_input(results.summary_inputs(data, profile))
     stored = None
     if path.exists():
         from invland_lib.provenance import read_parquet_provenance
 
-        stored = ((read_parquet_provenance(path) or {}).get("config") or {}).get("inputs")
+        stored = (read_parquet_provenance(path) or {}).get("config")
     if not path.exists():
         plan.add("summary", "run", f"no {path.name} yet", [path])
     elif pending:
         plan.add("summary", "rerun", pending, [path])
     elif stored == key:
-        plan.add("summary", "reuse", "its input tables are unchanged")
+        plan.add("summary", "reuse", "its input tables and scripts/results.py are unchanged")
         return path
     else:
         plan.add("summary", "rerun", describe_change(stored or {}, key), [path])

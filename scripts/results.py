@@ -194,16 +194,23 @@ def build_summary(data: Path, profile: str) -> dict[str, float]:
     return {k: float(v) for k, v in out.items()}
 
 
+def summary_key(data: Path, profile: str) -> dict[str, Any]:
+    """What the summary depends on: the hashes of its input tables and of this script."""
+    return {
+        "inputs": {_rel(p): sha256_file(p) if p.is_file() else None for p in summary_inputs(data, profile)},
+        "script_sha256": sha256_file(Path(__file__)),
+    }
+
+
 def write_summary(data: Path, profile: str) -> Path:
-    """Write ``data/summary_<profile>.parquet`` (columns key, value) with provenance naming the
-    hashes of the tables it came from."""
+    """Write ``data/summary_<profile>.parquet`` (columns key, value); its provenance config is
+    :func:`summary_key` (the hashes of the tables it came from and of this script)."""
     data = Path(data)
     values = build_summary(data, profile)
-    inputs = {_rel(p): sha256_file(p) if p.is_file() else None for p in summary_inputs(data, profile)}
     conv_prov = read_parquet_provenance(data / f"reward_convergence_{profile}.parquet") or {}
     rates_prov = read_parquet_provenance(data / f"landing_rates_{profile}.parquet") or {}
     prov = provenance(
-        {"inputs": inputs},
+        summary_key(data, profile),
         conv_prov.get("seeds"),
         kind="summary",
         profile=profile,
@@ -288,20 +295,23 @@ def _learning(s: Mapping[str, float], prov: Mapping[str, Any]) -> str:
     mys = _per_seed(s, "conv.seed", "final_my_nmm")
     cfg = (prov.get("training_config") or {}).get("name", "?")
     lines = [f"- **Learning** ({int(s['conv.n_seeds'])} seeds x {n_ep:.0f} episodes of the `{cfg}` training config):"]
+    lo, hi = PUBLISHED["final_reward_band"]
     if all(math.isfinite(x) for x in at3000):
+        # At 3000 episodes the final window is this one: the paper's final band goes here.
+        longer = f"; its longer runs ended at {lo:.2f}-{hi:.2f}" if n_ep <= 3000 else ""
         lines.append(
             f"  - mean reward over episodes {3001 - win}-3000: {_range(at3000)} per seed, mean "
-            f"{_f(float(np.mean(at3000)), 3)} (paper: {PAPER_FIG3[3000]:.2f} at episode 3000);"
+            f"{_f(float(np.mean(at3000)), 3)} (paper: {PAPER_FIG3[3000]:.2f} at episode 3000{longer});"
         )
     lines.append(
         f"  - the trailing {win}-episode mean reaches {CONVERGENCE_LEVEL:g} at episodes "
         f"{_list([_ep(x) for x in reach])} ({sum(1 for x in reach if math.isfinite(x) and x <= 1500)} of "
         f"{len(reach)} seeds by episode 1500; the paper's mean curve is {PAPER_FIG3[1500]:.2f} at 1500);"
     )
-    lo, hi = PUBLISHED["final_reward_band"]
-    lines.append(
-        f"  - final mean reward (last {win} of {n_ep:.0f}): {_range(final)} (paper: {lo:.2f}-{hi:.2f} per run);"
-    )
+    if n_ep > 3000 or not all(math.isfinite(x) for x in at3000):
+        lines.append(
+            f"  - final mean reward (last {win} of {n_ep:.0f}): {_range(final)} (paper: {lo:.2f}-{hi:.2f} per run);"
+        )
     (tlo, thi), (mlo, mhi) = PUBLISHED["tau_trg_band_s"], PUBLISHED["my_band_nmm"]
     lines.append(
         f"  - learned actions over the last {win} episodes: trigger tau {_range(taus)} s and My "
@@ -320,7 +330,7 @@ def _landing(s: Mapping[str, float]) -> str:
         f"({REGIONS['slow_steep'].label}): {_f(s['map.slow_steep_mean'])} (paper: "
         f"{PUBLISHED['slow_steep_band'][0]:g}-{PUBLISHED['slow_steep_band'][1]:g}); "
         f"{_pct(s['map.two_leg_share_of_failures'])} of failures are two-leg contacts; the weakest column is "
-        f"phi = {s['map.weakest_phi_deg']:.0f} deg (paper: {PUBLISHED['weakest_phi_deg']:.0f} deg)."
+        f"phi = {s['map.weakest_phi_deg']:g} deg (paper: {PUBLISHED['weakest_phi_deg']:g} deg)."
     )
     text += (
         f" The scripted baseline (trigger at tau <= {_f(s['scripted.tau_trigger_s'])} s, "
@@ -333,7 +343,9 @@ def _landing(s: Mapping[str, float]) -> str:
 
 def _claims(claims: pd.DataFrame, profile: str) -> str:
     counts = claims["verdict"].value_counts()
-    parts = [f"{int(counts[v])} {v}" for v in ("holds", "partly", "does not hold", "not tested") if v in counts]
+    words = {"holds": ("holds", "hold"), "partly": ("holds partly", "hold partly")}
+    words.update({"does not hold": ("does not hold", "do not hold"), "not tested": ("not tested",) * 2})
+    parts = [f"{int(counts[v])} {words[v][int(counts[v] != 1)]}" for v in words if v in counts]
     failing = claims.loc[claims["verdict"] == "does not hold", "id"].tolist()
     text = (
         f"- **Claims** (`data/claims_{profile}.parquet`, listed in `reports/index.html`): of "
@@ -382,8 +394,8 @@ def _reference(s: Mapping[str, float]) -> str:
         f"- **Sample efficiency** (the committed reference logs, 3000 episodes each, made at the commits their "
         f"provenance names): plain SB3 SAC reached {CONVERGENCE_LEVEL:g} at episodes {_list([_ep(x) for x in sb3])} "
         f"on seeds {_list([str(i) for i in range(n)])} (`data/{REFERENCE_LOGS['sb3']}`), FastSAC at "
-        f"{_list([_ep(x) for x in fast[:n]])} (`data/{REFERENCE_LOGS['fast_sac']}`): the same algorithm, the "
-        f"same sample efficiency."
+        f"{_list([_ep(x) for x in fast[:n]])} (`data/{REFERENCE_LOGS['fast_sac']}`); FastSAC runs the same SAC "
+        f"update, only with less overhead per step."
     )
 
 
