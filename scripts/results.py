@@ -228,6 +228,17 @@ def _rel(path: Path) -> str:
         return Path(path).name
 
 
+class Figures(dict):
+    """The figures of one key/value table; a missing key is an error naming the table."""
+
+    def __init__(self, values: Mapping[str, float], path: Path):
+        super().__init__(values)
+        self.path = path
+
+    def __missing__(self, key: str) -> float:
+        raise ResultsError(f"{self.path} has no figure {key!r}: regenerate it (`make reproduce` or `make bench`)")
+
+
 def read_table(path: Path) -> tuple[dict[str, float], dict[str, Any]]:
     """A key/value table and its provenance; an error names a missing or corrupt file."""
     if not path.is_file():
@@ -241,7 +252,7 @@ def read_table(path: Path) -> tuple[dict[str, float], dict[str, Any]]:
         raise ResultsError(f"{path} has no provenance in its metadata")
     if list(frame.columns[:2]) != ["key", "value"]:
         raise ResultsError(f"{path} must have columns key, value; has {list(frame.columns)}")
-    return dict(zip(frame["key"], frame["value"].astype(float))), prov
+    return Figures(zip(frame["key"], frame["value"].astype(float)), path), prov
 
 
 # ------------------------------------------------------------------------------ the README block

@@ -201,7 +201,7 @@ def test_c_header_matches_torch(trained, obs, tmp_path):
     header = paths["c_header"]
     assert header == tmp_path / "out" / "invland_policy.h"
     text = header.read_text()
-    assert "source_checkpoint" in text and str(path) in text and "git_commit" in text
+    assert "source_checkpoint" in text and str(path) in text and "git_commit" in text and "code_digest" in text
     assert "unit test * / x" in text  # comment terminator neutralised
     # Only the two outputs remain in the directory (atomic writes leave no temp files).
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["invland_policy.h", "invland_policy.onnx"]

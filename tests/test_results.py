@@ -161,6 +161,18 @@ def test_bench_figures_come_from_the_bench_table(results, data):
     assert "FastSAC trains at 719 env steps/s against 157 for plain SB3 SAC (4.1x" in body
     assert "3000 episodes took 85 s with FastSAC and 350 s with plain SB3" in body
     assert "The full 10,710-landing sweep took 70 s on 2 workers" in body
+    sim = {"machinery_cost_ratio": 1.27, "machinery_cost_ratio_min": 1.1, "machinery_cost_ratio_max": 1.5}
+    sim.update(repeats=3.0, sim_episodes_per_s=101.0)
+    frame_sim = pd.DataFrame({"key": list(sim), "value": list(sim.values())})
+    write_parquet_atomic(frame_sim, data / "bench_sim.parquet", provenance(kind="bench_sim"))
+    with pytest.raises(results.ResultsError, match="bench_sim.parquet has no figure 'env_episodes_per_s'"):
+        results.render_block(data, "quick")
+    sim["env_episodes_per_s"] = 80.0
+    frame_sim = pd.DataFrame({"key": list(sim), "value": list(sim.values())})
+    write_parquet_atomic(frame_sim, data / "bench_sim.parquet", provenance(kind="bench_sim"))
+    body = results.render_block(data, "quick")
+    assert "costs 1.10-1.50x raw `mj_step` over the same states (median 1.27x of 3 interleaved runs)" in body
+    assert "flies 101 scripted landings per second (80 as Gymnasium episodes" in body
     write_parquet_atomic(frame, data / "bench_pipeline.parquet")  # no provenance: refused
     with pytest.raises(results.ResultsError, match="no provenance"):
         results.render_block(data, "quick")

@@ -73,7 +73,7 @@ __all__ = [
 
 
 def default_provenance(checkpoint_path: str | os.PathLike[str] | None = None) -> dict[str, str]:
-    """Source checkpoint (+ sha256), git commit, UTC date and library versions, as strings."""
+    """Source checkpoint (+ sha256), git commit, code digest, UTC date and library versions, as strings."""
     record = provenance()
     prov: dict[str, str] = {}
     if checkpoint_path is not None:
@@ -82,6 +82,7 @@ def default_provenance(checkpoint_path: str | os.PathLike[str] | None = None) ->
         if p.is_file():
             prov["source_sha256"] = sha256_file(p)
     prov["git_commit"] = str(record["git_commit"])
+    prov["code_digest"] = str(record["code_digest"])
     prov["date_utc"] = record["date_utc"]
     for name in ("invland", "torch", "stable-baselines3", "numpy"):
         prov[f"{name.replace('-', '_')}_version"] = record["versions"][name]
