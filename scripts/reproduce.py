@@ -81,10 +81,12 @@ NOTEBOOKS = [
 ]
 
 # What each notebook writes into data/ (as <stem>_<profile>.<ext>): a step whose input one of
-# these is reruns when the notebook does.
+# these is reruns when the notebook does. 03_landing_rates's tables come from its sweep, which
+# is a step of its own (reused on the same inputs even when the notebook reruns).
+SWEEP_OUTPUTS = ["landing_rates.parquet", "landing_trials.parquet"]
 NOTEBOOK_OUTPUTS = {
     "01_reward_convergence": ["reward_convergence.parquet"],
-    "03_landing_rates": ["landing_rates.parquet", "landing_trials.parquet"],
+    "03_landing_rates": [],
     "04_experiment_comparison": ["experiment_comparison.parquet", "twin_trials.csv", "twin_comparison.parquet"],
     "06_policy_region": ["policy_region.parquet", "policy_region_trajectories.parquet"],
     "08_robustness": ["robustness.parquet"],
@@ -518,7 +520,7 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
     )
     t1 = time.perf_counter()
     # The learned policy's sweep runs inside 03_landing_rates (sweep_tables, same reuse rule).
-    learned = (rates_path, data / f"landing_trials_{profile}.parquet")
+    learned = [data / _profiled(name, profile) for name in SWEEP_OUTPUTS]
     step_sweep("sweep learned (in 03_landing_rates)", policy, sweep, *learned, workers, plan, execute=False)
     run_notebook(
         "03_landing_rates",

@@ -113,7 +113,8 @@ def test_a_notebook_reruns_when_its_code_inputs_or_upstream_steps_change(rp, tmp
 def test_the_claims_notebook_does_not_take_its_own_output_as_input(rp):
     own = {o.rsplit(".", 1)[0] for o in rp.NOTEBOOK_OUTPUTS["07_summary"]}
     assert own == {"claims"} and not own & set(rp.CLAIM_INPUTS)
-    written = {o.rsplit(".", 1)[0] for nb, outs in rp.NOTEBOOK_OUTPUTS.items() if nb != "07_summary" for o in outs}
+    outputs = [o for nb, outs in rp.NOTEBOOK_OUTPUTS.items() if nb != "07_summary" for o in outs] + rp.SWEEP_OUTPUTS
+    written = {o.rsplit(".", 1)[0] for o in outputs}
     assert set(rp.CLAIM_INPUTS) <= written
 
 
