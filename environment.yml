@@ -6,7 +6,7 @@ name: invland
 channels:
   - conda-forge
 dependencies:
-  - python=3.11  # 3.12 and 3.13 work too (every pinned package has wheels for them)
+  - python=3.11  # tested; every locked package also has wheels for 3.12 and 3.13
   - pip
   - pip:
       - torch==2.13.0

@@ -576,6 +576,11 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
         plan.changing.setdefault(str(timings_path.resolve()), "reproduce")
         if not dry_run:
             timings["total_s"] = time.perf_counter() - t_all
+            timings["steps"] = len(plan.decisions)
+            timings["steps_run"] = sum(d.action not in ("reuse", "always") for d in plan.decisions)
+            timings["train_steps_run"] = sum(
+                d.step.startswith("train ") and d.action != "reuse" for d in plan.decisions
+            )
             prov = provenance(cfg.to_dict(), cfg.seeds, profile=profile, pipeline=prof, kind="reproduce_timings")
             write_json_atomic(timings_path, {"timings": timings, "provenance": prov})
     step_summary(results, data, profile, plan)

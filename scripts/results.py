@@ -180,7 +180,7 @@ def build_summary(data: Path, profile: str) -> dict[str, float]:
     if timings_path.is_file():
         stored = json.loads(timings_path.read_text())
         timings = stored.get("timings", stored)
-        for key in ("total_s", "train_s", "notebooks_s"):
+        for key in ("total_s", "train_s", "notebooks_s", "steps", "steps_run", "train_steps_run"):
             if key in timings:
                 out[f"time.{key}"] = float(timings[key])
 
@@ -470,11 +470,19 @@ def render_block(data: Path, profile: str) -> str:
         parts.append(ref)
     parts.append(_bench(data))
     if "time.total_s" in s:
-        parts.append(
-            f"- **Wall time**: this `make reproduce PROFILE={profile}` run took {s['time.total_s'] / 60:.1f} minutes "
-            f"on {prov.get('host', {}).get('cpus', '?')} cores (training {s['time.train_s'] / 60:.1f} minutes), "
-            f"reusing whatever earlier runs it could."
-        )
+        cores = prov.get("host", {}).get("cpus", "?")
+        minutes = s["time.total_s"] / 60
+        text = f"- **Wall time**: the last `make reproduce PROFILE={profile}` run took {minutes:.1f} minutes"
+        text += f" on {cores} cores"
+        if "time.steps_run" in s:
+            text += f", running {s['time.steps_run']:.0f} of its {s['time.steps']:.0f} steps (the others were reused)"
+            if s["time.train_steps_run"] > 0:
+                text += f"; training took {s['time.train_s'] / 60:.1f} minutes of it"
+        else:  # timings of an older pipeline, without step counts
+            if s.get("time.train_s", 0.0) >= 60:
+                text += f" (training {s['time.train_s'] / 60:.1f} minutes)"
+            text += ", reusing what earlier runs had made"
+        parts.append(text + ".")
     return "\n".join(parts) + "\n"
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+import json
 import sys
 from pathlib import Path
 
@@ -104,6 +105,8 @@ def data(tmp_path):
         {"domain_randomization": True}, [0], policy_describe={"tau_trigger_s": 0.2, "my_nmm": 8.0}
     )
     write_parquet_atomic(landing_rates(scripted), tmp_path / "landing_rates_scripted_quick.parquet", scripted_prov)
+    timings = {"total_s": 600.0, "train_s": 300.0, "steps": 16, "steps_run": 9, "train_steps_run": 3}
+    (tmp_path / "reproduce_timings_quick.json").write_text(json.dumps({"timings": timings, "provenance": prov}))
     claims = reports.claims(reports.measure_from_data(tmp_path, "quick"))
     write_parquet_atomic(claims, tmp_path / "claims_quick.parquet", provenance(kind="claims"))
     return tmp_path
@@ -127,6 +130,10 @@ def test_summary_values_come_from_the_tables(results, data):
     assert "the learned policy does at least as well in 75% of the cells" in body
     assert "four-leg rate mean 0.44, median 0.38" in body and "67% of failures are two-leg contacts" in body
     assert "- **Speed**: not measured in this tree" in body
+    assert (
+        "run took 10.0 minutes on" in body
+        and "running 9 of its 16 steps (the others were reused); training took 5.0" in body
+    )
 
 
 def test_the_block_round_trips_through_the_readme(results, data, tmp_path):
