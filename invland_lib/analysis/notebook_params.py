@@ -240,10 +240,19 @@ def number_list(
     return list_of(number(ge=ge, gt=gt, le=le, lt=lt), length, min_length, increasing, hint)
 
 
+def read_number_map(path: str) -> dict:
+    """The name -> number object of a JSON file: the file itself, or its ``"rewards"`` entry (the
+    pipeline's baselines file holds ``{"inputs", "rewards", "provenance"}``)."""
+    data = json.loads(Path(path).read_text())
+    if isinstance(data, dict) and isinstance(data.get("rewards"), dict):
+        return data["rewards"]
+    return data
+
+
 def json_number_map(path: str) -> str | None:
-    """A :attr:`Param.check`: the file holds a JSON object of name -> number."""
+    """A :attr:`Param.check`: the file holds a JSON object of name -> number (see :func:`read_number_map`)."""
     try:
-        data = json.loads(Path(path).read_text())
+        data = read_number_map(path)
     except (OSError, ValueError) as err:
         return f"is not valid JSON: {err}"
     if not isinstance(data, dict) or not all(
