@@ -34,8 +34,8 @@ import invland_lib.sim.simulator as sim_module
 from invland_lib.analysis.evaluation import run_episode
 from invland_lib.envs.landing_env import InvertedLandingEnv
 from invland_lib.learn.policies import ScriptedPolicy
-from invland_lib.sim.params import RobotParams
 from invland_lib.provenance import provenance, write_parquet_atomic
+from invland_lib.sim.params import RobotParams
 from invland_lib.sim.simulator import LandingSim, fly_scripted
 
 OUT = Path(__file__).resolve().parent.parent / "data" / "bench_sim.parquet"
