@@ -318,7 +318,9 @@ def sweep_tables(
     if reuse and sweep_status(inputs, rates_path, trials_path)[0]:
         return pd.read_parquet(trials_path), pd.read_parquet(rates_path), True
     policy = make_policy(policy_spec)  # deterministic for a trained policy; sweep() applies the mode
-    acting, _ = apply_policy_mode(policy, inputs["policy_mode"], strict=policy_mode is not None)
+    acting, _ = apply_policy_mode(
+        policy, sweep_settings(preset, policy_mode, env_kwargs)[1], strict=policy_mode is not None
+    )
     trial_rows = sweep(
         policy,
         v_arr,
