@@ -200,8 +200,47 @@ def test_missing_keys_are_not_tested(missing):
     assert set(claims(dict.fromkeys(keys, missing))["verdict"]) == {"not tested"}
 
 
-def test_pgpe_is_never_tested():
-    assert verdict({"pgpe_rollout_ratio": 0.14}, "pgpe_rollouts") == "not tested"
+# The paper's 14 %: holds within a factor 1.5 ([9.33, 21] %), partly within a factor 3 ([4.67, 42] %).
+@pytest.mark.parametrize(
+    "ratio, expected",
+    [
+        (0.14, "holds"),
+        (0.0933, "holds"),
+        (0.0932, "partly"),
+        (0.21, "holds"),
+        (0.2101, "partly"),
+        (0.0467, "partly"),
+        (0.0466, "does not hold"),
+        (0.42, "partly"),
+        (0.4201, "does not hold"),
+    ],
+)
+def test_rollout_ratio_at_its_band_edges(ratio, expected):
+    assert verdict({"pgpe_rollout_ratio": ratio}, "pgpe_rollouts") == expected
+
+
+def test_rollout_ratio_text_and_rule_name_the_grid():
+    measured = {
+        "pgpe_rollout_ratio": 1000 / 20000,
+        "pgpe_rollouts": {"per_condition_rollouts": 20000.0, "sac_rollouts": 1000.0, "level": 0.8, "measured_runs": 30},
+    }
+    row = claims(measured).set_index("id").loc["pgpe_rollouts"]
+    assert row["verdict"] == "partly"
+    assert row["measured"].startswith("5.0% (SAC 1000 / 20000 rollouts); EPHE over 21x17, 3 runs per cell (authors)")
+    assert "from 30 measured runs" in row["measured"] and "grid mean 0.80" in row["measured"]
+    assert "21x17, 3 runs per cell (authors) grid" in row["rule"]
+    assert "is in [9.33, 21]%; partly if in [4.67, 42]%" in row["rule"]
+
+
+@pytest.mark.parametrize("low, expected", [(0.4201, "does not hold"), (0.42, "not tested"), (0.05, "not tested")])
+def test_rollout_ratio_when_sac_never_reached_the_level(low, expected):
+    """Only a lower bound (SAC's run length / EPHE's rollouts): decisive only above the partly band."""
+    row = claims({"pgpe_rollout_ratio_min": low}).set_index("id").loc["pgpe_rollouts"]
+    assert row["verdict"] == expected and row["measured"].startswith(f"> {100 * low:.1f}%: no SAC seed")
+
+
+def test_a_measured_ratio_wins_over_its_lower_bound():
+    assert verdict({"pgpe_rollout_ratio": 0.14, "pgpe_rollout_ratio_min": 0.9}, "pgpe_rollouts") == "holds"
 
 
 def test_every_claim_gets_its_expected_verdict():
@@ -225,7 +264,7 @@ def test_every_claim_gets_its_expected_verdict():
         "two_leg_share_of_failures": 0.8,
         "experiment_trials": [trial("four_leg", 0.9), trial("two_leg", 0.2, 2.25, 70.0)],
         "trigger_boundary_tau_median": 0.32,
-        "pgpe_rollout_ratio": 0.2,
+        "pgpe_rollout_ratio": 0.5,
     }
     expected = {
         "reward_3000": "partly",
@@ -242,7 +281,7 @@ def test_every_claim_gets_its_expected_verdict():
         "two_leg_failures": "holds",
         "experiments": "holds",
         "trigger_region": "partly",
-        "pgpe_rollouts": "not tested",
+        "pgpe_rollouts": "does not hold",
     }
     table = claims(measured).set_index("id")
     assert table["verdict"].to_dict() == expected

@@ -118,3 +118,31 @@ def test_measure_from_data_feeds_the_claims(tmp_path):
     assert "tau_trg_mean" not in measured and "experiment_trials" not in measured
     table = claims(measured).set_index("id")["verdict"]
     assert table["convergence"] == "holds" and table["phi30"] == "holds" and table["tau_trg"] == "not tested"
+
+
+def test_measure_from_data_reads_the_rollout_ratio(tmp_path):
+    from invland_lib.analysis.efficiency import efficiency_table
+
+    results = pd.DataFrame(
+        {
+            "method": ["ephe"] * 4,
+            "v_mps": [2.0, 2.0, 3.0, 3.0],
+            "phi_deg": [40.0, 70.0, 40.0, 70.0],
+            "run": 0,
+            "rollouts_to_convergence": [60, 90, 60, 90],
+            "rollouts_total": [78, 108, 78, 108],
+            "four_leg_rate": 0.5,
+        }
+    )
+    log = pd.DataFrame({"seed": 0, "episode": np.arange(1, 2001), "four_leg": np.arange(2000) >= 1000})
+    table = efficiency_table(results, log, window=100)  # SAC's trailing rate reaches 0.5 at episode 1050
+    write_parquet_atomic(table, tmp_path / "efficiency_t.parquet", {"config": {}})
+    m = measure_from_data(tmp_path, "t")
+    # 21 x 17 cells x 3 runs x 75 rollouts per run
+    assert m["pgpe_rollouts"]["per_condition_rollouts"] == 21 * 17 * 3 * 75
+    assert m["pgpe_rollout_ratio"] == pytest.approx(1050 / (21 * 17 * 3 * 75))
+    assert claims(m).set_index("id").loc["pgpe_rollouts", "verdict"] == "does not hold"  # 1.96 % < 4.67 %
+    never = efficiency_table(results, log.assign(four_leg=False), window=100)
+    write_parquet_atomic(never, tmp_path / "efficiency_t.parquet", {"config": {}})
+    m = measure_from_data(tmp_path, "t")
+    assert "pgpe_rollout_ratio" not in m and m["pgpe_rollout_ratio_min"] == pytest.approx(2000 / (21 * 17 * 3 * 75))

@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from invland_lib.analysis.efficiency import CLAIM_GRID, CLAIM_METHOD
 from invland_lib.analysis.tables import is_finite_number
 from invland_lib.facts import CONVERGENCE_LEVEL, PUBLISHED, REGIONS
 
@@ -54,6 +55,9 @@ TWO_LEG_SHARE_HOLDS = 0.5
 TWO_LEG_SHARE_PARTLY = 0.30
 #: Experiments (docs/reference.md §8.4): a simulated cell is "high" when its four-leg rate is at least this.
 EXPERIMENT_HIGH_RATE = 0.5
+#: Rollout ratio (docs/reference.md §8.6): "holds" within this factor of the paper's ratio, "partly" within the second.
+RATIO_FACTOR_HOLDS = 1.5
+RATIO_FACTOR_PARTLY = 3.0
 
 
 def _r(x: float) -> float:
@@ -291,6 +295,29 @@ def _region_claim(id: str, claim: str, band_key: str, side: str) -> Claim:
     )
 
 
+# --- rollout ratio, docs/reference.md §8.6, §13 (in percent)
+RATIO_PCT = 100 * float(PUBLISHED["rollout_ratio"])
+RATIO_HOLDS = Band(round(RATIO_PCT / RATIO_FACTOR_HOLDS, 2), round(RATIO_PCT * RATIO_FACTOR_HOLDS, 2))
+RATIO_PARTLY = Band(round(RATIO_PCT / RATIO_FACTOR_PARTLY, 2), round(RATIO_PCT * RATIO_FACTOR_PARTLY, 2))
+
+
+def _judge_ratio(m: Mapping[str, Any]) -> tuple[str, str]:
+    d = m.get("pgpe_rollouts") or {}
+    pc = d.get("per_condition_rollouts")
+    where = f"{CLAIM_METHOD.upper()} over {CLAIM_GRID}"
+    if d.get("measured_runs") is not None:
+        where += f", from {d['measured_runs']} measured runs"
+    if is_finite_number(d.get("level")):
+        where += f"; SAC until its trailing four-leg rate reached {CLAIM_METHOD.upper()}'s grid mean {d['level']:.2f}"
+    if _present(m.get("pgpe_rollout_ratio")):
+        x = 100 * float(m["pgpe_rollout_ratio"])
+        counts = f" (SAC {d['sac_rollouts']:.0f} / {pc:.0f} rollouts)" if is_finite_number(pc) else ""
+        return f"{x:.1f}%{counts}; {where}", verdict_of(x, RATIO_HOLDS, RATIO_PARTLY)
+    low = 100 * float(m["pgpe_rollout_ratio_min"])
+    text = f"> {low:.1f}%: no SAC seed reached the level in its run; {where}"
+    return text, "does not hold" if low > RATIO_PARTLY.hi else "not tested"
+
+
 REWARD_AT = float(PUBLISHED["reward_at_3000"])
 RATE_MEAN, RATE_MEDIAN = float(PUBLISHED["rate_mean"]), float(PUBLISHED["rate_median"])
 TRIGGER_REGION_BAND = tuple(PUBLISHED["trigger_region_tau_band_s"])
@@ -408,11 +435,20 @@ CLAIMS: tuple[Claim, ...] = (
     ),
     Claim(
         "pgpe_rollouts",
-        f"Deep RL needed about {100 * PUBLISHED['rollout_ratio']:g}% of the rollouts of per-condition PGPE",
-        f"about {100 * PUBLISHED['rollout_ratio']:g}%",
-        ("pgpe_rollout_ratio",),
-        "always not tested: the bundle does not re-run the earlier PGPE/EPHE method",
-        None,
+        f"Deep RL needed about {RATIO_PCT:g}% of the rollouts of per-condition PGPE",
+        f"about {RATIO_PCT:g}%",
+        ("pgpe_rollout_ratio|pgpe_rollout_ratio_min",),
+        band_rule(
+            f"100 x SAC's rollouts / {CLAIM_METHOD.upper()}'s over the {CLAIM_GRID} grid (the measured mean "
+            "rollouts to convergence per run, times the grid's runs; SAC's count: the mean over seeds of the "
+            f"episode at which its trailing four-leg rate reached {CLAIM_METHOD.upper()}'s grid-mean four-leg rate)",
+            RATIO_HOLDS,
+            RATIO_PARTLY,
+            "%",
+        )
+        + f"; when no SAC seed got there, does not hold if even its run length gives > {RATIO_PARTLY.hi:g}%, "
+        "else not tested",
+        _judge_ratio,
     ),
 )
 
@@ -449,6 +485,10 @@ def claims(measured: Mapping[str, Any]) -> pd.DataFrame:
     ``two_leg_share_of_failures``   share of non-four-leg sweep trials that were two-leg landings
     ``experiment_trials``           list of {trial_id, V_mps, phi_deg, outcome, sim_four_leg_rate}
     ``trigger_boundary_tau_median`` median over (D_ceil, theta_x) of the largest triggering tau, s
+    ``pgpe_rollout_ratio``          SAC / EPHE rollouts over the claim's grid (``CLAIM_GRID``)
+    ``pgpe_rollout_ratio_min``      its lower bound (SAC's run length) when no SAC seed got there
+    ``pgpe_rollouts``               dict: ``per_condition_rollouts``, ``sac_rollouts``, ``level``,
+                                    ``measured_runs`` (shown in the text only)
     ==============================  ===========================================================
     """
     measured = dict(measured)

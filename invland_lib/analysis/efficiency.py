@@ -13,17 +13,27 @@ count (docs/reference.md §8.6, §13). These functions make the count explicit f
   the exploring policy; one SAC episode is one rollout;
 * :func:`efficiency_table`: both, and their ratio SAC / per-condition, for named grids
   (:data:`GRIDS`: the 21 x 17 map with one run per cell, with the authors' three runs per cell, and
-  a coarser 6 x 5 grid).
+  a coarser 6 x 5 grid);
+* :func:`per_condition_grid`: run EPHE and/or PGPE at every cell of a (V, phi) grid, in parallel,
+  with the seeds a study (:mod:`invland_lib.analysis.study`) gives the same cells, and
+  :func:`per_condition_from_study`: the same table from a finished study's ``results.parquet``.
+
+The claim of docs/reference.md §8.6 is judged on :data:`CLAIM_METHOD` (EPHE, the method the authors
+ran, §13) over :data:`CLAIM_GRID` (the Fig. 4a grid with the authors' three runs per cell).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from invland_lib.analysis.evaluation import trial_seed
+from invland_lib.analysis.parallel import parallel_map
+from invland_lib.learn.ephe import METHODS, ConditionResult, EPHESettings, run_condition
 from invland_lib.learn.training import episodes_to_reach
 
 # name -> (cells, runs per cell). docs/reference.md §8.3 (21 x 17 map), §13 (three runs per cell).
@@ -33,6 +43,11 @@ GRIDS: dict[str, tuple[int, int]] = {
     "6x5, 1 run per cell": (6 * 5, 1),
 }
 ROLLOUT_COUNTS = ("rollouts_to_convergence", "rollouts_total")
+#: The grid and method the claims table judges the 14 % against (docs/reference.md §8.6, §13).
+CLAIM_GRID = "21x17, 3 runs per cell (authors)"
+CLAIM_METHOD = "ephe"
+#: The columns of a per-condition results table (one row per run; a ConditionResult summary).
+RESULT_COLUMNS = tuple(k for k in ConditionResult.__dataclass_fields__ if k != "rollouts")
 
 
 def _check_results(results: pd.DataFrame, count: str) -> None:
@@ -113,7 +128,8 @@ def efficiency_table(
     ``level`` is the grid mean SAC must reach; by default each method's own measured grid-mean
     four-leg rate (so SAC is asked for the coverage that method achieved). SAC's count is the mean
     over the seeds that reached the level (``sac_seeds_reached`` of ``sac_seeds``); the ratio
-    SAC / per-condition is NaN if no seed reached it. ``sac_rollouts`` instead fixes SAC's count
+    SAC / per-condition is NaN if no seed reached it (``sac_run_episodes``, the shortest SAC run,
+    then bounds SAC's count from below). ``sac_source`` is "log" or "fixed". ``sac_rollouts`` instead fixes SAC's count
     (e.g. the paper's "about 3000 episodes", docs/reference.md §8.1); then ``sac_log`` may be None.
     """
     _check_results(results, count)
@@ -124,6 +140,10 @@ def efficiency_table(
     grids = GRIDS if grids is None else grids
     if not grids:
         raise ValueError("grids is empty")
+    run_episodes = math.nan
+    if sac_log is not None and sac_rollouts is None and len(sac_log):
+        seeds = sac_log["seed"] if "seed" in sac_log.columns else pd.Series(0, index=sac_log.index)
+        run_episodes = float(sac_log.groupby(seeds)["episode"].max().min())
     rows = []
     for _, part in results.groupby("method", sort=True):
         target = grid_mean_four_leg(part) if level is None else float(level)
@@ -136,6 +156,7 @@ def efficiency_table(
             pc = per_condition_rollouts(part, cells, runs_per_cell, count=count)
             rows.append(
                 {
+                    "sac_source": "fixed" if sac_rollouts is not None else "log",
                     "grid": name,
                     "cells": cells,
                     "runs_per_cell": runs_per_cell,
@@ -145,8 +166,117 @@ def efficiency_table(
                     "sac_window": int(window),
                     "sac_seeds": len(reach),
                     "sac_seeds_reached": int(reach.notna().sum()),
+                    "sac_run_episodes": run_episodes,
                     "sac_rollouts": sac,
                     "ratio_sac_to_per_condition": sac / pc["rollouts"] if math.isfinite(sac) else math.nan,
                 }
             )
     return pd.DataFrame(rows)
+
+
+# ------------------------------------------------------------------------------ running a grid
+def condition_seed(run: int, cell: int) -> int:
+    """Seed of per-condition run ``run`` at grid cell ``cell`` (row-major over V, then phi); the
+    study and :func:`per_condition_grid` use it, so both fly the same rollouts for the same cell."""
+    return trial_seed(int(run), int(cell), 0, stream=31)
+
+
+def condition_run(cfg: dict[str, Any]) -> ConditionResult:
+    """One per-condition run from a task config (keys ``method, v_mps, phi_deg, run, run_seed,
+    eval_landings, max_episodes, env``); EPHE's stopping budget is PGPE's generation cap."""
+    protocol = EPHESettings(eval_landings=cfg["eval_landings"], max_episodes=cfg["max_episodes"])
+    if cfg["method"] == "ephe":
+        options: dict[str, Any] = {"settings": protocol}
+    else:
+        from invland_lib.learn.pgpe import PGPESettings  # lazy: evotorch imports torch
+
+        options = {"settings": PGPESettings(max_generations=cfg["max_episodes"], protocol=protocol)}
+    return run_condition(
+        (cfg["v_mps"], cfg["phi_deg"]),
+        method=cfg["method"],
+        run=cfg["run"],
+        seed=cfg["run_seed"],
+        env_kwargs=cfg["env"],
+        **options,
+    )
+
+
+def _summary(cfg: dict[str, Any]) -> dict[str, Any]:
+    return condition_run(cfg).summary()
+
+
+def _positive(name: str, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ValueError(f"{name} must be a positive integer, got {value!r}")
+    return int(value)
+
+
+def per_condition_grid(
+    v_values: Sequence[float],
+    phi_values: Sequence[float],
+    methods: Sequence[str] = METHODS,
+    runs: Sequence[int] = (0,),
+    env_kwargs: dict[str, Any] | None = None,
+    eval_landings: int = 20,
+    max_episodes: int = 15,
+    workers: int = 1,
+    progress: bool = False,
+) -> pd.DataFrame:
+    """Every (method, run, V, phi) of a grid: one :func:`condition_run` each, ``workers`` at a time.
+
+    ``runs`` are run indices: run ``r`` starts from tau_0 = TAU0_CHOICES_S[r % 3] (docs/reference.md
+    §13; 0, 1, 2 are the authors' three runs per cell) and is seeded by :func:`condition_seed`.
+    Returns one row per run with :data:`RESULT_COLUMNS`, in (method, run, V, phi) order.
+    """
+    v = [float(x) for x in v_values]
+    phi = [float(x) for x in phi_values]
+    for name, values in (("v_values", v), ("phi_values", phi), ("methods", list(methods)), ("runs", list(runs))):
+        if not values:
+            raise ValueError(f"{name} is empty")
+    for m in methods:
+        if m not in METHODS:
+            raise ValueError(f"unknown method {m!r} in methods; choose from {list(METHODS)}")
+    for r in runs:
+        if isinstance(r, bool) or not isinstance(r, (int, np.integer)) or r < 0:
+            raise ValueError(f"runs must hold non-negative integers, got {r!r}")
+    eval_landings = _positive("eval_landings", eval_landings)
+    max_episodes = _positive("max_episodes", max_episodes)
+    jobs = [
+        {
+            "method": m,
+            "v_mps": vi,
+            "phi_deg": pj,
+            "run": int(r),
+            "run_seed": condition_seed(int(r), i * len(phi) + j),
+            "eval_landings": eval_landings,
+            "max_episodes": max_episodes,
+            "env": dict(env_kwargs or {}),
+        }
+        for m in methods
+        for r in runs
+        for i, vi in enumerate(v)
+        for j, pj in enumerate(phi)
+    ]
+    rows = parallel_map(_summary, jobs, workers, progress, desc="per-condition", unit="run")
+    return pd.DataFrame(rows, columns=list(RESULT_COLUMNS))
+
+
+def per_condition_from_study(table: pd.DataFrame) -> pd.DataFrame:
+    """The per-condition runs of a study's ``results.parquet`` (finished EPHE/PGPE tasks), with
+    :data:`RESULT_COLUMNS` (the study's ``seed`` is the run index; ``run_seed`` is not kept there).
+
+    A ValueError when the table has no finished per-condition task or lacks a column.
+    """
+    if "kind" not in table.columns or "status" not in table.columns:
+        raise ValueError("not a study results table: it lacks the columns 'kind' and 'status'")
+    rows = table[table["kind"].isin(METHODS) & table["status"].isin(["done", "skipped"])]
+    if rows.empty:
+        raise ValueError(f"the study results hold no finished per-condition ({'/'.join(METHODS)}) task")
+    missing = sorted({"method", "v_mps", "phi_deg", "run", *ROLLOUT_COUNTS, "four_leg_rate"} - set(rows.columns))
+    if missing:
+        raise ValueError(f"the study results lack column(s) {missing}")
+    out = rows.reindex(columns=list(RESULT_COLUMNS)).reset_index(drop=True)
+    for col in ("v_mps", "phi_deg", "four_leg_rate", *ROLLOUT_COUNTS):
+        out[col] = out[col].astype(float)
+    out["run"] = out["run"].astype("int64")
+    return out

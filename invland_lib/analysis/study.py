@@ -142,7 +142,7 @@ def _positive_int(section: str, key: str, value: Any) -> int:
 
 def parse_study(raw: dict[str, Any], source: str = "study") -> Study:
     """Check a study mapping and expand it into tasks. Every error is a :class:`StudyError`."""
-    from invland_lib.analysis.evaluation import trial_seed
+    from invland_lib.analysis.efficiency import condition_seed
     from invland_lib.learn.training import ConfigError, load_config
 
     if not isinstance(raw, dict):
@@ -253,7 +253,7 @@ def parse_study(raw: dict[str, Any], source: str = "study") -> Study:
                                     "v_mps": v,
                                     "phi_deg": phi,
                                     "run": seed,
-                                    "run_seed": trial_seed(seed, cell, 0, stream=31),
+                                    "run_seed": condition_seed(seed, cell),
                                     "eval_landings": eval_landings,
                                     "max_episodes": max_episodes,
                                     "env": _jsonable(preset_kwargs(preset, gear=gear)),
@@ -389,23 +389,9 @@ def _run_sweep(cfg: dict[str, Any], out: Path, policy_path: Path) -> dict[str, A
 
 
 def _run_per_condition(cfg: dict[str, Any], out: Path) -> dict[str, Any]:
-    from invland_lib.learn.ephe import EPHESettings, run_condition
+    from invland_lib.analysis.efficiency import condition_run
 
-    protocol = EPHESettings(eval_landings=cfg["eval_landings"], max_episodes=cfg["max_episodes"])
-    if cfg["method"] == "ephe":
-        options: dict[str, Any] = {"settings": protocol}
-    else:
-        from invland_lib.learn.pgpe import PGPESettings
-
-        options = {"settings": PGPESettings(max_generations=cfg["max_episodes"], protocol=protocol)}
-    result = run_condition(
-        (cfg["v_mps"], cfg["phi_deg"]),
-        method=cfg["method"],
-        run=cfg["run"],
-        seed=cfg["run_seed"],
-        env_kwargs=cfg["env"],
-        **options,
-    )
+    result = condition_run(cfg)
     summary = result.summary()
     write_parquet_atomic(result.rollouts, out / "rollouts.parquet", provenance(cfg, [cfg["run_seed"]], kind="rollouts"))
     return summary

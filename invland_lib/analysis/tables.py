@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from invland_lib.analysis.efficiency import CLAIM_GRID, CLAIM_METHOD
 from invland_lib.analysis.evaluation import summarize_rates
 from invland_lib.analysis.plots import choose_window, trailing_mean_rewards
 from invland_lib.envs.landing_env import TRIGGER_THRESHOLD
@@ -214,7 +215,9 @@ def measure_from_data(data_dir: str | os.PathLike[str], profile: str) -> dict[st
 
     Reads whichever of these exist (a missing file leaves its keys out, so those claims come out
     "not tested"): ``reward_convergence_``, ``landing_rates_``, ``landing_trials_``,
-    ``experiment_comparison_`` and ``policy_region_<profile>.parquet``.
+    ``experiment_comparison_``, ``policy_region_`` and ``efficiency_<profile>.parquet`` (its row
+    for :data:`~invland_lib.analysis.efficiency.CLAIM_METHOD` over
+    :data:`~invland_lib.analysis.efficiency.CLAIM_GRID`, with SAC's count from its log).
     """
     d = Path(data_dir)
     m: dict[str, Any] = {}
@@ -286,4 +289,21 @@ def measure_from_data(data_dir: str | os.PathLike[str], profile: str) -> dict[st
         b = trigger_boundary_tau(pd.read_parquet(path("policy_region")))["boundary_tau_s"].dropna()
         if len(b):
             m["trigger_boundary_tau_median"] = float(b.median())
+    if path("efficiency").exists():
+        e = pd.read_parquet(path("efficiency"))
+        sel = e[(e["sac_source"] == "log") & (e["method"] == CLAIM_METHOD) & (e["grid"] == CLAIM_GRID)]
+        if len(sel) > 1:
+            raise ValueError(f"{path('efficiency')} holds {len(sel)} rows for {CLAIM_METHOD} over {CLAIM_GRID}")
+        if len(sel):
+            row = sel.iloc[0]
+            m["pgpe_rollouts"] = {
+                "per_condition_rollouts": float(row["rollouts"]),
+                "sac_rollouts": float(row["sac_rollouts"]),
+                "level": float(row["level"]),
+                "measured_runs": int(row["measured_runs"]),
+            }
+            if is_finite_number(row["ratio_sac_to_per_condition"]):
+                m["pgpe_rollout_ratio"] = float(row["ratio_sac_to_per_condition"])
+            elif is_finite_number(row["sac_run_episodes"]):
+                m["pgpe_rollout_ratio_min"] = float(row["sac_run_episodes"]) / float(row["rollouts"])
     return m

@@ -1,0 +1,21 @@
+# A reduced landing-gear study whose results are committed (data/studies/legs_small_rates.parquet)
+# and rendered by notebooks/11_leg_designs.ipynb: the six gears of docs/reference.md §1, three seeds,
+# 1500 episodes of the quick train config (studies/legs.yaml trains 3000 with the paper config),
+# swept over a coarse 11 x 9 grid with 10 trials per cell (the paper: 21 x 17 x 30, §8.3).
+# Run: invland study studies/legs_small.yaml
+name: legs_small
+description: SAC with each landing gear, 3 seeds x 1500 episodes (quick config), swept over an 11 x 9 grid x 10 trials
+grid:
+  preset: [paper]
+  gear: [NL, NS, WL, WS, XNL, XNS]
+  seed: [0, 1, 2]
+  method: [sac]
+sac:
+  config: quick
+  episodes: 1500
+  checkpoint_every: 500
+sweep:
+  v: {min: 1.5, max: 3.5, n: 11}
+  phi: {min: 30.0, max: 90.0, n: 9}
+  trials: 10
+  seed: 0
