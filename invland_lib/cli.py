@@ -46,7 +46,8 @@ def _cmd_train(args: argparse.Namespace) -> int:
     seeds = [args.seed] if args.seed is not None else cfg.seeds
     for seed in seeds:
         out = Path(args.out) if len(seeds) == 1 else Path(args.out) / f"seed_{seed}"
-        policy = train(cfg, seed, out, episodes=args.episodes, progress=not args.no_progress)
+        tb = Path(args.tensorboard) / f"seed_{seed}" if args.tensorboard else None
+        policy = train(cfg, seed, out, episodes=args.episodes, progress=not args.no_progress, tensorboard_dir=tb)
         print(f"seed {seed}: policy {policy}")
     return 0
 
@@ -131,6 +132,12 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--seed", type=int, default=None, help="one seed (default: every seed of the config)")
     tr.add_argument("--episodes", type=int, default=None, help="episodes per seed (default: the config's)")
     tr.add_argument("--out", required=True, help="run directory (per-seed subdirectories when several seeds)")
+    tr.add_argument(
+        "--tensorboard",
+        default=None,
+        metavar="DIR",
+        help="also log each episode (reward, its terms, tau and My at trigger) to TensorBoard in DIR/seed_<seed>",
+    )
     tr.add_argument("--no-progress", action="store_true")
     tr.set_defaults(func=_cmd_train)
 

@@ -1,5 +1,6 @@
 """Studies: the YAML is checked before anything runs; tasks run on a local Ray; re-runs skip and resume."""
 
+import dataclasses
 import json
 import socket
 from pathlib import Path
@@ -95,6 +96,23 @@ def test_shipped_studies_parse():
 def test_bad_study_input_is_a_clear_error(raw, match):
     with pytest.raises(StudyError, match=match):
         parse_study(raw)
+
+
+def test_tensorboard_option_reaches_the_training_tasks_only(tmp_path):
+    from invland_lib.analysis.study import execute_task
+
+    study = parse_study({**_with(grid__method=["sac"], per_condition=None), "tensorboard": str(tmp_path / "tb")})
+    train_task, sweep_task = study.tasks
+    assert train_task.tensorboard_dir == str(tmp_path / "tb" / "sac" / "paper" / "NL" / "seed0")
+    assert sweep_task.tensorboard_dir is None
+    assert train_task.config == parse_study(_with(grid__method=["sac"], per_condition=None)).tasks[0].config
+    with pytest.raises(StudyError, match="tensorboard must be a directory path string"):
+        parse_study({**TINY, "tensorboard": 3})
+    short = dataclasses.replace(
+        train_task, config={**train_task.config, "train_config": {**train_task.config["train_config"], "episodes": 3}}
+    )
+    execute_task(short, tmp_path / "out")
+    assert len(list(Path(train_task.tensorboard_dir).glob("events.out.tfevents.*"))) == 1
 
 
 def test_optional_presets_are_included_only_where_defined():
@@ -193,6 +211,9 @@ def test_a_tiny_study_on_local_ray_then_skip_and_resume(tmp_path, capsys):
     sweep = table.set_index("kind").loc["sweep"]
     assert 0.0 <= sweep.mean_four_leg_rate <= 1.0
     assert (Path(sweep.out_dir) / "rates.parquet").exists()
+    gathered = pd.read_parquet(out / "sweep_rates.parquet")
+    assert gathered[["task_id", "preset", "gear", "seed"]].iloc[0].tolist() == [sweep.task_id, "paper", "NL", 0]
+    assert len(gathered) == 1 and gathered.four_leg_rate.iloc[0] == sweep.mean_four_leg_rate
     stored = pd.read_parquet(out / "results.parquet")
     assert len(stored) == 6
     prov = read_parquet_provenance(out / "results.parquet")

@@ -149,3 +149,39 @@ def test_episodes_to_reach():
     assert episodes_to_reach(r, 0.8, 500) == 1000
     assert episodes_to_reach(np.full(2000, 0.5), 0.8, 500) is None
     assert episodes_to_reach(np.ones(100), 0.8, 500) is None
+
+
+def test_tensorboard_logs_every_episode_of_the_parquet_log(tmp_path):
+    """`invland train --tensorboard DIR`: one event per episode and tag, equal to the parquet log."""
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    from invland_lib.cli import main
+    from invland_lib.learn.training import TENSORBOARD_TAGS
+
+    out, tb = tmp_path / "run", tmp_path / "tb"
+    args = ["train", "--config", "quick", "--seed", "0", "--episodes", "20", "--out", str(out), "--no-progress"]
+    assert main([*args, "--tensorboard", str(tb)]) == 0
+    files = list((tb / "seed_0").glob("events.out.tfevents.*"))
+    assert len(files) == 1
+    acc = EventAccumulator(str(tb / "seed_0"))
+    acc.Reload()
+    tags = set(acc.Tags()["scalars"])
+    expected = {
+        "episode/reward",
+        "episode/r_d",
+        "episode/r_tau",
+        "episode/r_theta",
+        "episode/r_legs",
+        "episode/tau_trg_s",
+        "episode/my_nmm",
+    }
+    assert expected <= tags and tags == set(TENSORBOARD_TAGS.values())
+    log = read_log(out)
+    reward = acc.Scalars("episode/reward")
+    assert [e.step for e in reward] == log["episode"].tolist() == list(range(1, 21))
+    assert np.allclose([e.value for e in reward], log["reward"], atol=1e-6)
+    # tau and My only where the episode triggered
+    trig = log[log["triggered"]]
+    my = acc.Scalars("episode/my_nmm")
+    assert [e.step for e in my] == trig["episode"].tolist()
+    assert np.allclose([e.value for e in my], trig["my_nmm"], atol=1e-5)

@@ -10,6 +10,7 @@ A study YAML crosses preset x gear x seed x method (``sac``, ``ephe``, ``pgpe``)
       seed: [0, 1, 2]
       method: [sac]
     sac: {config: paper, episodes: 3000}                   # a training task per (preset, gear, seed)
+    tensorboard: runs/tb/legs    # optional: each training task also logs to TensorBoard in <dir>/<task id>
     sweep: {v: {min: 1.5, max: 3.5, n: 21}, phi: [30, 60, 90], trials: 30, seed: 0}
     per_condition: {v: ..., phi: ..., eval_landings: 20}   # ephe/pgpe: one task per cell and seed
 
@@ -19,7 +20,9 @@ when a ``sweep`` section is given; it waits for its training task), and ``ephe``
 start threshold, docs/reference.md §13). Every task writes into ``<out>/<task id>/`` and finishes
 by writing ``done.json`` with its config; a re-run skips a task whose ``done.json`` has the same
 config and refuses one whose config differs. An interrupted training task resumes from its
-checkpoint (``train`` does that). All rows gather into ``<out>/results.parquet``, with provenance.
+checkpoint (``train`` does that). All rows gather into ``<out>/results.parquet``, and every sweep's
+per-cell rates into ``<out>/sweep_rates.parquet``, with provenance. With ``tensorboard: DIR`` each
+training task also logs its episodes to TensorBoard in ``DIR/<task id>`` (not part of its config).
 
 Ray: by default an embedded local Ray with this machine's cores (nothing to start by hand);
 ``address`` (or ``RAY_ADDRESS``) joins a running cluster, whose nodes must have this package
@@ -50,7 +53,8 @@ from invland_lib.sim.params import GEAR_PRESETS
 
 METHODS: tuple[str, ...] = ("sac", *PER_CONDITION_METHODS)
 MARKER = "done.json"
-_TOP_KEYS = {"name", "description", "out", "grid", "sac", "sweep", "per_condition"}
+SWEEP_RATES = "sweep_rates.parquet"  # every finished sweep's per-cell rates, next to results.parquet
+_TOP_KEYS = {"name", "description", "out", "tensorboard", "grid", "sac", "sweep", "per_condition"}
 _GRID_KEYS = {"preset", "optional_preset", "gear", "seed", "method"}
 _SAC_KEYS = {"config", "episodes", "checkpoint_every"}
 _SWEEP_KEYS = {"v", "phi", "trials", "seed"}
@@ -73,6 +77,8 @@ class Task:
     kind: str  # "train" | "sweep" | "ephe" | "pgpe"
     config: dict[str, Any]
     depends_on: str | None = None
+    # Where a training task also logs TensorBoard events; not part of ``config`` (it changes no result).
+    tensorboard_dir: str | None = None
 
     def out_dir(self, root: Path) -> Path:
         return root / self.task_id
@@ -182,6 +188,9 @@ def parse_study(raw: dict[str, Any], source: str = "study") -> Study:
         if len(set(map(str, axis))) != len(axis):
             raise StudyError(f"grid.{axis_name} lists a value twice: {axis!r}")
 
+    tensorboard = raw.get("tensorboard")
+    if tensorboard is not None and (not isinstance(tensorboard, str) or not tensorboard):
+        raise StudyError(f"tensorboard must be a directory path string, got {tensorboard!r}")
     sac = _section(raw, "sac", _SAC_KEYS)
     sweep = _section(raw, "sweep", _SWEEP_KEYS)
     pc = _section(raw, "per_condition", _PER_CONDITION_KEYS)
@@ -220,7 +229,8 @@ def parse_study(raw: dict[str, Any], source: str = "study") -> Study:
                     common = {"method": "sac", "preset": preset, "gear": gear, "seed": seed}
                     tid = f"sac/{preset}/{gear}/seed{seed}"
                     train_cfg = {**common, "train_config": _jsonable(cfg.to_dict())}
-                    tasks.append(Task(f"{tid}/train", "train", train_cfg))
+                    tb = str(Path(tensorboard) / tid) if tensorboard else None
+                    tasks.append(Task(f"{tid}/train", "train", train_cfg, tensorboard_dir=tb))
                     if sweep_cfg is not None:
                         tasks.append(
                             Task(
@@ -335,7 +345,7 @@ def execute_task(task: Task, root: str | os.PathLike[str], _dependency: Any = No
     t0 = time.perf_counter()
     cfg = task.config
     if task.kind == "train":
-        summary = _run_train(cfg, out)
+        summary = _run_train(cfg, out, task.tensorboard_dir)
     elif task.kind == "sweep":
         summary = _run_sweep(cfg, out, task.out_dir(Path(root)).parent / "train" / "policy.zip")
     elif task.kind in PER_CONDITION_METHODS:
@@ -347,11 +357,11 @@ def execute_task(task: Task, root: str | os.PathLike[str], _dependency: Any = No
     return summary
 
 
-def _run_train(cfg: dict[str, Any], out: Path) -> dict[str, Any]:
+def _run_train(cfg: dict[str, Any], out: Path, tensorboard_dir: str | None = None) -> dict[str, Any]:
     from invland_lib.learn.training import TrainConfig, read_log, train
 
     config = TrainConfig(**cfg["train_config"])
-    policy = train(config, cfg["seed"], out, progress=False)
+    policy = train(config, cfg["seed"], out, progress=False, tensorboard_dir=tensorboard_dir)
     log = read_log(out)
     tail = log.tail(min(500, len(log)))
     return {
@@ -527,7 +537,30 @@ def run_study(
         notes=study.notes,
     )
     write_parquet_atomic(table, root / "results.parquet", prov)
+    rates = gather_sweep_rates(table)
+    if rates is not None:
+        write_parquet_atomic(rates, root / SWEEP_RATES, {**prov, "kind": "study_sweep_rates"})
     return table
+
+
+def gather_sweep_rates(table: pd.DataFrame) -> pd.DataFrame | None:
+    """Every finished sweep's per-cell rates (its ``rates.parquet``) in one table, with the task's
+    ``task_id, preset, gear, seed`` first; None when the study has no finished sweep. A missing
+    rates file of a finished sweep is an error (the study directory is incomplete)."""
+    sweeps = table[(table["kind"] == "sweep") & table["status"].isin(["done", "skipped"])]
+    if sweeps.empty:
+        return None
+    parts = []
+    for row in sweeps.itertuples():
+        path = Path(row.out_dir) / "rates.parquet"
+        if not path.is_file():
+            raise FileNotFoundError(f"sweep {row.task_id} is marked done but {path} is missing")
+        rates = pd.read_parquet(path)
+        for i, (col, value) in enumerate((("task_id", row.task_id), ("preset", row.preset), ("gear", row.gear))):
+            rates.insert(i, col, value)
+        rates.insert(3, "seed", int(row.seed))
+        parts.append(rates)
+    return pd.concat(parts, ignore_index=True)
 
 
 def _results_table(study: Study, root: Path, rows: dict[str, dict[str, Any]]) -> pd.DataFrame:

@@ -74,6 +74,20 @@ LOG_COLUMNS = [
 ]
 
 
+# Per-episode TensorBoard scalars (``invland train --tensorboard DIR``): log column -> tag. The
+# episodes.parquet log stays the record; TensorBoard is a view of it while a run trains.
+TENSORBOARD_TAGS = {
+    "reward": "episode/reward",
+    "r_d": "episode/r_d",
+    "r_tau": "episode/r_tau",
+    "r_theta": "episode/r_theta",
+    "r_legs": "episode/r_legs",
+    "tau_trg_s": "episode/tau_trg_s",
+    "my_nmm": "episode/my_nmm",
+    "four_leg": "episode/four_leg",
+}
+
+
 class ConfigError(ValueError):
     """A config file or value that cannot be used; the message names the key."""
 
@@ -233,6 +247,7 @@ class TrainingRun:
         progress: bool = True,
         stop_after: int | None = None,
         position: int = 0,
+        tensorboard_dir: str | os.PathLike[str] | None = None,
     ):
         self.config = config
         self.seed = int(seed)
@@ -246,6 +261,8 @@ class TrainingRun:
         self.rows: list[dict[str, Any]] = []
         self._t0 = time.perf_counter()
         self._bar = None
+        self.tensorboard_dir = Path(tensorboard_dir) if tensorboard_dir is not None else None
+        self._tb = None  # an SB3 Logger writing TensorBoard events, while run() trains
 
     # paths
     @property
@@ -297,11 +314,22 @@ class TrainingRun:
         row["total_steps"] = int(total_steps)
         row["wall_s"] = self._wall_offset + time.perf_counter() - self._t0
         self.rows.append(row)
+        if self._tb is not None:
+            self._log_tensorboard(row)
         if self._bar is not None:
             self._bar.update(1)
             if self.episodes_done % 50 == 0:
                 recent = [r["reward"] for r in self.rows[-500:]]
                 self._bar.set_postfix(reward500=f"{np.mean(recent):.3f}")
+
+    def _log_tensorboard(self, row: dict[str, Any]) -> None:
+        """One TensorBoard step per episode (step = episode number): :data:`TENSORBOARD_TAGS`.
+        tau and My exist only for an episode that triggered; otherwise they are left out."""
+        for col, tag in TENSORBOARD_TAGS.items():
+            x = row.get(col)
+            if x is not None and not isinstance(x, str) and math.isfinite(float(x)):
+                self._tb.record(tag, float(x))
+        self._tb.dump(int(row["episode"]))
 
     def log_frame(self) -> pd.DataFrame:
         df = pd.DataFrame(self.rows, columns=LOG_COLUMNS)
@@ -398,6 +426,11 @@ class TrainingRun:
                 position=self.position,
                 mininterval=0.5 if sys.stderr.isatty() else 15.0,
             )
+        if self.tensorboard_dir is not None:
+            from stable_baselines3.common.logger import configure
+
+            # Its own SB3 logger: the model's logger dumps at SB3's own steps (timesteps).
+            self._tb = configure(str(self.tensorboard_dir), ["tensorboard"])
         self._t0 = time.perf_counter()
         try:
             if self.episodes_done < self.target:
@@ -417,6 +450,9 @@ class TrainingRun:
         finally:
             if self._bar is not None:
                 self._bar.close()
+            if self._tb is not None:
+                self._tb.close()
+                self._tb = None
             env.close()
         return self.policy_path
 
@@ -428,11 +464,15 @@ def train(
     episodes: int | None = None,
     progress: bool = True,
     position: int = 0,
+    tensorboard_dir: str | os.PathLike[str] | None = None,
 ) -> Path:
-    """Train one seed; see :class:`TrainingRun`."""
+    """Train one seed; see :class:`TrainingRun`. ``tensorboard_dir`` also logs every episode's
+    :data:`TENSORBOARD_TAGS` there as TensorBoard events (through SB3's logger)."""
     if not isinstance(config, TrainConfig):
         config = load_config(config)
-    return TrainingRun(config, seed, out_dir, episodes=episodes, progress=progress, position=position).run()
+    return TrainingRun(
+        config, seed, out_dir, episodes=episodes, progress=progress, position=position, tensorboard_dir=tensorboard_dir
+    ).run()
 
 
 def read_log(run_dir: str | os.PathLike[str]) -> pd.DataFrame:
