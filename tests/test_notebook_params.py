@@ -171,6 +171,12 @@ def test_pipeline_profiles_are_not_train_configs():
     quick, paper = load_profile("quick"), load_profile("paper")
     assert quick["sweep"] == {"n_v": 21, "n_phi": 17, "trials": 10, "seed": 0}
     assert paper["sweep"]["trials"] == 30 and paper["baseline_episodes"] == 2000
+    assert (quick["per_condition"]["n_v"], quick["per_condition"]["n_phi"], quick["per_condition"]["runs"]) == (
+        6,
+        5,
+        [0],
+    )
+    assert paper["per_condition"]["runs"] == [0, 1, 2]  # the authors' three runs per cell (docs/reference.md §13)
     # Every profile names a train config that loads, and its no-DR policy trains as long as those
     # with DR (the robustness study compares the two); the paper profile trains the paper's 5 seeds.
     for name, prof in pipeline_profiles().items():
@@ -194,6 +200,16 @@ def test_malformed_pipeline_profiles_are_refused(tmp_path):
         pipeline_profiles(path)
     path.write_text(good.replace("trials: 10, ", ""))
     with pytest.raises(ValueError, match=r"profile 'quick' .*sweep must have exactly the keys"):
+        pipeline_profiles(path)
+    path.write_text(
+        good.replace('eval_landings: 20, max_episodes: 15, results: ""}', 'eval_landings: 20, results: ""}', 1)
+    )
+    with pytest.raises(ValueError, match=r"profile 'quick' .*per_condition must have exactly the keys"):
+        pipeline_profiles(path)
+    path.write_text(good.replace("  legs: {", "  leg_study: {", 1))
+    with pytest.raises(
+        ValueError, match=r"profile 'quick' .*missing key\(s\) \['legs'\].*unknown key\(s\) \['leg_study'\]"
+    ):
         pipeline_profiles(path)
     path.write_text("quick: [1, 2]\n")
     with pytest.raises(ValueError, match="must be a mapping"):

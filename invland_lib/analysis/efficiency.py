@@ -280,3 +280,35 @@ def per_condition_from_study(table: pd.DataFrame) -> pd.DataFrame:
         out[col] = out[col].astype(float)
     out["run"] = out["run"].astype("int64")
     return out
+
+
+def efficiency_sentence(
+    table: pd.DataFrame, grid: str = CLAIM_GRID, method: str = CLAIM_METHOD, with_paper: bool = True
+) -> str:
+    """The efficiency comparison in one sentence, from an :func:`efficiency_table` (its "log" rows,
+    SAC's count from its training log) for one ``grid`` and ``method``; ``with_paper`` adds the
+    paper's ratio (docs/reference.md §8.6)."""
+    from invland_lib.facts import PUBLISHED
+
+    sel = table[(table["sac_source"] == "log") & (table["grid"] == grid) & (table["method"] == method)]
+    if len(sel) != 1:
+        raise ValueError(f"the efficiency table has {len(sel)} rows for method {method!r} over grid {grid!r}")
+    r = sel.iloc[0]
+    name = method.upper()
+    text = (
+        f"Over the {grid} grid, {name} would need {r['rollouts']:,.0f} rollouts ({r['rollouts_per_run']:.1f} per run, "
+        f"from {int(r['measured_runs'])} measured runs) to reach a grid-mean four-leg rate of {r['level']:.2f}; "
+    )
+    if math.isfinite(r["ratio_sac_to_per_condition"]):
+        text += (
+            f"SAC's trailing {int(r['sac_window'])}-episode four-leg rate reached that level after {r['sac_rollouts']:,.0f} "
+            f"episodes ({int(r['sac_seeds_reached'])} of {int(r['sac_seeds'])} seeds), "
+            f"{100 * r['ratio_sac_to_per_condition']:.1f}% of {name}'s rollouts"
+        )
+    else:
+        bound = r["sac_run_episodes"] / r["rollouts"] if math.isfinite(r["sac_run_episodes"]) else math.nan
+        text += (
+            f"SAC's trailing {int(r['sac_window'])}-episode four-leg rate did not reach it in any of "
+            f"{int(r['sac_seeds'])} seeds' runs, so SAC would need more than {100 * bound:.1f}% of {name}'s rollouts"
+        )
+    return text + (f" (the paper: about {100 * PUBLISHED['rollout_ratio']:g}%)." if with_paper else ".")

@@ -4,7 +4,8 @@ A *profile* is not a *train config*. A train config (``invland_lib/learn/configs
 ``invland train --config NAME``, :func:`invland_lib.learn.training.load_config`) sets up one
 training run. A profile (``invland_lib/analysis/profiles.yaml``, ``scripts/reproduce.py --profile
 NAME``, the notebooks' ``profile`` parameter) picks a train config for the pipeline and sizes the
-sweep, the baselines and the robustness study; it also names the pipeline's outputs
+sweep, the baselines, the robustness study and the per-condition baselines, and names the
+landing-gear study results to render; it also names the pipeline's outputs
 (``data/*_<profile>.parquet``, ``figures/*_<profile>.png``).
 """
 
@@ -16,12 +17,16 @@ from typing import Any
 import yaml
 
 PROFILES_PATH = Path(__file__).resolve().parent / "profiles.yaml"
-REQUIRED_KEYS = ("train_config", "no_dr", "sweep", "baseline_episodes", "robustness")
+REQUIRED_KEYS = ("train_config", "no_dr", "sweep", "baseline_episodes", "robustness", "per_condition", "legs")
 # The sections that are mappings, with their keys.
 SECTION_KEYS = {
     "no_dr": ("seed", "episodes"),
     "sweep": ("n_v", "n_phi", "trials", "seed"),
     "robustness": ("n_episodes",),
+    # notebooks/10: the per-condition grid (or a finished study's results.parquet in ``results``)
+    "per_condition": ("n_v", "n_phi", "runs", "eval_landings", "max_episodes", "results"),
+    # notebooks/11: the landing-gear study whose results it renders
+    "legs": ("results",),
 }
 
 

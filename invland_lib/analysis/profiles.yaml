@@ -9,9 +9,18 @@ quick:
   sweep: {n_v: 21, n_phi: 17, trials: 10, seed: 0}
   baseline_episodes: 400
   robustness: {n_episodes: 150}
+  # EPHE and PGPE at each cell of a coarse 6 x 5 grid, one run per cell (about a minute on 2 cores)
+  per_condition: {n_v: 6, n_phi: 5, runs: [0], eval_landings: 20, max_episodes: 15, results: ""}
+  # the committed results of studies/legs_small.yaml (rendered, not retrained)
+  legs: {results: data/studies/legs_small/results.parquet}
 paper:
   train_config: paper          # 5 seeds x 7000 episodes
   no_dr: {seed: 0, episodes: 7000}
   sweep: {n_v: 21, n_phi: 17, trials: 30, seed: 0}
   baseline_episodes: 2000
   robustness: {n_episodes: 600}
+  # 11 x 9 cells with the authors' three runs each; the full 21 x 17 grid (studies/per_condition.yaml,
+  # run with `invland study`) can be given in results instead
+  per_condition: {n_v: 11, n_phi: 9, runs: [0, 1, 2], eval_landings: 20, max_episodes: 15, results: ""}
+  # the committed reduced study until studies/legs.yaml has been run (then its results.parquet)
+  legs: {results: data/studies/legs_small/results.parquet}
