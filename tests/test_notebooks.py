@@ -217,6 +217,61 @@ def nb06(work, kernel, policy_path):
     )
 
 
+@pytest.fixture(scope="module")
+def legs_results(work):
+    """A fake landing-gear study: results.parquet and sweep_rates.parquet, 2 gears x 2 seeds x 2 x 2 cells.
+
+    WL lands 0.9 (seed 0) and 0.8 (seed 1) everywhere; NL lands 0.5 and 0.3, except 1.0 in the
+    fast cells (V = 3.0) of both seeds, so NL leads the fast region and WL the whole grid.
+    """
+    from invland_lib.provenance import provenance, write_parquet_atomic
+
+    rows, results = [], []
+    for gear, seed_rates in (("NL", (0.5, 0.3)), ("WL", (0.9, 0.8))):
+        for seed, base in enumerate(seed_rates):
+            tid = f"sac/paper/{gear}/seed{seed}/sweep"
+            results.append(
+                {
+                    "task_id": tid,
+                    "kind": "sweep",
+                    "method": "sac",
+                    "preset": "paper",
+                    "gear": gear,
+                    "seed": seed,
+                    "out_dir": "/nonexistent",
+                    "status": "done",
+                    "error": "",
+                }
+            )
+            for v in (2.0, 3.0):
+                for phi in (40.0, 70.0):
+                    rate = 1.0 if (gear, v) == ("NL", 3.0) else base
+                    rows.append(
+                        {
+                            "task_id": tid,
+                            "preset": "paper",
+                            "gear": gear,
+                            "seed": seed,
+                            "v_mps": v,
+                            "phi_deg": phi,
+                            "n": 10,
+                            "four_leg_rate": rate,
+                            "two_leg_rate": 1 - rate,
+                        }
+                    )
+    spec = {
+        "name": "legs_tiny",
+        "description": "fake",
+        "sac": {"config": "quick", "episodes": 30},
+        "sweep": {"trials": 10},
+    }
+    prov = provenance(spec, [0, 1], kind="study", study="legs_tiny")
+    root = work["root"] / "legs_tiny"
+    write_parquet_atomic(pd.DataFrame(results), root / "results.parquet", prov)
+    write_parquet_atomic(pd.DataFrame(rows), root / "sweep_rates.parquet", prov)
+    return root / "results.parquet"
+
+
 # ------------------------------------------------------------------------------ tests
 def test_01_reward_convergence(nb01, work):
     assert_figure(work["figures"], f"fig3_reward_convergence_{PROFILE}")
@@ -302,6 +357,23 @@ def test_07_summary_and_html(nb01, nb03, nb04, nb06, work, kernel):
     assert "Claims" in body
 
 
+def test_11_leg_designs(work, kernel, legs_results):
+    out = run("11_leg_designs", work, kernel, results=str(legs_results), profile=PROFILE, **DIRS(work))
+    for stem in (f"fig_leg_designs_maps_{PROFILE}", f"fig_leg_designs_means_{PROFILE}"):
+        assert_figure(work["figures"], stem)
+    table = pd.read_parquet(work["data"] / f"leg_designs_{PROFILE}.parquet").set_index(["region", "gear"])
+    assert table.loc[("grid", "WL"), "mean"] == pytest.approx(0.85)
+    assert table.loc[("grid", "NL"), "mean"] == pytest.approx(0.70)  # seeds (0.5 + 1) / 2 and (0.3 + 1) / 2
+    assert table.loc[("grid", "NL"), ["seed_min", "seed_max"]].tolist() == pytest.approx([0.65, 0.75])
+    assert table.loc[("fast", "NL"), "mean"] == 1.0 and table.loc[("fast", "WL"), "mean"] == pytest.approx(0.85)
+    assert table.loc[("slow_shallow", "WL"), "cells"] == 1  # (2.0, 40): V <= 2.0 and 37 <= phi <= 53
+    assert table.loc[("slow_shallow", "NL"), "mean"] == pytest.approx(0.4)
+    nb = out.read_text()
+    assert "whole grid: WL (0.85, seeds 0.80-0.90), then NL (0.70), apart from the seeds" in nb
+    assert "V >= 2.6 m/s: NL (1.00, seeds 1.00-1.00), then WL (0.85), apart from the seeds" in nb
+    assert "Study **legs_tiny**" in nb and "30 episodes per run" in nb
+
+
 @pytest.mark.parametrize(
     "name, params, message",
     [
@@ -315,6 +387,11 @@ def test_07_summary_and_html(nb01, nb03, nb04, nb06, work, kernel):
             "unknown profile 'sb3_defaults'; choose one of ['paper', 'quick']",
         ),
         ("06_policy_region", {"policy": "scripted", "tau_range": [0.5, 0.1]}, "tau_range must be increasing"),
+        ("10_per_condition_baseline", {"runs": [-1]}, "runs[0] must be an integer >= 0"),
+        ("10_per_condition_baseline", {"methods": ["ppo"]}, "unknown methods[0] 'ppo'; choose one of ['ephe', 'pgpe']"),
+        ("10_per_condition_baseline", {"runs_dir": "."}, "holds no seed_*/episodes.parquet"),
+        ("10_per_condition_baseline", {"v_min": 3.0, "v_max": 2.0}, "need v_min <= v_max"),
+        ("11_leg_designs", {"results": "/nonexistent/results.parquet"}, "does not exist"),
     ],
 )
 def test_bad_parameter_fails_in_first_cell(name, params, message, work, kernel, policy_path, runs_dir):
@@ -322,6 +399,8 @@ def test_bad_parameter_fails_in_first_cell(name, params, message, work, kernel, 
         "03_landing_rates": {"policy": str(policy_path)},
         "06_policy_region": {},
         "01_reward_convergence": {"runs_dir": str(runs_dir)},
+        "10_per_condition_baseline": {"runs_dir": str(runs_dir), "sac_rates": ""},
+        "11_leg_designs": {},
     }[name]
     with pytest.raises(PapermillExecutionError) as err:
         run(name, work, kernel, **{**base, **DIRS(work), **params})
