@@ -10,7 +10,8 @@ Steps, each skipped when its inputs did not change:
    interrupted ones resume from their checkpoint;
 2. baselines: mean reward of the scripted and random policies on the training distribution;
 3. the policy to evaluate: the seed with the best final training reward;
-4. the notebooks, executed with papermill into reports/ and rendered to HTML with nbconvert;
+4. the notebooks, executed with papermill into reports/ and rendered to HTML with nbconvert
+   (the landing-gear notebook renders committed study results, data/studies/; it trains nothing);
 5. a clip of a landing, and reports/index.html with links, figures and the claims table.
 
 Usage: ``python scripts/reproduce.py --profile quick|paper [--workers N]``. The pipeline profiles
@@ -66,6 +67,16 @@ NOTEBOOKS = [
         "08_robustness",
         "Robustness to noise and mismatch",
         "landing rate against observation noise and mass/inertia mismatch, with and without domain randomization",
+    ),
+    (
+        "10_per_condition_baseline",
+        "Per-condition baselines (efficiency claim)",
+        "EPHE and PGPE tuned per (V, phi) cell: rollouts per cell, totals against SAC's, four-leg maps",
+    ),
+    (
+        "11_leg_designs",
+        "Landing-gear designs",
+        "four-leg maps and grid means over seeds for the six gears, from a landing-gear study",
     ),
     ("07_summary", "Claims summary", "each published claim against what this reproduction measured"),
 ]
@@ -264,6 +275,32 @@ def reproduce(profile: str, workers: int | None = None) -> Path:
         },
         reports,
         [policy, no_dr_dir / "policy.zip"],
+    )
+    pc = prof["per_condition"]
+    pc_results = str(REPO / pc["results"]) if pc["results"] else ""
+    run_notebook(
+        "10_per_condition_baseline",
+        {
+            **common,
+            "results": pc_results,
+            "n_v": int(pc["n_v"]),
+            "n_phi": int(pc["n_phi"]),
+            "runs": [int(r) for r in pc["runs"]],
+            "eval_landings": int(pc["eval_landings"]),
+            "max_episodes": int(pc["max_episodes"]),
+            "workers": workers,
+            "runs_dir": str(runs_dir),
+            "sac_rates": str(rates_path),
+        },
+        reports,
+        [r / "episodes.parquet" for r in run_dirs] + [rates_path] + ([Path(pc_results)] if pc_results else []),
+    )
+    legs_results = REPO / prof["legs"]["results"]
+    run_notebook(
+        "11_leg_designs",
+        {**common, "results": str(legs_results)},
+        reports,
+        [legs_results, legs_results.with_name("sweep_rates.parquet")],
     )
     # The claims are measured from the tables the notebooks above wrote.
     tables = sorted(data.glob(f"*_{profile}.parquet"))

@@ -357,6 +357,55 @@ def test_07_summary_and_html(nb01, nb03, nb04, nb06, work, kernel):
     assert "Claims" in body
 
 
+def test_10_per_condition_baseline(work, kernel, runs_dir, nb03):
+    """EPHE and PGPE at 2 x 2 cells, one run each of one episode (6 rollouts), against the fake SAC logs."""
+    data = work["root"] / "data10"  # its own data dir: notebook 07's test judges the other tables only
+    params = dict(
+        profile=PROFILE,
+        v_min=2.0,
+        v_max=3.0,
+        n_v=2,
+        phi_min=40.0,
+        phi_max=70.0,
+        n_phi=2,
+        eval_landings=2,
+        max_episodes=1,
+        workers=1,
+        runs_dir=str(runs_dir),
+        sac_rates=str(work["data"] / f"landing_rates_{PROFILE}.parquet"),
+        sac_window=100,
+        data_dir=str(data),
+        figures_dir=str(work["figures"]),
+    )
+    out = run("10_per_condition_baseline", work, kernel, **params)
+    for stem in ("fig_per_condition_rollouts", "fig_efficiency", "fig_per_condition_four_leg"):
+        assert_figure(work["figures"], f"{stem}_{PROFILE}")
+    table = pd.read_parquet(data / f"per_condition_{PROFILE}.parquet")
+    assert len(table) == 2 * 4 and sorted(set(table["method"])) == ["ephe", "pgpe"]
+    assert (table["rollouts_to_convergence"] == 6).all() and (table["rollouts_total"] == 24).all()
+    assert table["four_leg_rate"].isin([0.0, 0.5, 1.0]).all()  # 2 evaluation landings
+    eff = pd.read_parquet(data / f"efficiency_{PROFILE}.parquet")
+    # 2 SAC counts (log, the paper's 3000) x 2 methods x (3 named grids + the measured 2 x 2)
+    assert len(eff) == 16 and "2x2, 1 run(s) per cell (measured)" in set(eff["grid"])
+    claim = eff[(eff.sac_source == "log") & (eff.method == "ephe") & (eff.grid == "21x17, 3 runs per cell (authors)")]
+    assert claim["rollouts"].item() == 6 * 21 * 17 * 3
+    ephe_level = table.loc[table.method == "ephe", "four_leg_rate"].mean()
+    assert claim["level"].item() == pytest.approx(ephe_level)
+    fixed = eff[eff.sac_source == "fixed"]
+    assert (fixed["sac_rollouts"] == 3000).all()
+    assert np.allclose(fixed["ratio_sac_to_per_condition"], 3000 / fixed["rollouts"])
+    assert "Over the 21x17, 3 runs per cell (authors) grid, EPHE would need 6,426 rollouts" in out.read_text()
+    # The same runs read back from a study's results table give the same efficiency table.
+    study = work["root"] / "study10" / "results.parquet"
+    from invland_lib.provenance import write_parquet_atomic
+
+    results = table.assign(kind=table["method"], status="done", task_id=[f"t{i}" for i in range(len(table))])
+    write_parquet_atomic(results, study, {"config": {"name": "tiny"}})
+    run("10_per_condition_baseline", work, kernel, **{**params, "results": str(study), "n_v": 9})
+    again = pd.read_parquet(data / f"efficiency_{PROFILE}.parquet")
+    pd.testing.assert_frame_equal(again, eff)
+
+
 def test_11_leg_designs(work, kernel, legs_results):
     out = run("11_leg_designs", work, kernel, results=str(legs_results), profile=PROFILE, **DIRS(work))
     for stem in (f"fig_leg_designs_maps_{PROFILE}", f"fig_leg_designs_means_{PROFILE}"):

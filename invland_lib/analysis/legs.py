@@ -122,7 +122,9 @@ def best_design_sentence(region_means: pd.DataFrame) -> str:
     for name, part in region_means.groupby("region", sort=False):
         part = part.sort_values("mean", ascending=False)
         best = part.iloc[0]
-        text = f"{best['label']}: {best['gear']} ({best['mean']:.2f}, seeds {best['seed_min']:.2f}-{best['seed_max']:.2f})"
+        text = (
+            f"{best['label']}: {best['gear']} ({best['mean']:.2f}, seeds {best['seed_min']:.2f}-{best['seed_max']:.2f})"
+        )
         if len(part) > 1:
             second = part.iloc[1]
             overlap = second["seed_max"] >= best["seed_min"]
