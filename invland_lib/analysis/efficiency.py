@@ -301,8 +301,8 @@ def efficiency_sentence(
     )
     if math.isfinite(r["ratio_sac_to_per_condition"]):
         text += (
-            f"SAC's trailing {int(r['sac_window'])}-episode four-leg rate reached that level after {r['sac_rollouts']:,.0f} "
-            f"episodes ({int(r['sac_seeds_reached'])} of {int(r['sac_seeds'])} seeds), "
+            f"SAC's trailing {int(r['sac_window'])}-episode four-leg rate reached that level after "
+            f"{r['sac_rollouts']:,.0f} episodes ({int(r['sac_seeds_reached'])} of {int(r['sac_seeds'])} seeds), "
             f"{100 * r['ratio_sac_to_per_condition']:.1f}% of {name}'s rollouts"
         )
     else:
