@@ -115,6 +115,17 @@ def test_tensorboard_option_reaches_the_training_tasks_only(tmp_path):
     assert len(list(Path(train_task.tensorboard_dir).glob("events.out.tfevents.*"))) == 1
 
 
+def test_a_sweep_row_carries_its_training_seed(tmp_path):
+    from invland_lib.analysis.study import _results_table
+
+    study = parse_study(_with(grid__method=["sac"], grid__seed=[0, 1], sweep__seed=5, per_condition=None))
+    assert [t.config["seed"] for t in study.tasks] == [0, 5, 1, 5]  # a sweep's own seed key is the sweep seed
+    rows = {t.task_id: {"status": "done", "seed": 99} for t in study.tasks}
+    table = _results_table(study, tmp_path, rows)
+    assert table["seed"].tolist() == [0, 0, 1, 1]
+    assert table["sweep_seed"].tolist()[1::2] == [5, 5] and table["sweep_seed"].isna().tolist()[::2] == [True, True]
+
+
 def test_optional_presets_are_included_only_where_defined():
     raw = _with(grid__optional_preset=["paper", "not_a_preset"])
     study = parse_study(raw)

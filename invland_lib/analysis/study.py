@@ -564,17 +564,23 @@ def gather_sweep_rates(table: pd.DataFrame) -> pd.DataFrame | None:
 
 
 def _results_table(study: Study, root: Path, rows: dict[str, dict[str, Any]]) -> pd.DataFrame:
+    """One row per task. ``seed`` is the run's seed (for a sweep: its training task's seed, since
+    the sweep's own ``seed`` key is the sweep seed, in ``sweep_seed``)."""
+    by_id = {t.task_id: t for t in study.tasks}
     records = []
     for t in study.tasks:
+        is_sweep = t.kind == "sweep" and t.depends_on in by_id
         base = {
             "task_id": t.task_id,
             "kind": t.kind,
             "method": t.config["method"],
             "preset": t.config["preset"],
             "gear": t.config["gear"],
-            "seed": t.config["seed"],
+            "seed": by_id[t.depends_on].config["seed"] if is_sweep else t.config["seed"],
             "out_dir": str(t.out_dir(root)),
         }
+        if is_sweep:
+            base["sweep_seed"] = t.config["seed"]
         row = {**rows.get(t.task_id, {"status": "failed", "error": "not run"})}
         for key in ("method", "seed"):  # the task's own keys win over a summary's copies
             row.pop(key, None)
