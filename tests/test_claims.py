@@ -227,8 +227,8 @@ def test_rollout_ratio_text_and_rule_name_the_grid():
     row = claims(measured).set_index("id").loc["pgpe_rollouts"]
     assert row["verdict"] == "partly"
     assert row["measured"].startswith("5.0% (SAC 1000 / 20000 rollouts); EPHE over 21x17, 3 runs per cell (authors)")
-    assert "from 30 measured runs" in row["measured"] and "grid mean 0.80" in row["measured"]
-    assert "21x17, 3 runs per cell (authors) grid" in row["rule"]
+    assert row["measured"].endswith("from 30 measured runs")
+    assert "21x17, 3 runs per cell (authors) grid" in row["rule"] and "trailing-mean reward reached 0.8" in row["rule"]
     assert "is in [9.33, 21]%; partly if in [4.67, 42]%" in row["rule"]
 
 
@@ -236,7 +236,7 @@ def test_rollout_ratio_text_and_rule_name_the_grid():
 def test_rollout_ratio_when_sac_never_reached_the_level(low, expected):
     """Only a lower bound (SAC's run length / EPHE's rollouts): decisive only above the partly band."""
     row = claims({"pgpe_rollout_ratio_min": low}).set_index("id").loc["pgpe_rollouts"]
-    assert row["verdict"] == expected and row["measured"].startswith(f"> {100 * low:.1f}%: no SAC seed")
+    assert row["verdict"] == expected and row["measured"].startswith(f"> {100 * low:.1f}%: no SAC seed converged")
 
 
 def test_a_measured_ratio_wins_over_its_lower_bound():

@@ -357,7 +357,7 @@ def test_07_summary_and_html(nb01, nb03, nb04, nb06, work, kernel):
     assert "Claims" in body
 
 
-def test_10_per_condition_baseline(work, kernel, runs_dir, nb03):
+def test_10_per_condition_baseline(work, kernel, runs_dir, nb01, nb03):
     """EPHE and PGPE at 2 x 2 cells, one run each of one episode (6 rollouts), against the fake SAC logs."""
     data = work["root"] / "data10"  # its own data dir: notebook 07's test judges the other tables only
     params = dict(
@@ -373,7 +373,6 @@ def test_10_per_condition_baseline(work, kernel, runs_dir, nb03):
         workers=1,
         runs_dir=str(runs_dir),
         sac_rates=str(work["data"] / f"landing_rates_{PROFILE}.parquet"),
-        sac_window=100,
         data_dir=str(data),
         figures_dir=str(work["figures"]),
     )
@@ -385,13 +384,20 @@ def test_10_per_condition_baseline(work, kernel, runs_dir, nb03):
     assert (table["rollouts_to_convergence"] == 6).all() and (table["rollouts_total"] == 24).all()
     assert table["four_leg_rate"].isin([0.0, 0.5, 1.0]).all()  # 2 evaluation landings
     eff = pd.read_parquet(data / f"efficiency_{PROFILE}.parquet")
-    # 2 SAC counts (log, the paper's 3000) x 2 methods x (3 named grids + the measured 2 x 2)
-    assert len(eff) == 16 and "2x2, 1 run(s) per cell (measured)" in set(eff["grid"])
-    claim = eff[(eff.sac_source == "log") & (eff.method == "ephe") & (eff.grid == "21x17, 3 runs per cell (authors)")]
+    # 3 SAC counts (convergence, coverage, the paper's 3000) x 2 methods x (3 named grids + the measured 2 x 2)
+    assert len(eff) == 24 and "2x2, 1 run(s) per cell (measured)" in set(eff["grid"])
+    assert (eff["sac_window"] == 150).all()  # 600-episode runs: a quarter of the run, as in notebook 01
+    claim = eff[
+        (eff.sac_source == "convergence") & (eff.method == "ephe") & (eff.grid == "21x17, 3 runs per cell (authors)")
+    ]
     assert claim["rollouts"].item() == 6 * 21 * 17 * 3
-    ephe_level = table.loc[table.method == "ephe", "four_leg_rate"].mean()
-    assert claim["level"].item() == pytest.approx(ephe_level)
-    fixed = eff[eff.sac_source == "fixed"]
+    # the fake logs' trailing reward reaches 0.8 in both seeds (notebook 01's test: convergence holds)
+    conv01 = pd.read_parquet(work["data"] / f"reward_convergence_{PROFILE}.parquet").set_index("run")
+    assert claim["sac_rollouts"].item() == pytest.approx(conv01.loc["mean", "episodes_to_0p8"])
+    assert claim["ratio_sac_to_per_condition"].item() == pytest.approx(claim["sac_rollouts"].item() / 6426)
+    cover = eff[(eff.sac_source == "coverage") & (eff.method == "ephe")]
+    assert np.allclose(cover["level"], table.loc[table.method == "ephe", "four_leg_rate"].mean())
+    fixed = eff[eff.sac_source == "paper"]
     assert (fixed["sac_rollouts"] == 3000).all()
     assert np.allclose(fixed["ratio_sac_to_per_condition"], 3000 / fixed["rollouts"])
     assert "Over the 21x17, 3 runs per cell (authors) grid, EPHE would need 6,426 rollouts" in out.read_text()

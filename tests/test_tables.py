@@ -121,7 +121,7 @@ def test_measure_from_data_feeds_the_claims(tmp_path):
 
 
 def test_measure_from_data_reads_the_rollout_ratio(tmp_path):
-    from invland_lib.analysis.efficiency import efficiency_table
+    from invland_lib.analysis.efficiency import efficiency_tables
 
     results = pd.DataFrame(
         {
@@ -134,15 +134,18 @@ def test_measure_from_data_reads_the_rollout_ratio(tmp_path):
             "four_leg_rate": 0.5,
         }
     )
-    log = pd.DataFrame({"seed": 0, "episode": np.arange(1, 2001), "four_leg": np.arange(2000) >= 1000})
-    table = efficiency_table(results, log, window=100)  # SAC's trailing rate reaches 0.5 at episode 1050
+    # SAC's reward steps from 0 to 1 at episode 1001: the trailing 500-episode mean reaches 0.8 at episode 1400.
+    ep = np.arange(1, 2001)
+    log = pd.DataFrame({"seed": 0, "episode": ep, "reward": (ep > 1000).astype(float), "four_leg": ep > 1000})
+    table = efficiency_tables(results, log)
+    assert set(table["sac_source"]) == {"convergence", "coverage", "paper"}
     write_parquet_atomic(table, tmp_path / "efficiency_t.parquet", {"config": {}})
     m = measure_from_data(tmp_path, "t")
     # 21 x 17 cells x 3 runs x 75 rollouts per run
     assert m["pgpe_rollouts"]["per_condition_rollouts"] == 21 * 17 * 3 * 75
-    assert m["pgpe_rollout_ratio"] == pytest.approx(1050 / (21 * 17 * 3 * 75))
-    assert claims(m).set_index("id").loc["pgpe_rollouts", "verdict"] == "does not hold"  # 1.96 % < 4.67 %
-    never = efficiency_table(results, log.assign(four_leg=False), window=100)
+    assert m["pgpe_rollout_ratio"] == pytest.approx(1400 / (21 * 17 * 3 * 75))
+    assert claims(m).set_index("id").loc["pgpe_rollouts", "verdict"] == "does not hold"  # 1.7 % < 4.67 %
+    never = efficiency_tables(results, log.assign(reward=0.5))
     write_parquet_atomic(never, tmp_path / "efficiency_t.parquet", {"config": {}})
     m = measure_from_data(tmp_path, "t")
     assert "pgpe_rollout_ratio" not in m and m["pgpe_rollout_ratio_min"] == pytest.approx(2000 / (21 * 17 * 3 * 75))

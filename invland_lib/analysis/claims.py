@@ -307,14 +307,12 @@ def _judge_ratio(m: Mapping[str, Any]) -> tuple[str, str]:
     where = f"{CLAIM_METHOD.upper()} over {CLAIM_GRID}"
     if d.get("measured_runs") is not None:
         where += f", from {d['measured_runs']} measured runs"
-    if is_finite_number(d.get("level")):
-        where += f"; SAC until its trailing four-leg rate reached {CLAIM_METHOD.upper()}'s grid mean {d['level']:.2f}"
     if _present(m.get("pgpe_rollout_ratio")):
         x = 100 * float(m["pgpe_rollout_ratio"])
         counts = f" (SAC {d['sac_rollouts']:.0f} / {pc:.0f} rollouts)" if is_finite_number(pc) else ""
         return f"{x:.1f}%{counts}; {where}", verdict_of(x, RATIO_HOLDS, RATIO_PARTLY)
     low = 100 * float(m["pgpe_rollout_ratio_min"])
-    text = f"> {low:.1f}%: no SAC seed reached the level in its run; {where}"
+    text = f"> {low:.1f}%: no SAC seed converged within its run; {where}"
     return text, "does not hold" if low > RATIO_PARTLY.hi else "not tested"
 
 
@@ -439,14 +437,15 @@ CLAIMS: tuple[Claim, ...] = (
         f"about {RATIO_PCT:g}%",
         ("pgpe_rollout_ratio|pgpe_rollout_ratio_min",),
         band_rule(
-            f"100 x SAC's rollouts / {CLAIM_METHOD.upper()}'s over the {CLAIM_GRID} grid (the measured mean "
-            "rollouts to convergence per run, times the grid's runs; SAC's count: the mean over seeds of the "
-            f"episode at which its trailing four-leg rate reached {CLAIM_METHOD.upper()}'s grid-mean four-leg rate)",
+            f"100 x SAC's rollouts / {CLAIM_METHOD.upper()}'s over the {CLAIM_GRID} grid ({CLAIM_METHOD.upper()}'s: "
+            "the measured mean rollouts to convergence per run, times the grid's runs; SAC's: the mean over seeds "
+            f"of the episode at which its trailing-mean reward reached {CONVERGENCE_LEVEL:g}, its convergence as "
+            f"the paper counts about {CONVERGENCE_EPISODES} episodes)",
             RATIO_HOLDS,
             RATIO_PARTLY,
             "%",
         )
-        + f"; when no SAC seed got there, does not hold if even its run length gives > {RATIO_PARTLY.hi:g}%, "
+        + f"; when no SAC seed converged, does not hold if even its run length gives > {RATIO_PARTLY.hi:g}%, "
         "else not tested",
         _judge_ratio,
     ),
@@ -485,8 +484,8 @@ def claims(measured: Mapping[str, Any]) -> pd.DataFrame:
     ``two_leg_share_of_failures``   share of non-four-leg sweep trials that were two-leg landings
     ``experiment_trials``           list of {trial_id, V_mps, phi_deg, outcome, sim_four_leg_rate}
     ``trigger_boundary_tau_median`` median over (D_ceil, theta_x) of the largest triggering tau, s
-    ``pgpe_rollout_ratio``          SAC / EPHE rollouts over the claim's grid (``CLAIM_GRID``)
-    ``pgpe_rollout_ratio_min``      its lower bound (SAC's run length) when no SAC seed got there
+    ``pgpe_rollout_ratio``          SAC (to convergence) / EPHE rollouts over the claim's grid (``CLAIM_GRID``)
+    ``pgpe_rollout_ratio_min``      its lower bound (SAC's run length) when no SAC seed converged
     ``pgpe_rollouts``               dict: ``per_condition_rollouts``, ``sac_rollouts``, ``level``,
                                     ``measured_runs`` (shown in the text only)
     ==============================  ===========================================================

@@ -33,6 +33,7 @@ import pandas as pd
 
 from invland_lib.analysis.evaluation import trial_seed
 from invland_lib.analysis.parallel import parallel_map
+from invland_lib.facts import CONVERGENCE_LEVEL, PUBLISHED
 from invland_lib.learn.ephe import METHODS, ConditionResult, EPHESettings, run_condition
 from invland_lib.learn.training import episodes_to_reach
 
@@ -122,6 +123,7 @@ def efficiency_table(
     column: str = "four_leg",
     window: int = 500,
     sac_rollouts: float | None = None,
+    source: str | None = None,
 ) -> pd.DataFrame:
     """One row per (method, grid): the per-condition method's rollouts, SAC's and their ratio.
 
@@ -129,8 +131,9 @@ def efficiency_table(
     four-leg rate (so SAC is asked for the coverage that method achieved). SAC's count is the mean
     over the seeds that reached the level (``sac_seeds_reached`` of ``sac_seeds``); the ratio
     SAC / per-condition is NaN if no seed reached it (``sac_run_episodes``, the shortest SAC run,
-    then bounds SAC's count from below). ``sac_source`` is "log" or "fixed". ``sac_rollouts`` instead fixes SAC's count
-    (e.g. the paper's "about 3000 episodes", docs/reference.md §8.1); then ``sac_log`` may be None.
+        then bounds SAC's count from below). ``sac_rollouts`` instead fixes SAC's count (e.g. the
+    paper's "about 3000 episodes", docs/reference.md §8.1); then ``sac_log`` may be None.
+    ``source`` labels the rows (column ``sac_source``; default "fixed" or "log").
     """
     _check_results(results, count)
     if sac_log is None and sac_rollouts is None:
@@ -156,7 +159,7 @@ def efficiency_table(
             pc = per_condition_rollouts(part, cells, runs_per_cell, count=count)
             rows.append(
                 {
-                    "sac_source": "fixed" if sac_rollouts is not None else "log",
+                    "sac_source": source or ("fixed" if sac_rollouts is not None else "log"),
                     "grid": name,
                     "cells": cells,
                     "runs_per_cell": runs_per_cell,
@@ -172,6 +175,47 @@ def efficiency_table(
                 }
             )
     return pd.DataFrame(rows)
+
+
+#: SAC's three counts in :func:`efficiency_tables` (column ``sac_source``).
+SAC_SOURCES = {
+    "convergence": f"SAC's episodes until its trailing-mean reward reached {CONVERGENCE_LEVEL:g} (reference §8.1)",
+    "coverage": "SAC's episodes until its trailing four-leg rate reached the method's grid-mean four-leg rate",
+    "paper": f"the paper's SAC count, about {PUBLISHED['convergence_episodes']:g} episodes (reference §8.1, §13)",
+}
+#: The SAC count the claims table uses (docs/reference.md §13: the 14 % compares SAC's rollouts to
+#: convergence, "about 3000 episodes", with the per-condition method's).
+CLAIM_SAC_SOURCE = "convergence"
+
+
+def efficiency_tables(
+    results: pd.DataFrame,
+    sac_log: pd.DataFrame,
+    grids: dict[str, tuple[int, int]] | None = None,
+    window: int = 500,
+    count: str = "rollouts_to_convergence",
+) -> pd.DataFrame:
+    """:func:`efficiency_table` with each of SAC's counts of :data:`SAC_SOURCES`: ``convergence``
+    (the trailing-mean reward reaches ``CONVERGENCE_LEVEL``, as the convergence claim counts it),
+    ``coverage`` (the trailing four-leg rate reaches the method's grid mean) and ``paper`` (fixed
+    at the paper's about 3000 episodes). The trailing window is
+    :func:`invland_lib.analysis.plots.choose_window` of ``window`` (a quarter of short runs)."""
+    from invland_lib.analysis.plots import choose_window
+
+    win = choose_window(sac_log, window)
+    common = {"grids": grids, "count": count, "window": win}
+    return pd.concat(
+        [
+            efficiency_table(
+                results, sac_log, level=CONVERGENCE_LEVEL, column="reward", source="convergence", **common
+            ),
+            efficiency_table(results, sac_log, column="four_leg", source="coverage", **common),
+            efficiency_table(
+                results, None, sac_rollouts=float(PUBLISHED["convergence_episodes"]), source="paper", **common
+            ),
+        ],
+        ignore_index=True,
+    )
 
 
 # ------------------------------------------------------------------------------ running a grid
@@ -283,32 +327,41 @@ def per_condition_from_study(table: pd.DataFrame) -> pd.DataFrame:
 
 
 def efficiency_sentence(
-    table: pd.DataFrame, grid: str = CLAIM_GRID, method: str = CLAIM_METHOD, with_paper: bool = True
+    table: pd.DataFrame,
+    grid: str = CLAIM_GRID,
+    method: str = CLAIM_METHOD,
+    source: str = CLAIM_SAC_SOURCE,
+    with_paper: bool = True,
 ) -> str:
-    """The efficiency comparison in one sentence, from an :func:`efficiency_table` (its "log" rows,
-    SAC's count from its training log) for one ``grid`` and ``method``; ``with_paper`` adds the
+    """The efficiency comparison in one sentence, from :func:`efficiency_tables` for one ``grid``,
+    ``method`` and SAC count ``source`` ("convergence" or "coverage"); ``with_paper`` adds the
     paper's ratio (docs/reference.md §8.6)."""
-    from invland_lib.facts import PUBLISHED
 
-    sel = table[(table["sac_source"] == "log") & (table["grid"] == grid) & (table["method"] == method)]
+    if source not in ("convergence", "coverage"):
+        raise ValueError(f"source must be 'convergence' or 'coverage', got {source!r}")
+    sel = table[(table["sac_source"] == source) & (table["grid"] == grid) & (table["method"] == method)]
     if len(sel) != 1:
-        raise ValueError(f"the efficiency table has {len(sel)} rows for method {method!r} over grid {grid!r}")
+        raise ValueError(f"the efficiency table has {len(sel)} {source} rows for {method!r} over grid {grid!r}")
     r = sel.iloc[0]
     name = method.upper()
     text = (
-        f"Over the {grid} grid, {name} would need {r['rollouts']:,.0f} rollouts ({r['rollouts_per_run']:.1f} per run, "
-        f"from {int(r['measured_runs'])} measured runs) to reach a grid-mean four-leg rate of {r['level']:.2f}; "
+        f"Over the {grid} grid, {name} would need {r['rollouts']:,.0f} rollouts to converge "
+        f"({r['rollouts_per_run']:.1f} per run, from {int(r['measured_runs'])} measured runs; grid-mean four-leg "
+        f"rate {r['grid_mean_four_leg']:.2f}); "
+    )
+    what = (
+        f"trailing {int(r['sac_window'])}-episode mean reward reached {r['level']:g}"
+        if source == "convergence"
+        else f"trailing {int(r['sac_window'])}-episode four-leg rate reached {name}'s {r['level']:.2f}"
     )
     if math.isfinite(r["ratio_sac_to_per_condition"]):
         text += (
-            f"SAC's trailing {int(r['sac_window'])}-episode four-leg rate reached that level after "
-            f"{r['sac_rollouts']:,.0f} episodes ({int(r['sac_seeds_reached'])} of {int(r['sac_seeds'])} seeds), "
-            f"{100 * r['ratio_sac_to_per_condition']:.1f}% of {name}'s rollouts"
+            f"SAC's {what} after {r['sac_rollouts']:,.0f} episodes ({int(r['sac_seeds_reached'])} of "
+            f"{int(r['sac_seeds'])} seeds), {100 * r['ratio_sac_to_per_condition']:.1f}% of {name}'s rollouts"
         )
     else:
         bound = r["sac_run_episodes"] / r["rollouts"] if math.isfinite(r["sac_run_episodes"]) else math.nan
         text += (
-            f"SAC's trailing {int(r['sac_window'])}-episode four-leg rate did not reach it in any of "
-            f"{int(r['sac_seeds'])} seeds' runs, so SAC would need more than {100 * bound:.1f}% of {name}'s rollouts"
+            f"no SAC seed's {what} within its run, so SAC would need more than {100 * bound:.1f}% of {name}'s rollouts"
         )
     return text + (f" (the paper: about {100 * PUBLISHED['rollout_ratio']:g}%)." if with_paper else ".")

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from invland_lib.analysis.efficiency import CLAIM_GRID, CLAIM_METHOD
+from invland_lib.analysis.efficiency import CLAIM_GRID, CLAIM_METHOD, CLAIM_SAC_SOURCE
 from invland_lib.analysis.evaluation import summarize_rates
 from invland_lib.analysis.plots import choose_window, trailing_mean_rewards
 from invland_lib.envs.landing_env import TRIGGER_THRESHOLD
@@ -217,7 +217,7 @@ def measure_from_data(data_dir: str | os.PathLike[str], profile: str) -> dict[st
     "not tested"): ``reward_convergence_``, ``landing_rates_``, ``landing_trials_``,
     ``experiment_comparison_``, ``policy_region_`` and ``efficiency_<profile>.parquet`` (its row
     for :data:`~invland_lib.analysis.efficiency.CLAIM_METHOD` over
-    :data:`~invland_lib.analysis.efficiency.CLAIM_GRID`, with SAC's count from its log).
+    :data:`~invland_lib.analysis.efficiency.CLAIM_GRID`, with SAC's count to convergence).
     """
     d = Path(data_dir)
     m: dict[str, Any] = {}
@@ -291,7 +291,7 @@ def measure_from_data(data_dir: str | os.PathLike[str], profile: str) -> dict[st
             m["trigger_boundary_tau_median"] = float(b.median())
     if path("efficiency").exists():
         e = pd.read_parquet(path("efficiency"))
-        sel = e[(e["sac_source"] == "log") & (e["method"] == CLAIM_METHOD) & (e["grid"] == CLAIM_GRID)]
+        sel = e[(e["sac_source"] == CLAIM_SAC_SOURCE) & (e["method"] == CLAIM_METHOD) & (e["grid"] == CLAIM_GRID)]
         if len(sel) > 1:
             raise ValueError(f"{path('efficiency')} holds {len(sel)} rows for {CLAIM_METHOD} over {CLAIM_GRID}")
         if len(sel):
@@ -300,6 +300,7 @@ def measure_from_data(data_dir: str | os.PathLike[str], profile: str) -> dict[st
                 "per_condition_rollouts": float(row["rollouts"]),
                 "sac_rollouts": float(row["sac_rollouts"]),
                 "level": float(row["level"]),
+                "sac_window": int(row["sac_window"]),
                 "measured_runs": int(row["measured_runs"]),
             }
             if is_finite_number(row["ratio_sac_to_per_condition"]):
