@@ -297,3 +297,56 @@ def test_efficiency_input_errors():
         per_condition_rollouts(_results(), 10, 0)
     with pytest.raises(ValueError, match="SAC log"):
         sac_episodes_to_reach(_sac_log().drop(columns="four_leg"), 0.5)
+
+
+def test_efficiency_tables_and_sentence():
+    from invland_lib.analysis.efficiency import CLAIM_GRID, efficiency_sentence, efficiency_tables
+
+    results = _results()
+    ep = np.arange(1, 2001)
+    # SAC's reward steps to 1 at episode 1001 (trailing 500-episode mean >= 0.8 at 1400); it never lands four legs.
+    log = pd.DataFrame({"seed": 0, "episode": ep, "reward": (ep > 1000).astype(float), "four_leg": False})
+    table = efficiency_tables(results, log)
+    conv = table[(table.sac_source == "convergence") & (table.grid == CLAIM_GRID)]
+    assert (conv["sac_rollouts"] == 1400).all() and (conv["level"] == 0.8).all()
+    cover = table[table.sac_source == "coverage"]
+    assert cover["ratio_sac_to_per_condition"].isna().all() and (cover["sac_run_episodes"] == 2000).all()
+    assert (table[table.sac_source == "paper"]["sac_rollouts"] == 3000).all()
+    method = results["method"].iloc[0]
+    text = efficiency_sentence(table, method=method)
+    assert "mean reward reached 0.8 after 1,400 episodes (mean of the 1 of 1 seeds that got there)" in text
+    assert text.endswith("(the paper: about 14%).")
+    none = efficiency_sentence(table, method=method, source="coverage", with_paper=False, sac_only=True)
+    assert none.startswith("no SAC seed's trailing 500-episode four-leg rate reached") and none.endswith(".")
+    with pytest.raises(ValueError, match="source must be"):
+        efficiency_sentence(table, method=method, source="paper")
+
+
+def test_per_condition_grid_matches_the_study_seeding_and_reads_back_from_a_study():
+    from invland_lib.analysis.efficiency import (
+        RESULT_COLUMNS,
+        condition_seed,
+        per_condition_from_study,
+        per_condition_grid,
+    )
+
+    grid = per_condition_grid([2.5], [45.0, 60.0], methods=["ephe"], runs=[1], eval_landings=1, max_episodes=1)
+    assert list(grid.columns) == list(RESULT_COLUMNS) and len(grid) == 2
+    assert grid["seed"].tolist() == [condition_seed(1, 0), condition_seed(1, 1)]
+    assert (grid["tau0_s"] == 0.22).all() and (grid["rollouts_to_convergence"] == 6).all()  # run 1: tau_0 = 0.22 s
+    one = run_condition((2.5, 60.0), method="ephe", run=1, seed=condition_seed(1, 1),
+                        settings=EPHESettings(eval_landings=1, max_episodes=1))  # fmt: skip
+    assert grid["my0_nmm"].iloc[1] == one.my0_nmm and grid["four_leg_rate"].iloc[1] == one.four_leg_rate
+    study = grid.assign(kind="ephe", status=["done", "failed"], task_id=["a", "b"])
+    back = per_condition_from_study(study)
+    assert len(back) == 1 and back["phi_deg"].item() == 45.0
+    with pytest.raises(ValueError, match="no finished per-condition"):
+        per_condition_from_study(study.assign(status="failed"))
+    with pytest.raises(ValueError, match="not a study results table"):
+        per_condition_from_study(grid)
+    with pytest.raises(ValueError, match="unknown method 'ppo'"):
+        per_condition_grid([2.5], [45.0], methods=["ppo"])
+    with pytest.raises(ValueError, match="runs must hold non-negative integers"):
+        per_condition_grid([2.5], [45.0], runs=[-1])
+    with pytest.raises(ValueError, match="phi_values is empty"):
+        per_condition_grid([2.5], [])

@@ -310,6 +310,8 @@ def _judge_ratio(m: Mapping[str, Any]) -> tuple[str, str]:
     if _present(m.get("pgpe_rollout_ratio")):
         x = 100 * float(m["pgpe_rollout_ratio"])
         counts = f" (SAC {d['sac_rollouts']:.0f} / {pc:.0f} rollouts)" if is_finite_number(pc) else ""
+        if d.get("sac_seeds"):
+            where += f"; SAC: mean of the {d['sac_seeds_reached']} of {d['sac_seeds']} seeds that converged"
         return f"{x:.1f}%{counts}; {where}", verdict_of(x, RATIO_HOLDS, RATIO_PARTLY)
     low = 100 * float(m["pgpe_rollout_ratio_min"])
     text = f"> {low:.1f}%: no SAC seed converged within its run; {where}"

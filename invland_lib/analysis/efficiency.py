@@ -332,11 +332,11 @@ def efficiency_sentence(
     method: str = CLAIM_METHOD,
     source: str = CLAIM_SAC_SOURCE,
     with_paper: bool = True,
+    sac_only: bool = False,
 ) -> str:
     """The efficiency comparison in one sentence, from :func:`efficiency_tables` for one ``grid``,
     ``method`` and SAC count ``source`` ("convergence" or "coverage"); ``with_paper`` adds the
-    paper's ratio (docs/reference.md §8.6)."""
-
+    paper's ratio (docs/reference.md §8.6); ``sac_only`` leaves out the per-condition total."""
     if source not in ("convergence", "coverage"):
         raise ValueError(f"source must be 'convergence' or 'coverage', got {source!r}")
     sel = table[(table["sac_source"] == source) & (table["grid"] == grid) & (table["method"] == method)]
@@ -344,7 +344,7 @@ def efficiency_sentence(
         raise ValueError(f"the efficiency table has {len(sel)} {source} rows for {method!r} over grid {grid!r}")
     r = sel.iloc[0]
     name = method.upper()
-    text = (
+    lead = (
         f"Over the {grid} grid, {name} would need {r['rollouts']:,.0f} rollouts to converge "
         f"({r['rollouts_per_run']:.1f} per run, from {int(r['measured_runs'])} measured runs; grid-mean four-leg "
         f"rate {r['grid_mean_four_leg']:.2f}); "
@@ -355,13 +355,15 @@ def efficiency_sentence(
         else f"trailing {int(r['sac_window'])}-episode four-leg rate reached {name}'s {r['level']:.2f}"
     )
     if math.isfinite(r["ratio_sac_to_per_condition"]):
-        text += (
-            f"SAC's {what} after {r['sac_rollouts']:,.0f} episodes ({int(r['sac_seeds_reached'])} of "
-            f"{int(r['sac_seeds'])} seeds), {100 * r['ratio_sac_to_per_condition']:.1f}% of {name}'s rollouts"
+        text = (
+            f"SAC's {what} after {r['sac_rollouts']:,.0f} episodes (mean of the {int(r['sac_seeds_reached'])} of "
+            f"{int(r['sac_seeds'])} seeds that got there), {100 * r['ratio_sac_to_per_condition']:.1f}% of "
+            f"{name}'s rollouts"
         )
     else:
         bound = r["sac_run_episodes"] / r["rollouts"] if math.isfinite(r["sac_run_episodes"]) else math.nan
-        text += (
+        text = (
             f"no SAC seed's {what} within its run, so SAC would need more than {100 * bound:.1f}% of {name}'s rollouts"
         )
+    text = text if sac_only else lead + text
     return text + (f" (the paper: about {100 * PUBLISHED['rollout_ratio']:g}%)." if with_paper else ".")

@@ -301,6 +301,8 @@ def measure_from_data(data_dir: str | os.PathLike[str], profile: str) -> dict[st
                 "sac_rollouts": float(row["sac_rollouts"]),
                 "level": float(row["level"]),
                 "sac_window": int(row["sac_window"]),
+                "sac_seeds": int(row["sac_seeds"]),
+                "sac_seeds_reached": int(row["sac_seeds_reached"]),
                 "measured_runs": int(row["measured_runs"]),
             }
             if is_finite_number(row["ratio_sac_to_per_condition"]):
