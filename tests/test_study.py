@@ -5,6 +5,7 @@ import json
 import socket
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 import yaml
@@ -62,12 +63,35 @@ def test_shipped_studies_parse():
     legs = load_study(REPO / "studies" / "legs.yaml")
     assert len(legs.tasks) == 6 * 3 * 2  # gears x seeds x (train, sweep)
     assert {t.config["gear"] for t in legs.tasks} == {"NL", "NS", "WL", "WS", "XNL", "XNS"}
+    legs_small = load_study(REPO / "studies" / "legs_small.yaml")
+    assert len(legs_small.tasks) == 6 * 3 * 2
+    assert {t.config["train_config"]["episodes"] for t in legs_small.tasks if t.kind == "train"} == {1500}
     small = load_study(REPO / "studies" / "per_condition_small.yaml")
     assert len(small.tasks) == 2 * 3 * 3
     pc = load_study(REPO / "studies" / "per_condition.yaml")
     presets = {t.config["preset"] for t in pc.tasks}
     assert len(pc.tasks) == 2 * len(presets) * 3 * 21 * 17  # methods x presets x runs x cells
     assert {t.kind for t in pc.tasks} == {"ephe", "pgpe"}
+
+
+def test_the_committed_legs_study_is_what_its_yaml_describes():
+    """data/studies/legs_small/: the results of studies/legs_small.yaml, every task done."""
+    from invland_lib.analysis.legs import gear_grid_means, load_study_rates
+
+    results = REPO / "data" / "studies" / "legs_small" / "results.parquet"
+    prov = read_parquet_provenance(results)
+    assert prov["config"] == yaml.safe_load((REPO / "studies" / "legs_small.yaml").read_text())
+    table = pd.read_parquet(results)
+    assert len(table) == 36 and (table["status"] == "done").all()
+    assert sorted(table.loc[table.kind == "sweep", "seed"]) == sorted([0, 1, 2] * 6)
+    rates = load_study_rates(results)
+    assert len(rates) == 6 * 3 * 11 * 9 and (rates["n"] == 10).all()
+    means = gear_grid_means(rates)
+    assert list(means["gear"]) == ["NL", "NS", "WL", "WS", "XNL", "XNS"] and (means["seeds"] == 3).all()
+    # the gathered rates are each sweep's summary: its grid mean is the sweep row's mean_four_leg_rate
+    sweeps = table[table.kind == "sweep"].set_index(["gear", "seed"])["mean_four_leg_rate"]
+    per_seed = rates.groupby(["gear", "seed"])["four_leg_rate"].mean()
+    assert np.allclose(per_seed.loc[sweeps.index], sweeps)
 
 
 @pytest.mark.parametrize(
