@@ -426,13 +426,13 @@ class TrainingRun:
                 position=self.position,
                 mininterval=0.5 if sys.stderr.isatty() else 15.0,
             )
-        if self.tensorboard_dir is not None:
-            from stable_baselines3.common.logger import configure
-
-            # Its own SB3 logger: the model's logger dumps at SB3's own steps (timesteps).
-            self._tb = configure(str(self.tensorboard_dir), ["tensorboard"])
         self._t0 = time.perf_counter()
         try:
+            if self.tensorboard_dir is not None:
+                from stable_baselines3.common.logger import configure
+
+                # Its own SB3 logger: the model's logger dumps at SB3's own steps (timesteps).
+                self._tb = configure(str(self.tensorboard_dir), ["tensorboard"])
             if self.episodes_done < self.target:
                 model.learn(
                     total_timesteps=10**9,
