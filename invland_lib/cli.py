@@ -50,9 +50,12 @@ def _cmd_train(args: argparse.Namespace) -> int:
     seeds = [args.seed] if args.seed is not None else (args.seeds if args.seeds is not None else cfg.seeds)
     if len(set(seeds)) != len(seeds):
         raise ValueError(f"--seeds must be distinct, got {seeds}")
-    if len(seeds) == 1:
-        policy = train(cfg, seeds[0], Path(args.out), episodes=args.episodes, progress=not args.no_progress)
-        print(f"seed {seeds[0]}: policy {policy}")
+    if len(seeds) == 1 or args.tensorboard:  # TensorBoard logging goes through train(), one seed at a time
+        for seed in seeds:
+            out = Path(args.out) if len(seeds) == 1 else Path(args.out) / f"seed_{seed}"
+            tb = Path(args.tensorboard) / f"seed_{seed}" if args.tensorboard else None
+            policy = train(cfg, seed, out, episodes=args.episodes, progress=not args.no_progress, tensorboard_dir=tb)
+            print(f"seed {seed}: policy {policy}")
         return 0
     batched = not args.no_batch
     if batched and cfg.algo != "fast_sac":
@@ -157,6 +160,12 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--out", required=True, help="run directory (per-seed subdirectories when several seeds)")
     tr.add_argument(
         "--preset", default=None, help="environment preset (paper, authors_gazebo; default: the config's `preset`)"
+    )
+    tr.add_argument(
+        "--tensorboard",
+        default=None,
+        metavar="DIR",
+        help="also log each episode (reward, its terms, tau and My at trigger) to TensorBoard in DIR/seed_<seed>",
     )
     tr.add_argument("--no-progress", action="store_true")
     tr.set_defaults(func=_cmd_train)

@@ -12,7 +12,8 @@ Steps, each reused when its inputs did not change, and redone when they did:
 2. baselines: mean reward of the scripted and random policies on the training distribution;
 3. the policy to evaluate: the seed with the best final training reward;
 4. the scripted baseline's landing-rate map over the same grid as the learned policy's;
-5. the notebooks, executed with papermill into reports/ and rendered to HTML with nbconvert;
+5. the notebooks, executed with papermill into reports/ and rendered to HTML with nbconvert
+   (the landing-gear notebook renders committed study results, data/studies/; it trains nothing);
 6. the small summary table (``data/summary_<profile>.parquet``), a clip of a landing,
    reports/index.html, and README's "What was measured" block (``scripts/results.py``).
 
@@ -78,6 +79,16 @@ NOTEBOOKS = [
         "Robustness to noise and mismatch",
         "landing rate against observation noise and mass/inertia mismatch, with and without domain randomization",
     ),
+    (
+        "10_per_condition_baseline",
+        "Per-condition baselines (efficiency claim)",
+        "EPHE and PGPE tuned per (V, phi) cell: rollouts per cell, totals against SAC's, four-leg maps",
+    ),
+    (
+        "11_leg_designs",
+        "Landing-gear designs",
+        "four-leg maps and grid means over seeds for the six gears, from a landing-gear study",
+    ),
     ("07_summary", "Claims summary", "each published claim against what this reproduction measured"),
 ]
 
@@ -91,10 +102,19 @@ NOTEBOOK_OUTPUTS = {
     "04_experiment_comparison": ["experiment_comparison.parquet", "twin_trials.csv", "twin_comparison.parquet"],
     "06_policy_region": ["policy_region.parquet", "policy_region_trajectories.parquet"],
     "08_robustness": ["robustness.parquet"],
+    "10_per_condition_baseline": ["per_condition.parquet", "efficiency.parquet"],
+    "11_leg_designs": ["leg_designs.parquet"],
     "07_summary": ["claims.parquet"],
 }
 # The tables invland_lib.analysis.tables.measure_from_data reads for the claims (07_summary).
-CLAIM_INPUTS = ["reward_convergence", "landing_rates", "landing_trials", "experiment_comparison", "policy_region"]
+CLAIM_INPUTS = [
+    "reward_convergence",
+    "landing_rates",
+    "landing_trials",
+    "experiment_comparison",
+    "policy_region",
+    "efficiency",
+]
 # Parameters that change how fast a step runs, never what it writes: left out of cache keys.
 NOT_IN_KEY = ("workers",)
 
@@ -556,6 +576,34 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
         },
         reports,
         [policy, no_dr_dir / "policy.zip"],
+        plan,
+    )
+    pc = prof["per_condition"]
+    pc_results = str(REPO / pc["results"]) if pc["results"] else ""
+    run_notebook(
+        "10_per_condition_baseline",
+        {
+            **common,
+            "results": pc_results,
+            "n_v": int(pc["n_v"]),
+            "n_phi": int(pc["n_phi"]),
+            "runs": [int(r) for r in pc["runs"]],
+            "eval_landings": int(pc["eval_landings"]),
+            "max_episodes": int(pc["max_episodes"]),
+            "workers": workers,
+            "runs_dir": str(runs_dir),
+            "sac_rates": str(rates_path),
+        },
+        reports,
+        [r / "episodes.parquet" for r in run_dirs] + [rates_path] + ([Path(pc_results)] if pc_results else []),
+        plan,
+    )
+    legs_results = REPO / prof["legs"]["results"]
+    run_notebook(
+        "11_leg_designs",
+        {**common, "results": str(legs_results)},
+        reports,
+        [legs_results, legs_results.with_name("sweep_rates.parquet")],
         plan,
     )
     # The claims are measured from the tables the notebooks above wrote (not from its own output).

@@ -1,9 +1,11 @@
 """Studies: the YAML is checked before anything runs; tasks run on a local Ray; re-runs skip and resume."""
 
+import dataclasses
 import json
 import socket
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 import yaml
@@ -61,12 +63,35 @@ def test_shipped_studies_parse():
     legs = load_study(REPO / "studies" / "legs.yaml")
     assert len(legs.tasks) == 6 * 3 * 2  # gears x seeds x (train, sweep)
     assert {t.config["gear"] for t in legs.tasks} == {"NL", "NS", "WL", "WS", "XNL", "XNS"}
+    legs_small = load_study(REPO / "studies" / "legs_small.yaml")
+    assert len(legs_small.tasks) == 6 * 3 * 2
+    assert {t.config["train_config"]["episodes"] for t in legs_small.tasks if t.kind == "train"} == {1500}
     small = load_study(REPO / "studies" / "per_condition_small.yaml")
     assert len(small.tasks) == 2 * 3 * 3
     pc = load_study(REPO / "studies" / "per_condition.yaml")
     presets = {t.config["preset"] for t in pc.tasks}
     assert len(pc.tasks) == 2 * len(presets) * 3 * 21 * 17  # methods x presets x runs x cells
     assert {t.kind for t in pc.tasks} == {"ephe", "pgpe"}
+
+
+def test_the_committed_legs_study_is_what_its_yaml_describes():
+    """data/studies/legs_small/: the results of studies/legs_small.yaml, every task done."""
+    from invland_lib.analysis.legs import gear_grid_means, load_study_rates
+
+    results = REPO / "data" / "studies" / "legs_small" / "results.parquet"
+    prov = read_parquet_provenance(results)
+    assert prov["config"] == yaml.safe_load((REPO / "studies" / "legs_small.yaml").read_text())
+    table = pd.read_parquet(results)
+    assert len(table) == 36 and (table["status"] == "done").all()
+    assert sorted(table.loc[table.kind == "sweep", "seed"]) == sorted([0, 1, 2] * 6)
+    rates = load_study_rates(results)
+    assert len(rates) == 6 * 3 * 11 * 9 and (rates["n"] == 10).all()
+    means = gear_grid_means(rates)
+    assert list(means["gear"]) == ["NL", "NS", "WL", "WS", "XNL", "XNS"] and (means["seeds"] == 3).all()
+    # the gathered rates are each sweep's summary: its grid mean is the sweep row's mean_four_leg_rate
+    sweeps = table[table.kind == "sweep"].set_index(["gear", "seed"])["mean_four_leg_rate"]
+    per_seed = rates.groupby(["gear", "seed"])["four_leg_rate"].mean()
+    assert np.allclose(per_seed.loc[sweeps.index], sweeps)
 
 
 @pytest.mark.parametrize(
@@ -95,6 +120,34 @@ def test_shipped_studies_parse():
 def test_bad_study_input_is_a_clear_error(raw, match):
     with pytest.raises(StudyError, match=match):
         parse_study(raw)
+
+
+def test_tensorboard_option_reaches_the_training_tasks_only(tmp_path):
+    from invland_lib.analysis.study import execute_task
+
+    study = parse_study({**_with(grid__method=["sac"], per_condition=None), "tensorboard": str(tmp_path / "tb")})
+    train_task, sweep_task = study.tasks
+    assert train_task.tensorboard_dir == str(tmp_path / "tb" / "sac" / "paper" / "NL" / "seed0")
+    assert sweep_task.tensorboard_dir is None
+    assert train_task.config == parse_study(_with(grid__method=["sac"], per_condition=None)).tasks[0].config
+    with pytest.raises(StudyError, match="tensorboard must be a directory path string"):
+        parse_study({**TINY, "tensorboard": 3})
+    short = dataclasses.replace(
+        train_task, config={**train_task.config, "train_config": {**train_task.config["train_config"], "episodes": 3}}
+    )
+    execute_task(short, tmp_path / "out")
+    assert len(list(Path(train_task.tensorboard_dir).glob("events.out.tfevents.*"))) == 1
+
+
+def test_a_sweep_row_carries_its_training_seed(tmp_path):
+    from invland_lib.analysis.study import _results_table
+
+    study = parse_study(_with(grid__method=["sac"], grid__seed=[0, 1], sweep__seed=5, per_condition=None))
+    assert [t.config["seed"] for t in study.tasks] == [0, 5, 1, 5]  # a sweep's own seed key is the sweep seed
+    rows = {t.task_id: {"status": "done", "seed": 99} for t in study.tasks}
+    table = _results_table(study, tmp_path, rows)
+    assert table["seed"].tolist() == [0, 0, 1, 1]
+    assert table["sweep_seed"].tolist()[1::2] == [5, 5] and table["sweep_seed"].isna().tolist()[::2] == [True, True]
 
 
 def test_optional_presets_are_included_only_where_defined():
@@ -193,6 +246,9 @@ def test_a_tiny_study_on_local_ray_then_skip_and_resume(tmp_path, capsys):
     sweep = table.set_index("kind").loc["sweep"]
     assert 0.0 <= sweep.mean_four_leg_rate <= 1.0
     assert (Path(sweep.out_dir) / "rates.parquet").exists()
+    gathered = pd.read_parquet(out / "sweep_rates.parquet")
+    assert gathered[["task_id", "preset", "gear", "seed"]].iloc[0].tolist() == [sweep.task_id, "paper", "NL", 0]
+    assert len(gathered) == 1 and gathered.four_leg_rate.iloc[0] == sweep.mean_four_leg_rate
     stored = pd.read_parquet(out / "results.parquet")
     assert len(stored) == 6
     prov = read_parquet_provenance(out / "results.parquet")
