@@ -47,8 +47,16 @@ import pandas as pd
 
 from invland_lib.analysis.parallel import parallel_map
 from invland_lib.analysis.profiles import load_profile, profile_names
-from invland_lib.learn.training import TrainingRun, load_config, read_log, train
-from invland_lib.provenance import code_digest, describe_change, provenance, sha256_file, write_json_atomic
+from invland_lib.learn.training import TrainingRun, load_config, read_log, train_many
+from invland_lib.provenance import (
+    code_digest,
+    describe_change,
+    provenance,
+    read_parquet_provenance,
+    sha256_file,
+    write_json_atomic,
+    write_parquet_atomic,
+)
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -104,7 +112,7 @@ NOTEBOOK_OUTPUTS = {
     "08_robustness": ["robustness.parquet"],
     "10_per_condition_baseline": ["per_condition.parquet", "efficiency.parquet"],
     "11_leg_designs": ["leg_designs.parquet"],
-    "07_summary": ["claims.parquet"],
+    "07_summary": ["claims.parquet", "claims_authors_gazebo.parquet"],
 }
 # The tables invland_lib.analysis.tables.measure_from_data reads for the claims (07_summary).
 CLAIM_INPUTS = [
@@ -117,6 +125,10 @@ CLAIM_INPUTS = [
 ]
 # Parameters that change how fast a step runs, never what it writes: left out of cache keys.
 NOT_IN_KEY = ("workers",)
+# Every pipeline trains and sweeps under both presets (invland_lib.envs.presets); "paper" is the
+# default and its tables keep the plain names (landing_rates_<profile>.parquet), the other's carry
+# the preset (landing_rates_authors_gazebo_<profile>.parquet).
+PRESET_ORDER = ("paper", "authors_gazebo")
 
 
 @dataclass
@@ -164,19 +176,38 @@ def _rel(path: Path | str) -> str:
         return str(path)
 
 
-def _train_one(args: tuple) -> str:
-    train_config, seed, episodes, out_dir, position = args
+def _job_config(train_config: str, preset: str):
     cfg = load_config(train_config)
-    return str(train(cfg, seed, out_dir, episodes=episodes, progress=True, position=position))
+    return cfg if preset == cfg.preset else cfg.replace(preset=preset)
+
+
+def _train_group(args: tuple) -> list[str]:
+    """Train the seeds of one (train config, preset, episodes) group, batched in one process."""
+    train_config, preset, episodes, seeds, outs = args
+    dirs = train_many(_job_config(train_config, preset), list(seeds), [Path(o) for o in outs], episodes=episodes)
+    return [str(d) for d in dirs]
 
 
 def train_all(jobs: list[tuple], workers: int) -> list[Path]:
-    """Train (train config, seed, episodes, out) jobs, ``workers`` at a time; returns run dirs.
+    """Train (train config, seed, episodes, out, preset) jobs; returns the run dirs in job order.
 
-    Each run draws its own progress bar (at its own ``position``), so the pool draws none.
+    The seeds of one train config, preset and length train together in one process with one
+    batched update per step (:func:`invland_lib.learn.training.train_many`; the same results as
+    one run per seed); the groups run ``workers`` at a time, each drawing its own progress bars.
     """
-    jobs = [(*job, i) for i, job in enumerate(jobs)]
-    return [Path(p).parent for p in parallel_map(_train_one, jobs, max(1, workers))]
+    groups: dict[tuple, list[tuple]] = {}
+    for job in jobs:
+        name, seed, episodes, out, preset = job
+        groups.setdefault((name, preset, episodes), []).append(job)
+    tasks = [
+        (name, preset, episodes, [j[1] for j in g], [j[3] for j in g]) for (name, preset, episodes), g in groups.items()
+    ]
+    done = {
+        out: Path(d)
+        for task, dirs in zip(tasks, parallel_map(_train_group, tasks, max(1, workers)))
+        for out, d in zip(task[4], dirs)
+    }
+    return [done[job[3]] for job in jobs]
 
 
 def baseline_rewards(episodes: int, seed: int = 0) -> dict[str, float]:
@@ -344,26 +375,26 @@ def _stale_dir(run_dir: Path) -> Path:
     return run_dir.parent / ".stale" / run_dir.name
 
 
-def step_training(cfg, prof: dict[str, Any], runs_dir: Path, workers: int, plan: Plan) -> tuple[list[Path], Path]:
-    """Train every seed and the no-DR policy; returns (seed run dirs, no-DR run dir)."""
+def step_training(
+    cfg, prof: dict[str, Any], runs_dir: Path, workers: int, plan: Plan
+) -> tuple[dict[str, list[Path]], Path]:
+    """Train every seed under each preset and the no-DR policy; returns ({preset: seed run dirs},
+    no-DR run dir). The ``paper`` preset's runs sit in ``runs_dir/seed_<k>``, another preset's in
+    ``runs_dir/<preset>/seed_<k>``."""
     no_dr = prof["no_dr"]
-    jobs = [(cfg.name, s, None, str(runs_dir / f"seed_{s}")) for s in cfg.seeds]
-    jobs.append(
-        (
-            "no_dr",
-            int(no_dr["seed"]),
-            int(no_dr["episodes"]),
-            str(runs_dir / "no_dr"),
-        )
-    )
+    jobs = []
+    for preset in PRESET_ORDER:
+        base = runs_dir if preset == cfg.preset else runs_dir / preset
+        jobs += [(cfg.name, s, None, str(base / f"seed_{s}"), preset) for s in cfg.seeds]
+    jobs.append(("no_dr", int(no_dr["seed"]), int(no_dr["episodes"]), str(runs_dir / "no_dr"), cfg.preset))
     stale = []
-    for name, seed, episodes, out in jobs:
-        run = TrainingRun(load_config(name), seed, out, episodes=episodes, progress=False)
+    for name, seed, episodes, out, preset in jobs:
+        run = TrainingRun(_job_config(name, preset), seed, out, episodes=episodes, progress=False)
         action, reason = run.status()
         if action == "stale":
             action = "rerun"
             stale.append(Path(out))
-        plan.add(f"train {Path(out).name}", action, reason, [run.log_path, run.policy_path])
+        plan.add(f"train {Path(out).relative_to(runs_dir)}", action, reason, [run.log_path, run.policy_path])
     dirs = [Path(j[3]) for j in jobs]
     if not plan.dry_run:
         for out in stale:  # made by another config or other code: kept aside, then trained anew
@@ -375,7 +406,10 @@ def step_training(cfg, prof: dict[str, Any], runs_dir: Path, workers: int, plan:
             print(f"    moved {_rel(out)} to {_rel(target)}")
         if any(d.step.startswith("train ") and d.action != "reuse" for d in plan.decisions):
             dirs = train_all(jobs, workers)
-    return dirs[:-1], dirs[-1]
+    by_preset: dict[str, list[Path]] = {}
+    for job, d in zip(jobs[:-1], dirs[:-1]):
+        by_preset.setdefault(job[4], []).append(d)
+    return by_preset, dirs[-1]
 
 
 def step_baselines(path: Path, episodes: int, plan: Plan) -> Path:
@@ -409,8 +443,9 @@ def step_sweep(
     workers: int,
     plan: Plan,
     execute: bool = True,
+    preset: str = "paper",
 ) -> None:
-    """A landing-rate sweep of ``policy`` over the profile's grid (reused when unchanged).
+    """A landing-rate sweep of ``policy`` over the profile's grid under ``preset`` (reused when unchanged).
 
     ``execute=False`` only records the decision (for a sweep a notebook makes).
     """
@@ -426,7 +461,7 @@ def step_sweep(
         if Path(policy).suffix == ".zip" and not Path(policy).is_file():
             plan.add(step, "run", f"{_rel(policy)} does not exist yet", [rates, trials])
             return
-        inputs = sweep_inputs(str(policy), v, phi, int(sweep["trials"]), int(sweep["seed"]))
+        inputs = sweep_inputs(str(policy), v, phi, int(sweep["trials"]), int(sweep["seed"]), preset=preset)
         reusable, reason = sweep_status(inputs, rates, trials)
         plan.add(step, "reuse" if reusable else ("rerun" if exists else "run"), reason, [rates, trials])
     if plan.dry_run or reusable or not execute:
@@ -441,9 +476,30 @@ def step_sweep(
         trials,
         workers=workers,
         progress=True,
+        preset=preset,
         profile=rates.stem.rsplit("_", 1)[-1],
         step=step,
     )
+
+
+def step_convergence(run_dirs: list[Path], path: Path, profile: str, plan: Plan) -> Path:
+    """The reward-convergence table (what notebook 01 writes for the paper preset) of ``run_dirs``."""
+    logs = [r / "episodes.parquet" for r in run_dirs]
+    reason = plan.changed_input(logs)
+    if not reason and path.exists():
+        stored = (read_parquet_provenance(path) or {}).get("config", {})
+        if stored.get("logs_sha256") == [sha256_file(p) if p.exists() else None for p in logs]:
+            plan.add(f"convergence {path.stem}", "reuse", "same training logs")
+            return path
+    plan.add(f"convergence {path.stem}", "run", reason or "new or changed training logs", [path])
+    if not plan.dry_run:
+        from invland_lib.analysis.tables import reward_convergence_table
+
+        table = reward_convergence_table(pd.concat([read_log(r) for r in run_dirs], ignore_index=True))
+        inputs = {"runs": [_rel(r) for r in run_dirs], "logs_sha256": [sha256_file(p) for p in logs]}
+        seeds = [int(s) for s in table["seed"].dropna()]
+        write_parquet_atomic(table, path, provenance(inputs, seeds, profile=profile, kind="reward_convergence"))
+    return path
 
 
 def step_summary(results, data: Path, profile: str, plan: Plan) -> Path:
@@ -487,24 +543,32 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
     cfg = load_config(prof["train_config"])
     results = _load_results()
 
-    print(f"[1/6] training {len(cfg.seeds)} seeds of '{cfg.name}' (+ 1 without domain randomization)")
+    print(
+        f"[1/6] training {len(cfg.seeds)} seeds of '{cfg.name}' under each of {', '.join(PRESET_ORDER)}"
+        " (+ 1 without domain randomization)"
+    )
     t0 = time.perf_counter()
-    run_dirs, no_dr_dir = step_training(cfg, prof, runs_dir, workers, plan)
+    by_preset, no_dr_dir = step_training(cfg, prof, runs_dir, workers, plan)
+    run_dirs, authors_dirs = by_preset["paper"], by_preset["authors_gazebo"]
     timings["train_s"] = time.perf_counter() - t0
 
     print("[2/6] baselines")
     baselines_path = step_baselines(data / f"baselines_{profile}.json", int(prof["baseline_episodes"]), plan)
 
-    print("[3/6] choosing the policy to evaluate")
-    retrained = [d.step for d in plan.decisions if d.step.startswith("train seed_") and d.action != "reuse"]
-    if dry_run and retrained:
-        policy = run_dirs[0] / "policy.zip"
-        print(f"  chosen after training ({', '.join(retrained)} will train)")
-        for r in run_dirs:  # whichever seed wins, its policy is new
-            plan.changing[str((r / "policy.zip").resolve())] = "training"
-    else:
-        policy = best_policy(run_dirs)
-        print(f"  {_rel(policy)} (highest mean reward over its last 500 episodes)")
+    print("[3/6] choosing the policy to evaluate, per preset")
+    chosen = {}
+    for preset, dirs in (("paper", run_dirs), ("authors_gazebo", authors_dirs)):
+        names = {f"train {d.relative_to(runs_dir)}" for d in dirs}
+        retrained = sorted(d.step for d in plan.decisions if d.step in names and d.action != "reuse")
+        if dry_run and retrained:
+            chosen[preset] = dirs[0] / "policy.zip"
+            print(f"  {preset}: chosen after training ({', '.join(retrained)} will train)")
+            for r in dirs:  # whichever seed wins, its policy is new
+                plan.changing[str((r / "policy.zip").resolve())] = "training"
+        else:
+            chosen[preset] = best_policy(dirs)
+            print(f"  {preset}: {_rel(chosen[preset])} (highest mean reward over its last 500 episodes)")
+    policy, policy_authors = chosen["paper"], chosen["authors_gazebo"]
 
     print("[4/6] the scripted baseline's landing-rate map")
     sweep = prof["sweep"]
@@ -519,6 +583,23 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
         plan,
     )
     timings["scripted_sweep_s"] = time.perf_counter() - t0
+    # The authors_gazebo policy under its own preset (sampled actions, tau0 = 0.5 s; both landing
+    # classes in the tables), and its training curves in the claims' terms.
+    t0 = time.perf_counter()
+    authors_rates = data / f"landing_rates_authors_gazebo_{profile}.parquet"
+    authors_trials = data / f"landing_trials_authors_gazebo_{profile}.parquet"
+    step_sweep(
+        "sweep authors_gazebo",
+        policy_authors,
+        sweep,
+        authors_rates,
+        authors_trials,
+        workers,
+        plan,
+        preset="authors_gazebo",
+    )
+    timings["authors_sweep_s"] = time.perf_counter() - t0
+    step_convergence(authors_dirs, data / f"reward_convergence_authors_gazebo_{profile}.parquet", profile, plan)
 
     print("[5/6] notebooks")
     v, phi = _grid(sweep)
@@ -550,9 +631,11 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
             "trials": sweep["trials"],
             "seed": sweep["seed"],
             "workers": workers,
+            "compare_rates": str(authors_rates),
+            "compare_label": "authors_gazebo",
         },
         reports,
-        [policy],
+        [policy, authors_rates],
         plan,
     )
     timings["landing_rates_s"] = time.perf_counter() - t1
@@ -608,7 +691,11 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
     )
     # The claims are measured from the tables the notebooks above wrote (not from its own output).
     claim_inputs = [data / f"{name}_{profile}.parquet" for name in CLAIM_INPUTS]
-    run_notebook("07_summary", {**common, "measured_json": ""}, reports, claim_inputs, plan)
+    claim_inputs += [data / f"{name}_authors_gazebo_{profile}.parquet" for name in CLAIM_INPUTS]
+    claim_inputs = [p for p in claim_inputs if p.exists() or str(p.resolve()) in plan.changing]
+    run_notebook(
+        "07_summary", {**common, "measured_json": "", "presets": list(PRESET_ORDER)}, reports, claim_inputs, plan
+    )
     timings["notebooks_s"] = time.perf_counter() - t0
 
     print("[6/6] summary table, landing clip, reports/index.html, README results block")

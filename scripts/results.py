@@ -60,6 +60,7 @@ def summary_inputs(data: Path, profile: str) -> list[Path]:
         f"landing_rates_{p}.parquet",
         f"landing_trials_{p}.parquet",
         f"landing_rates_scripted_{p}.parquet",
+        f"landing_rates_authors_gazebo_{p}.parquet",
         f"twin_comparison_{p}.parquet",
         f"twin_trials_{p}.csv",
         f"robustness_{p}.parquet",
@@ -131,6 +132,18 @@ def build_summary(data: Path, profile: str) -> dict[str, float]:
     out["map.fast_mean"] = s["fast_mean"]
     out["map.slow_steep_mean"] = s["slow_steep_mean"]
     out["map.weakest_phi_deg"] = s["weakest_phi_deg"]
+    authors_path = data / f"landing_rates_authors_gazebo_{profile}.parquet"
+    if authors_path.is_file():  # the same figures under the authors_gazebo preset, with its own policy
+        authors = pd.read_parquet(authors_path)
+        a = summarize_rates(authors)
+        out["authors.trials_per_cell"] = int(authors["n"].min())
+        out["authors.mean"] = a["mean_four_leg_rate"]
+        out["authors.median"] = a["median_four_leg_rate"]
+        out["authors.fast_mean"] = a["fast_mean"]
+        out["authors.slow_steep_mean"] = a["slow_steep_mean"]
+        out["authors.weakest_phi_deg"] = a["weakest_phi_deg"]
+        out["authors.all_or_nothing_share"] = float(authors["four_leg_rate"].isin([0.0, 1.0]).mean())
+    out["map.all_or_nothing_share"] = float(rates["four_leg_rate"].isin([0.0, 1.0]).mean())
     failures = trials[~trials["four_leg"].astype(bool)]
     out["map.two_leg_share_of_failures"] = float(failures["two_leg"].astype(bool).mean()) if len(failures) else math.nan
     out["map.domain_randomization"] = float(
@@ -341,8 +354,17 @@ def _landing(s: Mapping[str, float]) -> str:
         f"({REGIONS['slow_steep'].label}): {_f(s['map.slow_steep_mean'])} (paper: "
         f"{PUBLISHED['slow_steep_band'][0]:g}-{PUBLISHED['slow_steep_band'][1]:g}); "
         f"{_pct(s['map.two_leg_share_of_failures'])} of failures are two-leg contacts; the weakest column is "
-        f"phi = {s['map.weakest_phi_deg']:g} deg (paper: {PUBLISHED['weakest_phi_deg']:g} deg)."
+        f"phi = {s['map.weakest_phi_deg']:g} deg (paper: {PUBLISHED['weakest_phi_deg']:g} deg); "
+        f"{_pct(s['map.all_or_nothing_share'])} of the cells are exactly 0 or 1."
     )
+    if "authors.mean" in s:
+        text += (
+            f" Under the `authors_gazebo` preset (its own policy, sampled actions, the authors' landing classes, "
+            f"{s['authors.trials_per_cell']:.0f} trials per cell): mean {_f(s['authors.mean'])}, median "
+            f"{_f(s['authors.median'])}, fast {_f(s['authors.fast_mean'])}, slow and steep "
+            f"{_f(s['authors.slow_steep_mean'])}, weakest column phi = {s['authors.weakest_phi_deg']:g} deg, "
+            f"{_pct(s['authors.all_or_nothing_share'])} of the cells exactly 0 or 1."
+        )
     text += (
         f" The scripted baseline (trigger at tau <= {_f(s['scripted.tau_trigger_s'])} s, "
         f"{s['scripted.my_nmm']:g} N mm) lands on four legs in {_pct(s['scripted.mean'])} of the same cells' "
