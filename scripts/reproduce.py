@@ -67,6 +67,12 @@ NOTEBOOKS = [
         "Robustness to noise and mismatch",
         "landing rate against observation noise and mass/inertia mismatch, with and without domain randomization",
     ),
+    (
+        "09_fidelity",
+        "Fidelity ablation",
+        "which difference between the paper's and the authors' simulator moves which landing-map trend, "
+        "and the phi = 30 reach limit",
+    ),
     ("07_summary", "Claims summary", "each published claim against what this reproduction measured"),
 ]
 
@@ -264,6 +270,25 @@ def reproduce(profile: str, workers: int | None = None) -> Path:
         },
         reports,
         [policy, no_dr_dir / "policy.zip"],
+    )
+    ablation = prof["ablation"]
+    # Run (b) of the ablation needs a policy trained under authors_gazebo; the pipeline trains none,
+    # so it runs when one has been put there (invland train --preset authors_gazebo).
+    policy_authors = runs_dir / "authors_gazebo" / "policy.zip"
+    run_notebook(
+        "09_fidelity",
+        {
+            **common,
+            "policy": str(policy),
+            "policy_authors": str(policy_authors) if policy_authors.is_file() else "",
+            "n_v": int(ablation["n_v"]),
+            "n_phi": int(ablation["n_phi"]),
+            "trials": int(ablation["trials"]),
+            "seed": int(ablation["seed"]),
+            "workers": workers,
+        },
+        reports,
+        [policy] + ([policy_authors] if policy_authors.is_file() else []),
     )
     # The claims are measured from the tables the notebooks above wrote.
     tables = sorted(data.glob(f"*_{profile}.parquet"))

@@ -171,6 +171,9 @@ def test_pipeline_profiles_are_not_train_configs():
     quick, paper = load_profile("quick"), load_profile("paper")
     assert quick["sweep"] == {"n_v": 21, "n_phi": 17, "trials": 10, "seed": 0}
     assert paper["sweep"]["trials"] == 30 and paper["baseline_episodes"] == 2000
+    # The ablation: a coarse grid for quick, the paper's full grid for paper, >= 20 trials per cell.
+    assert quick["ablation"] == {"n_v": 6, "n_phi": 7, "trials": 20, "seed": 0}
+    assert paper["ablation"] == {"n_v": 21, "n_phi": 17, "trials": 20, "seed": 0}
     # Every profile names a train config that loads, and its no-DR policy trains as long as those
     # with DR (the robustness study compares the two); the paper profile trains the paper's 5 seeds.
     for name, prof in pipeline_profiles().items():
@@ -194,6 +197,9 @@ def test_malformed_pipeline_profiles_are_refused(tmp_path):
         pipeline_profiles(path)
     path.write_text(good.replace("trials: 10, ", ""))
     with pytest.raises(ValueError, match=r"profile 'quick' .*sweep must have exactly the keys"):
+        pipeline_profiles(path)
+    path.write_text(good.replace("ablation: {n_v: 6, n_phi: 7, trials: 20, seed: 0}", "ablation: {n_v: 6}"))
+    with pytest.raises(ValueError, match=r"profile 'quick' .*ablation must have exactly the keys"):
         pipeline_profiles(path)
     path.write_text("quick: [1, 2]\n")
     with pytest.raises(ValueError, match="must be a mapping"):

@@ -302,6 +302,42 @@ def test_07_summary_and_html(nb01, nb03, nb04, nb06, work, kernel):
     assert "Claims" in body
 
 
+def test_09_fidelity(work, kernel, policy_path):
+    """Both runs of the ablation on 2 x 2 cells with 2 trials: the scripted policy for run (a), the
+    untrained SAC policy (it never triggers) for run (b)."""
+    run(
+        "09_fidelity",
+        work,
+        kernel,
+        policy="scripted",
+        policy_authors=str(policy_path),
+        profile=PROFILE,
+        n_v=2,
+        n_phi=2,
+        trials=2,
+        seed=0,
+        workers=1,
+        **DIRS(work),
+    )
+    from invland_lib.analysis.ablation import variant_names
+    from invland_lib.provenance import read_parquet_provenance
+
+    for stem in (f"fig_ablation_maps_{PROFILE}", f"fig_ablation_maps_trained_{PROFILE}", f"fig_reach_limit_{PROFILE}"):
+        assert_figure(work["figures"], stem)
+    cells = pd.read_parquet(work["data"] / f"ablation_{PROFILE}.parquet")
+    names = variant_names()
+    assert len(cells) == 2 * len(names) * 4 and (cells["n"] == 2).all()
+    assert list(dict.fromkeys(cells["variant"])) == names
+    assert set(cells["policy"]) == {"paper-trained", "authors-trained"}
+    assert (cells.loc[cells.policy == "authors-trained", "four_leg_rate"] == 0).all()  # never triggers
+    trends = pd.read_parquet(work["data"] / f"ablation_trends_{PROFILE}.parquet")
+    assert len(trends) == 2 * len(names) and trends["all_or_nothing_share"].between(0, 1).all()
+    reach = pd.read_parquet(work["data"] / f"reach_limit_{PROFILE}.parquet")
+    assert set(reach["preset"]) == {"paper", "authors_gazebo"} and len(reach) == 2 * 4
+    assert reach["reach_limit_tau_s"].between(0.2, 0.35).all()
+    assert read_parquet_provenance(work["data"] / f"ablation_{PROFILE}.parquet")["notebook"] == "09_fidelity"
+
+
 @pytest.mark.parametrize(
     "name, params, message",
     [
@@ -315,6 +351,8 @@ def test_07_summary_and_html(nb01, nb03, nb04, nb06, work, kernel):
             "unknown profile 'sb3_defaults'; choose one of ['paper', 'quick']",
         ),
         ("06_policy_region", {"policy": "scripted", "tau_range": [0.5, 0.1]}, "tau_range must be increasing"),
+        ("09_fidelity", {"policy": "scripted", "n_phi": 1}, "n_phi must be an integer >= 2"),
+        ("09_fidelity", {"policy": "scripted", "policy_authors": "/nonexistent/policy.zip"}, "does not exist"),
     ],
 )
 def test_bad_parameter_fails_in_first_cell(name, params, message, work, kernel, policy_path, runs_dir):
@@ -322,6 +360,7 @@ def test_bad_parameter_fails_in_first_cell(name, params, message, work, kernel, 
         "03_landing_rates": {"policy": str(policy_path)},
         "06_policy_region": {},
         "01_reward_convergence": {"runs_dir": str(runs_dir)},
+        "09_fidelity": {},
     }[name]
     with pytest.raises(PapermillExecutionError) as err:
         run(name, work, kernel, **{**base, **DIRS(work), **params})

@@ -4,7 +4,7 @@ A *profile* is not a *train config*. A train config (``invland_lib/learn/configs
 ``invland train --config NAME``, :func:`invland_lib.learn.training.load_config`) sets up one
 training run. A profile (``invland_lib/analysis/profiles.yaml``, ``scripts/reproduce.py --profile
 NAME``, the notebooks' ``profile`` parameter) picks a train config for the pipeline and sizes the
-sweep, the baselines and the robustness study; it also names the pipeline's outputs
+sweep, the baselines, the robustness study and the fidelity ablation; it also names the pipeline's outputs
 (``data/*_<profile>.parquet``, ``figures/*_<profile>.png``).
 """
 
@@ -16,12 +16,13 @@ from typing import Any
 import yaml
 
 PROFILES_PATH = Path(__file__).resolve().parent / "profiles.yaml"
-REQUIRED_KEYS = ("train_config", "no_dr", "sweep", "baseline_episodes", "robustness")
+REQUIRED_KEYS = ("train_config", "no_dr", "sweep", "baseline_episodes", "robustness", "ablation")
 # The sections that are mappings, with their keys.
 SECTION_KEYS = {
     "no_dr": ("seed", "episodes"),
     "sweep": ("n_v", "n_phi", "trials", "seed"),
     "robustness": ("n_episodes",),
+    "ablation": ("n_v", "n_phi", "trials", "seed"),  # notebook 09 (invland_lib.analysis.ablation)
 }
 
 

@@ -3,15 +3,20 @@
 # A profile also names the outputs (data/*_<profile>.parquet, figures/*_<profile>.png).
 # quick: finishes in minutes on 2 cores and still shows the paper's shapes.
 # paper: 5 seeds x the paper's episode counts, the full grid with 30 trials per cell.
+# ablation: notebook 09's grid (V and phi over the paper's ranges) and trials per cell, the same in
+# every variant. quick uses a coarse 6 x 7 grid (phi = 30, 40, ..., 90 keeps the phi = 30 column
+# and the slow-shallow band) to stay within a few minutes on 2 cores; paper the full 21 x 17 grid.
 quick:
   train_config: quick          # 2 seeds x 3000 episodes
   no_dr: {seed: 0, episodes: 3000}
   sweep: {n_v: 21, n_phi: 17, trials: 10, seed: 0}
   baseline_episodes: 400
   robustness: {n_episodes: 150}
+  ablation: {n_v: 6, n_phi: 7, trials: 20, seed: 0}
 paper:
   train_config: paper          # 5 seeds x 7000 episodes
   no_dr: {seed: 0, episodes: 7000}
   sweep: {n_v: 21, n_phi: 17, trials: 30, seed: 0}
   baseline_episodes: 2000
   robustness: {n_episodes: 600}
+  ablation: {n_v: 21, n_phi: 17, trials: 20, seed: 0}

@@ -5,6 +5,7 @@ Common layer: imports nothing from the rest of the package, and every layer may 
 * :data:`PAPER_FIG3`: the mean training reward of the authors' five runs by episode (§8.1).
 * :data:`PUBLISHED`: the bands and values the paper reports, which the claims table judges against
   (§8.1-§8.6).
+* :data:`DEPLOYED_TRIGGER`: where the authors' deployed network triggers at phi = 30 deg (§12).
 * :data:`REGIONS`: the (V, phi) regions the paper's Fig. 4a trends speak of (§8.3), used by both
   the sweep summary and the claims.
 * :data:`PAPER_TRIALS_CSV`: the three named real-flight trials (§8.4), as a trial-log CSV.
@@ -50,7 +51,11 @@ PUBLISHED: dict[str, float | tuple[float, float]] = {
     "weakest_phi_deg": 30.0,  # §8.3
     "trigger_region_tau_band_s": (0.15, 0.30),  # §8.5, Fig. 6
     "rollout_ratio": 0.14,  # §8.6
+    "all_or_nothing_share": 0.13,  # §10.3: cells of the authors' Fig. 4a data at exactly 0 or 1
 }
+
+#: docs/reference.md §12: the deployed network's trigger at phi = 30 deg (read from the authors' data).
+DEPLOYED_TRIGGER: dict[str, float] = {"tau_s": 0.236, "phi_deg": 30.0}
 
 
 @dataclass(frozen=True)

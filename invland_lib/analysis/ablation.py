@@ -1,0 +1,750 @@
+"""Which modelling choice moves which landing-map trend: an ablation between the two presets.
+
+The ``paper`` and ``authors_gazebo`` presets (:mod:`invland_lib.envs.presets`) differ in a dozen
+keywords (docs/reference.md, the table at the top, and §9-§11). :data:`FACTORS` groups those
+differences into named items, each derived from the presets themselves, so a factor cannot drift
+from what the presets say. :func:`variants` builds the one-at-a-time design:
+
+* ``paper`` and ``paper + <factor>``: the paper's simulator with one item switched to the
+  authors' value (the factor **alone**);
+* ``authors_gazebo`` and ``authors_gazebo - <factor>``: the authors' simulator with one item set
+  back to the paper's value (the factor **left out**).
+
+:func:`run_ablation` sweeps one fixed policy through every variant on one (V, phi) grid. Every
+variant uses the same trial seeds (the sweep's seeds depend on the cell and the trial only), so
+differences between variants are paired. Variants that differ only in the landing class share
+one simulation: every trial row carries both classes (docs/reference.md §9.2), and each variant's
+rate is the four-leg rate under its own class. The number of trials per cell is the caller's and
+the same in every variant (the presets' own counts, 30 and 20, are not a factor).
+
+:func:`trend_table` measures, per variant, the published Fig. 4a trends (docs/reference.md §8.3):
+grid mean and median, the slow-steep, slow-shallow and fast regions (:data:`facts.REGIONS`), the
+weakest phi column and whether it is phi = 30, and the share of cells at exactly 0 or 1 (about
+13 % in the authors' data, docs/reference.md §10.3). :func:`factor_effects` turns that into the
+summary: each factor's change of each trend, alone (against ``paper``) and left out (against
+``authors_gazebo``), with an approximate standard error for the trends that are means of cells.
+
+:func:`reach_limit` answers the question of docs/reference.md §12: at each phi, the largest
+trigger tau at which the pads still reach the ceiling, flown with a scripted flip on a preset's
+physics; :func:`trigger_margins` puts each policy's mean trigger tau next to it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from invland_lib.analysis.evaluation import FIXED_POLICY, apply_policy_mode, landing_rates, summarize_rates, sweep
+from invland_lib.analysis.parallel import check_workers, parallel_map
+from invland_lib.analysis.robustness import wilson_interval
+from invland_lib.envs.landing_env import InvertedLandingEnv
+from invland_lib.envs.presets import resolved_options, sweep_preset
+from invland_lib.facts import DEPLOYED_TRIGGER, PUBLISHED, REGIONS
+from invland_lib.learn.policies import Policy
+from invland_lib.sim.sensing import cues
+from invland_lib.sim.simulator import fly_scripted
+
+BASE = "paper"
+TARGET = "authors_gazebo"
+POLICY_MODE_KEY = "policy_mode"
+# docs/reference.md §9.1, §9.2: the trials per cell differ between the presets too, but an
+# ablation uses one count everywhere, so it is not a factor.
+NOT_FACTORS = ("trials",)
+
+#: The grouping of the presets' differences into named items (docs/reference.md §9-§11). The
+#: values of each key come from the presets (:data:`FACTORS`).
+FACTOR_KEYS: dict[str, tuple[str, ...]] = {
+    "policy sampled": (POLICY_MODE_KEY,),  # §9.1
+    "timing": ("observation_age", "motor_cut_clock"),  # §10.3
+    "approach": ("approach", "tau0_s"),  # §10.1: the sag, and the sweeps' launch at 0.5 s
+    "mass": ("mass_properties",),  # §10.2
+    "sensing frame": ("sensing_frame",),  # §10.3
+    "landing classes": ("landing_class",),  # §9.2
+    "contact": ("ceiling_friction", "pad_friction", "large_pad", "hip_axis_rotation_rad"),  # §11
+    "gate and reward": ("tau_gate_s", "reward_variant"),  # §5, §6, §9.1
+}
+
+BASELINE, ALONE, LEFT_OUT = "baseline", "alone", "left out"
+
+
+def preset_settings(name: str) -> dict[str, Any]:
+    """Everything a sweep under preset ``name`` runs with: every preset-able environment keyword
+    (:func:`~invland_lib.envs.presets.resolved_options`), the preset's sweep-only keywords on top
+    (tau_0 = 0.5 s for ``authors_gazebo``, docs/reference.md §10.1) and its ``policy_mode``."""
+    sweep_cfg = sweep_preset(name)
+    return {**resolved_options(name), **sweep_cfg["env"], POLICY_MODE_KEY: sweep_cfg["policy_mode"]}
+
+
+def preset_differences(a: str = BASE, b: str = TARGET) -> dict[str, tuple[Any, Any]]:
+    """The keys of :func:`preset_settings` where presets ``a`` and ``b`` differ: key -> (a's, b's)."""
+    sa, sb = preset_settings(a), preset_settings(b)
+    return {k: (sa[k], sb[k]) for k in sa if sa[k] != sb[k]}
+
+
+def _build_factors() -> dict[str, dict[str, tuple[Any, Any]]]:
+    diffs = preset_differences()
+    factors = {}
+    for name, keys in FACTOR_KEYS.items():
+        same = [k for k in keys if k not in diffs]
+        if same:
+            raise RuntimeError(f"factor {name!r}: key(s) {same} do not differ between {BASE} and {TARGET}")
+        factors[name] = {k: diffs[k] for k in keys}
+    return factors
+
+
+#: factor name -> {key: (paper value, authors_gazebo value)}, read from the presets.
+FACTORS: dict[str, dict[str, tuple[Any, Any]]] = _build_factors()
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One simulator set-up of the ablation: a preset with some keys set to the other preset's values."""
+
+    name: str
+    kind: str  # BASELINE | ALONE | LEFT_OUT
+    factor: str  # "" for a baseline
+    preset: str
+    overrides: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def settings(self) -> dict[str, Any]:
+        """Every setting the variant runs with (:func:`preset_settings` plus the overrides)."""
+        return {**preset_settings(self.preset), **self.overrides}
+
+    @property
+    def landing_class(self) -> str:
+        return self.settings["landing_class"]
+
+    @property
+    def policy_mode(self) -> str:
+        return self.settings[POLICY_MODE_KEY]
+
+    @property
+    def env_overrides(self) -> dict[str, Any]:
+        """The overrides that are environment keywords (for ``sweep(env_kwargs=...)``)."""
+        return {k: v for k, v in self.overrides.items() if k != POLICY_MODE_KEY}
+
+    def simulation_key(self) -> str:
+        """Equal for variants whose trials are the same runs (they differ in the landing class only)."""
+        s = {k: v for k, v in self.settings.items() if k != "landing_class"}
+        return json.dumps(s, sort_keys=True, default=str)
+
+
+def variants() -> list[Variant]:
+    """``paper``, ``paper + <factor>`` per factor, ``authors_gazebo``, ``authors_gazebo - <factor>``."""
+    out = [Variant(BASE, BASELINE, "", BASE)]
+    out += [Variant(f"{BASE} + {f}", ALONE, f, BASE, {k: v[1] for k, v in kv.items()}) for f, kv in FACTORS.items()]
+    out.append(Variant(TARGET, BASELINE, "", TARGET))
+    out += [
+        Variant(f"{TARGET} - {f}", LEFT_OUT, f, TARGET, {k: v[0] for k, v in kv.items()}) for f, kv in FACTORS.items()
+    ]
+    return out
+
+
+def variant_names() -> list[str]:
+    """The names of :func:`variants`, in their order."""
+    return [v.name for v in variants()]
+
+
+def _variant(name: str) -> Variant:
+    by_name = {v.name: v for v in variants()}
+    if name not in by_name:
+        raise ValueError(f"unknown variant {name!r}; known variants: {list(by_name)}")
+    return by_name[name]
+
+
+# ---------------------------------------------------------------------------------- sweeping
+CELL_KEYS = ["v_mps", "phi_deg"]
+
+
+def cell_rates(trials: pd.DataFrame, landing_class: str) -> pd.DataFrame:
+    """Per-cell rates of a sweep's trials under ``landing_class`` ("paper" | "authors").
+
+    :func:`~invland_lib.analysis.evaluation.landing_rates`, with ``four_leg_rate`` and
+    ``two_leg_rate`` set to the given class, the four-leg successes, a 95 % Wilson interval
+    (:func:`~invland_lib.analysis.robustness.wilson_interval`) and the mean *true* tau at the
+    trigger (the observed tau differs from it under body-frame sensing and old samples).
+    """
+    if landing_class not in ("paper", "authors"):
+        raise ValueError(f"landing_class must be 'paper' or 'authors', got {landing_class!r}")
+    rates = landing_rates(trials)
+    g = trials.groupby(CELL_KEYS, sort=True)
+    rates["landing_class"] = landing_class
+    rates["four_leg_rate"] = rates[f"four_leg_rate_{landing_class}"]
+    rates["two_leg_rate"] = rates[f"two_leg_rate_{landing_class}"]
+    rates["four_leg_successes"] = g[f"four_leg_{landing_class}"].sum().astype(int).to_numpy()
+    rates["mean_tau_trg_true_s"] = g["tau_trg_true_s"].mean().to_numpy()
+    bounds = [wilson_interval(int(k), int(n)) for k, n in zip(rates["four_leg_successes"], rates["n"])]
+    rates["ci_low"] = [b[0] for b in bounds]
+    rates["ci_high"] = [b[1] for b in bounds]
+    return rates
+
+
+def _check_grid(grid: Any) -> tuple[list[float], list[float]]:
+    if not (isinstance(grid, (tuple, list)) and len(grid) == 2):
+        raise ValueError(f"grid must be (v_values, phi_values), got {grid!r}")
+    v, phi = (list(map(float, g)) for g in grid)
+    if not v or not phi:
+        raise ValueError(f"grid must have at least one V and one phi, got {grid!r}")
+    return v, phi
+
+
+def run_ablation(
+    policy: Policy,
+    grid: tuple[Sequence[float], Sequence[float]],
+    trials: int = 20,
+    seed: int = 0,
+    workers: int = 1,
+    names: Iterable[str] | None = None,
+    progress: bool = False,
+) -> pd.DataFrame:
+    """Sweep ``policy`` through every variant (or those in ``names``) on ``grid`` = (V values, phi values).
+
+    Returns one row per (variant, cell): ``variant``, ``kind``, ``factor``, ``preset``,
+    ``landing_class``, ``policy_mode`` (as recorded: "fixed" for a policy without Gaussian heads),
+    then :func:`cell_rates`. Variants that differ only in the landing class are simulated once.
+    """
+    v_values, phi_values = _check_grid(grid)
+    if isinstance(trials, bool) or not isinstance(trials, (int, np.integer)) or trials < 1:
+        raise ValueError(f"trials must be a positive integer, got {trials!r}")
+    workers = check_workers(workers)
+    chosen = variants() if names is None else [_variant(n) for n in names]
+    cache: dict[str, pd.DataFrame] = {}
+    tables = []
+    for var in chosen:
+        key = var.simulation_key()
+        if key not in cache:
+            acting, recorded = apply_policy_mode(policy, var.policy_mode, strict=False)
+            cache[key] = sweep(
+                acting,
+                v_values,
+                phi_values,
+                trials=int(trials),
+                seed=seed,
+                workers=workers,
+                env_kwargs=var.env_overrides,
+                progress=progress,
+                preset=var.preset,
+                policy_mode=var.policy_mode if recorded != FIXED_POLICY else "mean",
+            )
+        rates = cell_rates(cache[key], var.landing_class)
+        rates.insert(0, "preset", var.preset)
+        rates.insert(0, "factor", var.factor)
+        rates.insert(0, "kind", var.kind)
+        rates.insert(0, "variant", var.name)
+        tables.append(rates)
+    return pd.concat(tables, ignore_index=True)
+
+
+# ---------------------------------------------------------------------------------- trends
+PHI30 = float(PUBLISHED["weakest_phi_deg"])  # docs/reference.md §8.3, §12
+#: The trends :func:`trend_table` measures, in display order (all four-leg rates under the
+#: variant's landing class unless named otherwise).
+TRENDS = (
+    "mean_four_leg_rate",
+    "median_four_leg_rate",
+    "slow_steep_mean",
+    "slow_shallow_mean",
+    "fast_mean",
+    "phi30_mean",
+    "phi30_margin",
+    "all_or_nothing_share",
+    "mean_two_leg_rate",
+    "mean_tau_trg_true_s",
+)
+_REGION_TRENDS = {"slow_steep_mean": "slow_steep", "slow_shallow_mean": "slow_shallow", "fast_mean": "fast"}
+
+
+def _mean_se(cells: pd.DataFrame) -> float:
+    """Binomial standard error of the mean of the cells' rates (cells independent)."""
+    if cells.empty:
+        return math.nan
+    p, n = cells["four_leg_rate"].to_numpy(float), cells["n"].to_numpy(float)
+    return float(np.sqrt(np.sum(p * (1 - p) / n)) / len(cells))
+
+
+def _trends_of(rates: pd.DataFrame) -> dict[str, Any]:
+    base = summarize_rates(rates)
+    out: dict[str, Any] = {
+        "n_cells": len(rates),
+        "trials_per_cell": int(rates["n"].min()),
+        "mean_four_leg_rate": base["mean_four_leg_rate"],
+        "median_four_leg_rate": base["median_four_leg_rate"],
+        "slow_steep_mean": base["slow_steep_mean"],
+        "fast_mean": base["fast_mean"],
+        "weakest_phi_deg": base["weakest_phi_deg"],
+        "mean_two_leg_rate": base["mean_two_leg_rate"],
+    }
+    shallow = rates[REGIONS["slow_shallow"].mask(rates.v_mps, rates.phi_deg)]
+    out["slow_shallow_mean"] = float(shallow["four_leg_rate"].mean()) if len(shallow) else math.nan
+    by_phi = rates.groupby("phi_deg")["four_leg_rate"].mean()
+    out["weakest_phi_rate"] = float(by_phi.min())
+    is30 = np.isclose(by_phi.index.to_numpy(float), PHI30)
+    col30 = rates[np.isclose(rates["phi_deg"], PHI30)]
+    out["phi30_mean"] = float(by_phi[is30].iloc[0]) if is30.any() else math.nan
+    # > 0: phi = 30 is the weakest column by this much; < 0: another column is weaker.
+    others = by_phi[~is30]
+    out["phi30_margin"] = float(others.min() - out["phi30_mean"]) if is30.any() and len(others) else math.nan
+    out["weakest_is_phi30"] = bool(is30.any() and np.isclose(out["weakest_phi_deg"], PHI30))
+    r = rates["four_leg_rate"].to_numpy(float)
+    out["all_or_nothing_share"] = float(np.mean((r == 0.0) | (r == 1.0)))
+    out["mean_tau_trg_true_s"] = float(rates["mean_tau_trg_true_s"].mean())
+    # Approximate standard errors of the trends that are means of cells.
+    out["mean_four_leg_rate_se"] = _mean_se(rates)
+    for trend, region in _REGION_TRENDS.items():
+        out[f"{trend}_se"] = _mean_se(rates[REGIONS[region].mask(rates.v_mps, rates.phi_deg)])
+    out["phi30_mean_se"] = _mean_se(col30) if len(col30) else math.nan
+    if is30.any() and len(others):
+        weakest_other = rates[np.isclose(rates["phi_deg"], float(others.idxmin()))]
+        out["phi30_margin_se"] = math.hypot(out["phi30_mean_se"], _mean_se(weakest_other))
+    else:
+        out["phi30_margin_se"] = math.nan
+    return out
+
+
+def trend_table(rates: pd.DataFrame) -> pd.DataFrame:
+    """Per variant of a :func:`run_ablation` table: the published trends (module docstring).
+
+    Columns: ``variant``, ``kind``, ``factor``, ``landing_class``, the :data:`TRENDS`,
+    ``weakest_phi_deg``, ``weakest_phi_rate``, ``weakest_is_phi30``, ``n_cells``,
+    ``trials_per_cell`` and ``<trend>_se`` for the trends that are means of cells. Variants keep
+    the table's order.
+    """
+    missing = [
+        c for c in ("variant", "kind", "factor", "landing_class", *CELL_KEYS, "four_leg_rate", "n") if c not in rates
+    ]
+    if missing:
+        raise ValueError(f"rates table lacks column(s) {missing}; pass the table run_ablation returns")
+    rows = []
+    for name, grp in rates.groupby("variant", sort=False):
+        first = grp.iloc[0]
+        rows.append(
+            {
+                "variant": name,
+                "kind": first["kind"],
+                "factor": first["factor"],
+                "landing_class": first["landing_class"],
+                **_trends_of(grp),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def cell_table(rates: pd.DataFrame, variant: str, digits: int = 2) -> pd.DataFrame:
+    """One variant's four-leg rates as a V x phi table of "rate [low, high]" (95 % Wilson)."""
+    grp = rates[rates["variant"] == variant]
+    if grp.empty:
+        raise ValueError(f"no rows of variant {variant!r}; variants: {list(dict.fromkeys(rates['variant']))}")
+    text = grp.assign(
+        cell=[
+            f"{r:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
+            for r, lo, hi in zip(grp.four_leg_rate, grp.ci_low, grp.ci_high)
+        ]
+    )
+    return text.pivot(index="v_mps", columns="phi_deg", values="cell")
+
+
+EFFECT_TRENDS = (
+    "mean_four_leg_rate",
+    "median_four_leg_rate",
+    "slow_steep_mean",
+    "slow_shallow_mean",
+    "fast_mean",
+    "phi30_margin",
+    "all_or_nothing_share",
+)
+
+
+def factor_effects(trends: pd.DataFrame, trend_names: Sequence[str] = EFFECT_TRENDS) -> pd.DataFrame:
+    """Which factor moves which trend and by how much: one row per (factor, trend).
+
+    ``alone_delta`` = trend(paper + factor) - trend(paper); ``left_out_delta`` =
+    trend(authors_gazebo - factor) - trend(authors_gazebo). ``*_se`` is the binomial standard
+    error of the difference with the two variants taken as independent (a conservative bound:
+    the variants share trial seeds); NaN for trends that are not means of cells. ``moves`` is
+    True when either change exceeds twice its standard error. ``alone_weakest_is_phi30`` and
+    ``left_out_weakest_is_phi30`` say whether phi = 30 is the weakest column in the variant.
+    """
+    by = trends.set_index("variant")
+    for base in (BASE, TARGET):
+        if base not in by.index:
+            raise ValueError(f"trends lack the baseline variant {base!r}")
+    rows = []
+    for factor in FACTORS:
+        alone, left = f"{BASE} + {factor}", f"{TARGET} - {factor}"
+        for trend in trend_names:
+            row: dict[str, Any] = {"factor": factor, "trend": trend}
+            for label, name, base in (("alone", alone, BASE), ("left_out", left, TARGET)):
+                if name not in by.index:
+                    row.update({f"{label}_delta": math.nan, f"{label}_se": math.nan})
+                    continue
+                row[f"{label}_delta"] = float(by.at[name, trend] - by.at[base, trend])
+                se = f"{trend}_se"
+                row[f"{label}_se"] = float(math.hypot(by.at[name, se], by.at[base, se])) if se in by else math.nan
+                row[f"{label}_weakest_is_phi30"] = bool(by.at[name, "weakest_is_phi30"])
+            row["moves"] = bool(
+                any(
+                    abs(row[f"{lab}_delta"]) > 2 * row[f"{lab}_se"]
+                    for lab in ("alone", "left_out")
+                    if np.isfinite(row[f"{lab}_delta"]) and np.isfinite(row[f"{lab}_se"])
+                )
+            )
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def biggest_movers(effects: pd.DataFrame) -> pd.DataFrame:
+    """Per trend, the factor with the largest change alone and the one with the largest left out."""
+    rows = []
+    for trend, grp in effects.groupby("trend", sort=False):
+        row: dict[str, Any] = {"trend": trend}
+        for label in ("alone", "left_out"):
+            d = grp[f"{label}_delta"].abs()
+            if d.notna().any():
+                best = grp.loc[d.idxmax()]
+                row[f"{label}_factor"] = best["factor"]
+                row[f"{label}_delta"] = best[f"{label}_delta"]
+                row[f"{label}_se"] = best[f"{label}_se"]
+            else:
+                row.update({f"{label}_factor": "", f"{label}_delta": math.nan, f"{label}_se": math.nan})
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _yes(flag: bool) -> str:
+    return "yes" if flag else "no"
+
+
+def _pm(delta: float, se: float) -> str:
+    return f"{delta:+.2f}" + (f" (SE {se:.2f})" if np.isfinite(se) else "")
+
+
+def describe_effects(trends: pd.DataFrame, effects: pd.DataFrame, label: str = "") -> str:
+    """A short reading of the ablation, every number taken from ``trends`` and ``effects``."""
+    by = trends.set_index("variant")
+    movers = biggest_movers(effects).set_index("trend")
+    parts = []
+    prefix = f"{label}: " if label else ""
+    p, a = by.loc[BASE], by.loc[TARGET]
+    parts.append(
+        f"{prefix}the grid-mean four-leg rate is {p.mean_four_leg_rate:.2f} under `{BASE}` and "
+        f"{a.mean_four_leg_rate:.2f} under `{TARGET}` (published about {PUBLISHED['rate_mean']:.2f})."
+    )
+    m = movers.loc["mean_four_leg_rate"]
+    parts.append(
+        f"Alone, **{m.alone_factor}** moves the grid mean most ({_pm(m.alone_delta, m.alone_se)}); "
+        f"left out of `{TARGET}`, **{m.left_out_factor}** does ({_pm(m.left_out_delta, m.left_out_se)})."
+    )
+    if "phi30_margin" in movers.index and np.isfinite(p.phi30_mean):
+        m30 = movers.loc["phi30_margin"]
+        n30 = int(trends["weakest_is_phi30"].sum())
+        parts.append(
+            f"phi = 30 deg is the weakest column in {n30} of {len(trends)} variants "
+            f"(`{BASE}`: {_yes(p.weakest_is_phi30)}, `{TARGET}`: {_yes(a.weakest_is_phi30)}); "
+            f"its margin to the next-weakest column moves most with **{m30.alone_factor}** alone "
+            f"({_pm(m30.alone_delta, m30.alone_se)}) and with **{m30.left_out_factor}** left out "
+            f"({_pm(m30.left_out_delta, m30.left_out_se)})."
+        )
+    mo = movers.loc["all_or_nothing_share"]
+    parts.append(
+        f"The share of all-or-nothing cells is {p.all_or_nothing_share:.2f} (`{BASE}`) and "
+        f"{a.all_or_nothing_share:.2f} (`{TARGET}`), against about {PUBLISHED['all_or_nothing_share']:.2f} in the "
+        f"authors' data; **{mo.alone_factor}** alone moves it most ({mo.alone_delta:+.2f}), **{mo.left_out_factor}** "
+        f"left out ({mo.left_out_delta:+.2f})."
+    )
+    return " ".join(parts)
+
+
+# ---------------------------------------------------------------------------------- reach limit
+REACH_TAU_START_S = 0.40  # the scan starts here (or at the launch, if that is closer)
+REACH_TAU_MIN_S = 0.10  # and gives up this close to the ceiling
+
+
+def _reach_env(preset: str) -> InvertedLandingEnv:
+    """The sweep environment of ``preset`` with the nominal robot and a phase-locked clock."""
+    return InvertedLandingEnv(
+        preset=preset,
+        domain_randomization=False,
+        decision_phase=0.0,
+        observation_age=0.0,
+        **sweep_preset(preset)["env"],
+    )
+
+
+def _fly_at_step(env: InvertedLandingEnv, v: float, phi: float, k: int, my_nmm: float) -> tuple[float, Any]:
+    """Launch, run ``k`` physics steps, flip with ``my_nmm``; (true tau at the flip, outcome).
+
+    A run that ends before the flip (it touched the ceiling first) returns tau = NaN.
+    """
+    sim = env.sim
+    sim.launch(v, phi, seed=0)
+    sim.advance(k)
+    if sim.done:
+        return math.nan, sim.outcome
+    sim.flip(my_nmm)
+    o = sim.finish()
+    return float(cues(o.d_ceil_trg_m, o.vz_trg_mps, o.vx_trg_mps)[0]), o
+
+
+def _reach_job(job: tuple) -> dict[str, Any]:
+    preset, v, phi, my_nmm, tau_check_s = job
+    env = _reach_env(preset)
+    dt = env.sim.world.timestep_s
+    tau0 = env.sim.world.tau0_s
+    reaches = {}
+
+    def reached(k: int) -> bool:
+        if k not in reaches:
+            tau, o = _fly_at_step(env, v, phi, k, my_nmm)
+            reaches[k] = (tau, o.pads_attached >= 1 or math.isnan(tau))
+        return reaches[k][1]
+
+    # Too late a flip fails as well (the body meets the ceiling before the legs swing up), so the
+    # search walks from the launch towards the ceiling on the 10 ms decision grid, stops at the
+    # first decision whose flip reaches, and bisects the 1 ms steps of the decision before it.
+    steps = env.sim.world.steps_per_decision
+    k_start = max(0, int(round((tau0 - REACH_TAU_START_S) / dt)))
+    k_end = int(round((tau0 - REACH_TAU_MIN_S) / dt))
+    row: dict[str, Any] = {"preset": preset, "v_mps": v, "phi_deg": phi, "my_nmm": my_nmm}
+    hit = next((k for k in range(k_start, k_end + 1, steps) if reached(k)), None)
+    if hit is None:
+        row.update(reach_limit_tau_s=math.nan, first_miss_tau_s=math.nan, status="never reaches")
+    elif hit == k_start:
+        row.update(reach_limit_tau_s=reaches[hit][0], first_miss_tau_s=math.nan, status="reaches at the scan start")
+    else:
+        lo, hi = hit - steps, hit
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if reached(mid):
+                hi = mid
+            else:
+                lo = mid
+        row.update(
+            reach_limit_tau_s=reaches[hi][0],
+            first_miss_tau_s=reaches[lo][0],
+            reach_limit_step=hi,
+            status="bracketed",
+        )
+    # The scripted trigger at a fixed tau on the 10 ms decision grid (docs/reference.md §12).
+    if tau_check_s is not None:
+        o = fly_scripted(env.sim, v, phi, tau_trigger_s=tau_check_s, my_nmm=my_nmm, seed=0)
+        row.update(
+            scripted_tau_s=tau_check_s,
+            scripted_tau_true_s=float(cues(o.d_ceil_trg_m, o.vz_trg_mps, o.vx_trg_mps)[0]) if o.triggered else math.nan,
+            scripted_pads=int(o.pads_attached),
+            scripted_four_leg_paper=bool(o.four_leg),
+            scripted_four_leg_authors=bool(o.four_leg_authors),
+        )
+    row["resolution_s"] = dt
+    return row
+
+
+def reach_limit(
+    phi_values: Iterable[float],
+    v_mps: float | Iterable[float],
+    my_nmm: float = 7.8,
+    preset: str = BASE,
+    tau_check_s: float | None = DEPLOYED_TRIGGER["tau_s"],
+    workers: int = 1,
+) -> pd.DataFrame:
+    """Per (V, phi): the largest trigger tau whose flip still brings a pad to the ceiling.
+
+    Physics: the sweep environment of ``preset`` (its mass, approach, contact, motor cut-off and
+    sweep launch distance; nominal robot, no domain randomization), a scripted flip with
+    ``my_nmm`` (the default 7.8 N mm lies in the learned 7.1-8.0 N mm, docs/reference.md §8.2).
+    The flip time is scanned on the 10 ms decision grid from tau = 0.4 s (or the launch) towards
+    the ceiling, and the decision before the first flip that reaches is bisected over its 1 ms
+    physics steps. ``reach_limit_tau_s`` is the true tau at the earliest flip that still reaches,
+    ``first_miss_tau_s`` at the step before it (``reach_limit_step``: that flip's physics step after
+    the launch); ``status`` says "bracketed", or "never reaches"
+    (no flip down to tau = 0.1 s reaches), or "reaches at the scan start". (docs/reference.md §12
+    puts the limit near 0.25 s at phi = 30 deg, 0.265 s at 45 and 0.28 s at 60.)
+
+    With ``tau_check_s`` (default: the deployed network's 0.236 s, §12) each row also holds the
+    outcome of :func:`~invland_lib.sim.simulator.fly_scripted` triggering there on the 10 ms grid.
+    """
+    phis = [float(p) for p in phi_values]
+    vs = [float(v_mps)] if isinstance(v_mps, (int, float, np.floating)) else [float(v) for v in v_mps]
+    if not phis or not vs:
+        raise ValueError("phi_values and v_mps must not be empty")
+    for name, values, lo, hi in (("phi_values", phis, 0.0, 90.0), ("v_mps", vs, 0.0, 10.0)):
+        if not all(math.isfinite(x) and lo < x <= hi for x in values):
+            raise ValueError(f"{name} must be finite and in ({lo}, {hi}], got {values}")
+    if not (math.isfinite(my_nmm) and 0 < my_nmm <= 8.0):
+        raise ValueError(f"my_nmm must be in (0, 8] N mm, got {my_nmm!r}")
+    _reach_env(preset).close()  # a bad preset fails here, naming itself
+    jobs = [(preset, v, phi, float(my_nmm), tau_check_s) for v in vs for phi in phis]
+    return pd.DataFrame(parallel_map(_reach_job, jobs, check_workers(workers)))
+
+
+def trigger_margins(rates: pd.DataFrame, reach: pd.DataFrame, pairs: Mapping[str, str] | None = None) -> pd.DataFrame:
+    """Where each policy triggers against the reach limit, per phi.
+
+    ``pairs`` maps a variant of ``rates`` to the preset whose reach limit applies (default: each
+    baseline to its own preset). Per (variant, phi): the mean true tau at the trigger over the V
+    cells, the mean reach limit over the same V, their difference (``margin_s`` > 0: triggering
+    earlier than the pads can reach) and the share of V cells whose mean trigger is beyond the limit.
+    ``rates`` may hold a ``policy`` column (kept in the output).
+    """
+    pairs = dict(pairs or {BASE: BASE, TARGET: TARGET})
+    keys = ["policy"] if "policy" in rates.columns else []
+    rows = []
+    for variant, preset in pairs.items():
+        sub = rates[rates["variant"] == variant]
+        lim = reach[reach["preset"] == preset][["v_mps", "phi_deg", "reach_limit_tau_s"]]
+        if sub.empty or lim.empty:
+            continue
+        m = sub.merge(lim, on=CELL_KEYS, how="inner")
+        m["beyond"] = m["mean_tau_trg_true_s"] > m["reach_limit_tau_s"]
+        m["margin"] = m["mean_tau_trg_true_s"] - m["reach_limit_tau_s"]
+        for key, grp in m.groupby(keys + ["phi_deg"], sort=True):
+            key = key if isinstance(key, tuple) else (key,)
+            valid = grp.dropna(subset=["mean_tau_trg_true_s"])
+            rows.append(
+                {
+                    **dict(zip(keys + ["phi_deg"], key)),
+                    "variant": variant,
+                    "physics": preset,
+                    "mean_tau_trg_true_s": float(valid["mean_tau_trg_true_s"].mean()) if len(valid) else math.nan,
+                    "reach_limit_tau_s": float(grp["reach_limit_tau_s"].mean()),
+                    "margin_s": float(valid["margin"].mean()) if len(valid) else math.nan,
+                    "share_beyond": float(valid["beyond"].mean()) if len(valid) else math.nan,
+                    "four_leg_rate": float(grp["four_leg_rate"].mean()),
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+# ---------------------------------------------------------------------------------- figures
+def ablation_maps(rates: pd.DataFrame, title: str | None = None, ncols: int = 5):
+    """A grid of small polar four-leg maps, one per variant: the paper group (baseline, then each
+    factor alone) above the authors' group (baseline, then each factor left out); each group
+    wraps after ``ncols`` maps."""
+    import matplotlib.pyplot as plt
+
+    from invland_lib.analysis.plots import landing_rate_polar
+
+    names = list(dict.fromkeys(rates["variant"]))
+    paper_row = [n for n in names if n == BASE or n.startswith(f"{BASE} + ")]
+    authors_row = [n for n in names if n == TARGET or n.startswith(f"{TARGET} - ")]
+    rest = [n for n in names if n not in paper_row and n not in authors_row]
+    rows = [r for r in (paper_row, authors_row, rest) if r]
+    ncols = min(ncols, max(len(r) for r in rows))
+    # Rows longer than ncols wrap.
+    layout = [r[i : i + ncols] for r in rows for i in range(0, len(r), ncols)]
+    fig, axes = plt.subplots(
+        len(layout),
+        ncols,
+        figsize=(2.5 * ncols + 1.0, 2.9 * len(layout)),
+        subplot_kw={"projection": "polar"},
+        squeeze=False,
+        layout="constrained",
+    )
+    mesh_ax = None
+    for r, row in enumerate(layout):
+        for c in range(ncols):
+            ax = axes[r, c]
+            if c >= len(row):
+                ax.set_visible(False)
+                continue
+            name = row[c]
+            grp = rates[rates["variant"] == name]
+            mean = grp["four_leg_rate"].mean()
+            landing_rate_polar(grp, ax=ax, colorbar=False)
+            weight = "bold" if name in (BASE, TARGET) else "normal"
+            ax.set_title(f"{name.replace(' - ', ' − ')}\nmean {mean:.2f}", fontsize=9, fontweight=weight)
+            for t in ax.texts:  # the axis labels of a big map crowd a small one
+                t.set_visible(False)
+            ax.tick_params(labelsize=6)
+            mesh_ax = ax
+    if mesh_ax is not None:
+        fig.colorbar(mesh_ax.collections[0], ax=axes, shrink=0.6, label="four-leg landing rate (variant's class)")
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def reach_limit_figure(reach: pd.DataFrame, margins: pd.DataFrame, title: str | None = None):
+    """Reach limit against phi per preset (mean over V, band min-max over V), each policy's mean
+    true trigger tau per phi, and the deployed network's trigger at phi = 30 (docs/reference.md §12)."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7.5, 4.6), layout="constrained")
+    colours = {BASE: "tab:blue", TARGET: "tab:orange"}
+    for preset, grp in reach.groupby("preset", sort=False):
+        g = grp.groupby("phi_deg")["reach_limit_tau_s"]
+        phi = g.mean().index.to_numpy(float)
+        col = colours.get(preset, "0.3")
+        ax.plot(phi, g.mean().to_numpy(), "-", color=col, lw=2, label=f"reach limit, {preset} physics (mean over V)")
+        ax.fill_between(phi, g.min().to_numpy(), g.max().to_numpy(), color=col, alpha=0.15, lw=0)
+    markers = ["o", "s", "^", "D", "v"]
+    keys = ["policy", "variant"] if "policy" in margins.columns else ["variant"]
+    for i, (key, grp) in enumerate(margins.groupby(keys, sort=False)):
+        key = key if isinstance(key, tuple) else (key,)
+        grp = grp.sort_values("phi_deg")
+        variant = key[-1]
+        ax.plot(
+            grp["phi_deg"],
+            grp["mean_tau_trg_true_s"],
+            ls="--",
+            marker=markers[i % len(markers)],
+            color=colours.get(variant, "0.3"),
+            mfc="white" if i % 2 else None,
+            label="trigger: " + ", ".join(map(str, key)),
+        )
+    ax.plot(
+        [DEPLOYED_TRIGGER["phi_deg"]],
+        [DEPLOYED_TRIGGER["tau_s"]],
+        "k*",
+        ms=13,
+        label="deployed network's trigger at φ = 30° (reference §12)",
+    )
+    ax.set_xlabel("flight angle φ (deg)")
+    ax.set_ylabel("true τ at trigger (s)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, loc="best")
+    if title:
+        ax.set_title(title, fontsize=10)
+    return fig
+
+
+def describe_reach(margins: pd.DataFrame, reach: pd.DataFrame) -> str:
+    """A short reading of the reach limits and the policies' triggers, numbers from the tables."""
+    parts = []
+    at30 = reach[np.isclose(reach["phi_deg"], PHI30)]
+    for preset, grp in at30.groupby("preset", sort=False):
+        parts.append(
+            f"Under `{preset}` physics the pads stop reaching the ceiling for flips earlier than tau "
+            f"{grp['reach_limit_tau_s'].mean():.3f} s at phi = 30 deg (mean over V; "
+            f"{grp['reach_limit_tau_s'].min():.3f}-{grp['reach_limit_tau_s'].max():.3f} s)."
+        )
+        if "scripted_pads" in grp:
+            reached = float((grp["scripted_pads"] >= 1).mean())
+            parts.append(
+                f"A scripted flip at the deployed network's tau {DEPLOYED_TRIGGER['tau_s']:.3f} s reaches in "
+                f"{reached:.0%} of those speeds; it lands on four legs in "
+                f"{grp['scripted_four_leg_paper'].mean():.0%} (paper's class) and "
+                f"{grp['scripted_four_leg_authors'].mean():.0%} (authors' class)."
+            )
+    if not margins.empty:
+        keys = ["policy", "variant"] if "policy" in margins.columns else ["variant"]
+        for key, grp in margins.groupby(keys, sort=False):
+            key = key if isinstance(key, tuple) else (key,)
+            g30 = grp[np.isclose(grp["phi_deg"], PHI30)]
+            if g30.empty or not np.isfinite(g30["mean_tau_trg_true_s"].iloc[0]):
+                parts.append(f"{' @ '.join(map(str, key))}: no trigger at phi = 30 deg.")
+                continue
+            r = g30.iloc[0]
+            side = "earlier than" if r.margin_s > 0 else "later than"
+            parts.append(
+                f"{' @ '.join(map(str, key))} triggers at tau {r.mean_tau_trg_true_s:.3f} s at phi = 30 deg, "
+                f"{abs(r.margin_s) * 1e3:.0f} ms {side} the reach limit (cells beyond it: {r.share_beyond:.0%}; "
+                f"four-leg rate {r.four_leg_rate:.2f})."
+            )
+    return " ".join(parts)
