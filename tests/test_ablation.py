@@ -138,6 +138,7 @@ def test_factor_effects_and_movers():
     assert movers.loc["mean_four_leg_rate", "left_out_factor"] == "timing"
     text = A.describe_effects(trends, A.factor_effects(trends))
     assert "**mass** moves the grid mean most (+0.20" in text and "**timing** does (-0.20" in text
+    assert "No trend changes at all with **policy sampled**" in text  # every change exactly 0
     with pytest.raises(ValueError, match="baseline variant 'paper'"):
         A.factor_effects(trends[trends.variant != "paper"])
 
@@ -180,6 +181,9 @@ def test_reach_limit_brackets_the_flip_that_still_reaches():
         tau, o = A._fly_at_step(env, 2.5, 30.0, step, 7.8)
         assert (o.pads_attached >= 1) == reaches, step
     assert A._fly_at_step(env, 2.5, 30.0, k, 7.8)[0] == pytest.approx(r30)
+    # The late edge: the flip after the last reaching step misses (the body strikes first).
+    assert (reach["late_limit_tau_s"] < reach["reach_limit_tau_s"] - 0.02).all()
+    assert np.allclose(reach["window_s"], reach["reach_limit_tau_s"] - reach["late_limit_tau_s"])
     # The scripted trigger at 0.236 s fires at the first decision below it: tau 0.23 on a 0.4 s launch.
     assert np.allclose(reach["scripted_tau_true_s"], 0.23, atol=2e-3)
     with pytest.raises(ValueError, match="my_nmm must be in"):
@@ -198,8 +202,11 @@ def test_trigger_margins():
             "v_mps": [1.5, 2.0, 3.0] * 2,
             "phi_deg": [30.0] * 3 + [60.0] * 3,
             "reach_limit_tau_s": [0.25] * 3 + [0.27] * 3,
+            "late_limit_tau_s": [0.2] * 3 + [0.265, 0.27, 0.2],
         }
     )
     m = A.trigger_margins(rates, reach).set_index("phi_deg")
     assert m.loc[30.0, "margin_s"] == pytest.approx(0.01) and m.loc[30.0, "share_beyond"] == 1.0
     assert m.loc[60.0, "margin_s"] == pytest.approx(-0.01) and m.loc[60.0, "share_beyond"] == 0.0
+    # At phi = 60 two of the three V cells trigger later than their late edge.
+    assert m.loc[60.0, "share_late"] == pytest.approx(2 / 3) and m.loc[30.0, "share_late"] == 0.0

@@ -172,7 +172,7 @@ def test_pipeline_profiles_are_not_train_configs():
     assert quick["sweep"] == {"n_v": 21, "n_phi": 17, "trials": 10, "seed": 0}
     assert paper["sweep"]["trials"] == 30 and paper["baseline_episodes"] == 2000
     # The ablation: a coarse grid for quick, the paper's full grid for paper, >= 20 trials per cell.
-    assert quick["ablation"] == {"n_v": 6, "n_phi": 7, "trials": 20, "seed": 0}
+    assert quick["ablation"] == {"n_v": 5, "n_phi": 7, "trials": 20, "seed": 0}
     assert paper["ablation"] == {"n_v": 21, "n_phi": 17, "trials": 20, "seed": 0}
     # Every profile names a train config that loads, and its no-DR policy trains as long as those
     # with DR (the robustness study compares the two); the paper profile trains the paper's 5 seeds.
@@ -198,7 +198,7 @@ def test_malformed_pipeline_profiles_are_refused(tmp_path):
     path.write_text(good.replace("trials: 10, ", ""))
     with pytest.raises(ValueError, match=r"profile 'quick' .*sweep must have exactly the keys"):
         pipeline_profiles(path)
-    path.write_text(good.replace("ablation: {n_v: 6, n_phi: 7, trials: 20, seed: 0}", "ablation: {n_v: 6}"))
+    path.write_text(good.replace("ablation: {n_v: 5, n_phi: 7, trials: 20, seed: 0}", "ablation: {n_v: 6}"))
     with pytest.raises(ValueError, match=r"profile 'quick' .*ablation must have exactly the keys"):
         pipeline_profiles(path)
     path.write_text("quick: [1, 2]\n")

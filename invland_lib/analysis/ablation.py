@@ -451,6 +451,21 @@ def describe_effects(trends: pd.DataFrame, effects: pd.DataFrame, label: str = "
             f"({_pm(m30.alone_delta, m30.alone_se)}) and with **{m30.left_out_factor}** left out "
             f"({_pm(m30.left_out_delta, m30.left_out_se)})."
         )
+    with_se = effects.dropna(subset=["alone_se", "left_out_se"], how="all")
+    quiet = [
+        f
+        for f, grp in with_se.groupby("factor", sort=False)
+        if not grp["moves"].any()
+        and not (effects.loc[effects.factor == f, ["alone_delta", "left_out_delta"]].abs() > 0).any().any()
+    ]
+    still = [f for f, grp in with_se.groupby("factor", sort=False) if not grp["moves"].any() and f not in quiet]
+    if quiet:
+        parts.append(
+            f"No trend changes at all with {', '.join(f'**{f}**' for f in quiet)} "
+            "(every change exactly 0, alone and left out)."
+        )
+    if still:
+        parts.append(f"No change beyond twice its standard error with {', '.join(f'**{f}**' for f in still)}.")
     mo = movers.loc["all_or_nothing_share"]
     parts.append(
         f"The share of all-or-nothing cells is {p.all_or_nothing_share:.2f} (`{BASE}`) and "
@@ -502,35 +517,53 @@ def _reach_job(job: tuple) -> dict[str, Any]:
     def reached(k: int) -> bool:
         if k not in reaches:
             tau, o = _fly_at_step(env, v, phi, k, my_nmm)
-            reaches[k] = (tau, o.pads_attached >= 1 or math.isnan(tau))
+            reaches[k] = (tau, o.pads_attached >= 1)
         return reaches[k][1]
 
-    # Too late a flip fails as well (the body meets the ceiling before the legs swing up), so the
-    # search walks from the launch towards the ceiling on the 10 ms decision grid, stops at the
-    # first decision whose flip reaches, and bisects the 1 ms steps of the decision before it.
-    steps = env.sim.world.steps_per_decision
-    k_start = max(0, int(round((tau0 - REACH_TAU_START_S) / dt)))
-    k_end = int(round((tau0 - REACH_TAU_MIN_S) / dt))
-    row: dict[str, Any] = {"preset": preset, "v_mps": v, "phi_deg": phi, "my_nmm": my_nmm}
-    hit = next((k for k in range(k_start, k_end + 1, steps) if reached(k)), None)
-    if hit is None:
-        row.update(reach_limit_tau_s=math.nan, first_miss_tau_s=math.nan, status="never reaches")
-    elif hit == k_start:
-        row.update(reach_limit_tau_s=reaches[hit][0], first_miss_tau_s=math.nan, status="reaches at the scan start")
-    else:
-        lo, hi = hit - steps, hit
+    def bisect(lo: int, hi: int, reached_at_hi: bool) -> tuple[int, int]:
+        """Narrow (lo, hi) to neighbouring steps with reached(lo) != reached(hi)."""
         while hi - lo > 1:
             mid = (lo + hi) // 2
-            if reached(mid):
+            if reached(mid) == reached_at_hi:
                 hi = mid
             else:
                 lo = mid
-        row.update(
-            reach_limit_tau_s=reaches[hi][0],
-            first_miss_tau_s=reaches[lo][0],
-            reach_limit_step=hi,
-            status="bracketed",
-        )
+        return lo, hi
+
+    # The scan flips at every 10 ms decision from the launch (or tau = 0.4 s) to tau = 0.1 s. The
+    # early edge is bisected over the 1 ms steps before the first decision whose flip reaches; too
+    # late a flip misses as well (the body strikes the ceiling before the legs swing up), so the
+    # late edge is bisected after the last decision that reaches. Misses between the two are counted.
+    steps = env.sim.world.steps_per_decision
+    k_start = max(0, int(round((tau0 - REACH_TAU_START_S) / dt)))
+    k_end = int(round((tau0 - REACH_TAU_MIN_S) / dt))
+    grid = list(range(k_start, k_end + 1, steps))
+    flags = [reached(k) for k in grid]
+    nan = math.nan
+    row: dict[str, Any] = {"preset": preset, "v_mps": v, "phi_deg": phi, "my_nmm": my_nmm}
+    row.update(reach_limit_tau_s=nan, first_miss_tau_s=nan, reach_limit_step=-1, late_limit_tau_s=nan, window_s=nan)
+    if not any(flags):
+        row.update(status="never reaches", window_gaps=0)
+    else:
+        first = flags.index(True)
+        last = len(flags) - 1 - flags[::-1].index(True)
+        row["window_gaps"] = int(sum(not f for f in flags[first:last]))
+        if first == 0:
+            row.update(
+                reach_limit_tau_s=reaches[grid[0]][0], reach_limit_step=grid[0], status="reaches at the scan start"
+            )
+        else:
+            lo, hi = bisect(grid[first - 1], grid[first], True)
+            row.update(
+                reach_limit_tau_s=reaches[hi][0],
+                first_miss_tau_s=reaches[lo][0],
+                reach_limit_step=hi,
+                status="bracketed",
+            )
+        if last < len(grid) - 1:
+            late, _ = bisect(grid[last], grid[last + 1], False)
+            row["late_limit_tau_s"] = reaches[late][0]
+            row["window_s"] = row["reach_limit_tau_s"] - row["late_limit_tau_s"]
     # The scripted trigger at a fixed tau on the 10 ms decision grid (docs/reference.md §12).
     if tau_check_s is not None:
         o = fly_scripted(env.sim, v, phi, tau_trigger_s=tau_check_s, my_nmm=my_nmm, seed=0)
@@ -553,7 +586,8 @@ def reach_limit(
     tau_check_s: float | None = DEPLOYED_TRIGGER["tau_s"],
     workers: int = 1,
 ) -> pd.DataFrame:
-    """Per (V, phi): the largest trigger tau whose flip still brings a pad to the ceiling.
+    """Per (V, phi): the largest trigger tau whose flip still brings a pad to the ceiling, and the
+    smallest (the window of flips that reach).
 
     Physics: the sweep environment of ``preset`` (its mass, approach, contact, motor cut-off and
     sweep launch distance; nominal robot, no domain randomization), a scripted flip with
@@ -562,9 +596,13 @@ def reach_limit(
     the ceiling, and the decision before the first flip that reaches is bisected over its 1 ms
     physics steps. ``reach_limit_tau_s`` is the true tau at the earliest flip that still reaches,
     ``first_miss_tau_s`` at the step before it (``reach_limit_step``: that flip's physics step after
-    the launch); ``status`` says "bracketed", or "never reaches"
-    (no flip down to tau = 0.1 s reaches), or "reaches at the scan start". (docs/reference.md §12
-    puts the limit near 0.25 s at phi = 30 deg, 0.265 s at 45 and 0.28 s at 60.)
+    the launch). Flips too close to the ceiling miss as well (the body strikes first):
+    ``late_limit_tau_s`` is the true tau at the latest flip that still reaches (NaN if the flip at
+    tau = 0.1 s still reaches), ``window_s`` the width between the two edges and ``window_gaps``
+    the decisions inside the window whose flip misses all the same. ``status`` says "bracketed",
+    "never reaches" (no flip down to tau = 0.1 s reaches) or "reaches at the scan start".
+    (docs/reference.md §12 puts the early edge near 0.25 s at phi = 30 deg, 0.265 s at 45 and
+    0.28 s at 60.)
 
     With ``tau_check_s`` (default: the deployed network's 0.236 s, §12) each row also holds the
     outcome of :func:`~invland_lib.sim.simulator.fly_scripted` triggering there on the 10 ms grid.
@@ -588,21 +626,25 @@ def trigger_margins(rates: pd.DataFrame, reach: pd.DataFrame, pairs: Mapping[str
 
     ``pairs`` maps a variant of ``rates`` to the preset whose reach limit applies (default: each
     baseline to its own preset). Per (variant, phi): the mean true tau at the trigger over the V
-    cells, the mean reach limit over the same V, their difference (``margin_s`` > 0: triggering
-    earlier than the pads can reach) and the share of V cells whose mean trigger is beyond the limit.
-    ``rates`` may hold a ``policy`` column (kept in the output).
+    cells, the mean early edge (``reach_limit_tau_s``) and late edge (``late_limit_tau_s``) of the
+    reach window over the same V, ``margin_s`` = trigger - early edge (> 0: earlier than the pads
+    can reach), ``late_margin_s`` = trigger - late edge (< 0: too late, the body strikes first),
+    and the shares of V cells whose mean trigger is beyond either edge (``share_beyond``,
+    ``share_late``). ``rates`` may hold a ``policy`` column (kept in the output).
     """
     pairs = dict(pairs or {BASE: BASE, TARGET: TARGET})
     keys = ["policy"] if "policy" in rates.columns else []
     rows = []
     for variant, preset in pairs.items():
         sub = rates[rates["variant"] == variant]
-        lim = reach[reach["preset"] == preset][["v_mps", "phi_deg", "reach_limit_tau_s"]]
+        lim = reach[reach["preset"] == preset][["v_mps", "phi_deg", "reach_limit_tau_s", "late_limit_tau_s"]]
         if sub.empty or lim.empty:
             continue
         m = sub.merge(lim, on=CELL_KEYS, how="inner")
         m["beyond"] = m["mean_tau_trg_true_s"] > m["reach_limit_tau_s"]
+        m["late"] = m["mean_tau_trg_true_s"] < m["late_limit_tau_s"]
         m["margin"] = m["mean_tau_trg_true_s"] - m["reach_limit_tau_s"]
+        m["late_margin"] = m["mean_tau_trg_true_s"] - m["late_limit_tau_s"]
         for key, grp in m.groupby(keys + ["phi_deg"], sort=True):
             key = key if isinstance(key, tuple) else (key,)
             valid = grp.dropna(subset=["mean_tau_trg_true_s"])
@@ -614,7 +656,10 @@ def trigger_margins(rates: pd.DataFrame, reach: pd.DataFrame, pairs: Mapping[str
                     "mean_tau_trg_true_s": float(valid["mean_tau_trg_true_s"].mean()) if len(valid) else math.nan,
                     "reach_limit_tau_s": float(grp["reach_limit_tau_s"].mean()),
                     "margin_s": float(valid["margin"].mean()) if len(valid) else math.nan,
+                    "late_limit_tau_s": float(grp["late_limit_tau_s"].mean()),
+                    "late_margin_s": float(valid["late_margin"].mean()) if len(valid) else math.nan,
                     "share_beyond": float(valid["beyond"].mean()) if len(valid) else math.nan,
+                    "share_late": float(valid["late"].mean()) if len(valid) else math.nan,
                     "four_leg_rate": float(grp["four_leg_rate"].mean()),
                 }
             )
@@ -671,46 +716,61 @@ def ablation_maps(rates: pd.DataFrame, title: str | None = None, ncols: int = 5)
 
 
 def reach_limit_figure(reach: pd.DataFrame, margins: pd.DataFrame, title: str | None = None):
-    """Reach limit against phi per preset (mean over V, band min-max over V), each policy's mean
-    true trigger tau per phi, and the deployed network's trigger at phi = 30 (docs/reference.md §12)."""
+    """One panel per preset's physics: the reach window against phi at each V (solid: its early
+    edge, the reach limit; dotted: its late edge), each
+    policy's mean true trigger tau per phi in that preset (mean over V), and the deployed network's
+    trigger at phi = 30 (docs/reference.md §12)."""
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(7.5, 4.6), layout="constrained")
-    colours = {BASE: "tab:blue", TARGET: "tab:orange"}
-    for preset, grp in reach.groupby("preset", sort=False):
-        g = grp.groupby("phi_deg")["reach_limit_tau_s"]
-        phi = g.mean().index.to_numpy(float)
-        col = colours.get(preset, "0.3")
-        ax.plot(phi, g.mean().to_numpy(), "-", color=col, lw=2, label=f"reach limit, {preset} physics (mean over V)")
-        ax.fill_between(phi, g.min().to_numpy(), g.max().to_numpy(), color=col, alpha=0.15, lw=0)
-    markers = ["o", "s", "^", "D", "v"]
-    keys = ["policy", "variant"] if "policy" in margins.columns else ["variant"]
-    for i, (key, grp) in enumerate(margins.groupby(keys, sort=False)):
-        key = key if isinstance(key, tuple) else (key,)
-        grp = grp.sort_values("phi_deg")
-        variant = key[-1]
-        ax.plot(
-            grp["phi_deg"],
-            grp["mean_tau_trg_true_s"],
-            ls="--",
-            marker=markers[i % len(markers)],
-            color=colours.get(variant, "0.3"),
-            mfc="white" if i % 2 else None,
-            label="trigger: " + ", ".join(map(str, key)),
-        )
-    ax.plot(
-        [DEPLOYED_TRIGGER["phi_deg"]],
-        [DEPLOYED_TRIGGER["tau_s"]],
-        "k*",
-        ms=13,
-        label="deployed network's trigger at φ = 30° (reference §12)",
+    presets = list(dict.fromkeys(reach["preset"]))
+    fig, axes = plt.subplots(
+        1, len(presets), figsize=(6.0 * len(presets), 4.8), sharey=True, squeeze=False, layout="constrained"
     )
-    ax.set_xlabel("flight angle φ (deg)")
-    ax.set_ylabel("true τ at trigger (s)")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7, loc="best")
+    v_all = np.unique(reach["v_mps"].to_numpy(float))
+    cmap = plt.get_cmap("viridis")
+    colour = {v: cmap(0.9 * i / max(1, len(v_all) - 1)) for i, v in enumerate(v_all)}
+    keys = ["policy"] if "policy" in margins.columns else []
+    markers = ["s", "o", "^", "D"]
+    for ax, preset in zip(axes[0], presets):
+        for v, grp in reach[reach["preset"] == preset].groupby("v_mps"):
+            grp = grp.sort_values("phi_deg")
+            ax.plot(grp["phi_deg"], grp["reach_limit_tau_s"], "-", color=colour[v], lw=1.5, label=f"V {v:g} m/s")
+            ax.plot(grp["phi_deg"], grp["late_limit_tau_s"], ":", color=colour[v], lw=1.5)
+        sub = margins[margins["physics"] == preset] if not margins.empty else margins
+        for i, (key, grp) in enumerate(sub.groupby(keys, sort=False) if keys else [("policy", sub)]):
+            if grp.empty:
+                continue
+            name = key[0] if isinstance(key, tuple) else key
+            grp = grp.sort_values("phi_deg")
+            ax.plot(
+                grp["phi_deg"],
+                grp["mean_tau_trg_true_s"],
+                ls="--",
+                color="0.15",
+                marker=markers[i % len(markers)],
+                mfc="white" if i % 2 else "0.15",
+                label=f"{name} policy: mean trigger",
+            )
+        ax.plot(
+            [DEPLOYED_TRIGGER["phi_deg"]],
+            [DEPLOYED_TRIGGER["tau_s"]],
+            "r*",
+            ms=13,
+            label="deployed network's trigger (reference §12)",
+        )
+        ax.set_title(f"{preset} physics", fontsize=10)
+        ax.set_xlabel("flight angle φ (deg)")
+        ax.grid(True, alpha=0.3)
+    axes[0, 0].set_ylabel("true τ at trigger (s)")
+    # One legend below the panels (the lines are the same in each; in the axes they hide data).
+    from matplotlib.lines import Line2D
+
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    handles += [Line2D([], [], color="0.4", ls="-"), Line2D([], [], color="0.4", ls=":")]
+    labels += ["earliest flip that reaches (reach limit)", "latest flip that reaches"]
+    fig.legend(handles, labels, loc="outside lower center", ncol=4, fontsize=8)
     if title:
-        ax.set_title(title, fontsize=10)
+        fig.suptitle(title, fontsize=11)
     return fig
 
 
@@ -724,6 +784,13 @@ def describe_reach(margins: pd.DataFrame, reach: pd.DataFrame) -> str:
             f"{grp['reach_limit_tau_s'].mean():.3f} s at phi = 30 deg (mean over V; "
             f"{grp['reach_limit_tau_s'].min():.3f}-{grp['reach_limit_tau_s'].max():.3f} s)."
         )
+        widths = grp.dropna(subset=["window_s"])
+        if len(widths):
+            narrow = widths.loc[widths["window_s"].idxmin()]
+            parts.append(
+                f"The window of flips that reach is narrowest at V {narrow.v_mps:g} m/s: "
+                f"{narrow.late_limit_tau_s:.3f}-{narrow.reach_limit_tau_s:.3f} s ({narrow.window_s * 1e3:.0f} ms)."
+            )
         if "scripted_pads" in grp:
             reached = float((grp["scripted_pads"] >= 1).mean())
             parts.append(
@@ -741,10 +808,10 @@ def describe_reach(margins: pd.DataFrame, reach: pd.DataFrame) -> str:
                 parts.append(f"{' @ '.join(map(str, key))}: no trigger at phi = 30 deg.")
                 continue
             r = g30.iloc[0]
-            side = "earlier than" if r.margin_s > 0 else "later than"
+            side = "beyond the reach limit (too early to reach)" if r.margin_s > 0 else "inside the reach limit"
             parts.append(
-                f"{' @ '.join(map(str, key))} triggers at tau {r.mean_tau_trg_true_s:.3f} s at phi = 30 deg, "
-                f"{abs(r.margin_s) * 1e3:.0f} ms {side} the reach limit (cells beyond it: {r.share_beyond:.0%}; "
-                f"four-leg rate {r.four_leg_rate:.2f})."
+                f"{' @ '.join(map(str, key))} triggers at tau {r.mean_tau_trg_true_s:.3f} s at phi = 30 deg "
+                f"(mean over V), {abs(r.margin_s) * 1e3:.0f} ms {side}; V cells whose mean trigger is too "
+                f"early: {r.share_beyond:.0%}, too late: {r.share_late:.0%}; four-leg rate {r.four_leg_rate:.2f}."
             )
     return " ".join(parts)

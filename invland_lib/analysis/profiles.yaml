@@ -3,16 +3,17 @@
 # A profile also names the outputs (data/*_<profile>.parquet, figures/*_<profile>.png).
 # quick: finishes in minutes on 2 cores and still shows the paper's shapes.
 # paper: 5 seeds x the paper's episode counts, the full grid with 30 trials per cell.
-# ablation: notebook 09's grid (V and phi over the paper's ranges) and trials per cell, the same in
-# every variant. quick uses a coarse 6 x 7 grid (phi = 30, 40, ..., 90 keeps the phi = 30 column
-# and the slow-shallow band) to stay within a few minutes on 2 cores; paper the full 21 x 17 grid.
+# ablation: notebook 09's grid (n_v x n_phi over the paper's V and phi ranges) and trials per cell,
+# the same in every variant. quick: a coarse 5 x 7 grid (V = 1.5, 2.0, ..., 3.5 m/s; phi = 30, 40,
+# ..., 90 deg keeps the phi = 30 column and the slow-shallow band) with 20 trials, to keep the
+# 16 simulated variants to a few minutes on 2 cores; paper: the full 21 x 17 grid, 20 trials.
 quick:
   train_config: quick          # 2 seeds x 3000 episodes
   no_dr: {seed: 0, episodes: 3000}
   sweep: {n_v: 21, n_phi: 17, trials: 10, seed: 0}
   baseline_episodes: 400
   robustness: {n_episodes: 150}
-  ablation: {n_v: 6, n_phi: 7, trials: 20, seed: 0}
+  ablation: {n_v: 5, n_phi: 7, trials: 20, seed: 0}
 paper:
   train_config: paper          # 5 seeds x 7000 episodes
   no_dr: {seed: 0, episodes: 7000}
