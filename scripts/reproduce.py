@@ -97,6 +97,12 @@ NOTEBOOKS = [
         "Landing-gear designs",
         "four-leg maps and grid means over seeds for the six gears, from a landing-gear study",
     ),
+    (
+        "09_fidelity",
+        "Fidelity ablation",
+        "which difference between the paper's and the authors' simulator moves which landing-map trend, "
+        "and the phi = 30 reach limit",
+    ),
     ("07_summary", "Claims summary", "each published claim against what this reproduction measured"),
 ]
 
@@ -112,6 +118,7 @@ NOTEBOOK_OUTPUTS = {
     "08_robustness": ["robustness.parquet"],
     "10_per_condition_baseline": ["per_condition.parquet", "efficiency.parquet"],
     "11_leg_designs": ["leg_designs.parquet"],
+    "09_fidelity": ["ablation.parquet", "ablation_trends.parquet", "reach_limit.parquet"],
     "07_summary": ["claims.parquet", "claims_authors_gazebo.parquet"],
 }
 # The tables invland_lib.analysis.tables.measure_from_data reads for the claims (07_summary).
@@ -695,6 +702,24 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
     claim_inputs = [p for p in claim_inputs if p.exists() or str(p.resolve()) in plan.changing]
     run_notebook(
         "07_summary", {**common, "measured_json": "", "presets": list(PRESET_ORDER)}, reports, claim_inputs, plan
+    )
+    ablation = prof["ablation"]
+    # Run (b) of the ablation: the policy trained under authors_gazebo (step 1 trains it).
+    run_notebook(
+        "09_fidelity",
+        {
+            **common,
+            "policy": str(policy),
+            "policy_authors": str(policy_authors),
+            "n_v": int(ablation["n_v"]),
+            "n_phi": int(ablation["n_phi"]),
+            "trials": int(ablation["trials"]),
+            "seed": int(ablation["seed"]),
+            "workers": workers,
+        },
+        reports,
+        [policy, policy_authors],
+        plan,
     )
     timings["notebooks_s"] = time.perf_counter() - t0
 

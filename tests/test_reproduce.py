@@ -112,7 +112,7 @@ def test_a_notebook_reruns_when_its_code_inputs_or_upstream_steps_change(rp, tmp
 
 def test_the_claims_notebook_does_not_take_its_own_output_as_input(rp):
     own = {o.rsplit(".", 1)[0] for o in rp.NOTEBOOK_OUTPUTS["07_summary"]}
-    assert own == {"claims"} and not own & set(rp.CLAIM_INPUTS)
+    assert own == {"claims", "claims_authors_gazebo"} and not own & set(rp.CLAIM_INPUTS)
     outputs = [o for nb, outs in rp.NOTEBOOK_OUTPUTS.items() if nb != "07_summary" for o in outs] + rp.SWEEP_OUTPUTS
     written = {o.rsplit(".", 1)[0] for o in outputs}
     assert set(rp.CLAIM_INPUTS) <= written
@@ -125,6 +125,9 @@ TINY_PROFILE = {
     "sweep": {"n_v": 2, "n_phi": 2, "trials": 1, "seed": 0},
     "baseline_episodes": 3,
     "robustness": {"n_episodes": 1},
+    "per_condition": {"n_v": 2, "n_phi": 2, "runs": [0], "eval_landings": 1, "max_episodes": 1, "results": ""},
+    "legs": {"results": "data/studies/legs_small/results.parquet"},
+    "ablation": {"n_v": 2, "n_phi": 2, "trials": 1, "seed": 0},
 }
 
 
