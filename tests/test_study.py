@@ -65,7 +65,7 @@ def test_shipped_studies_parse():
     assert {t.config["gear"] for t in legs.tasks} == {"NL", "NS", "WL", "WS", "XNL", "XNS"}
     legs_small = load_study(REPO / "studies" / "legs_small.yaml")
     assert len(legs_small.tasks) == 6 * 3 * 2
-    assert {t.config["train_config"]["episodes"] for t in legs_small.tasks if t.kind == "train"} == {1500}
+    assert {t.config["train_config"]["episodes"] for t in legs_small.tasks if t.kind == "train"} == {3000}
     small = load_study(REPO / "studies" / "per_condition_small.yaml")
     assert len(small.tasks) == 2 * 3 * 3
     pc = load_study(REPO / "studies" / "per_condition.yaml")
