@@ -696,13 +696,6 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
         [legs_results, legs_results.with_name("sweep_rates.parquet")],
         plan,
     )
-    # The claims are measured from the tables the notebooks above wrote (not from its own output).
-    claim_inputs = [data / f"{name}_{profile}.parquet" for name in CLAIM_INPUTS]
-    claim_inputs += [data / f"{name}_authors_gazebo_{profile}.parquet" for name in CLAIM_INPUTS]
-    claim_inputs = [p for p in claim_inputs if p.exists() or str(p.resolve()) in plan.changing]
-    run_notebook(
-        "07_summary", {**common, "measured_json": "", "presets": list(PRESET_ORDER)}, reports, claim_inputs, plan
-    )
     ablation = prof["ablation"]
     # Run (b) of the ablation: the policy trained under authors_gazebo (step 1 trains it).
     run_notebook(
@@ -720,6 +713,13 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
         reports,
         [policy, policy_authors],
         plan,
+    )
+    # The claims are measured from the tables the notebooks above wrote (not from its own output).
+    claim_inputs = [data / f"{name}_{profile}.parquet" for name in CLAIM_INPUTS]
+    claim_inputs += [data / f"{name}_authors_gazebo_{profile}.parquet" for name in CLAIM_INPUTS]
+    claim_inputs = [p for p in claim_inputs if p.exists() or str(p.resolve()) in plan.changing]
+    run_notebook(
+        "07_summary", {**common, "measured_json": "", "presets": list(PRESET_ORDER)}, reports, claim_inputs, plan
     )
     timings["notebooks_s"] = time.perf_counter() - t0
 

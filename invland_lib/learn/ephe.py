@@ -259,6 +259,52 @@ def evaluate(env: InvertedLandingEnv, theta: np.ndarray, landings: int, seed: in
     return float(np.mean([r["four_leg"] for r in rows])), rows
 
 
+def finish_run(
+    method: str,
+    env: InvertedLandingEnv,
+    condition: tuple[float, float],
+    run: int,
+    seed: int,
+    tau0: float,
+    my0: float,
+    converged: bool,
+    episodes: int,
+    rows: list[dict],
+    mean: np.ndarray,
+    std: np.ndarray,
+    eval_landings: int,
+    rollouts_to_convergence: int,
+    rollouts_total: int,
+) -> ConditionResult:
+    """The record of one finished per-condition run (EPHE or PGPE): evaluate the final mean
+    ``(tau, My)`` over ``eval_landings`` landings, close ``env``, and gather the rollout table."""
+    rate, eval_rows = evaluate(env, mean, eval_landings, seed)
+    table = pd.DataFrame(rows + eval_rows, columns=_ROLLOUT_COLUMNS)
+    final = table[table.phase == "final"]
+    env.close()
+    return ConditionResult(
+        method=method,
+        v_mps=float(condition[0]),
+        phi_deg=float(condition[1]),
+        run=int(run),
+        seed=int(seed),
+        tau0_s=tau0,
+        my0_nmm=my0,
+        converged=converged,
+        episodes=episodes,
+        rollouts_to_convergence=int(rollouts_to_convergence),
+        rollouts_total=int(rollouts_total),
+        tau_final_s=float(mean[0]),
+        my_final_nmm=float(mean[1]),
+        tau_std_final_s=float(std[0]),
+        my_std_final_nmm=float(std[1]),
+        four_leg_rate=rate,
+        eval_landings=eval_landings,
+        final_sample_four_leg_rate=float(final.four_leg.mean()) if len(final) else math.nan,
+        rollouts=table,
+    )
+
+
 def run_ephe(
     condition: tuple[float, float],
     run: int = 0,
@@ -302,30 +348,22 @@ def run_ephe(
             break
     for k in range(s.final_episodes):
         episode("final", episodes + k)
-    rate, eval_rows = evaluate(env, mean, s.eval_landings, seed)
-    table = pd.DataFrame(rows + eval_rows, columns=_ROLLOUT_COLUMNS)
-    final = table[table.phase == "final"]
-    env.close()
-    return ConditionResult(
-        method="ephe",
-        v_mps=float(condition[0]),
-        phi_deg=float(condition[1]),
-        run=int(run),
-        seed=int(seed),
-        tau0_s=tau0,
-        my0_nmm=my0,
-        converged=converged,
-        episodes=episodes,
+    return finish_run(
+        "ephe",
+        env,
+        condition,
+        run,
+        seed,
+        tau0,
+        my0,
+        converged,
+        episodes,
+        rows,
+        mean,
+        std,
+        s.eval_landings,
         rollouts_to_convergence=episodes * s.rollouts_per_episode,
         rollouts_total=(episodes + s.final_episodes) * s.rollouts_per_episode,
-        tau_final_s=float(mean[0]),
-        my_final_nmm=float(mean[1]),
-        tau_std_final_s=float(std[0]),
-        my_std_final_nmm=float(std[1]),
-        four_leg_rate=rate,
-        eval_landings=s.eval_landings,
-        final_sample_four_leg_rate=float(final.four_leg.mean()) if len(final) else math.nan,
-        rollouts=table,
     )
 
 

@@ -26,15 +26,13 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import pandas as pd
 
 from invland_lib.learn.ephe import (
-    _ROLLOUT_COLUMNS,
     TAU0_CHOICES_S,
     ConditionResult,
     EPHESettings,
     _rollout_row,
-    evaluate,
+    finish_run,
     fly,
     make_condition_env,
 )
@@ -137,28 +135,20 @@ def run_pgpe(
         for x in final_rng.normal(center, stdev, size=(s.popsize, 2)):
             fitness(torch.as_tensor(x))
     mean = center / scale
-    rate, eval_rows = evaluate(env, mean, p.eval_landings, seed)
-    table = pd.DataFrame(rows + eval_rows, columns=_ROLLOUT_COLUMNS)
-    final = table[table.phase == "final"]
-    env.close()
-    return ConditionResult(
-        method="pgpe",
-        v_mps=float(condition[0]),
-        phi_deg=float(condition[1]),
-        run=int(run),
-        seed=int(seed),
-        tau0_s=tau0,
-        my0_nmm=my0,
-        converged=converged,
-        episodes=generations,
-        rollouts_to_convergence=int((table.phase == "train").sum()),
-        rollouts_total=int(table.phase.isin(["train", "final"]).sum()),
-        tau_final_s=float(mean[0]),
-        my_final_nmm=float(mean[1]),
-        tau_std_final_s=float(stdev[0] / _TAU_SCALE),
-        my_std_final_nmm=float(stdev[1]),
-        four_leg_rate=rate,
-        eval_landings=p.eval_landings,
-        final_sample_four_leg_rate=float(final.four_leg.mean()) if len(final) else math.nan,
-        rollouts=table,
+    return finish_run(
+        "pgpe",
+        env,
+        condition,
+        run,
+        seed,
+        tau0,
+        my0,
+        converged,
+        generations,
+        rows,
+        mean,
+        np.array([stdev[0] / _TAU_SCALE, stdev[1]]),
+        p.eval_landings,
+        rollouts_to_convergence=sum(r["phase"] == "train" for r in rows),
+        rollouts_total=sum(r["phase"] in ("train", "final") for r in rows),
     )

@@ -15,4 +15,4 @@ sac:
   buffer_size: 1000000
 env:
   domain_randomization: true
-  reward_variant: paper
+  # the reward follows the preset: paper (Eq. (6)) by default, authors_code under authors_gazebo

@@ -11,4 +11,4 @@ sac:
   net_arch: [12, 12]
 env:
   domain_randomization: true
-  reward_variant: paper
+  # the reward follows the preset: paper (Eq. (6)) by default, authors_code under authors_gazebo
