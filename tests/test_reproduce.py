@@ -144,10 +144,10 @@ def _steps(output: str) -> dict[str, tuple[str, str]]:
 def repo_copy(tmp_path_factory):
     """A copy of the repository whose quick profile is tiny, after one full `make reproduce`."""
     root = tmp_path_factory.mktemp("repo")
-    for item in ("invland_lib", "scripts", "notebooks", "README.md", "pyproject.toml"):
+    for item in ("invland_lib", "scripts", "notebooks", "README.md", "pyproject.toml", "data/studies"):
         src = REPO / item
         if src.is_dir():
-            shutil.copytree(src, root / item, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+            shutil.copytree(src, root / item, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))  # makes parents
         else:
             shutil.copy2(src, root / item)
     cfg_path = root / "invland_lib" / "learn" / "configs" / "quick.yaml"

@@ -234,7 +234,9 @@ def test_a_tiny_study_on_local_ray_then_skip_and_resume(tmp_path, capsys):
     finally:
         ray.shutdown()
     assert failed.status.tolist() == ["failed", "failed"]
-    assert "different config" in failed.error[0] and "different config" in failed.error[1]
+    # The training run refuses a directory another config made (learn.training.TrainingRun), and the
+    # sweep waiting on it fails with it.
+    assert all("made by another config or other code" in e for e in failed.error), failed.error.tolist()
     assert not (bad / sac_only.tasks[0].task_id / MARKER).exists()
     assert (table.status == "done").all(), table[["task_id", "error"]]
     log = read_log(train_task.out_dir(out))
