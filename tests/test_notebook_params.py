@@ -177,9 +177,9 @@ def test_pipeline_profiles_are_not_train_configs():
         [0],
     )
     assert paper["per_condition"]["runs"] == [0, 1, 2]  # the authors' three runs per cell (docs/reference.md §13)
-    # The ablation: a coarse grid for quick, the paper's full grid for paper, >= 20 trials per cell.
+    # The ablation: a coarse grid for quick, an 11 x 9 grid for paper (36 sweeps), >= 20 trials per cell.
     assert quick["ablation"] == {"n_v": 5, "n_phi": 7, "trials": 20, "seed": 0}
-    assert paper["ablation"] == {"n_v": 21, "n_phi": 17, "trials": 20, "seed": 0}
+    assert paper["ablation"] == {"n_v": 11, "n_phi": 9, "trials": 20, "seed": 0}
     # Every profile names a train config that loads, and its no-DR policy trains as long as those
     # with DR (the robustness study compares the two); the paper profile trains the paper's 5 seeds.
     for name, prof in pipeline_profiles().items():

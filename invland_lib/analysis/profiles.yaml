@@ -29,4 +29,4 @@ paper:
   per_condition: {n_v: 11, n_phi: 9, runs: [0, 1, 2], eval_landings: 20, max_episodes: 15, results: ""}
   # the committed reduced study until studies/legs.yaml has been run (then its results.parquet)
   legs: {results: data/studies/legs_small/results.parquet}
-  ablation: {n_v: 21, n_phi: 17, trials: 20, seed: 0}
+  ablation: {n_v: 11, n_phi: 9, trials: 20, seed: 0}  # 36 variant sweeps: the full grid would take about half an hour
