@@ -48,6 +48,7 @@ import yaml
 
 from invland_lib.envs.presets import PRESETS, preset_kwargs
 from invland_lib.learn.ephe import METHODS as PER_CONDITION_METHODS
+from invland_lib.learn.training import flatten_keys
 from invland_lib.provenance import provenance, write_json_atomic, write_parquet_atomic
 from invland_lib.sim.params import GEAR_PRESETS
 
@@ -318,20 +319,10 @@ def task_state(task: Task, root: Path) -> str:
     except (ValueError, KeyError, TypeError) as err:
         raise StudyError(f"corrupt completion marker {marker}: {err}; delete it to re-run the task") from None
     if config != task.config:
-        a, b = _flat(config), _flat(task.config)
+        a, b = flatten_keys(config), flatten_keys(task.config)
         diff = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
         raise StudyError(f"{marker} was made with a different config ({', '.join(diff)}); use another --out")
     return "done"
-
-
-def _flat(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for k, v in d.items():
-        if isinstance(v, dict):
-            out.update(_flat(v, f"{prefix}{k}."))
-        else:
-            out[f"{prefix}{k}"] = v
-    return out
 
 
 def execute_task(task: Task, root: str | os.PathLike[str], _dependency: Any = None) -> dict[str, Any]:

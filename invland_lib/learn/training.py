@@ -146,12 +146,12 @@ class TrainConfig:
         return dataclasses.replace(self, **changes)
 
 
-def _flatten(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+def flatten_keys(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
     """{"sac": {"gamma": 1}} -> {"sac.gamma": 1}, to name exactly which setting differs."""
     out: dict[str, Any] = {}
     for k, v in d.items():
         if isinstance(v, dict):
-            out.update(_flatten(v, f"{prefix}{k}."))
+            out.update(flatten_keys(v, f"{prefix}{k}."))
         else:
             out[f"{prefix}{k}"] = v
     return out
@@ -320,7 +320,7 @@ class TrainingRun:
         if stored == ident:
             return ""
         if stored.get("config") != ident["config"] or stored.get("seed") != ident["seed"]:
-            a, b = _flatten(stored.get("config") or {}), _flatten(ident["config"])
+            a, b = flatten_keys(stored.get("config") or {}), flatten_keys(ident["config"])
             diff = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
             if stored.get("seed") != ident["seed"]:
                 diff.append("seed")
