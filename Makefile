@@ -67,4 +67,5 @@ clean-outputs:
 	rm -rf data/runs figures/*_quick.* figures/*_paper.* figures/landing.gif figures/.landing.inputs.json \
 	  reports/*.html reports/*.ipynb reports/.*.inputs.json
 	find data -maxdepth 1 -type f \( -name '*_quick.*' -o -name '*_paper.*' \) \
-	  ! -name 'summary_*.parquet' ! -name 'claims_*.parquet' -delete
+	  ! -name 'summary_*.parquet' ! -name 'claims_*.parquet' ! -name 'fidelity_*.parquet' \
+	  ! -name 'ablation_effects_*.parquet' ! -name 'landing_rates_authors_gazebo_*.parquet' -delete

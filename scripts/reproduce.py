@@ -14,8 +14,10 @@ Steps, each reused when its inputs did not change, and redone when they did:
 4. the scripted baseline's landing-rate map over the same grid as the learned policy's;
 5. the notebooks, executed with papermill into reports/ and rendered to HTML with nbconvert
    (the landing-gear notebook renders committed study results, data/studies/; it trains nothing);
-6. the small summary table (``data/summary_<profile>.parquet``), a clip of a landing,
-   reports/index.html, and README's "What was measured" block (``scripts/results.py``).
+6. the small summary table (``data/summary_<profile>.parquet``), the fidelity table (the
+   paper's landing-map trends under ``authors_gazebo``, ``data/fidelity_<profile>.parquet``), a
+   clip of a landing, reports/index.html, and README's "What was measured" block
+   (``scripts/results.py``).
 
 Every cache key holds a code digest (:func:`invland_lib.provenance.code_digest`): of the layers
 a step's result depends on (the import contract in pyproject.toml makes that well defined), plus
@@ -118,7 +120,7 @@ NOTEBOOK_OUTPUTS = {
     "08_robustness": ["robustness.parquet"],
     "10_per_condition_baseline": ["per_condition.parquet", "efficiency.parquet"],
     "11_leg_designs": ["leg_designs.parquet"],
-    "09_fidelity": ["ablation.parquet", "ablation_trends.parquet", "reach_limit.parquet"],
+    "09_fidelity": ["ablation.parquet", "ablation_trends.parquet", "ablation_effects.parquet", "reach_limit.parquet"],
     "07_summary": ["claims.parquet", "claims_authors_gazebo.parquet"],
 }
 # The tables invland_lib.analysis.tables.measure_from_data reads for the claims (07_summary).
@@ -533,6 +535,54 @@ def step_summary(results, data: Path, profile: str, plan: Plan) -> Path:
     return path
 
 
+def fidelity_inputs(data: Path, profile: str) -> list[Path]:
+    """The tables the fidelity table is made from: the ablation's factor effects (notebook
+    09_fidelity) and the authors_gazebo sweep of the policy trained under it."""
+    return [data / f"ablation_effects_{profile}.parquet", data / f"landing_rates_authors_gazebo_{profile}.parquet"]
+
+
+def fidelity_key(data: Path, profile: str) -> dict[str, Any]:
+    """What the fidelity table depends on: the hashes of its inputs and the analysis code digest."""
+    return {
+        "inputs": {_rel(p): sha256_file(p) for p in fidelity_inputs(data, profile)},
+        "code_digest": code_digest("analysis"),
+    }
+
+
+def step_fidelity(data: Path, profile: str, plan: Plan) -> Path | None:
+    """``data/fidelity_<profile>.parquet``: each target trend under authors_gazebo, met or not and
+    why (:func:`invland_lib.analysis.fidelity.fidelity_table`). Skipped while an input is missing
+    and no earlier step writes it; reused while its inputs and code are unchanged."""
+    path = data / f"fidelity_{profile}.parquet"
+    inputs = fidelity_inputs(data, profile)
+    pending = plan.changed_input(inputs)
+    absent = [p for p in inputs if not p.is_file() and str(p.resolve()) not in plan.changing]
+    if absent:
+        print(f"  fidelity: skipped (no {_rel(absent[0])}, and no step writes it)", flush=True)
+        return None
+    stored = (read_parquet_provenance(path) or {}).get("config") if path.exists() else None
+    if not path.exists():
+        plan.add("fidelity", "run", f"no {path.name} yet", [path])
+    elif pending:
+        plan.add("fidelity", "rerun", pending, [path])
+    else:
+        key = fidelity_key(data, profile)
+        if stored == key:
+            plan.add("fidelity", "reuse", f"its input tables and code digest {key['code_digest']} are unchanged")
+            return path
+        plan.add("fidelity", "rerun", describe_change(stored or {}, key) or "no stored key", [path])
+    if plan.dry_run:
+        return path
+    from invland_lib.analysis.fidelity import fidelity_table, run_summary
+
+    effects_path, rates_path = inputs
+    table = fidelity_table(run_summary(pd.read_parquet(rates_path)), pd.read_parquet(effects_path))
+    seeds = (read_parquet_provenance(rates_path) or {}).get("seeds")
+    return write_parquet_atomic(
+        table, path, provenance(fidelity_key(data, profile), seeds, profile=profile, kind="fidelity")
+    )
+
+
 def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -> Path | list[Decision]:
     """Run the pipeline for ``profile``; with ``dry_run``, only say what would run and why."""
     prof = load_profile(profile)
@@ -723,7 +773,7 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
     )
     timings["notebooks_s"] = time.perf_counter() - t0
 
-    print("[6/6] summary table, landing clip, reports/index.html, README results block")
+    print("[6/6] summary table, fidelity table, landing clip, reports/index.html, README results block")
     # Wall times are kept from the last run that did some work (one that reused everything says nothing).
     timings_path = data / f"reproduce_timings_{profile}.json"
     if any(d.action not in ("reuse", "always") for d in plan.decisions):
@@ -738,8 +788,9 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
             prov = provenance(cfg.to_dict(), cfg.seeds, profile=profile, pipeline=prof, kind="reproduce_timings")
             write_json_atomic(timings_path, {"timings": timings, "provenance": prov})
     step_summary(results, data, profile, plan)
+    fidelity_path = step_fidelity(data, profile, plan)
     clip = landing_clip(figures, plan)
-    plan.add("reports/index.html", "always", "links, figures and claims of this run")
+    plan.add("reports/index.html", "always", "links, figures, claims and fidelity of this run")
     plan.add("README results block", "always", f"regenerated by scripts/results.py from data/*_{profile}.parquet")
     if dry_run:
         return plan.decisions
@@ -750,8 +801,14 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
     timings["total_s"] = time.perf_counter() - t_all
     prov = provenance(cfg.to_dict(), cfg.seeds, profile=profile, pipeline=prof, timings=timings)
     figs = sorted(figures.glob(f"*_{profile}.png")) + ([clip] if clip else [])
+    fidelity_df = pd.read_parquet(fidelity_path) if fidelity_path is not None else None
     index = write_index(
-        reports, [(title, f"{stem}.html", desc) for stem, title, desc in NOTEBOOKS], claims_df, prov, figs
+        reports,
+        [(title, f"{stem}.html", desc) for stem, title, desc in NOTEBOOKS],
+        claims_df,
+        prov,
+        figs,
+        fidelity_df=fidelity_df,
     )
     results.write_readme_block(REPO / "README.md", data, profile)
     print(f"done in {timings['total_s']:.0f} s: {index}")

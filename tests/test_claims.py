@@ -27,6 +27,9 @@ def test_band_contains_and_text():
     assert Band(0.5, lo_open=True).text() == "> 0.5" and 0.5 not in Band(0.5, lo_open=True)
     assert Band(hi=0.35).text(" s") == "<= 0.35 s" and -5.0 in Band(hi=0.35)
     assert Band(0.76).text() == ">= 0.76" and 1e9 in Band(0.76)
+    below = Band(hi=0.25, hi_open=True)  # "fewer than 25 %"
+    assert below.text() == "< 0.25" and 0.25 not in below and 0.249 in below
+    assert Band(0.1, 0.2, hi_open=True).text() == "in [0.1, 0.2)" and 0.2 not in Band(0.1, 0.2, hi_open=True)
 
 
 # (claim id, measured key, value, verdict): just inside and just outside each band edge.

@@ -1,8 +1,10 @@
-"""The options that switch between the paper's text and the authors' Gazebo simulator, and the
-presets that combine them (docs/reference.md §9-§11), pinned with numbers."""
+"""The options that switch between the paper's text and the authors' Gazebo simulator, the
+presets that combine them (docs/reference.md §9-§11), and the fidelity table that judges the
+paper's landing-map trends under ``authors_gazebo`` (§8.3, §10.3), pinned with numbers."""
 
 import json
 import math
+from pathlib import Path
 
 import gymnasium as gym
 import mujoco
@@ -12,11 +14,13 @@ import pytest
 
 import invland_lib  # noqa: F401  (registers the env)
 from invland_lib.analysis.evaluation import apply_policy_mode, landing_rates, run_episode, sweep, sweep_tables
+from invland_lib.analysis.fidelity import TARGETS, fidelity_table, run_summary
+from invland_lib.analysis.report import FIDELITY_COLUMNS
 from invland_lib.envs.landing_env import InvertedLandingEnv
 from invland_lib.envs.presets import DEFAULTS, PRESETS, SWEEP_PRESETS, preset_kwargs, resolved_options
 from invland_lib.learn.policies import ScriptedPolicy
 from invland_lib.learn.training import ConfigError, load_config, make_env
-from invland_lib.provenance import read_parquet_provenance
+from invland_lib.provenance import read_parquet_provenance, sha256_file
 from invland_lib.sim import simulator as simulator_module
 from invland_lib.sim.model import gear_mass_properties, leg_geometry, swing_hinge_axis, total_mass_properties
 from invland_lib.sim.params import GRAVITY, MASS_PROPERTIES, RobotParams, WorldParams
@@ -426,3 +430,171 @@ def test_cli_train_with_a_preset_records_the_options(tmp_path):
     assert read_parquet_provenance(out / "episodes.parquet")["env_options"]["sensing_frame"] == "body"
     # The run directory now belongs to that preset: another one is refused, naming the key.
     assert main([*argv, "--preset", "paper"]) == 2
+
+
+# ------------------------------------------------------------------------------ the fidelity table
+# invland_lib.analysis.fidelity: the paper's Fig. 4a trends under authors_gazebo, met or not, and
+# the factors of the ablation that push a missed trend away from its target.
+REPO = Path(__file__).resolve().parents[1]
+MET = {"mean_four_leg_rate": 0.65, "median_four_leg_rate": 0.75, "slow_steep_mean": 0.2, "all_or_nothing_share": 0.13}
+
+
+def _summary(**measured: float) -> dict:
+    return {**MET, **measured, "n_cells": 357, "trials_per_cell": 30}
+
+
+def _effects(rows, policy: str = "authors-trained") -> pd.DataFrame:
+    """An effects table of (factor, trend, left_out_delta, left_out_se) rows."""
+    table = pd.DataFrame(rows, columns=["factor", "trend", "left_out_delta", "left_out_se"])
+    return table.assign(alone_delta=0.0, alone_se=0.01, policy=policy)
+
+
+def _why(summary: dict, effects: pd.DataFrame, trend: str) -> str:
+    return fidelity_table(summary, effects).set_index("trend").loc[trend, "why"]
+
+
+@pytest.mark.parametrize(
+    "trend, value, met",
+    [
+        ("mean_four_leg_rate", 0.58, True),
+        ("mean_four_leg_rate", 0.579, False),
+        ("mean_four_leg_rate", 0.72, True),
+        ("mean_four_leg_rate", 0.721, False),
+        ("median_four_leg_rate", 0.65, True),
+        ("median_four_leg_rate", 0.649, False),
+        ("median_four_leg_rate", 0.85, True),
+        ("median_four_leg_rate", 0.851, False),
+        ("slow_steep_mean", 0.35, True),
+        ("slow_steep_mean", 0.351, False),
+        ("slow_steep_mean", 0.0, True),
+        ("all_or_nothing_share", 0.249, True),
+        ("all_or_nothing_share", 0.25, False),  # fewer than 25 %: 0.25 itself misses
+        ("slow_steep_mean", math.nan, False),  # a grid without slow-steep cells
+    ],
+)
+def test_fidelity_targets_at_their_band_edges(trend, value, met):
+    table = fidelity_table(_summary(**{trend: value}), _effects([])).set_index("trend")
+    assert table["met"].dtype == bool and bool(table.loc[trend, "met"]) == met
+    others = table.drop(index=trend)
+    assert others["met"].all()  # every other trend sits at its published value
+    assert list(table.index) == [t.trend for t in TARGETS] and (table["trials_per_cell"] == 30).all()
+
+
+def test_fidelity_targets_are_the_published_values_with_their_tolerances():
+    text = {t.trend: t.text for t in TARGETS}
+    assert text == {
+        "mean_four_leg_rate": "in [0.58, 0.72] (published about 0.65)",
+        "median_four_leg_rate": "in [0.65, 0.85] (published about 0.75)",
+        "slow_steep_mean": "<= 0.35 (published 0-0.35)",
+        "all_or_nothing_share": "< 0.25 (authors' data about 0.13)",
+    }
+    table = fidelity_table(_summary(), _effects([])).set_index("trend")
+    assert table.loc["mean_four_leg_rate", "why"] == "Met: 0.65 is in [0.58, 0.72]."
+    assert table.loc["all_or_nothing_share", "why"] == "Met: 0.13 is < 0.25."
+    assert set(FIDELITY_COLUMNS) <= {"trend", *table.columns}  # what the report shows
+
+
+def test_fidelity_why_names_the_factors_that_push_the_trend_away_largest_first():
+    rows = [
+        ("mass", "slow_steep_mean", -0.39, 0.03),
+        ("landing classes", "slow_steep_mean", -0.42, 0.03),
+        ("contact", "slow_steep_mean", 0.50, 0.03),  # leaving it out raises it further: not a cause
+        ("timing", "slow_steep_mean", -0.05, 0.03),  # within 2 SE
+        ("approach", "mean_four_leg_rate", 0.20, 0.01),
+        ("mass", "mean_four_leg_rate", -0.30, 0.01),
+    ]
+    summary = _summary(slow_steep_mean=0.73, mean_four_leg_rate=0.40)
+    why = _why(summary, _effects(rows), "slow_steep_mean")
+    assert why == (
+        "Not met (above the target). Leaving out “landing classes” lowers it by 0.42 ± 0.03 and “mass” by "
+        "0.39 ± 0.03 (± one standard error): as the authors' simulator has them, these factors raise it."
+    )
+    # Below its target: a factor whose removal raises the trend is the one named.
+    why = _why(summary, _effects(rows), "mean_four_leg_rate")
+    assert why == (
+        "Not met (below the target). Leaving out “approach” raises it by 0.20 ± 0.01 (± one standard error): "
+        "as the authors' simulator has it, this factor lowers it."
+    )
+    # The policy trained under the preset is read first; the paper-trained one only without it.
+    other = _effects([("contact", "slow_steep_mean", -0.9, 0.01)], policy="paper-trained")
+    both = fidelity_table(summary, pd.concat([_effects(rows), other]))
+    assert "“landing classes”" in both.iloc[2]["why"] and set(both["ablation_policy"]) == {"authors-trained"}
+    alone = fidelity_table(summary, other)
+    assert alone.iloc[2]["why"].startswith("Not met (above the target). Leaving out “contact” lowers it by 0.90")
+    assert set(alone["ablation_policy"]) == {"paper-trained"}
+
+
+def test_fidelity_why_says_when_no_single_factor_explains_a_miss():
+    rows = [("mass", "slow_steep_mean", -0.05, 0.03), ("timing", "slow_steep_mean", 0.06, 0.03)]
+    assert _why(_summary(slow_steep_mean=0.73), _effects(rows), "slow_steep_mean") == (
+        "Not met (above the target), and no single factor explains it: leaving out any one lowers it by at most "
+        "0.05 ± 0.03 (“mass”), within 2 standard errors."
+    )
+    assert _why(_summary(slow_steep_mean=0.73), _effects(rows[1:]), "slow_steep_mean") == (
+        "Not met (above the target), and no single factor explains it: leaving out none of them lowers it."
+    )
+    assert _why(_summary(slow_steep_mean=0.73), _effects([]), "slow_steep_mean") == (
+        "Not met (above the target); the ablation did not measure this trend."
+    )
+
+
+def test_fidelity_why_gives_the_median_and_share_changes_without_a_standard_error():
+    rows = [
+        ("landing classes", "median_four_leg_rate", -0.45, math.nan),
+        ("mass", "median_four_leg_rate", -0.10, math.nan),
+        ("approach", "median_four_leg_rate", 0.0, math.nan),
+        ("landing classes", "all_or_nothing_share", -0.27, math.nan),
+    ]
+    table = fidelity_table(_summary(median_four_leg_rate=0.9, all_or_nothing_share=0.4), _effects(rows))
+    why = table.set_index("trend")["why"]
+    assert why["median_four_leg_rate"] == (
+        "Not met (above the target). Leaving out “landing classes” lowers it by 0.45 and “mass” by 0.10 "
+        "(no standard error: not a mean of cells): as the authors' simulator has them, these factors raise it."
+    )
+    assert why["all_or_nothing_share"].startswith("Not met (above the target). Leaving out “landing classes” lowers")
+    assert "±" not in why["median_four_leg_rate"] + why["all_or_nothing_share"]
+
+
+def test_fidelity_table_names_a_missing_input():
+    effects = _effects([])
+    with pytest.raises(ValueError, match=r"effects table lacks column\(s\) \['left_out_se'\]"):
+        fidelity_table(_summary(), effects.drop(columns="left_out_se"))
+    summary = _summary()
+    del summary["all_or_nothing_share"]
+    with pytest.raises(ValueError, match=r"summary lacks key\(s\) \['all_or_nothing_share'\]"):
+        fidelity_table(summary, effects)
+    with pytest.raises(ValueError, match=r"landing-rate table lacks column\(s\) \['four_leg_rate'\]"):
+        run_summary(pd.DataFrame({"v_mps": [2.0], "phi_deg": [60.0], "n": [20], "two_leg_rate": [0.0]}))
+    with pytest.raises(ValueError, match="none of the policies"):
+        fidelity_table(_summary(), _effects([("mass", "slow_steep_mean", -0.1, 0.01)], policy="scripted"))
+
+
+def test_run_summary_of_a_landing_rate_table():
+    rates = pd.DataFrame(
+        {
+            "v_mps": [1.5, 1.5, 3.0, 3.0],
+            "phi_deg": [30.0, 60.0, 30.0, 60.0],
+            "n": [20, 20, 30, 30],
+            "four_leg_rate": [0.0, 0.4, 1.0, 0.6],
+            "two_leg_rate": [0.5, 0.5, 0.0, 0.4],
+        }
+    )
+    s = run_summary(rates)
+    assert s["mean_four_leg_rate"] == pytest.approx(0.5) and s["median_four_leg_rate"] == pytest.approx(0.5)
+    assert s["slow_steep_mean"] == pytest.approx(0.4) and s["all_or_nothing_share"] == 0.5
+    assert s["n_cells"] == 4 and s["trials_per_cell"] == 20
+
+
+@pytest.mark.parametrize("profile", ["paper", "quick"])
+def test_committed_fidelity_table_agrees_with_its_committed_inputs(profile):
+    data = REPO / "data"
+    effects_path = data / f"ablation_effects_{profile}.parquet"
+    rates_path = data / f"landing_rates_authors_gazebo_{profile}.parquet"
+    committed = pd.read_parquet(data / f"fidelity_{profile}.parquet")
+    again = fidelity_table(run_summary(pd.read_parquet(rates_path)), pd.read_parquet(effects_path))
+    assert list(committed["trend"]) == list(again["trend"]) == [t.trend for t in TARGETS]
+    assert committed["measured"].tolist() == pytest.approx(again["measured"].tolist(), abs=1e-12)
+    assert committed["met"].tolist() == again["met"].tolist()
+    # Made from exactly these files.
+    inputs = read_parquet_provenance(data / f"fidelity_{profile}.parquet")["config"]["inputs"]
+    assert inputs == {f"data/{p.name}": sha256_file(p) for p in (effects_path, rates_path)}

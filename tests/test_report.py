@@ -64,3 +64,51 @@ def test_no_claims_and_no_figures(tmp_path):
     assert render_index(tmp_path, [], pd.DataFrame(columns=["claim", "verdict"]), {}).count("No claims table.") == 1
     with pytest.raises(ValueError, match=r"claims_df lacks column\(s\) \['measured', 'paper'\]"):
         render_index(tmp_path, [], pd.DataFrame([{"claim": "c", "verdict": "holds"}]), {})
+
+
+def _fidelity(**measured) -> pd.DataFrame:
+    from invland_lib.analysis.fidelity import fidelity_table
+
+    summary = {
+        "mean_four_leg_rate": 0.75,
+        "median_four_leg_rate": 0.9,
+        "slow_steep_mean": 0.2,
+        "all_or_nothing_share": 0.4,
+        "n_cells": 357,
+        "trials_per_cell": 30,
+        **measured,
+    }
+    effects = pd.DataFrame(
+        [("<b>mass</b>", "mean_four_leg_rate", -0.2, 0.01)],
+        columns=["factor", "trend", "left_out_delta", "left_out_se"],
+    )
+    return fidelity_table(summary, effects.assign(policy="authors-trained"))
+
+
+def test_index_shows_the_fidelity_table(tmp_path):
+    table = _fidelity()
+    page = render_index(tmp_path, [], None, None, fidelity_df=table)
+    assert "<h2>Fidelity: the authors' simulator</h2>" in page
+    assert page.count('<tr class="fidelity-row">') == len(table) == 4
+    assert "1 of the 4 target trends of the paper's landing map hold under\n<code>authors_gazebo</code>" in page
+    assert (
+        "(357 cells, 30 trials per cell); not holding: grid mean; grid median; share of cells at exactly 0 or 1."
+        in page
+    )
+    assert "No parameter was tuned to fit" in page
+    assert "(authors-trained policy)" in page and "indicative only" not in page
+    assert '<tr class="fidelity-row"><td>slow and steep (V &lt;= 2.0 m/s, phi &gt;= 60 deg)</td>' in page
+    assert '<td>0.75</td>\n<td><span class="verdict v-does-not-hold">no</span></td>' in page
+    assert '<span class="verdict v-holds">yes</span>' in page
+    # The why column is escaped like every other value.
+    assert "“&lt;b&gt;mass&lt;/b&gt;” lowers it by 0.20 ± 0.01" in page and "<b>mass" not in page
+    # The section sits between the claims and the provenance; without a table it is left out.
+    assert page.index("<h2>Claims</h2>") < page.index("<h2>Fidelity") < page.index("<h2>Provenance</h2>")
+    assert "Fidelity" not in render_index(tmp_path, [], None, None)
+    assert "Fidelity" not in render_index(tmp_path, [], None, None, fidelity_df=table.iloc[:0])
+    short = render_index(tmp_path, [], None, None, fidelity_df=_fidelity(n_cells=35, trials_per_cell=10))
+    assert "at least 20 trials per cell, so this run is indicative only" in short
+    with pytest.raises(ValueError, match=r"fidelity_df lacks column\(s\) \['why'\]"):
+        render_index(tmp_path, [], None, None, fidelity_df=table.drop(columns="why"))
+    path = write_index(tmp_path / "reports", [], None, None, fidelity_df=table)
+    assert path.read_text().count('<tr class="fidelity-row">') == 4

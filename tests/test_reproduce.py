@@ -222,3 +222,50 @@ def test_dry_run_names_what_an_edit_reruns(repo_copy):
     for step in ("notebook 01_reward_convergence", "notebook 03_landing_rates", "notebook 07_summary", "summary"):
         assert steps[step][0] == "rerun", steps[step]
     assert "rewritten by step" in steps["notebook 07_summary"][1]
+
+
+def test_the_fidelity_step_runs_once_its_inputs_exist_and_is_reused_after(rp, tmp_path, monkeypatch):
+    import pandas as pd
+
+    from invland_lib.provenance import write_parquet_atomic
+
+    data = tmp_path / "data"
+    data.mkdir()
+    effects, rates = rp.fidelity_inputs(data, "quick")
+    plan = rp.Plan()
+    assert rp.step_fidelity(data, "quick", plan) is None and not plan.decisions  # no inputs: skipped
+    plan.changing[str(effects.resolve())] = "notebook 09_fidelity"  # a dry run: an earlier step writes it
+    plan.changing[str(rates.resolve())] = "sweep authors_gazebo"
+    dry = rp.Plan(dry_run=True, changing=dict(plan.changing))
+    rp.step_fidelity(data, "quick", dry)
+    assert _last(dry) == ("run", "no fidelity_quick.parquet yet") and not (data / "fidelity_quick.parquet").exists()
+    cells = [(v, phi) for v in (1.5, 3.0) for phi in (30.0, 60.0)]
+    write_parquet_atomic(
+        pd.DataFrame({"v_mps": [c[0] for c in cells], "phi_deg": [c[1] for c in cells], "n": 20}).assign(
+            four_leg_rate=[0.0, 0.9, 1.0, 0.6], two_leg_rate=0.0
+        ),
+        rates,
+    )
+    write_parquet_atomic(
+        pd.DataFrame(
+            [("mass", "slow_steep_mean", -0.5, 0.05)], columns=["factor", "trend", "left_out_delta", "left_out_se"]
+        ),
+        effects,
+    )
+    plan = rp.Plan()
+    path = rp.step_fidelity(data, "quick", plan)
+    assert _last(plan) == ("run", "no fidelity_quick.parquet yet")
+    table = pd.read_parquet(path)
+    assert table.set_index("trend").loc["slow_steep_mean", "measured"] == pytest.approx(0.9)
+    assert "Leaving out “mass” lowers it by 0.50 ± 0.05" in table.set_index("trend").loc["slow_steep_mean", "why"]
+    prov = read_parquet_provenance(path)
+    assert prov["kind"] == "fidelity" and prov["config"] == rp.fidelity_key(data, "quick")
+    rp.step_fidelity(data, "quick", plan)
+    assert plan.decisions[-1].action == "reuse"
+    pending = rp.Plan(changing={str(rates.resolve()): "sweep authors_gazebo"})
+    rp.step_fidelity(data, "quick", pending)
+    assert _last(pending)[0] == "rerun" and "rewritten by step 'sweep authors_gazebo'" in _last(pending)[1]
+    monkeypatch.setattr(rp, "code_digest", lambda upto=None: "feedfeedfeedfeed")
+    dry = rp.Plan(dry_run=True)
+    rp.step_fidelity(data, "quick", dry)
+    assert _last(dry)[0] == "rerun" and _last(dry)[1].startswith("code_digest changed: ")

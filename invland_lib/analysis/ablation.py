@@ -40,7 +40,14 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from invland_lib.analysis.evaluation import FIXED_POLICY, apply_policy_mode, landing_rates, summarize_rates, sweep
+from invland_lib.analysis.evaluation import (
+    FIXED_POLICY,
+    all_or_nothing_share,
+    apply_policy_mode,
+    landing_rates,
+    summarize_rates,
+    sweep,
+)
 from invland_lib.analysis.parallel import check_workers, parallel_map
 from invland_lib.analysis.robustness import wilson_interval
 from invland_lib.envs.landing_env import InvertedLandingEnv
@@ -71,6 +78,8 @@ FACTOR_KEYS: dict[str, tuple[str, ...]] = {
 }
 
 BASELINE, ALONE, LEFT_OUT = "baseline", "alone", "left out"
+#: A change "moves" a trend when it exceeds this many of its standard errors (:func:`factor_effects`).
+MOVES_SE = 2.0
 
 
 def preset_settings(name: str) -> dict[str, Any]:
@@ -292,8 +301,7 @@ def _trends_of(rates: pd.DataFrame) -> dict[str, Any]:
     others = by_phi[~is30]
     out["phi30_margin"] = float(others.min() - out["phi30_mean"]) if is30.any() and len(others) else math.nan
     out["weakest_is_phi30"] = bool(is30.any() and np.isclose(out["weakest_phi_deg"], PHI30))
-    r = rates["four_leg_rate"].to_numpy(float)
-    out["all_or_nothing_share"] = float(np.mean((r == 0.0) | (r == 1.0)))
+    out["all_or_nothing_share"] = all_or_nothing_share(rates)
     out["mean_tau_trg_true_s"] = float(rates["mean_tau_trg_true_s"].mean())
     # Approximate standard errors of the trends that are means of cells.
     out["mean_four_leg_rate_se"] = _mean_se(rates)
@@ -368,8 +376,9 @@ def factor_effects(trends: pd.DataFrame, trend_names: Sequence[str] = EFFECT_TRE
     trend(authors_gazebo - factor) - trend(authors_gazebo). ``*_se`` is the binomial standard
     error of the difference with the two variants taken as independent (a conservative bound:
     the variants share trial seeds); NaN for trends that are not means of cells. ``moves`` is
-    True when either change exceeds twice its standard error. ``alone_weakest_is_phi30`` and
-    ``left_out_weakest_is_phi30`` say whether phi = 30 is the weakest column in the variant.
+    True when either change exceeds :data:`MOVES_SE` times its standard error.
+    ``alone_weakest_is_phi30`` and ``left_out_weakest_is_phi30`` say whether phi = 30 is the
+    weakest column in the variant.
     """
     by = trends.set_index("variant")
     for base in (BASE, TARGET):
@@ -390,7 +399,7 @@ def factor_effects(trends: pd.DataFrame, trend_names: Sequence[str] = EFFECT_TRE
                 row[f"{label}_weakest_is_phi30"] = bool(by.at[name, "weakest_is_phi30"])
             row["moves"] = bool(
                 any(
-                    abs(row[f"{lab}_delta"]) > 2 * row[f"{lab}_se"]
+                    abs(row[f"{lab}_delta"]) > MOVES_SE * row[f"{lab}_se"]
                     for lab in ("alone", "left_out")
                     if np.isfinite(row[f"{lab}_delta"]) and np.isfinite(row[f"{lab}_se"])
                 )

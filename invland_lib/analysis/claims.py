@@ -67,7 +67,8 @@ def _r(x: float) -> float:
 
 @dataclass(frozen=True)
 class Band:
-    """An interval of measured values: ``lo <= x <= hi`` (``lo < x`` when ``lo_open``).
+    """An interval of measured values: ``lo <= x <= hi`` (``lo < x`` when ``lo_open``, ``x < hi``
+    when ``hi_open``).
 
     An infinite end leaves that side open. :meth:`text` writes the band as the rule texts show it.
     """
@@ -75,19 +76,21 @@ class Band:
     lo: float = -math.inf
     hi: float = math.inf
     lo_open: bool = False
+    hi_open: bool = False
 
     def __contains__(self, x: float) -> bool:
         x = float(x)
         above = x > self.lo if self.lo_open else x >= self.lo
-        return above and x <= self.hi
+        below = x < self.hi if self.hi_open else x <= self.hi
+        return above and below
 
     def text(self, unit: str = "") -> str:
         lower = f"{'>' if self.lo_open else '>='} {self.lo:g}{unit}"
         if math.isinf(self.hi):
             return lower
         if math.isinf(self.lo):
-            return f"<= {self.hi:g}{unit}"
-        return f"in {'(' if self.lo_open else '['}{self.lo:g}, {self.hi:g}]{unit}"
+            return f"{'<' if self.hi_open else '<='} {self.hi:g}{unit}"
+        return f"in {'(' if self.lo_open else '['}{self.lo:g}, {self.hi:g}{')' if self.hi_open else ']'}{unit}"
 
 
 def around(center: float, tol: float) -> Band:

@@ -404,3 +404,10 @@ def summarize_rates(rates: pd.DataFrame) -> dict[str, float]:
             else {}
         ),
     }
+
+
+def all_or_nothing_share(rates: pd.DataFrame) -> float:
+    """The share of cells whose ``four_leg_rate`` is exactly 0 or 1 (about 13 % in the authors'
+    Fig. 4a data, docs/reference.md §10.3: a map of many such cells has too little spread)."""
+    r = rates["four_leg_rate"].to_numpy(float)
+    return float(np.mean((r == 0.0) | (r == 1.0)))

@@ -1,9 +1,9 @@
 """``reports/index.html``, the landing page of a reproduction, rendered from a Jinja2 template.
 
 :func:`write_index` gathers what the page shows (links to the rendered notebooks, the claims
-table with its verdict counts, the figures and the landing clip as thumbnails, the provenance
-record) and renders ``templates/index.html.j2`` with autoescaping on, so no value can inject
-markup. The page is self-contained: plain HTML with inline CSS, no network.
+table with its verdict counts, the fidelity table of the authors' simulator, the figures and the
+landing clip as thumbnails, the provenance record) and renders ``templates/index.html.j2`` with
+autoescaping on, so no value can inject markup. The page is self-contained: plain HTML with inline CSS, no network.
 """
 
 from __future__ import annotations
@@ -17,9 +17,12 @@ import jinja2
 import pandas as pd
 
 from invland_lib.analysis.claims import VERDICTS
+from invland_lib.analysis.fidelity import MIN_TRIALS_PER_CELL, PRESET
 from invland_lib.provenance import write_text_atomic
 
 TEMPLATE = "index.html.j2"
+#: The columns of a fidelity table (invland_lib.analysis.fidelity.fidelity_table) the page shows.
+FIDELITY_COLUMNS = ("trend", "target", "measured", "met", "why")
 #: Shown inline as thumbnails; any other file is listed as a link.
 IMAGE_SUFFIXES = (".png", ".svg", ".jpg", ".jpeg", ".gif")
 
@@ -71,6 +74,37 @@ def _provenance_rows(prov: Mapping[str, Any]) -> list[tuple[str, Any]]:
     return rows
 
 
+def _fidelity_context(fidelity_df: pd.DataFrame | None) -> dict[str, Any] | None:
+    """What the fidelity section shows, or None without a table (the section is left out)."""
+    if fidelity_df is None or fidelity_df.empty:
+        return None
+    missing = [c for c in FIDELITY_COLUMNS if c not in fidelity_df.columns]
+    if missing:
+        raise ValueError(f"fidelity_df lacks column(s) {missing}")
+    records = fidelity_df.to_dict("records")
+    first = records[0]
+    return {
+        "rows": [
+            {
+                "trend": r.get("label") or r["trend"],
+                "target": r["target"],
+                "measured": f"{float(r['measured']):.2f}",
+                "met": bool(r["met"]),
+                "why": r["why"],
+            }
+            for r in records
+        ],
+        "n_met": int(fidelity_df["met"].astype(bool).sum()),
+        "missed": [r.get("label") or r["trend"] for r in records if not bool(r["met"])],
+        "n": len(records),
+        "n_cells": first.get("n_cells"),
+        "trials_per_cell": first.get("trials_per_cell"),
+        "ablation_policy": first.get("ablation_policy") or "",
+        "preset": PRESET,
+        "min_trials_per_cell": MIN_TRIALS_PER_CELL,
+    }
+
+
 def render_index(
     reports_dir: str | os.PathLike[str],
     notebooks: Iterable[tuple[str, str, str]],
@@ -78,6 +112,7 @@ def render_index(
     provenance: Mapping[str, Any] | None,
     figures: Iterable[str | os.PathLike[str]] | None = None,
     title: str = "invland: inverted landing by deep RL, reproduced",
+    fidelity_df: pd.DataFrame | None = None,
 ) -> str:
     """The HTML of ``index.html`` (see :func:`write_index` for the arguments), without writing it."""
     out = Path(reports_dir)
@@ -107,6 +142,7 @@ def render_index(
         "notebooks": [{"title": t, "href": f, "description": d} for t, f, d in notebooks],
         "claims": claim_rows,
         "verdict_counts": [(v, int(counts.get(v, 0))) for v in VERDICTS],
+        "fidelity": _fidelity_context(fidelity_df),
         "figures": _figure_entries(figures or [], out),
         "provenance_rows": _provenance_rows(prov),
         "versions": list((prov.get("versions") or {}).items()),
@@ -121,8 +157,9 @@ def write_index(
     provenance: Mapping[str, Any] | None,
     figures: Iterable[str | os.PathLike[str]] | None = None,
     title: str = "invland: inverted landing by deep RL, reproduced",
+    fidelity_df: pd.DataFrame | None = None,
 ) -> Path:
-    """Write ``reports_dir/index.html`` atomically: notebooks, claims, figures, provenance.
+    """Write ``reports_dir/index.html`` atomically: notebooks, claims, fidelity, figures, provenance.
 
     ``notebooks`` holds ``(title, html_filename, description)`` with file names relative to
     ``reports_dir``, linked whether or not they exist yet (the page is often written before the
@@ -131,9 +168,12 @@ def write_index(
     are file paths, linked relative to ``reports_dir``: images (PNG, SVG, JPG, GIF, such as the
     landing clip) as thumbnails with a link to a PDF of the same stem when one exists, anything
     else as a plain link. ``provenance`` is a :func:`invland_lib.provenance.provenance` record.
+    ``fidelity_df`` is the table of :func:`invland_lib.analysis.fidelity.fidelity_table` (columns
+    :data:`FIDELITY_COLUMNS`, optionally ``label``, ``n_cells``, ``trials_per_cell`` and
+    ``ablation_policy``); None or empty leaves the "Fidelity" section out.
     """
     out = Path(reports_dir)
     out.mkdir(parents=True, exist_ok=True)
     path = out / "index.html"
-    write_text_atomic(path, render_index(out, notebooks, claims_df, provenance, figures, title))
+    write_text_atomic(path, render_index(out, notebooks, claims_df, provenance, figures, title, fidelity_df))
     return path
