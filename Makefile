@@ -59,6 +59,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_sac.py
 	$(PY) benchmarks/bench_pipeline.py
 	$(PY) scripts/results.py
+	$(PY) scripts/results.py --targets
 
 # Everything `make reproduce` wrote, except what is kept in git (the reference curves and the
 # summary and claims tables in data/, figures/robot.png). Cleaning is never needed for

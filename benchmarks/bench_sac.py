@@ -146,6 +146,20 @@ VARIANTS = {
 }
 
 
+def _timed_train(model) -> list[float]:
+    """Wrap ``model.train`` (FastSAC) so the seconds spent in it add up in the returned cell."""
+    spent = [0.0]
+    inner = model.train
+
+    def timed(*a, **k):
+        t0 = time.perf_counter()
+        inner(*a, **k)
+        spent[0] += time.perf_counter() - t0
+
+    model.train = timed  # type: ignore[method-assign]
+    return spent
+
+
 def run(variant: str, env_kind: str, n_substeps: int, steps: int, seed: int, extra: dict) -> dict:
     cls, kwargs, threads, _ = VARIANTS[variant]
     env = TimedEnv(make_env(env_kind, n_substeps))
@@ -155,15 +169,7 @@ def run(variant: str, env_kind: str, n_substeps: int, steps: int, seed: int, ext
     try:
         model = cls("MlpPolicy", env, seed=seed, verbose=0, **AUTHORS, **extra, **kwargs)
         model.learn(model.learning_starts)  # random warm-up, untimed
-        train_s = [0.0]
-        orig_train = model.train
-
-        def timed_train(*a, **k):
-            t0 = time.perf_counter()
-            orig_train(*a, **k)
-            train_s[0] += time.perf_counter() - t0
-
-        model.train = timed_train  # type: ignore[method-assign]
+        train_s = _timed_train(model)
         env.seconds = 0.0
         t0 = time.perf_counter()
         model.learn(steps, reset_num_timesteps=False)
@@ -179,32 +185,56 @@ def run(variant: str, env_kind: str, n_substeps: int, steps: int, seed: int, ext
 
 
 def run_sequential(env_kind: str, n_substeps: int, steps: int, seeds: list[int]) -> dict:
-    """Each seed a single-seed FastSAC run, one after the other; only the post-warm-up steps are timed."""
-    wall = 0.0
+    """Each seed a single-seed FastSAC run, one after the other; only the post-warm-up steps are timed.
+
+    Also returned: the seconds of that time spent in the env's step/reset and in ``train()``.
+    """
+    wall = env_s = update_s = 0.0
     for seed in seeds:
-        model = FastSAC("MlpPolicy", make_env(env_kind, n_substeps), seed=seed, verbose=0, **AUTHORS)
+        env = TimedEnv(make_env(env_kind, n_substeps))
+        model = FastSAC("MlpPolicy", env, seed=seed, verbose=0, **AUTHORS)
         model.learn(model.learning_starts)  # random warm-up, untimed
+        env.seconds = 0.0
+        spent = _timed_train(model)
         t0 = time.perf_counter()
         model.learn(steps, reset_num_timesteps=False)
         wall += time.perf_counter() - t0
+        env_s += env.seconds
+        update_s += spent[0]
         assert model._n_updates == steps
-    return dict(mode="sequential", wall_s=wall)
+    return dict(mode="sequential", wall_s=wall, env_s=env_s, update_s=update_s)
 
 
 def run_batched(env_kind: str, n_substeps: int, steps: int, seeds: list[int]) -> dict:
-    """The same seeds in one BatchedSAC; the warm-up is untimed, then ``steps`` lockstep env steps."""
-    members = []
+    """The same seeds in one BatchedSAC; the warm-up is untimed, then ``steps`` lockstep env steps.
+
+    Also returned: the seconds spent in the K envs' step/reset and in the batched update.
+    """
+    members, envs = [], []
     for seed in seeds:
-        model = FastSAC("MlpPolicy", make_env(env_kind, n_substeps), seed=seed, verbose=0, **AUTHORS)
+        env = TimedEnv(make_env(env_kind, n_substeps))
+        envs.append(env)
+        model = FastSAC("MlpPolicy", env, seed=seed, verbose=0, **AUTHORS)
         members.append(Member(model, SeedStreams.from_global()))
     warm = members[0].model.learning_starts
     BatchedSAC(members).learn(warm)  # random warm-up, untimed
     engine = BatchedSAC([Member(m.model, m.streams, reset=False) for m in members])
+    spent = [0.0]
+    inner = engine._train
+
+    def timed_train() -> None:
+        t0 = time.perf_counter()
+        inner()
+        spent[0] += time.perf_counter() - t0
+
+    engine._train = timed_train  # type: ignore[method-assign]
+    for env in envs:
+        env.seconds = 0.0
     t0 = time.perf_counter()
     engine.learn(warm + steps)
     wall = time.perf_counter() - t0
     assert all(m.model._n_updates == steps for m in members)
-    return dict(mode="batched", wall_s=wall)
+    return dict(mode="batched", wall_s=wall, env_s=sum(e.seconds for e in envs), update_s=spent[0])
 
 
 def batched_vs_sequential(env_kind: str, n_sub: int, steps: int, n_seeds: int, repeats: int, out: str) -> float:
@@ -240,6 +270,24 @@ def batched_vs_sequential(env_kind: str, n_sub: int, steps: int, n_seeds: int, r
     print(f"batched / sequential (seed-steps/s): best of {repeats} {ratio:.2f}x ({best['batched']:.0f} vs "
           f"{best['sequential']:.0f}); per repeat {', '.join(f'{x:.2f}' for x in paired)}x; "
           f"load average {df['load_avg_1min'].mean():.1f} on {os.cpu_count()} cpus")  # fmt: skip
+    # Where the time goes (medians over repeats): the K envs are stepped one after the other in
+    # both modes, so only the update can shrink; with a free update the ratio would be `bound`.
+    med = df.groupby("mode")[["wall_s", "env_s", "update_s"]].median()
+    seq, bat = med.loc["sequential"], med.loc["batched"]
+    n_steps = n_seeds * steps
+    split = {
+        "env_ms_per_seed_step": float(bat["env_s"] / n_steps * 1e3),
+        "update_ms_single": float(seq["update_s"] / n_steps * 1e3),
+        "update_ms_batched": float(bat["update_s"] / steps * 1e3),
+        "other_ms_per_seed_step": float((bat["wall_s"] - bat["env_s"] - bat["update_s"]) / n_steps * 1e3),
+        "ratio_bound_free_update": float(seq["wall_s"] / (bat["wall_s"] - bat["update_s"])),
+    }
+    for key, value in split.items():
+        df[key] = value
+    print(f"batched step of {n_seeds} seeds: env {n_seeds} x {split['env_ms_per_seed_step']:.3f} ms, update "
+          f"{split['update_ms_batched']:.3f} ms (one seed's update alone: {split['update_ms_single']:.3f} ms), "
+          f"rest {n_seeds} x {split['other_ms_per_seed_step']:.3f} ms; with a free update the ratio would be "
+          f"{split['ratio_bound_free_update']:.2f}x")  # fmt: skip
     if out:
         prov = provenance(AUTHORS | {"policy_kwargs": str(AUTHORS["policy_kwargs"])}, seeds, kind="bench_sac",
                           env=env_kind, n_substeps=n_sub, torch_threads=1)  # fmt: skip

@@ -9,13 +9,15 @@ numbers come from :mod:`invland_lib.facts` (docs/reference.md §8):
   the scripted landing-rate maps, the hardware twin, robustness, wall times) and from the two
   committed reference training logs (``convergence_*_3000ep.parquet``);
 * ``claims_<profile>.parquet``: the paper's claims with verdicts (notebook 07_summary);
-* ``bench_pipeline.parquet`` and ``bench_sim.parquet``: what ``make bench`` measured.
+* ``bench_pipeline.parquet``, ``bench_sim.parquet`` and ``bench_sac.parquet``: what ``make bench``
+  measured; with the summaries' wall times they give the speed targets (:data:`SPEED_TARGETS`),
+  which ``--targets`` prints beside what was measured (the last step of ``make bench``).
 
 The block sits between ``<!-- results:begin profile=... -->`` and ``<!-- results:end -->`` in
 README.md. ``--check`` exits 1 when the README's block is not what the tables give (the test
 suite does the same). The profile shown is ``paper`` when its summary exists, else ``quick``.
 
-Usage: ``python scripts/results.py [--profile auto|quick|paper] [--check]``.
+Usage: ``python scripts/results.py [--profile auto|quick|paper] [--check] [--targets]``.
 """
 
 from __future__ import annotations
@@ -472,6 +474,87 @@ def _bench(data: Path) -> str:
     return "\n".join(lines)
 
 
+# The project's speed targets (benchmark targets on 2 cores, never test assertions): what is
+# measured, where it is read, the comparison and the goal.
+SPEED_TARGETS: tuple[dict[str, Any], ...] = (
+    {"target": "batched training: 5 seeds in one process vs 5 sequential FastSAC runs (per-seed throughput)",
+     "source": "bench_sac.parquet", "field": "ratio_best", "op": ">=", "goal": 3.0, "unit": "x"},
+    {"target": "episode machinery over raw mj_step on the same states",
+     "source": "bench_sim.parquet", "field": "machinery_cost_ratio", "op": "<=", "goal": 1.3, "unit": "x"},
+    {"target": "paper profile training (5 seeds x 7000 episodes per preset, both presets, and the no-DR run)",
+     "source": "summary_paper.parquet", "field": "time.train_s", "op": "<=", "goal": 240.0, "unit": "s"},
+    {"target": "make reproduce, quick profile (both presets)",
+     "source": "summary_quick.parquet", "field": "time.total_s", "op": "<=", "goal": 180.0, "unit": "s"},
+    {"target": "make reproduce PROFILE=paper (both presets)",
+     "source": "summary_paper.parquet", "field": "time.total_s", "op": "<=", "goal": 480.0, "unit": "s"},
+)  # fmt: skip
+
+
+def _speed_figure(data: Path, source: str, field: str) -> float:
+    """One measured figure of a speed target (NaN when its table is absent)."""
+    path = Path(data) / source
+    if not path.is_file():
+        return math.nan
+    frame = pd.read_parquet(path)
+    if "key" in frame.columns and list(frame.columns[:2]) == ["key", "value"]:
+        values = dict(zip(frame["key"], frame["value"]))
+        return float(values.get(field, math.nan))
+    if field not in frame.columns:
+        raise ResultsError(f"{path} has no column {field!r}")
+    return float(frame[field].iloc[0])
+
+
+def speed_targets(data: Path) -> pd.DataFrame:
+    """Each speed target with its measured figure and whether it is met (NaN, None: not measured)."""
+    rows = []
+    for t in SPEED_TARGETS:
+        x = _speed_figure(data, t["source"], t["field"])
+        met = None if math.isnan(x) else bool(x >= t["goal"] if t["op"] == ">=" else x <= t["goal"])
+        rows.append({**t, "measured": x, "met": met})
+    return pd.DataFrame(rows)
+
+
+def _fmt_speed(x: float, unit: str) -> str:
+    if unit == "s":
+        return f"{x / 60:.1f} min" if x >= 60 else f"{x:.0f} s"
+    return f"{x:.2f}x"
+
+
+def _targets_line(data: Path) -> str:
+    t = speed_targets(data)
+    measured = t[t["met"].notna()]
+    if measured.empty:
+        return ""
+    parts = [
+        f"{r.target}: {_fmt_speed(r.measured, r.unit)} against {r.op} {_fmt_speed(r.goal, r.unit)} "
+        f"({'met' if r.met else 'not met'})"
+        for r in measured.itertuples()
+    ]
+    text = f"- **Speed targets** ({int(measured['met'].sum())} of {len(measured)} met): " + "; ".join(parts) + "."
+    path = Path(data) / "bench_sac.parquet"
+    if path.is_file():
+        b = pd.read_parquet(path).iloc[0]
+        if "ratio_bound_free_update" in b:
+            k = int(b["n_seeds"])
+            text += (
+                f" Where a batched step's time goes (`data/bench_sac.parquet`): the {k} envs, stepped one after "
+                f"the other, {k} x {b['env_ms_per_seed_step']:.3f} ms; the stacked update "
+                f"{b['update_ms_batched']:.3f} ms (one seed's update alone {b['update_ms_single']:.3f} ms); the "
+                f"rest {k} x {b['other_ms_per_seed_step']:.3f} ms. Even a free update would give "
+                f"{b['ratio_bound_free_update']:.2f}x: the envs bound the ratio."
+            )
+    return text
+
+
+def print_speed_targets(data: Path) -> None:
+    t = speed_targets(data)
+    print(f"{'target':95s} {'measured':>10s} {'goal':>10s}  met")
+    for r in t.itertuples():
+        shown = "-" if r.met is None else _fmt_speed(r.measured, r.unit)
+        verdict = "not measured" if r.met is None else ("yes" if r.met else "no")
+        print(f"{r.target:95s} {shown:>10s} {r.op + ' ' + _fmt_speed(r.goal, r.unit):>10s}  {verdict}")
+
+
 def render_block(data: Path, profile: str) -> str:
     """The block's body (between the markers) from the tables in ``data``."""
     data = Path(data)
@@ -491,6 +574,9 @@ def render_block(data: Path, profile: str) -> str:
     if ref:
         parts.append(ref)
     parts.append(_bench(data))
+    targets = _targets_line(data)
+    if targets:
+        parts.append(targets)
     if "time.total_s" in s:
         cores = prov.get("host", {}).get("cpus", "?")
         minutes = s["time.total_s"] / 60
@@ -571,10 +657,14 @@ def main(argv: list[str] | None = None) -> int:
         "--profile", default="auto", help="auto (paper if data/summary_paper.parquet exists), quick, paper"
     )
     parser.add_argument("--check", action="store_true", help="exit 1 if README's block disagrees with the tables")
+    parser.add_argument("--targets", action="store_true", help="print the speed targets beside what was measured")
     parser.add_argument("--readme", default=str(README))
     parser.add_argument("--data", default=str(DATA))
     args = parser.parse_args(argv)
     try:
+        if args.targets:
+            print_speed_targets(Path(args.data))
+            return 0
         if args.check:
             problems = check_readme(Path(args.readme), Path(args.data))
             for p in problems:

@@ -204,3 +204,47 @@ def test_pooled_difference_of_the_robustness_study(results):
     )
     d, half, n = results.pooled_difference(table, table["noise_level"] > 0)
     assert d == pytest.approx(0.7 - 0.5) and n == 20 and half == pytest.approx(1.96 * (0.5 / 20) ** 0.5)
+
+
+# ------------------------------------------------------------------------------ speed targets
+def _key_value(path: Path, values: dict[str, float], kind: str) -> None:
+    frame = pd.DataFrame({"key": list(values), "value": list(values.values())})
+    write_parquet_atomic(frame, path, provenance(kind=kind))
+
+
+def test_speed_targets_are_judged_at_their_goals(results, tmp_path):
+    """Each target is met at its goal and not just past it; a table not yet written is "not measured"."""
+    t = results.speed_targets(tmp_path)
+    assert len(t) == len(results.SPEED_TARGETS) and t["met"].isna().all()
+    bench = pd.DataFrame([{"mode": "batched", "ratio_best": 3.0, "n_seeds": 5}])
+    write_parquet_atomic(bench, tmp_path / "bench_sac.parquet", provenance(kind="bench_sac"))
+    _key_value(tmp_path / "bench_sim.parquet", {"machinery_cost_ratio": 1.301}, "bench_sim")
+    _key_value(tmp_path / "summary_quick.parquet", {"time.total_s": 180.0}, "summary")
+    _key_value(tmp_path / "summary_paper.parquet", {"time.total_s": 481.0, "time.train_s": 239.0}, "summary")
+    t = results.speed_targets(tmp_path).set_index("source")
+    got = {(r.source, r.field): (r.measured, r.met) for r in t.reset_index().itertuples()}
+    assert got[("bench_sac.parquet", "ratio_best")] == (3.0, True)
+    assert got[("bench_sim.parquet", "machinery_cost_ratio")] == (1.301, False)
+    assert got[("summary_quick.parquet", "time.total_s")] == (180.0, True)
+    assert got[("summary_paper.parquet", "time.total_s")] == (481.0, False)
+    assert got[("summary_paper.parquet", "time.train_s")] == (239.0, True)
+    line = results._targets_line(tmp_path)
+    assert line.startswith("- **Speed targets** (3 of 5 met)")
+    assert "1.30x against <= 1.30x (not met)" in line  # 1.301 shown at two digits, still judged exactly
+    assert "8.0 min against <= 8.0 min (not met)" in line
+
+
+def test_the_batched_step_split_in_the_readme_comes_from_bench_sac(results, tmp_path):
+    row = {"mode": "batched", "ratio_best": 1.6, "n_seeds": 5, "env_ms_per_seed_step": 0.287,
+           "update_ms_batched": 1.506, "update_ms_single": 0.561, "other_ms_per_seed_step": 0.04,
+           "ratio_bound_free_update": 3.09}  # fmt: skip
+    write_parquet_atomic(pd.DataFrame([row]), tmp_path / "bench_sac.parquet", provenance(kind="bench_sac"))
+    line = results._targets_line(tmp_path)
+    assert "(0 of 1 met)" in line and "1.60x against >= 3.00x (not met)" in line
+    assert "the 5 envs, stepped one after the other, 5 x 0.287 ms; the stacked update 1.506 ms" in line
+    assert "(one seed's update alone 0.561 ms); the rest 5 x 0.040 ms. Even a free update would give 3.09x" in line
+
+
+def test_the_committed_speed_targets_line_is_in_the_readme(results):
+    line = results._targets_line(REPO / "data")
+    assert line and line in (REPO / "README.md").read_text()

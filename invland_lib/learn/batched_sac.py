@@ -69,6 +69,18 @@ __all__ = ["BatchedSAC", "Member", "SeedStreams"]
 _F32 = np.float32
 
 
+def _sum_last(x: np.ndarray) -> np.ndarray:
+    """``x.sum(axis=-1)`` for a short last axis (the action's), added left to right.
+
+    NumPy reduces a short axis in the same order, so the result is bit for bit the same; over
+    an axis of 2 it is about ten times faster than the reduction machinery.
+    """
+    out = x[..., 0].copy()
+    for j in range(1, x.shape[-1]):
+        out += x[..., j]
+    return out
+
+
 @dataclass
 class SeedStreams:
     """One seed's random streams: what FastSAC draws from NumPy's and torch's global generators."""
@@ -333,9 +345,9 @@ class _StackedKernel:
         var = std * std
         num = -(u * u)
         den = var * 2
-        lp = (num / den - np.log(std) - _F32(_LOG_SQRT_2PI)).sum(axis=2)
+        lp = _sum_last(num / den - np.log(std) - _F32(_LOG_SQRT_2PI))
         sq = 1 - a * a + self.act_eps
-        lp -= np.log(sq).sum(axis=2)
+        lp -= _sum_last(np.log(sq))
         cache = (hs, a, u, std, num, den, eps, sq, ls_raw) if keep else None
         return a, lp[..., None], cache
 
