@@ -71,7 +71,8 @@ class SensorNoise:
 
     @property
     def enabled(self) -> bool:
-        return bool(self.array.any())
+        # read at every decision: the fields, not a new array (each is >= 0, so "any" is "> 0")
+        return self.tau_std_s > 0 or self.theta_x_std_per_s > 0 or self.d_ceil_std_m > 0
 
 
 def cues(d_ceil_m: float, vz_mps: float, vx_mps: float) -> np.ndarray:
@@ -85,8 +86,7 @@ def cues(d_ceil_m: float, vz_mps: float, vx_mps: float) -> np.ndarray:
 def sensed_cues(sim: LandingSim) -> np.ndarray:
     """Clean (tau, theta_x, D_ceil) of the sensor sample the current decision acts on, in the
     robot's ``sensing_frame`` (docs/reference.md §4, §10.3)."""
-    d_ceil, v_world, v_body = sim.sensor_reading()
-    v = v_body if sim.robot.sensing_frame == "body" else v_world
+    d_ceil, v = sim.sensor_reading(sim.robot.sensing_frame)
     return cues(d_ceil, float(v[2]), float(v[0]))
 
 

@@ -47,7 +47,7 @@ compares the two), and it does not depend on how callers split their ``advance``
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field, fields
 
 import mujoco
 import numpy as np
@@ -121,7 +121,9 @@ class Outcome:
         return 1 <= self.pads_attached <= 2
 
     def as_dict(self) -> dict:
-        out = asdict(self)
+        # Every field is a number, a string or the pad-time list (copied below), so a shallow
+        # copy is what dataclasses.asdict gives, without its recursive deep copy per episode.
+        out = {f.name: getattr(self, f.name) for f in fields(self)}
         out["pad_attach_times_s"] = list(self.pad_attach_times_s)
         out["four_leg"] = self.four_leg
         out["two_leg"] = self.two_leg
@@ -200,6 +202,7 @@ class LandingSim:
 
         self._velcro = [m.equality(f"velcro_{n}").id for n in LEG_NAMES]
         self._pad_radii = [self.robot.pad_collision_radius_m(n) for n in LEG_NAMES]
+        self._leg_length_m = self.robot.gear.leg_length_m
         # Decision clock of the current run, in physics steps (docs/reference.md §10.3).
         self._phase_steps = 0
         self._age_steps = 0
@@ -278,16 +281,20 @@ class LandingSim:
         rot = self.data.xmat[self._base_id].reshape(3, 3)  # world-from-body
         return rot.T @ self.data.qvel[0:3]
 
-    def sensor_reading(self) -> tuple[float, np.ndarray, np.ndarray]:
-        """(D_ceil m, world velocity, body-frame velocity) of the sample the current decision uses.
+    def sensor_reading(self, frame: str = "world") -> tuple[float, np.ndarray]:
+        """(D_ceil m, linear velocity in ``frame``: "world" or "body") of the sample the current
+        decision uses.
 
         With no observation age that is the state now; otherwise the last 100 Hz sensor sample,
         taken ``observation_age`` before this decision (docs/reference.md §10.3).
         """
+        if frame not in ("world", "body"):
+            raise ValueError(f"frame must be 'world' or 'body', got {frame!r}")
         if self._age_steps == 0 or self._sample is None:
-            return self.ceiling_distance_m, self.data.qvel[0:3].copy(), self.body_velocity_mps()
+            v = self.body_velocity_mps() if frame == "body" else self.data.qvel[0:3].copy()
+            return self.ceiling_distance_m, v
         d, v_world, v_body = self._sample
-        return d, v_world.copy(), v_body.copy()
+        return d, (v_body if frame == "body" else v_world).copy()
 
     def _take_sample(self) -> None:
         self._sample = (self.ceiling_distance_m, self.data.qvel[0:3].copy(), self.body_velocity_mps())
@@ -456,7 +463,9 @@ class LandingSim:
         point is its pad or its hip, and the hips lie inside the base box.
         """
         d, dt = self.data, self._dt
-        v = d.qvel
+        # Python floats: this runs once per stretch, and scalar maths on them is cheaper than on
+        # NumPy scalars (the same IEEE double operations, so the same bound to the last bit).
+        v = d.qvel.tolist()
         k = self._max_chunk
         if self._flipping:
             left = math.pi / 2 - self._pitch_rad()
@@ -465,27 +474,32 @@ class LandingSim:
             k = min(k, int(_time_to_cover(left, abs(v[4]), MAX_ANGULAR_ACCEL) / dt))
         spin = math.sqrt(v[3] * v[3] + v[4] * v[4] + v[5] * v[5])
         speed = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+        z = d.xpos[:, 2].tolist()
         if not self.outcome.body_contact:
-            gap = self._h - self._box_top_z()
+            gap = self._h - self._box_top_z(z[self._base_id])
             k = min(k, int(_time_to_cover(gap, speed + spin * BODY_REACH_M, MAX_POINT_ACCEL) / dt))
+        h, leg = self._h, self._leg_length_m
         for i in range(4):
             if self._attached[i] or k <= 1:
                 continue
-            gap = self._h - d.xpos[self._pad_bodies[i], 2] - self._pad_radii[i]
+            gap = h - z[self._pad_bodies[i]] - self._pad_radii[i]
             hips = self._hip_dofs[i]
             leg_rate = abs(v[hips[0]]) + abs(v[hips[1]]) if hips else 0.0
-            pad_speed = speed + spin * PAD_REACH_M + leg_rate * self.robot.gear.leg_length_m
+            pad_speed = speed + spin * PAD_REACH_M + leg_rate * leg
             k = min(k, int(_time_to_cover(gap, pad_speed, MAX_POINT_ACCEL) / dt))
         return max(1, k)
 
-    def _box_top_z(self) -> float:
-        """World height of the highest point of the body and base boxes."""
+    def _box_top_z(self, base_z: float | None = None) -> float:
+        """World height of the highest point of the body and base boxes (``base_z``: the base
+        origin's height, when the caller has it)."""
         d = self.data
-        r = d.xmat[self._base_id]  # row-major 3x3: world z row is r[6:9]
+        r = d.xmat[self._base_id].tolist()  # row-major 3x3: world z row is r[6:9]
         zx, zy, zz = abs(r[6]), abs(r[7]), abs(r[8])
+        if base_z is None:
+            base_z = float(d.xpos[self._base_id, 2])
         top = -math.inf
         for (hx, hy, hz), cz in self._boxes:
-            centre = d.xpos[self._base_id, 2] + r[8] * cz
+            centre = base_z + r[8] * cz
             top = max(top, centre + hx * zx + hy * zy + hz * zz)
         return top
 
@@ -537,7 +551,9 @@ class LandingSim:
                 self._flipping = False
                 o.t_motor_cut_s = float(d.time)
                 self._command(np.zeros(4))
-            if sd.any():
+            # A touch sensor reads a contact's force, so none can be non-zero without a contact
+            # (both come from the forward pass of the step just taken): skip the read then.
+            if d.ncon and sd.any():
                 self._contacts()
                 if self._done:
                     return
