@@ -296,7 +296,7 @@ class InvertedLandingEnv(gym.Env):
         a = np.asarray(action, dtype=np.float64).reshape(-1)
         if a.shape != (2,) or not np.all(np.isfinite(a)):
             raise ValueError(f"action must be 2 finite numbers (a_Trg, a_My), got {action!r}")
-        a = np.clip(a, -1.0, 1.0)
+        a = np.minimum(np.maximum(a, -1.0), 1.0)  # np.clip, without its dispatch cost per decision
         self._steps += 1
         gate_open = self.tau_gate_s is None or self._obs[0] <= self.tau_gate_s
         if a[0] >= self.trigger_threshold and gate_open:

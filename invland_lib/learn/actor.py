@@ -200,4 +200,5 @@ def actor_heads(
     h = np.asarray(obs, dtype=np.float64)
     for W, b in hidden:
         h = np.maximum(h @ W.T + b, 0.0)
-    return h @ W_mu.T + b_mu, np.clip(h @ W_ls.T + b_ls, LOG_STD_MIN, LOG_STD_MAX)
+    # np.minimum/np.maximum: np.clip's result, without its dispatch cost at every decision
+    return h @ W_mu.T + b_mu, np.minimum(np.maximum(h @ W_ls.T + b_ls, LOG_STD_MIN), LOG_STD_MAX)

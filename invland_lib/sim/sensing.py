@@ -97,4 +97,5 @@ def observe(sim: LandingSim, noise: SensorNoise | None = None, rng: np.random.Ge
         if rng is None:
             raise ValueError("observe() needs an rng when noise is enabled")
         obs = obs + noise.array * rng.standard_normal(3)
-    return np.clip(obs, OBS_LOW, OBS_HIGH).astype(np.float32)
+    # np.clip to the Box, without its dispatch cost per decision (the same values, NaN included)
+    return np.minimum(np.maximum(obs, OBS_LOW), OBS_HIGH).astype(np.float32)

@@ -254,7 +254,7 @@ class LandingSim:
         return math.degrees(self._pitch_rad())
 
     def _pitch_rad(self) -> float:
-        w, x, y, z = self.data.qpos[3:7]
+        w, x, y, z = self.data.qpos[3:7].tolist()  # Python floats: cheaper scalar maths, same bits
         zx = 2.0 * (x * z + w * y)
         zz = 1.0 - 2.0 * (x * x + y * y)
         return math.atan2(-zx, zz)
@@ -262,9 +262,9 @@ class LandingSim:
     @property
     def ceiling_distance_m(self) -> float:
         """D_ceil: ceiling height minus the sensor's height (sensor 12 mm above the CoM)."""
-        w, x, y, z = self.data.qpos[3:7]
+        z0, w, x, y, z = self.data.qpos[2:7].tolist()
         zz = 1.0 - 2.0 * (x * x + y * y)
-        return self._h - (self.data.qpos[2] + self._sensor_z * zz)
+        return self._h - (z0 + self._sensor_z * zz)
 
     @property
     def true_tau_s(self) -> float:
