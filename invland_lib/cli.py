@@ -122,7 +122,10 @@ def _cmd_study(args: argparse.Namespace) -> int:
             print(f"{row.state:8s} {row.kind:6s} {row.task_id}{extra}")
         print(f"{len(tasks)} tasks in {out}: " + ", ".join(f"{k} {s}: {n}" for (k, s), n in counts.items()))
         return 0
-    table = run_study(study, out, address=args.address, num_cpus=args.num_cpus, progress=not args.no_progress)
+    table = run_study(
+        study, out, address=args.address, num_cpus=args.num_cpus, progress=not args.no_progress,
+        batch_seeds=not args.no_batch,
+    )  # fmt: skip
     counts = table["status"].value_counts().to_dict()
     print(f"wrote {out / 'results.parquet'}: " + ", ".join(f"{n} {s}" for s, n in sorted(counts.items())))
     failed = table[table.status == "failed"]
@@ -205,6 +208,10 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--address", default=None, help="join this Ray cluster (default: RAY_ADDRESS, else a local Ray)")
     st.add_argument("--num-cpus", type=int, default=None, help="CPUs of the local Ray (default: all cores)")
     st.add_argument("--dry-run", action="store_true", help="list the tasks and their state; run nothing")
+    st.add_argument(
+        "--no-batch", action="store_true",
+        help="one training task per seed (default: seeds sharing a config train batched when tasks outnumber CPUs)",
+    )  # fmt: skip
     st.add_argument("--no-progress", action="store_true")
     st.set_defaults(func=_cmd_study)
 

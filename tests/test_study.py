@@ -267,3 +267,74 @@ def test_a_tiny_study_on_local_ray_then_skip_and_resume(tmp_path, capsys):
     assert again.loc[3, "four_leg_rate"] == table.loc[3, "four_leg_rate"]
     assert main(["study", str(path), "--out", str(out), "--no-progress"]) == 0  # all done: Ray is not started
     assert "6 skipped" in capsys.readouterr().out
+
+
+# ------------------------------------------------------------------------------ batched seeds
+def _sac_study(seeds, gears=("NL",), **sac):
+    return parse_study(
+        {
+            "name": "batch",
+            "grid": {"preset": ["paper"], "gear": list(gears), "seed": list(seeds), "method": ["sac"]},
+            "sac": {"config": "quick", "episodes": 20, "checkpoint_every": 10, **sac},
+        }
+    )
+
+
+def test_train_groups_batch_seeds_only_when_tasks_outnumber_cpus():
+    from invland_lib.analysis.study import train_groups
+
+    def ids(groups):
+        return [[t.config["seed"] for t in g] for g in groups]
+
+    tasks = _sac_study([0, 1, 2]).tasks
+    assert ids(train_groups(tasks, cpus=3)) == [[0], [1], [2]]  # a core each: no batching
+    assert ids(train_groups(tasks, cpus=2)) == [[0, 1], [2]]
+    assert ids(train_groups(tasks, cpus=1)) == [[0, 1, 2]]
+    # two gears: a batch never mixes configs; each gear gets its share of the cpus
+    two = _sac_study([0, 1, 2], gears=("NL", "WS")).tasks
+    groups = train_groups(two, cpus=2)
+    assert ids(groups) == [[0, 1, 2], [0, 1, 2]]
+    assert [{t.config["gear"] for t in g} for g in groups] == [{"NL"}, {"WS"}]
+    assert ids(train_groups(two, cpus=4)) == [[0, 1], [2], [0, 1], [2]]
+    # plain SB3 SAC is outside the batched trainer's scope: one task each
+    assert ids(train_groups(_sac_study([0, 1], config="sb3_defaults").tasks, cpus=1)) == [[0], [1]]
+    with pytest.raises(StudyError, match="cpus must be >= 1"):
+        train_groups(tasks, cpus=0)
+
+
+def test_tasks_with_tensorboard_train_on_their_own():
+    from invland_lib.analysis.study import train_groups
+
+    raw = {
+        "name": "tb",
+        "grid": {"preset": ["paper"], "gear": ["NL"], "seed": [0, 1], "method": ["sac"]},
+        "sac": {"config": "quick", "episodes": 20},
+        "tensorboard": "runs/tb",
+    }
+    assert [len(g) for g in train_groups(parse_study(raw).tasks, cpus=1)] == [1, 1]
+
+
+@pytest.mark.slow
+def test_batched_study_training_gives_the_per_seed_results(tmp_path):
+    """On one CPU the two seeds train as one batch; their logs equal those of one task per seed."""
+    import ray
+
+    study = _sac_study([0, 1])
+    ray.init(num_cpus=1, include_dashboard=False, log_to_driver=False)
+    try:
+        batched = run_study(study, tmp_path / "batched", progress=False)
+        single = run_study(study, tmp_path / "single", progress=False, batch_seeds=False)
+    finally:
+        ray.shutdown()
+    assert (batched.status == "done").all() and (single.status == "done").all(), batched[["task_id", "error"]]
+    assert batched.batch_seeds.tolist() == ["[0, 1]", "[0, 1]"]  # the table keeps lists as text
+    assert "batch_seeds" not in single or single.batch_seeds.isna().all()
+    for task in study.tasks:
+        a = read_log(task.out_dir(tmp_path / "batched")).drop(columns="wall_s")
+        b = read_log(task.out_dir(tmp_path / "single")).drop(columns="wall_s")
+        assert len(a) == 20
+        pd.testing.assert_frame_equal(a, b, check_exact=True)
+        prov = json.loads((task.out_dir(tmp_path / "batched") / "provenance.json").read_text())
+        assert prov["trainer"] == "batched_sac" and prov["batch_seeds"] == [0, 1]
+        assert json.loads((task.out_dir(tmp_path / "batched") / MARKER).read_text())["config"] == task.config
+    assert read_parquet_provenance(tmp_path / "batched" / "results.parquet")["batch_seeds"] is True

@@ -24,6 +24,13 @@ checkpoint (``train`` does that). All rows gather into ``<out>/results.parquet``
 per-cell rates into ``<out>/sweep_rates.parquet``, with provenance. With ``tensorboard: DIR`` each
 training task also logs its episodes to TensorBoard in ``DIR/<task id>`` (not part of its config).
 
+Batched seeds: training tasks whose configs differ only in the seed run together in one Ray task,
+one process with one stacked update per env step (:func:`invland_lib.learn.training.train_many`,
+the same results as one run per seed), when there are more of them than CPUs: they are split into
+as many groups as the cluster has CPUs (:func:`train_groups`), so no core idles for the batching.
+Each seed still has its own directory, log, checkpoints, policy and marker. ``batch_seeds=False``
+(``invland study --no-batch``) runs one training task per seed.
+
 Ray: by default an embedded local Ray with this machine's cores (nothing to start by hand);
 ``address`` (or ``RAY_ADDRESS``) joins a running cluster, whose nodes must have this package
 installed. Every input is checked before Ray starts: unknown keys, gears, presets or methods, an
@@ -343,16 +350,88 @@ def execute_task(task: Task, root: str | os.PathLike[str], _dependency: Any = No
         summary = _run_per_condition(cfg, out)
     else:
         raise StudyError(f"unknown task kind {task.kind!r}")
+    return _finish(task, out, summary, t0)
+
+
+def _finish(task: Task, out: Path, summary: dict[str, Any], t0: float) -> dict[str, Any]:
+    """Record the task's wall time and write its marker, last (the task counts as done from here)."""
     summary["task_wall_s"] = time.perf_counter() - t0
-    write_json_atomic(out / MARKER, {"config": cfg, "summary": summary, "task_id": task.task_id})
+    write_json_atomic(out / MARKER, {"config": task.config, "summary": summary, "task_id": task.task_id})
     return summary
 
 
+def execute_train_group(tasks: list[Task], root: str | os.PathLike[str]) -> dict[str, dict[str, Any]]:
+    """Run training tasks that differ only in their seeds as one batched process; returns
+    ``{task id: summary row}``. Each task's directory and marker are what :func:`execute_task`
+    writes for it (``batch_seeds`` in its summary names the seeds it trained with)."""
+    from invland_lib.learn.training import TrainConfig, train_many
+
+    if len(tasks) == 1:
+        return {tasks[0].task_id: execute_task(tasks[0], root)}
+    if any(t.kind != "train" or t.tensorboard_dir for t in tasks) or len({_seedless(t) for t in tasks}) != 1:
+        raise StudyError(f"tasks {[t.task_id for t in tasks]} cannot train as one batch")
+    outs = [t.out_dir(Path(root)) for t in tasks]
+    for out in outs:
+        out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    seeds = [int(t.config["seed"]) for t in tasks]
+    train_many(TrainConfig(**tasks[0].config["train_config"]), seeds, outs, progress=False)
+    return {
+        t.task_id: _finish(t, out, {**_train_summary(out, out / "policy.zip"), "batch_seeds": seeds}, t0)
+        for t, out in zip(tasks, outs)
+    }
+
+
+def _seedless(task: Task) -> str:
+    """What must agree between training tasks that share a batch: everything but the seed."""
+    return json.dumps({k: v for k, v in task.config.items() if k != "seed"}, sort_keys=True)
+
+
+def train_groups(tasks: list[Task], cpus: int) -> list[list[Task]]:
+    """Split pending training tasks into batches for :func:`execute_train_group`.
+
+    Tasks batch only with tasks that differ from them in the seed alone, FastSAC ones without
+    TensorBoard (the batched trainer's scope). With no more such tasks than ``cpus``, each runs on
+    its own (a free core beats batching); otherwise each set is cut into about its share of the
+    ``cpus`` groups, of near-equal size, in task order.
+    """
+    if cpus < 1:
+        raise StudyError(f"cpus must be >= 1, got {cpus!r}")
+    sets: dict[str, list[Task]] = {}
+    singles: list[list[Task]] = []
+    for t in tasks:
+        batchable = t.kind == "train" and not t.tensorboard_dir and t.config["train_config"].get("algo") == "fast_sac"
+        if batchable:
+            sets.setdefault(_seedless(t), []).append(t)
+        else:
+            singles.append([t])
+    n = sum(len(v) for v in sets.values())
+    groups: list[list[Task]] = []
+    for members in sets.values():
+        if n <= cpus:
+            groups += [[t] for t in members]
+            continue
+        k = max(1, min(len(members), round(len(members) * cpus / n)))
+        size, extra = divmod(len(members), k)
+        start = 0
+        for i in range(k):
+            stop = start + size + (1 if i < extra else 0)
+            groups.append(members[start:stop])
+            start = stop
+    return groups + singles
+
+
 def _run_train(cfg: dict[str, Any], out: Path, tensorboard_dir: str | None = None) -> dict[str, Any]:
-    from invland_lib.learn.training import TrainConfig, read_log, train
+    from invland_lib.learn.training import TrainConfig, train
 
     config = TrainConfig(**cfg["train_config"])
     policy = train(config, cfg["seed"], out, progress=False, tensorboard_dir=tensorboard_dir)
+    return _train_summary(out, policy)
+
+
+def _train_summary(out: Path, policy: Path) -> dict[str, Any]:
+    from invland_lib.learn.training import read_log
+
     log = read_log(out)
     tail = log.tail(min(500, len(log)))
     return {
@@ -461,12 +540,14 @@ def run_study(
     address: str | None = None,
     num_cpus: int | None = None,
     progress: bool = True,
+    batch_seeds: bool = True,
 ) -> pd.DataFrame:
     """Run every unfinished task of ``study`` on Ray and gather all rows into ``<out>/results.parquet``.
 
     ``address`` (default: ``RAY_ADDRESS``) joins a running cluster; otherwise a local Ray starts with
-    ``num_cpus`` (default: this machine's cores). Failed tasks get ``status = "failed"`` and their
-    error; the others still run. Returns the results table.
+    ``num_cpus`` (default: this machine's cores). ``batch_seeds`` trains seeds that share a config
+    together when there are more of them than CPUs (module docstring). Failed tasks get
+    ``status = "failed"`` and their error; the others still run. Returns the results table.
     """
     if not isinstance(study, Study):
         study = load_study(study)
@@ -489,30 +570,42 @@ def run_study(
     todo = len(study.tasks) - len(rows)
     started = _init_ray(address, num_cpus) if todo else False  # nothing left to do: no Ray at all
     remote = ray.remote(num_cpus=1, max_retries=0)(execute_task)
+    remote_group = ray.remote(num_cpus=1, max_retries=0)(execute_train_group)
     cluster_cpus = ray.cluster_resources().get("CPU") if ray.is_initialized() else None
+    todo_tasks = [t for t in study.tasks if state[t.task_id] != "done"]
+    trains = [t for t in todo_tasks if t.kind == "train"]
+    groups = train_groups(trains, int(cluster_cpus or 1)) if batch_seeds else [[t] for t in trains]
     refs: dict[str, Any] = {}
-    for t in study.tasks:  # upstream tasks come first in the list
-        if state[t.task_id] == "done":
+    pending: dict[Any, list[str]] = {}  # ref -> the task ids it finishes
+    for g in groups:
+        ref = remote_group.remote(g, str(root)) if len(g) > 1 else remote.remote(g[0], str(root), None)
+        pending[ref] = [t.task_id for t in g]
+        refs.update({t.task_id: ref for t in g})
+    for t in todo_tasks:  # upstream (training) tasks are submitted above
+        if t.kind == "train":
             continue
         dep = refs.get(t.depends_on) if t.depends_on else None
         refs[t.task_id] = remote.remote(t, str(root), dep)
+        pending[refs[t.task_id]] = [t.task_id]
     bar = None
     if progress:
         from tqdm.auto import tqdm
 
         bar = tqdm(total=len(study.tasks), initial=len(rows), desc=study.name, unit="task", dynamic_ncols=True)
-    pending = {ref: tid for tid, ref in refs.items()}
     try:
         while pending:
             ready, _ = ray.wait(list(pending), num_returns=1)
-            tid = pending.pop(ready[0])
+            tids = pending.pop(ready[0])
             try:
-                rows[tid] = {"status": "done", **ray.get(ready[0])}
+                result = ray.get(ready[0])
+                for tid in tids:
+                    rows[tid] = {"status": "done", **(result[tid] if len(tids) > 1 else result)}
             except Exception as err:  # a task's own error, wrapped by Ray
                 cause = getattr(err, "cause", None) or err
-                rows[tid] = {"status": "failed", "error": f"{type(cause).__name__}: {cause}"}
+                for tid in tids:
+                    rows[tid] = {"status": "failed", "error": f"{type(cause).__name__}: {cause}"}
             if bar is not None:
-                bar.update(1)
+                bar.update(len(tids))
     finally:
         if bar is not None:
             bar.close()
@@ -525,6 +618,7 @@ def run_study(
         kind="study",
         study=study.name,
         ray={"version": ray.__version__, "address": address or "local", "cluster_cpus": cluster_cpus},
+        batch_seeds=batch_seeds,
         notes=study.notes,
     )
     write_parquet_atomic(table, root / "results.parquet", prov)
