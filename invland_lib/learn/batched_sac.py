@@ -409,7 +409,9 @@ class _StackedKernel:
             if i == 0:
                 dx = np.matmul(dz, W[:, :, :, self.obs_dim :])
                 return dx.sum(axis=1) if dx.shape[1] > 1 else dx[:, 0]
-            dh = np.matmul(dz, W)
+            # the output layer's (N, 1) x (1, H) product has one term per entry: a broadcast
+            # multiply gives the same bits without matmul's slow path for an inner size of 1
+            dh = dz * W if W.shape[-2] == 1 else np.matmul(dz, W)
             dz = _act_bwd(dh, hs[i], layers[i - 1][4])
         return None
 
