@@ -10,8 +10,9 @@
    stepping on the same model, over the very same states, in the same process.
 
 The ratio (1) / (3) is what the episode machinery (event checks, Velcro, bookkeeping) costs on
-top of the physics. Target: <= 1.5x. Also printed: episodes per second on one core, for the
-simulator alone and for whole Gymnasium episodes with a policy in the loop. Target: >= 100.
+top of the physics (its target is printed by ``scripts/results.py --targets``). Also printed:
+episodes per second on one core, for the simulator alone and for whole Gymnasium episodes with a
+policy in the loop. Target: >= 100.
 Last, what the pads' optional ball joints (``RobotParams(pad_ball_joints=True)``) cost: the time
 of a third of the same landings with them over without them.
 
@@ -164,8 +165,8 @@ def main() -> None:
         f"  ({len(calls)} stretches, {recorded_steps / len(calls):.1f} steps per stretch)"
     )
     print(
-        f"  episode machinery cost            : {figures['machinery_cost_ratio']:10.2f} x raw stepping (target <= 1.5;"
-        f" per repeat {', '.join(f'{x:.2f}' for x in figures['machinery_cost_ratio_per_repeat'])})"
+        f"  episode machinery cost            : {figures['machinery_cost_ratio']:10.2f} x raw stepping"
+        f" (per repeat {', '.join(f'{x:.2f}' for x in figures['machinery_cost_ratio_per_repeat'])})"
     )
     print(f"  landing episodes/s, simulator     : {figures['sim_episodes_per_s']:10.1f}  (target >= 100)")
     print(f"  landing episodes/s, env + policy  : {figures['env_episodes_per_s']:10.1f}")

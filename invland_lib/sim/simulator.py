@@ -577,20 +577,23 @@ class LandingSim:
         h, d_min = self._h, o.d_min_m
         fall_vz, fall_z = self.world.fall_vz_mps, self.world.fall_height_m
         check_rest = o.pads_attached == 4
+        # The highest point stands for the least distance: h - z, rounded, never rises as z does,
+        # so min(h - z) over the steps is h - max(z), to the last bit, at one subtraction.
+        z_top = -math.inf
         for _ in range(n):
             step(m, d)
             z = q[2]
-            if h - z < d_min:
-                d_min = h - z
+            if z > z_top:
+                z_top = z
             if check_rest and self._at_rest():
-                o.d_min_m = d_min
+                o.d_min_m = min(d_min, h - z_top)
                 self._end("settled")
                 return
             if v[2] <= fall_vz and z < fall_z:
-                o.d_min_m = d_min
+                o.d_min_m = min(d_min, h - z_top)
                 self._end("fell")
                 return
-        o.d_min_m = d_min
+        o.d_min_m = min(d_min, h - z_top) if n else d_min
 
     def _contacts(self) -> None:
         """Record impacts, pin touching pads, end a pre-flip run on contact."""
