@@ -515,9 +515,13 @@ class LandingSim:
         if self._done:
             return
         m, d, sd, dt = self.model, self.data, self._sd, self._dt
-        o = self.outcome
-        cut_every_step = self.world.motor_cut_clock == "step"
-        hold = self.world.approach == "velocity_hold"
+        o, w, h = self.outcome, self.world, self._h
+        q, v = d.qpos, d.qvel
+        cut_every_step = w.motor_cut_clock == "step"
+        hold = w.approach == "velocity_hold"
+        fall_vz, fall_z = w.fall_vz_mps, w.fall_height_m
+        step, on_tick = mujoco.mj_step, self._on_tick
+        free_steps, free_run = self._event_free_steps, self._event_free_run
 
         def tick_work() -> bool:
             # Sensor samples and the velocity hold run until the trigger; a decision-clocked motor
@@ -526,42 +530,44 @@ class LandingSim:
                 return bool(self._age_steps) or hold
             return self._flipping and not cut_every_step
 
-        end_t = self._time_limit_s()
+        ticks = tick_work()  # changes only with the motor cut below (a flip starts between calls)
+        end_step = int(round(self._time_limit_s() / dt))
         left = n_steps
         while left > 0:
             now = int(round(d.time / dt))
-            steps_to_limit = int(round(end_t / dt)) - now
+            steps_to_limit = end_step - now
             if steps_to_limit <= 0:
                 self._end("timeout" if not self._impact else "settled")
                 return
-            k = min(left, steps_to_limit, self._event_free_steps())
-            if tick_work():  # a 100 Hz loop has work to do: the stretch ends at its next tick
+            k = min(left, steps_to_limit, free_steps())
+            if ticks:  # a 100 Hz loop has work to do: the stretch ends at its next tick
                 k = min(k, self._steps_to_tick(now))
             if k > 1:
-                self._event_free_run(k - 1)
+                free_run(k - 1)
                 if self._done:
                     return
-            mujoco.mj_step(m, d)
+            step(m, d)
             left -= k
-            dist = self._h - d.qpos[2]
+            dist = h - q[2]
             if dist < o.d_min_m:
                 o.d_min_m = dist
-            tick = self._on_tick(now + k)
+            tick = on_tick(now + k)
             if self._flipping and (cut_every_step or tick) and self._pitch_rad() >= math.pi / 2:
                 self._flipping = False
                 o.t_motor_cut_s = float(d.time)
                 self._command(np.zeros(4))
+                ticks = tick_work()
             # A touch sensor reads a contact's force, so none can be non-zero without a contact
             # (both come from the forward pass of the step just taken): skip the read then.
             if d.ncon and sd.any():
                 self._contacts()
                 if self._done:
                     return
-                end_t = self._time_limit_s()
+                end_step = int(round(self._time_limit_s() / dt))
             if o.pads_attached == 4 and self._at_rest():
                 self._end("settled")
                 return
-            if d.qvel[2] <= self.world.fall_vz_mps and d.qpos[2] < self.world.fall_height_m:
+            if v[2] <= fall_vz and q[2] < fall_z:
                 self._end("fell")
                 return
 
