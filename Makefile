@@ -56,7 +56,7 @@ results: $(STAMP)
 # Each benchmark writes its figures to data/bench_*.parquet (with provenance); then the README.
 bench: $(STAMP)
 	$(PY) benchmarks/bench_sim.py
-	$(PY) benchmarks/bench_sac.py
+	$(PY) benchmarks/bench_sac.py --repeats 3
 	$(PY) benchmarks/bench_pipeline.py
 	$(PY) scripts/results.py
 	$(PY) scripts/results.py --targets
