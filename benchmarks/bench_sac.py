@@ -146,17 +146,17 @@ VARIANTS = {
 }
 
 
-def _timed_train(model) -> list[float]:
-    """Wrap ``model.train`` (FastSAC) so the seconds spent in it add up in the returned cell."""
+def _timed(obj, name: str = "train") -> list[float]:
+    """Wrap method ``name`` of ``obj`` so the seconds spent in it add up in the returned cell."""
     spent = [0.0]
-    inner = model.train
+    inner = getattr(obj, name)
 
     def timed(*a, **k):
         t0 = time.perf_counter()
         inner(*a, **k)
         spent[0] += time.perf_counter() - t0
 
-    model.train = timed  # type: ignore[method-assign]
+    setattr(obj, name, timed)
     return spent
 
 
@@ -169,7 +169,7 @@ def run(variant: str, env_kind: str, n_substeps: int, steps: int, seed: int, ext
     try:
         model = cls("MlpPolicy", env, seed=seed, verbose=0, **AUTHORS, **extra, **kwargs)
         model.learn(model.learning_starts)  # random warm-up, untimed
-        train_s = _timed_train(model)
+        train_s = _timed(model)
         env.seconds = 0.0
         t0 = time.perf_counter()
         model.learn(steps, reset_num_timesteps=False)
@@ -195,7 +195,7 @@ def run_sequential(env_kind: str, n_substeps: int, steps: int, seeds: list[int])
         model = FastSAC("MlpPolicy", env, seed=seed, verbose=0, **AUTHORS)
         model.learn(model.learning_starts)  # random warm-up, untimed
         env.seconds = 0.0
-        spent = _timed_train(model)
+        spent = _timed(model)
         t0 = time.perf_counter()
         model.learn(steps, reset_num_timesteps=False)
         wall += time.perf_counter() - t0
@@ -219,15 +219,7 @@ def run_batched(env_kind: str, n_substeps: int, steps: int, seeds: list[int]) ->
     warm = members[0].model.learning_starts
     BatchedSAC(members).learn(warm)  # random warm-up, untimed
     engine = BatchedSAC([Member(m.model, m.streams, reset=False) for m in members])
-    spent = [0.0]
-    inner = engine._train
-
-    def timed_train() -> None:
-        t0 = time.perf_counter()
-        inner()
-        spent[0] += time.perf_counter() - t0
-
-    engine._train = timed_train  # type: ignore[method-assign]
+    spent = _timed(engine, "_train")
     for env in envs:
         env.seconds = 0.0
     t0 = time.perf_counter()

@@ -104,7 +104,7 @@ def cells_at_least_as_good(learned: pd.DataFrame, scripted: pd.DataFrame) -> flo
 
 def build_summary(data: Path, profile: str) -> dict[str, float]:
     """The summary figures of one profile's run, from its tables in ``data`` (key -> value)."""
-    from invland_lib.analysis.evaluation import summarize_rates
+    from invland_lib.analysis.evaluation import all_or_nothing_share, summarize_rates
     from invland_lib.learn.training import episodes_to_reach
 
     data = Path(data)
@@ -144,8 +144,8 @@ def build_summary(data: Path, profile: str) -> dict[str, float]:
         out["authors.fast_mean"] = a["fast_mean"]
         out["authors.slow_steep_mean"] = a["slow_steep_mean"]
         out["authors.weakest_phi_deg"] = a["weakest_phi_deg"]
-        out["authors.all_or_nothing_share"] = float(authors["four_leg_rate"].isin([0.0, 1.0]).mean())
-    out["map.all_or_nothing_share"] = float(rates["four_leg_rate"].isin([0.0, 1.0]).mean())
+        out["authors.all_or_nothing_share"] = all_or_nothing_share(authors)
+    out["map.all_or_nothing_share"] = all_or_nothing_share(rates)
     failures = trials[~trials["four_leg"].astype(bool)]
     out["map.two_leg_share_of_failures"] = float(failures["two_leg"].astype(bool).mean()) if len(failures) else math.nan
     out["map.domain_randomization"] = float(

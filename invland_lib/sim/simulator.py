@@ -489,14 +489,11 @@ class LandingSim:
             k = min(k, int(_time_to_cover(gap, pad_speed, MAX_POINT_ACCEL) / dt))
         return max(1, k)
 
-    def _box_top_z(self, base_z: float | None = None) -> float:
+    def _box_top_z(self, base_z: float) -> float:
         """World height of the highest point of the body and base boxes (``base_z``: the base
-        origin's height, when the caller has it)."""
-        d = self.data
-        r = d.xmat[self._base_id].tolist()  # row-major 3x3: world z row is r[6:9]
+        origin's height)."""
+        r = self.data.xmat[self._base_id].tolist()  # row-major 3x3: world z row is r[6:9]
         zx, zy, zz = abs(r[6]), abs(r[7]), abs(r[8])
-        if base_z is None:
-            base_z = float(d.xpos[self._base_id, 2])
         top = -math.inf
         for (hx, hy, hz), cz in self._boxes:
             centre = base_z + r[8] * cz
