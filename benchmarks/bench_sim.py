@@ -4,7 +4,7 @@
 2. Fly the same landings again while recording every stretch of stepping the simulator does: the
    full physics state and the model fields it changes (motor lag constants, Velcro anchors) at
    the stretch's start, and its number of steps. Consecutive ``mj_step`` calls with nothing
-   changed between them (the simulator steps one at a time inside an event-free stretch, to
+   changed between them (the simulator steps one at a time inside a stretch, to
    check its state rules after every step) are one stretch.
 3. Replay those stretches alone: restore each state, time only ``mj_step(m, d, k)``. That is raw
    stepping on the same model, over the very same states, in the same process.

@@ -1,4 +1,4 @@
-"""Event-free stretches against one-step stepping, exact d_min, and the pads' optional ball joints."""
+"""Stretches of bare steps against one-step stepping, exact d_min, and the pads' optional ball joints."""
 
 import collections
 import math
@@ -45,8 +45,8 @@ def same(a, b) -> bool:
 @pytest.mark.slow
 @pytest.mark.parametrize("preset", sorted(PRESETS))
 def test_event_free_stretches_change_no_outcome(preset):
-    """200 random landings per preset (domain randomization on), once with event-free stretches
-    and once looking for events after every step (``max_chunk_steps=1``): every outcome field and
+    """200 random landings per preset (domain randomization on), once in stretches of bare steps
+    and once with the full checks after every step (``max_chunk_steps=1``): every outcome field and
     every ``info`` entry (pads, body contact, end reason, trigger, impact pitch, d_min, the reward
     terms, the end time) must be equal, bit for bit."""
     kwargs = preset_kwargs(preset, domain_randomization=True)
@@ -73,7 +73,7 @@ def test_event_free_stretches_change_no_outcome(preset):
         kinds[(out["pads_attached"], out["body_contact"], out["end_reason"])] += 1
     assert differ == [], f"{len(differ)} of 200 landings differ; first: {differ[:3]}"
     # The comparison means something: the landings span the outcomes, and the chunked runs
-    # looked for events far less often than once a step.
+    # took the stretches' bare loop for most steps.
     assert len(kinds) >= 4, kinds
     assert sum(n for (pads, _, _), n in kinds.items() if pads == 4) >= 10, kinds
     assert sum(n for (_, body, _), n in kinds.items() if body) >= 10, kinds
@@ -83,7 +83,7 @@ def test_event_free_stretches_change_no_outcome(preset):
 
 class _HeightRecorder:
     """Stands in for ``mujoco`` inside the simulator module; records the CoM height after every
-    step, and whether the step was taken inside an event-free stretch (not its last step)."""
+    step, and whether the step was taken inside a stretch (not its last step)."""
 
     def __init__(self):
         self.z: list[float] = []
@@ -102,7 +102,7 @@ class _HeightRecorder:
 
 def test_d_min_is_the_least_distance_over_every_physics_step(monkeypatch):
     """d_min against an independent record of every step's CoM height: equal in all 40 landings,
-    although in many of them the highest step lies inside an event-free stretch, where reading
+    although in many of them the highest step lies inside a stretch, where reading
     the height at the stretches' ends only would give a larger d_min."""
     recorder = _HeightRecorder()
     monkeypatch.setattr(sim_module, "mujoco", recorder)
@@ -110,10 +110,10 @@ def test_d_min_is_the_least_distance_over_every_physics_step(monkeypatch):
     h = sim.world.ceiling_height_m
     run = sim._event_free_run
 
-    def marked_run(n: int) -> None:
+    def marked_run(n: int) -> tuple[int, bool]:
         recorder.in_stretch = True
         try:
-            run(n)
+            return run(n)
         finally:
             recorder.in_stretch = False
 

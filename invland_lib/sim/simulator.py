@@ -33,15 +33,16 @@ Rules (docs/reference.md §3):
   (Vz <= -0.5 m/s below 1.5 m); after a flip, at 1.0 s in all, 0.5 s after the first impact, or
   on falling away.
 
-Speed: contacts and the 90-degree cut are events that must be seen at the step they happen, but
-most of an episode is far from both. The simulator bounds how many steps are certainly event-free
-(each part's gap to the ceiling against the fastest that part could close it, the pitch against
-the fastest possible spin, the next time limit) and looks for events only after the last step of
-such a stretch; the steps before it run in a bare loop that keeps d_min and checks the settled
-and falling-away rules after every step. Every outcome, d_min included, is therefore the same
-bit for bit as with ``max_chunk_steps=1`` (every check after every step; tests/test_stepping.py
-compares the two), and it does not depend on how callers split their ``advance`` calls.
-``make bench`` measures the cost against raw stepping.
+Speed: every rule is checked after every physics step, but most steps need only a few reads:
+d_min, the settled and falling-away rules, and whether there is a contact at all (``ncon``); only
+a contact makes the touch sensors worth reading, and then only those of parts that could still
+touch for the first time. The work of the 100 Hz loops and the 90-degree cut (whose pitch takes a
+quaternion to compute) wait for the end of a stretch of steps: the next tick that has work, or,
+while flipping, the first step at which the cut could happen (the pitch against the fastest
+possible spin). Such a stretch runs in a bare loop, one MuJoCo call a step. Every outcome, d_min
+included, is therefore the same bit for bit as with ``max_chunk_steps=1`` (every check after
+every step; tests/test_stepping.py compares the two), and it does not depend on how callers
+split their ``advance`` calls. ``make bench`` measures the cost against raw stepping.
 """
 
 from __future__ import annotations
@@ -56,12 +57,11 @@ from invland_lib.sim.model import LEG_NAMES, build_model, gear_mass_properties, 
 from invland_lib.sim.motors import Mixer, lag_time_constants
 from invland_lib.sim.params import GRAVITY, MotorParams, Randomization, RobotParams, WorldParams
 
-# Bounds used to prove a stretch of steps event-free (conservative on purpose).
+# Bound used to prove a stretch of steps free of the 90-degree cut (conservative on purpose).
 MAX_ANGULAR_ACCEL = 600.0  # rad/s^2, about twice the largest My / Iyy
-MAX_POINT_ACCEL = 1000.0  # m/s^2, any point of the robot (sprung legs ring hard on impact)
-BODY_REACH_M = 0.09  # farthest point of the body and base boxes from the CoM
-PAD_REACH_M = 0.10  # farthest a pad can be from the CoM: its hip (24 mm out) plus a 75 mm leg
-MAX_CHUNK_STEPS = 50  # the default cap on an event-free stretch (LandingSim(max_chunk_steps=...))
+# Touch-sensor order (model.py): the parts a first impact is named by.
+IMPACT_PARTS = ("body", "base", *(f"pad_{n}" for n in LEG_NAMES), *(f"leg_{n}" for n in LEG_NAMES))
+MAX_CHUNK_STEPS = 50  # the default cap on a stretch of bare steps (LandingSim(max_chunk_steps=...))
 # Four pinned pads and the robot at rest: nothing can change before the rule's end, so the run
 # ends there (end_reason "settled"). Speeds below these count as rest.
 SETTLED_SPEED_MPS = 0.02
@@ -167,8 +167,8 @@ class LandingSim:
         controller still holds the velocity (it hovers on feedback), but a flip command gives
         ``thrust_gain`` times the moment asked for. The training simulator uses 1.
 
-        ``max_chunk_steps`` caps an event-free stretch (see the module docstring); 1 looks for
-        events after every step. It changes only the speed, never an outcome.
+        ``max_chunk_steps`` caps a stretch of bare steps (see the module docstring); 1 runs the
+        full checks, the 100 Hz loops' included, after every step. It changes only the speed, never an outcome.
         """
         if not (isinstance(thrust_gain, (int, float)) and math.isfinite(thrust_gain) and 0.2 <= thrust_gain <= 2.0):
             raise ValueError(f"thrust_gain must be in [0.2, 2], got {thrust_gain!r}")
@@ -188,21 +188,7 @@ class LandingSim:
         m = self.model
         self._pad_bodies = [m.body(f"pad_{n}").id for n in LEG_NAMES]
         self._base_id = m.body("base").id
-        self._boxes = [
-            (self.robot.body_box_half_m, self.robot.body_box_z_m),
-            (self.robot.base_box_half_m, self.robot.base_box_z_m),
-        ]
-        # Velocity indices of each leg's two hip hinges (none when the legs are welded).
-        self._hip_dofs = [
-            [int(m.jnt_dofadr[m.joint(f"hip_{n}_{axis}").id]) for axis in ("splay", "swing")]
-            if not self.robot.rigid_legs
-            else []
-            for n in LEG_NAMES
-        ]
-
         self._velcro = [m.equality(f"velcro_{n}").id for n in LEG_NAMES]
-        self._pad_radii = [self.robot.pad_collision_radius_m(n) for n in LEG_NAMES]
-        self._leg_length_m = self.robot.gear.leg_length_m
         # Decision clock of the current run, in physics steps (docs/reference.md §10.3).
         self._phase_steps = 0
         self._age_steps = 0
@@ -210,6 +196,7 @@ class LandingSim:
         self._vz_hold = 0.0
         # sensordata layout, from model.py: body, base, 4 pads, 4 leg rods
         self._sd = self.data.sensordata  # a view: read each step without re-wrapping
+        self._watch: tuple[int, ...] = ()  # touch sensors still worth reading (see _news)
         self._dt = m.opt.timestep
         self._h = self.world.ceiling_height_m
         self._sensor_z = self.robot.sensor_height_m
@@ -223,7 +210,7 @@ class LandingSim:
 
     @property
     def max_chunk_steps(self) -> int:
-        """The longest event-free stretch (events are looked for once per stretch); 1 turns it off."""
+        """The longest stretch of bare steps (the full checks run once per stretch); 1 turns it off."""
         return self._max_chunk
 
     @max_chunk_steps.setter
@@ -375,6 +362,7 @@ class LandingSim:
         self._impact = False
         self._done = False
         self._sample = None
+        self._watch = self._watched()
         if self._age_steps:
             lead = self._age_steps - self._phase_steps  # steps from the first decision's sample to the launch
             if lead >= 0:
@@ -455,63 +443,50 @@ class LandingSim:
         return limit
 
     def _event_free_steps(self) -> int:
-        """Steps that certainly hold no new event: a contact, a pad touch, the 90-degree cut.
+        """Steps that certainly hold no 90-degree cut (capped at ``max_chunk_steps``).
 
-        Each part that could still make an event (the two boxes until the body first touches, every
-        pad not yet pinned) has a gap to the ceiling; no gap can close faster than that part's
-        speed bound plus MAX_POINT_ACCEL. Leg rods need no bound of their own: a rod's highest
-        point is its pad or its hip, and the hips lie inside the base box.
+        While the flip runs in free flight, the pitch's gap to 90 deg cannot close faster than the
+        pitch rate plus MAX_ANGULAR_ACCEL allow; the cut is looked for only after the last of those
+        steps. Once anything has touched, the ceiling's moments have no such bound, and a stretch
+        is one step. Contacts need no bound: every step looks for them (see :meth:`_news`).
         """
-        d, dt = self.data, self._dt
-        # Python floats: this runs once per stretch, and scalar maths on them is cheaper than on
-        # NumPy scalars (the same IEEE double operations, so the same bound to the last bit).
-        v = d.qvel.tolist()
         k = self._max_chunk
         if self._flipping:
+            if self._impact:  # contact moments have no such bound: look after every step
+                return 1
             left = math.pi / 2 - self._pitch_rad()
             if left <= 0:
                 return 1
-            k = min(k, int(_time_to_cover(left, abs(v[4]), MAX_ANGULAR_ACCEL) / dt))
-        spin = math.sqrt(v[3] * v[3] + v[4] * v[4] + v[5] * v[5])
-        speed = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
-        z = d.xpos[:, 2].tolist()
-        if not self.outcome.body_contact:
-            gap = self._h - self._box_top_z(z[self._base_id])
-            k = min(k, int(_time_to_cover(gap, speed + spin * BODY_REACH_M, MAX_POINT_ACCEL) / dt))
-        h, leg = self._h, self._leg_length_m
-        for i in range(4):
-            if self._attached[i] or k <= 1:
-                continue
-            gap = h - z[self._pad_bodies[i]] - self._pad_radii[i]
-            hips = self._hip_dofs[i]
-            leg_rate = abs(v[hips[0]]) + abs(v[hips[1]]) if hips else 0.0
-            pad_speed = speed + spin * PAD_REACH_M + leg_rate * leg
-            k = min(k, int(_time_to_cover(gap, pad_speed, MAX_POINT_ACCEL) / dt))
+            rate = abs(float(self.data.qvel[4]))
+            k = min(k, int(_time_to_cover(left, rate, MAX_ANGULAR_ACCEL) / self._dt))
         return max(1, k)
 
-    def _box_top_z(self, base_z: float) -> float:
-        """World height of the highest point of the body and base boxes (``base_z``: the base
-        origin's height)."""
-        r = self.data.xmat[self._base_id].tolist()  # row-major 3x3: world z row is r[6:9]
-        zx, zy, zz = abs(r[6]), abs(r[7]), abs(r[8])
-        top = -math.inf
-        for (hx, hy, hz), cz in self._boxes:
-            centre = base_z + r[8] * cz
-            top = max(top, centre + hx * zx + hy * zy + hz * zz)
-        return top
+    def _news(self) -> bool:
+        """Whether the touch sensors show anything :meth:`_contacts` would record or act on.
+
+        Called after a step with contacts. Before the first impact any touch is news; after it,
+        only those of the parts in ``_watch``: the boxes until the body (and the prop box until
+        it) touched, and the pads not pinned yet. Pinned pads touch at every step and change
+        nothing, so reading only the watched sensors keeps the check to a few scalar reads.
+        """
+        sd = self._sd
+        for j in self._watch:
+            if sd[j] > 0:
+                return True
+        return False
 
     def advance(self, n_steps: int) -> None:
         """Advance up to ``n_steps`` physics steps, handling events; stops early at the end.
 
-        Every rule that is a condition on the state (d_min, falling away, settled) is evaluated
-        after every physics step, so the outcome is the same, bit for bit, as stepping one at a
-        time (``max_chunk_steps=1``; tests/test_stepping.py compares the two). Only the events
-        (contacts, the 90-degree cut) are looked for once per event-free stretch, after its last
-        step: the stretch's bound proves that none happens before.
+        Every rule (d_min, a new contact, falling away, settled) is evaluated after every
+        physics step, so the outcome is the same, bit for bit, as stepping one at a time
+        (``max_chunk_steps=1``; tests/test_stepping.py compares the two). Only the work of the
+        100 Hz loops and the 90-degree cut wait for a stretch's last step: a stretch ends at the
+        next tick that has work, and while flipping, before the cut could first happen.
         """
         if self._done:
             return
-        m, d, sd, dt = self.model, self.data, self._sd, self._dt
+        m, d, dt = self.model, self.data, self._dt
         o, w, h = self.outcome, self.world, self._h
         q, v = d.qpos, d.qvel
         cut_every_step = w.motor_cut_clock == "step"
@@ -540,23 +515,24 @@ class LandingSim:
             if ticks:  # a 100 Hz loop has work to do: the stretch ends at its next tick
                 k = min(k, self._steps_to_tick(now))
             if k > 1:
-                free_run(k - 1)
+                taken, news = free_run(k - 1)
                 if self._done:
                     return
+                if news:  # a contact ended the stretch early: limits and bounds anew
+                    left -= taken
+                    end_step = int(round(self._time_limit_s() / dt))
+                    ticks = tick_work()
+                    continue
             step(m, d)
             left -= k
-            dist = h - q[2]
+            z = q[2]
+            dist = h - z
             if dist < o.d_min_m:
                 o.d_min_m = dist
             tick = on_tick(now + k)
-            if self._flipping and (cut_every_step or tick) and self._pitch_rad() >= math.pi / 2:
-                self._flipping = False
-                o.t_motor_cut_s = float(d.time)
-                self._command(np.zeros(4))
+            if self._flipping and (cut_every_step or tick) and self._cut_past_90():
                 ticks = tick_work()
-            # A touch sensor reads a contact's force, so none can be non-zero without a contact
-            # (both come from the forward pass of the step just taken): skip the read then.
-            if d.ncon and sd.any():
+            if d.ncon and self._news():
                 self._contacts()
                 if self._done:
                     return
@@ -564,42 +540,70 @@ class LandingSim:
             if o.pads_attached == 4 and self._at_rest():
                 self._end("settled")
                 return
-            if v[2] <= fall_vz and q[2] < fall_z:
+            if z < fall_z and v[2] <= fall_vz:
                 self._end("fell")
                 return
 
-    def _event_free_run(self, n: int) -> None:
-        """Take ``n`` steps known to hold no event, one MuJoCo call each, checking the state rules.
+    def _event_free_run(self, n: int) -> tuple[int, bool]:
+        """Take up to ``n`` steps that hold no tick work and no cut, one MuJoCo call each, with
+        every rule after every step; returns the steps taken and whether a contact ended them.
 
         This is the inner loop of :meth:`advance` for the steps before a stretch's last: the
-        same d_min update and settled/falling-away checks, in the same order, stripped to the
-        few array reads they need, so it costs little next to the physics step itself.
+        same rules in the same order, stripped to the few reads they need, so it costs little
+        next to the physics step itself. It stops early after a step with news of a contact
+        (once that step's rules are done), so that advance recomputes its limits.
         """
         m, d, o, step = self.model, self.data, self.outcome, mujoco.mj_step
         q, v = d.qpos, d.qvel
         h, d_min = self._h, o.d_min_m
         fall_vz, fall_z = self.world.fall_vz_mps, self.world.fall_height_m
         check_rest = o.pads_attached == 4
+        news = self._news
+        cut_every_step = self.world.motor_cut_clock == "step"
         # The highest point stands for the least distance: h - z, rounded, never rises as z does,
         # so min(h - z) over the steps is h - max(z), to the last bit, at one subtraction.
         z_top = -math.inf
-        for _ in range(n):
+        for j in range(1, n + 1):
             step(m, d)
             z = q[2]
             if z > z_top:
                 z_top = z
+            if d.ncon and news():
+                # This step's full checks, in advance's order: the first contact moments act in
+                # the step that finds them, so the cut's bound may not have covered it.
+                o.d_min_m = min(d_min, h - z_top)
+                if self._flipping and cut_every_step:
+                    self._cut_past_90()
+                self._contacts()
+                if self._done:
+                    return j, True
+                if o.pads_attached == 4 and self._at_rest():
+                    self._end("settled")
+                elif z < fall_z and v[2] <= fall_vz:
+                    self._end("fell")
+                return j, True
             if check_rest and self._at_rest():
                 o.d_min_m = min(d_min, h - z_top)
                 self._end("settled")
-                return
-            if v[2] <= fall_vz and z < fall_z:
+                return j, False
+            if z < fall_z and v[2] <= fall_vz:
                 o.d_min_m = min(d_min, h - z_top)
                 self._end("fell")
-                return
+                return j, False
         o.d_min_m = min(d_min, h - z_top) if n else d_min
+        return n, False
+
+    def _cut_past_90(self) -> bool:
+        """The 90-degree motor cut: once the body has pitched past 90 deg, all motors off."""
+        if self._pitch_rad() < math.pi / 2:
+            return False
+        self._flipping = False
+        self.outcome.t_motor_cut_s = float(self.data.time)
+        self._command(np.zeros(4))
+        return True
 
     def _contacts(self) -> None:
-        """Record impacts, pin touching pads, end a pre-flip run on contact."""
+        """Record impacts, pin touching pads, end a pre-flip run on contact; update ``_watch``."""
         d, sd, o = self.data, self._sd, self.outcome
         # Contacts (and touch sensors) were found at the positions before the step just taken.
         t = float(d.time) - self._dt
@@ -607,8 +611,7 @@ class LandingSim:
             self._impact = True
             o.t_first_impact_s = t
             o.pitch_first_impact_deg = self.pitch_deg
-            parts = ["body", "base"] + [f"pad_{n}" for n in LEG_NAMES] + [f"leg_{n}" for n in LEG_NAMES]
-            o.first_impact_part = parts[int(np.argmax(sd > 0))]
+            o.first_impact_part = IMPACT_PARTS[int(np.argmax(sd > 0))]
         if (sd[0] > 0 or sd[1] > 0) and not o.body_contact:
             o.body_contact = True
             o.t_body_contact_s = t
@@ -619,6 +622,15 @@ class LandingSim:
                 self._pin(i)
         if not o.triggered:
             self._end("contact_before_trigger")
+        self._watch = self._watched()
+
+    def _watched(self) -> tuple[int, ...]:
+        """The touch sensors whose reading would still be news (see :meth:`_news`)."""
+        if not self._impact:
+            return tuple(range(len(IMPACT_PARTS)))
+        o = self.outcome
+        boxes = ((0,) if not o.prop_contact else ()) + ((1,) if not o.body_contact else ())
+        return boxes + tuple(2 + i for i in range(4) if not self._attached[i])
 
     def _at_rest(self) -> bool:
         v = self.data.qvel
