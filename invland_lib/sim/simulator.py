@@ -627,7 +627,7 @@ class LandingSim:
     def _watched(self) -> tuple[int, ...]:
         """The touch sensors whose reading would still be news (see :meth:`_news`)."""
         if not self._impact:
-            return tuple(range(len(IMPACT_PARTS)))
+            return tuple(range(self._sd.size))  # any touch at all
         o = self.outcome
         boxes = ((0,) if not o.prop_contact else ()) + ((1,) if not o.body_contact else ())
         return boxes + tuple(2 + i for i in range(4) if not self._attached[i])
