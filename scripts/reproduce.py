@@ -15,7 +15,8 @@ Steps, each reused when its inputs did not change, and redone when they did:
 5. the notebooks, executed with papermill into reports/ and rendered to HTML with nbconvert
    (the landing-gear notebook renders committed study results, data/studies/; it trains nothing);
 6. the small summary table (``data/summary_<profile>.parquet``), the fidelity table (the
-   paper's landing-map trends under ``authors_gazebo``, ``data/fidelity_<profile>.parquet``), a
+   paper's landing-map trends under ``authors_gazebo``, ``data/fidelity_<profile>.parquet``; the
+   report sets notebook 09's approach table beside the authors' data), a
    clip of a landing, reports/index.html, and README's "What was measured" block
    (``scripts/results.py``).
 
@@ -120,7 +121,13 @@ NOTEBOOK_OUTPUTS = {
     "08_robustness": ["robustness.parquet"],
     "10_per_condition_baseline": ["per_condition.parquet", "efficiency.parquet"],
     "11_leg_designs": ["leg_designs.parquet"],
-    "09_fidelity": ["ablation.parquet", "ablation_trends.parquet", "ablation_effects.parquet", "reach_limit.parquet"],
+    "09_fidelity": [
+        "ablation.parquet",
+        "ablation_trends.parquet",
+        "ablation_effects.parquet",
+        "reach_limit.parquet",
+        "approach_offsets.parquet",
+    ],
     "07_summary": ["claims.parquet", "claims_authors_gazebo.parquet"],
 }
 # The tables invland_lib.analysis.tables.measure_from_data reads for the claims (07_summary).
@@ -802,6 +809,8 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
     prov = provenance(cfg.to_dict(), cfg.seeds, profile=profile, pipeline=prof, timings=timings)
     figs = sorted(figures.glob(f"*_{profile}.png")) + ([clip] if clip else [])
     fidelity_df = pd.read_parquet(fidelity_path) if fidelity_path is not None else None
+    approach_path = data / f"approach_offsets_{profile}.parquet"  # notebook 09_fidelity writes it
+    approach_df = pd.read_parquet(approach_path) if approach_path.exists() else None
     index = write_index(
         reports,
         [(title, f"{stem}.html", desc) for stem, title, desc in NOTEBOOKS],
@@ -809,6 +818,7 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
         prov,
         figs,
         fidelity_df=fidelity_df,
+        approach_df=approach_df,
     )
     results.write_readme_block(REPO / "README.md", data, profile)
     print(f"done in {timings['total_s']:.0f} s: {index}")

@@ -14,10 +14,18 @@ import pytest
 
 import invland_lib  # noqa: F401  (registers the env)
 from invland_lib.analysis.evaluation import apply_policy_mode, landing_rates, run_episode, sweep, sweep_tables
-from invland_lib.analysis.fidelity import TARGETS, fidelity_table, run_summary
+from invland_lib.analysis.fidelity import (
+    APPROACH_COLUMNS,
+    TARGETS,
+    approach_by_phi,
+    approach_offsets,
+    describe_approach,
+    fidelity_table,
+    run_summary,
+)
 from invland_lib.analysis.report import FIDELITY_COLUMNS
 from invland_lib.envs.landing_env import InvertedLandingEnv
-from invland_lib.envs.presets import DEFAULTS, PRESETS, SWEEP_PRESETS, preset_kwargs, resolved_options
+from invland_lib.envs.presets import DEFAULTS, PRESETS, SWEEP_PRESETS, preset_kwargs, resolved_options, sweep_preset
 from invland_lib.learn.policies import ScriptedPolicy
 from invland_lib.learn.training import ConfigError, load_config, make_env
 from invland_lib.provenance import read_parquet_provenance, sha256_file
@@ -112,6 +120,61 @@ def test_velocity_hold_settles_at_the_feed_forward_deficit_over_the_gain(mass_se
     predicted = deficit_n / world.approach_vz_gain_n_per_mps  # 0.106 (paper) or 0.210 m/s (authors)
     assert 0.3 - sim.velocity_mps[2] == pytest.approx(predicted, rel=0.005)
     assert predicted == pytest.approx({"paper": 0.1065, "authors_gazebo": 0.2101}[mass_set], abs=5e-4)
+
+
+def test_approach_offsets_are_the_flip_state_against_the_commanded_velocity():
+    """approach_offsets: vz and vx at a scripted flip minus V sin(phi) and V cos(phi), the sweep
+    launch of the preset. Under authors_gazebo the sag nears the deficit over the gain (0.210 m/s)
+    and vx is held (no x loop); under paper the approach holds the velocity."""
+    table = approach_offsets(v_values=(2.0,), phi_values=(30.0, 90.0), seeds=2)
+    assert list(table.columns) == APPROACH_COLUMNS and len(table) == 4
+    env = InvertedLandingEnv(
+        preset="authors_gazebo", domain_randomization=False, **sweep_preset("authors_gazebo")["env"]
+    )
+    o = fly_scripted(env.sim, 2.0, 30.0, tau_trigger_s=0.236, my_nmm=7.8, seed=1)
+    row = table[(table.phi_deg == 30.0) & (table.seed == 1)].iloc[0]
+    assert row.vz_offset_mps == o.vz_trg_mps - 2.0 * math.sin(math.radians(30.0))
+    assert row.t_trigger_s == o.t_trigger_s
+    assert (-table.vz_offset_mps).between(0.19, 0.215).all(), table
+    assert table.vx_offset_mps.abs().max() < 1e-12
+    paper = approach_offsets(v_values=(2.0,), phi_values=(30.0,), seeds=2, preset="paper")
+    assert paper.vz_offset_mps.abs().max() < 1e-4
+    with pytest.raises(ValueError, match="seeds must be an integer >= 1"):
+        approach_offsets(seeds=0)
+
+
+def test_the_authors_approach_offsets_are_those_of_the_reference_document():
+    """invland_lib.facts.AUTHORS_APPROACH_OFFSETS_MPS against docs/reference.md §10.1's table."""
+    from invland_lib.facts import AUTHORS_APPROACH_OFFSETS_MPS as ref
+
+    doc = (Path(__file__).resolve().parent.parent / "docs" / "reference.md").read_text()
+    section = doc[doc.index("### §10.1") : doc.index("### §10.2")]
+    vz = ref["vz_by_phi"]
+    assert f"vz offset about {vz[30.0]:.2f} m/s at phi = 30, {vz[45.0]:.2f} at 45, {vz[90.0]:.2f} at 90" in section
+    assert f"vx offset about +{ref['vx_by_phi'][30.0]:.2f} at 30" in section
+    assert f"(mean {-ref['vz_mean']:.2f})" in section and f"(mean {ref['vx_mean']:.2f})" in section
+
+
+def test_approach_by_phi_sets_ours_beside_the_authors_and_says_whether_the_trend_holds():
+    """docs/reference.md §10.1: -0.24, -0.19 and -0.14 m/s at phi 30, 45, 90 (none at 60). Our sag
+    barely changes with phi, so the sentence says the trend is not reproduced; a table with the
+    authors' own trend reads as reproduced."""
+    table = approach_offsets(v_values=(1.5, 3.5), phi_values=(30.0, 60.0, 90.0), seeds=1)
+    by = approach_by_phi(table).set_index("phi_deg")
+    assert by.loc[30.0, "authors_vz_offset_mps"] == -0.24 and by.loc[90.0, "authors_vz_offset_mps"] == -0.14
+    assert math.isnan(by.loc[60.0, "authors_vz_offset_mps"]) and by.loc[30.0, "authors_vx_offset_mps"] == 0.06
+    assert by.loc[30.0, "vz_offset_mps"] == pytest.approx(table[table.phi_deg == 30.0].vz_offset_mps.mean())
+    growth = by.loc[90.0, "vz_offset_mps"] - by.loc[30.0, "vz_offset_mps"]
+    assert 0.0 < growth < 0.03  # the sag grows a little towards shallow phi (a longer approach)
+    text = describe_approach(table)
+    assert f"the authors' sag grows by 0.10 m/s and ours by {growth:.2f}" in text
+    assert "the trend with the angle is not reproduced" in text
+    theirs = pd.DataFrame(
+        {"phi_deg": [30.0, 45.0, 90.0], "vz_offset_mps": [-0.25, -0.19, -0.14], "vx_offset_mps": 0.05}
+    )
+    assert "the trend with the angle is reproduced." in describe_approach(theirs)
+    with pytest.raises(ValueError, match="lacks column"):
+        approach_by_phi(table.drop(columns="vx_offset_mps"))
 
 
 @pytest.mark.parametrize("phi", [30.0, 90.0])

@@ -432,7 +432,7 @@ def test_11_leg_designs(work, kernel, legs_results):
 def test_09_fidelity(work, kernel, policy_path):
     """Both runs of the ablation on 2 x 2 cells with 2 trials: the scripted policy for run (a), the
     untrained SAC policy (it never triggers) for run (b)."""
-    run(
+    out = run(
         "09_fidelity",
         work,
         kernel,
@@ -449,7 +449,12 @@ def test_09_fidelity(work, kernel, policy_path):
     from invland_lib.analysis.ablation import variant_names
     from invland_lib.provenance import read_parquet_provenance
 
-    for stem in (f"fig_ablation_maps_{PROFILE}", f"fig_ablation_maps_trained_{PROFILE}", f"fig_reach_limit_{PROFILE}"):
+    for stem in (
+        f"fig_ablation_maps_{PROFILE}",
+        f"fig_ablation_maps_trained_{PROFILE}",
+        f"fig_reach_limit_{PROFILE}",
+        f"fig_approach_offsets_{PROFILE}",
+    ):
         assert_figure(work["figures"], stem)
     cells = pd.read_parquet(work["data"] / f"ablation_{PROFILE}.parquet")
     names = variant_names()
@@ -463,6 +468,14 @@ def test_09_fidelity(work, kernel, policy_path):
     assert set(reach["preset"]) == {"paper", "authors_gazebo"} and len(reach) == 2 * 4
     assert reach["reach_limit_tau_s"].between(0.2, 0.35).all()
     assert read_parquet_provenance(work["data"] / f"ablation_{PROFILE}.parquet")["notebook"] == "09_fidelity"
+    # The approach at the flip (no policy): the full grid, and the page's paragraph in the notebook.
+    from invland_lib.analysis.fidelity import APPROACH_PHI_DEG, APPROACH_V_MPS, describe_approach
+
+    approach = pd.read_parquet(work["data"] / f"approach_offsets_{PROFILE}.parquet")
+    assert len(approach) == len(APPROACH_V_MPS) * len(APPROACH_PHI_DEG) * 5
+    assert (-approach["vz_offset_mps"]).between(0.18, 0.215).all()  # near deficit / gain, 0.210 m/s
+    assert read_parquet_provenance(work["data"] / f"approach_offsets_{PROFILE}.parquet")["kind"] == "approach_offsets"
+    assert json.dumps(describe_approach(approach), ensure_ascii=False)[1:-1] in out.read_text()
 
 
 @pytest.mark.parametrize(

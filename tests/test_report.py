@@ -85,6 +85,22 @@ def _fidelity(**measured) -> pd.DataFrame:
     return fidelity_table(summary, effects.assign(policy="authors-trained"))
 
 
+def test_index_shows_the_approach_beside_the_authors_data(tmp_path):
+    import pandas as pd
+
+    from invland_lib.analysis.fidelity import describe_approach
+
+    approach = pd.DataFrame(
+        {"phi_deg": [30.0, 30.0, 60.0, 90.0], "vz_offset_mps": [-0.21, -0.19, -0.2, -0.19], "vx_offset_mps": 0.0}
+    )
+    page = render_index(tmp_path, [], None, None, fidelity_df=_fidelity(), approach_df=approach)
+    assert page.count('<tr class="approach-row">') == 3  # one per phi
+    assert '<tr class="approach-row"><td>30</td><td>-0.20</td><td>-0.24</td><td>+0.00</td><td>+0.06</td></tr>' in page
+    assert '<tr class="approach-row"><td>60</td><td>-0.20</td><td></td><td>+0.00</td><td></td></tr>' in page
+    assert describe_approach(approach).replace("'", "&#39;") in page
+    assert "approach-row" not in render_index(tmp_path, [], None, None, fidelity_df=_fidelity())
+
+
 def test_index_shows_the_fidelity_table(tmp_path):
     table = _fidelity()
     page = render_index(tmp_path, [], None, None, fidelity_df=table)

@@ -9,6 +9,10 @@ factor_effects`) for the factors that push it away: a factor whose removal from 
 moves the trend towards its target is one that, as the authors' simulator has it, moves the trend
 away. Every sentence is generated from the two tables.
 
+The approach comes first in that simulator: :func:`approach_offsets` measures how far vz and vx at
+the flip fall from the commanded velocity under ``authors_gazebo``, and :func:`approach_by_phi`
+sets them beside the authors' per-cell data (docs/reference.md §10.1).
+
 No parameter is tuned here: the settings are the authors' values as the presets hold them.
 """
 
@@ -25,8 +29,11 @@ import pandas as pd
 from invland_lib.analysis.ablation import MOVES_SE, TARGET
 from invland_lib.analysis.claims import RATE_MEAN, RATE_MEDIAN, RATE_TOL_HOLDS, Band, around
 from invland_lib.analysis.evaluation import all_or_nothing_share, summarize_rates
+from invland_lib.analysis.parallel import parallel_map
+from invland_lib.envs.landing_env import InvertedLandingEnv
 from invland_lib.envs.presets import sweep_preset
-from invland_lib.facts import PUBLISHED, REGIONS
+from invland_lib.facts import AUTHORS_APPROACH_OFFSETS_MPS, DEPLOYED_TRIGGER, PUBLISHED, REGIONS
+from invland_lib.sim.simulator import fly_scripted
 
 PRESET = TARGET  # authors_gazebo, the ablation's target preset
 #: The ablation's policy whose leave-one-out effects explain a miss: the one trained under the
@@ -214,3 +221,126 @@ def fidelity_table(summary: Mapping[str, Any], effects: pd.DataFrame) -> pd.Data
             }
         )
     return pd.DataFrame(rows, columns=COLUMNS)
+
+
+# ------------------------------------------------------------------------------ the approach
+#: The grid of :func:`approach_offsets` (V m/s, phi deg): the paper's range, and every phi that
+#: docs/reference.md §10.1 gives an offset for.
+APPROACH_V_MPS = (1.5, 2.0, 2.5, 3.0, 3.5)
+APPROACH_PHI_DEG = (30.0, 45.0, 60.0, 75.0, 90.0)
+#: The flip of :func:`approach_offsets`: the deployed network's trigger tau (docs/reference.md §12)
+#: and a near-cap moment (§8.2). Only the state at the flip is read.
+APPROACH_TRIGGER_TAU_S = DEPLOYED_TRIGGER["tau_s"]
+APPROACH_MY_NMM = 7.8
+#: The bundle's tolerance (not a published number) on the sag's growth from phi = 90 to 30 deg: a
+#: few hundredths of a m/s, the resolution of the §10.1 values.
+APPROACH_TREND_TOL_MPS = 0.03
+APPROACH_COLUMNS = ["v_mps", "phi_deg", "seed", "vz_offset_mps", "vx_offset_mps", "t_trigger_s"]
+BY_PHI_COLUMNS = ["phi_deg", "vz_offset_mps", "vx_offset_mps", "authors_vz_offset_mps", "authors_vx_offset_mps"]
+
+
+def _approach_job(job: tuple) -> dict[str, Any]:
+    preset, v, phi, seed = job
+    # The preset's sweep: its launch (tau0 0.5 s for authors_gazebo), approach, clock and robot,
+    # without domain randomization, so that only the clock's phase differs between seeds.
+    env = InvertedLandingEnv(preset=preset, domain_randomization=False, **sweep_preset(preset)["env"])
+    o = fly_scripted(env.sim, v, phi, tau_trigger_s=APPROACH_TRIGGER_TAU_S, my_nmm=APPROACH_MY_NMM, seed=seed)
+    rad = math.radians(phi)
+    triggered = bool(o.triggered)
+    return {
+        "v_mps": float(v),
+        "phi_deg": float(phi),
+        "seed": int(seed),
+        "vz_offset_mps": o.vz_trg_mps - v * math.sin(rad) if triggered else math.nan,
+        "vx_offset_mps": o.vx_trg_mps - v * math.cos(rad) if triggered else math.nan,
+        "t_trigger_s": o.t_trigger_s if triggered else math.nan,
+    }
+
+
+def approach_offsets(
+    v_values=APPROACH_V_MPS, phi_values=APPROACH_PHI_DEG, seeds: int = 5, preset: str = PRESET, workers: int = 1
+) -> pd.DataFrame:
+    """vz and vx at the flip minus the commanded V sin(phi) and V cos(phi), per (V, phi, seed).
+
+    Each run is the sweep launch of ``preset`` flown to a scripted flip at the deployed trigger
+    tau; the seeds draw the decision clock's phase. Columns: :data:`APPROACH_COLUMNS` (m/s, s).
+    """
+    if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
+        raise ValueError(f"seeds must be an integer >= 1, got {seeds!r}")
+    jobs = [(preset, float(v), float(phi), s) for v in v_values for phi in phi_values for s in range(seeds)]
+    if not jobs:
+        raise ValueError("approach_offsets needs at least one V and one phi")
+    return pd.DataFrame(parallel_map(_approach_job, jobs, workers), columns=APPROACH_COLUMNS)
+
+
+def approach_by_phi(offsets: pd.DataFrame) -> pd.DataFrame:
+    """Per phi, the mean offsets over V and seeds beside the authors' (docs/reference.md §10.1;
+    NaN where their data give none). Columns: :data:`BY_PHI_COLUMNS`."""
+    missing = [c for c in ("phi_deg", "vz_offset_mps", "vx_offset_mps") if c not in offsets.columns]
+    if missing:
+        raise ValueError(f"approach offsets table lacks column(s) {missing}; pass approach_offsets()")
+    by = offsets.groupby("phi_deg", sort=True)[["vz_offset_mps", "vx_offset_mps"]].mean().reset_index()
+    ref = AUTHORS_APPROACH_OFFSETS_MPS
+    by["authors_vz_offset_mps"] = [ref["vz_by_phi"].get(float(p), math.nan) for p in by["phi_deg"]]
+    by["authors_vx_offset_mps"] = [ref["vx_by_phi"].get(float(p), math.nan) for p in by["phi_deg"]]
+    return by[BY_PHI_COLUMNS]
+
+
+def describe_approach(offsets: pd.DataFrame) -> str:
+    """The approach against the authors' data, in one generated paragraph."""
+    by = approach_by_phi(offsets)
+    ref = AUTHORS_APPROACH_OFFSETS_MPS
+    vz_mean = float(offsets["vz_offset_mps"].mean())
+    vx_mean = float(offsets["vx_offset_mps"].mean())
+    at = by.set_index("phi_deg")
+    known = [p for p in sorted(ref["vz_by_phi"]) if p in at.index]
+    parts = [
+        f"Under {PRESET}, vz at the flip is {vz_mean:+.2f} m/s off V sin(phi) on average "
+        f"(authors' data {ref['vz_mean']:+.2f}) and vx {vx_mean:+.2f} off V cos(phi) ({ref['vx_mean']:+.2f})."
+    ]
+    if known:
+        ours = ", ".join(f"{at.loc[p, 'vz_offset_mps']:+.2f} at phi = {p:g}" for p in known)
+        theirs = ", ".join(f"{ref['vz_by_phi'][p]:+.2f}" for p in known)
+        parts.append(f"By angle, vz is off by {ours} (authors: {theirs}).")
+    if len(known) >= 2:
+        lo, hi = known[0], known[-1]
+        ours = float(at.loc[hi, "vz_offset_mps"] - at.loc[lo, "vz_offset_mps"])  # sag growth, 90 -> 30
+        theirs = ref["vz_by_phi"][hi] - ref["vz_by_phi"][lo]
+        growth = f"From phi = {hi:g} to {lo:g} deg the authors' sag grows by {theirs:.2f} m/s and ours by {ours:.2f}"
+        if abs(ours - theirs) <= APPROACH_TREND_TOL_MPS:
+            parts.append(f"{growth}: the trend with the angle is reproduced.")
+        else:
+            parts.append(
+                f"{growth}: the trend with the angle is not reproduced. A feed-forward deficit held by a z "
+                "velocity loop sags by the same deficit over gain at every angle; the position-integral term "
+                "that may add the angle's share is not modelled, as its gain is not known (docs/reference.md §10.1)."
+            )
+    return " ".join(parts)
+
+
+def approach_figure(offsets: pd.DataFrame, title: str | None = None):
+    """vz at the flip minus V sin(phi) against phi: ours per V (lines) and their mean (black), with
+    the authors' per-angle values and mean (red; docs/reference.md §10.1)."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.2), layout="constrained")
+    cmap = plt.get_cmap("viridis")
+    v_all = sorted(offsets["v_mps"].unique())
+    for i, v in enumerate(v_all):
+        grp = offsets[offsets["v_mps"] == v].groupby("phi_deg")["vz_offset_mps"].mean()
+        ax.plot(
+            grp.index, grp.to_numpy(), "-", color=cmap(0.9 * i / max(1, len(v_all) - 1)), lw=1.2, label=f"V {v:g} m/s"
+        )
+    by = approach_by_phi(offsets)
+    ax.plot(by["phi_deg"], by["vz_offset_mps"], "k-o", lw=2, ms=4, label=f"{PRESET}, mean over V")
+    ref = AUTHORS_APPROACH_OFFSETS_MPS
+    phis = sorted(ref["vz_by_phi"])
+    ax.plot(phis, [ref["vz_by_phi"][p] for p in phis], "r--s", lw=1.5, label="authors' data (reference §10.1)")
+    ax.axhline(ref["vz_mean"], color="r", ls=":", lw=1, label=f"authors' mean {ref['vz_mean']:+.2f} m/s")
+    ax.set_xlabel("flight angle φ (deg)")
+    ax.set_ylabel("vz at the flip − V sin φ (m/s)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, loc="best")
+    if title:
+        ax.set_title(title, fontsize=10)
+    return fig

@@ -1,7 +1,8 @@
 """``reports/index.html``, the landing page of a reproduction, rendered from a Jinja2 template.
 
 :func:`write_index` gathers what the page shows (links to the rendered notebooks, the claims
-table with its verdict counts, the fidelity table of the authors' simulator, the figures and the
+table with its verdict counts, the fidelity table of the authors' simulator and its approach
+against their data, the figures and the
 landing clip as thumbnails, the provenance record) and renders ``templates/index.html.j2`` with
 autoescaping on, so no value can inject markup. The page is self-contained: plain HTML with inline CSS, no network.
 """
@@ -17,7 +18,7 @@ import jinja2
 import pandas as pd
 
 from invland_lib.analysis.claims import VERDICTS
-from invland_lib.analysis.fidelity import MIN_TRIALS_PER_CELL, PRESET
+from invland_lib.analysis.fidelity import MIN_TRIALS_PER_CELL, PRESET, approach_by_phi, describe_approach
 from invland_lib.provenance import write_text_atomic
 
 TEMPLATE = "index.html.j2"
@@ -105,6 +106,29 @@ def _fidelity_context(fidelity_df: pd.DataFrame | None) -> dict[str, Any] | None
     }
 
 
+def _approach_context(approach_df: pd.DataFrame | None) -> dict[str, Any] | None:
+    """The approach paragraph and its per-phi table, or None without an approach table."""
+    if approach_df is None or approach_df.empty:
+        return None
+
+    def cell(x: float) -> str:
+        return "" if pd.isna(x) else f"{float(x):+.2f}"
+
+    return {
+        "text": describe_approach(approach_df),
+        "rows": [
+            {
+                "phi": f"{float(r['phi_deg']):g}",
+                "vz": cell(r["vz_offset_mps"]),
+                "authors_vz": cell(r["authors_vz_offset_mps"]),
+                "vx": cell(r["vx_offset_mps"]),
+                "authors_vx": cell(r["authors_vx_offset_mps"]),
+            }
+            for r in approach_by_phi(approach_df).to_dict("records")
+        ],
+    }
+
+
 def render_index(
     reports_dir: str | os.PathLike[str],
     notebooks: Iterable[tuple[str, str, str]],
@@ -113,6 +137,7 @@ def render_index(
     figures: Iterable[str | os.PathLike[str]] | None = None,
     title: str = "invland: inverted landing by deep RL, reproduced",
     fidelity_df: pd.DataFrame | None = None,
+    approach_df: pd.DataFrame | None = None,
 ) -> str:
     """The HTML of ``index.html`` (see :func:`write_index` for the arguments), without writing it."""
     out = Path(reports_dir)
@@ -143,6 +168,7 @@ def render_index(
         "claims": claim_rows,
         "verdict_counts": [(v, int(counts.get(v, 0))) for v in VERDICTS],
         "fidelity": _fidelity_context(fidelity_df),
+        "approach": _approach_context(approach_df),
         "figures": _figure_entries(figures or [], out),
         "provenance_rows": _provenance_rows(prov),
         "versions": list((prov.get("versions") or {}).items()),
@@ -158,6 +184,7 @@ def write_index(
     figures: Iterable[str | os.PathLike[str]] | None = None,
     title: str = "invland: inverted landing by deep RL, reproduced",
     fidelity_df: pd.DataFrame | None = None,
+    approach_df: pd.DataFrame | None = None,
 ) -> Path:
     """Write ``reports_dir/index.html`` atomically: notebooks, claims, fidelity, figures, provenance.
 
@@ -170,10 +197,13 @@ def write_index(
     else as a plain link. ``provenance`` is a :func:`invland_lib.provenance.provenance` record.
     ``fidelity_df`` is the table of :func:`invland_lib.analysis.fidelity.fidelity_table` (columns
     :data:`FIDELITY_COLUMNS`, optionally ``label``, ``n_cells``, ``trials_per_cell`` and
-    ``ablation_policy``); None or empty leaves the "Fidelity" section out.
+    ``ablation_policy``); None or empty leaves the "Fidelity" section out. ``approach_df`` is the
+    table of :func:`invland_lib.analysis.fidelity.approach_offsets`, shown in that section beside
+    the authors' data; None or empty leaves it out.
     """
     out = Path(reports_dir)
     out.mkdir(parents=True, exist_ok=True)
     path = out / "index.html"
-    write_text_atomic(path, render_index(out, notebooks, claims_df, provenance, figures, title, fidelity_df))
+    html = render_index(out, notebooks, claims_df, provenance, figures, title, fidelity_df, approach_df)
+    write_text_atomic(path, html)
     return path

@@ -54,6 +54,15 @@ PUBLISHED: dict[str, float | tuple[float, float]] = {
     "all_or_nothing_share": 0.13,  # §10.3: cells of the authors' Fig. 4a data at exactly 0 or 1
 }
 
+#: docs/reference.md §10.1: the authors' approach at the flip against the commanded velocity, read
+#: from their per-cell data (m/s; vz below V sin(phi) is negative, vx above V cos(phi) positive).
+AUTHORS_APPROACH_OFFSETS_MPS: dict[str, float | dict[float, float]] = {
+    "vz_mean": -0.16,
+    "vx_mean": 0.04,
+    "vz_by_phi": {30.0: -0.24, 45.0: -0.19, 90.0: -0.14},
+    "vx_by_phi": {30.0: 0.06},
+}
+
 #: docs/reference.md §12: the deployed network's trigger at phi = 30 deg (read from the authors' data).
 DEPLOYED_TRIGGER: dict[str, float] = {"tau_s": 0.236, "phi_deg": 30.0}
 
