@@ -81,6 +81,62 @@ def test_event_free_stretches_change_no_outcome(preset):
     assert stretches < steps / 3, (stretches, steps)
 
 
+@pytest.mark.parametrize("gear", [None, "WL", "XNS"])
+@pytest.mark.parametrize("thrust_gain", [0.2, 2.0])
+def test_stretches_change_no_outcome_at_the_thrust_gain_limits_and_on_other_gears(gear, thrust_gain):
+    """The 90-degree cut's bound holds at the thrust gain's ends and on other landing gears: 40
+    seeded landings each, in stretches and with the full checks after every step, equal bit for
+    bit (a gain of 2 flips about twice as hard as 1)."""
+    import dataclasses
+
+    from invland_lib.sim.params import gear_preset
+
+    robot = RobotParams() if gear is None else dataclasses.replace(RobotParams(), gear=gear_preset(gear))
+    kwargs = dict(robot=robot, randomization=Randomization(enabled=True), thrust_gain=thrust_gain)
+    chunked, one_step = LandingSim(**kwargs), LandingSim(max_chunk_steps=1, **kwargs)
+    cut = 0
+    for v, phi, tau, my, seed in random_landings(40, seed=23):
+        a = fly_scripted(chunked, v, phi, tau_trigger_s=tau, my_nmm=my, seed=seed).as_dict()
+        b = fly_scripted(one_step, v, phi, tau_trigger_s=tau, my_nmm=my, seed=seed).as_dict()
+        assert same(a, b), {k: (a[k], b[k]) for k in a if not same(a[k], b[k])}
+        cut += not math.isnan(a["t_motor_cut_s"])
+    # A gain of 2 makes the cut, so its timing was compared; at 0.2 the flip is too weak to reach 90 deg.
+    assert cut >= 10 if thrust_gain > 1 else cut == 0
+
+
+@pytest.mark.parametrize("thrust_gain", [1.0, 2.0])
+def test_the_cut_bound_holds_with_margin_before_any_impact(thrust_gain):
+    """The pitch acceleration of every step of the flip before the first impact, over 60 landings
+    on the default gear and on XNS (the lightest), stays under half to nine tenths of the bound the
+    90-degree cut's stretches rely on: MAX_ANGULAR_ACCEL, scaled by a thrust gain above 1."""
+    import dataclasses
+
+    from invland_lib.sim.params import gear_preset
+
+    peak = 0.0
+    for robot in (RobotParams(), dataclasses.replace(RobotParams(), gear=gear_preset("XNS"))):
+        sim = LandingSim(
+            robot=robot, randomization=Randomization(enabled=True), thrust_gain=thrust_gain, max_chunk_steps=1
+        )
+        for v, phi, tau, my, seed in random_landings(30, seed=7):
+            sim.launch(v, phi, seed=seed)
+            while not sim.done and sim.true_tau_s > tau + 1e-4:
+                sim.step_decision()
+            if sim.done:
+                continue
+            sim.flip(my)
+            rate = float(sim.data.qvel[4])
+            while not sim.done and sim.outcome.t_motor_cut_s != sim.outcome.t_motor_cut_s:  # NaN until the cut
+                sim.advance(1)
+                if not math.isnan(sim.outcome.t_first_impact_s):
+                    break
+                peak = max(peak, abs(float(sim.data.qvel[4]) - rate) / sim.world.timestep_s)
+                rate = float(sim.data.qvel[4])
+    bound = sim_module.MAX_ANGULAR_ACCEL * max(1.0, thrust_gain)
+    assert sim._max_angular_accel == bound
+    assert 0.3 * bound < peak < 0.9 * bound, (peak, bound)
+
+
 class _HeightRecorder:
     """Stands in for ``mujoco`` inside the simulator module; records the CoM height after every
     step, and whether the step was taken inside a stretch (not its last step)."""

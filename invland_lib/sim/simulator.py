@@ -58,7 +58,7 @@ from invland_lib.sim.motors import Mixer, lag_time_constants
 from invland_lib.sim.params import GRAVITY, MotorParams, Randomization, RobotParams, WorldParams
 
 # Bound used to prove a stretch of steps free of the 90-degree cut (conservative on purpose).
-MAX_ANGULAR_ACCEL = 600.0  # rad/s^2, about twice the largest My / Iyy
+MAX_ANGULAR_ACCEL = 600.0  # rad/s^2, about twice the largest My / Iyy (times the thrust gain, when above 1)
 # Touch-sensor order (model.py): the parts a first impact is named by.
 IMPACT_PARTS = ("body", "base", *(f"pad_{n}" for n in LEG_NAMES), *(f"leg_{n}" for n in LEG_NAMES))
 MAX_CHUNK_STEPS = 50  # the default cap on a stretch of bare steps (LandingSim(max_chunk_steps=...))
@@ -173,6 +173,9 @@ class LandingSim:
         if not (isinstance(thrust_gain, (int, float)) and math.isfinite(thrust_gain) and 0.2 <= thrust_gain <= 2.0):
             raise ValueError(f"thrust_gain must be in [0.2, 2], got {thrust_gain!r}")
         self.thrust_gain = float(thrust_gain)
+        # A stronger motor flips harder, so the cut's bound scales with it (tests/test_stepping.py
+        # measures the peak pitch acceleration before any impact against it).
+        self._max_angular_accel = MAX_ANGULAR_ACCEL * max(1.0, self.thrust_gain)
         self.max_chunk_steps = max_chunk_steps
         self.robot = robot or RobotParams()
         self.motor_params = motors or MotorParams()
@@ -446,9 +449,9 @@ class LandingSim:
         """Steps that certainly hold no 90-degree cut (capped at ``max_chunk_steps``).
 
         While the flip runs in free flight, the pitch's gap to 90 deg cannot close faster than the
-        pitch rate plus MAX_ANGULAR_ACCEL allow; the cut is looked for only after the last of those
-        steps. Once anything has touched, the ceiling's moments have no such bound, and a stretch
-        is one step. Contacts need no bound: every step looks for them (see :meth:`_news`).
+        pitch rate plus MAX_ANGULAR_ACCEL (times a thrust gain above 1) allow; the cut is looked for
+        only after the last of those steps. Once anything has touched, the ceiling's moments have
+        no such bound, and a stretch is one step. Contacts need no bound: every step looks for them (see :meth:`_news`).
         """
         k = self._max_chunk
         if self._flipping:
@@ -458,7 +461,7 @@ class LandingSim:
             if left <= 0:
                 return 1
             rate = abs(float(self.data.qvel[4]))
-            k = min(k, int(_time_to_cover(left, rate, MAX_ANGULAR_ACCEL) / self._dt))
+            k = min(k, int(_time_to_cover(left, rate, self._max_angular_accel) / self._dt))
         return max(1, k)
 
     def _news(self) -> bool:
