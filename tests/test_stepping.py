@@ -53,14 +53,14 @@ def test_event_free_stretches_change_no_outcome(preset):
     chunked, one_step = InvertedLandingEnv(**kwargs), InvertedLandingEnv(**kwargs)
     one_step.sim.max_chunk_steps = 1
     stretches = 0
-    count_stretches = chunked.sim._event_free_steps
+    count_stretches = chunked.sim._cut_free_steps
 
     def counting() -> int:
         nonlocal stretches
         stretches += 1
         return count_stretches()
 
-    chunked.sim._event_free_steps = counting
+    chunked.sim._cut_free_steps = counting
     steps, kinds, differ = 0, collections.Counter(), []
     for i, (v, phi, tau, my, seed) in enumerate(random_landings(200, seed=11)):
         policy = ScriptedPolicy(tau_trigger_s=tau, my_nmm=my)
@@ -164,7 +164,7 @@ def test_d_min_is_the_least_distance_over_every_physics_step(monkeypatch):
     monkeypatch.setattr(sim_module, "mujoco", recorder)
     sim = LandingSim(randomization=Randomization(enabled=True))
     h = sim.world.ceiling_height_m
-    run = sim._event_free_run
+    run = sim._bare_run
 
     def marked_run(n: int) -> tuple[int, bool]:
         recorder.in_stretch = True
@@ -173,7 +173,7 @@ def test_d_min_is_the_least_distance_over_every_physics_step(monkeypatch):
         finally:
             recorder.in_stretch = False
 
-    sim._event_free_run = marked_run
+    sim._bare_run = marked_run
     missed_by_ends = 0
     for v, phi, tau, my, seed in random_landings(40, seed=5):
         recorder.z.clear()

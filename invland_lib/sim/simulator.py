@@ -445,7 +445,7 @@ class LandingSim:
             limit = min(limit, o.t_first_impact_s + w.max_time_after_impact_s)
         return limit
 
-    def _event_free_steps(self) -> int:
+    def _cut_free_steps(self) -> int:
         """Steps that certainly hold no 90-degree cut (capped at ``max_chunk_steps``).
 
         While the flip runs in free flight, the pitch's gap to 90 deg cannot close faster than the
@@ -496,7 +496,7 @@ class LandingSim:
         hold = w.approach == "velocity_hold"
         fall_vz, fall_z = w.fall_vz_mps, w.fall_height_m
         step, on_tick = mujoco.mj_step, self._on_tick
-        free_steps, free_run = self._event_free_steps, self._event_free_run
+        cut_free_steps, bare_run = self._cut_free_steps, self._bare_run
 
         def tick_work() -> bool:
             # Sensor samples and the velocity hold run until the trigger; a decision-clocked motor
@@ -514,19 +514,18 @@ class LandingSim:
             if steps_to_limit <= 0:
                 self._end("timeout" if not self._impact else "settled")
                 return
-            k = min(left, steps_to_limit, free_steps())
+            k = min(left, steps_to_limit, cut_free_steps())
             if ticks:  # a 100 Hz loop has work to do: the stretch ends at its next tick
                 k = min(k, self._steps_to_tick(now))
+            news = False
             if k > 1:
-                taken, news = free_run(k - 1)
+                taken, news = bare_run(k - 1)
                 if self._done:
                     return
-                if news:  # a contact ended the stretch early: limits and bounds anew
-                    left -= taken
-                    end_step = int(round(self._time_limit_s() / dt))
-                    ticks = tick_work()
-                    continue
-            step(m, d)
+                if news:  # a contact ends the stretch at that step, already taken: its rules below
+                    k = taken
+            if not news:
+                step(m, d)
             left -= k
             z = q[2]
             dist = h - z
@@ -547,14 +546,15 @@ class LandingSim:
                 self._end("fell")
                 return
 
-    def _event_free_run(self, n: int) -> tuple[int, bool]:
+    def _bare_run(self, n: int) -> tuple[int, bool]:
         """Take up to ``n`` steps that hold no tick work and no cut, one MuJoCo call each, with
         every rule after every step; returns the steps taken and whether a contact ended them.
 
         This is the inner loop of :meth:`advance` for the steps before a stretch's last: the
         same rules in the same order, stripped to the few reads they need, so it costs little
-        next to the physics step itself. It stops early after a step with news of a contact
-        (once that step's rules are done), so that advance recomputes its limits.
+        next to the physics step itself. A step with news of a contact ends it early, with
+        d_min kept: advance treats that step as the stretch's last and runs the rest of its rules
+        (the cut, the contacts, settled and falling away), as for any stretch's last step.
         """
         m, d, o, step = self.model, self.data, self.outcome, mujoco.mj_step
         q, v = d.qpos, d.qvel
@@ -562,7 +562,6 @@ class LandingSim:
         fall_vz, fall_z = self.world.fall_vz_mps, self.world.fall_height_m
         check_rest = o.pads_attached == 4
         news = self._news
-        cut_every_step = self.world.motor_cut_clock == "step"
         # The highest point stands for the least distance: h - z, rounded, never rises as z does,
         # so min(h - z) over the steps is h - max(z), to the last bit, at one subtraction.
         z_top = -math.inf
@@ -572,18 +571,9 @@ class LandingSim:
             if z > z_top:
                 z_top = z
             if d.ncon and news():
-                # This step's full checks, in advance's order: the first contact moments act in
-                # the step that finds them, so the cut's bound may not have covered it.
+                # The first contact moments act in the step that finds them, so the cut's bound
+                # may not have covered it: advance looks for the cut at this step too.
                 o.d_min_m = min(d_min, h - z_top)
-                if self._flipping and cut_every_step:
-                    self._cut_past_90()
-                self._contacts()
-                if self._done:
-                    return j, True
-                if o.pads_attached == 4 and self._at_rest():
-                    self._end("settled")
-                elif z < fall_z and v[2] <= fall_vz:
-                    self._end("fell")
                 return j, True
             if check_rest and self._at_rest():
                 o.d_min_m = min(d_min, h - z_top)
