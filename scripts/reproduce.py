@@ -11,11 +11,16 @@ Steps, each reused when its inputs did not change, and redone when they did:
    code (a different code digest of the learn layer and below) is moved to ``.stale/`` and redone;
 2. baselines: mean reward of the scripted and random policies on the training distribution;
 3. the policy to evaluate: the seed with the best final training reward;
-4. the scripted baseline's landing-rate map over the same grid as the learned policy's;
+4. the scripted baseline's landing-rate map over the same grid as the learned policy's, the
+   ``authors_gazebo`` policy's map under its preset, and every other trained seed's map under
+   its preset (into its run directory), for the trends' spread over training seeds;
 5. the notebooks, executed with papermill into reports/ and rendered to HTML with nbconvert
    (the landing-gear notebook renders committed study results, data/studies/; it trains nothing);
+   Before 09_fidelity: the trends of every trained seed (``data/seed_trends_<profile>.parquet``),
+   which that notebook plots;
 6. the small summary table (``data/summary_<profile>.parquet``), the fidelity table (the
-   paper's landing-map trends under ``authors_gazebo``, ``data/fidelity_<profile>.parquet``; the
+   paper's landing-map trends under ``authors_gazebo`` and their spread over training seeds,
+   ``data/fidelity_<profile>.parquet``; the
    report sets notebook 09's approach table beside the authors' data), a
    clip of a landing, reports/index.html, and README's "What was measured" block
    (``scripts/results.py``).
@@ -41,6 +46,7 @@ import shutil
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -542,52 +548,122 @@ def step_summary(results, data: Path, profile: str, plan: Plan) -> Path:
     return path
 
 
-def fidelity_inputs(data: Path, profile: str) -> list[Path]:
+def derived_key(inputs: list[Path]) -> dict[str, Any]:
+    """What a table made from other tables depends on: their hashes and the analysis code digest."""
+    return {"inputs": {_rel(p): sha256_file(p) for p in inputs}, "code_digest": code_digest("analysis")}
+
+
+def step_derived(
+    step: str,
+    path: Path,
+    inputs: list[Path],
+    build: Callable[[], tuple[pd.DataFrame, list[int] | None]],
+    plan: Plan,
+    profile: str,
+    kind: str,
+) -> Path | None:
+    """``path``, a table made by ``build()`` (which returns it and its seeds) from ``inputs``.
+
+    Skipped while an input is missing and no earlier step writes it; reused while the inputs and
+    the analysis code are unchanged (:func:`derived_key`, the table's provenance config)."""
+    pending = plan.changed_input(inputs)
+    absent = [p for p in inputs if not p.is_file() and str(p.resolve()) not in plan.changing]
+    if absent:
+        print(f"  {step}: skipped (no {_rel(absent[0])}, and no step writes it)", flush=True)
+        return None
+    stored = (read_parquet_provenance(path) or {}).get("config") if path.exists() else None
+    if not path.exists():
+        plan.add(step, "run", f"no {path.name} yet", [path])
+    elif pending:
+        plan.add(step, "rerun", pending, [path])
+    else:
+        key = derived_key(inputs)
+        if stored == key:
+            plan.add(step, "reuse", f"its input tables and code digest {key['code_digest']} are unchanged")
+            return path
+        plan.add(step, "rerun", describe_change(stored or {}, key) or "no stored key", [path])
+    if plan.dry_run:
+        return path
+    table, seeds = build()
+    return write_parquet_atomic(table, path, provenance(derived_key(inputs), seeds, profile=profile, kind=kind))
+
+
+def seed_trends_path(data: Path, profile: str) -> Path:
+    return data / f"seed_trends_{profile}.parquet"
+
+
+def step_seed_sweeps(
+    by_preset: dict[str, list[Path]],
+    chosen: dict[str, Path],
+    main_rates: dict[str, Path],
+    runs_dir: Path,
+    sweep: dict[str, Any],
+    workers: int,
+    plan: Plan,
+) -> list[tuple[str, int, bool, Path]]:
+    """Sweep every trained run's policy under the preset it was trained in, as the chosen one's
+    (its table is ``main_rates[preset]``; the others' go to ``<run dir>/landing_rates.parquet``).
+    Returns ``(preset, seed, chosen, rates path)`` per run."""
+    entries = []
+    for preset in PRESET_ORDER:
+        for run_dir in by_preset[preset]:
+            seed = int(run_dir.name.removeprefix("seed_"))
+            policy = run_dir / "policy.zip"
+            if policy.resolve() == Path(chosen[preset]).resolve():
+                entries.append((preset, seed, True, main_rates[preset]))
+                continue
+            rates, trials = run_dir / "landing_rates.parquet", run_dir / "landing_trials.parquet"
+            step_sweep(
+                f"sweep {run_dir.relative_to(runs_dir)}", policy, sweep, rates, trials, workers, plan, preset=preset
+            )
+            entries.append((preset, seed, False, rates))
+    return entries
+
+
+def step_seed_trends(entries: list[tuple[str, int, bool, Path]], data: Path, profile: str, plan: Plan) -> Path | None:
+    """``data/seed_trends_<profile>.parquet``: the target trends of every trained run
+    (:func:`invland_lib.analysis.fidelity.seed_trends`)."""
+
+    def build() -> tuple[pd.DataFrame, list[int]]:
+        from invland_lib.analysis.fidelity import seed_trends
+
+        runs = [(preset, seed, chosen, pd.read_parquet(path)) for preset, seed, chosen, path in entries]
+        return seed_trends(runs), sorted({seed for _, seed, _, _ in entries})
+
+    inputs = [path for *_, path in entries]
+    return step_derived("seed trends", seed_trends_path(data, profile), inputs, build, plan, profile, "seed_trends")
+
+
+def fidelity_inputs(data: Path, profile: str, plan: Plan | None = None) -> list[Path]:
     """The tables the fidelity table is made from: the ablation's factor effects (notebook
-    09_fidelity) and the authors_gazebo sweep of the policy trained under it."""
-    return [data / f"ablation_effects_{profile}.parquet", data / f"landing_rates_authors_gazebo_{profile}.parquet"]
+    09_fidelity), the authors_gazebo sweep of the policy trained under it, and the trends over
+    training seeds when there are any (on disk, or written by an earlier step of ``plan``)."""
+    inputs = [data / f"ablation_effects_{profile}.parquet", data / f"landing_rates_authors_gazebo_{profile}.parquet"]
+    seeds = seed_trends_path(data, profile)
+    if seeds.is_file() or (plan is not None and str(seeds.resolve()) in plan.changing):
+        inputs.append(seeds)
+    return inputs
 
 
 def fidelity_key(data: Path, profile: str) -> dict[str, Any]:
     """What the fidelity table depends on: the hashes of its inputs and the analysis code digest."""
-    return {
-        "inputs": {_rel(p): sha256_file(p) for p in fidelity_inputs(data, profile)},
-        "code_digest": code_digest("analysis"),
-    }
+    return derived_key(fidelity_inputs(data, profile))
 
 
 def step_fidelity(data: Path, profile: str, plan: Plan) -> Path | None:
     """``data/fidelity_<profile>.parquet``: each target trend under authors_gazebo, met or not and
-    why (:func:`invland_lib.analysis.fidelity.fidelity_table`). Skipped while an input is missing
-    and no earlier step writes it; reused while its inputs and code are unchanged."""
-    path = data / f"fidelity_{profile}.parquet"
-    inputs = fidelity_inputs(data, profile)
-    pending = plan.changed_input(inputs)
-    absent = [p for p in inputs if not p.is_file() and str(p.resolve()) not in plan.changing]
-    if absent:
-        print(f"  fidelity: skipped (no {_rel(absent[0])}, and no step writes it)", flush=True)
-        return None
-    stored = (read_parquet_provenance(path) or {}).get("config") if path.exists() else None
-    if not path.exists():
-        plan.add("fidelity", "run", f"no {path.name} yet", [path])
-    elif pending:
-        plan.add("fidelity", "rerun", pending, [path])
-    else:
-        key = fidelity_key(data, profile)
-        if stored == key:
-            plan.add("fidelity", "reuse", f"its input tables and code digest {key['code_digest']} are unchanged")
-            return path
-        plan.add("fidelity", "rerun", describe_change(stored or {}, key) or "no stored key", [path])
-    if plan.dry_run:
-        return path
-    from invland_lib.analysis.fidelity import fidelity_table, run_summary
+    why, with its spread over training seeds (:func:`invland_lib.analysis.fidelity.fidelity_table`)."""
+    inputs = fidelity_inputs(data, profile, plan)
 
-    effects_path, rates_path = inputs
-    table = fidelity_table(run_summary(pd.read_parquet(rates_path)), pd.read_parquet(effects_path))
-    seeds = (read_parquet_provenance(rates_path) or {}).get("seeds")
-    return write_parquet_atomic(
-        table, path, provenance(fidelity_key(data, profile), seeds, profile=profile, kind="fidelity")
-    )
+    def build() -> tuple[pd.DataFrame, list[int] | None]:
+        from invland_lib.analysis.fidelity import fidelity_table, run_summary
+
+        effects_path, rates_path, *seeds_path = inputs
+        seeds = pd.read_parquet(seeds_path[0]) if seeds_path else None
+        table = fidelity_table(run_summary(pd.read_parquet(rates_path)), pd.read_parquet(effects_path), seeds)
+        return table, (read_parquet_provenance(rates_path) or {}).get("seeds")
+
+    return step_derived("fidelity", data / f"fidelity_{profile}.parquet", inputs, build, plan, profile, "fidelity")
 
 
 def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -> Path | list[Decision]:
@@ -663,12 +739,17 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
         preset="authors_gazebo",
     )
     timings["authors_sweep_s"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    rates_path = data / f"landing_rates_{profile}.parquet"  # notebook 03_landing_rates sweeps the chosen one
+    seed_runs = step_seed_sweeps(
+        by_preset, chosen, {"paper": rates_path, "authors_gazebo": authors_rates}, runs_dir, sweep, workers, plan
+    )
+    timings["seed_sweeps_s"] = time.perf_counter() - t0
     step_convergence(authors_dirs, data / f"reward_convergence_authors_gazebo_{profile}.parquet", profile, plan)
 
     print("[5/6] notebooks")
     v, phi = _grid(sweep)
     common = {"profile": profile, "data_dir": str(data), "figures_dir": str(figures)}
-    rates_path = data / f"landing_rates_{profile}.parquet"
     t0 = time.perf_counter()
     run_notebook(
         "01_reward_convergence",
@@ -753,6 +834,7 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
         [legs_results, legs_results.with_name("sweep_rates.parquet")],
         plan,
     )
+    seeds_path = step_seed_trends(seed_runs, data, profile, plan)
     ablation = prof["ablation"]
     # Run (b) of the ablation: the policy trained under authors_gazebo (step 1 trains it).
     run_notebook(
@@ -766,9 +848,10 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
             "trials": int(ablation["trials"]),
             "seed": int(ablation["seed"]),
             "workers": workers,
+            "seed_trends": str(seeds_path) if seeds_path is not None else "",
         },
         reports,
-        [policy, policy_authors],
+        [policy, policy_authors] + ([seeds_path] if seeds_path is not None else []),
         plan,
     )
     # The claims are measured from the tables the notebooks above wrote (not from its own output).
@@ -811,6 +894,7 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
     fidelity_df = pd.read_parquet(fidelity_path) if fidelity_path is not None else None
     approach_path = data / f"approach_offsets_{profile}.parquet"  # notebook 09_fidelity writes it
     approach_df = pd.read_parquet(approach_path) if approach_path.exists() else None
+    seeds_df = pd.read_parquet(seeds_path) if seeds_path is not None and seeds_path.exists() else None
     index = write_index(
         reports,
         [(title, f"{stem}.html", desc) for stem, title, desc in NOTEBOOKS],
@@ -819,6 +903,7 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
         figs,
         fidelity_df=fidelity_df,
         approach_df=approach_df,
+        seeds_df=seeds_df,
     )
     results.write_readme_block(REPO / "README.md", data, profile)
     print(f"done in {timings['total_s']:.0f} s: {index}")

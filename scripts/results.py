@@ -63,6 +63,7 @@ def summary_inputs(data: Path, profile: str) -> list[Path]:
         f"landing_trials_{p}.parquet",
         f"landing_rates_scripted_{p}.parquet",
         f"landing_rates_authors_gazebo_{p}.parquet",
+        f"seed_trends_{p}.parquet",
         f"twin_comparison_{p}.parquet",
         f"twin_trials_{p}.csv",
         f"robustness_{p}.parquet",
@@ -146,6 +147,14 @@ def build_summary(data: Path, profile: str) -> dict[str, float]:
         out["authors.weakest_phi_deg"] = a["weakest_phi_deg"]
         out["authors.all_or_nothing_share"] = all_or_nothing_share(authors)
     out["map.all_or_nothing_share"] = all_or_nothing_share(rates)
+    seeds_path = data / f"seed_trends_{profile}.parquet"
+    if seeds_path.is_file():  # every trained seed swept under its own preset (scripts/reproduce.py)
+        seeds = pd.read_parquet(seeds_path)
+        for preset, grp in seeds.groupby("preset", sort=False):
+            out[f"seeds.{preset}.n"] = len(grp)
+            for trend in SEED_TRENDS:
+                out[f"seeds.{preset}.{trend}.min"] = float(grp[trend].min())
+                out[f"seeds.{preset}.{trend}.max"] = float(grp[trend].max())
     failures = trials[~trials["four_leg"].astype(bool)]
     out["map.two_leg_share_of_failures"] = float(failures["two_leg"].astype(bool).mean()) if len(failures) else math.nan
     out["map.domain_randomization"] = float(
@@ -346,6 +355,36 @@ def _learning(s: Mapping[str, float], prov: Mapping[str, Any]) -> str:
     return "\n".join(lines)
 
 
+# The trends of data/seed_trends_<profile>.parquet the README gives a range for, with their words.
+SEED_TRENDS = {
+    "mean_four_leg_rate": "mean",
+    "median_four_leg_rate": "median",
+    "slow_steep_mean": "slow and steep",
+    "all_or_nothing_share": "cells exactly 0 or 1",
+}
+
+
+def _seeds(s: Mapping[str, float]) -> str:
+    """The trends' range over every seed trained under each preset ("" without them)."""
+    presets = sorted({k.split(".")[1] for k in s if k.startswith("seeds.") and k.endswith(".n")})
+    if not presets:
+        return ""
+    parts = []
+    for preset in sorted(presets, key=lambda p: (p != "paper", p)):
+        items = []
+        for trend, words in SEED_TRENDS.items():
+            lo, hi = s[f"seeds.{preset}.{trend}.min"], s[f"seeds.{preset}.{trend}.max"]
+            rng = f"{_pct(lo)}-{_pct(hi)}" if trend == "all_or_nothing_share" else f"{_f(lo)}-{_f(hi)}"
+            items.append(f"{words} {rng}")
+        n = int(s[f"seeds.{preset}.n"])
+        parts.append(f"`{preset}` ({n} seed{'' if n == 1 else 's'}) " + ", ".join(items))
+    return (
+        " Over every seed trained under each preset, each swept under its own (`data/seed_trends_<profile>.parquet`): "
+        + "; ".join(parts)
+        + "."
+    )
+
+
 def _landing(s: Mapping[str, float]) -> str:
     dr = "on" if s.get("map.domain_randomization", 1.0) else "off"
     text = (
@@ -367,6 +406,7 @@ def _landing(s: Mapping[str, float]) -> str:
             f"{_f(s['authors.slow_steep_mean'])}, weakest column phi = {s['authors.weakest_phi_deg']:g} deg, "
             f"{_pct(s['authors.all_or_nothing_share'])} of the cells exactly 0 or 1."
         )
+    text += _seeds(s)
     text += (
         f" The scripted baseline (trigger at tau <= {_f(s['scripted.tau_trigger_s'])} s, "
         f"{s['scripted.my_nmm']:g} N mm) lands on four legs in {_pct(s['scripted.mean'])} of the same cells' "

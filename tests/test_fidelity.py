@@ -23,6 +23,8 @@ from invland_lib.analysis.fidelity import (
     fidelity_table,
     run_summary,
 )
+from invland_lib.analysis.fidelity import PRESET as PRESET_NAME
+from invland_lib.analysis.profiles import load_profile
 from invland_lib.analysis.report import FIDELITY_COLUMNS
 from invland_lib.envs.landing_env import InvertedLandingEnv
 from invland_lib.envs.presets import DEFAULTS, PRESETS, SWEEP_PRESETS, preset_kwargs, resolved_options, sweep_preset
@@ -653,11 +655,121 @@ def test_committed_fidelity_table_agrees_with_its_committed_inputs(profile):
     data = REPO / "data"
     effects_path = data / f"ablation_effects_{profile}.parquet"
     rates_path = data / f"landing_rates_authors_gazebo_{profile}.parquet"
+    seeds_path = data / f"seed_trends_{profile}.parquet"
     committed = pd.read_parquet(data / f"fidelity_{profile}.parquet")
-    again = fidelity_table(run_summary(pd.read_parquet(rates_path)), pd.read_parquet(effects_path))
+    seeds = pd.read_parquet(seeds_path)
+    again = fidelity_table(run_summary(pd.read_parquet(rates_path)), pd.read_parquet(effects_path), seeds)
     assert list(committed["trend"]) == list(again["trend"]) == [t.trend for t in TARGETS]
-    assert committed["measured"].tolist() == pytest.approx(again["measured"].tolist(), abs=1e-12)
-    assert committed["met"].tolist() == again["met"].tolist()
-    # Made from exactly these files.
+    for col in ("measured", "seeds_min", "seeds_max"):
+        assert committed[col].tolist() == pytest.approx(again[col].tolist(), abs=1e-12), col
+    assert (
+        committed[["met", "n_seeds", "seeds_met"]].values.tolist()
+        == again[["met", "n_seeds", "seeds_met"]].values.tolist()
+    )
+    # Made from exactly these files, and the evaluated seed's row is the authors_gazebo sweep's.
     inputs = read_parquet_provenance(data / f"fidelity_{profile}.parquet")["config"]["inputs"]
-    assert inputs == {f"data/{p.name}": sha256_file(p) for p in (effects_path, rates_path)}
+    assert inputs == {f"data/{p.name}": sha256_file(p) for p in (effects_path, rates_path, seeds_path)}
+    chosen = seeds[(seeds["preset"] == PRESET_NAME) & seeds["chosen"]].iloc[0]
+    assert chosen[[t.trend for t in TARGETS]].tolist() == pytest.approx(committed["measured"].tolist(), abs=1e-12)
+    assert len(seeds[seeds["preset"] == PRESET_NAME]) == len(load_config(load_profile(profile)["train_config"]).seeds)
+
+
+# ------------------------------------------------------------------------------ training seeds
+def _seed_rates(rates: list[float], tau: float = 0.23) -> pd.DataFrame:
+    """Four cells: slow shallow, slow steep (the only slow-and-steep cell), fast shallow, fast steep."""
+    cells = [(1.5, 30.0), (1.5, 60.0), (3.0, 30.0), (3.0, 60.0)]
+    return pd.DataFrame(
+        {
+            "v_mps": [c[0] for c in cells],
+            "phi_deg": [c[1] for c in cells],
+            "n": 20,
+            "four_leg_rate": rates,
+            "two_leg_rate": 0.0,
+            "mean_tau_trg_s": tau,
+        }
+    )
+
+
+def _seed_table():
+    from invland_lib.analysis.fidelity import seed_trends
+
+    return seed_trends(
+        [
+            ("authors_gazebo", 0, False, _seed_rates([0.6, 0.3, 0.8, 0.9])),  # every target met
+            ("authors_gazebo", 1, True, _seed_rates([1.0, 1.0, 1.0, 0.0], tau=0.25)),  # none met
+            ("authors_gazebo", 2, False, _seed_rates([0.7, 0.9, 1.0, 0.5])),  # the median only
+            ("paper", 3, True, _seed_rates([1.0, 0.2, 1.0, 1.0])),
+        ]
+    )
+
+
+def test_seed_trends_are_each_runs_summary():
+    from invland_lib.analysis.fidelity import SEED_COLUMNS
+
+    table = _seed_table()
+    assert list(table.columns) == SEED_COLUMNS and len(table) == 4
+    by = table.set_index(["preset", "seed"])
+    assert by.loc[("authors_gazebo", 0), "mean_four_leg_rate"] == pytest.approx(0.65)
+    assert by.loc[("authors_gazebo", 0), "median_four_leg_rate"] == pytest.approx(0.7)
+    assert by.loc[("authors_gazebo", 2), "slow_steep_mean"] == pytest.approx(0.9)
+    assert by.loc[("authors_gazebo", 1), "all_or_nothing_share"] == 1.0
+    assert by.loc[("authors_gazebo", 2), "all_or_nothing_share"] == 0.25
+    assert by.loc[("paper", 3), "weakest_phi_deg"] == 60.0
+    assert by.loc[("authors_gazebo", 1), "mean_tau_trg_s"] == pytest.approx(0.25)
+    assert table["chosen"].tolist() == [False, True, False, True]
+
+
+def test_seed_trends_reject_bad_runs():
+    from invland_lib.analysis.fidelity import seed_trends
+
+    rates = _seed_rates([0.5] * 4)
+    with pytest.raises(ValueError, match="at least one run"):
+        seed_trends([])
+    with pytest.raises(ValueError, match=r"runs given twice: \[\('paper', 0\)\]"):
+        seed_trends([("paper", 0, True, rates), ("paper", 0, False, rates)])
+    with pytest.raises(ValueError, match="preset 'paper' needs exactly one chosen run, has 0"):
+        seed_trends([("paper", 0, False, rates), ("paper", 1, False, rates)])
+    with pytest.raises(ValueError, match="lacks column 'mean_tau_trg_s'"):
+        seed_trends([("paper", 0, True, rates.drop(columns="mean_tau_trg_s"))])
+
+
+def test_seed_spread_counts_the_seeds_on_target():
+    from invland_lib.analysis.fidelity import seed_spread
+
+    spread = seed_spread(_seed_table()).set_index("trend")
+    assert spread["n_seeds"].tolist() == [3, 3, 3, 3]
+    assert spread["seeds_met"].to_dict() == {
+        "mean_four_leg_rate": 1,
+        "median_four_leg_rate": 2,
+        "slow_steep_mean": 1,
+        "all_or_nothing_share": 1,  # 0.25 is not below 0.25
+    }
+    assert spread.loc["mean_four_leg_rate", ["seeds_min", "seeds_max"]].tolist() == pytest.approx([0.65, 0.775])
+    assert spread.loc["slow_steep_mean", ["seeds_min", "seeds_max"]].tolist() == pytest.approx([0.3, 1.0])
+    assert seed_spread(_seed_table(), "paper")["n_seeds"].tolist() == [1, 1, 1, 1]
+    with pytest.raises(ValueError, match="no run of preset 'nope'"):
+        seed_spread(_seed_table(), "nope")
+
+
+def test_describe_seeds_reads_the_spread():
+    from invland_lib.analysis.fidelity import describe_seeds
+
+    text = describe_seeds(_seed_table())
+    assert text.startswith(
+        "Under authors_gazebo, over the 3 policies trained under it (seed 1 is the one evaluated): "
+        "grid mean 0.65-0.78 (1 of 3 on target), grid median 0.70-1.00 (2 of 3 on target)"
+    )
+    assert "At least one seed meets 4 of the 4 targets; 1 of the 3 seeds meets all 4." in text
+    assert "Under paper, over the 1 policies trained under it (seed 3 is the one evaluated)" in text
+    assert "0 of the 1 seeds meet all 4." in text
+
+
+def test_fidelity_table_carries_the_spread_over_seeds():
+    effects = pd.DataFrame(columns=["factor", "trend", "left_out_delta", "left_out_se"])
+    chosen = _seed_table().query("preset == 'authors_gazebo' and chosen").iloc[0]
+    with_seeds = fidelity_table(chosen.to_dict(), effects, _seed_table()).set_index("trend")
+    assert with_seeds.loc["median_four_leg_rate", ["n_seeds", "seeds_met"]].tolist() == [3, 2]
+    assert with_seeds.loc["mean_four_leg_rate", "seeds_max"] == pytest.approx(0.775)
+    assert not with_seeds["met"].any()  # the evaluated seed (1) misses all four
+    without = fidelity_table(chosen.to_dict(), effects)
+    assert (without["n_seeds"] == 0).all() and without["seeds_min"].isna().all()

@@ -431,7 +431,21 @@ def test_11_leg_designs(work, kernel, legs_results):
 
 def test_09_fidelity(work, kernel, policy_path):
     """Both runs of the ablation on 2 x 2 cells with 2 trials: the scripted policy for run (a), the
-    untrained SAC policy (it never triggers) for run (b)."""
+    untrained SAC policy (it never triggers) for run (b); a made-up table of trends over seeds."""
+    from invland_lib.analysis.fidelity import seed_trends
+    from invland_lib.provenance import provenance, write_parquet_atomic
+
+    cells = pd.DataFrame({"v_mps": [1.5, 1.5, 3.0, 3.0], "phi_deg": [30.0, 60.0] * 2, "n": 20})
+    seeds = seed_trends(
+        [
+            (preset, s, s == 0, cells.assign(four_leg_rate=r, two_leg_rate=0.0, mean_tau_trg_s=0.23))
+            for preset in ("paper", "authors_gazebo")
+            for s, r in enumerate(([0.6, 0.3, 0.8, 0.9], [1.0, 1.0, 1.0, 0.0]))
+        ]
+    )
+    seeds_path = write_parquet_atomic(
+        seeds, work["data"] / f"seed_trends_{PROFILE}.parquet", provenance({}, [0, 1], profile=PROFILE)
+    )
     out = run(
         "09_fidelity",
         work,
@@ -444,6 +458,7 @@ def test_09_fidelity(work, kernel, policy_path):
         trials=2,
         seed=0,
         workers=1,
+        seed_trends=str(seeds_path),
         **DIRS(work),
     )
     from invland_lib.analysis.ablation import variant_names
@@ -454,6 +469,7 @@ def test_09_fidelity(work, kernel, policy_path):
         f"fig_ablation_maps_trained_{PROFILE}",
         f"fig_reach_limit_{PROFILE}",
         f"fig_approach_offsets_{PROFILE}",
+        f"fig_seed_trends_{PROFILE}",
     ):
         assert_figure(work["figures"], stem)
     cells = pd.read_parquet(work["data"] / f"ablation_{PROFILE}.parquet")
@@ -476,6 +492,9 @@ def test_09_fidelity(work, kernel, policy_path):
     assert (-approach["vz_offset_mps"]).between(0.18, 0.215).all()  # near deficit / gain, 0.210 m/s
     assert read_parquet_provenance(work["data"] / f"approach_offsets_{PROFILE}.parquet")["kind"] == "approach_offsets"
     assert json.dumps(describe_approach(approach), ensure_ascii=False)[1:-1] in out.read_text()
+    from invland_lib.analysis.fidelity import describe_seeds
+
+    assert json.dumps(describe_seeds(seeds), ensure_ascii=False)[1:-1] in out.read_text()
 
 
 @pytest.mark.parametrize(

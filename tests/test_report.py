@@ -128,3 +128,28 @@ def test_index_shows_the_fidelity_table(tmp_path):
         render_index(tmp_path, [], None, None, fidelity_df=table.drop(columns="why"))
     path = write_index(tmp_path / "reports", [], None, None, fidelity_df=table)
     assert path.read_text().count('<tr class="fidelity-row">') == 4
+
+
+def test_index_shows_the_trends_over_training_seeds(tmp_path):
+    from markupsafe import escape
+
+    from invland_lib.analysis.fidelity import describe_seeds, fidelity_table, seed_trends
+
+    def rates(r):
+        cells = [(1.5, 30.0), (1.5, 60.0), (3.0, 30.0), (3.0, 60.0)]
+        return pd.DataFrame(
+            {"v_mps": [c[0] for c in cells], "phi_deg": [c[1] for c in cells], "n": 20, "four_leg_rate": r}
+        ).assign(two_leg_rate=0.0, mean_tau_trg_s=0.23)
+
+    seeds = seed_trends(
+        [("authors_gazebo", 0, True, rates([0.6, 0.3, 0.8, 0.9])), ("authors_gazebo", 1, False, rates([1.0] * 4))]
+    )
+    effects = pd.DataFrame(columns=["factor", "trend", "left_out_delta", "left_out_se"])
+    table = fidelity_table(seeds.iloc[0].to_dict(), effects, seeds)
+    page = render_index(tmp_path, [], None, None, fidelity_df=table, seeds_df=seeds)
+    assert "<th>over training seeds</th>" in page
+    assert '<td class="seeds-cell">0.65-1.00 (1 of 2 met)</td>' in page  # grid mean
+    assert '<td class="seeds-cell">0.00-1.00 (1 of 2 met)</td>' in page  # all or nothing
+    assert "<h3>The trends over training seeds</h3>" in page and str(escape(describe_seeds(seeds))) in page
+    plain = render_index(tmp_path, [], None, None, fidelity_df=_fidelity())
+    assert "over training seeds" not in plain and "seeds-cell" not in plain

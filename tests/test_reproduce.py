@@ -269,3 +269,75 @@ def test_the_fidelity_step_runs_once_its_inputs_exist_and_is_reused_after(rp, tm
     dry = rp.Plan(dry_run=True)
     rp.step_fidelity(data, "quick", dry)
     assert _last(dry)[0] == "rerun" and _last(dry)[1].startswith("code_digest changed: ")
+
+
+def test_seed_sweeps_sweep_every_run_but_the_chosen_one(rp, tmp_path):
+    runs = tmp_path / "runs" / "quick"
+    by_preset = {
+        "paper": [runs / "seed_0", runs / "seed_1"],
+        "authors_gazebo": [runs / "authors_gazebo" / "seed_0", runs / "authors_gazebo" / "seed_1"],
+    }
+    chosen = {"paper": runs / "seed_1" / "policy.zip", "authors_gazebo": runs / "authors_gazebo/seed_0/policy.zip"}
+    main = {"paper": tmp_path / "landing_rates_quick.parquet", "authors_gazebo": tmp_path / "authors.parquet"}
+    plan = rp.Plan(dry_run=True)
+    sweep = {"n_v": 2, "n_phi": 2, "trials": 2, "seed": 0}
+    entries = rp.step_seed_sweeps(by_preset, chosen, main, runs, sweep, 1, plan)
+    assert entries == [
+        ("paper", 0, False, runs / "seed_0" / "landing_rates.parquet"),
+        ("paper", 1, True, main["paper"]),
+        ("authors_gazebo", 0, True, main["authors_gazebo"]),
+        ("authors_gazebo", 1, False, runs / "authors_gazebo" / "seed_1" / "landing_rates.parquet"),
+    ]
+    # The policies do not exist yet (training writes them): the two sweeps are planned, nothing else.
+    assert [(d.step, d.action) for d in plan.decisions] == [
+        ("sweep seed_0", "run"),
+        ("sweep authors_gazebo/seed_1", "run"),
+    ]
+
+
+def test_the_seed_trends_step_tabulates_every_run_and_feeds_the_fidelity_table(rp, tmp_path):
+    import pandas as pd
+
+    from invland_lib.provenance import write_parquet_atomic
+
+    data = tmp_path / "data"
+    data.mkdir()
+    cells = [(v, phi) for v in (1.5, 3.0) for phi in (30.0, 60.0)]
+
+    def rates(path, r):
+        table = pd.DataFrame({"v_mps": [c[0] for c in cells], "phi_deg": [c[1] for c in cells], "n": 20})
+        write_parquet_atomic(table.assign(four_leg_rate=r, two_leg_rate=0.0, mean_tau_trg_s=0.23), path)
+        return path
+
+    entries = [
+        ("authors_gazebo", 0, True, rates(data / "a0.parquet", [0.6, 0.3, 0.8, 0.9])),
+        ("authors_gazebo", 1, False, rates(data / "a1.parquet", [1.0, 1.0, 1.0, 0.0])),
+        ("paper", 0, True, rates(data / "p0.parquet", [1.0, 0.2, 1.0, 1.0])),
+    ]
+    plan = rp.Plan()
+    path = rp.step_seed_trends(entries, data, "quick", plan)
+    assert path == data / "seed_trends_quick.parquet" and _last(plan) == ("run", "no seed_trends_quick.parquet yet")
+    table = pd.read_parquet(path)
+    assert table[["preset", "seed", "chosen"]].values.tolist() == [
+        ["authors_gazebo", 0, True],
+        ["authors_gazebo", 1, False],
+        ["paper", 0, True],
+    ]
+    assert table["mean_four_leg_rate"].tolist() == pytest.approx([0.65, 0.75, 0.8])
+    prov = read_parquet_provenance(path)
+    assert prov["kind"] == "seed_trends" and prov["seeds"] == [0, 1]
+    rp.step_seed_trends(entries, data, "quick", plan)
+    assert plan.decisions[-1].action == "reuse"
+    rates(data / "a1.parquet", [0.0, 1.0, 1.0, 0.0])
+    rp.step_seed_trends(entries, data, "quick", plan)
+    assert plan.decisions[-1].action == "rerun" and "a1.parquet" in plan.decisions[-1].reason
+    # The fidelity table reads it once it exists: the spread over the authors_gazebo seeds.
+    effects, authors = rp.fidelity_inputs(data, "quick")[:2]
+    assert rp.fidelity_inputs(data, "quick")[2:] == [path]
+    write_parquet_atomic(pd.read_parquet(data / "a0.parquet"), authors)
+    write_parquet_atomic(pd.DataFrame(columns=["factor", "trend", "left_out_delta", "left_out_se"]), effects)
+    fidelity = pd.read_parquet(rp.step_fidelity(data, "quick", rp.Plan())).set_index("trend")
+    assert fidelity["n_seeds"].tolist() == [2] * 4
+    assert fidelity.loc["mean_four_leg_rate", ["seeds_min", "seeds_max", "seeds_met"]].tolist() == pytest.approx(
+        [0.5, 0.65, 1]
+    )

@@ -248,3 +248,25 @@ def test_the_batched_step_split_in_the_readme_comes_from_bench_sac(results, tmp_
 def test_the_committed_speed_targets_line_is_in_the_readme(results):
     line = results._targets_line(REPO / "data")
     assert line and line in (REPO / "README.md").read_text()
+
+
+def test_the_trends_over_training_seeds_come_from_the_seed_table(results, data):
+    from invland_lib.analysis.fidelity import seed_trends
+
+    cells = pd.DataFrame({"v_mps": [1.5, 1.5, 3.0, 3.0], "phi_deg": [30.0, 60.0] * 2, "n": 20})
+    runs = [
+        (preset, s, s == 0, cells.assign(four_leg_rate=r, two_leg_rate=0.0, mean_tau_trg_s=0.23))
+        for preset, rs in (("paper", ([0.6, 0.3, 0.8, 0.9], [1.0, 1.0, 1.0, 0.0])), ("authors_gazebo", ([0.5] * 4,)))
+        for s, r in enumerate(rs)
+    ]
+    write_parquet_atomic(seed_trends(runs), data / "seed_trends_quick.parquet", provenance(kind="seed_trends"))
+    values, _ = results.read_table(results.write_summary(data, "quick"))
+    assert values["seeds.paper.n"] == 2 and values["seeds.authors_gazebo.n"] == 1
+    assert values["seeds.paper.mean_four_leg_rate.min"] == pytest.approx(0.65)
+    assert values["seeds.paper.all_or_nothing_share.max"] == 1.0
+    body = results.render_block(data, "quick")
+    assert (
+        "Over every seed trained under each preset, each swept under its own (`data/seed_trends_<profile>.parquet`): "
+        "`paper` (2 seeds) mean 0.65-0.75, median 0.70-1.00, slow and steep 0.30-1.00, cells exactly 0 or 1 0%-100%; "
+        "`authors_gazebo` (1 seed) mean 0.50-0.50" in body
+    )

@@ -19,7 +19,7 @@ No parameter is tuned here: the settings are the authors' values as the presets 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -89,7 +89,21 @@ TARGETS: tuple[Target, ...] = (
     ),
 )
 
-COLUMNS = ["trend", "label", "target", "measured", "met", "why", "n_cells", "trials_per_cell", "ablation_policy"]
+COLUMNS = [
+    "trend",
+    "label",
+    "target",
+    "measured",
+    "met",
+    "why",
+    "n_cells",
+    "trials_per_cell",
+    "ablation_policy",
+    "n_seeds",
+    "seeds_met",
+    "seeds_min",
+    "seeds_max",
+]
 SUMMARY_KEYS = (*(t.trend for t in TARGETS), "n_cells", "trials_per_cell")
 EFFECT_COLUMNS = ("factor", "trend", "left_out_delta", "left_out_se")
 
@@ -183,7 +197,9 @@ def _and(items: list[str]) -> str:
     return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
 
 
-def fidelity_table(summary: Mapping[str, Any], effects: pd.DataFrame) -> pd.DataFrame:
+def fidelity_table(
+    summary: Mapping[str, Any], effects: pd.DataFrame, seeds: pd.DataFrame | None = None
+) -> pd.DataFrame:
     """One row per :data:`TARGETS` trend: :data:`COLUMNS`.
 
     ``summary`` is :func:`run_summary` of the ``authors_gazebo`` sweep of the policy trained under
@@ -195,6 +211,10 @@ def fidelity_table(summary: Mapping[str, Any], effects: pd.DataFrame) -> pd.Data
     its target by more than :data:`~invland_lib.analysis.ablation.MOVES_SE` standard errors (any
     change, without a standard error, for the median and the all-or-nothing share), or that no
     single factor explains it.
+
+    ``seeds``, a :func:`seed_trends` table, adds each trend's spread over the policies trained
+    under the preset (:func:`seed_spread`: ``n_seeds``, ``seeds_met``, ``seeds_min``,
+    ``seeds_max``); without it ``n_seeds`` is 0 and the rest empty.
     """
     missing = [k for k in SUMMARY_KEYS if k not in summary]
     if missing:
@@ -203,6 +223,8 @@ def fidelity_table(summary: Mapping[str, Any], effects: pd.DataFrame) -> pd.Data
     if missing:
         raise ValueError(f"effects table lacks column(s) {missing}; pass the ablation's factor_effects table")
     rows_of_policy, policy = _effects_of_policy(effects)
+    no_spread = {"n_seeds": 0, "seeds_met": 0, "seeds_min": math.nan, "seeds_max": math.nan}
+    spread = seed_spread(seeds).set_index("trend") if seeds is not None else None
     rows = []
     for target in TARGETS:
         x = float(summary[target.trend])
@@ -218,9 +240,11 @@ def fidelity_table(summary: Mapping[str, Any], effects: pd.DataFrame) -> pd.Data
                 "n_cells": int(summary["n_cells"]),
                 "trials_per_cell": int(summary["trials_per_cell"]),
                 "ablation_policy": policy,
+                **(no_spread if spread is None else spread.loc[target.trend].to_dict()),
             }
         )
-    return pd.DataFrame(rows, columns=COLUMNS)
+    table = pd.DataFrame(rows, columns=COLUMNS)
+    return table.astype({"n_seeds": int, "seeds_met": int})
 
 
 # ------------------------------------------------------------------------------ the approach
@@ -343,4 +367,127 @@ def approach_figure(offsets: pd.DataFrame, title: str | None = None):
     ax.legend(fontsize=8, loc="best")
     if title:
         ax.set_title(title, fontsize=10)
+    return fig
+
+
+# --------------------------------------------------------------- the trends over training seeds
+#: One row per trained run of :func:`seed_trends`: its preset, training seed, whether it is the
+#: policy the pipeline evaluates (the highest final reward), and the figures of :func:`run_summary`.
+SEED_COLUMNS = ["preset", "seed", "chosen", *SUMMARY_KEYS, "weakest_phi_deg", "mean_tau_trg_s"]
+#: The columns :func:`seed_spread` adds per target trend (and :func:`fidelity_table` with seeds).
+SPREAD_COLUMNS = ["n_seeds", "seeds_met", "seeds_min", "seeds_max"]
+
+
+def seed_trends(runs: Iterable[tuple[str, int, bool, pd.DataFrame]]) -> pd.DataFrame:
+    """The target trends of every trained run, each swept under the preset it was trained in.
+
+    ``runs`` holds ``(preset, seed, chosen, rates)``, ``rates`` a landing-rate table of that run's
+    policy (:func:`run_summary`'s columns, plus ``mean_tau_trg_s``). How far the trends move
+    between training seeds says how much of a miss is the one policy the pipeline chose (the
+    phi = 30 column depends on its trigger timing, docs/reference.md §12) and how much is the
+    simulator. Columns: :data:`SEED_COLUMNS`, in the order given.
+    """
+    rows = []
+    for preset, seed, chosen, rates in runs:
+        if "mean_tau_trg_s" not in rates.columns:
+            raise ValueError(f"landing-rate table of {preset} seed {seed} lacks column 'mean_tau_trg_s'")
+        summary = run_summary(rates)
+        rows.append(
+            {
+                "preset": str(preset),
+                "seed": int(seed),
+                "chosen": bool(chosen),
+                **{k: summary[k] for k in SUMMARY_KEYS},
+                "weakest_phi_deg": float(summary["weakest_phi_deg"]),
+                "mean_tau_trg_s": float(rates["mean_tau_trg_s"].mean()),
+            }
+        )
+    if not rows:
+        raise ValueError("seed_trends needs at least one run")
+    table = pd.DataFrame(rows, columns=SEED_COLUMNS)
+    twice = table[table.duplicated(["preset", "seed"], keep=False)]
+    if len(twice):
+        raise ValueError(f"runs given twice: {sorted(set(zip(twice.preset, twice.seed)))}")
+    for preset, grp in table.groupby("preset", sort=False):
+        if int(grp["chosen"].sum()) != 1:
+            raise ValueError(f"preset {preset!r} needs exactly one chosen run, has {int(grp['chosen'].sum())}")
+    return table
+
+
+def seed_spread(seeds: pd.DataFrame, preset: str = PRESET) -> pd.DataFrame:
+    """Per :data:`TARGETS` trend, over the runs of ``preset`` in a :func:`seed_trends` table: how many
+    runs, how many of them meet the target, and the least and largest value. Columns: ``trend`` and
+    :data:`SPREAD_COLUMNS`."""
+    missing = [c for c in ("preset", *(t.trend for t in TARGETS)) if c not in seeds.columns]
+    if missing:
+        raise ValueError(f"seed table lacks column(s) {missing}; pass seed_trends()")
+    runs = seeds[seeds["preset"] == preset]
+    if runs.empty:
+        raise ValueError(f"seed table has no run of preset {preset!r}; it has {sorted(set(seeds['preset']))}")
+    rows = []
+    for target in TARGETS:
+        x = runs[target.trend].to_numpy(float)
+        rows.append(
+            {
+                "trend": target.trend,
+                "n_seeds": len(x),
+                "seeds_met": int(sum(bool(np.isfinite(v) and v in target.band) for v in x)),
+                "seeds_min": float(np.nanmin(x)),
+                "seeds_max": float(np.nanmax(x)),
+            }
+        )
+    return pd.DataFrame(rows, columns=["trend", *SPREAD_COLUMNS])
+
+
+def describe_seeds(seeds: pd.DataFrame) -> str:
+    """Each preset's target trends over its training seeds, in one generated paragraph."""
+    parts = []
+    for preset in seeds["preset"].drop_duplicates():
+        spread = seed_spread(seeds, preset).set_index("trend")
+        runs = seeds[seeds["preset"] == preset]
+        chosen = int(runs.loc[runs["chosen"], "seed"].iloc[0])
+        n = len(runs)
+        items = [
+            f"{t.label} {spread.loc[t.trend, 'seeds_min']:.2f}-{spread.loc[t.trend, 'seeds_max']:.2f} "
+            f"({int(spread.loc[t.trend, 'seeds_met'])} of {n} on target)"
+            for t in TARGETS
+        ]
+        met_by_one = sum(int(spread.loc[t.trend, "seeds_met"]) > 0 for t in TARGETS)
+        every = int(
+            sum(all(math.isfinite(r[t.trend]) and r[t.trend] in t.band for t in TARGETS) for _, r in runs.iterrows())
+        )
+        parts.append(
+            f"Under {preset}, over the {n} policies trained under it (seed {chosen} is the one evaluated): "
+            f"{_and(items)}. At least one seed meets {met_by_one} of the {len(TARGETS)} targets; "
+            f"{every} of the {n} seeds meet{'s' if every == 1 else ''} all {len(TARGETS)}."
+        )
+    return " ".join(parts)
+
+
+def seed_trends_figure(seeds: pd.DataFrame, title: str | None = None):
+    """One panel per target trend: each trained run's value (dots, the evaluated one ringed) per
+    preset, over the target band (shaded)."""
+    import matplotlib.pyplot as plt
+
+    presets = list(seeds["preset"].drop_duplicates())
+    fig, axes = plt.subplots(1, len(TARGETS), figsize=(3.0 * len(TARGETS), 3.4), layout="constrained")
+    for ax, target in zip(np.atleast_1d(axes), TARGETS):
+        lo = max(0.0, target.band.lo) if math.isfinite(target.band.lo) else 0.0
+        hi = min(1.0, target.band.hi) if math.isfinite(target.band.hi) else 1.0
+        ax.axhspan(lo, hi, color="tab:green", alpha=0.15, label="target band")
+        for i, preset in enumerate(presets):
+            runs = seeds[seeds["preset"] == preset]
+            jitter = np.linspace(-0.12, 0.12, len(runs)) if len(runs) > 1 else np.zeros(1)
+            ax.plot(i + jitter, runs[target.trend], "o", color=f"C{i}", ms=6, alpha=0.8)
+            pick = runs["chosen"].to_numpy(bool)
+            ax.plot(i + jitter[pick], runs[target.trend][pick], "o", mfc="none", mec="k", ms=11, mew=1.5)
+        ax.set_xticks(range(len(presets)), presets, fontsize=8)
+        ax.set_xlim(-0.6, len(presets) - 0.4)
+        ax.set_ylim(0, 1)
+        ax.set_title(f"{target.label}\n{target.text}", fontsize=8)
+        ax.grid(True, axis="y", alpha=0.3)
+    np.atleast_1d(axes)[0].set_ylabel("rate / share")
+    np.atleast_1d(axes)[0].legend(fontsize=7, loc="upper left")
+    if title:
+        fig.suptitle(title, fontsize=10)
     return fig

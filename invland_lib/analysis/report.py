@@ -1,8 +1,8 @@
 """``reports/index.html``, the landing page of a reproduction, rendered from a Jinja2 template.
 
 :func:`write_index` gathers what the page shows (links to the rendered notebooks, the claims
-table with its verdict counts, the fidelity table of the authors' simulator and its approach
-against their data, the figures and the
+table with its verdict counts, the fidelity table of the authors' simulator with the trends'
+spread over training seeds and its approach against their data, the figures and the
 landing clip as thumbnails, the provenance record) and renders ``templates/index.html.j2`` with
 autoescaping on, so no value can inject markup. The page is self-contained: plain HTML with inline CSS, no network.
 """
@@ -18,7 +18,13 @@ import jinja2
 import pandas as pd
 
 from invland_lib.analysis.claims import VERDICTS
-from invland_lib.analysis.fidelity import MIN_TRIALS_PER_CELL, PRESET, approach_by_phi, describe_approach
+from invland_lib.analysis.fidelity import (
+    MIN_TRIALS_PER_CELL,
+    PRESET,
+    approach_by_phi,
+    describe_approach,
+    describe_seeds,
+)
 from invland_lib.provenance import write_text_atomic
 
 TEMPLATE = "index.html.j2"
@@ -84,6 +90,13 @@ def _fidelity_context(fidelity_df: pd.DataFrame | None) -> dict[str, Any] | None
         raise ValueError(f"fidelity_df lacks column(s) {missing}")
     records = fidelity_df.to_dict("records")
     first = records[0]
+
+    def over_seeds(r: Mapping[str, Any]) -> str:
+        n = int(r.get("n_seeds") or 0)
+        if n == 0:
+            return ""
+        return f"{float(r['seeds_min']):.2f}-{float(r['seeds_max']):.2f} ({int(r['seeds_met'])} of {n} met)"
+
     return {
         "rows": [
             {
@@ -92,9 +105,11 @@ def _fidelity_context(fidelity_df: pd.DataFrame | None) -> dict[str, Any] | None
                 "measured": f"{float(r['measured']):.2f}",
                 "met": bool(r["met"]),
                 "why": r["why"],
+                "over_seeds": over_seeds(r),
             }
             for r in records
         ],
+        "has_seeds": any(int(r.get("n_seeds") or 0) > 0 for r in records),
         "n_met": int(fidelity_df["met"].astype(bool).sum()),
         "missed": [r.get("label") or r["trend"] for r in records if not bool(r["met"])],
         "n": len(records),
@@ -104,6 +119,12 @@ def _fidelity_context(fidelity_df: pd.DataFrame | None) -> dict[str, Any] | None
         "preset": PRESET,
         "min_trials_per_cell": MIN_TRIALS_PER_CELL,
     }
+
+
+def _seeds_text(seeds_df: pd.DataFrame | None) -> str:
+    """The trends over training seeds as :func:`~invland_lib.analysis.fidelity.describe_seeds`
+    reads them ("" without a table)."""
+    return "" if seeds_df is None or seeds_df.empty else describe_seeds(seeds_df)
 
 
 def _approach_context(approach_df: pd.DataFrame | None) -> dict[str, Any] | None:
@@ -138,6 +159,7 @@ def render_index(
     title: str = "invland: inverted landing by deep RL, reproduced",
     fidelity_df: pd.DataFrame | None = None,
     approach_df: pd.DataFrame | None = None,
+    seeds_df: pd.DataFrame | None = None,
 ) -> str:
     """The HTML of ``index.html`` (see :func:`write_index` for the arguments), without writing it."""
     out = Path(reports_dir)
@@ -169,6 +191,7 @@ def render_index(
         "verdict_counts": [(v, int(counts.get(v, 0))) for v in VERDICTS],
         "fidelity": _fidelity_context(fidelity_df),
         "approach": _approach_context(approach_df),
+        "seeds_text": _seeds_text(seeds_df),
         "figures": _figure_entries(figures or [], out),
         "provenance_rows": _provenance_rows(prov),
         "versions": list((prov.get("versions") or {}).items()),
@@ -185,6 +208,7 @@ def write_index(
     title: str = "invland: inverted landing by deep RL, reproduced",
     fidelity_df: pd.DataFrame | None = None,
     approach_df: pd.DataFrame | None = None,
+    seeds_df: pd.DataFrame | None = None,
 ) -> Path:
     """Write ``reports_dir/index.html`` atomically: notebooks, claims, fidelity, figures, provenance.
 
@@ -199,11 +223,14 @@ def write_index(
     :data:`FIDELITY_COLUMNS`, optionally ``label``, ``n_cells``, ``trials_per_cell`` and
     ``ablation_policy``); None or empty leaves the "Fidelity" section out. ``approach_df`` is the
     table of :func:`invland_lib.analysis.fidelity.approach_offsets`, shown in that section beside
-    the authors' data; None or empty leaves it out.
+    the authors' data; None or empty leaves it out. ``seeds_df``, the table of
+    :func:`invland_lib.analysis.fidelity.seed_trends`, adds its generated reading to that section
+    (the fidelity table's ``n_seeds``, ``seeds_met``, ``seeds_min`` and ``seeds_max`` fill its
+    "over seeds" column).
     """
     out = Path(reports_dir)
     out.mkdir(parents=True, exist_ok=True)
     path = out / "index.html"
-    html = render_index(out, notebooks, claims_df, provenance, figures, title, fidelity_df, approach_df)
+    html = render_index(out, notebooks, claims_df, provenance, figures, title, fidelity_df, approach_df, seeds_df)
     write_text_atomic(path, html)
     return path
