@@ -69,4 +69,5 @@ clean-outputs:
 	  reports/*.html reports/*.ipynb reports/.*.inputs.json
 	find data -maxdepth 1 -type f \( -name '*_quick.*' -o -name '*_paper.*' \) \
 	  ! -name 'summary_*.parquet' ! -name 'claims_*.parquet' ! -name 'fidelity_*.parquet' \
-	  ! -name 'ablation_effects_*.parquet' ! -name 'landing_rates_authors_gazebo_*.parquet' -delete
+	  ! -name 'ablation_effects_*.parquet' ! -name 'landing_rates_authors_gazebo_*.parquet' \
+	  ! -name 'seed_trends_*.parquet' -delete
