@@ -595,42 +595,49 @@ def seed_trends_path(data: Path, profile: str) -> Path:
 def step_seed_sweeps(
     by_preset: dict[str, list[Path]],
     chosen: dict[str, Path],
-    main_rates: dict[str, Path],
+    main_tables: dict[str, tuple[Path, Path]],
     runs_dir: Path,
     sweep: dict[str, Any],
     workers: int,
     plan: Plan,
-) -> list[tuple[str, int, bool, Path]]:
+) -> list[tuple[str, int, bool, Path, Path]]:
     """Sweep every trained run's policy under the preset it was trained in, as the chosen one's
-    (its table is ``main_rates[preset]``; the others' go to ``<run dir>/landing_rates.parquet``).
-    Returns ``(preset, seed, chosen, rates path)`` per run."""
+    (its rates and trials tables are ``main_tables[preset]``; the others' go to
+    ``<run dir>/landing_rates.parquet`` and ``landing_trials.parquet``). Returns
+    ``(preset, seed, chosen, rates path, trials path)`` per run."""
     entries = []
     for preset in PRESET_ORDER:
         for run_dir in by_preset[preset]:
             seed = int(run_dir.name.removeprefix("seed_"))
             policy = run_dir / "policy.zip"
             if policy.resolve() == Path(chosen[preset]).resolve():
-                entries.append((preset, seed, True, main_rates[preset]))
+                entries.append((preset, seed, True, *main_tables[preset]))
                 continue
             rates, trials = run_dir / "landing_rates.parquet", run_dir / "landing_trials.parquet"
             step_sweep(
                 f"sweep {run_dir.relative_to(runs_dir)}", policy, sweep, rates, trials, workers, plan, preset=preset
             )
-            entries.append((preset, seed, False, rates))
+            entries.append((preset, seed, False, rates, trials))
     return entries
 
 
-def step_seed_trends(entries: list[tuple[str, int, bool, Path]], data: Path, profile: str, plan: Plan) -> Path | None:
+def step_seed_trends(
+    entries: list[tuple[str, int, bool, Path, Path]], data: Path, profile: str, plan: Plan
+) -> Path | None:
     """``data/seed_trends_<profile>.parquet``: the target trends of every trained run
-    (:func:`invland_lib.analysis.fidelity.seed_trends`)."""
+    (:func:`invland_lib.analysis.fidelity.seed_trends`), with its sweep's tables
+    (``rates_path``, ``trials_path``, relative to the repository) for the claims per seed."""
 
     def build() -> tuple[pd.DataFrame, list[int]]:
         from invland_lib.analysis.fidelity import seed_trends
 
-        runs = [(preset, seed, chosen, pd.read_parquet(path)) for preset, seed, chosen, path in entries]
-        return seed_trends(runs), sorted({seed for _, seed, _, _ in entries})
+        runs = [(preset, seed, chosen, pd.read_parquet(rates)) for preset, seed, chosen, rates, _ in entries]
+        table = seed_trends(runs).assign(
+            rates_path=[_rel(e[3]) for e in entries], trials_path=[_rel(e[4]) for e in entries]
+        )
+        return table, sorted({e[1] for e in entries})
 
-    inputs = [path for *_, path in entries]
+    inputs = [p for e in entries for p in e[3:]]
     return step_derived("seed trends", seed_trends_path(data, profile), inputs, build, plan, profile, "seed_trends")
 
 
@@ -741,9 +748,11 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
     timings["authors_sweep_s"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     rates_path = data / f"landing_rates_{profile}.parquet"  # notebook 03_landing_rates sweeps the chosen one
-    seed_runs = step_seed_sweeps(
-        by_preset, chosen, {"paper": rates_path, "authors_gazebo": authors_rates}, runs_dir, sweep, workers, plan
-    )
+    main_tables = {
+        "paper": (rates_path, data / f"landing_trials_{profile}.parquet"),
+        "authors_gazebo": (authors_rates, authors_trials),
+    }
+    seed_runs = step_seed_sweeps(by_preset, chosen, main_tables, runs_dir, sweep, workers, plan)
     timings["seed_sweeps_s"] = time.perf_counter() - t0
     step_convergence(authors_dirs, data / f"reward_convergence_authors_gazebo_{profile}.parquet", profile, plan)
 
@@ -858,8 +867,19 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
     claim_inputs = [data / f"{name}_{profile}.parquet" for name in CLAIM_INPUTS]
     claim_inputs += [data / f"{name}_authors_gazebo_{profile}.parquet" for name in CLAIM_INPUTS]
     claim_inputs = [p for p in claim_inputs if p.exists() or str(p.resolve()) in plan.changing]
+    if seeds_path is not None:  # and, through it, every seed's sweep tables
+        claim_inputs.append(seeds_path)
     run_notebook(
-        "07_summary", {**common, "measured_json": "", "presets": list(PRESET_ORDER)}, reports, claim_inputs, plan
+        "07_summary",
+        {
+            **common,
+            "measured_json": "",
+            "presets": list(PRESET_ORDER),
+            "seed_trends": str(seeds_path) if seeds_path is not None else "",
+        },
+        reports,
+        claim_inputs,
+        plan,
     )
     timings["notebooks_s"] = time.perf_counter() - t0
 

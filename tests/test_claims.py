@@ -336,3 +336,69 @@ def test_load_measured(tmp_path):
     bad.write_text("[1, 2]")
     with pytest.raises(ValueError, match="must hold a JSON object, got list"):
         load_measured(bad)
+
+
+def _sweep(rates: list[float], two_leg_failures: bool = True):
+    """A 2 x 2 sweep (V 1.5, 3.0 m/s; phi 30, 60 deg) of 4 trials per cell: the rates and trials."""
+    import pandas as pd
+
+    from invland_lib.analysis.evaluation import landing_rates
+
+    rows = []
+    for (v, phi), rate in zip([(1.5, 30.0), (1.5, 60.0), (3.0, 30.0), (3.0, 60.0)], rates):
+        four = round(4 * rate)
+        for k in range(4):
+            rows.append(
+                {
+                    "v_mps": v,
+                    "phi_deg": phi,
+                    "trial": k,
+                    "triggered": True,
+                    "four_leg": k < four,
+                    "two_leg": k >= four and two_leg_failures,
+                    "body_contact": k >= four and not two_leg_failures,
+                    "tau_trg_s": 0.23,
+                    "my_nmm": 7.9,
+                    "reward": 0.5,
+                }
+            )
+    trials = pd.DataFrame(rows)
+    return landing_rates(trials), trials
+
+
+def test_seed_verdicts_judge_each_seeds_sweep():
+    from invland_lib.analysis.claims import SWEEP_CLAIMS, over_seeds, seed_verdicts
+
+    good = _sweep([0.75, 0.25, 1.0, 0.75])  # mean 0.6875, slow and steep 0.25, phi = 60 the weakest
+    bad = _sweep([0.0, 1.0, 1.0, 1.0], two_leg_failures=False)  # phi = 30 weakest; failures body contacts
+    v = seed_verdicts([(0, True, *good), (3, False, *bad)])
+    assert list(v.columns) == ["id", "seed", "chosen", "measured", "verdict"]
+    assert set(v["id"]) == set(SWEEP_CLAIMS) and len(v) == 2 * len(SWEEP_CLAIMS)
+    by = v.set_index(["id", "seed"])["verdict"]
+    assert by[("rate_mean", 0)] == "holds" and by[("rate_mean", 3)] == "partly"  # 0.6875; 0.75
+    assert by[("slow_steep", 0)] == "holds" and by[("slow_steep", 3)] == "does not hold"  # 0.25; 1.0
+    assert by[("phi30", 0)] == "does not hold" and by[("phi30", 3)] == "holds"
+    assert by[("two_leg_failures", 0)] == "holds" and by[("two_leg_failures", 3)] == "does not hold"
+    # The chosen seed's verdicts are those of the claims table of its own sweep.
+    from invland_lib.analysis.tables import sweep_measures
+
+    table = claims(sweep_measures(*good)).set_index("id")["verdict"]
+    assert all(by[(i, 0)] == table[i] for i in SWEEP_CLAIMS)
+    spread = over_seeds(v)
+    assert spread["slow_steep"] == "holds 1, does not hold 1 (of 2 seeds)"
+    assert spread["tau_trg"] == "holds 2 (of 2 seeds)"
+    with pytest.raises(ValueError, match="at least one run"):
+        seed_verdicts([])
+    with pytest.raises(ValueError, match=r"a seed is given twice: \[0\]"):
+        seed_verdicts([(0, True, *good), (0, False, *bad)])
+
+
+def test_with_over_seeds_fills_the_sweep_claims_only():
+    from invland_lib.analysis.claims import SWEEP_CLAIMS, seed_verdicts, with_over_seeds
+
+    table = claims({"rate_mean": 0.65})
+    v = seed_verdicts([(0, True, *_sweep([0.75, 0.25, 0.75, 1.0]))])
+    out = with_over_seeds(table, v).set_index("id")["over_seeds"]
+    assert out["rate_mean"] == "holds 1 (of 1 seed)" and out["convergence"] == ""
+    assert (out[list(SWEEP_CLAIMS)] != "").all()
+    assert (with_over_seeds(table, None)["over_seeds"] == "").all()

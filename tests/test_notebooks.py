@@ -320,7 +320,19 @@ def test_06_policy_region(nb06, work):
 
 
 def test_07_summary_and_html(nb01, nb03, nb04, nb06, work, kernel):
-    out = run("07_summary", work, kernel, profile=PROFILE, measured_json="", **DIRS(work))
+    from invland_lib.analysis.fidelity import seed_trends
+
+    # Two seeds under the paper preset: the sweep of notebook 03 (chosen) and one landing every trial.
+    rates_p, trials_p = (work["data"] / f"landing_{k}_{PROFILE}.parquet" for k in ("rates", "trials"))
+    rates1_p, trials1_p = work["data"] / "seed1_rates.parquet", work["data"] / "seed1_trials.parquet"
+    pd.read_parquet(rates_p).assign(four_leg_rate=1.0, two_leg_rate=0.0).to_parquet(rates1_p)
+    pd.read_parquet(trials_p).assign(four_leg=True, two_leg=False).to_parquet(trials1_p)
+    seeds = seed_trends([("paper", 0, True, pd.read_parquet(rates_p)), ("paper", 1, False, pd.read_parquet(rates1_p))])
+    seeds_p = work["data"] / f"seed_trends_{PROFILE}.parquet"
+    seeds.assign(rates_path=[str(rates_p), str(rates1_p)], trials_path=[str(trials_p), str(trials1_p)]).to_parquet(
+        seeds_p
+    )
+    out = run("07_summary", work, kernel, profile=PROFILE, measured_json="", seed_trends=str(seeds_p), **DIRS(work))
     claims = pd.read_parquet(work["data"] / f"claims_{PROFILE}.parquet")
     # What the tiny inputs must give: two 600-episode runs whose reward rises past 0.8 near episode
     # 400-500 and ends near 0.88, and an untrained policy that never triggers, so every simulated
@@ -343,6 +355,13 @@ def test_07_summary_and_html(nb01, nb03, nb04, nb06, work, kernel):
         "pgpe_rollouts": "not tested",
     }
     assert claims.set_index("id")["verdict"].to_dict() == expected
+    # The sweep's claims again for each seed: the chosen one's verdict, and the all-landing seed's.
+    over = claims.set_index("id")["over_seeds"]
+    assert over["slow_steep"] == "holds 1, does not hold 1 (of 2 seeds)"
+    assert over["fast"] == "holds 1, does not hold 1 (of 2 seeds)"
+    assert over["rate_mean"] == "does not hold 2 (of 2 seeds)"  # 0 and 1, both far from 0.65
+    assert over["tau_trg"] == "not tested 2 (of 2 seeds)"  # no trial triggered
+    assert over["convergence"] == "" and over["experiments"] == ""
     # The index page (written by scripts/reproduce.py) links the figures and shows the verdicts.
     from invland_lib.analysis.report import write_index
 

@@ -153,3 +153,15 @@ def test_index_shows_the_trends_over_training_seeds(tmp_path):
     assert "<h3>The trends over training seeds</h3>" in page and str(escape(describe_seeds(seeds))) in page
     plain = render_index(tmp_path, [], None, None, fidelity_df=_fidelity())
     assert "over training seeds" not in plain and "seeds-cell" not in plain
+
+
+def test_index_shows_the_claims_over_training_seeds(tmp_path):
+    table = claims({"rate_mean": 0.65, "rate_median": 0.9}).assign(over_seeds="")
+    table.loc[table["id"] == "rate_mean", "over_seeds"] = "holds 1, partly 4 (of 5 seeds)"
+    page = render_index(tmp_path, [], table, {})
+    assert "<th>over training seeds</th>" in page
+    assert '<td class="claim-seeds">holds 1, partly 4 (of 5 seeds)</td>' in page
+    assert page.count('<td class="claim-seeds"></td>') == len(table) - 1
+    assert "judges the claims a landing sweep decides for every seed" in page
+    plain = render_index(tmp_path, [], claims({"rate_mean": 0.65}), {})
+    assert "over training seeds" not in plain and "claim-seeds" not in plain

@@ -278,15 +278,19 @@ def test_seed_sweeps_sweep_every_run_but_the_chosen_one(rp, tmp_path):
         "authors_gazebo": [runs / "authors_gazebo" / "seed_0", runs / "authors_gazebo" / "seed_1"],
     }
     chosen = {"paper": runs / "seed_1" / "policy.zip", "authors_gazebo": runs / "authors_gazebo/seed_0/policy.zip"}
-    main = {"paper": tmp_path / "landing_rates_quick.parquet", "authors_gazebo": tmp_path / "authors.parquet"}
+    main = {
+        "paper": (tmp_path / "landing_rates_quick.parquet", tmp_path / "landing_trials_quick.parquet"),
+        "authors_gazebo": (tmp_path / "authors.parquet", tmp_path / "authors_trials.parquet"),
+    }
     plan = rp.Plan(dry_run=True)
     sweep = {"n_v": 2, "n_phi": 2, "trials": 2, "seed": 0}
     entries = rp.step_seed_sweeps(by_preset, chosen, main, runs, sweep, 1, plan)
+    a1 = runs / "authors_gazebo" / "seed_1"
     assert entries == [
-        ("paper", 0, False, runs / "seed_0" / "landing_rates.parquet"),
-        ("paper", 1, True, main["paper"]),
-        ("authors_gazebo", 0, True, main["authors_gazebo"]),
-        ("authors_gazebo", 1, False, runs / "authors_gazebo" / "seed_1" / "landing_rates.parquet"),
+        ("paper", 0, False, runs / "seed_0" / "landing_rates.parquet", runs / "seed_0" / "landing_trials.parquet"),
+        ("paper", 1, True, *main["paper"]),
+        ("authors_gazebo", 0, True, *main["authors_gazebo"]),
+        ("authors_gazebo", 1, False, a1 / "landing_rates.parquet", a1 / "landing_trials.parquet"),
     ]
     # The policies do not exist yet (training writes them): the two sweeps are planned, nothing else.
     assert [(d.step, d.action) for d in plan.decisions] == [
@@ -309,10 +313,14 @@ def test_the_seed_trends_step_tabulates_every_run_and_feeds_the_fidelity_table(r
         write_parquet_atomic(table.assign(four_leg_rate=r, two_leg_rate=0.0, mean_tau_trg_s=0.23), path)
         return path
 
+    def trials(path):  # only its hash matters here
+        write_parquet_atomic(pd.DataFrame({"trial": [0]}), path)
+        return path
+
     entries = [
-        ("authors_gazebo", 0, True, rates(data / "a0.parquet", [0.6, 0.3, 0.8, 0.9])),
-        ("authors_gazebo", 1, False, rates(data / "a1.parquet", [1.0, 1.0, 1.0, 0.0])),
-        ("paper", 0, True, rates(data / "p0.parquet", [1.0, 0.2, 1.0, 1.0])),
+        ("authors_gazebo", 0, True, rates(data / "a0.parquet", [0.6, 0.3, 0.8, 0.9]), trials(data / "t0.parquet")),
+        ("authors_gazebo", 1, False, rates(data / "a1.parquet", [1.0, 1.0, 1.0, 0.0]), trials(data / "t1.parquet")),
+        ("paper", 0, True, rates(data / "p0.parquet", [1.0, 0.2, 1.0, 1.0]), trials(data / "t2.parquet")),
     ]
     plan = rp.Plan()
     path = rp.step_seed_trends(entries, data, "quick", plan)
@@ -324,6 +332,8 @@ def test_the_seed_trends_step_tabulates_every_run_and_feeds_the_fidelity_table(r
         ["paper", 0, True],
     ]
     assert table["mean_four_leg_rate"].tolist() == pytest.approx([0.65, 0.75, 0.8])
+    assert table["rates_path"].tolist() == [str(data / n) for n in ("a0.parquet", "a1.parquet", "p0.parquet")]
+    assert table["trials_path"].tolist() == [str(data / n) for n in ("t0.parquet", "t1.parquet", "t2.parquet")]
     prov = read_parquet_provenance(path)
     assert prov["kind"] == "seed_trends" and prov["seeds"] == [0, 1]
     rp.step_seed_trends(entries, data, "quick", plan)
@@ -331,6 +341,9 @@ def test_the_seed_trends_step_tabulates_every_run_and_feeds_the_fidelity_table(r
     rates(data / "a1.parquet", [0.0, 1.0, 1.0, 0.0])
     rp.step_seed_trends(entries, data, "quick", plan)
     assert plan.decisions[-1].action == "rerun" and "a1.parquet" in plan.decisions[-1].reason
+    write_parquet_atomic(pd.DataFrame({"trial": [0, 1]}), data / "t1.parquet")  # a trials table alone changed
+    rp.step_seed_trends(entries, data, "quick", plan)
+    assert plan.decisions[-1].action == "rerun" and "t1.parquet" in plan.decisions[-1].reason
     # The fidelity table reads it once it exists: the spread over the authors_gazebo seeds.
     effects, authors = rp.fidelity_inputs(data, "quick")[:2]
     assert rp.fidelity_inputs(data, "quick")[2:] == [path]

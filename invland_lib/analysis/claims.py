@@ -8,6 +8,9 @@
 * :func:`claims`: the claims table for a ``measured`` dict (see
   :func:`invland_lib.analysis.tables.measure_from_data`, or :func:`load_measured` for a JSON file).
 * :data:`VERDICTS`: "holds", "partly", "does not hold", "not tested".
+* :func:`seed_verdicts` and :func:`over_seeds`: the claims one landing sweep decides
+  (:data:`SWEEP_CLAIMS`), judged again for the sweep of every trained seed, so a verdict can be
+  read against the spread between training seeds.
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ from __future__ import annotations
 import json
 import math
 import os
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -24,7 +27,7 @@ import numpy as np
 import pandas as pd
 
 from invland_lib.analysis.efficiency import CLAIM_GRID, CLAIM_METHOD
-from invland_lib.analysis.tables import is_finite_number
+from invland_lib.analysis.tables import is_finite_number, sweep_measures
 from invland_lib.facts import CONVERGENCE_LEVEL, PUBLISHED, REGIONS
 
 VERDICTS = ("holds", "partly", "does not hold", "not tested")
@@ -513,6 +516,63 @@ def claims(measured: Mapping[str, Any]) -> pd.DataFrame:
             {"claim": c.claim, "paper": c.paper, "measured": text, "verdict": verdict, "rule": c.rule, "id": c.id}
         )
     return pd.DataFrame(rows, columns=["claim", "paper", "measured", "verdict", "rule", "id"])
+
+
+#: The claims whose measured values come from one landing sweep alone (its rates and trials,
+#: :func:`invland_lib.analysis.tables.sweep_measures`): :func:`seed_verdicts` judges them again for
+#: every trained seed's sweep.
+SWEEP_CLAIMS = (
+    "tau_trg",
+    "my",
+    "rate_mean",
+    "rate_median",
+    "slow_steep",
+    "slow_shallow",
+    "fast",
+    "phi30",
+    "two_leg_failures",
+)
+
+
+def seed_verdicts(runs: Iterable[tuple[int, bool, pd.DataFrame, pd.DataFrame]]) -> pd.DataFrame:
+    """The :data:`SWEEP_CLAIMS` judged for each trained seed's own sweep.
+
+    ``runs`` holds ``(seed, chosen, rates, trials)``: a seed's landing-rate and trial tables under
+    one preset, ``chosen`` marking the policy the claims table judges. Columns ``id``, ``seed``,
+    ``chosen``, ``measured`` and ``verdict``, one row per claim and seed.
+    """
+    rows = []
+    for seed, chosen, rates, trials in runs:
+        table = claims(sweep_measures(rates, trials))
+        for r in table[table["id"].isin(SWEEP_CLAIMS)].itertuples():
+            rows.append(
+                {"id": r.id, "seed": int(seed), "chosen": bool(chosen), "measured": r.measured, "verdict": r.verdict}
+            )
+    if not rows:
+        raise ValueError("seed_verdicts needs at least one run")
+    table = pd.DataFrame(rows, columns=["id", "seed", "chosen", "measured", "verdict"])
+    twice = sorted({int(x) for x in table.loc[table.duplicated(["id", "seed"]), "seed"]})
+    if twice:
+        raise ValueError(f"a seed is given twice: {twice}")
+    return table
+
+
+def over_seeds(verdicts: pd.DataFrame) -> dict[str, str]:
+    """Per claim id of a :func:`seed_verdicts` table, how its verdicts fall over the seeds, e.g.
+    "holds 1, partly 3, does not hold 1 (of 5 seeds)"."""
+    out = {}
+    for claim_id, grp in verdicts.groupby("id", sort=False):
+        counts = grp["verdict"].value_counts()
+        parts = [f"{v} {int(counts[v])}" for v in VERDICTS if v in counts]
+        out[str(claim_id)] = f"{', '.join(parts)} (of {len(grp)} seed{'' if len(grp) == 1 else 's'})"
+    return out
+
+
+def with_over_seeds(table: pd.DataFrame, verdicts: pd.DataFrame | None) -> pd.DataFrame:
+    """``table`` (of :func:`claims`) with an ``over_seeds`` column: :func:`over_seeds` of
+    ``verdicts`` for the :data:`SWEEP_CLAIMS`, "" for the other claims and without ``verdicts``."""
+    spread = over_seeds(verdicts) if verdicts is not None and len(verdicts) else {}
+    return table.assign(over_seeds=[spread.get(i, "") for i in table["id"]])
 
 
 def _present(x: Any) -> bool:

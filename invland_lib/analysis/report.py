@@ -177,6 +177,7 @@ def render_index(
                 "measured": r["measured"],
                 "verdict": str(r["verdict"]),
                 "rule": r.get("rule", ""),
+                "over_seeds": r["over_seeds"] if isinstance(r.get("over_seeds"), str) else "",
             }
             for r in claims_df.to_dict("records")
         ]
@@ -188,6 +189,7 @@ def render_index(
         "title": title,
         "notebooks": [{"title": t, "href": f, "description": d} for t, f, d in notebooks],
         "claims": claim_rows,
+        "claims_over_seeds": any(r["over_seeds"] for r in claim_rows),
         "verdict_counts": [(v, int(counts.get(v, 0))) for v in VERDICTS],
         "fidelity": _fidelity_context(fidelity_df),
         "approach": _approach_context(approach_df),

@@ -9,7 +9,8 @@
   Fig. 6 is drawn from (docs/reference.md §8.5); :func:`trigger_boundary_tau` reads the
   trigger boundary off it.
 * :func:`measure_from_data`: the ``measured`` dict that :func:`invland_lib.analysis.claims.claims`
-  judges, from the tables the notebooks write into ``data/`` for one profile.
+  judges, from the tables the notebooks write into ``data/`` for one profile;
+  :func:`sweep_measures` is its part that one landing sweep gives.
 """
 
 from __future__ import annotations
@@ -210,6 +211,42 @@ def trigger_boundary_tau(region: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def sweep_measures(rates: pd.DataFrame | None, trials: pd.DataFrame | None = None) -> dict[str, Any]:
+    """The ``measured`` keys of one policy's landing sweep: from its per-cell ``rates`` the grid's
+    mean and median, the region means, the weakest column and how often phi = 30 is a row's lowest
+    cell; from its ``trials`` the mean tau and My at the trigger and the two-leg share of the
+    failures. Either table may be None (its keys are left out)."""
+    m: dict[str, Any] = {}
+    if rates is not None:
+        s = summarize_rates(rates)
+        m["rate_mean"] = s["mean_four_leg_rate"]
+        m["rate_median"] = s["median_four_leg_rate"]
+        for key in ("slow_steep_mean", "fast_mean"):
+            if is_finite_number(s[key]):
+                m[key] = s[key]
+        shallow = rates[REGIONS["slow_shallow"].mask(rates.v_mps, rates.phi_deg)]["four_leg_rate"]
+        if len(shallow):
+            m["slow_shallow_mean"] = float(shallow.mean())
+        phis = np.unique(rates["phi_deg"].to_numpy(float))
+        if phis.size > 1 and np.isclose(phis.min(), PUBLISHED["weakest_phi_deg"]):
+            m["weakest_phi"] = s["weakest_phi_deg"]
+            wide = rates.pivot_table(index="v_mps", columns="phi_deg", values="four_leg_rate")
+            col_weak = wide.columns[np.isclose(wide.columns.to_numpy(float), PUBLISHED["weakest_phi_deg"])][0]
+            m["phi30_weakest_share"] = float((wide[col_weak] <= wide.min(axis=1) + 1e-12).mean())
+        m["n_cells"] = int(len(rates))
+    if trials is not None:
+        trig = trials[trials["triggered"].astype(bool)]
+        if len(trig):
+            m["tau_trg_mean"] = float(trig["tau_trg_s"].mean())
+            m["my_mean"] = float(trig["my_nmm"].mean())
+            m["actions_source"] = "landing sweep"
+        failures = trials[~trials["four_leg"].astype(bool)]
+        if len(failures):
+            m["two_leg_share_of_failures"] = float(failures["two_leg"].astype(bool).mean())
+        m["n_trials"] = int(len(trials))
+    return m
+
+
 def measure_from_data(data_dir: str | os.PathLike[str], profile: str) -> dict[str, Any]:
     """The ``measured`` dict for :func:`invland_lib.analysis.claims.claims`, from ``data_dir/*_<profile>.parquet``.
 
@@ -241,35 +278,12 @@ def measure_from_data(data_dir: str | os.PathLike[str], profile: str) -> dict[st
             m["tau_trg_per_seed"] = taus
         if mys:
             m["my_per_seed"] = mys
-    if path("landing_rates").exists():
-        rates = pd.read_parquet(path("landing_rates"))
-        s = summarize_rates(rates)
-        m["rate_mean"] = s["mean_four_leg_rate"]
-        m["rate_median"] = s["median_four_leg_rate"]
-        for key in ("slow_steep_mean", "fast_mean"):
-            if is_finite_number(s[key]):
-                m[key] = s[key]
-        shallow = rates[REGIONS["slow_shallow"].mask(rates.v_mps, rates.phi_deg)]["four_leg_rate"]
-        if len(shallow):
-            m["slow_shallow_mean"] = float(shallow.mean())
-        phis = np.unique(rates["phi_deg"].to_numpy(float))
-        if phis.size > 1 and np.isclose(phis.min(), PUBLISHED["weakest_phi_deg"]):
-            m["weakest_phi"] = s["weakest_phi_deg"]
-            wide = rates.pivot_table(index="v_mps", columns="phi_deg", values="four_leg_rate")
-            col_weak = wide.columns[np.isclose(wide.columns.to_numpy(float), PUBLISHED["weakest_phi_deg"])][0]
-            m["phi30_weakest_share"] = float((wide[col_weak] <= wide.min(axis=1) + 1e-12).mean())
-        m["n_cells"] = int(len(rates))
-    if path("landing_trials").exists():
-        trials = pd.read_parquet(path("landing_trials"))
-        trig = trials[trials["triggered"].astype(bool)]
-        if len(trig):
-            m["tau_trg_mean"] = float(trig["tau_trg_s"].mean())
-            m["my_mean"] = float(trig["my_nmm"].mean())
-            m["actions_source"] = "landing sweep"
-        failures = trials[~trials["four_leg"].astype(bool)]
-        if len(failures):
-            m["two_leg_share_of_failures"] = float(failures["two_leg"].astype(bool).mean())
-        m["n_trials"] = int(len(trials))
+    m.update(
+        sweep_measures(
+            pd.read_parquet(path("landing_rates")) if path("landing_rates").exists() else None,
+            pd.read_parquet(path("landing_trials")) if path("landing_trials").exists() else None,
+        )
+    )
     if path("experiment_comparison").exists():
         e = pd.read_parquet(path("experiment_comparison"))
         m["experiment_trials"] = [
