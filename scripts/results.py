@@ -530,27 +530,34 @@ SPEED_TARGETS: tuple[dict[str, Any], ...] = (
 )  # fmt: skip
 
 
-def _speed_figure(data: Path, source: str, field: str) -> float:
-    """One measured figure of a speed target (NaN when its table is absent)."""
+def _speed_figure(data: Path, source: str, field: str) -> tuple[float, str]:
+    """One measured figure of a speed target and, when it is NaN, why ("" when its table is absent).
+
+    A wall time (``time.*`` of a summary) counts only from a run that ran every step: one that
+    reused some says nothing about the time of the whole pipeline."""
     path = Path(data) / source
     if not path.is_file():
-        return math.nan
+        return math.nan, ""
     frame = pd.read_parquet(path)
     if "key" in frame.columns and list(frame.columns[:2]) == ["key", "value"]:
         values = dict(zip(frame["key"], frame["value"]))
-        return float(values.get(field, math.nan))
+        steps, run = values.get("time.steps", math.nan), values.get("time.steps_run", math.nan)
+        if field.startswith("time.") and math.isfinite(steps) and math.isfinite(run) and run < steps:
+            return math.nan, f"the last run reused {steps - run:.0f} of its {steps:.0f} steps"
+        return float(values.get(field, math.nan)), ""
     if field not in frame.columns:
         raise ResultsError(f"{path} has no column {field!r}")
-    return float(frame[field].iloc[0])
+    return float(frame[field].iloc[0]), ""
 
 
 def speed_targets(data: Path) -> pd.DataFrame:
-    """Each speed target with its measured figure and whether it is met (NaN, None: not measured)."""
+    """Each speed target with its measured figure and whether it is met (NaN, None: not measured,
+    for the reason in ``why_not``)."""
     rows = []
     for t in SPEED_TARGETS:
-        x = _speed_figure(data, t["source"], t["field"])
+        x, why_not = _speed_figure(data, t["source"], t["field"])
         met = None if math.isnan(x) else bool(x >= t["goal"] if t["op"] == ">=" else x <= t["goal"])
-        rows.append({**t, "measured": x, "met": met})
+        rows.append({**t, "measured": x, "met": met, "why_not": why_not})
     return pd.DataFrame(rows)
 
 
@@ -571,6 +578,9 @@ def _targets_line(data: Path) -> str:
         for r in measured.itertuples()
     ]
     text = f"- **Speed targets** ({int(measured['met'].sum())} of {len(measured)} met): " + "; ".join(parts) + "."
+    unmeasured = t[t["met"].isna() & (t["why_not"] != "")]
+    if len(unmeasured):
+        text += " Not measured: " + "; ".join(f"{r.target} ({r.why_not})" for r in unmeasured.itertuples()) + "."
     path = Path(data) / "bench_sac.parquet"
     if path.is_file():
         b = pd.read_parquet(path).iloc[0]

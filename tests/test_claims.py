@@ -339,30 +339,15 @@ def test_load_measured(tmp_path):
 
 
 def _sweep(rates: list[float], two_leg_failures: bool = True):
-    """A 2 x 2 sweep (V 1.5, 3.0 m/s; phi 30, 60 deg) of 4 trials per cell: the rates and trials."""
-    import pandas as pd
+    """A 2 x 2 sweep (V 1.5, 3.0 m/s; phi 30, 60 deg) of 4 trials per cell: the rates and trials;
+    the failures two-leg landings or body contacts."""
+    from synthetic import sweep_trials
 
     from invland_lib.analysis.evaluation import landing_rates
 
-    rows = []
-    for (v, phi), rate in zip([(1.5, 30.0), (1.5, 60.0), (3.0, 30.0), (3.0, 60.0)], rates):
-        four = round(4 * rate)
-        for k in range(4):
-            rows.append(
-                {
-                    "v_mps": v,
-                    "phi_deg": phi,
-                    "trial": k,
-                    "triggered": True,
-                    "four_leg": k < four,
-                    "two_leg": k >= four and two_leg_failures,
-                    "body_contact": k >= four and not two_leg_failures,
-                    "tau_trg_s": 0.23,
-                    "my_nmm": 7.9,
-                    "reward": 0.5,
-                }
-            )
-    trials = pd.DataFrame(rows)
+    four = [round(4 * r) for r in rates]
+    two = [4 - n if two_leg_failures else 0 for n in four]
+    trials = sweep_trials([(1.5, 30.0), (1.5, 60.0), (3.0, 30.0), (3.0, 60.0)], four, two, 4, tau_trg_s=0.23)
     return landing_rates(trials), trials
 
 

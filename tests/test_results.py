@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from synthetic import sweep_trials
 
 from invland_lib.analysis import claims as claims_module
 from invland_lib.analysis import tables
@@ -53,25 +54,7 @@ def test_a_number_changed_by_hand_is_caught(results, tmp_path):
 
 # ------------------------------------------------------------------------------ summary from tables
 def _trials(counts_four: list[int], counts_two: list[int], n: int) -> pd.DataFrame:
-    rows = []
-    cells = [(1.5, 30.0), (1.5, 90.0), (3.5, 30.0), (3.5, 90.0)]
-    for (v, phi), four, two in zip(cells, counts_four, counts_two):
-        for k in range(n):
-            rows.append(
-                {
-                    "v_mps": v,
-                    "phi_deg": phi,
-                    "trial": k,
-                    "triggered": True,
-                    "four_leg": k < four,
-                    "two_leg": four <= k < four + two,
-                    "body_contact": k >= four + two,
-                    "tau_trg_s": 0.22,
-                    "my_nmm": 7.9,
-                    "reward": 0.5,
-                }
-            )
-    return pd.DataFrame(rows)
+    return sweep_trials([(1.5, 30.0), (1.5, 90.0), (3.5, 30.0), (3.5, 90.0)], counts_four, counts_two, n)
 
 
 @pytest.fixture
@@ -232,6 +215,19 @@ def test_speed_targets_are_judged_at_their_goals(results, tmp_path):
     assert line.startswith("- **Speed targets** (3 of 5 met)")
     assert "1.30x against <= 1.30x (not met)" in line  # 1.301 shown at two digits, still judged exactly
     assert "8.0 min against <= 8.0 min (not met)" in line
+    # A run that reused steps does not time the pipeline: its wall times are not judged.
+    partial = {"time.total_s": 300.0, "time.train_s": 0.0, "time.steps": 34.0, "time.steps_run": 22.0}
+    _key_value(tmp_path / "summary_paper.parquet", partial, "summary")
+    paper = results.speed_targets(tmp_path)
+    paper = paper[paper["source"] == "summary_paper.parquet"]
+    assert paper["met"].isna().all() and (paper["why_not"] == "the last run reused 12 of its 34 steps").all()
+    line = results._targets_line(tmp_path)
+    assert line.startswith("- **Speed targets** (2 of 3 met)")
+    assert (
+        "Not measured: paper profile training (5 seeds x 7000 episodes per preset, both presets, and the no-DR "
+        "run) (the last run reused 12 of its 34 steps); make reproduce PROFILE=paper (both presets) (the last run "
+        "reused 12 of its 34 steps)." in line
+    )
 
 
 def test_the_batched_step_split_in_the_readme_comes_from_bench_sac(results, tmp_path):
