@@ -652,11 +652,6 @@ def fidelity_inputs(data: Path, profile: str, plan: Plan | None = None) -> list[
     return inputs
 
 
-def fidelity_key(data: Path, profile: str) -> dict[str, Any]:
-    """What the fidelity table depends on: the hashes of its inputs and the analysis code digest."""
-    return derived_key(fidelity_inputs(data, profile))
-
-
 def step_fidelity(data: Path, profile: str, plan: Plan) -> Path | None:
     """``data/fidelity_<profile>.parquet``: each target trend under authors_gazebo, met or not and
     why, with its spread over training seeds (:func:`invland_lib.analysis.fidelity.fidelity_table`)."""

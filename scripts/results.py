@@ -366,11 +366,14 @@ SEED_TRENDS = {
 
 def _seeds(s: Mapping[str, float]) -> str:
     """The trends' range over every seed trained under each preset ("" without them)."""
-    presets = sorted({k.split(".")[1] for k in s if k.startswith("seeds.") and k.endswith(".n")})
+    # paper first, then the other presets by name
+    presets = sorted(
+        {k.split(".")[1] for k in s if k.startswith("seeds.") and k.endswith(".n")}, key=lambda p: (p != "paper", p)
+    )
     if not presets:
         return ""
     parts = []
-    for preset in sorted(presets, key=lambda p: (p != "paper", p)):
+    for preset in presets:
         items = []
         for trend, words in SEED_TRENDS.items():
             lo, hi = s[f"seeds.{preset}.{trend}.min"], s[f"seeds.{preset}.{trend}.max"]

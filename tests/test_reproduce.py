@@ -259,7 +259,7 @@ def test_the_fidelity_step_runs_once_its_inputs_exist_and_is_reused_after(rp, tm
     assert table.set_index("trend").loc["slow_steep_mean", "measured"] == pytest.approx(0.9)
     assert "Leaving out “mass” lowers it by 0.50 ± 0.05" in table.set_index("trend").loc["slow_steep_mean", "why"]
     prov = read_parquet_provenance(path)
-    assert prov["kind"] == "fidelity" and prov["config"] == rp.fidelity_key(data, "quick")
+    assert prov["kind"] == "fidelity" and prov["config"] == rp.derived_key(rp.fidelity_inputs(data, "quick"))
     rp.step_fidelity(data, "quick", plan)
     assert plan.decisions[-1].action == "reuse"
     pending = rp.Plan(changing={str(rates.resolve()): "sweep authors_gazebo"})

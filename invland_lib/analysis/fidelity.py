@@ -65,6 +65,10 @@ class Target:
     def text(self) -> str:
         return f"{self.band.text()} ({self.published})"
 
+    def met(self, x: float) -> bool:
+        """Whether a measured value meets the target (a NaN, not measured, does not)."""
+        return bool(math.isfinite(x) and x in self.band)
+
 
 _SLOW_STEEP_BAND = PUBLISHED["slow_steep_band"]
 #: The four target trends, defined once (centres and bands from :data:`invland_lib.facts.PUBLISHED`):
@@ -228,7 +232,7 @@ def fidelity_table(
     rows = []
     for target in TARGETS:
         x = float(summary[target.trend])
-        met = bool(math.isfinite(x) and x in target.band)
+        met = target.met(x)
         rows.append(
             {
                 "trend": target.trend,
@@ -431,7 +435,7 @@ def seed_spread(seeds: pd.DataFrame, preset: str = PRESET) -> pd.DataFrame:
             {
                 "trend": target.trend,
                 "n_seeds": len(x),
-                "seeds_met": int(sum(bool(np.isfinite(v) and v in target.band) for v in x)),
+                "seeds_met": sum(target.met(v) for v in x),
                 "seeds_min": float(np.nanmin(x)),
                 "seeds_max": float(np.nanmax(x)),
             }
@@ -453,9 +457,7 @@ def describe_seeds(seeds: pd.DataFrame) -> str:
             for t in TARGETS
         ]
         met_by_one = sum(int(spread.loc[t.trend, "seeds_met"]) > 0 for t in TARGETS)
-        every = int(
-            sum(all(math.isfinite(r[t.trend]) and r[t.trend] in t.band for t in TARGETS) for _, r in runs.iterrows())
-        )
+        every = sum(all(t.met(r[t.trend]) for t in TARGETS) for _, r in runs.iterrows())
         parts.append(
             f"Under {preset}, over the {n} policies trained under it (seed {chosen} is the one evaluated): "
             f"{_and(items)}. At least one seed meets {met_by_one} of the {len(TARGETS)} targets; "
