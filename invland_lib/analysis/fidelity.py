@@ -485,7 +485,7 @@ def seed_trends_figure(seeds: pd.DataFrame, title: str | None = None):
             ax.plot(i + jitter[pick], runs[target.trend][pick], "o", mfc="none", mec="k", ms=11, mew=1.5)
         ax.set_xticks(range(len(presets)), presets, fontsize=8)
         ax.set_xlim(-0.6, len(presets) - 0.4)
-        ax.set_ylim(0, 1)
+        ax.set_ylim(-0.04, 1.04)  # room for the markers at exactly 0 and 1
         ax.set_title(f"{target.label}\n{target.text}", fontsize=8)
         ax.grid(True, axis="y", alpha=0.3)
     np.atleast_1d(axes)[0].set_ylabel("rate / share")
