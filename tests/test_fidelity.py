@@ -138,7 +138,9 @@ def test_approach_offsets_are_the_flip_state_against_the_commanded_velocity():
     assert row.vz_offset_mps == o.vz_trg_mps - 2.0 * math.sin(math.radians(30.0))
     assert row.t_trigger_s == o.t_trigger_s
     assert (-table.vz_offset_mps).between(0.19, 0.215).all(), table
-    assert table.vx_offset_mps.abs().max() < 1e-12
+    # vx: the approach pitch's excess (test_approach_pitch_builds_the_authors_vx_excess), none at 90.
+    assert table[table.phi_deg == 90.0].vx_offset_mps.abs().max() < 1e-12
+    assert table[table.phi_deg == 30.0].vx_offset_mps.between(0.04, 0.07).all(), table
     paper = approach_offsets(v_values=(2.0,), phi_values=(30.0,), seeds=2, preset="paper")
     assert paper.vz_offset_mps.abs().max() < 1e-4
     with pytest.raises(ValueError, match="seeds must be an integer >= 1"):
@@ -192,6 +194,72 @@ def test_authors_approach_sags_within_the_published_range(v, phi):
     assert run_episode(paper, SCRIPTED, seed=0)[0]["vz_trg_mps"] == pytest.approx(
         v * math.sin(math.radians(phi)), abs=2e-5
     )
+
+
+@pytest.mark.parametrize("phi", [30.0, 60.0, 90.0])
+def test_approach_pitch_is_held_and_tilts_the_thrust_by_g_sin_pitch(phi):
+    """docs/reference.md §10.3: a nose-down pitch, scaled by cos(phi) / cos(30 deg), held to the
+    trigger (symmetric thrust has no moment about the CoM). With the thrust at the weight, vx grows
+    by g sin(pitch) per second and the sensor starts at tau0 * Vz below the ceiling."""
+    world = WorldParams(approach_pitch_deg=2.0, max_time_before_trigger_s=2.0)
+    sim = LandingSim(world=world)
+    sim.launch(2.0, phi, seed=0)
+    pitch = math.radians(2.0) * math.cos(math.radians(phi)) / math.cos(math.radians(30.0))
+    assert world.approach_pitch_rad(phi) == pytest.approx(pitch, abs=1e-15)
+    assert sim.pitch_deg == pytest.approx(-math.degrees(pitch), abs=1e-12)  # pitch_deg is nose-up
+    assert sim.ceiling_distance_m == pytest.approx(0.4 * 2.0 * math.sin(math.radians(phi)), abs=1e-12)
+    vx0 = sim.velocity_mps[0]
+    for _ in range(20):
+        sim.step_decision()
+    assert sim.pitch_deg == pytest.approx(-math.degrees(pitch), abs=1e-6)
+    assert sim.velocity_mps[0] - vx0 == pytest.approx(GRAVITY * math.sin(pitch) * sim.time_s, rel=0.01, abs=1e-12)
+
+
+def test_approach_pitch_builds_the_authors_vx_excess():
+    """The authors_gazebo pitch is the one whose thrust builds their vx excess at phi = 30 (+0.06 m/s,
+    docs/reference.md §10.1) over the sweeps' launch-to-flip time there, within the reference's
+    "about 1-2 deg" (§10.3); the time it assumes is the one the sweep launch takes."""
+    from invland_lib.facts import AUTHORS_APPROACH_OFFSETS_MPS as ref
+    from invland_lib.sim.params import APPROACH_PITCH_AT_30_DEG, APPROACH_TIME_AT_30_S
+
+    assert PRESETS["authors_gazebo"]["approach_pitch_deg"] == APPROACH_PITCH_AT_30_DEG
+    assert 1.0 <= APPROACH_PITCH_AT_30_DEG <= 2.0
+    table = approach_offsets(v_values=(1.5, 2.5, 3.5), phi_values=(30.0,), seeds=3)
+    assert table.t_trigger_s.mean() == pytest.approx(APPROACH_TIME_AT_30_S, abs=0.01)
+    assert table.vx_offset_mps.mean() == pytest.approx(ref["vx_by_phi"][30.0], abs=0.008)
+    level = approach_offsets(v_values=(2.5,), phi_values=(30.0,), seeds=1, preset="paper")
+    assert level.vx_offset_mps.abs().max() < 1e-12
+    doc = (Path(__file__).resolve().parent.parent / "docs" / "reference.md").read_text()
+    section = doc[doc.index("### §10.4") : doc.index("## §11")]
+    vx, t = ref["vx_by_phi"][30.0], APPROACH_TIME_AT_30_S
+    assert f"atan({vx:.2f} / (g x {t:.3f} s)), about {APPROACH_PITCH_AT_30_DEG:.1f} deg" in section
+    assert f"+{vx:.2f} m/s of vx (§10.1) over the {t:.3f} s" in section
+
+
+def test_the_approach_pitch_shortens_the_body_frame_tau_at_shallow_phi():
+    """Body axes tilted nose-down by the pitch see Vz_body = Vz cos(p) + Vx sin(p): tau is shorter
+    than the world-frame tau by that factor, most at shallow phi (docs/reference.md §10.3)."""
+    pitch_30 = PRESETS["authors_gazebo"]["approach_pitch_deg"]
+    shortening = {}
+    for phi in (30.0, 90.0):
+        obs = {}
+        for frame in ("world", "body"):
+            env = InvertedLandingEnv(
+                preset="authors_gazebo",
+                condition=(2.0, phi),
+                decision_phase=0.0,
+                observation_age=0.0,
+                domain_randomization=False,
+                sensing_frame=frame,
+                tau0_s=0.5,
+            )
+            obs[frame], _ = env.reset(seed=0)
+        p = math.radians(pitch_30) * math.cos(math.radians(phi)) / math.cos(math.radians(30.0))
+        vx, vz = env.sim.velocity_mps[0], env.sim.velocity_mps[2]
+        predicted = (vz + TAU_DENOM_EPS) / (vz * math.cos(p) + vx * math.sin(p) + TAU_DENOM_EPS)
+        assert obs["body"][0] / obs["world"][0] == pytest.approx(predicted, rel=1e-6)
+        shortening[phi] = 1.0 - predicted
+    assert shortening[30.0] > 0.025 and abs(shortening[90.0]) < 1e-12
 
 
 def test_tau0_sets_the_launch_distance():
@@ -393,6 +461,8 @@ def test_presets_only_use_preset_able_keywords():
         ({"approach": "pid"}, "approach"),
         ({"approach_ctrl_mass_kg": 0.0}, "approach_ctrl_mass_kg"),
         ({"approach_vz_gain_n_per_mps": -0.35}, "approach_vz_gain_n_per_mps"),
+        ({"approach_pitch_deg": 12.0}, "approach_pitch_deg"),
+        ({"approach_pitch_deg": math.nan}, "approach_pitch_deg"),
         ({"motor_cut_clock": "50Hz"}, "motor_cut_clock"),
         ({"mass_properties": "heavy"}, "mass_properties"),
         ({"sensing_frame": "camera"}, "sensing_frame"),

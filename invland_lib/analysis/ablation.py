@@ -70,6 +70,7 @@ FACTOR_KEYS: dict[str, tuple[str, ...]] = {
     "policy sampled": (POLICY_MODE_KEY,),  # §9.1
     "timing": ("observation_age", "motor_cut_clock"),  # §10.3
     "approach": ("approach", "tau0_s"),  # §10.1: the sag, and the sweeps' launch at 0.5 s
+    "approach pitch": ("approach_pitch_deg",),  # §10.3, inferred from the vx excess of §10.1
     "mass": ("mass_properties",),  # §10.2
     "sensing frame": ("sensing_frame",),  # §10.3
     "landing classes": ("landing_class",),  # §9.2

@@ -28,6 +28,7 @@ WORLD_KEYWORDS = (
     "approach",
     "approach_ctrl_mass_kg",
     "approach_vz_gain_n_per_mps",
+    "approach_pitch_deg",
     "motor_cut_clock",
     "ceiling_friction",
 )
@@ -107,7 +108,12 @@ class InvertedLandingEnv(gym.Env):
     * ``approach``: ``"constant_velocity"`` (thrust = weight) or ``"velocity_hold"``: a controller
       with feed-forward mass ``approach_ctrl_mass_kg`` (34.3 g) and z velocity gain
       ``approach_vz_gain_n_per_mps`` (0.35 N per m/s); a robot heavier than the controller thinks
-      sags below its launch Vz by (m - m_ctrl) g / gain (§10.1).
+      sags below its launch Vz by (m - m_ctrl) g / gain (§10.1). ``approach_pitch_deg``: the
+      nose-down pitch held from the launch to the trigger, in deg at phi = 30 and scaled by
+      cos(phi) / cos(30 deg); 0 (level) by default, ``APPROACH_PITCH_AT_30_DEG`` under
+      ``authors_gazebo`` (inferred from the authors' vx excess, §10.3, §10.4). Thrust along the
+      tilted body z builds a vx excess of about g tan(pitch) per second, and with
+      ``sensing_frame="body"`` the pitch changes the cues.
     * ``motor_cut_clock``: ``"step"`` or ``"decision"`` (the 90-degree cut seen only at the 100 Hz
       ticks, §10.3).
     * ``mass_properties``: ``"paper"`` (38.1 g, Iyy 30.46e-6 kg m^2, CoM at the base origin, §1) or
@@ -161,6 +167,7 @@ class InvertedLandingEnv(gym.Env):
         approach: str = UNSET,
         approach_ctrl_mass_kg: float = UNSET,
         approach_vz_gain_n_per_mps: float = UNSET,
+        approach_pitch_deg: float = UNSET,
         motor_cut_clock: str = UNSET,
         mass_properties: str = UNSET,
         sensing_frame: str = UNSET,
@@ -182,6 +189,7 @@ class InvertedLandingEnv(gym.Env):
                 approach=approach,
                 approach_ctrl_mass_kg=approach_ctrl_mass_kg,
                 approach_vz_gain_n_per_mps=approach_vz_gain_n_per_mps,
+                approach_pitch_deg=approach_pitch_deg,
                 motor_cut_clock=motor_cut_clock,
                 mass_properties=mass_properties,
                 sensing_frame=sensing_frame,

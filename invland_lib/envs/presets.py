@@ -24,7 +24,12 @@ from __future__ import annotations
 
 from typing import Any
 
-from invland_lib.sim.params import APPROACH_CTRL_MASS_KG, APPROACH_VZ_GAIN_N_PER_MPS, WorldParams
+from invland_lib.sim.params import (
+    APPROACH_CTRL_MASS_KG,
+    APPROACH_PITCH_AT_30_DEG,
+    APPROACH_VZ_GAIN_N_PER_MPS,
+    WorldParams,
+)
 
 # The value of every preset-able keyword when neither the caller nor the preset sets it.
 DEFAULTS: dict[str, Any] = {
@@ -36,6 +41,7 @@ DEFAULTS: dict[str, Any] = {
     "approach": "constant_velocity",  # docs/reference.md §3
     "approach_ctrl_mass_kg": APPROACH_CTRL_MASS_KG,  # used by approach="velocity_hold" only
     "approach_vz_gain_n_per_mps": APPROACH_VZ_GAIN_N_PER_MPS,
+    "approach_pitch_deg": 0.0,  # level (docs/reference.md §3)
     "motor_cut_clock": "step",  # the 90-degree cut seen at the physics step it happens
     "mass_properties": "paper",  # 38.1 g, Iyy 30.46e-6, CoM at the origin (docs/reference.md §1)
     "sensing_frame": "world",  # docs/reference.md §4
@@ -53,6 +59,8 @@ PRESETS: dict[str, dict[str, Any]] = {
         "tau_gate_s": 0.4,  # the firmware's gate on tau (docs/reference.md §5, §9.1)
         "observation_age": "random",  # 0-10 ms old sensor sample (docs/reference.md §10.3)
         "approach": "velocity_hold",  # controller mass 34.3 g, gain 0.35 N per m/s (§10.1)
+        # Nose-down on the approach, most at phi = 30, inferred from their vx excess (§10.3).
+        "approach_pitch_deg": APPROACH_PITCH_AT_30_DEG,
         "motor_cut_clock": "decision",  # the cut-off read the 100 Hz attitude (§10.3)
         "mass_properties": "authors_gazebo",  # about 41.8 g, Iyy 42.4e-6, CoM 3.7 mm low (§10.2)
         "sensing_frame": "body",  # the sensor plugin's body-frame velocities (§10.3)

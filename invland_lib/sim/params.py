@@ -15,6 +15,8 @@ from typing import Any
 
 import numpy as np
 
+from invland_lib.facts import AUTHORS_APPROACH_OFFSETS_MPS
+
 GRAVITY = 9.8066  # m/s^2, docs/reference.md §3
 G_PER_KG = 1000.0
 
@@ -36,6 +38,17 @@ MASS_PROPERTIES: dict[str, dict[str, Any]] = {
 # feed-forward (a parameter that was never set, so its 34.3 g default) and its z velocity gain.
 APPROACH_CTRL_MASS_KG = 0.0343
 APPROACH_VZ_GAIN_N_PER_MPS = 0.35
+# The approach pitch (docs/reference.md §10.3, inferred): the authors' robot reached the flip with
+# vx above V cos(phi), +0.06 m/s at phi = 30 deg (§10.1), which a small nose-down tilt explains:
+# its thrust's horizontal share, g tan(theta), builds that excess over the sweeps' launch-to-flip
+# time at phi = 30 (APPROACH_TIME_AT_30_S, measured with analysis.fidelity.approach_offsets;
+# tests/test_fidelity.py checks it, the excess it gives and that the pitch lies in the
+# reference's "about 1-2 deg").
+APPROACH_TIME_AT_30_S = 0.344
+APPROACH_PITCH_AT_30_DEG = round(
+    math.degrees(math.atan(AUTHORS_APPROACH_OFFSETS_MPS["vx_by_phi"][30.0] / (GRAVITY * APPROACH_TIME_AT_30_S))), 2
+)
+APPROACH_PITCH_MAX_DEG = 10.0  # a bound on the option, far above the reference's 1-2 deg
 
 SENSING_FRAMES = ("world", "body")
 APPROACH_MODES = ("constant_velocity", "velocity_hold")
@@ -280,6 +293,13 @@ class WorldParams:
     approach: str = "constant_velocity"
     approach_ctrl_mass_kg: float = APPROACH_CTRL_MASS_KG
     approach_vz_gain_n_per_mps: float = APPROACH_VZ_GAIN_N_PER_MPS
+    # Nose-down pitch (deg) at which the robot is launched and which it holds until the trigger,
+    # given for phi = 30 deg and scaled by cos(phi) / cos(30 deg) (:meth:`approach_pitch_rad`):
+    # the vx excess it stands for is largest at shallow phi, and at phi = 90 there is no vx to
+    # tilt toward. 0 = level (the paper, docs/reference.md §3); the authors' robot, inferred:
+    # APPROACH_PITCH_AT_30_DEG (docs/reference.md §10.3). Symmetric thrust keeps the tilt: the
+    # rotors' thrust has no moment about the CoM.
+    approach_pitch_deg: float = 0.0
     # When the 90-degree motor cut is checked: every physics "step" or only at the 100 Hz
     # "decision" ticks (the authors' cut-off read the 100 Hz attitude, docs/reference.md §10.3).
     motor_cut_clock: str = "step"
@@ -302,6 +322,12 @@ class WorldParams:
         _check_choice("approach", self.approach, APPROACH_MODES)
         _check_positive("approach_ctrl_mass_kg", self.approach_ctrl_mass_kg)
         _check_positive("approach_vz_gain_n_per_mps", self.approach_vz_gain_n_per_mps)
+        _check_finite("approach_pitch_deg", self.approach_pitch_deg)
+        if abs(self.approach_pitch_deg) > APPROACH_PITCH_MAX_DEG:
+            raise ValueError(
+                f"approach_pitch_deg must be in [-{APPROACH_PITCH_MAX_DEG:g}, {APPROACH_PITCH_MAX_DEG:g}] deg "
+                f"(nose-down positive), got {self.approach_pitch_deg!r}"
+            )
         _check_choice("motor_cut_clock", self.motor_cut_clock, MOTOR_CUT_CLOCKS)
 
     def clock_steps(self, name: str, rng: np.random.Generator | None) -> int:
@@ -312,6 +338,12 @@ class WorldParams:
                 raise ValueError(f"{name}='random' needs an rng (a seed) at launch")
             return int(rng.integers(0, self.steps_per_decision))
         return int(round(value / self.timestep_s))
+
+    def approach_pitch_rad(self, phi_deg: float) -> float:
+        """Nose-down approach pitch (rad) at flight angle ``phi_deg``: ``approach_pitch_deg`` scaled
+        by cos(phi) / cos(30 deg), so the given value holds at phi = 30 and none is left at 90."""
+        scale = math.cos(math.radians(phi_deg)) / math.cos(math.radians(30.0))
+        return math.radians(self.approach_pitch_deg) * max(scale, 0.0)
 
     @property
     def decision_dt_s(self) -> float:

@@ -13,8 +13,9 @@ It knows physics only: no observations' noise, no rewards, no policy. Usage::
 
 Rules (docs/reference.md §3):
 
-* launch: level, at time-to-contact ``tau0_s`` = 0.4 s of the sensor (the authors' sweeps used
-  0.5 s, docs/reference.md §10.1), velocity (V cos phi, 0, V sin phi). With
+* launch: level (or nose-down by ``approach_pitch_deg``, docs/reference.md §10.3), at
+  time-to-contact ``tau0_s`` = 0.4 s of the sensor (the authors' sweeps used 0.5 s,
+  docs/reference.md §10.1), velocity (V cos phi, 0, V sin phi). With
   ``approach="constant_velocity"`` thrust balances gravity, so the approach is at constant
   velocity; with ``"velocity_hold"`` a controller holds the launch velocity with a thrust
   feed-forward that may be short of the weight, so Vz sags (docs/reference.md §10.1).
@@ -308,7 +309,8 @@ class LandingSim:
         total_iyy: float | None = None,
         d_ceil_m: float | None = None,
     ) -> None:
-        """Start a run: level, on a collision course at tau0 (docs/reference.md §3, §10.1).
+        """Start a run: level (or at the approach pitch, §10.3), on a collision course at tau0
+        (docs/reference.md §3, §10.1).
 
         ``d_ceil_m`` starts the sensor at that distance below the ceiling instead of tau0 * Vz
         (a run-up controller that steers to a point while its velocity is slightly off). The
@@ -339,8 +341,11 @@ class LandingSim:
         phi = math.radians(phi_deg)
         vx, vz = v_mps * math.cos(phi), v_mps * math.sin(phi)
         start_d = w.tau0_s * vz if d_ceil_m is None else d_ceil_m
-        d.qpos[0:3] = (0.0, 0.0, self._h - start_d - self._sensor_z)
-        d.qpos[3:7] = (1.0, 0.0, 0.0, 0.0)
+        # Level, or tilted nose-down by the approach pitch (docs/reference.md §10.3): a turn about
+        # +y takes the body z axis toward +x. The sensor still starts start_d below the ceiling.
+        pitch = w.approach_pitch_rad(phi_deg)
+        d.qpos[0:3] = (0.0, 0.0, self._h - start_d - self._sensor_z * math.cos(pitch))
+        d.qpos[3:7] = (math.cos(pitch / 2), 0.0, math.sin(pitch / 2), 0.0)
         d.qvel[0:3] = (vx, 0.0, vz)
         d.eq_active[:] = 0
         hover = np.full(4, mass * GRAVITY / 4 / self.thrust_gain)  # the approach holds velocity
