@@ -756,6 +756,7 @@ def _seed_rates(rates: list[float], tau: float = 0.23) -> pd.DataFrame:
             "four_leg_rate": rates,
             "two_leg_rate": 0.0,
             "mean_tau_trg_s": tau,
+            "std_tau_trg_landed_s": [0.002, 0.003, 0.004, np.nan] if tau == 0.25 else 0.003,
         }
     )
 
@@ -786,6 +787,8 @@ def test_seed_trends_are_each_runs_summary():
     assert by.loc[("authors_gazebo", 2), "all_or_nothing_share"] == 0.25
     assert by.loc[("paper", 3), "weakest_phi_deg"] == 60.0
     assert by.loc[("authors_gazebo", 1), "mean_tau_trg_s"] == pytest.approx(0.25)
+    assert by.loc[("authors_gazebo", 1), "tau_spread_ms"] == pytest.approx(3.0)  # median of 2, 3, 4 (NaN left out)
+    assert by.loc[("authors_gazebo", 0), "tau_spread_ms"] == pytest.approx(3.0)
     assert table["chosen"].tolist() == [False, True, False, True]
 
 
@@ -799,8 +802,10 @@ def test_seed_trends_reject_bad_runs():
         seed_trends([("paper", 0, True, rates), ("paper", 0, False, rates)])
     with pytest.raises(ValueError, match="preset 'paper' needs exactly one chosen run, has 0"):
         seed_trends([("paper", 0, False, rates), ("paper", 1, False, rates)])
-    with pytest.raises(ValueError, match="lacks column 'mean_tau_trg_s'"):
+    with pytest.raises(ValueError, match=r"lacks column\(s\) \['mean_tau_trg_s'\]"):
         seed_trends([("paper", 0, True, rates.drop(columns="mean_tau_trg_s"))])
+    with pytest.raises(ValueError, match=r"lacks column\(s\) \['std_tau_trg_landed_s'\]"):
+        seed_trends([("paper", 0, True, rates.drop(columns="std_tau_trg_landed_s"))])
 
 
 def test_seed_spread_counts_the_seeds_on_target():
@@ -832,6 +837,36 @@ def test_describe_seeds_reads_the_spread():
     assert "At least one seed meets 4 of the 4 targets; 1 of the 3 seeds meets all 4." in text
     assert "Under paper, over the 1 policies trained under it (seed 3 is the one evaluated)" in text
     assert "0 of the 1 seeds meet all 4." in text
+    seeds = _seed_table()
+    seeds.loc[seeds.seed == 2, "tau_spread_ms"] = 2.04
+    text = describe_seeds(seeds)
+    assert (
+        "4. Within a cell, the tau seen at the trigger by the trials that landed spreads by 2.0-3.0 ms over "
+        "these seeds (median over cells of its standard deviation), against about 3.5 ms in the authors' data; "
+        "a clock at a random phase over its 10 ms period alone gives 2.9 ms. Under paper"
+    ) in text
+    seeds["tau_spread_ms"] = np.nan  # no run with two landings in any cell: no sentence
+    assert "Within a cell" not in describe_seeds(seeds)
+
+
+def test_landing_rates_give_the_spread_of_the_trigger_over_the_trials_that_landed():
+    """std_tau_trg_landed_s: the sample standard deviation of tau at the trigger over a cell's
+    four-leg trials (docs/reference.md §9.2: the authors' flip statistics are of successes only),
+    NaN with fewer than two; the phase-only spread is a uniform 10 ms draw's, as §10.3 gives it."""
+    from invland_lib.analysis.fidelity import PHASE_ONLY_SPREAD_MS
+    from invland_lib.facts import PUBLISHED
+
+    from synthetic import sweep_trials
+
+    trials = sweep_trials([(1.5, 30.0), (2.0, 30.0)], four=[3, 1], two=[0, 0], n=4)
+    trials["tau_trg_s"] = [0.230, 0.233, 0.239, 0.200, 0.240, 0.241, 0.242, 0.243]  # the 4th of cell 1 did not land
+    rates = landing_rates(trials).set_index("v_mps")
+    assert rates.loc[1.5, "std_tau_trg_landed_s"] == pytest.approx(np.std([0.230, 0.233, 0.239], ddof=1))
+    assert math.isnan(rates.loc[2.0, "std_tau_trg_landed_s"])  # one landing only
+    doc = (Path(__file__).resolve().parent.parent / "docs" / "reference.md").read_text()
+    section = doc[doc.index("### §10.3") : doc.index("### §10.4")]
+    assert f"a median of about {PUBLISHED['tau_spread_ms']:.1f} ms" in section
+    assert f"a random 10 ms phase alone would give about {PHASE_ONLY_SPREAD_MS:.1f} ms" in section
 
 
 def test_fidelity_table_carries_the_spread_over_seeds():

@@ -457,7 +457,12 @@ def test_09_fidelity(work, kernel, policy_path):
     cells = pd.DataFrame({"v_mps": [1.5, 1.5, 3.0, 3.0], "phi_deg": [30.0, 60.0] * 2, "n": 20})
     seeds = seed_trends(
         [
-            (preset, s, s == 0, cells.assign(four_leg_rate=r, two_leg_rate=0.0, mean_tau_trg_s=0.23))
+            (
+                preset,
+                s,
+                s == 0,
+                cells.assign(four_leg_rate=r, two_leg_rate=0.0, mean_tau_trg_s=0.23, std_tau_trg_landed_s=0.003),
+            )
             for preset in ("paper", "authors_gazebo")
             for s, r in enumerate(([0.6, 0.3, 0.8, 0.9], [1.0, 1.0, 1.0, 0.0]))
         ]

@@ -139,7 +139,7 @@ def test_index_shows_the_trends_over_training_seeds(tmp_path):
         cells = [(1.5, 30.0), (1.5, 60.0), (3.0, 30.0), (3.0, 60.0)]
         return pd.DataFrame(
             {"v_mps": [c[0] for c in cells], "phi_deg": [c[1] for c in cells], "n": 20, "four_leg_rate": r}
-        ).assign(two_leg_rate=0.0, mean_tau_trg_s=0.23)
+        ).assign(two_leg_rate=0.0, mean_tau_trg_s=0.23, std_tau_trg_landed_s=0.003)
 
     seeds = seed_trends(
         [("authors_gazebo", 0, True, rates([0.6, 0.3, 0.8, 0.9])), ("authors_gazebo", 1, False, rates([1.0] * 4))]

@@ -310,7 +310,9 @@ def test_the_seed_trends_step_tabulates_every_run_and_feeds_the_fidelity_table(r
 
     def rates(path, r):
         table = pd.DataFrame({"v_mps": [c[0] for c in cells], "phi_deg": [c[1] for c in cells], "n": 20})
-        write_parquet_atomic(table.assign(four_leg_rate=r, two_leg_rate=0.0, mean_tau_trg_s=0.23), path)
+        write_parquet_atomic(
+            table.assign(four_leg_rate=r, two_leg_rate=0.0, mean_tau_trg_s=0.23, std_tau_trg_landed_s=0.003), path
+        )
         return path
 
     def trials(path):  # only its hash matters here

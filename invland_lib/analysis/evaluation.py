@@ -372,10 +372,19 @@ _RATE_COLUMNS = {
 def landing_rates(trials: pd.DataFrame) -> pd.DataFrame:
     """Per (V, phi) cell: landing rates (as the trials' landing class says, and under both the
     paper's and the authors' classes, docs/reference.md §9.2), contact and trigger rates, mean
-    trigger tau, My and velocity, mean reward, trial count, and the policy mode."""
+    trigger tau, My and velocity, mean reward, trial count, and the policy mode.
+
+    ``std_tau_trg_landed_s`` is the standard deviation of the tau seen at the trigger over the
+    cell's four-leg trials (NaN with fewer than two): the authors' per-cell flip statistics cover
+    successful trials only (docs/reference.md §9.2), and its median over cells is about 3.5 ms in
+    their data (§10.3)."""
     g = trials.groupby(["v_mps", "phi_deg"], sort=True)
     aggs = {name: (col, "mean") for name, col in _RATE_COLUMNS.items() if col in trials.columns}
     out = g.agg(n=("trial", "size"), **aggs).reset_index()
+    if "tau_trg_s" in trials.columns and "four_leg" in trials.columns:
+        landed = trials[trials["four_leg"].astype(bool)].groupby(["v_mps", "phi_deg"])["tau_trg_s"].std()
+        cells = pd.MultiIndex.from_frame(out[["v_mps", "phi_deg"]])
+        out["std_tau_trg_landed_s"] = landed.reindex(cells).to_numpy(float)
     if "policy_mode" in trials.columns:
         out["policy_mode"] = g["policy_mode"].agg(lambda m: "+".join(sorted(set(map(str, m))))).to_numpy()
     return out

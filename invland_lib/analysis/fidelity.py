@@ -33,6 +33,7 @@ from invland_lib.analysis.parallel import parallel_map
 from invland_lib.envs.landing_env import InvertedLandingEnv
 from invland_lib.envs.presets import sweep_preset
 from invland_lib.facts import AUTHORS_APPROACH_OFFSETS_MPS, DEPLOYED_TRIGGER, PUBLISHED, REGIONS
+from invland_lib.sim.params import WorldParams
 from invland_lib.sim.simulator import fly_scripted
 
 PRESET = TARGET  # authors_gazebo, the ablation's target preset
@@ -377,7 +378,10 @@ def approach_figure(offsets: pd.DataFrame, title: str | None = None):
 # --------------------------------------------------------------- the trends over training seeds
 #: One row per trained run of :func:`seed_trends`: its preset, training seed, whether it is the
 #: policy the pipeline evaluates (the highest final reward), and the figures of :func:`run_summary`.
-SEED_COLUMNS = ["preset", "seed", "chosen", *SUMMARY_KEYS, "weakest_phi_deg", "mean_tau_trg_s"]
+SEED_COLUMNS = ["preset", "seed", "chosen", *SUMMARY_KEYS, "weakest_phi_deg", "mean_tau_trg_s", "tau_spread_ms"]
+#: The spread of tau at the trigger that a decision clock at a uniformly random phase gives by itself:
+#: the standard deviation of a uniform draw over one 10 ms decision period (docs/reference.md §10.3).
+PHASE_ONLY_SPREAD_MS = 1e3 * WorldParams().decision_dt_s / math.sqrt(12.0)
 #: The columns :func:`seed_spread` adds per target trend (and :func:`fidelity_table` with seeds).
 SPREAD_COLUMNS = ["n_seeds", "seeds_met", "seeds_min", "seeds_max"]
 
@@ -386,15 +390,20 @@ def seed_trends(runs: Iterable[tuple[str, int, bool, pd.DataFrame]]) -> pd.DataF
     """The target trends of every trained run, each swept under the preset it was trained in.
 
     ``runs`` holds ``(preset, seed, chosen, rates)``, ``rates`` a landing-rate table of that run's
-    policy (:func:`run_summary`'s columns, plus ``mean_tau_trg_s``). How far the trends move
+    policy (:func:`run_summary`'s columns, plus ``mean_tau_trg_s`` and ``std_tau_trg_landed_s``).
+    ``tau_spread_ms`` is the median over cells of ``std_tau_trg_landed_s``, in ms: how far the
+    trigger moves between the trials of one cell that landed (docs/reference.md §10.3: about
+    3.5 ms in the authors' data, :data:`PHASE_ONLY_SPREAD_MS` from the clock's phase alone).
+    How far the trends move
     between training seeds says how much of a miss is the one policy the pipeline chose (the
     phi = 30 column depends on its trigger timing, docs/reference.md §12) and how much is the
     simulator. Columns: :data:`SEED_COLUMNS`, in the order given.
     """
     rows = []
     for preset, seed, chosen, rates in runs:
-        if "mean_tau_trg_s" not in rates.columns:
-            raise ValueError(f"landing-rate table of {preset} seed {seed} lacks column 'mean_tau_trg_s'")
+        lacking = [c for c in ("mean_tau_trg_s", "std_tau_trg_landed_s") if c not in rates.columns]
+        if lacking:
+            raise ValueError(f"landing-rate table of {preset} seed {seed} lacks column(s) {lacking}")
         summary = run_summary(rates)
         rows.append(
             {
@@ -404,6 +413,7 @@ def seed_trends(runs: Iterable[tuple[str, int, bool, pd.DataFrame]]) -> pd.DataF
                 **{k: summary[k] for k in SUMMARY_KEYS},
                 "weakest_phi_deg": float(summary["weakest_phi_deg"]),
                 "mean_tau_trg_s": float(rates["mean_tau_trg_s"].mean()),
+                "tau_spread_ms": 1e3 * float(rates["std_tau_trg_landed_s"].median()),
             }
         )
     if not rows:
@@ -463,6 +473,15 @@ def describe_seeds(seeds: pd.DataFrame) -> str:
             f"{_and(items)}. At least one seed meets {met_by_one} of the {len(TARGETS)} targets; "
             f"{every} of the {n} seeds meet{'s' if every == 1 else ''} all {len(TARGETS)}."
         )
+        spread_ms = runs["tau_spread_ms"].to_numpy(float) if "tau_spread_ms" in runs.columns else np.array([])
+        if np.isfinite(spread_ms).any():
+            parts.append(
+                f"Within a cell, the tau seen at the trigger by the trials that landed spreads by "
+                f"{np.nanmin(spread_ms):.1f}-{np.nanmax(spread_ms):.1f} ms over these seeds (median over cells of "
+                f"its standard deviation), against about {PUBLISHED['tau_spread_ms']:.1f} ms in the authors' data; "
+                f"a clock at a random phase over its {1e3 * WorldParams().decision_dt_s:.0f} ms period alone "
+                f"gives {PHASE_ONLY_SPREAD_MS:.1f} ms."
+            )
     return " ".join(parts)
 
 

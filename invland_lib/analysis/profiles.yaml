@@ -6,7 +6,8 @@
 # ablation: notebook 09's grid (n_v x n_phi over the paper's V and phi ranges) and trials per cell,
 # the same in every variant. quick: a coarse 5 x 7 grid (V = 1.5, 2.0, ..., 3.5 m/s; phi = 30, 40,
 # ..., 90 deg keeps the phi = 30 column and the slow-shallow band) with 20 trials, to keep the
-# 16 simulated variants to a few minutes on 2 cores; paper: the full 21 x 17 grid, 20 trials.
+# simulated variants (ablation.variants(), for each of two policies) to a few minutes on 2 cores;
+# paper: an 11 x 9 grid, 20 trials.
 quick:
   train_config: quick          # 2 seeds x 3000 episodes
   no_dr: {seed: 0, episodes: 3000}
@@ -29,4 +30,4 @@ paper:
   per_condition: {n_v: 11, n_phi: 9, runs: [0, 1, 2], eval_landings: 20, max_episodes: 15, results: ""}
   # the committed reduced study until studies/legs.yaml has been run (then its results.parquet)
   legs: {results: data/studies/legs_small/results.parquet}
-  ablation: {n_v: 11, n_phi: 9, trials: 20, seed: 0}  # 36 variant sweeps: the full grid would take about half an hour
+  ablation: {n_v: 11, n_phi: 9, trials: 20, seed: 0}  # the full grid would take about half an hour

@@ -52,6 +52,7 @@ PUBLISHED: dict[str, float | tuple[float, float]] = {
     "trigger_region_tau_band_s": (0.15, 0.30),  # §8.5, Fig. 6
     "rollout_ratio": 0.14,  # §8.6
     "all_or_nothing_share": 0.13,  # §10.3: cells of the authors' Fig. 4a data at exactly 0 or 1
+    "tau_spread_ms": 3.5,  # §10.3: median over cells of the within-cell spread of tau at the flip
 }
 
 #: docs/reference.md §10.1: the authors' approach at the flip against the commanded velocity, read
