@@ -853,10 +853,10 @@ def test_landing_rates_give_the_spread_of_the_trigger_over_the_trials_that_lande
     """std_tau_trg_landed_s: the sample standard deviation of tau at the trigger over a cell's
     four-leg trials (docs/reference.md §9.2: the authors' flip statistics are of successes only),
     NaN with fewer than two; the phase-only spread is a uniform 10 ms draw's, as §10.3 gives it."""
+    from synthetic import sweep_trials
+
     from invland_lib.analysis.fidelity import PHASE_ONLY_SPREAD_MS
     from invland_lib.facts import PUBLISHED
-
-    from synthetic import sweep_trials
 
     trials = sweep_trials([(1.5, 30.0), (2.0, 30.0)], four=[3, 1], two=[0, 0], n=4)
     trials["tau_trg_s"] = [0.230, 0.233, 0.239, 0.200, 0.240, 0.241, 0.242, 0.243]  # the 4th of cell 1 did not land
