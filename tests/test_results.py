@@ -251,7 +251,12 @@ def test_the_trends_over_training_seeds_come_from_the_seed_table(results, data):
 
     cells = pd.DataFrame({"v_mps": [1.5, 1.5, 3.0, 3.0], "phi_deg": [30.0, 60.0] * 2, "n": 20})
     runs = [
-        (preset, s, s == 0, cells.assign(four_leg_rate=r, two_leg_rate=0.0, mean_tau_trg_s=0.23))
+        (
+            preset,
+            s,
+            s == 0,
+            cells.assign(four_leg_rate=r, two_leg_rate=0.0, mean_tau_trg_s=0.23, std_tau_trg_landed_s=0.003),
+        )
         for preset, rs in (("paper", ([0.6, 0.3, 0.8, 0.9], [1.0, 1.0, 1.0, 0.0])), ("authors_gazebo", ([0.5] * 4,)))
         for s, r in enumerate(rs)
     ]
