@@ -16,6 +16,7 @@ import json
 import os
 import platform
 import subprocess
+import sys
 import tempfile
 from collections.abc import Iterator, Sequence
 from importlib import metadata
@@ -184,6 +185,30 @@ def describe_change(old: Any, new: Any, prefix: str = "") -> str:
     return f"{name} changed"
 
 
+def cpu_model() -> str:
+    """The processor's name (Linux: /proc/cpuinfo's "model name"; elsewhere what platform knows)."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as fh:
+            for line in fh:
+                if line.lower().startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def host_record() -> dict[str, Any]:
+    """The machine an artifact was made on. Training is bit-identical from run to run on one
+    machine, but PyTorch picks its vector kernels by CPU (``torch_cpu_capability``), and kernels
+    that round differently send SAC down another path; so the CPU belongs in the record. The
+    torch entry is there only once torch is imported (this module does not import it)."""
+    host: dict[str, Any] = {"cpus": os.cpu_count(), "machine": platform.machine(), "cpu_model": cpu_model()}
+    torch = sys.modules.get("torch")
+    if torch is not None:
+        host["torch_cpu_capability"] = str(torch.backends.cpu.get_cpu_capability())
+    return host
+
+
 def provenance(config: Any = None, seeds: Any = None, **extra: Any) -> dict[str, Any]:
     """A JSON-able record of what made an artifact (with the library's :func:`code_digest`)."""
     record: dict[str, Any] = {
@@ -191,7 +216,7 @@ def provenance(config: Any = None, seeds: Any = None, **extra: Any) -> dict[str,
         **git_state(),
         "code_digest": code_digest(),
         "versions": package_versions(),
-        "host": {"cpus": os.cpu_count(), "machine": platform.machine()},
+        "host": host_record(),
     }
     if config is not None:
         record["config"] = config

@@ -139,3 +139,29 @@ def test_a_run_made_by_other_code_is_stale_not_reused(tmp_path, monkeypatch):
     with pytest.raises(ConfigError, match="other code"):
         train(cfg, 0, out, progress=False)
     assert (out / "policy.zip").stat().st_mtime_ns == mtime
+
+
+def test_provenance_names_the_cpu_and_the_torch_kernels():
+    """The host record carries the processor's name and, once torch is loaded, the vector-kernel
+    level PyTorch runs at (training takes another path under other kernels)."""
+    import subprocess
+    import sys
+
+    import torch
+
+    from invland_lib.provenance import cpu_model
+
+    host = provenance()["host"]
+    assert host["cpu_model"] == cpu_model() and host["cpu_model"]
+    info = Path("/proc/cpuinfo")
+    if info.exists():
+        names = [ln.split(":", 1)[1].strip() for ln in info.read_text().splitlines() if ln.startswith("model name")]
+        assert host["cpu_model"] == names[0]
+    assert host["torch_cpu_capability"] == torch.backends.cpu.get_cpu_capability()
+    # In a process without torch the entry is left out rather than importing torch for it.
+    code = (
+        "import json, sys; from invland_lib.provenance import provenance; "
+        "h = provenance()['host']; print(json.dumps(['torch' in sys.modules, 'torch_cpu_capability' in h]))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert json.loads(out) == [False, False]
