@@ -379,9 +379,11 @@ def approach_figure(offsets: pd.DataFrame, title: str | None = None):
 #: One row per trained run of :func:`seed_trends`: its preset, training seed, whether it is the
 #: policy the pipeline evaluates (the highest final reward), and the figures of :func:`run_summary`.
 SEED_COLUMNS = ["preset", "seed", "chosen", *SUMMARY_KEYS, "weakest_phi_deg", "mean_tau_trg_s", "tau_spread_ms"]
-#: The spread of tau at the trigger that a decision clock at a uniformly random phase gives by itself:
-#: the standard deviation of a uniform draw over one 10 ms decision period (docs/reference.md §10.3).
-PHASE_ONLY_SPREAD_MS = 1e3 * WorldParams().decision_dt_s / math.sqrt(12.0)
+#: The decision period (10 ms) and the spread of tau at the trigger that a decision clock at a
+#: uniformly random phase gives by itself: the standard deviation of a uniform draw over one period
+#: (docs/reference.md §10.3).
+DECISION_PERIOD_MS = 1e3 * WorldParams().decision_dt_s
+PHASE_ONLY_SPREAD_MS = DECISION_PERIOD_MS / math.sqrt(12.0)
 #: The columns :func:`seed_spread` adds per target trend (and :func:`fidelity_table` with seeds).
 SPREAD_COLUMNS = ["n_seeds", "seeds_met", "seeds_min", "seeds_max"]
 
@@ -479,7 +481,7 @@ def describe_seeds(seeds: pd.DataFrame) -> str:
                 f"Within a cell, the tau seen at the trigger by the trials that landed spreads by "
                 f"{np.nanmin(spread_ms):.1f}-{np.nanmax(spread_ms):.1f} ms over these seeds (median over cells of "
                 f"its standard deviation), against about {PUBLISHED['tau_spread_ms']:.1f} ms in the authors' data; "
-                f"a clock at a random phase over its {1e3 * WorldParams().decision_dt_s:.0f} ms period alone "
+                f"a clock at a random phase over its {DECISION_PERIOD_MS:.0f} ms period alone "
                 f"gives {PHASE_ONLY_SPREAD_MS:.1f} ms."
             )
     return " ".join(parts)

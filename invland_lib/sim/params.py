@@ -343,7 +343,7 @@ class WorldParams:
         """Nose-down approach pitch (rad) at flight angle ``phi_deg``: ``approach_pitch_deg`` scaled
         by cos(phi) / cos(30 deg), so the given value holds at phi = 30 and none is left at 90."""
         scale = math.cos(math.radians(phi_deg)) / math.cos(math.radians(30.0))
-        return math.radians(self.approach_pitch_deg) * max(scale, 0.0)
+        return math.radians(self.approach_pitch_deg) * scale
 
     @property
     def decision_dt_s(self) -> float:
