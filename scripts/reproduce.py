@@ -204,30 +204,33 @@ def _job_config(train_config: str, preset: str):
 
 
 def _train_group(args: tuple) -> list[str]:
-    """Train the seeds of one (train config, preset, episodes) group, batched in one process."""
-    train_config, preset, episodes, seeds, outs = args
-    dirs = train_many(_job_config(train_config, preset), list(seeds), [Path(o) for o in outs], episodes=episodes)
+    """Train one group's runs, batched in one process: ``args`` is a list of (train config,
+    seed, episodes, out, preset) jobs."""
+    jobs = args
+    configs = [_job_config(name, preset) for name, _, _, _, preset in jobs]
+    seeds = [j[1] for j in jobs]
+    dirs = train_many(configs, seeds, [Path(j[3]) for j in jobs], episodes=[j[2] for j in jobs])
     return [str(d) for d in dirs]
 
 
 def train_all(jobs: list[tuple], workers: int) -> list[Path]:
     """Train (train config, seed, episodes, out, preset) jobs; returns the run dirs in job order.
 
-    The seeds of one train config, preset and length train together in one process with one
-    batched update per step (:func:`invland_lib.learn.training.train_many`; the same results as
-    one run per seed); the groups run ``workers`` at a time, each drawing its own progress bars.
+    The runs of one preset train together in one process with one batched update per step
+    (:func:`invland_lib.learn.training.train_many`), the no-DR run among them, as its SAC
+    settings are the same: one group per preset keeps both cores busy to the end, where a group
+    of its own would leave one core idle. The groups never depend on ``workers`` (a batch
+    matches single-seed runs only to rounding, so another grouping would train other
+    policies); they run ``workers`` at a time, each drawing its own progress bars.
     """
-    groups: dict[tuple, list[tuple]] = {}
+    groups: dict[str, list[tuple]] = {}
     for job in jobs:
-        name, seed, episodes, out, preset = job
-        groups.setdefault((name, preset, episodes), []).append(job)
-    tasks = [
-        (name, preset, episodes, [j[1] for j in g], [j[3] for j in g]) for (name, preset, episodes), g in groups.items()
-    ]
+        groups.setdefault(job[4], []).append(job)
+    tasks = list(groups.values())
     done = {
         out: Path(d)
         for task, dirs in zip(tasks, parallel_map(_train_group, tasks, max(1, workers)))
-        for out, d in zip(task[4], dirs)
+        for out, d in zip((j[3] for j in task), dirs)
     }
     return [done[job[3]] for job in jobs]
 

@@ -184,6 +184,32 @@ def test_train_many_is_train_seed_by_seed(tmp_path, tiny_config):
     assert (dirs[0] / "policy.zip").stat().st_mtime_ns == mtime
 
 
+def test_runs_of_other_environments_batch_together_and_match_their_single_runs(tmp_path, tiny_config):
+    """One config and episode count per seed: a paper run, a run without domain randomization
+    (7 episodes) and an authors_gazebo run of the same seed, in one batch. Each is what train()
+    writes for its own config, and its provenance names its own environment."""
+    no_dr = tiny_config.replace(env={**tiny_config.env, "domain_randomization": False})
+    authors = tiny_config.replace(preset="authors_gazebo")
+    configs, episodes = [tiny_config, no_dr, authors], [None, 7, None]
+    dirs = [tmp_path / n for n in ("paper", "no_dr", "authors")]
+    train_many(configs, [3, 3, 3], dirs, episodes=episodes, progress=False)
+    for cfg, n, d in zip(configs, episodes, dirs):
+        ref = tmp_path / f"single_{d.name}"
+        train(cfg, 3, ref, episodes=n, progress=False)
+        _same_logs(d, ref)
+        _same_policy(d, ref)
+        prov = json.loads((d / "provenance.json").read_text())
+        assert prov["config"]["preset"] == cfg.preset and prov["config"]["env"] == cfg.env
+    assert [len(read_log(d)) for d in dirs] == [14, 7, 14]
+    with pytest.raises(ConfigError, match="one per seed"):
+        train_many(configs[:2], [3, 3, 3], [tmp_path / x for x in "abc"])
+    with pytest.raises(ConfigError, match="one per seed"):
+        train_many(tiny_config, [3, 4], [tmp_path / "a", tmp_path / "b"], episodes=[5])
+    other = tiny_config.replace(sac={**tiny_config.sac, "gamma": 0.99})
+    with pytest.raises(ConfigError, match="share their SAC settings"):
+        train_many([tiny_config, other], [3, 4], [tmp_path / "a", tmp_path / "b"])
+
+
 def test_an_interrupted_batched_run_resumes_every_seed(tmp_path, tiny_config):
     seeds, dirs = [1, 2], [tmp_path / "b1", tmp_path / "b2"]
     train_many(tiny_config, seeds, dirs, progress=False, stop_after=7)

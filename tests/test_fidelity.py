@@ -181,6 +181,38 @@ def test_approach_by_phi_sets_ours_beside_the_authors_and_says_whether_the_trend
         approach_by_phi(table.drop(columns="vx_offset_mps"))
 
 
+def test_approach_figure_draws_vz_and_vx_beside_the_authors():
+    """Left panel vz, right panel vx: our mean over V (black) from approach_by_phi, the authors'
+    per-angle points (§10.1: three in vz, one in vx at phi = 30) and their means as lines."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from invland_lib.analysis.fidelity import approach_figure
+    from invland_lib.facts import AUTHORS_APPROACH_OFFSETS_MPS as ref
+
+    table = pd.DataFrame(
+        {
+            "v_mps": [1.5, 1.5, 3.5, 3.5],
+            "phi_deg": [30.0, 90.0, 30.0, 90.0],
+            "vz_offset_mps": [-0.30, -0.10, -0.20, -0.14],
+            "vx_offset_mps": [0.08, 0.0, 0.04, 0.0],
+        }
+    )
+    fig = approach_figure(table, title="t")
+    vz_ax, vx_ax = fig.axes
+    for ax, axis, ours in ((vz_ax, "vz", [-0.25, -0.12]), (vx_ax, "vx", [0.06, 0.0])):
+        lines = {ln.get_label(): ln for ln in ax.get_lines()}
+        assert np.allclose(lines["authors_gazebo, mean over V"].get_ydata(), ours)
+        authors = lines["authors' data (reference §10.1)"]
+        assert list(authors.get_xdata()) == sorted(ref[f"{axis}_by_phi"])
+        assert list(authors.get_ydata()) == [ref[f"{axis}_by_phi"][p] for p in sorted(ref[f"{axis}_by_phi"])]
+        assert f"authors' mean {ref[f'{axis}_mean']:+.2f} m/s" in lines
+        assert ax.get_ylabel().startswith(f"{axis} at the flip")
+    plt.close(fig)
+
+
 @pytest.mark.parametrize("phi", [30.0, 90.0])
 @pytest.mark.parametrize("v", [2.0, 3.0])
 def test_authors_approach_sags_within_the_published_range(v, phi):

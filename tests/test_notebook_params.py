@@ -178,7 +178,7 @@ def test_pipeline_profiles_are_not_train_configs():
     )
     assert paper["per_condition"]["runs"] == [0, 1, 2]  # the authors' three runs per cell (docs/reference.md §13)
     # The ablation: a coarse grid for quick, an 11 x 9 grid for paper (36 sweeps), >= 20 trials per cell.
-    assert quick["ablation"] == {"n_v": 5, "n_phi": 7, "trials": 20, "seed": 0}
+    assert quick["ablation"] == {"n_v": 5, "n_phi": 5, "trials": 20, "seed": 0}
     assert paper["ablation"] == {"n_v": 11, "n_phi": 9, "trials": 20, "seed": 0}
     # Every profile names a train config that loads, and its no-DR policy trains as long as those
     # with DR (the robustness study compares the two); the paper profile trains the paper's 5 seeds.
@@ -214,7 +214,7 @@ def test_malformed_pipeline_profiles_are_refused(tmp_path):
         ValueError, match=r"profile 'quick' .*missing key\(s\) \['legs'\].*unknown key\(s\) \['leg_study'\]"
     ):
         pipeline_profiles(path)
-    path.write_text(good.replace("ablation: {n_v: 5, n_phi: 7, trials: 20, seed: 0}", "ablation: {n_v: 6}"))
+    path.write_text(good.replace("ablation: {n_v: 5, n_phi: 5, trials: 20, seed: 0}", "ablation: {n_v: 6}"))
     with pytest.raises(ValueError, match=r"profile 'quick' .*ablation must have exactly the keys"):
         pipeline_profiles(path)
     path.write_text("quick: [1, 2]\n")

@@ -348,30 +348,36 @@ def describe_approach(offsets: pd.DataFrame) -> str:
 
 
 def approach_figure(offsets: pd.DataFrame, title: str | None = None):
-    """vz at the flip minus V sin(phi) against phi: ours per V (lines) and their mean (black), with
-    the authors' per-angle values and mean (red; docs/reference.md §10.1)."""
+    """The velocity at the flip against phi, off the commanded V sin(phi) (vz, left) and V cos(phi)
+    (vx, right): ours per V (lines) and their mean (black), with the authors' per-angle values and
+    means (red; docs/reference.md §10.1)."""
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6.4, 4.2), layout="constrained")
+    fig, axes = plt.subplots(1, 2, figsize=(10.4, 4.2), layout="constrained")
     cmap = plt.get_cmap("viridis")
     v_all = sorted(offsets["v_mps"].unique())
-    for i, v in enumerate(v_all):
-        grp = offsets[offsets["v_mps"] == v].groupby("phi_deg")["vz_offset_mps"].mean()
-        ax.plot(
-            grp.index, grp.to_numpy(), "-", color=cmap(0.9 * i / max(1, len(v_all) - 1)), lw=1.2, label=f"V {v:g} m/s"
-        )
     by = approach_by_phi(offsets)
-    ax.plot(by["phi_deg"], by["vz_offset_mps"], "k-o", lw=2, ms=4, label=f"{PRESET}, mean over V")
     ref = AUTHORS_APPROACH_OFFSETS_MPS
-    phis = sorted(ref["vz_by_phi"])
-    ax.plot(phis, [ref["vz_by_phi"][p] for p in phis], "r--s", lw=1.5, label="authors' data (reference §10.1)")
-    ax.axhline(ref["vz_mean"], color="r", ls=":", lw=1, label=f"authors' mean {ref['vz_mean']:+.2f} m/s")
-    ax.set_xlabel("flight angle φ (deg)")
-    ax.set_ylabel("vz at the flip − V sin φ (m/s)")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8, loc="best")
+    panels = (("vz", "V sin φ"), ("vx", "V cos φ"))
+    for ax, (axis, commanded) in zip(axes, panels):
+        column = f"{axis}_offset_mps"
+        for i, v in enumerate(v_all):
+            grp = offsets[offsets["v_mps"] == v].groupby("phi_deg")[column].mean()
+            colour = cmap(0.9 * i / max(1, len(v_all) - 1))
+            ax.plot(grp.index, grp.to_numpy(), "-", color=colour, lw=1.2, label=f"V {v:g} m/s")
+        ax.plot(by["phi_deg"], by[column], "k-o", lw=2, ms=4, label=f"{PRESET}, mean over V")
+        phis = sorted(ref[f"{axis}_by_phi"])
+        values = [ref[f"{axis}_by_phi"][p] for p in phis]
+        ax.plot(phis, values, "r--s", lw=1.5, label="authors' data (reference §10.1)")
+        mean = ref[f"{axis}_mean"]
+        ax.axhline(mean, color="r", ls=":", lw=1, label=f"authors' mean {mean:+.2f} m/s")
+        ax.axhline(0.0, color="0.5", lw=0.8)
+        ax.set_xlabel("flight angle φ (deg)")
+        ax.set_ylabel(f"{axis} at the flip − {commanded} (m/s)")
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=8, loc="best")
     if title:
-        ax.set_title(title, fontsize=10)
+        fig.suptitle(title, fontsize=10)
     return fig
 
 

@@ -4,10 +4,10 @@
 # quick: finishes in minutes on 2 cores and still shows the paper's shapes.
 # paper: 5 seeds x the paper's episode counts, the full grid with 30 trials per cell.
 # ablation: notebook 09's grid (n_v x n_phi over the paper's V and phi ranges) and trials per cell,
-# the same in every variant. quick: a coarse 5 x 7 grid (V = 1.5, 2.0, ..., 3.5 m/s; phi = 30, 40,
-# ..., 90 deg keeps the phi = 30 column and the slow-shallow band) with 20 trials, to keep the
-# simulated variants (ablation.variants(), for each of two policies) to a few minutes on 2 cores;
-# paper: an 11 x 9 grid, 20 trials.
+# the same in every variant. quick: a coarse 5 x 5 grid (V = 1.5, 2.0, ..., 3.5 m/s; phi = 30, 45,
+# ..., 90 deg keeps the phi = 30 column, the slow-shallow band at 45 and the steep columns) with
+# 20 trials, to keep the simulated variants (ablation.variants(), for each of two policies) to
+# a few minutes on 2 cores; paper: an 11 x 9 grid, 20 trials.
 quick:
   train_config: quick          # 2 seeds x 3000 episodes
   no_dr: {seed: 0, episodes: 3000}
@@ -18,7 +18,7 @@ quick:
   per_condition: {n_v: 6, n_phi: 5, runs: [0], eval_landings: 20, max_episodes: 15, results: ""}
   # the committed results of studies/legs_small.yaml (rendered, not retrained)
   legs: {results: data/studies/legs_small/results.parquet}
-  ablation: {n_v: 5, n_phi: 7, trials: 20, seed: 0}
+  ablation: {n_v: 5, n_phi: 5, trials: 20, seed: 0}
 paper:
   train_config: paper          # 5 seeds x 7000 episodes
   no_dr: {seed: 0, episodes: 7000}

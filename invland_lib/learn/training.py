@@ -31,6 +31,7 @@ import json
 import math
 import os
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -580,26 +581,37 @@ def train(
     ).run()
 
 
+def _per_seed(name: str, value: Any, n: int, kinds: tuple[type, ...]) -> list[Any]:
+    """``value`` for each of ``n`` seeds: itself when it is one of ``kinds``, else a list of ``n``."""
+    if isinstance(value, kinds) and not isinstance(value, bool):
+        return [value] * n
+    values = list(value) if isinstance(value, (list, tuple)) else None
+    if values is None or len(values) != n or not all(isinstance(v, kinds) and not isinstance(v, bool) for v in values):
+        raise ConfigError(f"{name} must be one value or a list with one per seed ({n}), got {value!r}")
+    return values
+
+
 def train_many(
-    config: TrainConfig | str,
+    config: TrainConfig | str | Sequence[TrainConfig | str],
     seeds: list[int],
     out_dirs: list[str | os.PathLike[str]],
-    episodes: int | None = None,
+    episodes: int | None | Sequence[int | None] = None,
     progress: bool = True,
     batched: bool = True,
     stop_after: int | None = None,
 ) -> list[Path]:
     """Train several seeds, each into its own run directory (as :func:`train`); returns the directories.
 
-    ``batched=True`` (needs ``algo: fast_sac``) trains them in this process in lockstep with
-    one stacked gradient update per env step (:class:`invland_lib.learn.batched_sac.BatchedSAC`):
-    each seed's log, checkpoints and policy are what :func:`train` writes for that seed, its
-    own resume included; a seed is finished (policy written) as soon as it reaches its
-    episode count. ``batched=False`` runs :func:`train` for one seed after the other.
-    ``stop_after`` (tests) interrupts every seed after that many episodes, with a checkpoint.
+    ``config`` and ``episodes`` are one for every seed, or a list with one per seed: runs of
+    other environments (another preset, no domain randomization) batch together as long as
+    their SAC settings agree. ``batched=True`` (needs ``algo: fast_sac``) trains them in this
+    process in lockstep with one stacked gradient update per env step
+    (:class:`invland_lib.learn.batched_sac.BatchedSAC`): each seed's log, checkpoints and policy
+    are what :func:`train` writes for that seed, its own resume included; a seed is finished
+    (policy written) as soon as it reaches its episode count. ``batched=False`` runs
+    :func:`train` for one seed after the other. ``stop_after`` (tests) interrupts every seed
+    after that many episodes, with a checkpoint.
     """
-    if not isinstance(config, TrainConfig):
-        config = load_config(config)
     seeds = list(seeds)
     out_dirs = [Path(d) for d in out_dirs]
     if not seeds or not all(isinstance(s, int | np.integer) and not isinstance(s, bool) for s in seeds):
@@ -608,11 +620,19 @@ def train_many(
         raise ConfigError(f"out_dirs must hold one directory per seed: {len(out_dirs)} for {len(seeds)} seeds")
     if len({d.resolve() for d in out_dirs}) != len(out_dirs):
         raise ConfigError(f"out_dirs must be distinct, got {[str(d) for d in out_dirs]}")
-    if batched and config.algo != "fast_sac":
-        raise ConfigError(f"batched training needs algo 'fast_sac', the config has {config.algo!r}; use batched=False")
+    configs = _per_seed("config", config, len(seeds), (TrainConfig, str))
+    configs = [c if isinstance(c, TrainConfig) else load_config(c) for c in configs]
+    counts = _per_seed("episodes", episodes, len(seeds), (int, np.integer, type(None)))
+    if batched:
+        other = sorted({c.algo for c in configs} - {"fast_sac"})
+        if other:
+            raise ConfigError(f"batched training needs algo 'fast_sac', the config has {other[0]!r}; use batched=False")
+        sac = {json.dumps(c.sac, sort_keys=True, default=str) for c in configs}
+        if len(sac) > 1:
+            raise ConfigError(f"batched runs must share their SAC settings, got {sorted(sac)}; use batched=False")
     runs = [
-        TrainingRun(config, int(s), d, episodes=episodes, progress=progress, stop_after=stop_after, position=i)
-        for i, (s, d) in enumerate(zip(seeds, out_dirs))
+        TrainingRun(c, int(s), d, episodes=n, progress=progress, stop_after=stop_after, position=i)
+        for i, (c, s, d, n) in enumerate(zip(configs, seeds, out_dirs, counts))
     ]
     if not batched:
         for run in runs:
