@@ -9,11 +9,12 @@ Steps, each reused when its inputs did not change, and redone when they did:
    for the robustness study) in parallel, one process per core; finished runs are reused,
    interrupted ones resume from their checkpoint, and a run made by another config or other
    code (a different code digest of the learn layer and below) is moved to ``.stale/`` and redone;
-2. baselines: mean reward of the scripted and random policies on the training distribution;
+2. baselines: mean reward of the scripted and random policies on the training distribution,
+   and the scripted baseline's landing-rate map over the same grid as the learned policy's
+   (neither needs a trained policy: they run on the core that training frees first);
 3. the policy to evaluate: the seed with the best final training reward;
-4. the scripted baseline's landing-rate map over the same grid as the learned policy's, the
-   ``authors_gazebo`` policy's map under its preset, and every other trained seed's map under
-   its preset (into its run directory), for the trends' spread over training seeds;
+4. the ``authors_gazebo`` policy's map under its preset, and every other trained seed's map
+   under its preset (into its run directory), for the trends' spread over training seeds;
 5. the notebooks, executed with papermill into reports/ and rendered to HTML with nbconvert
    (the landing-gear notebook renders committed study results, data/studies/; it trains nothing);
    Before 09_fidelity: the trends of every trained seed (``data/seed_trends_<profile>.parquet``),
@@ -47,6 +48,7 @@ import subprocess
 import sys
 import time
 from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -54,7 +56,6 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from invland_lib.analysis.parallel import parallel_map
 from invland_lib.analysis.profiles import load_profile, profile_names
 from invland_lib.learn.training import TrainingRun, load_config, read_log, train_many
 from invland_lib.provenance import (
@@ -213,26 +214,39 @@ def _train_group(args: tuple) -> list[str]:
     return [str(d) for d in dirs]
 
 
-def train_all(jobs: list[tuple], workers: int) -> list[Path]:
+def train_all(jobs: list[tuple], workers: int, meanwhile: Callable[[int], None] | None = None) -> list[Path]:
     """Train (train config, seed, episodes, out, preset) jobs; returns the run dirs in job order.
 
     The runs of one preset train together in one process with one batched update per step
     (:func:`invland_lib.learn.training.train_many`), the no-DR run among them, as its SAC
-    settings are the same: one group per preset keeps both cores busy to the end, where a group
-    of its own would leave one core idle. The groups never depend on ``workers`` (a batch
-    matches single-seed runs only to rounding, so another grouping would train other
-    policies); they run ``workers`` at a time, each drawing its own progress bars.
+    settings are the same. The groups never depend on ``workers`` (a batch matches
+    single-seed runs only to rounding, so another grouping would train other policies); they
+    run ``workers`` at a time, each drawing its own progress bars. ``meanwhile(free)``, work
+    that needs no trained policy, runs in this process as soon as a group has finished and
+    ``free`` of the ``workers`` cores are idle (after training with one worker).
     """
     groups: dict[str, list[tuple]] = {}
     for job in jobs:
         groups.setdefault(job[4], []).append(job)
     tasks = list(groups.values())
-    done = {
-        out: Path(d)
-        for task, dirs in zip(tasks, parallel_map(_train_group, tasks, max(1, workers)))
-        for out, d in zip((j[3] for j in task), dirs)
-    }
-    return [done[job[3]] for job in jobs]
+    workers = max(1, workers)
+    if workers == 1 or len(tasks) == 1:
+        results = [_train_group(t) for t in tasks]
+        if meanwhile is not None:
+            meanwhile(workers)
+    else:
+        with ProcessPoolExecutor(max_workers=min(workers, len(tasks))) as pool:
+            futures = [pool.submit(_train_group, t) for t in tasks]
+            if meanwhile is not None:
+                pending = set(futures)
+                while len(pending) >= workers:
+                    done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                    for f in done:
+                        f.result()  # a failed group stops the pipeline here
+                meanwhile(workers - len(pending))
+            results = [f.result() for f in futures]
+    done_dirs = {out: Path(d) for task, dirs in zip(tasks, results) for out, d in zip((j[3] for j in task), dirs)}
+    return [done_dirs[job[3]] for job in jobs]
 
 
 def baseline_rewards(episodes: int, seed: int = 0) -> dict[str, float]:
@@ -401,11 +415,12 @@ def _stale_dir(run_dir: Path) -> Path:
 
 
 def step_training(
-    cfg, prof: dict[str, Any], runs_dir: Path, workers: int, plan: Plan
+    cfg, prof: dict[str, Any], runs_dir: Path, workers: int, plan: Plan, meanwhile: Callable[[int], None]
 ) -> tuple[dict[str, list[Path]], Path]:
     """Train every seed under each preset and the no-DR policy; returns ({preset: seed run dirs},
     no-DR run dir). The ``paper`` preset's runs sit in ``runs_dir/seed_<k>``, another preset's in
-    ``runs_dir/<preset>/seed_<k>``."""
+    ``runs_dir/<preset>/seed_<k>``. ``meanwhile(workers)`` (steps that need no trained policy)
+    runs once: on the cores training frees (:func:`train_all`), or after it when nothing trains."""
     no_dr = prof["no_dr"]
     jobs = []
     for preset in PRESET_ORDER:
@@ -430,7 +445,10 @@ def step_training(
             out.rename(target)
             print(f"    moved {_rel(out)} to {_rel(target)}")
         if any(d.step.startswith("train ") and d.action != "reuse" for d in plan.decisions):
-            dirs = train_all(jobs, workers)
+            dirs = train_all(jobs, workers, meanwhile)
+            meanwhile = None
+    if meanwhile is not None:
+        meanwhile(workers)
     by_preset: dict[str, list[Path]] = {}
     for job, d in zip(jobs[:-1], dirs[:-1]):
         by_preset.setdefault(job[4], []).append(d)
@@ -692,13 +710,29 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
         f"[1/6] training {len(cfg.seeds)} seeds of '{cfg.name}' under each of {', '.join(PRESET_ORDER)}"
         " (+ 1 without domain randomization)"
     )
-    t0 = time.perf_counter()
-    by_preset, no_dr_dir = step_training(cfg, prof, runs_dir, workers, plan)
-    run_dirs, authors_dirs = by_preset["paper"], by_preset["authors_gazebo"]
-    timings["train_s"] = time.perf_counter() - t0
+    sweep = prof["sweep"]
+    baselines_path = data / f"baselines_{profile}.json"
 
-    print("[2/6] baselines")
-    baselines_path = step_baselines(data / f"baselines_{profile}.json", int(prof["baseline_episodes"]), plan)
+    def independent(free: int) -> None:
+        """The steps that need no trained policy, on the ``free`` cores."""
+        print(f"[2/6] baselines, and the scripted baseline's landing-rate map ({free} of {workers} workers)")
+        step_baselines(baselines_path, int(prof["baseline_episodes"]), plan)
+        t_sweep = time.perf_counter()
+        step_sweep(
+            "sweep scripted",
+            "scripted",
+            sweep,
+            data / f"landing_rates_scripted_{profile}.parquet",
+            data / f"landing_trials_scripted_{profile}.parquet",
+            free,
+            plan,
+        )
+        timings["scripted_sweep_s"] = time.perf_counter() - t_sweep
+
+    t0 = time.perf_counter()
+    by_preset, no_dr_dir = step_training(cfg, prof, runs_dir, workers, plan, independent)
+    run_dirs, authors_dirs = by_preset["paper"], by_preset["authors_gazebo"]
+    timings["train_s"] = time.perf_counter() - t0  # with step 2 where it ran beside training
 
     print("[3/6] choosing the policy to evaluate, per preset")
     chosen = {}
@@ -715,19 +749,7 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
             print(f"  {preset}: {_rel(chosen[preset])} (highest mean reward over its last 500 episodes)")
     policy, policy_authors = chosen["paper"], chosen["authors_gazebo"]
 
-    print("[4/6] the scripted baseline's landing-rate map")
-    sweep = prof["sweep"]
-    t0 = time.perf_counter()
-    step_sweep(
-        "sweep scripted",
-        "scripted",
-        sweep,
-        data / f"landing_rates_scripted_{profile}.parquet",
-        data / f"landing_trials_scripted_{profile}.parquet",
-        workers,
-        plan,
-    )
-    timings["scripted_sweep_s"] = time.perf_counter() - t0
+    print("[4/6] the trained policies' landing-rate maps, per preset and seed")
     # The authors_gazebo policy under its own preset (sampled actions, tau0 = 0.5 s; both landing
     # classes in the tables), and its training curves in the claims' terms.
     t0 = time.perf_counter()

@@ -548,10 +548,36 @@ def test_sampled_policy_mode_samples_the_sac_heads():
     obs = np.array([0.3, 2.0, 0.5], dtype=np.float32)
     assert np.array_equal(mean.act(obs, np.random.default_rng(1)), mean.act(obs))
     assert not np.array_equal(sampled.act(obs, np.random.default_rng(1)), mean.act(obs))
+    # Sampled as the firmware sampled (§9.1): its normal is 12 uniforms minus 6.
+    assert (mean.noise, sampled.noise) == ("normal", "sum_of_12_uniforms")
+    mu, log_std = policy.heads(obs)
+    want = np.tanh(mu + np.exp(log_std) * (np.random.default_rng(1).random((12, 2)).sum(axis=0) - 6.0))
+    np.testing.assert_allclose(sampled.act(obs, np.random.default_rng(1)), want, rtol=1e-6)
     # In a sweep the mode reaches every trial row.
     kw = dict(v_values=[2.5], phi_values=[60.0], trials=2, seed=0, workers=1, progress=False)
     assert set(sweep(policy, preset="authors_gazebo", **kw).policy_mode) == {"sampled"}
     assert set(sweep(policy, **kw).policy_mode) == {"mean"}
+
+
+def test_the_firmwares_normal_has_unit_variance_bounded_tails_and_a_lighter_kurtosis():
+    """The sum of 12 uniforms minus 6 (docs/reference.md §9.1): mean 0, variance 12 x 1/12 = 1,
+    never beyond +-6, and excess kurtosis -6 / (5 x 12) = -0.1 where a Gaussian has 0; beyond
+    3 sigma it holds the Irwin-Hall share, about 0.10 % per side (a Gaussian's 0.135 %)."""
+    from invland_lib.learn.policies import standard_normal
+
+    n = 400_000
+    z = standard_normal(np.random.default_rng(0), (n,), "sum_of_12_uniforms")
+    g = standard_normal(np.random.default_rng(0), (n,), "normal")
+    assert abs(z.mean()) < 5 / math.sqrt(n) and abs(z.var() - 1.0) < 0.01
+    assert np.abs(z).max() < 6.0
+    excess = lambda x: float(np.mean((x - x.mean()) ** 4) / x.var() ** 2 - 3.0)  # noqa: E731
+    assert excess(z) == pytest.approx(-0.1, abs=0.03) and excess(g) == pytest.approx(0.0, abs=0.03)
+    # P(sum of 12 uniforms < 3), the Irwin-Hall CDF: sum_k (-1)^k C(12, k) (3 - k)^12 / 12!
+    tail = sum((-1) ** k * math.comb(12, k) * (3 - k) ** 12 for k in range(4)) / math.factorial(12)
+    assert tail == pytest.approx(0.00101, abs=1e-5)
+    assert np.mean(z > 3.0) == pytest.approx(tail, rel=0.15) and np.mean(g > 3.0) == pytest.approx(0.00135, rel=0.15)
+    with pytest.raises(ValueError, match="noise must be one of"):
+        standard_normal(np.random.default_rng(0), (2,), "uniform")
 
 
 def test_training_config_preset_key(tmp_path):

@@ -356,3 +356,43 @@ def test_the_seed_trends_step_tabulates_every_run_and_feeds_the_fidelity_table(r
     assert fidelity.loc["mean_four_leg_rate", ["seeds_min", "seeds_max", "seeds_met"]].tolist() == pytest.approx(
         [0.5, 0.65, 1]
     )
+
+
+def _fake_group(jobs):
+    """A stand-in for one training group: sleeps 0.5 s per run, then marks each run done."""
+    import time
+
+    time.sleep(0.5 * len(jobs))
+    for job in jobs:
+        Path(job[3]).mkdir(parents=True)
+    return [job[3] for job in jobs]
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_training_groups_by_preset_and_the_steps_needing_no_policy_run_once_a_core_is_free(
+    rp, tmp_path, monkeypatch, workers
+):
+    """The no-DR run trains among the paper preset's seeds (3 runs: 1.5 s), authors_gazebo's
+    2 seeds by themselves (1.0 s). With 2 workers the independent steps start on the core the
+    shorter group frees, while the longer one still runs; with 1 worker, after both."""
+    monkeypatch.setattr(rp, "_train_group", _fake_group)
+    jobs = [
+        ("quick", 0, None, str(tmp_path / "seed_0"), "paper"),
+        ("quick", 1, None, str(tmp_path / "seed_1"), "paper"),
+        ("quick", 0, None, str(tmp_path / "authors_gazebo" / "seed_0"), "authors_gazebo"),
+        ("quick", 1, None, str(tmp_path / "authors_gazebo" / "seed_1"), "authors_gazebo"),
+        ("no_dr", 0, 3000, str(tmp_path / "no_dr"), "paper"),
+    ]
+    seen = []
+
+    def meanwhile(free):
+        seen.append((free, sorted(p.name for p in tmp_path.rglob("seed_*")), (tmp_path / "no_dr").exists()))
+
+    dirs = rp.train_all(jobs, workers, meanwhile)
+    assert dirs == [Path(j[3]) for j in jobs] and all(d.is_dir() for d in dirs)
+    if workers == 2:
+        # authors_gazebo's group has finished; the paper group (with no_dr) has not
+        assert seen == [(1, ["seed_0", "seed_1"], False)]
+        assert (tmp_path / "authors_gazebo" / "seed_0").is_dir()
+    else:
+        assert seen == [(1, ["seed_0", "seed_0", "seed_1", "seed_1"], True)]

@@ -10,7 +10,8 @@ Two options say how the authors' simulator was run (docs/reference.md §9-§10):
 * ``preset``: the environment preset (:mod:`invland_lib.envs.presets`) plus its sweep-only
   keywords (``authors_gazebo``: launch at tau_0 = 0.5 s, docs/reference.md §10.1);
 * ``policy_mode``: ``"mean"`` (the deterministic action tanh(mu)) or ``"sampled"`` (both Gaussian
-  heads sampled at every decision, as the authors' firmware did, docs/reference.md §9.1); by
+  heads sampled at every decision, as the authors' firmware did, with its normal made of 12
+  uniforms, docs/reference.md §9.1); by
   default the preset's (paper: mean, authors_gazebo: sampled). Policies without a Gaussian
   (scripted, random) act the same in both modes and are recorded as ``"fixed"``.
 
@@ -36,7 +37,7 @@ from invland_lib.analysis.parallel import parallel_map
 from invland_lib.envs.landing_env import InvertedLandingEnv
 from invland_lib.envs.presets import DEFAULT_PRESET, POLICY_MODES, sweep_preset
 from invland_lib.facts import REGIONS
-from invland_lib.learn.policies import Policy
+from invland_lib.learn.policies import FIRMWARE_NOISE, Policy
 
 PAPER_V_GRID = np.round(np.linspace(1.5, 3.5, 21), 3)
 PAPER_PHI_GRID = np.round(np.linspace(30.0, 90.0, 17), 3)
@@ -148,8 +149,12 @@ def apply_policy_mode(policy: Policy, policy_mode: str, strict: bool = True) -> 
     """
     if policy_mode not in POLICY_MODES:
         raise ValueError(f"policy_mode must be one of {list(POLICY_MODES)}, got {policy_mode!r}")
-    if dataclasses.is_dataclass(policy) and "stochastic" in {f.name for f in dataclasses.fields(policy)}:
-        return dataclasses.replace(policy, stochastic=policy_mode == "sampled"), policy_mode
+    fields = {f.name for f in dataclasses.fields(policy)} if dataclasses.is_dataclass(policy) else set()
+    if "stochastic" in fields:
+        sampled = policy_mode == "sampled"
+        # Sampled as the firmware sampled, with its own normal generator (docs/reference.md §9.1).
+        noise = {"noise": FIRMWARE_NOISE if sampled else policy.noise} if "noise" in fields else {}
+        return dataclasses.replace(policy, stochastic=sampled, **noise), policy_mode
     if strict and policy_mode == "sampled":
         raise ValueError(f"policy_mode='sampled' needs a policy with Gaussian heads; {policy.name!r} has none")
     return policy, FIXED_POLICY

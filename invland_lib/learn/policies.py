@@ -4,8 +4,8 @@ Every policy maps an observation (tau, theta_x, D_ceil) to an action (a_Trg, a_M
 exactly what the environment takes, so a sweep or a plot never cares which one it runs:
 
 * :class:`SACPolicy` — the trained actor, evaluated in numpy (3 -> 12 -> 12 -> 4, ReLU). By default
-  deterministic (the mean action tanh(mu), as the firmware runs it); ``stochastic=True`` samples
-  SAC's squashed Gaussian instead.
+  deterministic (the mean action tanh(mu)); ``stochastic=True`` samples SAC's squashed Gaussian
+  instead, with numpy's normal or (``noise="sum_of_12_uniforms"``) the authors' firmware's.
 * :class:`ScriptedPolicy` — the scripted baseline: trigger once tau <= 0.2 s with My = 8 N mm.
 * :class:`RandomPolicy` — uniform random actions (it triggers on ~5% of steps).
 
@@ -27,6 +27,21 @@ from invland_lib.envs.landing_env import TRIGGER_THRESHOLD
 from invland_lib.learn.actor import actor_heads, actor_layers, actor_weights
 
 _erfc = np.vectorize(math.erfc, otypes=[float])
+
+#: How a sampled action draws its standard normal: numpy's Gaussian, or as the authors' firmware
+#: made it, the sum of 12 uniforms on [0, 1) minus 6 (mean 0, variance 1, bounded by +-6, a
+#: little lighter in the tails; docs/reference.md §9.1).
+NOISES = ("normal", "sum_of_12_uniforms")
+FIRMWARE_NOISE = "sum_of_12_uniforms"
+
+
+def standard_normal(rng: np.random.Generator, shape: tuple[int, ...], noise: str = "normal") -> np.ndarray:
+    """Standard-normal draws of ``shape`` made the ``noise`` way (:data:`NOISES`)."""
+    if noise == "normal":
+        return rng.standard_normal(shape)
+    if noise == "sum_of_12_uniforms":
+        return rng.random((12, *shape)).sum(axis=0) - 6.0
+    raise ValueError(f"noise must be one of {list(NOISES)}, got {noise!r}")
 
 
 class Policy(Protocol):
@@ -84,9 +99,12 @@ class SACPolicy:
     source: str = ""
     name: str = "sac"
     trigger_threshold: float = TRIGGER_THRESHOLD
+    noise: str = "normal"  # how a stochastic action draws its normal (NOISES)
     _layers: tuple = field(default=(), repr=False)
 
     def __post_init__(self) -> None:
+        if self.noise not in NOISES:
+            raise ValueError(f"noise must be one of {list(NOISES)}, got {self.noise!r}")
         self._layers = actor_layers(self.weights)
 
     @classmethod
@@ -111,11 +129,11 @@ class SACPolicy:
         mu, log_std = self.heads(obs)
         if self.stochastic:
             rng = rng if rng is not None else np.random.default_rng()
-            mu = mu + np.exp(log_std) * rng.standard_normal(mu.shape)
+            mu = mu + np.exp(log_std) * standard_normal(rng, mu.shape, self.noise)
         return np.tanh(mu).astype(np.float32)
 
     def describe(self) -> dict[str, Any]:
-        return {"policy": self.name, "source": self.source, "stochastic": self.stochastic}
+        return {"policy": self.name, "source": self.source, "stochastic": self.stochastic, "noise": self.noise}
 
 
 def make_policy(spec: str | os.PathLike[str], stochastic: bool = False) -> Policy:
