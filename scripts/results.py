@@ -524,7 +524,8 @@ SPEED_TARGETS: tuple[dict[str, Any], ...] = (
      "source": "bench_sac.parquet", "field": "ratio_best", "op": ">=", "goal": 3.0, "unit": "x"},
     {"target": "episode machinery over raw mj_step on the same states",
      "source": "bench_sim.parquet", "field": "machinery_cost_ratio", "op": "<=", "goal": 1.3, "unit": "x"},
-    {"target": "paper profile training (5 seeds x 7000 episodes per preset, both presets, and the no-DR run)",
+    {"target": "paper profile training (5 seeds x 7000 episodes per preset, both presets, and the no-DR run; "
+     "the baselines and the scripted map run beside it)",
      "source": "summary_paper.parquet", "field": "time.train_s", "op": "<=", "goal": 240.0, "unit": "s"},
     {"target": "make reproduce, quick profile (both presets)",
      "source": "summary_quick.parquet", "field": "time.total_s", "op": "<=", "goal": 180.0, "unit": "s"},
@@ -638,7 +639,9 @@ def render_block(data: Path, profile: str) -> str:
         if "time.steps_run" in s:
             text += f", running {s['time.steps_run']:.0f} of its {s['time.steps']:.0f} steps (the others were reused)"
             if s["time.train_steps_run"] > 0:
-                text += f"; training took {s['time.train_s'] / 60:.1f} minutes of it"
+                text += (
+                    f"; training, with the steps that run beside it, took {s['time.train_s'] / 60:.1f} minutes of it"
+                )
         else:  # timings of an older pipeline, without step counts
             if s.get("time.train_s", 0.0) >= 60:
                 text += f" (training {s['time.train_s'] / 60:.1f} minutes)"

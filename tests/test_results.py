@@ -116,7 +116,8 @@ def test_summary_values_come_from_the_tables(results, data):
     assert "- **Speed**: not measured in this tree" in body
     assert (
         "run took 10.0 minutes on" in body
-        and "running 9 of its 16 steps (the others were reused); training took 5.0" in body
+        and "running 9 of its 16 steps (the others were reused); training, with the steps that run beside it, took 5.0"
+        in body
     )
 
 
@@ -225,7 +226,8 @@ def test_speed_targets_are_judged_at_their_goals(results, tmp_path):
     assert line.startswith("- **Speed targets** (2 of 3 met)")
     assert (
         "Not measured: paper profile training (5 seeds x 7000 episodes per preset, both presets, and the no-DR "
-        "run) (the last run reused 12 of its 34 steps); make reproduce PROFILE=paper (both presets) (the last run "
+        "run; the baselines and the scripted map run beside it) (the last run reused 12 of its 34 steps); "
+        "make reproduce PROFILE=paper (both presets) (the last run "
         "reused 12 of its 34 steps)." in line
     )
 
