@@ -905,6 +905,9 @@ def test_describe_seeds_reads_the_spread():
     ) in text
     seeds["tau_spread_ms"] = np.nan  # no run with two landings in any cell: no sentence
     assert "Within a cell" not in describe_seeds(seeds)
+    # A seed table written before the spread was measured reads the same as one without spreads.
+    older = describe_seeds(_seed_table().drop(columns="tau_spread_ms"))
+    assert older == describe_seeds(seeds) and "Within a cell" not in older
 
 
 def test_landing_rates_give_the_spread_of_the_trigger_over_the_trials_that_landed():
