@@ -204,10 +204,8 @@ def _job_config(train_config: str, preset: str):
     return cfg if preset == cfg.preset else cfg.replace(preset=preset)
 
 
-def _train_group(args: tuple) -> list[str]:
-    """Train one group's runs, batched in one process: ``args`` is a list of (train config,
-    seed, episodes, out, preset) jobs."""
-    jobs = args
+def _train_group(jobs: list[tuple]) -> list[str]:
+    """Train one group's (train config, seed, episodes, out, preset) jobs, batched in one process."""
     configs = [_job_config(name, preset) for name, _, _, _, preset in jobs]
     seeds = [j[1] for j in jobs]
     dirs = train_many(configs, seeds, [Path(j[3]) for j in jobs], episodes=[j[2] for j in jobs])

@@ -32,14 +32,14 @@ _erfc = np.vectorize(math.erfc, otypes=[float])
 #: made it, the sum of 12 uniforms on [0, 1) minus 6 (mean 0, variance 1, bounded by +-6, a
 #: little lighter in the tails; docs/reference.md §9.1).
 NOISES = ("normal", "sum_of_12_uniforms")
-FIRMWARE_NOISE = "sum_of_12_uniforms"
+GAUSSIAN_NOISE, FIRMWARE_NOISE = NOISES
 
 
-def standard_normal(rng: np.random.Generator, shape: tuple[int, ...], noise: str = "normal") -> np.ndarray:
+def standard_normal(rng: np.random.Generator, shape: tuple[int, ...], noise: str = GAUSSIAN_NOISE) -> np.ndarray:
     """Standard-normal draws of ``shape`` made the ``noise`` way (:data:`NOISES`)."""
-    if noise == "normal":
+    if noise == GAUSSIAN_NOISE:
         return rng.standard_normal(shape)
-    if noise == "sum_of_12_uniforms":
+    if noise == FIRMWARE_NOISE:
         return rng.random((12, *shape)).sum(axis=0) - 6.0
     raise ValueError(f"noise must be one of {list(NOISES)}, got {noise!r}")
 
@@ -99,7 +99,7 @@ class SACPolicy:
     source: str = ""
     name: str = "sac"
     trigger_threshold: float = TRIGGER_THRESHOLD
-    noise: str = "normal"  # how a stochastic action draws its normal (NOISES)
+    noise: str = GAUSSIAN_NOISE  # how a stochastic action draws its normal (NOISES)
     _layers: tuple = field(default=(), repr=False)
 
     def __post_init__(self) -> None:

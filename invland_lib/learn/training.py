@@ -627,9 +627,16 @@ def train_many(
         other = sorted({c.algo for c in configs} - {"fast_sac"})
         if other:
             raise ConfigError(f"batched training needs algo 'fast_sac', the config has {other[0]!r}; use batched=False")
-        sac = {json.dumps(c.sac, sort_keys=True, default=str) for c in configs}
-        if len(sac) > 1:
-            raise ConfigError(f"batched runs must share their SAC settings, got {sorted(sac)}; use batched=False")
+        # Checked here, before any run directory is written (BatchedSAC checks the built models).
+        first = flatten_keys(configs[0].sac, "sac.")
+        for i, c in enumerate(configs[1:], start=1):
+            other_sac = flatten_keys(c.sac, "sac.")
+            differ = sorted(k for k in first.keys() | other_sac.keys() if first.get(k) != other_sac.get(k))
+            if differ:
+                raise ConfigError(
+                    f"batched runs must share their SAC settings: seed {i}'s config differs from seed 0's in "
+                    f"{', '.join(differ)}; use batched=False"
+                )
     runs = [
         TrainingRun(c, int(s), d, episodes=n, progress=progress, stop_after=stop_after, position=i)
         for i, (c, s, d, n) in enumerate(zip(configs, seeds, out_dirs, counts))
