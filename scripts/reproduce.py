@@ -22,7 +22,8 @@ Steps, each reused when its inputs did not change, and redone when they did:
 6. the small summary table (``data/summary_<profile>.parquet``), the fidelity table (the
    paper's landing-map trends under ``authors_gazebo`` and their spread over training seeds,
    ``data/fidelity_<profile>.parquet``; the
-   report sets notebook 09's approach table beside the authors' data), a
+   report sets notebook 09's approach table beside the authors' data and adds its recounts of
+   the ``authors_gazebo`` trials, ``data/fidelity_whatif_<profile>.parquet``), a
    clip of a landing, reports/index.html, and README's "What was measured" block
    (``scripts/results.py``).
 
@@ -134,6 +135,7 @@ NOTEBOOK_OUTPUTS = {
         "ablation_effects.parquet",
         "reach_limit.parquet",
         "approach_offsets.parquet",
+        "fidelity_whatif.parquet",
     ],
     "07_summary": ["claims.parquet", "claims_authors_gazebo.parquet"],
 }
@@ -876,9 +878,10 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
             "seed": int(ablation["seed"]),
             "workers": workers,
             "seed_trends": str(seeds_path) if seeds_path is not None else "",
+            "trials_authors": str(authors_trials),
         },
         reports,
-        [policy, policy_authors] + ([seeds_path] if seeds_path is not None else []),
+        [policy, policy_authors, authors_trials] + ([seeds_path] if seeds_path is not None else []),
         plan,
     )
     # The claims are measured from the tables the notebooks above wrote (not from its own output).
@@ -933,6 +936,8 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
     approach_path = data / f"approach_offsets_{profile}.parquet"  # notebook 09_fidelity writes it
     approach_df = pd.read_parquet(approach_path) if approach_path.exists() else None
     seeds_df = pd.read_parquet(seeds_path) if seeds_path is not None and seeds_path.exists() else None
+    whatif_path = data / f"fidelity_whatif_{profile}.parquet"  # notebook 09_fidelity writes it
+    whatif_df = pd.read_parquet(whatif_path) if whatif_path.exists() else None
     index = write_index(
         reports,
         [(title, f"{stem}.html", desc) for stem, title, desc in NOTEBOOKS],
@@ -942,6 +947,7 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
         fidelity_df=fidelity_df,
         approach_df=approach_df,
         seeds_df=seeds_df,
+        whatif_df=whatif_df,
     )
     results.write_readme_block(REPO / "README.md", data, profile)
     print(f"done in {timings['total_s']:.0f} s: {index}")

@@ -64,6 +64,7 @@ def summary_inputs(data: Path, profile: str) -> list[Path]:
         f"landing_rates_scripted_{p}.parquet",
         f"landing_rates_authors_gazebo_{p}.parquet",
         f"seed_trends_{p}.parquet",
+        f"fidelity_whatif_{p}.parquet",
         f"twin_comparison_{p}.parquet",
         f"twin_trials_{p}.csv",
         f"robustness_{p}.parquet",
@@ -101,6 +102,35 @@ def cells_at_least_as_good(learned: pd.DataFrame, scripted: pd.DataFrame) -> flo
     if merged.isna().any().any() or len(merged) != len(learned):
         raise ResultsError("the learned and scripted landing-rate tables cover different (V, phi) cells")
     return float((merged["four_leg_rate_x"] >= merged["four_leg_rate_y"] - 1e-12).mean())
+
+
+def whatif_summary(table: pd.DataFrame) -> dict[str, float]:
+    """The recounts' figures the README gives (:mod:`invland_lib.analysis.whatif`): per target trend,
+    whether it misses as counted and the least and largest loss that puts it on target (NaN: none);
+    the losses at which every trend that misses, and can be put on target, is on target at once;
+    the prop-strike share and the trends with prop-strike landings counted as failures."""
+    from invland_lib.analysis import whatif
+    from invland_lib.analysis.fidelity import TARGETS
+
+    out: dict[str, float] = {}
+
+    def span(losses: list[float], key: str) -> None:
+        out[f"{key}.lo"], out[f"{key}.hi"] = (min(losses), max(losses)) if losses else (math.nan, math.nan)
+
+    at0 = table[table["loss"] == 0.0].set_index(["counting", "trend"])["value"]
+    reachable = []
+    for t in TARGETS:
+        missed = not t.met(float(at0[(whatif.AS_COUNTED, t.trend)]))
+        out[f"whatif.{t.trend}.missed"] = float(missed)
+        met = whatif.met_losses(table, t.trend)
+        span(met, f"whatif.{t.trend}")
+        out[f"whatif.{t.trend}.strikes_fail"] = float(at0[(whatif.STRIKES_FAIL, t.trend)])
+        if missed and met:
+            reachable.append(t.trend)
+    span(whatif.all_met_losses(table, whatif.AS_COUNTED, reachable) if reachable else [], "whatif.joint")
+    out["whatif.strike_share"] = float(table["strike_share"].iloc[0])
+    out["whatif.max_loss"] = float(table["loss"].max())
+    return out
 
 
 def build_summary(data: Path, profile: str) -> dict[str, float]:
@@ -155,6 +185,9 @@ def build_summary(data: Path, profile: str) -> dict[str, float]:
             for trend in SEED_TRENDS:
                 out[f"seeds.{preset}.{trend}.min"] = float(grp[trend].min())
                 out[f"seeds.{preset}.{trend}.max"] = float(grp[trend].max())
+    whatif_path = data / f"fidelity_whatif_{profile}.parquet"
+    if whatif_path.is_file():  # notebook 09_fidelity's recounts of the authors_gazebo trials
+        out.update(whatif_summary(pd.read_parquet(whatif_path)))
     failures = trials[~trials["four_leg"].astype(bool)]
     out["map.two_leg_share_of_failures"] = float(failures["two_leg"].astype(bool).mean()) if len(failures) else math.nan
     out["map.domain_randomization"] = float(
@@ -288,6 +321,11 @@ def _pct(x: float) -> str:
     return "n/a" if not math.isfinite(x) else f"{100 * x:.0f}%"
 
 
+def _loss(x: float) -> str:
+    """A share of trials lost, at the recounts' 2.5 % resolution ("7.5%")."""
+    return "n/a" if not math.isfinite(x) else f"{100 * x:g}%"
+
+
 def _ep(x: float) -> str:
     return "never" if not math.isfinite(x) else f"{x:.0f}"
 
@@ -388,6 +426,48 @@ def _seeds(s: Mapping[str, float]) -> str:
     )
 
 
+def _whatif(s: Mapping[str, float]) -> str:
+    """The recounts of the authors_gazebo trials ("" without them, or when no trend misses)."""
+    from invland_lib.analysis.fidelity import TARGETS
+
+    if "whatif.strike_share" not in s:
+        return ""
+    missed = [t for t in TARGETS if s[f"whatif.{t.trend}.missed"]]
+    if not missed:
+        return ""
+    reach = [t for t in missed if math.isfinite(s[f"whatif.{t.trend}.lo"])]
+    never = [t for t in missed if t not in reach]
+    most = _loss(s["whatif.max_loss"])
+    if len(reach) > 1 and math.isfinite(s["whatif.joint.lo"]):
+        lost = f"between {_loss(s['whatif.joint.lo'])} and {_loss(s['whatif.joint.hi'])} of them lost"
+        brings = f"would bring the {_list([t.label for t in reach])} on target together"
+    elif reach:
+        lost = "some of them lost"
+        brings = "would bring " + _list(
+            [
+                f"the {t.label} on target ({_loss(s[f'whatif.{t.trend}.lo'])}-{_loss(s[f'whatif.{t.trend}.hi'])})"
+                for t in reach
+            ]
+        )
+    else:
+        lost, brings = f"up to {most} of them lost", "would bring no trend that misses on target"
+    text = (
+        f" Recounting the `authors_gazebo` trials (notebook 09_fidelity, `data/fidelity_whatif_<profile>.parquet`):"
+        f" with {lost} at random, as the authors' counting of crashed and timed-out rollouts as failures could"
+        f" give (its rate is not known), the recount {brings}"
+    )
+    if never:
+        t = never[0] if len(never) == 1 else None
+        words = _list([x.label for x in never])
+        text += f"; the {words} would stay off target up to {most}"
+        if t is not None and math.isfinite(s[f"whatif.{t.trend}.strikes_fail"]):
+            text += (
+                f", and counting the prop-strike landings ({_pct(s['whatif.strike_share'])} of the four-leg trials)"
+                f" as failures would make it {_f(s[f'whatif.{t.trend}.strikes_fail'])}"
+            )
+    return text + ". Neither recount is applied to a preset or a claim."
+
+
 def _landing(s: Mapping[str, float]) -> str:
     dr = "on" if s.get("map.domain_randomization", 1.0) else "off"
     text = (
@@ -410,6 +490,7 @@ def _landing(s: Mapping[str, float]) -> str:
             f"{_pct(s['authors.all_or_nothing_share'])} of the cells exactly 0 or 1."
         )
     text += _seeds(s)
+    text += _whatif(s)
     text += (
         f" The scripted baseline (trigger at tau <= {_f(s['scripted.tau_trigger_s'])} s, "
         f"{s['scripted.my_nmm']:g} N mm) lands on four legs in {_pct(s['scripted.mean'])} of the same cells' "

@@ -45,6 +45,31 @@ def test_trigger_probability_is_consistent_with_the_mean(sac_zip):
     assert np.array_equal(mean_fires, p >= 0.5)
 
 
+def test_the_firmware_sampler_gives_its_own_trigger_probability(sac_zip):
+    """With the firmware's normal (sum of 12 uniforms minus 6), the trigger probability is the
+    Irwin-Hall tail: it matches the sampled actions' trigger frequency and, 3 sigma out, is about
+    0.101 % where a Gaussian's is 0.135 %."""
+    from dataclasses import replace
+
+    from invland_lib.learn.policies import FIRMWARE_NOISE, upper_tail
+
+    assert upper_tail(np.array([3.0]), FIRMWARE_NOISE)[0] == pytest.approx(0.001007, abs=1e-6)
+    assert upper_tail(np.array([3.0]))[0] == pytest.approx(0.0013499, abs=1e-7)
+    assert upper_tail(np.array([6.0, 0.0, -6.0]), FIRMWARE_NOISE).tolist() == [0.0, 0.5, 1.0]
+    z = np.linspace(-4, 4, 33)
+    assert np.allclose(upper_tail(z, FIRMWARE_NOISE) + upper_tail(-z, FIRMWARE_NOISE), 1.0)  # symmetric
+    policy = replace(SACPolicy.load(sac_zip[0], stochastic=True), noise=FIRMWARE_NOISE)
+    obs = np.random.default_rng(2).uniform([0, -5, 0], [1, 15, 2], size=(40, 3))
+    p = policy.trigger_probability(obs)
+    assert np.mean((p > 0.05) & (p < 0.95)) > 0.5  # most observations trigger now and then, not always or never
+    rng = np.random.default_rng(5)
+    draws = 4000
+    fired = np.mean([policy.act(obs, rng)[:, 0] >= policy.trigger_threshold for _ in range(draws)], axis=0)
+    assert np.abs(fired - p).max() < 4 * np.sqrt(0.25 / draws)  # within 4 binomial standard errors
+    with pytest.raises(ValueError, match="noise must be one of"):
+        upper_tail(np.zeros(1), "uniform")
+
+
 def test_stochastic_actions_are_seeded(sac_zip):
     policy = SACPolicy.load(sac_zip[0], stochastic=True)
     obs = np.array([0.3, 2.0, 0.5])

@@ -470,6 +470,26 @@ def test_09_fidelity(work, kernel, policy_path):
     seeds_path = write_parquet_atomic(
         seeds, work["data"] / f"seed_trends_{PROFILE}.parquet", provenance({}, [0, 1], profile=PROFILE)
     )
+    # A made-up authors_gazebo sweep for the recounts: 4 cells x 20 trials, all four-leg, and every
+    # other trial of the slow and steep cell (1.5 m/s, 60 deg) after a prop strike.
+    sweep = pd.DataFrame(
+        [
+            {
+                "v_mps": v,
+                "phi_deg": phi,
+                "trial": i,
+                "four_leg": True,
+                "two_leg": False,
+                "prop_contact": v == 1.5 and phi == 60.0 and i % 2 == 0,
+            }
+            for v in (1.5, 3.0)
+            for phi in (30.0, 60.0)
+            for i in range(20)
+        ]
+    )
+    trials_path = write_parquet_atomic(
+        sweep, work["data"] / f"landing_trials_authors_gazebo_{PROFILE}.parquet", provenance({}, [5], profile=PROFILE)
+    )
     out = run(
         "09_fidelity",
         work,
@@ -483,6 +503,7 @@ def test_09_fidelity(work, kernel, policy_path):
         seed=0,
         workers=1,
         seed_trends=str(seeds_path),
+        trials_authors=str(trials_path),
         **DIRS(work),
     )
     from invland_lib.analysis.ablation import variant_names
@@ -494,6 +515,7 @@ def test_09_fidelity(work, kernel, policy_path):
         f"fig_reach_limit_{PROFILE}",
         f"fig_approach_offsets_{PROFILE}",
         f"fig_seed_trends_{PROFILE}",
+        f"fig_fidelity_whatif_{PROFILE}",
     ):
         assert_figure(work["figures"], stem)
     cells = pd.read_parquet(work["data"] / f"ablation_{PROFILE}.parquet")
@@ -519,6 +541,16 @@ def test_09_fidelity(work, kernel, policy_path):
     from invland_lib.analysis.fidelity import describe_seeds
 
     assert json.dumps(describe_seeds(seeds), ensure_ascii=False)[1:-1] in out.read_text()
+    # The recounts: the slow and steep cell lands 0.5 with strikes as failures, and the page's paragraph.
+    from invland_lib.analysis.whatif import AS_COUNTED, STRIKES_FAIL, describe_whatif
+
+    recount = pd.read_parquet(work["data"] / f"fidelity_whatif_{PROFILE}.parquet")
+    at0 = recount[(recount.loss == 0.0) & (recount.trend == "slow_steep_mean")].set_index("counting")["value"]
+    assert at0[AS_COUNTED] == 1.0 and at0[STRIKES_FAIL] == 0.5
+    assert (recount["strike_share"] == 10 / 80).all()
+    prov = read_parquet_provenance(work["data"] / f"fidelity_whatif_{PROFILE}.parquet")
+    assert prov["kind"] == "fidelity_whatif" and prov["config"]["trials_seeds"] == [5]
+    assert json.dumps(describe_whatif(recount), ensure_ascii=False)[1:-1] in out.read_text()
 
 
 @pytest.mark.parametrize(

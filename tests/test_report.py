@@ -130,6 +130,28 @@ def test_index_shows_the_fidelity_table(tmp_path):
     assert path.read_text().count('<tr class="fidelity-row">') == 4
 
 
+def test_index_shows_the_recounts_of_the_authors_trials(tmp_path):
+    import markupsafe
+    import pandas as pd
+
+    from invland_lib.analysis.whatif import describe_whatif, whatif_table
+
+    trials = pd.DataFrame(
+        {
+            "v_mps": [1.5] * 20 + [3.0] * 20,
+            "phi_deg": 60.0,
+            "four_leg": [True] * 40,
+            "two_leg": False,
+            "prop_contact": [True] * 10 + [False] * 30,
+        }
+    )
+    recount = whatif_table(trials, losses=(0.0, 0.1), draws=3)
+    page = render_index(tmp_path, [], None, None, fidelity_df=_fidelity(), whatif_df=recount)
+    assert "<h3>What the factors leave</h3>" in page
+    assert str(markupsafe.escape(describe_whatif(recount))) in page
+    assert "What the factors leave" not in render_index(tmp_path, [], None, None, fidelity_df=_fidelity())
+
+
 def test_index_shows_the_trends_over_training_seeds(tmp_path):
     from markupsafe import escape
 

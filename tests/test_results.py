@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import math
 import sys
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
-from synthetic import sweep_trials
+from synthetic import sweep_trials, whatif_rows
 
 from invland_lib.analysis import claims as claims_module
 from invland_lib.analysis import tables
@@ -272,4 +273,40 @@ def test_the_trends_over_training_seeds_come_from_the_seed_table(results, data):
         "Over every seed trained under each preset, each swept under its own (`data/seed_trends_<profile>.parquet`): "
         "`paper` (2 seeds) mean 0.65-0.75, median 0.70-1.00, slow and steep 0.30-1.00, cells exactly 0 or 1 0%-100%; "
         "`authors_gazebo` (1 seed) mean 0.50-0.50" in body
+    )
+
+
+def test_the_recounts_in_the_readme_come_from_the_whatif_table(results, data):
+    from invland_lib.analysis.whatif import AS_COUNTED, STRIKES_FAIL
+
+    # The mean meets its target (0.58-0.72) at 10-15 % lost, the median (0.65-0.85) from 5 %, the
+    # share of 0-or-1 cells (< 0.25) from 5 %; slow and steep (<= 0.35) never, 0.37 with strikes failed.
+    values = {
+        AS_COUNTED: {
+            "mean_four_leg_rate": [0.80, 0.75, 0.70, 0.65],
+            "median_four_leg_rate": [0.90, 0.85, 0.80, 0.75],
+            "slow_steep_mean": [0.70, 0.68, 0.66, 0.64],
+            "all_or_nothing_share": [0.40, 0.20, 0.10, 0.05],
+        },
+        STRIKES_FAIL: {
+            "mean_four_leg_rate": [0.45] * 4,
+            "median_four_leg_rate": [0.40] * 4,
+            "slow_steep_mean": [0.37] * 4,
+            "all_or_nothing_share": [0.17] * 4,
+        },
+    }
+    table = whatif_rows(values, strike_share=0.393, slow_steep_strike_share=0.52)
+    write_parquet_atomic(table, data / "fidelity_whatif_quick.parquet", provenance(kind="fidelity_whatif"))
+    summary, _ = results.read_table(results.write_summary(data, "quick"))
+    assert summary["whatif.joint.lo"] == 0.1 and summary["whatif.joint.hi"] == 0.15
+    assert math.isnan(summary["whatif.slow_steep_mean.lo"]) and summary["whatif.median_four_leg_rate.lo"] == 0.05
+    assert summary["whatif.slow_steep_mean.strikes_fail"] == 0.37
+    body = results.render_block(data, "quick")
+    assert (
+        "Recounting the `authors_gazebo` trials (notebook 09_fidelity, `data/fidelity_whatif_<profile>.parquet`): "
+        "with between 10% and 15% of them lost at random, as the authors' counting of crashed and timed-out "
+        "rollouts as failures could give (its rate is not known), the recount would bring the grid mean, grid "
+        "median and share of cells at exactly 0 or 1 on target together; the slow and steep (V <= 2.0 m/s, "
+        "phi >= 60 deg) would stay off target up to 15%, and counting the prop-strike landings (39% of the "
+        "four-leg trials) as failures would make it 0.37. Neither recount is applied to a preset or a claim." in body
     )

@@ -192,12 +192,12 @@ def _why(target: Target, x: float, rows: pd.DataFrame) -> str:
     them, these = ("it", "this factor") if len(named) == 1 else ("them", "these factors")
     cause = ("raise" if up > 0 else "lower") + ("s" if len(named) == 1 else "")
     return (
-        f"Not met ({side} the target). Leaving out {_and(items)}{se_note}: as the authors' simulator has "
+        f"Not met ({side} the target). Leaving out {join_and(items)}{se_note}: as the authors' simulator has "
         f"{them}, {these} {cause} it."
     )
 
 
-def _and(items: list[str]) -> str:
+def join_and(items: list[str]) -> str:
     """ "a", "a and b", "a, b and c"."""
     return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
 
@@ -478,7 +478,7 @@ def describe_seeds(seeds: pd.DataFrame) -> str:
         every = sum(all(t.met(r[t.trend]) for t in TARGETS) for _, r in runs.iterrows())
         parts.append(
             f"Under {preset}, over the {n} policies trained under it (seed {chosen} is the one evaluated): "
-            f"{_and(items)}. At least one seed meets {met_by_one} of the {len(TARGETS)} targets; "
+            f"{join_and(items)}. At least one seed meets {met_by_one} of the {len(TARGETS)} targets; "
             f"{every} of the {n} seeds meet{'s' if every == 1 else ''} all {len(TARGETS)}."
         )
         spread_ms = runs["tau_spread_ms"].to_numpy(float) if "tau_spread_ms" in runs.columns else np.array([])
@@ -493,17 +493,27 @@ def describe_seeds(seeds: pd.DataFrame) -> str:
     return " ".join(parts)
 
 
-def seed_trends_figure(seeds: pd.DataFrame, title: str | None = None):
-    """One panel per target trend: each trained run's value (dots, the evaluated one ringed) per
-    preset, over the target band (shaded)."""
+def target_panels(panel_width_in: float = 3.0):
+    """A figure with one panel per :data:`TARGETS` trend, each with its target band shaded (clipped
+    to [0, 1]); returns the figure and its ``(axes, target)`` pairs."""
     import matplotlib.pyplot as plt
 
-    presets = list(seeds["preset"].drop_duplicates())
-    fig, axes = plt.subplots(1, len(TARGETS), figsize=(3.0 * len(TARGETS), 3.4), layout="constrained")
-    for ax, target in zip(np.atleast_1d(axes), TARGETS):
+    fig, axes = plt.subplots(1, len(TARGETS), figsize=(panel_width_in * len(TARGETS), 3.4), layout="constrained")
+    pairs = list(zip(np.atleast_1d(axes), TARGETS))
+    for ax, target in pairs:
         lo = max(0.0, target.band.lo) if math.isfinite(target.band.lo) else 0.0
         hi = min(1.0, target.band.hi) if math.isfinite(target.band.hi) else 1.0
         ax.axhspan(lo, hi, color="tab:green", alpha=0.15, label="target band")
+        ax.set_title(f"{target.label}\n{target.text}", fontsize=8)
+    return fig, pairs
+
+
+def seed_trends_figure(seeds: pd.DataFrame, title: str | None = None):
+    """One panel per target trend: each trained run's value (dots, the evaluated one ringed) per
+    preset, over the target band (shaded)."""
+    presets = list(seeds["preset"].drop_duplicates())
+    fig, pairs = target_panels()
+    for ax, target in pairs:
         for i, preset in enumerate(presets):
             runs = seeds[seeds["preset"] == preset]
             jitter = np.linspace(-0.12, 0.12, len(runs)) if len(runs) > 1 else np.zeros(1)
@@ -513,10 +523,9 @@ def seed_trends_figure(seeds: pd.DataFrame, title: str | None = None):
         ax.set_xticks(range(len(presets)), presets, fontsize=8)
         ax.set_xlim(-0.6, len(presets) - 0.4)
         ax.set_ylim(-0.04, 1.04)  # room for the markers at exactly 0 and 1
-        ax.set_title(f"{target.label}\n{target.text}", fontsize=8)
         ax.grid(True, axis="y", alpha=0.3)
-    np.atleast_1d(axes)[0].set_ylabel("rate / share")
-    np.atleast_1d(axes)[0].legend(fontsize=7, loc="upper left")
+    pairs[0][0].set_ylabel("rate / share")
+    pairs[0][0].legend(fontsize=7, loc="upper left")
     if title:
         fig.suptitle(title, fontsize=10)
     return fig

@@ -2,7 +2,7 @@
 
 :func:`write_index` gathers what the page shows (links to the rendered notebooks, the claims
 table with its verdict counts, the fidelity table of the authors' simulator with the trends'
-spread over training seeds and its approach against their data, the figures and the
+spread over training seeds, its approach against their data and the recounts of its trials, the figures and the
 landing clip as thumbnails, the provenance record) and renders ``templates/index.html.j2`` with
 autoescaping on, so no value can inject markup. The page is self-contained: plain HTML with inline CSS, no network.
 """
@@ -25,6 +25,7 @@ from invland_lib.analysis.fidelity import (
     describe_approach,
     describe_seeds,
 )
+from invland_lib.analysis.whatif import describe_whatif
 from invland_lib.provenance import write_text_atomic
 
 TEMPLATE = "index.html.j2"
@@ -127,6 +128,11 @@ def _seeds_text(seeds_df: pd.DataFrame | None) -> str:
     return "" if seeds_df is None or seeds_df.empty else describe_seeds(seeds_df)
 
 
+def _whatif_text(whatif_df: pd.DataFrame | None) -> str:
+    """The recounts of :func:`~invland_lib.analysis.whatif.describe_whatif` ("" without a table)."""
+    return "" if whatif_df is None or whatif_df.empty else describe_whatif(whatif_df)
+
+
 def _approach_context(approach_df: pd.DataFrame | None) -> dict[str, Any] | None:
     """The approach paragraph and its per-phi table, or None without an approach table."""
     if approach_df is None or approach_df.empty:
@@ -160,6 +166,7 @@ def render_index(
     fidelity_df: pd.DataFrame | None = None,
     approach_df: pd.DataFrame | None = None,
     seeds_df: pd.DataFrame | None = None,
+    whatif_df: pd.DataFrame | None = None,
 ) -> str:
     """The HTML of ``index.html`` (see :func:`write_index` for the arguments), without writing it."""
     out = Path(reports_dir)
@@ -194,6 +201,7 @@ def render_index(
         "fidelity": _fidelity_context(fidelity_df),
         "approach": _approach_context(approach_df),
         "seeds_text": _seeds_text(seeds_df),
+        "whatif_text": _whatif_text(whatif_df),
         "figures": _figure_entries(figures or [], out),
         "provenance_rows": _provenance_rows(prov),
         "versions": list((prov.get("versions") or {}).items()),
@@ -211,6 +219,7 @@ def write_index(
     fidelity_df: pd.DataFrame | None = None,
     approach_df: pd.DataFrame | None = None,
     seeds_df: pd.DataFrame | None = None,
+    whatif_df: pd.DataFrame | None = None,
 ) -> Path:
     """Write ``reports_dir/index.html`` atomically: notebooks, claims, fidelity, figures, provenance.
 
@@ -228,11 +237,14 @@ def write_index(
     the authors' data; None or empty leaves it out. ``seeds_df``, the table of
     :func:`invland_lib.analysis.fidelity.seed_trends`, adds its generated reading to that section
     (the fidelity table's ``n_seeds``, ``seeds_met``, ``seeds_min`` and ``seeds_max`` fill its
-    "over seeds" column).
+    "over seeds" column). ``whatif_df``, the table of :func:`invland_lib.analysis.whatif.whatif_table`,
+    adds its generated recounts of the ``authors_gazebo`` trials to that section.
     """
     out = Path(reports_dir)
     out.mkdir(parents=True, exist_ok=True)
     path = out / "index.html"
-    html = render_index(out, notebooks, claims_df, provenance, figures, title, fidelity_df, approach_df, seeds_df)
+    html = render_index(
+        out, notebooks, claims_df, provenance, figures, title, fidelity_df, approach_df, seeds_df, whatif_df
+    )
     write_text_atomic(path, html)
     return path

@@ -44,6 +44,24 @@ def standard_normal(rng: np.random.Generator, shape: tuple[int, ...], noise: str
     raise ValueError(f"noise must be one of {list(NOISES)}, got {noise!r}")
 
 
+def upper_tail(z: np.ndarray, noise: str = GAUSSIAN_NOISE) -> np.ndarray:
+    """P(Z >= z) for a standard normal made the ``noise`` way (:data:`NOISES`). For the firmware's
+    sum of 12 uniforms minus 6 this is the Irwin-Hall distribution's, taken by its symmetry as its
+    CDF at 6 - z, whose alternating sum is short and exact in the upper tail."""
+    z = np.asarray(z, dtype=float)
+    if noise == GAUSSIAN_NOISE:
+        return 0.5 * _erfc(z / math.sqrt(2.0))
+    if noise == FIRMWARE_NOISE:
+        x = np.clip(6.0 - z, 0.0, 12.0)[..., None]
+        k = np.arange(13)
+        terms = np.where(k <= x, (-1.0) ** k * _BINOM_12 * np.clip(x - k, 0.0, None) ** 12, 0.0)
+        return np.clip(terms.sum(axis=-1) / math.factorial(12), 0.0, 1.0)
+    raise ValueError(f"noise must be one of {list(NOISES)}, got {noise!r}")
+
+
+_BINOM_12 = np.array([math.comb(12, k) for k in range(13)], dtype=float)
+
+
 class Policy(Protocol):
     name: str
 
@@ -120,10 +138,11 @@ class SACPolicy:
         return np.tanh(self.heads(obs)[0])
 
     def trigger_probability(self, obs: np.ndarray) -> np.ndarray:
-        """P(sampled a_Trg >= threshold) = P(u >= atanh(threshold)), u ~ N(mu, sigma^2)."""
+        """P(sampled a_Trg >= threshold) = P(u >= atanh(threshold)), u = mu + sigma Z, with Z drawn
+        the policy's :attr:`noise` way (:func:`upper_tail`)."""
         mu, log_std = self.heads(obs)
         z = (math.atanh(self.trigger_threshold) - mu[..., 0]) / np.exp(log_std[..., 0])
-        return 0.5 * _erfc(z / math.sqrt(2.0))
+        return upper_tail(z, self.noise)
 
     def act(self, obs: np.ndarray, rng: np.random.Generator | None = None) -> np.ndarray:
         mu, log_std = self.heads(obs)
