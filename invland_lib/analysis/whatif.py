@@ -237,7 +237,7 @@ def describe_whatif(table: pd.DataFrame) -> str:
                     f": with prop strikes as failures, the {join_and(stuck)} "
                     f"{'stays' if len(stuck) == 1 else 'stay'} off target at every loss."
                     if stuck
-                    else "."
+                    else ": each meets its target at some loss, but not all four at one."
                 )
             )
     return " ".join(parts)
