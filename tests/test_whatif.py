@@ -172,3 +172,23 @@ def test_the_figure_has_a_panel_per_trend():
     x, y = axes[0].get_lines()[0].get_data()
     assert list(x) == [0.0, 5.0, 10.0, 15.0] and list(y) == MADE_UP[whatif.AS_COUNTED]["mean_four_leg_rate"]
     assert not math.isnan(axes[3].get_lines()[1].get_data()[1][0])
+
+
+def test_the_paragraph_says_when_each_trend_can_hold_but_not_all_at_once():
+    # With strikes as failures every trend meets its target at some loss, never all four at one:
+    # the mean and median only without loss, the share of 0-or-1 cells only with one.
+    values = {c: dict(v) for c, v in MADE_UP.items()}
+    values[whatif.STRIKES_FAIL] = {
+        "mean_four_leg_rate": [0.62, 0.57, 0.52, 0.47],
+        "median_four_leg_rate": [0.70, 0.60, 0.55, 0.50],
+        "slow_steep_mean": [0.31, 0.30, 0.29, 0.28],
+        "all_or_nothing_share": [0.40, 0.30, 0.20, 0.15],
+    }
+    text = whatif.describe_whatif(whatif_rows(values))
+    assert (
+        "the grid mean 0.62 (on target)" in text and "the share of cells at exactly 0 or 1 40.0 % (off target)" in text
+    )
+    assert text.endswith(
+        "No loss up to 15.0 % puts all four trends on target under either counting: each meets its target at some "
+        "loss, but not all four at one."
+    )
