@@ -118,9 +118,10 @@ def whatif_summary(table: pd.DataFrame) -> dict[str, float]:
         out[f"{key}.lo"], out[f"{key}.hi"] = (min(losses), max(losses)) if losses else (math.nan, math.nan)
 
     at0 = table[table["loss"] == 0.0].set_index(["counting", "trend"])["value"]
+    missed_trends = {t.trend for t in whatif.missed_targets(table)}
     reachable = []
     for t in TARGETS:
-        missed = not t.met(float(at0[(whatif.AS_COUNTED, t.trend)]))
+        missed = t.trend in missed_trends
         out[f"whatif.{t.trend}.missed"] = float(missed)
         met = whatif.met_losses(table, t.trend)
         span(met, f"whatif.{t.trend}")
@@ -340,7 +341,9 @@ def _range(values: list[float], digits: int = 3) -> str:
 
 
 def _list(items: list[str]) -> str:
-    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
+    from invland_lib.analysis.fidelity import join_and
+
+    return join_and(items)
 
 
 def _per_seed(s: Mapping[str, float], prefix: str, field: str) -> list[float]:

@@ -167,6 +167,14 @@ def _fmt(target: Target, x: float) -> str:
     return _pct(x) if target.trend == "all_or_nothing_share" else f"{x:.2f}"
 
 
+def missed_targets(table: pd.DataFrame) -> list[Target]:
+    """The :data:`TARGETS` trends that miss their target as counted (no trial lost)."""
+    _check_table(table)
+    if not (table["loss"] == 0.0).any():
+        raise ValueError("what-if table lacks the loss 0 (the trends as counted)")
+    return [t for t in TARGETS if not t.met(_value(table, AS_COUNTED, 0.0, t.trend))]
+
+
 def all_met_losses(table: pd.DataFrame, counting: str, trends: list[str] | None = None) -> list[float]:
     """The losses at which every trend of ``trends`` (default: all :data:`TARGETS`) meets its target
     under ``counting``, ascending."""
@@ -177,11 +185,8 @@ def all_met_losses(table: pd.DataFrame, counting: str, trends: list[str] | None 
 
 def describe_whatif(table: pd.DataFrame) -> str:
     """The two recounts of a :func:`whatif_table` in one generated paragraph (module docstring)."""
-    _check_table(table)
+    missed = missed_targets(table)
     grid = sorted(float(x) for x in table["loss"].unique())
-    if 0.0 not in grid:
-        raise ValueError("what-if table lacks the loss 0 (the trends as counted)")
-    missed = [t for t in TARGETS if not t.met(_value(table, AS_COUNTED, 0.0, t.trend))]
     parts = [
         f"Two facts of the authors' analysis (docs/reference.md §9.2) have no value the bundle could model, so "
         f"the {PRESET} trials are recounted instead; neither recount is applied to a preset or a claim."
