@@ -49,7 +49,7 @@ import subprocess
 import sys
 import time
 from collections.abc import Callable
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, ThreadPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -313,28 +313,90 @@ def notebook_decision(name: str, params: dict[str, Any], reports_dir: Path, inpu
     return "reuse", f"notebook, parameters, inputs and code digest {parts['code_digest']} unchanged", parts
 
 
-def run_notebook(name: str, params: dict[str, Any], reports_dir: Path, inputs: list[Path], plan: Plan) -> Path:
-    """Execute notebooks/<name>.ipynb into reports/ and render HTML, unless nothing changed."""
+class SideLane:
+    """Work that runs beside the main line of steps, on one thread.
+
+    The notebooks that fly little or nothing (``LIGHT_NOTEBOOKS``) and the HTML rendering of
+    every notebook go here. Each task runs in subprocesses of its own (a kernel, nbconvert), so
+    on two or more cores it fills the gaps the main line leaves (kernel starts, plotting, the
+    last jobs of a pool) instead of adding to the wall time; with one worker it runs inline.
+    :meth:`wait` re-raises the first failure.
+    """
+
+    def __init__(self, workers: int):
+        self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="side") if workers > 1 else None
+        self._futures: list[Future] = []
+
+    def submit(self, fn: Callable[..., Any], *args: Any) -> None:
+        if self._pool is None:
+            fn(*args)
+        else:
+            self._futures.append(self._pool.submit(fn, *args))
+
+    def wait(self) -> None:
+        """Block until every task submitted so far has finished."""
+        futures, self._futures = self._futures, []
+        for f in futures:
+            f.result()
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+# Notebooks that fly few or no episodes: they run on the side lane, beside the sweeps.
+LIGHT_NOTEBOOKS = ("01_reward_convergence", "04_experiment_comparison", "06_policy_region", "11_leg_designs")
+
+
+def run_notebook(
+    name: str,
+    params: dict[str, Any],
+    reports_dir: Path,
+    inputs: list[Path],
+    plan: Plan,
+    side: SideLane | None = None,
+) -> Path:
+    """Execute notebooks/<name>.ipynb into reports/ and render HTML, unless nothing changed.
+
+    The decision is taken here, on the inputs as they are now. With ``side``, a light notebook
+    (``LIGHT_NOTEBOOKS``) runs on it whole; any other runs here and leaves its HTML to it.
+    """
     out_nb = reports_dir / f"{name}.ipynb"
-    html = reports_dir / f"{name}.html"
-    stamp = reports_dir / f".{name}.inputs.json"
     action, reason, parts = notebook_decision(name, params, reports_dir, inputs, plan)
     outputs = [REPO / "data" / _profiled(o, params["profile"]) for o in NOTEBOOK_OUTPUTS.get(name, [])]
+    html = reports_dir / f"{name}.html"
     plan.add(f"notebook {name}", action, reason, outputs + [html])
     if plan.dry_run or action == "reuse":
         return html
+    if side is not None and name in LIGHT_NOTEBOOKS:
+        side.submit(_execute_and_render, name, params, reports_dir, parts)
+        return html
+    t0 = time.perf_counter()
+    _execute(name, params, out_nb)
+    if side is not None:
+        side.submit(_render, name, params, reports_dir, parts, t0)
+    else:
+        _render(name, params, reports_dir, parts, t0)
+    return html
+
+
+def _execute(name: str, params: dict[str, Any], out_nb: Path) -> None:
     import papermill as pm
 
-    t0 = time.perf_counter()
     pm.execute_notebook(
         str(REPO / "notebooks" / f"{name}.ipynb"),
         str(out_nb),
         parameters=params,
-        cwd=str(REPO),
+        cwd=str(REPO),  # papermill changes the process's directory: reproduce() already is in REPO
         progress_bar=False,
         kernel_name="python3",
         language="python",
     )
+
+
+def _render(name: str, params: dict[str, Any], reports_dir: Path, parts: dict[str, Any], t0: float) -> None:
+    """The executed notebook to HTML, then its input stamp (only once the HTML exists)."""
+    html = reports_dir / f"{name}.html"
     subprocess.run(
         [
             sys.executable,
@@ -344,7 +406,7 @@ def run_notebook(name: str, params: dict[str, Any], reports_dir: Path, inputs: l
             "html",
             "--log-level",
             "WARN",
-            str(out_nb),
+            str(reports_dir / f"{name}.ipynb"),
             "--output",
             html.name,
             "--output-dir",
@@ -352,9 +414,14 @@ def run_notebook(name: str, params: dict[str, Any], reports_dir: Path, inputs: l
         ],
         check=True,
     )
-    write_json_atomic(stamp, {"key": _digest(parts), "parts": parts, "params": params})
+    write_json_atomic(reports_dir / f".{name}.inputs.json", {"key": _digest(parts), "parts": parts, "params": params})
     print(f"    {name}: {time.perf_counter() - t0:.1f} s", flush=True)
-    return html
+
+
+def _execute_and_render(name: str, params: dict[str, Any], reports_dir: Path, parts: dict[str, Any]) -> None:
+    t0 = time.perf_counter()
+    _execute(name, params, reports_dir / f"{name}.ipynb")
+    _render(name, params, reports_dir, parts, t0)
 
 
 def _profiled(output: str, profile: str) -> str:
@@ -691,8 +758,19 @@ def step_fidelity(data: Path, profile: str, plan: Plan) -> Path | None:
 
 def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -> Path | list[Decision]:
     """Run the pipeline for ``profile``; with ``dry_run``, only say what would run and why."""
-    prof = load_profile(profile)
     workers = workers or os.cpu_count() or 1
+    side = SideLane(1 if dry_run else workers)
+    cwd = os.getcwd()
+    os.chdir(REPO)  # papermill changes directory around each notebook: from here it never moves
+    try:
+        return _reproduce(profile, workers, dry_run, side)
+    finally:
+        side.close()
+        os.chdir(cwd)
+
+
+def _reproduce(profile: str, workers: int, dry_run: bool, side: SideLane) -> Path | list[Decision]:
+    prof = load_profile(profile)
     data, figures, reports = REPO / "data", REPO / "figures", REPO / "reports"
     if not dry_run:
         for d in (data, figures, reports):
@@ -749,6 +827,27 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
             print(f"  {preset}: {_rel(chosen[preset])} (highest mean reward over its last 500 episodes)")
     policy, policy_authors = chosen["paper"], chosen["authors_gazebo"]
 
+    # The light notebooks that need no sweep start now, on the side lane (SideLane).
+    common = {"profile": profile, "data_dir": str(data), "figures_dir": str(figures)}
+    run_notebook(
+        "01_reward_convergence",
+        {**common, "runs_dir": str(runs_dir), "baselines_json": str(baselines_path)},
+        reports,
+        [r / "episodes.parquet" for r in run_dirs] + [baselines_path],
+        plan,
+        side,
+    )
+    run_notebook("06_policy_region", {**common, "policy": str(policy)}, reports, [policy], plan, side)
+    legs_results = REPO / prof["legs"]["results"]
+    run_notebook(
+        "11_leg_designs",
+        {**common, "results": str(legs_results)},
+        reports,
+        [legs_results, legs_results.with_name("sweep_rates.parquet")],
+        plan,
+        side,
+    )
+
     print("[4/6] the trained policies' landing-rate maps, per preset and seed")
     # The authors_gazebo policy under its own preset (sampled actions, tau0 = 0.5 s; both landing
     # classes in the tables), and its training curves in the claims' terms.
@@ -778,16 +877,7 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
 
     print("[5/6] notebooks")
     v, phi = _grid(sweep)
-    common = {"profile": profile, "data_dir": str(data), "figures_dir": str(figures)}
-    t0 = time.perf_counter()
-    run_notebook(
-        "01_reward_convergence",
-        {**common, "runs_dir": str(runs_dir), "baselines_json": str(baselines_path)},
-        reports,
-        [r / "episodes.parquet" for r in run_dirs] + [baselines_path],
-        plan,
-    )
-    t1 = time.perf_counter()
+    t0 = t1 = time.perf_counter()
     # The learned policy's sweep runs inside 03_landing_rates (sweep_tables, same reuse rule).
     learned = [data / _profiled(name, profile) for name in SWEEP_OUTPUTS]
     step_sweep("sweep learned (in 03_landing_rates)", policy, sweep, *learned, workers, plan, execute=False)
@@ -811,6 +901,7 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
         reports,
         [policy, authors_rates],
         plan,
+        side,
     )
     timings["landing_rates_s"] = time.perf_counter() - t1
     run_notebook(
@@ -819,8 +910,8 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
         reports,
         [rates_path, policy],
         plan,
+        side,
     )
-    run_notebook("06_policy_region", {**common, "policy": str(policy)}, reports, [policy], plan)
     robust = prof["robustness"]
     run_notebook(
         "08_robustness",
@@ -834,6 +925,7 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
         reports,
         [policy, no_dr_dir / "policy.zip"],
         plan,
+        side,
     )
     pc = prof["per_condition"]
     pc_results = str(REPO / pc["results"]) if pc["results"] else ""
@@ -854,14 +946,7 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
         reports,
         [r / "episodes.parquet" for r in run_dirs] + [rates_path] + ([Path(pc_results)] if pc_results else []),
         plan,
-    )
-    legs_results = REPO / prof["legs"]["results"]
-    run_notebook(
-        "11_leg_designs",
-        {**common, "results": str(legs_results)},
-        reports,
-        [legs_results, legs_results.with_name("sweep_rates.parquet")],
-        plan,
+        side,
     )
     seeds_path = step_seed_trends(seed_runs, data, profile, plan)
     ablation = prof["ablation"]
@@ -883,8 +968,10 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
         reports,
         [policy, policy_authors, authors_trials] + ([seeds_path] if seeds_path is not None else []),
         plan,
+        side,
     )
     # The claims are measured from the tables the notebooks above wrote (not from its own output).
+    side.wait()  # the light notebooks' tables are inputs too
     claim_inputs = [data / f"{name}_{profile}.parquet" for name in CLAIM_INPUTS]
     claim_inputs += [data / f"{name}_authors_gazebo_{profile}.parquet" for name in CLAIM_INPUTS]
     claim_inputs = [p for p in claim_inputs if p.exists() or str(p.resolve()) in plan.changing]
@@ -901,7 +988,9 @@ def reproduce(profile: str, workers: int | None = None, dry_run: bool = False) -
         reports,
         claim_inputs,
         plan,
+        side,
     )
+    side.wait()
     timings["notebooks_s"] = time.perf_counter() - t0
 
     print("[6/6] summary table, fidelity table, landing clip, reports/index.html, README results block")

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from invland_lib.analysis.evaluation import landing_rates, run_episode, summarize_rates, sweep
+from invland_lib.analysis.evaluation import landing_rates, plan_sweep, run_episode, run_sweeps, summarize_rates, sweep
 from invland_lib.envs.landing_env import InvertedLandingEnv
 from invland_lib.learn.policies import RandomPolicy, SACPolicy, ScriptedPolicy, make_policy
 from invland_lib.learn.training import build_model, load_config
@@ -100,6 +100,21 @@ def test_sweep_is_reproducible_and_independent_of_workers():
     assert one.equals(two)
     other = sweep(ScriptedPolicy(0.21), workers=2, **{**kw, "seed": 5})
     assert not other["total_mass_kg"].equals(one["total_mass_kg"])  # domain randomization draws differ
+
+
+def test_sweeps_in_one_pool_are_the_sweeps_one_by_one():
+    """Two plans (another grid, preset and seed) flown in one pool give each plan's own table."""
+    a = dict(v_values=[1.8, 3.4], phi_values=[35.0, 85.0], trials=2, seed=4)
+    b = dict(v_values=[2.6], phi_values=[60.0, 90.0], trials=3, seed=1, preset="authors_gazebo")
+    plans = [plan_sweep(ScriptedPolicy(0.21), workers=2, **a), plan_sweep(ScriptedPolicy(0.21), workers=2, **b)]
+    both = run_sweeps(plans, workers=2, progress=False)
+    alone = [sweep(ScriptedPolicy(0.21), workers=1, progress=False, **kw) for kw in (a, b)]
+    assert [len(t) for t in both] == [8, 6]
+    assert both[0].equals(alone[0]) and both[1].equals(alone[1])
+    assert not both[0][["v_mps", "phi_deg"]].isin({"v_mps": [2.6]}).any().any()  # no cell of the other plan
+    assert run_sweeps([], workers=2) == []
+    with pytest.raises(ValueError, match="unknown preset"):
+        plan_sweep(ScriptedPolicy(0.21), preset="no_such_preset")  # checked before anything flies
 
 
 def test_landing_rates_table():

@@ -9,6 +9,8 @@ import re
 import numpy as np
 import pytest
 
+from invland_lib.analysis.evaluation import PAPER_PHI_GRID, PAPER_V_GRID
+from invland_lib.analysis.fidelity import MIN_TRIALS_PER_CELL
 from invland_lib.analysis.notebook_params import (
     Param,
     boolean,
@@ -169,7 +171,12 @@ def test_pipeline_profiles_are_not_train_configs():
     assert profile_names() == ["paper", "quick"]
     assert set(profile_names()) < set(train_config_names())  # same names, different things
     quick, paper = load_profile("quick"), load_profile("paper")
-    assert quick["sweep"] == {"n_v": 21, "n_phi": 17, "trials": 10, "seed": 0}
+    assert quick["sweep"] == {"n_v": 11, "n_phi": 9, "trials": 20, "seed": 0}
+    # quick's map: every other V and phi of the paper's grid, the authors' 20 trials per cell
+    for n, paper_axis in ((quick["sweep"]["n_v"], PAPER_V_GRID), (quick["sweep"]["n_phi"], PAPER_PHI_GRID)):
+        axis = np.round(np.linspace(paper_axis[0], paper_axis[-1], n), 3)
+        np.testing.assert_array_equal(axis, paper_axis[::2])
+    assert quick["sweep"]["trials"] == MIN_TRIALS_PER_CELL == 20
     assert paper["sweep"]["trials"] == 30 and paper["baseline_episodes"] == 2000
     assert (quick["per_condition"]["n_v"], quick["per_condition"]["n_phi"], quick["per_condition"]["runs"]) == (
         6,
@@ -201,7 +208,9 @@ def test_malformed_pipeline_profiles_are_refused(tmp_path):
         ValueError, match=r"profile 'quick' .*missing key\(s\) \['baseline_episodes'\].*\['baseline_episode'\]"
     ):
         pipeline_profiles(path)
-    path.write_text(good.replace("trials: 10, ", ""))
+    path.write_text(
+        good.replace("sweep: {n_v: 11, n_phi: 9, trials: 20, seed: 0}", "sweep: {n_v: 11, n_phi: 9, seed: 0}")
+    )
     with pytest.raises(ValueError, match=r"profile 'quick' .*sweep must have exactly the keys"):
         pipeline_profiles(path)
     path.write_text(

@@ -124,6 +124,10 @@ def test_index_shows_the_fidelity_table(tmp_path):
     assert "Fidelity" not in render_index(tmp_path, [], None, None, fidelity_df=table.iloc[:0])
     short = render_index(tmp_path, [], None, None, fidelity_df=_fidelity(n_cells=35, trials_per_cell=10))
     assert "at least 20 trials per cell, so this run is indicative only" in short
+    # Enough trials, but not the paper profile's training: indicative too, and says why.
+    quick = " ".join(render_index(tmp_path, [], None, {"profile": "quick"}, fidelity_df=table).split())
+    assert "this is the <code>quick</code> profile's, so this run is indicative only" in quick
+    assert "indicative only" not in render_index(tmp_path, [], None, {"profile": "paper"}, fidelity_df=table)
     with pytest.raises(ValueError, match=r"fidelity_df lacks column\(s\) \['why'\]"):
         render_index(tmp_path, [], None, None, fidelity_df=table.drop(columns="why"))
     path = write_index(tmp_path / "reports", [], None, None, fidelity_df=table)

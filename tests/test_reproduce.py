@@ -118,6 +118,36 @@ def test_the_claims_notebook_does_not_take_its_own_output_as_input(rp):
     assert set(rp.CLAIM_INPUTS) <= written
 
 
+def test_the_side_lane_runs_beside_the_caller_in_order_and_reraises(rp):
+    import threading
+
+    seen = []
+    gate = threading.Event()
+
+    def task(k):
+        gate.wait(5)  # held until the caller has gone on: the task runs beside it
+        seen.append((k, threading.current_thread().name.startswith("side")))
+
+    side = rp.SideLane(2)
+    try:
+        side.submit(task, 1)
+        side.submit(task, 2)
+        assert seen == []  # submit did not wait
+        gate.set()
+        side.wait()
+        assert seen == [(1, True), (2, True)]
+        side.submit(lambda: 1 / 0)
+        with pytest.raises(ZeroDivisionError):
+            side.wait()
+        side.wait()  # a failure is raised once
+    finally:
+        side.close()
+    inline = rp.SideLane(1)  # one worker: each task runs at once, in the caller
+    inline.submit(seen.append, ("inline", threading.current_thread().name))
+    assert seen[-1] == ("inline", threading.current_thread().name)
+    assert set(rp.LIGHT_NOTEBOOKS) < {stem for stem, _, _ in rp.NOTEBOOKS}
+
+
 # ------------------------------------------------------------------------------ the whole pipeline
 TINY_PROFILE = {
     "train_config": "quick",
@@ -162,7 +192,8 @@ def repo_copy(tmp_path_factory):
         path.write_text(yaml.safe_dump(profiles))
     env = {**os.environ, "PYTHONPATH": str(root), "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
     run = subprocess.run(
-        [sys.executable, "scripts/reproduce.py", "--profile", "quick", "--workers", "1"],
+        # two workers: training groups in parallel, the light notebooks and HTML on the side lane
+        [sys.executable, "scripts/reproduce.py", "--profile", "quick", "--workers", "2"],
         cwd=root,
         env=env,
         capture_output=True,

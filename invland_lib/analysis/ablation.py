@@ -42,11 +42,13 @@ import pandas as pd
 
 from invland_lib.analysis.evaluation import (
     FIXED_POLICY,
+    SweepPlan,
     all_or_nothing_share,
     apply_policy_mode,
     landing_rates,
+    plan_sweep,
+    run_sweeps,
     summarize_rates,
-    sweep,
 )
 from invland_lib.analysis.parallel import check_workers, parallel_map
 from invland_lib.analysis.robustness import wilson_interval
@@ -137,7 +139,7 @@ class Variant:
 
     @property
     def env_overrides(self) -> dict[str, Any]:
-        """The overrides that are environment keywords (for ``sweep(env_kwargs=...)``)."""
+        """The overrides that are environment keywords (for ``plan_sweep(env_kwargs=...)``)."""
         return {k: v for k, v in self.overrides.items() if k != POLICY_MODE_KEY}
 
     def simulation_key(self) -> str:
@@ -225,13 +227,12 @@ def run_ablation(
         raise ValueError(f"trials must be a positive integer, got {trials!r}")
     workers = check_workers(workers)
     chosen = variants() if names is None else [_variant(n) for n in names]
-    cache: dict[str, pd.DataFrame] = {}
-    tables = []
+    plans: dict[str, SweepPlan] = {}
     for var in chosen:
         key = var.simulation_key()
-        if key not in cache:
+        if key not in plans:
             acting, recorded = apply_policy_mode(policy, var.policy_mode, strict=False)
-            cache[key] = sweep(
+            plans[key] = plan_sweep(
                 acting,
                 v_values,
                 phi_values,
@@ -239,11 +240,14 @@ def run_ablation(
                 seed=seed,
                 workers=workers,
                 env_kwargs=var.env_overrides,
-                progress=progress,
                 preset=var.preset,
                 policy_mode=var.policy_mode if recorded != FIXED_POLICY else "mean",
             )
-        rates = cell_rates(cache[key], var.landing_class)
+    # Every variant's cells in one pool: no idle tail at the end of each variant's sweep.
+    swept = dict(zip(plans, run_sweeps(plans.values(), workers, progress, desc="ablation")))
+    tables = []
+    for var in chosen:
+        rates = cell_rates(swept[var.simulation_key()], var.landing_class)
         rates.insert(0, "preset", var.preset)
         rates.insert(0, "factor", var.factor)
         rates.insert(0, "kind", var.kind)

@@ -184,6 +184,73 @@ def _check_grid(name: str, values: Iterable[float], low: float, high: float) -> 
     return arr
 
 
+@dataclasses.dataclass(frozen=True)
+class SweepPlan:
+    """One sweep, checked and cut into jobs (:func:`plan_sweep`); :func:`run_sweeps` flies them."""
+
+    jobs: tuple[tuple, ...]
+
+
+def plan_sweep(
+    policy: Policy,
+    v_values: Iterable[float] = PAPER_V_GRID,
+    phi_values: Iterable[float] = PAPER_PHI_GRID,
+    trials: int = 30,
+    seed: int = 0,
+    workers: int | None = None,
+    domain_randomization: bool = True,
+    env_kwargs: dict[str, Any] | None = None,
+    preset: str = DEFAULT_PRESET,
+    policy_mode: str | None = None,
+) -> SweepPlan:
+    """The jobs of :func:`sweep` (same arguments), every option checked here, none flown yet.
+
+    ``workers`` only sets the size of the jobs (small enough to keep that many cores busy to
+    the end); a trial's seed never depends on it.
+    """
+    if not isinstance(trials, (int, np.integer)) or isinstance(trials, bool) or trials < 1:
+        raise ValueError(f"trials must be a positive integer, got {trials!r}")
+    v_arr = _check_grid("v_values", v_values, 0.0, 10.0)
+    phi_arr = _check_grid("phi_values", phi_values, 0.0, 90.0)
+    env_kwargs, mode = sweep_settings(preset, policy_mode, env_kwargs)
+    policy, mode = apply_policy_mode(policy, mode, strict=policy_mode is not None)
+    env_kwargs.setdefault("domain_randomization", domain_randomization)
+    InvertedLandingEnv(**env_kwargs).close()  # a bad option fails here, naming itself, not in a worker
+    cells = [(i * len(phi_arr) + j, v, phi) for i, v in enumerate(v_arr) for j, phi in enumerate(phi_arr)]
+    workers = max(1, min(workers or os.cpu_count() or 1, len(cells)))
+    # Small chunks keep both cores busy to the end and the progress bar moving.
+    chunk = max(1, min(8, len(cells) // (workers * 4) or 1))
+    return SweepPlan(
+        tuple(
+            (policy, cells[k : k + chunk], int(trials), int(seed), env_kwargs, mode)
+            for k in range(0, len(cells), chunk)
+        )
+    )
+
+
+def run_sweeps(
+    plans: Iterable[SweepPlan], workers: int | None = None, progress: bool = True, desc: str = "sweep"
+) -> list[pd.DataFrame]:
+    """Fly every plan's jobs in one pool of ``workers`` processes; one trial table per plan.
+
+    One pool for all keeps the cores busy across the plans (no pool starts, no idle tail per
+    sweep); the tables are those of the plans swept one by one.
+    """
+    plans = list(plans)
+    jobs = [job for plan in plans for job in plan.jobs]
+    workers = max(1, min(workers or os.cpu_count() or 1, len(jobs) or 1))
+    results = parallel_map(
+        _run_cells, jobs, workers, progress, desc=desc, unit="ep", weight=lambda job: len(job[1]) * job[2]
+    )
+    tables, k = [], 0
+    for plan in plans:
+        rows = [row for result in results[k : k + len(plan.jobs)] for row in result]
+        k += len(plan.jobs)
+        df = pd.DataFrame(rows, columns=TRIAL_COLUMNS)
+        tables.append(df.sort_values(["v_mps", "phi_deg", "trial"], kind="stable").reset_index(drop=True))
+    return tables
+
+
 def sweep(
     policy: Policy,
     v_values: Iterable[float] = PAPER_V_GRID,
@@ -202,27 +269,10 @@ def sweep(
     ``preset`` and ``policy_mode``: see the module docstring (the policy mode defaults to the
     preset's; ``env_kwargs`` override the preset's keywords).
     """
-    if not isinstance(trials, (int, np.integer)) or isinstance(trials, bool) or trials < 1:
-        raise ValueError(f"trials must be a positive integer, got {trials!r}")
-    v_arr = _check_grid("v_values", v_values, 0.0, 10.0)
-    phi_arr = _check_grid("phi_values", phi_values, 0.0, 90.0)
-    env_kwargs, mode = sweep_settings(preset, policy_mode, env_kwargs)
-    policy, mode = apply_policy_mode(policy, mode, strict=policy_mode is not None)
-    env_kwargs.setdefault("domain_randomization", domain_randomization)
-    InvertedLandingEnv(**env_kwargs).close()  # a bad option fails here, naming itself, not in a worker
-    cells = [(i * len(phi_arr) + j, v, phi) for i, v in enumerate(v_arr) for j, phi in enumerate(phi_arr)]
-    workers = max(1, min(workers or os.cpu_count() or 1, len(cells)))
-    # Small chunks keep both cores busy to the end and the progress bar moving.
-    chunk = max(1, min(8, len(cells) // (workers * 4) or 1))
-    jobs = [
-        (policy, cells[k : k + chunk], int(trials), int(seed), env_kwargs, mode) for k in range(0, len(cells), chunk)
-    ]
-    results = parallel_map(
-        _run_cells, jobs, workers, progress, desc="sweep", unit="ep", weight=lambda job: len(job[1]) * job[2]
+    plan = plan_sweep(
+        policy, v_values, phi_values, trials, seed, workers, domain_randomization, env_kwargs, preset, policy_mode
     )
-    rows = [row for result in results for row in result]
-    df = pd.DataFrame(rows, columns=TRIAL_COLUMNS)
-    return df.sort_values(["v_mps", "phi_deg", "trial"], kind="stable").reset_index(drop=True)
+    return run_sweeps([plan], workers, progress)[0]
 
 
 def sweep_inputs(

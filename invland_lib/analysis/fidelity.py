@@ -42,6 +42,8 @@ PRESET = TARGET  # authors_gazebo, the ablation's target preset
 POLICY_ORDER = ("authors-trained", "paper-trained")
 #: The trials per cell a sweep needs for the targets to apply: the authors' 20 (docs/reference.md §9.2).
 MIN_TRIALS_PER_CELL = int(sweep_preset(PRESET)["trials"])
+#: The pipeline profile whose training the targets ask for (the paper's SAC settings and episodes).
+TARGET_PROFILE = "paper"
 #: How many factors a "why" names at most (the largest first).
 MAX_FACTORS_NAMED = 3
 

@@ -1,7 +1,10 @@
 # Pipeline profiles of `make reproduce` (scripts/reproduce.py --profile NAME): which train config
 # to train (a name from invland_lib/learn/configs/), how big a sweep, how many baseline episodes.
 # A profile also names the outputs (data/*_<profile>.parquet, figures/*_<profile>.png).
-# quick: finishes in minutes on 2 cores and still shows the paper's shapes.
+# quick: finishes in minutes on 2 cores and still shows the paper's shapes. Its maps take every
+# other V and phi of the paper's 21 x 17 grid (11 x 9 cells) with the authors' 20 trials per cell
+# (docs/reference.md §9.2): a cell's rate is as fine as theirs, where 10 trials on the full grid
+# left cells at exactly 0 or 1 by chance alone, and the sweeps cost half as much.
 # paper: 5 seeds x the paper's episode counts, the full grid with 30 trials per cell.
 # ablation: notebook 09's grid (n_v x n_phi over the paper's V and phi ranges) and trials per cell,
 # the same in every variant. quick: a coarse 5 x 5 grid (V = 1.5, 2.0, ..., 3.5 m/s; phi = 30, 45,
@@ -11,7 +14,7 @@
 quick:
   train_config: quick          # 2 seeds x 3000 episodes
   no_dr: {seed: 0, episodes: 3000}
-  sweep: {n_v: 21, n_phi: 17, trials: 10, seed: 0}
+  sweep: {n_v: 11, n_phi: 9, trials: 20, seed: 0}
   baseline_episodes: 400
   robustness: {n_episodes: 150}
   # EPHE and PGPE at each cell of a coarse 6 x 5 grid, one run per cell (about a minute on 2 cores)

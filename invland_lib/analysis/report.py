@@ -21,6 +21,7 @@ from invland_lib.analysis.claims import VERDICTS
 from invland_lib.analysis.fidelity import (
     MIN_TRIALS_PER_CELL,
     PRESET,
+    TARGET_PROFILE,
     approach_by_phi,
     describe_approach,
     describe_seeds,
@@ -66,9 +67,13 @@ def _figure_entries(figures: Iterable[str | os.PathLike[str]], out: Path) -> lis
     return entries
 
 
-def _provenance_rows(prov: Mapping[str, Any]) -> list[tuple[str, Any]]:
+def _provenance_profile(prov: Mapping[str, Any]) -> str:
     config = prov.get("config")
-    profile = prov.get("profile", config.get("profile", "") if isinstance(config, dict) else "")
+    return str(prov.get("profile", config.get("profile", "") if isinstance(config, dict) else ""))
+
+
+def _provenance_rows(prov: Mapping[str, Any]) -> list[tuple[str, Any]]:
+    profile = _provenance_profile(prov)
     commit = prov.get("git_commit", "unknown")
     rows: list[tuple[str, Any]] = [
         ("date (UTC)", prov.get("date_utc", "")),
@@ -82,8 +87,12 @@ def _provenance_rows(prov: Mapping[str, Any]) -> list[tuple[str, Any]]:
     return rows
 
 
-def _fidelity_context(fidelity_df: pd.DataFrame | None) -> dict[str, Any] | None:
-    """What the fidelity section shows, or None without a table (the section is left out)."""
+def _fidelity_context(fidelity_df: pd.DataFrame | None, profile: str = "") -> dict[str, Any] | None:
+    """What the fidelity section shows, or None without a table (the section is left out).
+
+    ``profile`` is the run's pipeline profile: the targets ask for :data:`TARGET_PROFILE`'s
+    training, so another profile's section says it is indicative only.
+    """
     if fidelity_df is None or fidelity_df.empty:
         return None
     missing = [c for c in FIDELITY_COLUMNS if c not in fidelity_df.columns]
@@ -119,6 +128,8 @@ def _fidelity_context(fidelity_df: pd.DataFrame | None) -> dict[str, Any] | None
         "ablation_policy": first.get("ablation_policy") or "",
         "preset": PRESET,
         "min_trials_per_cell": MIN_TRIALS_PER_CELL,
+        "profile": profile,
+        "target_profile": TARGET_PROFILE,
     }
 
 
@@ -198,7 +209,7 @@ def render_index(
         "claims": claim_rows,
         "claims_over_seeds": any(r["over_seeds"] for r in claim_rows),
         "verdict_counts": [(v, int(counts.get(v, 0))) for v in VERDICTS],
-        "fidelity": _fidelity_context(fidelity_df),
+        "fidelity": _fidelity_context(fidelity_df, _provenance_profile(prov)),
         "approach": _approach_context(approach_df),
         "seeds_text": _seeds_text(seeds_df),
         "whatif_text": _whatif_text(whatif_df),
