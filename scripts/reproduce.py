@@ -16,7 +16,9 @@ Steps, each reused when its inputs did not change, and redone when they did:
 4. the ``authors_gazebo`` policy's map under its preset, and every other trained seed's map
    under its preset (into its run directory), for the trends' spread over training seeds;
 5. the notebooks, executed with papermill into reports/ and rendered to HTML with nbconvert
-   (the landing-gear notebook renders committed study results, data/studies/; it trains nothing);
+   (the landing-gear notebook renders committed study results, data/studies/; it trains nothing).
+   Those that fly little or nothing, and every HTML rendering, run on a side lane
+   (:class:`SideLane`) beside the sweeps, which keep both cores otherwise;
    Before 09_fidelity: the trends of every trained seed (``data/seed_trends_<profile>.parquet``),
    which that notebook plots;
 6. the small summary table (``data/summary_<profile>.parquet``), the fidelity table (the
@@ -316,11 +318,12 @@ def notebook_decision(name: str, params: dict[str, Any], reports_dir: Path, inpu
 class SideLane:
     """Work that runs beside the main line of steps, on one thread.
 
-    The notebooks that fly little or nothing (``LIGHT_NOTEBOOKS``) and the HTML rendering of
-    every notebook go here. Each task runs in subprocesses of its own (a kernel, nbconvert), so
-    on two or more cores it fills the gaps the main line leaves (kernel starts, plotting, the
-    last jobs of a pool) instead of adding to the wall time; with one worker it runs inline.
-    :meth:`wait` re-raises the first failure.
+    The notebooks of ``SIDE_NOTEBOOKS`` and the HTML rendering of every notebook go here, each
+    as soon as its inputs exist, while the main line sweeps and runs the fidelity notebook.
+    Each task runs in subprocesses of its own (a kernel, its pool, nbconvert), so the two lines
+    share the cores: what one leaves idle (kernel starts, plotting, the last jobs of a pool) the
+    other takes. No result depends on it: every job is seeded from its own arguments. With one
+    worker everything runs inline, in the order of the calls. :meth:`wait` re-raises the first failure.
     """
 
     def __init__(self, workers: int):
@@ -344,8 +347,15 @@ class SideLane:
             self._pool.shutdown(wait=True, cancel_futures=True)
 
 
-# Notebooks that fly few or no episodes: they run on the side lane, beside the sweeps.
-LIGHT_NOTEBOOKS = ("01_reward_convergence", "04_experiment_comparison", "06_policy_region", "11_leg_designs")
+# The notebooks that run on the side lane (SideLane), beside the main line's sweeps and 09_fidelity.
+SIDE_NOTEBOOKS = (
+    "01_reward_convergence",
+    "04_experiment_comparison",
+    "06_policy_region",
+    "08_robustness",
+    "10_per_condition_baseline",
+    "11_leg_designs",
+)
 
 
 def run_notebook(
@@ -358,8 +368,8 @@ def run_notebook(
 ) -> Path:
     """Execute notebooks/<name>.ipynb into reports/ and render HTML, unless nothing changed.
 
-    The decision is taken here, on the inputs as they are now. With ``side``, a light notebook
-    (``LIGHT_NOTEBOOKS``) runs on it whole; any other runs here and leaves its HTML to it.
+    The decision is taken here, on the inputs as they are now. With ``side``, a notebook of
+    ``SIDE_NOTEBOOKS`` runs on it whole; any other runs here and leaves its HTML to it.
     """
     out_nb = reports_dir / f"{name}.ipynb"
     action, reason, parts = notebook_decision(name, params, reports_dir, inputs, plan)
@@ -368,7 +378,7 @@ def run_notebook(
     plan.add(f"notebook {name}", action, reason, outputs + [html])
     if plan.dry_run or action == "reuse":
         return html
-    if side is not None and name in LIGHT_NOTEBOOKS:
+    if side is not None and name in SIDE_NOTEBOOKS:
         side.submit(_execute_and_render, name, params, reports_dir, parts)
         return html
     t0 = time.perf_counter()
@@ -827,7 +837,7 @@ def _reproduce(profile: str, workers: int, dry_run: bool, side: SideLane) -> Pat
             print(f"  {preset}: {_rel(chosen[preset])} (highest mean reward over its last 500 episodes)")
     policy, policy_authors = chosen["paper"], chosen["authors_gazebo"]
 
-    # The light notebooks that need no sweep start now, on the side lane (SideLane).
+    # The notebooks that need no sweep of this run start now, on the side lane (SideLane).
     common = {"profile": profile, "data_dir": str(data), "figures_dir": str(figures)}
     run_notebook(
         "01_reward_convergence",
@@ -844,6 +854,21 @@ def _reproduce(profile: str, workers: int, dry_run: bool, side: SideLane) -> Pat
         {**common, "results": str(legs_results)},
         reports,
         [legs_results, legs_results.with_name("sweep_rates.parquet")],
+        plan,
+        side,
+    )
+    robust = prof["robustness"]
+    run_notebook(
+        "08_robustness",
+        {
+            **common,
+            "policy_dr": str(policy),
+            "policy_no_dr": str(no_dr_dir / "policy.zip"),
+            "n_episodes": int(robust["n_episodes"]),
+            "workers": workers,
+        },
+        reports,
+        [policy, no_dr_dir / "policy.zip"],
         plan,
         side,
     )
@@ -912,21 +937,6 @@ def _reproduce(profile: str, workers: int, dry_run: bool, side: SideLane) -> Pat
         plan,
         side,
     )
-    robust = prof["robustness"]
-    run_notebook(
-        "08_robustness",
-        {
-            **common,
-            "policy_dr": str(policy),
-            "policy_no_dr": str(no_dr_dir / "policy.zip"),
-            "n_episodes": int(robust["n_episodes"]),
-            "workers": workers,
-        },
-        reports,
-        [policy, no_dr_dir / "policy.zip"],
-        plan,
-        side,
-    )
     pc = prof["per_condition"]
     pc_results = str(REPO / pc["results"]) if pc["results"] else ""
     run_notebook(
@@ -971,7 +981,7 @@ def _reproduce(profile: str, workers: int, dry_run: bool, side: SideLane) -> Pat
         side,
     )
     # The claims are measured from the tables the notebooks above wrote (not from its own output).
-    side.wait()  # the light notebooks' tables are inputs too
+    side.wait()  # the side lane's tables are inputs too
     claim_inputs = [data / f"{name}_{profile}.parquet" for name in CLAIM_INPUTS]
     claim_inputs += [data / f"{name}_authors_gazebo_{profile}.parquet" for name in CLAIM_INPUTS]
     claim_inputs = [p for p in claim_inputs if p.exists() or str(p.resolve()) in plan.changing]

@@ -145,7 +145,7 @@ def test_the_side_lane_runs_beside_the_caller_in_order_and_reraises(rp):
     inline = rp.SideLane(1)  # one worker: each task runs at once, in the caller
     inline.submit(seen.append, ("inline", threading.current_thread().name))
     assert seen[-1] == ("inline", threading.current_thread().name)
-    assert set(rp.LIGHT_NOTEBOOKS) < {stem for stem, _, _ in rp.NOTEBOOKS}
+    assert set(rp.SIDE_NOTEBOOKS) < {stem for stem, _, _ in rp.NOTEBOOKS}
 
 
 # ------------------------------------------------------------------------------ the whole pipeline
