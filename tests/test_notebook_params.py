@@ -26,6 +26,7 @@ from invland_lib.analysis.notebook_params import (
     text,
 )
 from invland_lib.analysis.profiles import PROFILES_PATH, load_profile, pipeline_profiles, profile_names
+from invland_lib.analysis.robustness import wilson_interval
 from invland_lib.learn.training import load_config, train_config_names
 
 
@@ -177,6 +178,9 @@ def test_pipeline_profiles_are_not_train_configs():
         axis = np.round(np.linspace(paper_axis[0], paper_axis[-1], n), 3)
         np.testing.assert_array_equal(axis, paper_axis[::2])
     assert quick["sweep"]["trials"] == MIN_TRIALS_PER_CELL == 20
+    # quick's robustness levels: a rate to within +-0.1 at worst (profiles.yaml says so)
+    lo, hi = wilson_interval(quick["robustness"]["n_episodes"] // 2, quick["robustness"]["n_episodes"])
+    assert quick["robustness"]["n_episodes"] == 100 and 0.09 < (hi - lo) / 2 <= 0.1
     assert paper["sweep"]["trials"] == 30 and paper["baseline_episodes"] == 2000
     assert (quick["per_condition"]["n_v"], quick["per_condition"]["n_phi"], quick["per_condition"]["runs"]) == (
         6,

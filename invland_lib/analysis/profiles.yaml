@@ -16,7 +16,8 @@ quick:
   no_dr: {seed: 0, episodes: 3000}
   sweep: {n_v: 11, n_phi: 9, trials: 20, seed: 0}
   baseline_episodes: 400
-  robustness: {n_episodes: 150}
+  # 100 approaches per level and policy: a four-leg rate to within +-0.1 at worst (95 % Wilson, at 0.5)
+  robustness: {n_episodes: 100}
   # EPHE and PGPE at each cell of a coarse 6 x 5 grid, one run per cell (about a minute on 2 cores)
   per_condition: {n_v: 6, n_phi: 5, runs: [0], eval_landings: 20, max_episodes: 15, results: ""}
   # the committed results of studies/legs_small.yaml (rendered, not retrained)
