@@ -14,11 +14,12 @@ Steps, each reused when its inputs did not change, and redone when they did:
    (neither needs a trained policy: they run on the core that training frees first);
 3. the policy to evaluate: the seed with the best final training reward;
 4. the ``authors_gazebo`` policy's map under its preset, and every other trained seed's map
-   under its preset (into its run directory), for the trends' spread over training seeds;
+   under its preset (into its run directory), for the trends' spread over training seeds (those
+   on the side lane, :class:`SideLane`, which then runs the notebooks that need no map);
 5. the notebooks, executed with papermill into reports/ and rendered to HTML with nbconvert
    (the landing-gear notebook renders committed study results, data/studies/; it trains nothing).
-   Those that fly little or nothing, and every HTML rendering, run on a side lane
-   (:class:`SideLane`) beside the sweeps, which keep both cores otherwise;
+   All but the landing-rate map (03), the fidelity ablation (09) and the claims (07), and every
+   HTML rendering, run on the side lane, beside the main line's sweeps and notebooks.
    Before 09_fidelity: the trends of every trained seed (``data/seed_trends_<profile>.parquet``),
    which that notebook plots;
 6. the small summary table (``data/summary_<profile>.parquet``), the fidelity table (the
@@ -330,11 +331,15 @@ class SideLane:
         self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="side") if workers > 1 else None
         self._futures: list[Future] = []
 
-    def submit(self, fn: Callable[..., Any], *args: Any) -> None:
+    def submit(self, fn: Callable[..., Any], *args: Any) -> Future:
+        """Run ``fn(*args)`` on the lane (at once, inline, with one worker); its future."""
         if self._pool is None:
-            fn(*args)
-        else:
-            self._futures.append(self._pool.submit(fn, *args))
+            done: Future = Future()
+            done.set_result(fn(*args))
+            return done
+        future = self._pool.submit(fn, *args)
+        self._futures.append(future)
+        return future
 
     def wait(self) -> None:
         """Block until every task submitted so far has finished."""
@@ -837,7 +842,25 @@ def _reproduce(profile: str, workers: int, dry_run: bool, side: SideLane) -> Pat
             print(f"  {preset}: {_rel(chosen[preset])} (highest mean reward over its last 500 episodes)")
     policy, policy_authors = chosen["paper"], chosen["authors_gazebo"]
 
-    # The notebooks that need no sweep of this run start now, on the side lane (SideLane).
+    print("[4/6] the trained policies' landing-rate maps, per preset and seed (and beside them, the notebooks")
+    print("      that need no map of this run)")
+    # Every other seed's map starts now on the side lane (SideLane), and after it the notebooks
+    # that need no sweep of this run; the main line sweeps the chosen authors_gazebo policy.
+    authors_rates = data / f"landing_rates_authors_gazebo_{profile}.parquet"
+    authors_trials = data / f"landing_trials_authors_gazebo_{profile}.parquet"
+    rates_path = data / f"landing_rates_{profile}.parquet"  # notebook 03_landing_rates sweeps the chosen one
+    main_tables = {
+        "paper": (rates_path, data / f"landing_trials_{profile}.parquet"),
+        "authors_gazebo": (authors_rates, authors_trials),
+    }
+
+    def seed_sweeps() -> list[tuple[str, int, bool, Path, Path]]:
+        t = time.perf_counter()
+        runs = step_seed_sweeps(by_preset, chosen, main_tables, runs_dir, sweep, workers, plan)
+        timings["seed_sweeps_s"] = time.perf_counter() - t
+        return runs
+
+    seed_sweeps_done = side.submit(seed_sweeps)
     common = {"profile": profile, "data_dir": str(data), "figures_dir": str(figures)}
     run_notebook(
         "01_reward_convergence",
@@ -873,12 +896,9 @@ def _reproduce(profile: str, workers: int, dry_run: bool, side: SideLane) -> Pat
         side,
     )
 
-    print("[4/6] the trained policies' landing-rate maps, per preset and seed")
     # The authors_gazebo policy under its own preset (sampled actions, tau0 = 0.5 s; both landing
     # classes in the tables), and its training curves in the claims' terms.
     t0 = time.perf_counter()
-    authors_rates = data / f"landing_rates_authors_gazebo_{profile}.parquet"
-    authors_trials = data / f"landing_trials_authors_gazebo_{profile}.parquet"
     step_sweep(
         "sweep authors_gazebo",
         policy_authors,
@@ -890,14 +910,6 @@ def _reproduce(profile: str, workers: int, dry_run: bool, side: SideLane) -> Pat
         preset="authors_gazebo",
     )
     timings["authors_sweep_s"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    rates_path = data / f"landing_rates_{profile}.parquet"  # notebook 03_landing_rates sweeps the chosen one
-    main_tables = {
-        "paper": (rates_path, data / f"landing_trials_{profile}.parquet"),
-        "authors_gazebo": (authors_rates, authors_trials),
-    }
-    seed_runs = step_seed_sweeps(by_preset, chosen, main_tables, runs_dir, sweep, workers, plan)
-    timings["seed_sweeps_s"] = time.perf_counter() - t0
     step_convergence(authors_dirs, data / f"reward_convergence_authors_gazebo_{profile}.parquet", profile, plan)
 
     print("[5/6] notebooks")
@@ -958,7 +970,7 @@ def _reproduce(profile: str, workers: int, dry_run: bool, side: SideLane) -> Pat
         plan,
         side,
     )
-    seeds_path = step_seed_trends(seed_runs, data, profile, plan)
+    seeds_path = step_seed_trends(seed_sweeps_done.result(), data, profile, plan)
     ablation = prof["ablation"]
     # Run (b) of the ablation: the policy trained under authors_gazebo (step 1 trains it).
     run_notebook(
