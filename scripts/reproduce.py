@@ -386,18 +386,19 @@ def run_notebook(
     if side is not None and name in SIDE_NOTEBOOKS:
         side.submit(_execute_and_render, name, params, reports_dir, parts)
         return html
-    t0 = time.perf_counter()
-    _execute(name, params, out_nb)
+    run_s = _execute(name, params, out_nb)
     if side is not None:
-        side.submit(_render, name, params, reports_dir, parts, t0)
+        side.submit(_render, name, params, reports_dir, parts, run_s)
     else:
-        _render(name, params, reports_dir, parts, t0)
+        _render(name, params, reports_dir, parts, run_s)
     return html
 
 
-def _execute(name: str, params: dict[str, Any], out_nb: Path) -> None:
+def _execute(name: str, params: dict[str, Any], out_nb: Path) -> float:
+    """Run the notebook with papermill; returns its wall time in seconds."""
     import papermill as pm
 
+    t0 = time.perf_counter()
     pm.execute_notebook(
         str(REPO / "notebooks" / f"{name}.ipynb"),
         str(out_nb),
@@ -407,10 +408,12 @@ def _execute(name: str, params: dict[str, Any], out_nb: Path) -> None:
         kernel_name="python3",
         language="python",
     )
+    return time.perf_counter() - t0
 
 
-def _render(name: str, params: dict[str, Any], reports_dir: Path, parts: dict[str, Any], t0: float) -> None:
+def _render(name: str, params: dict[str, Any], reports_dir: Path, parts: dict[str, Any], run_s: float) -> None:
     """The executed notebook to HTML, then its input stamp (only once the HTML exists)."""
+    t0 = time.perf_counter()
     html = reports_dir / f"{name}.html"
     subprocess.run(
         [
@@ -430,13 +433,11 @@ def _render(name: str, params: dict[str, Any], reports_dir: Path, parts: dict[st
         check=True,
     )
     write_json_atomic(reports_dir / f".{name}.inputs.json", {"key": _digest(parts), "parts": parts, "params": params})
-    print(f"    {name}: {time.perf_counter() - t0:.1f} s", flush=True)
+    print(f"    {name}: {run_s:.1f} s, and {time.perf_counter() - t0:.1f} s to render", flush=True)
 
 
 def _execute_and_render(name: str, params: dict[str, Any], reports_dir: Path, parts: dict[str, Any]) -> None:
-    t0 = time.perf_counter()
-    _execute(name, params, reports_dir / f"{name}.ipynb")
-    _render(name, params, reports_dir, parts, t0)
+    _render(name, params, reports_dir, parts, _execute(name, params, reports_dir / f"{name}.ipynb"))
 
 
 def _profiled(output: str, profile: str) -> str:
