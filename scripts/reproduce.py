@@ -383,14 +383,11 @@ def run_notebook(
     plan.add(f"notebook {name}", action, reason, outputs + [html])
     if plan.dry_run or action == "reuse":
         return html
-    if side is not None and name in SIDE_NOTEBOOKS:
-        side.submit(_execute_and_render, name, params, reports_dir, parts)
-        return html
-    run_s = _execute(name, params, out_nb)
-    if side is not None:
-        side.submit(_render, name, params, reports_dir, parts, run_s)
+    lane = side or SideLane(1)  # without a side lane, everything runs here, in order
+    if name in SIDE_NOTEBOOKS:
+        lane.submit(_execute_and_render, name, params, reports_dir, parts)
     else:
-        _render(name, params, reports_dir, parts, run_s)
+        lane.submit(_render, name, params, reports_dir, parts, _execute(name, params, out_nb))
     return html
 
 

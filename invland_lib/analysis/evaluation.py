@@ -238,9 +238,14 @@ def run_sweeps(
     """
     plans = list(plans)
     jobs = [job for plan in plans for job in plan.jobs]
-    workers = max(1, min(workers or os.cpu_count() or 1, len(jobs) or 1))
-    results = parallel_map(
-        _run_cells, jobs, workers, progress, desc=desc, unit="ep", weight=lambda job: len(job[1]) * job[2]
+    results = parallel_map(  # it never starts more processes than there are jobs
+        _run_cells,
+        jobs,
+        max(1, workers or os.cpu_count() or 1),
+        progress,
+        desc=desc,
+        unit="ep",
+        weight=lambda job: len(job[1]) * job[2],
     )
     tables, k = [], 0
     for plan in plans:
