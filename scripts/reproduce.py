@@ -61,6 +61,7 @@ import numpy as np
 import pandas as pd
 
 from invland_lib.analysis.profiles import load_profile, profile_names
+from invland_lib.learn.pretrained import best_run
 from invland_lib.learn.training import TrainingRun, load_config, read_log, train_many
 from invland_lib.provenance import (
     code_digest,
@@ -267,9 +268,9 @@ def baseline_rewards(episodes: int, seed: int = 0) -> dict[str, float]:
 
 
 def best_policy(run_dirs: list[Path]) -> Path:
-    """The seed with the highest final mean reward (the paper deployed one policy)."""
-    scores = [(read_log(r)["reward"].tail(500).mean(), r) for r in run_dirs]
-    return max(scores, key=lambda s: s[0])[1] / "policy.zip"
+    """The seed with the highest final mean reward (the paper deployed one policy; the rule is
+    :data:`invland_lib.learn.pretrained.CHOSEN_BY`)."""
+    return best_run(run_dirs) / "policy.zip"
 
 
 def _digest(obj: Any) -> str:

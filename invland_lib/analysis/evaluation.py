@@ -295,11 +295,10 @@ def sweep_inputs(
     (its file's hash), the grid, trials, seed, domain randomization, the preset, the policy mode,
     every simulator option as the environment resolves it, and the code digest of the analysis
     layer and below (:func:`invland_lib.provenance.code_digest`)."""
-    from invland_lib.learn.policies import make_policy
-    from invland_lib.provenance import code_digest, sha256_file
+    from invland_lib.learn.policies import make_policy, policy_sha256
+    from invland_lib.provenance import code_digest
 
     v_arr, phi_arr = np.asarray(list(v_values), float), np.asarray(list(phi_values), float)
-    is_file = Path(policy_spec).is_file()
     kwargs, mode = sweep_settings(preset, policy_mode, env_kwargs)
     kwargs.setdefault("domain_randomization", domain_randomization)
     _, mode = apply_policy_mode(make_policy(policy_spec), mode, strict=policy_mode is not None)
@@ -309,7 +308,7 @@ def sweep_inputs(
     return json.loads(
         json.dumps(
             {
-                "policy_sha256": sha256_file(policy_spec) if is_file else str(policy_spec),
+                "policy_sha256": policy_sha256(policy_spec),
                 "v_values": v_arr.tolist(),
                 "phi_values": phi_arr.tolist(),
                 "trials": trials,

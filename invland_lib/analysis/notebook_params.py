@@ -30,6 +30,8 @@ from typing import Any
 
 import numpy as np
 
+from invland_lib.learn.pretrained import PREFIX, PRETRAINED_NAMES
+
 KINDS = ("int", "number", "bool", "str", "list")
 
 
@@ -206,6 +208,13 @@ def existing_file(
 ) -> Param:
     """A path to an existing file, or one of the ``special`` values (e.g. ``""`` for none)."""
     return Param("str", path="file", special=tuple(special), hint=hint, check=check)
+
+
+def policy_file(special: Sequence[str] = (), hint: str = "") -> Param:
+    """A trained ``policy.zip``, a shipped policy (``pretrained``, ``pretrained:<name>``) or one of
+    the ``special`` values (e.g. ``"scripted"``)."""
+    shipped = (PREFIX, *(f"{PREFIX}:{name}" for name in PRETRAINED_NAMES))
+    return existing_file(special=(*special, *shipped), hint=hint)
 
 
 def existing_dir(contains: str | None = None, hint: str = "") -> Param:

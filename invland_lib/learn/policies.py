@@ -25,6 +25,8 @@ import numpy as np
 
 from invland_lib.envs.landing_env import TRIGGER_THRESHOLD
 from invland_lib.learn.actor import actor_heads, actor_layers, actor_weights
+from invland_lib.learn.pretrained import resolve_policy_spec
+from invland_lib.provenance import sha256_file
 
 _erfc = np.vectorize(math.erfc, otypes=[float])
 
@@ -156,12 +158,20 @@ class SACPolicy:
 
 
 def make_policy(spec: str | os.PathLike[str], stochastic: bool = False) -> Policy:
-    """``"scripted"``, ``"random"`` or a path to a trained ``policy.zip``."""
+    """``"scripted"``, ``"random"``, a shipped policy (``"pretrained"``, ``"pretrained:<name>"``,
+    :mod:`invland_lib.learn.pretrained`) or a path to a trained ``policy.zip``."""
     if str(spec) == "scripted":
         return ScriptedPolicy()
     if str(spec) == "random":
         return RandomPolicy()
-    path = Path(spec)
+    path = Path(resolve_policy_spec(spec))
     if not path.exists():
-        raise FileNotFoundError(f"policy not found: {path} (or use 'scripted' / 'random')")
+        raise FileNotFoundError(f"policy not found: {path} (or use 'pretrained', 'scripted' or 'random')")
     return SACPolicy.load(path, stochastic=stochastic)
+
+
+def policy_sha256(spec: str | os.PathLike[str]) -> str:
+    """What a result made with policy ``spec`` depends on: the SHA-256 of its ``policy.zip`` (a
+    shipped policy's included), or the spec itself for a policy with no file (``"scripted"``)."""
+    path = Path(resolve_policy_spec(spec))
+    return sha256_file(path) if path.is_file() else str(spec)

@@ -1,0 +1,132 @@
+"""The shipped policies (invland_lib.learn.pretrained): they load by name, are checked against
+their records, and land."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import warnings
+
+import pytest
+
+from invland_lib.analysis.evaluation import landing_rates, sweep
+from invland_lib.analysis.notebook_params import check_params, policy_file
+from invland_lib.learn import pretrained
+from invland_lib.learn.policies import SACPolicy, make_policy, policy_sha256
+from invland_lib.learn.pretrained import PRETRAINED_NAMES, StalePretrainedWarning, pretrained_path, pretrained_record
+from invland_lib.provenance import sha256_file
+
+
+@pytest.fixture
+def shipped_copy(tmp_path, monkeypatch):
+    """A private copy of the shipped folder, so a test may break it."""
+    root = tmp_path / "pretrained"
+    shutil.copytree(pretrained.PRETRAINED_DIR, root)
+    monkeypatch.setattr(pretrained, "PRETRAINED_DIR", root)
+    monkeypatch.setattr(pretrained, "_warned", set())
+    return root
+
+
+@pytest.mark.parametrize("name", PRETRAINED_NAMES)
+def test_every_shipped_policy_loads_and_records_its_training(name):
+    record = pretrained_record(f"pretrained:{name}")
+    policy = make_policy(f"pretrained:{name}")
+    assert isinstance(policy, SACPolicy)
+    # The 3 -> 12 -> 12 -> 4 actor of the paper's Fig. 2 (docs/reference.md §5).
+    assert [w.shape for w in policy.weights.values() if w.ndim == 2] == [(12, 3), (12, 12), (2, 12), (2, 12)]
+    assert record["policy_sha256"] == sha256_file(pretrained_path(f"pretrained:{name}"))
+    for key in ("config", "seeds", "code_digest", "git_commit", "date_utc", "chosen_by", "final_reward"):
+        assert key in record, key
+    assert record["episodes"] == 7000  # the paper profile's run length
+    assert record["final_reward"] > 0.8
+
+
+def test_plain_pretrained_is_the_paper_preset_policy():
+    assert pretrained_path("pretrained") == pretrained_path("pretrained:paper")
+    assert pretrained_record("pretrained")["config"]["preset"] == "paper"
+    assert pretrained_record("pretrained:authors_gazebo")["config"]["preset"] == "authors_gazebo"
+    assert pretrained_record("pretrained:no_dr")["config"]["env"]["domain_randomization"] is False
+    assert policy_sha256("pretrained") == sha256_file(pretrained_path("pretrained:paper"))
+    assert policy_sha256("scripted") == "scripted"
+
+
+def test_unknown_name_lists_the_choices():
+    with pytest.raises(ValueError, match=r"unknown shipped policy 'pretrained:nope'.*pretrained:authors_gazebo"):
+        make_policy("pretrained:nope")
+
+
+def test_corrupt_zip_is_an_error_not_a_policy(shipped_copy):
+    zip_path = shipped_copy / "paper" / "policy.zip"
+    zip_path.write_bytes(zip_path.read_bytes()[:-10])
+    with pytest.raises(ValueError, match="corrupt"):
+        make_policy("pretrained")
+
+
+def test_other_code_digest_warns_once(shipped_copy):
+    rec_path = shipped_copy / "paper" / "provenance.json"
+    rec = json.loads(rec_path.read_text())
+    rec["code_digest"] = "0000000000000000"
+    rec_path.write_text(json.dumps(rec))
+    with pytest.warns(StalePretrainedWarning, match="0000000000000000"):
+        make_policy("pretrained")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        make_policy("pretrained")  # once per process
+
+
+def test_notebook_parameter_accepts_shipped_names():
+    spec = {"policy": policy_file(special=("scripted",))}
+    for value in ("pretrained", "pretrained:authors_gazebo", "scripted"):
+        check_params({"policy": value}, spec)
+    with pytest.raises(ValueError, match="does not exist"):
+        check_params({"policy": "pretrained:nope"}, spec)
+
+
+# Four-leg rates of the shipped policies at named conditions, 20 trials each with domain
+# randomization, each preset's own sweep settings (seed 0); measured once and pinned, so that a
+# change to the simulator, the environment or the policy file shows here.
+PINNED = {
+    "paper": {(3.0, 60.0): 0.95, (2.5, 45.0): 1.0, (1.6, 82.5): 0.15},
+    "authors_gazebo": {(3.0, 60.0): 0.8, (2.5, 45.0): 1.0, (1.6, 82.5): 0.95},
+}
+
+
+@pytest.mark.parametrize("preset", sorted(PINNED))
+def test_shipped_policy_lands_at_named_conditions(preset):
+    cells = PINNED[preset]
+    policy = make_policy(f"pretrained:{preset}")
+    got = {}
+    for v, phi in cells:
+        rates = landing_rates(sweep(policy, [v], [phi], trials=20, seed=0, workers=1, progress=False, preset=preset))
+        got[(v, phi)] = float(rates["four_leg_rate"].iloc[0])
+    assert got == cells
+    assert got[(3.0, 60.0)] >= 0.8  # fast approaches land (paper Sec. III-A)
+
+
+@pytest.mark.slow
+def test_landing_rate_notebook_runs_from_a_fresh_clone(tmp_path):
+    """`papermill notebooks/03_landing_rates.ipynb out.ipynb` with its defaults, no training first:
+    the default policy is the shipped one (about 2 minutes on 2 cores: the full 21 x 17 x 30 sweep)."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import pandas as pd
+
+    repo = Path(__file__).resolve().parents[1]
+    (tmp_path / "notebooks").mkdir()
+    shutil.copy(repo / "notebooks" / "03_landing_rates.ipynb", tmp_path / "notebooks")
+    subprocess.run(
+        [sys.executable, "-m", "papermill", "--no-progress-bar", "notebooks/03_landing_rates.ipynb", "out.ipynb"],
+        cwd=tmp_path,
+        check=True,
+        capture_output=True,
+    )
+    rates = pd.read_parquet(tmp_path / "data" / "landing_rates_quick.parquet")
+    assert len(rates) == 21 * 17
+    assert (rates["n"] == 30).all()
+    # The shipped policy is the paper profile's chosen one: its map is the one that profile's
+    # summary reports (the same grid, trials and sweep seed 0).
+    summary = pd.read_parquet(repo / "data" / "summary_paper.parquet").set_index("key")["value"]
+    assert rates["four_leg_rate"].mean() == summary["map.mean"]
+    assert (tmp_path / "figures" / "fig4a_landing_rates_quick.png").stat().st_size > 10_000
