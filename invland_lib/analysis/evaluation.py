@@ -71,6 +71,7 @@ TRIAL_COLUMNS = [
     "clock_phase_s",
     "obs_age_s",
     "end_reason",
+    "diverged",
     "policy_mode",
 ]
 FIXED_POLICY = "fixed"  # policy_mode of a policy without a Gaussian (scripted, random)
@@ -421,6 +422,7 @@ _RATE_COLUMNS = {
     "body_contact_rate": "body_contact",
     "prop_contact_rate": "prop_contact",
     "trigger_rate": "triggered",
+    "diverged_rate": "diverged",
     "mean_tau_trg_s": "tau_trg_s",
     "mean_my_nmm": "my_nmm",
     "mean_vz_trg_mps": "vz_trg_mps",
@@ -432,7 +434,9 @@ _RATE_COLUMNS = {
 def landing_rates(trials: pd.DataFrame) -> pd.DataFrame:
     """Per (V, phi) cell: landing rates (as the trials' landing class says, and under both the
     paper's and the authors' classes, docs/reference.md §9.2), contact and trigger rates, mean
-    trigger tau, My and velocity, mean reward, trial count, and the policy mode.
+    trigger tau, My and velocity, mean reward, trial count, the policy mode, and the count and
+    rate of trials whose physics diverged (``n_diverged``, ``diverged_rate``; such a trial is no
+    landing of any class, docs/reference.md §11.1).
 
     ``std_tau_trg_landed_s`` is the standard deviation of the tau seen at the trigger over the
     cell's four-leg trials (NaN with fewer than two): the authors' per-cell flip statistics cover
@@ -440,6 +444,8 @@ def landing_rates(trials: pd.DataFrame) -> pd.DataFrame:
     their data (§10.3)."""
     g = trials.groupby(["v_mps", "phi_deg"], sort=True)
     aggs = {name: (col, "mean") for name, col in _RATE_COLUMNS.items() if col in trials.columns}
+    if "diverged" in trials.columns:  # the count too: a sweep's tables should show zero
+        aggs["n_diverged"] = ("diverged", "sum")
     out = g.agg(n=("trial", "size"), **aggs).reset_index()
     if "tau_trg_s" in trials.columns and "four_leg" in trials.columns:
         landed = trials[trials["four_leg"].astype(bool)].groupby(["v_mps", "phi_deg"])["tau_trg_s"].std()

@@ -87,7 +87,9 @@ class InvertedLandingEnv(gym.Env):
 
     **Episode end**: always ``terminated`` (the rules end the episode; there is no time limit
     beyond them): after the trigger step; or, without a trigger, at 0.7 s, at any ceiling contact,
-    or on falling away (reward 0 in all three).
+    or on falling away (reward 0 in all three). An episode whose physics diverges ends there,
+    with ``info["diverged"]`` True, ``end_reason`` "diverged" and reward 0, before or after the
+    trigger (docs/reference.md §11.1).
 
     **Presets and the authors' simulator.** ``preset`` names a set of the keywords below
     (:mod:`invland_lib.envs.presets`: ``"paper"``, the default, or ``"authors_gazebo"``); a keyword
@@ -300,6 +302,9 @@ class InvertedLandingEnv(gym.Env):
 
     def step(self, action):
         if self.sim.done:
+            if self._steps == 0:  # the run ended inside reset (its first clock phase): say so now
+                self._steps = 1
+                return self._obs.copy(), 0.0, True, False, self._info(self.sim.outcome, None, None)
             raise RuntimeError("step() called on a finished episode; call reset()")
         a = np.asarray(action, dtype=np.float64).reshape(-1)
         if a.shape != (2,) or not np.all(np.isfinite(a)):
@@ -312,9 +317,10 @@ class InvertedLandingEnv(gym.Env):
             obs_trg = self._obs.copy()
             self.sim.flip(my_nmm)
             outcome = self.sim.finish()
-            terms = self._reward(outcome)
+            # A run whose physics broke down earns nothing: its outcome is not a landing.
+            terms = None if outcome.diverged else self._reward(outcome)
             info = self._info(outcome, terms, obs_trg)
-            return self._obs.copy(), float(terms.total), True, False, info
+            return self._obs.copy(), float(info["reward"]), True, False, info
 
         self.sim.step_decision()
         self._obs = self._observe()
@@ -402,6 +408,7 @@ class InvertedLandingEnv(gym.Env):
             "t_first_impact_s": outcome.t_first_impact_s,
             "d_min_m": float(outcome.d_min_m),
             "end_reason": outcome.end_reason,
+            "diverged": outcome.diverged,
         }
         if obs_trg is not None:
             info["tau_trg_s"], info["theta_x_trg_per_s"], info["d_ceil_trg_m"] = (float(x) for x in obs_trg)

@@ -33,6 +33,10 @@ Rules (docs/reference.md §3):
 * before a flip the run ends at 0.7 s, at any ceiling contact, or on falling away
   (Vz <= -0.5 m/s below 1.5 m); after a flip, at 1.0 s in all, 0.5 s after the first impact, or
   on falling away.
+* a run whose physics breaks down (MuJoCo's warning of a NaN, Inf or huge position, velocity or
+  acceleration, after which MuJoCo silently resets the state; or any non-finite state) ends at
+  once with ``end_reason`` "diverged": such a run is no landing of any class, and sweeps count it
+  (docs/reference.md §11.1).
 
 Speed: every rule is checked after every physics step, but most steps need only a few reads:
 d_min, the settled and falling-away rules, and whether there is a contact at all (``ncon``); only
@@ -67,6 +71,13 @@ MAX_CHUNK_STEPS = 50  # the default cap on a stretch of bare steps (LandingSim(m
 # ends there (end_reason "settled"). Speeds below these count as rest.
 SETTLED_SPEED_MPS = 0.02
 SETTLED_RATE_RADPS = 0.2
+DIVERGED = "diverged"  # the end_reason of a run whose physics broke down
+# MuJoCo's warnings of a state gone bad; each resets the state (unless autoreset is disabled).
+_BAD_STATE_WARNINGS = (
+    int(mujoco.mjtWarning.mjWARN_BADQPOS),
+    int(mujoco.mjtWarning.mjWARN_BADQVEL),
+    int(mujoco.mjtWarning.mjWARN_BADQACC),
+)
 
 
 @dataclass
@@ -102,24 +113,29 @@ class Outcome:
     tau0_s: float = math.nan
 
     @property
+    def diverged(self) -> bool:
+        """The physics broke down and the run was ended there: no landing of any class."""
+        return self.end_reason == DIVERGED
+
+    @property
     def four_leg(self) -> bool:
         """A landing on 3 or 4 pads without body contact (the paper's "four-leg" class)."""
-        return self.pads_attached >= 3 and not self.body_contact
+        return self.pads_attached >= 3 and not self.body_contact and not self.diverged
 
     @property
     def two_leg(self) -> bool:
         """1 or 2 pads without body contact (the paper's "two-leg" class)."""
-        return 1 <= self.pads_attached <= 2 and not self.body_contact
+        return 1 <= self.pads_attached <= 2 and not self.body_contact and not self.diverged
 
     @property
     def four_leg_authors(self) -> bool:
         """3 or more pads, whatever else touched (the authors' analysis, docs/reference.md §9.2)."""
-        return self.pads_attached >= 3
+        return self.pads_attached >= 3 and not self.diverged
 
     @property
     def two_leg_authors(self) -> bool:
         """1 or 2 pads, whatever else touched (the authors' analysis, docs/reference.md §9.2)."""
-        return 1 <= self.pads_attached <= 2
+        return 1 <= self.pads_attached <= 2 and not self.diverged
 
     def as_dict(self) -> dict:
         # Every field is a number, a string or the pad-time list (copied below), so a shallow
@@ -130,6 +146,7 @@ class Outcome:
         out["two_leg"] = self.two_leg
         out["four_leg_authors"] = self.four_leg_authors
         out["two_leg_authors"] = self.two_leg_authors
+        out["diverged"] = self.diverged
         return out
 
 
@@ -531,6 +548,9 @@ class LandingSim:
                     k = taken
             if not news:
                 step(m, d)
+            if self._diverged():  # the state may have been reset mid-stretch: nothing below is real
+                self._end(DIVERGED, (now + k) * dt)
+                return
             left -= k
             z = q[2]
             dist = h - z
@@ -570,6 +590,7 @@ class LandingSim:
         # The highest point stands for the least distance: h - z, rounded, never rises as z does,
         # so min(h - z) over the steps is h - max(z), to the last bit, at one subtraction.
         z_top = -math.inf
+        self._step0 = int(round(d.time / self._dt))  # for the end time of a run that diverges here
         for j in range(1, n + 1):
             step(m, d)
             z = q[2]
@@ -577,16 +598,17 @@ class LandingSim:
                 z_top = z
             if d.ncon and news():
                 # The first contact moments act in the step that finds them, so the cut's bound
-                # may not have covered it: advance looks for the cut at this step too.
+                # may not have covered it: advance looks for the cut at this step too (and first
+                # whether the state is still sound).
                 o.d_min_m = min(d_min, h - z_top)
                 return j, True
             if check_rest and self._at_rest():
                 o.d_min_m = min(d_min, h - z_top)
-                self._end("settled")
+                self._end_unless_diverged("settled", j)
                 return j, False
             if z < fall_z and v[2] <= fall_vz:
                 o.d_min_m = min(d_min, h - z_top)
-                self._end("fell")
+                self._end_unless_diverged("fell", j)
                 return j, False
         o.d_min_m = min(d_min, h - z_top) if n else d_min
         return n, False
@@ -648,9 +670,26 @@ class LandingSim:
         self.outcome.pads_attached += 1
         self.outcome.pad_attach_times_s[i] = float(d.time) - self._dt
 
-    def _end(self, reason: str) -> None:
+    def _diverged(self) -> bool:
+        """Whether MuJoCo warned of a bad state since the launch, or the state is not finite."""
+        w = self.data.warning
+        if any(w[i].number for i in _BAD_STATE_WARNINGS):
+            return True
+        return not (np.isfinite(self.data.qpos).all() and np.isfinite(self.data.qvel).all())
+
+    def _end_unless_diverged(self, reason: str, steps: int) -> None:
+        """End with ``reason`` after ``steps`` bare steps, or as diverged if the state broke down
+        (a reset state can look settled or falling)."""
+        if self._diverged():
+            self._end(DIVERGED, (self._step0 + steps) * self._dt)
+        else:
+            self._end(reason)
+
+    def _end(self, reason: str, t_end_s: float | None = None) -> None:
+        """End the run. ``t_end_s``: when a diverged run ended, counted in steps (the clock of a
+        state MuJoCo has reset is no longer the run's)."""
         self.outcome.end_reason = reason
-        self.outcome.t_end_s = float(self.data.time)
+        self.outcome.t_end_s = float(self.data.time) if t_end_s is None else float(t_end_s)
         self._done = True
 
 
