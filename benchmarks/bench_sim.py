@@ -31,7 +31,7 @@ import mujoco
 import numpy as np
 import pandas as pd
 
-import invland_lib.sim.simulator as sim_module
+import invland_lib.sim.engines.mujoco_engine as engine_module
 from invland_lib.analysis.evaluation import run_episode
 from invland_lib.envs.landing_env import InvertedLandingEnv
 from invland_lib.learn.policies import ScriptedPolicy
@@ -91,12 +91,12 @@ def main() -> None:
 
     # 2. record the calls (once: the runs are deterministic)
     calls: list = []
-    sim_module.mujoco = _RecordingMujoco(sim, calls)
+    engine_module.mujoco = _RecordingMujoco(sim, calls)
     try:
         for v, phi in conds:
             fly_scripted(sim, v, phi, tau_trigger_s=0.21)
     finally:
-        sim_module.mujoco = mujoco
+        engine_module.mujoco = mujoco
     recorded_steps = sum(c[1] for c in calls)
     m, d = sim.model, sim.data
 

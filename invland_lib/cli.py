@@ -16,7 +16,7 @@ from pathlib import Path
 def _cmd_fly(args: argparse.Namespace) -> int:
     from invland_lib.sim.simulator import LandingSim, fly_scripted
 
-    out = fly_scripted(LandingSim(), args.v, args.phi, tau_trigger_s=args.tau, my_nmm=args.my)
+    out = fly_scripted(LandingSim(engine=args.engine), args.v, args.phi, tau_trigger_s=args.tau, my_nmm=args.my)
     record = out.as_dict()
     if args.json:
         print(json.dumps(record, default=float, indent=2))
@@ -91,6 +91,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         progress=not args.no_progress,
         preset=args.preset,
         policy_mode=args.policy_mode,
+        env_kwargs={"engine": args.engine},
     )
     print(json.dumps(summarize_rates(rates), indent=2))
     print(f"wrote {out} and {trials_path}")
@@ -144,6 +145,7 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument("--tau", type=float, default=0.21, help="trigger once tau <= this, s")
     fly.add_argument("--my", type=float, default=8.0, help="flip moment, N mm")
     fly.add_argument("--json", action="store_true", help="print the outcome record as JSON")
+    fly.add_argument("--engine", default="mujoco", help="physics engine: mujoco or ode (docs/reference.md §11.2)")
     fly.set_defaults(func=_cmd_fly)
 
     tr = sub.add_parser("train", help="train SAC policies (resumes an interrupted run in --out)")
@@ -190,6 +192,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="act on the mean or sample the policy at every decision (default: the preset's)",
     )
+    sw.add_argument("--engine", default="mujoco", help="physics engine: mujoco or ode (docs/reference.md §11.2)")
     sw.add_argument("--seed", type=int, default=0)
     sw.add_argument("--workers", type=int, default=None)
     sw.add_argument("--no-dr", action="store_true", help="turn domain randomization off")

@@ -7,6 +7,7 @@ import mujoco
 import numpy as np
 import pytest
 
+import invland_lib.sim.engines.mujoco_engine as mujoco_engine
 import invland_lib.sim.simulator as sim_module
 from invland_lib.analysis.evaluation import run_episode
 from invland_lib.envs.landing_env import InvertedLandingEnv
@@ -161,7 +162,7 @@ def test_d_min_is_the_least_distance_over_every_physics_step(monkeypatch):
     although in many of them the highest step lies inside a stretch, where reading
     the height at the stretches' ends only would give a larger d_min."""
     recorder = _HeightRecorder()
-    monkeypatch.setattr(sim_module, "mujoco", recorder)
+    monkeypatch.setattr(mujoco_engine, "mujoco", recorder)  # the engine steps MuJoCo
     sim = LandingSim(randomization=Randomization(enabled=True))
     h = sim.world.ceiling_height_m
     run = sim._bare_run

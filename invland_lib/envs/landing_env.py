@@ -133,6 +133,11 @@ class InvertedLandingEnv(gym.Env):
       ``hip_axis_rotation_rad`` (the second hip hinge turned about the first; 0.786 rad in the
       authors' model).
 
+    ``engine``: the physics, ``"mujoco"`` (default) or ``"ode"`` (stock ODE set up as the authors'
+    Gazebo world, docs/reference.md §11.2); everything above is the same in both, except that the
+    contact keywords (``ceiling_friction``, ``pad_friction``) are MuJoCo's: ODE takes the
+    authors' surfaces.
+
     :meth:`options_record` returns all of them as resolved, for provenance.
 
     ``info`` on the last step holds the outcome record: pads attached, body contact, the
@@ -178,6 +183,7 @@ class InvertedLandingEnv(gym.Env):
         pad_friction: float | None = UNSET,
         large_pad: str | None = UNSET,
         hip_axis_rotation_rad: float = UNSET,
+        engine: str = "mujoco",
     ):
         super().__init__()
         explicit = {
@@ -262,7 +268,7 @@ class InvertedLandingEnv(gym.Env):
         robot = replace(robot, **robot_changes)
         world = replace(world or WorldParams(), **{k: opts[k] for k in WORLD_KEYWORDS if k in opts})
         randomization = randomization or Randomization(enabled=bool(domain_randomization))
-        self.sim = LandingSim(robot, motors, world, randomization, thrust_gain=thrust_gain)
+        self.sim = LandingSim(robot, motors, world, randomization, thrust_gain=thrust_gain, engine=engine)
         self.my_max_nmm = self.sim.motor_params.my_max_nmm
 
         self.observation_space = spaces.Box(OBS_LOW, OBS_HIGH, dtype=np.float32)
@@ -340,6 +346,7 @@ class InvertedLandingEnv(gym.Env):
         r, w = self.sim.robot, self.sim.world
         return {
             "preset": self.preset,
+            "engine": self.sim.engine_name,
             "reward_variant": self.reward_variant,
             "tau_gate_s": self.tau_gate_s,
             "trigger_threshold": self.trigger_threshold,

@@ -388,7 +388,7 @@ class HardwareTwinEnv(InvertedLandingEnv):
 
     def _true_sample(self) -> np.ndarray:
         """(D_ceil, Vx, Vz) of the state now, without noise."""
-        v = self.sim.data.qvel
+        v = self.sim.engine.qvel
         return np.array([self.sim.ceiling_distance_m, float(v[0]), float(v[2])])
 
     def _noisy(self, sample: np.ndarray) -> np.ndarray:

@@ -55,29 +55,21 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, fields
 
-import mujoco
 import numpy as np
 
-from invland_lib.sim.model import LEG_NAMES, build_model, gear_mass_properties, nominal_totals, set_base_inertial
+from invland_lib.sim.engines import IMPACT_PARTS, Engine, make_engine
+from invland_lib.sim.model import nominal_totals
 from invland_lib.sim.motors import Mixer, lag_time_constants
 from invland_lib.sim.params import GRAVITY, MotorParams, Randomization, RobotParams, WorldParams
 
 # Bound used to prove a stretch of steps free of the 90-degree cut (conservative on purpose).
 MAX_ANGULAR_ACCEL = 600.0  # rad/s^2, about twice the largest My / Iyy (times the thrust gain, when above 1)
-# Touch-sensor order (model.py): the parts a first impact is named by.
-IMPACT_PARTS = ("body", "base", *(f"pad_{n}" for n in LEG_NAMES), *(f"leg_{n}" for n in LEG_NAMES))
 MAX_CHUNK_STEPS = 50  # the default cap on a stretch of bare steps (LandingSim(max_chunk_steps=...))
 # Four pinned pads and the robot at rest: nothing can change before the rule's end, so the run
 # ends there (end_reason "settled"). Speeds below these count as rest.
 SETTLED_SPEED_MPS = 0.02
 SETTLED_RATE_RADPS = 0.2
 DIVERGED = "diverged"  # the end_reason of a run whose physics broke down
-# MuJoCo's warnings of a state gone bad; each resets the state (unless autoreset is disabled).
-_BAD_STATE_WARNINGS = (
-    int(mujoco.mjtWarning.mjWARN_BADQPOS),
-    int(mujoco.mjtWarning.mjWARN_BADQVEL),
-    int(mujoco.mjtWarning.mjWARN_BADQACC),
-)
 
 
 @dataclass
@@ -178,8 +170,12 @@ class LandingSim:
         randomization: Randomization | None = None,
         thrust_gain: float = 1.0,
         max_chunk_steps: int = MAX_CHUNK_STEPS,
+        engine: str = "mujoco",
     ):
-        """``thrust_gain`` scales every motor's real thrust against its command (1 = exact).
+        """``engine``: the physics below (``"mujoco"`` or ``"ode"``, :mod:`invland_lib.sim.engines`);
+        everything else here is the same for both.
+
+        ``thrust_gain`` scales every motor's real thrust against its command (1 = exact).
 
         It models a robot whose motors are weaker or stronger than identified: the approach
         controller still holds the velocity (it hovers on feedback), but a flip command gives
@@ -199,26 +195,19 @@ class LandingSim:
         self.motor_params = motors or MotorParams()
         self.world = world or WorldParams()
         self.randomization = randomization or Randomization(enabled=False)
-        self.model = build_model(self.robot, self.motor_params, self.world)
-        self.model.actuator_gainprm[:, 0] = self.thrust_gain
-        self.data = mujoco.MjData(self.model)
+        self.engine: Engine = make_engine(engine, self.robot, self.motor_params, self.world, self.thrust_gain)
         self.mixer = Mixer(self.robot, self.motor_params)
         self.nominal_mass_kg, self._nominal_inertia = nominal_totals(self.robot)
         self.nominal_iyy = self._nominal_inertia[1]
-        self._gear = gear_mass_properties(self.robot)
-        m = self.model
-        self._pad_bodies = [m.body(f"pad_{n}").id for n in LEG_NAMES]
-        self._base_id = m.body("base").id
-        self._velcro = [m.equality(f"velcro_{n}").id for n in LEG_NAMES]
         # Decision clock of the current run, in physics steps (docs/reference.md §10.3).
         self._phase_steps = 0
         self._age_steps = 0
         self._sample: tuple[float, np.ndarray, np.ndarray] | None = None
         self._vz_hold = 0.0
-        # sensordata layout, from model.py: body, base, 4 pads, 4 leg rods
-        self._sd = self.data.sensordata  # a view: read each step without re-wrapping
+        # touch readings, in IMPACT_PARTS order: body, base, 4 pads, 4 leg rods
+        self._sd = self.engine.touch  # a view: read each step without re-wrapping
         self._watch: tuple[int, ...] = ()  # touch sensors still worth reading (see _news)
-        self._dt = m.opt.timestep
+        self._dt = self.engine.dt
         self._h = self.world.ceiling_height_m
         self._sensor_z = self.robot.sensor_height_m
         self.outcome: Outcome | None = None
@@ -226,8 +215,27 @@ class LandingSim:
 
     # ----------------------------------------------------------------------------------- state
     @property
+    def engine_name(self) -> str:
+        return self.engine.name
+
+    @property
+    def model(self):
+        """The MuJoCo model (MuJoCo engine only: rendering and MuJoCo-level tests)."""
+        return self._mujoco("model")
+
+    @property
+    def data(self):
+        """The MuJoCo data (MuJoCo engine only: rendering and MuJoCo-level tests)."""
+        return self._mujoco("data")
+
+    def _mujoco(self, what: str):
+        if self.engine.name != "mujoco":
+            raise AttributeError(f"LandingSim.{what} is MuJoCo's; this simulator runs engine {self.engine.name!r}")
+        return getattr(self.engine, what)
+
+    @property
     def time_s(self) -> float:
-        return float(self.data.time)
+        return float(self.engine.time)
 
     @property
     def max_chunk_steps(self) -> int:
@@ -250,11 +258,11 @@ class LandingSim:
 
     @property
     def position_m(self) -> np.ndarray:
-        return self.data.qpos[0:3].copy()
+        return self.engine.qpos[0:3].copy()
 
     @property
     def velocity_mps(self) -> np.ndarray:
-        return self.data.qvel[0:3].copy()
+        return self.engine.qvel[0:3].copy()
 
     @property
     def pitch_deg(self) -> float:
@@ -262,7 +270,7 @@ class LandingSim:
         return math.degrees(self._pitch_rad())
 
     def _pitch_rad(self) -> float:
-        w, x, y, z = self.data.qpos[3:7].tolist()  # Python floats: cheaper scalar maths, same bits
+        w, x, y, z = self.engine.qpos[3:7].tolist()  # Python floats: cheaper scalar maths, same bits
         zx = 2.0 * (x * z + w * y)
         zz = 1.0 - 2.0 * (x * x + y * y)
         return math.atan2(-zx, zz)
@@ -270,24 +278,24 @@ class LandingSim:
     @property
     def ceiling_distance_m(self) -> float:
         """D_ceil: ceiling height minus the sensor's height (sensor 12 mm above the CoM)."""
-        z0, w, x, y, z = self.data.qpos[2:7].tolist()
+        z0, w, x, y, z = self.engine.qpos[2:7].tolist()
         zz = 1.0 - 2.0 * (x * x + y * y)
         return self._h - (z0 + self._sensor_z * zz)
 
     @property
     def true_tau_s(self) -> float:
         """True time to contact D_ceil / Vz (inf when not climbing)."""
-        vz = self.data.qvel[2]
+        vz = self.engine.qvel[2]
         return self.ceiling_distance_m / vz if vz > 0 else math.inf
 
     @property
     def motor_thrusts_n(self) -> np.ndarray:
-        return self.data.act.copy()
+        return self.engine.thrust.copy()
 
     def body_velocity_mps(self) -> np.ndarray:
         """The base's linear velocity in body axes (x forward, z up through the props)."""
-        rot = self.data.xmat[self._base_id].reshape(3, 3)  # world-from-body
-        return rot.T @ self.data.qvel[0:3]
+        rot = self.engine.rotation()  # world-from-body
+        return rot.T @ self.engine.qvel[0:3]
 
     def sensor_reading(self, frame: str = "world") -> tuple[float, np.ndarray]:
         """(D_ceil m, linear velocity in ``frame``: "world" or "body") of the sample the current
@@ -299,13 +307,13 @@ class LandingSim:
         if frame not in ("world", "body"):
             raise ValueError(f"frame must be 'world' or 'body', got {frame!r}")
         if self._age_steps == 0 or self._sample is None:
-            v = self.body_velocity_mps() if frame == "body" else self.data.qvel[0:3].copy()
+            v = self.body_velocity_mps() if frame == "body" else self.engine.qvel[0:3].copy()
             return self.ceiling_distance_m, v
         d, v_world, v_body = self._sample
         return d, (v_body if frame == "body" else v_world).copy()
 
     def _take_sample(self) -> None:
-        self._sample = (self.ceiling_distance_m, self.data.qvel[0:3].copy(), self.body_velocity_mps())
+        self._sample = (self.ceiling_distance_m, self.engine.qvel[0:3].copy(), self.body_velocity_mps())
 
     # ------------------------------------------------------------------------------ launching
     def draw_inertia(self, rng: np.random.Generator) -> tuple[float, float]:
@@ -348,27 +356,20 @@ class LandingSim:
         for name, value in (("total_mass_kg", mass), ("total_iyy", iyy)):
             if not math.isfinite(value) or value <= 0:
                 raise ValueError(f"{name} must be a positive finite number, got {value!r}")
-        set_base_inertial(self.model, self.robot, mass, iyy, self._gear, self._nominal_inertia)
         w = self.world
         self._phase_steps = w.clock_steps("decision_phase", rng)
         self._age_steps = w.clock_steps("observation_age", rng)
-        m, d = self.model, self.data
-        mujoco.mj_resetData(m, d)
-        mujoco.mj_setConst(m, d)
         phi = math.radians(phi_deg)
         vx, vz = v_mps * math.cos(phi), v_mps * math.sin(phi)
         start_d = w.tau0_s * vz if d_ceil_m is None else d_ceil_m
         # Level, or tilted nose-down by the approach pitch (docs/reference.md §10.3): a turn about
         # +y takes the body z axis toward +x. The sensor still starts start_d below the ceiling.
         pitch = w.approach_pitch_rad(phi_deg)
-        d.qpos[0:3] = (0.0, 0.0, self._h - start_d - self._sensor_z * math.cos(pitch))
-        d.qpos[3:7] = (math.cos(pitch / 2), 0.0, math.sin(pitch / 2), 0.0)
-        d.qvel[0:3] = (vx, 0.0, vz)
-        d.eq_active[:] = 0
+        qpos = (0.0, 0.0, self._h - start_d - self._sensor_z * math.cos(pitch), *_pitch_quat(pitch))
         hover = np.full(4, mass * GRAVITY / 4 / self.thrust_gain)  # the approach holds velocity
-        d.act[:] = hover  # velocity_hold: the motors still carry the weight they hovered with
+        # velocity_hold: the motors still carry the weight they hovered with
+        self.engine.reset(mass, iyy, np.array(qpos), np.array((vx, 0.0, vz)), hover)
         self._vz_hold = vz
-        mujoco.mj_forward(m, d)
         self._command(self._approach_thrust() if w.approach == "velocity_hold" else hover)
         self.mass_kg, self.iyy = mass, iyy
         dt = self._dt
@@ -381,7 +382,7 @@ class LandingSim:
             obs_age_s=self._age_steps * dt,
             tau0_s=float(start_d / vz),
         )
-        self.outcome.d_min_m = self._h - d.qpos[2]
+        self.outcome.d_min_m = self._h - self.engine.qpos[2]
         self._attached = [False] * 4
         self._flipping = False
         self._impact = False
@@ -401,7 +402,7 @@ class LandingSim:
     def _approach_thrust(self) -> np.ndarray:
         """Rotor commands of the velocity-holding approach controller (docs/reference.md §10.1)."""
         w = self.world
-        force = w.approach_ctrl_mass_kg * GRAVITY + w.approach_vz_gain_n_per_mps * (self._vz_hold - self.data.qvel[2])
+        force = w.approach_ctrl_mass_kg * GRAVITY + w.approach_vz_gain_n_per_mps * (self._vz_hold - self.engine.qvel[2])
         return self.mixer.mix(max(float(force), 0.0))
 
     def _steps_to_tick(self, now: int) -> int:
@@ -425,8 +426,7 @@ class LandingSim:
 
     def _command(self, thrust_n: np.ndarray) -> None:
         """Set motor commands and the lag's time constant for this constant-command interval."""
-        self.model.actuator_dynprm[:, 0] = lag_time_constants(thrust_n, self.data.act, self.motor_params)
-        self.data.ctrl[:] = thrust_n
+        self.engine.set_motor_command(thrust_n, lag_time_constants(thrust_n, self.engine.thrust, self.motor_params))
 
     # ------------------------------------------------------------------------------- actions
     def flip(self, my_nmm: float) -> None:
@@ -442,8 +442,8 @@ class LandingSim:
         o.t_trigger_s = self.time_s
         o.my_nmm = float(my_nmm)
         o.d_ceil_trg_m = self.ceiling_distance_m
-        o.vz_trg_mps = float(self.data.qvel[2])
-        o.vx_trg_mps = float(self.data.qvel[0])
+        o.vz_trg_mps = float(self.engine.qvel[2])
+        o.vx_trg_mps = float(self.engine.qvel[0])
         self._command(self.mixer.flip(float(my_nmm)))
         self._flipping = True
 
@@ -482,7 +482,7 @@ class LandingSim:
             left = math.pi / 2 - self._pitch_rad()
             if left <= 0:
                 return 1
-            rate = abs(float(self.data.qvel[4]))
+            rate = abs(float(self.engine.qvel[4]))
             k = min(k, int(_time_to_cover(left, rate, self._max_angular_accel) / self._dt))
         return max(1, k)
 
@@ -511,13 +511,13 @@ class LandingSim:
         """
         if self._done:
             return
-        m, d, dt = self.model, self.data, self._dt
+        eng, dt = self.engine, self._dt
         o, w, h = self.outcome, self.world, self._h
-        q, v = d.qpos, d.qvel
+        q, v = eng.qpos, eng.qvel
         cut_every_step = w.motor_cut_clock == "step"
         hold = w.approach == "velocity_hold"
         fall_vz, fall_z = w.fall_vz_mps, w.fall_height_m
-        step, on_tick = mujoco.mj_step, self._on_tick
+        step, on_tick = eng.step, self._on_tick
         cut_free_steps, bare_run = self._cut_free_steps, self._bare_run
 
         def tick_work() -> bool:
@@ -531,7 +531,7 @@ class LandingSim:
         end_step = int(round(self._time_limit_s() / dt))
         left = n_steps
         while left > 0:
-            now = int(round(d.time / dt))
+            now = int(round(eng.time / dt))
             steps_to_limit = end_step - now
             if steps_to_limit <= 0:
                 self._end("timeout" if not self._impact else "settled")
@@ -546,9 +546,8 @@ class LandingSim:
                     return
                 if news:  # a contact ends the stretch at that step, already taken: its rules below
                     k = taken
-            if not news:
-                step(m, d)
-            if self._diverged():  # the state may have been reset mid-stretch: nothing below is real
+            contact = True if news else step()  # news is of a contact in the step just taken
+            if eng.diverged():  # the state may have been reset mid-stretch: nothing below is real
                 self._end(DIVERGED, (now + k) * dt)
                 return
             left -= k
@@ -559,7 +558,7 @@ class LandingSim:
             tick = on_tick(now + k)
             if self._flipping and (cut_every_step or tick) and self._cut_past_90():
                 ticks = tick_work()
-            if d.ncon and self._news():
+            if contact and self._news():
                 self._contacts()
                 if self._done:
                     return
@@ -581,8 +580,8 @@ class LandingSim:
         d_min kept: advance treats that step as the stretch's last and runs the rest of its rules
         (the cut, the contacts, settled and falling away), as for any stretch's last step.
         """
-        m, d, o, step = self.model, self.data, self.outcome, mujoco.mj_step
-        q, v = d.qpos, d.qvel
+        eng, o = self.engine, self.outcome
+        step, q, v = eng.step, eng.qpos, eng.qvel
         h, d_min = self._h, o.d_min_m
         fall_vz, fall_z = self.world.fall_vz_mps, self.world.fall_height_m
         check_rest = o.pads_attached == 4
@@ -590,13 +589,13 @@ class LandingSim:
         # The highest point stands for the least distance: h - z, rounded, never rises as z does,
         # so min(h - z) over the steps is h - max(z), to the last bit, at one subtraction.
         z_top = -math.inf
-        self._step0 = int(round(d.time / self._dt))  # for the end time of a run that diverges here
+        self._step0 = int(round(eng.time / self._dt))  # for the end time of a run that diverges here
         for j in range(1, n + 1):
-            step(m, d)
+            contact = step()
             z = q[2]
             if z > z_top:
                 z_top = z
-            if d.ncon and news():
+            if contact and news():
                 # The first contact moments act in the step that finds them, so the cut's bound
                 # may not have covered it: advance looks for the cut at this step too (and first
                 # whether the state is still sound).
@@ -618,15 +617,15 @@ class LandingSim:
         if self._pitch_rad() < math.pi / 2:
             return False
         self._flipping = False
-        self.outcome.t_motor_cut_s = float(self.data.time)
+        self.outcome.t_motor_cut_s = float(self.engine.time)
         self._command(np.zeros(4))
         return True
 
     def _contacts(self) -> None:
         """Record impacts, pin touching pads, end a pre-flip run on contact; update ``_watch``."""
-        d, sd, o = self.data, self._sd, self.outcome
+        sd, o = self._sd, self.outcome
         # Contacts (and touch sensors) were found at the positions before the step just taken.
-        t = float(d.time) - self._dt
+        t = float(self.engine.time) - self._dt
         if not self._impact:
             self._impact = True
             o.t_first_impact_s = t
@@ -653,34 +652,27 @@ class LandingSim:
         return boxes + tuple(2 + i for i in range(4) if not self._attached[i])
 
     def _at_rest(self) -> bool:
-        v = self.data.qvel
+        v = self.engine.qvel
         return (
             abs(v[0]) + abs(v[1]) + abs(v[2]) < SETTLED_SPEED_MPS
             and abs(v[3]) + abs(v[4]) + abs(v[5]) < SETTLED_RATE_RADPS
         )
 
     def _pin(self, i: int) -> None:
-        """Velcro: fix pad i's centre where it is now (eq_data[3:6] is the anchor in the world)."""
-        m, d = self.model, self.data
-        eq = self._velcro[i]
-        m.eq_data[eq, 0:3] = 0.0
-        m.eq_data[eq, 3:6] = d.xpos[self._pad_bodies[i]]
-        d.eq_active[eq] = 1
+        """Velcro: pin pad i's centre to the ceiling where it is now (the engine's pin)."""
+        self.engine.pin(i)
         self._attached[i] = True
         self.outcome.pads_attached += 1
-        self.outcome.pad_attach_times_s[i] = float(d.time) - self._dt
+        self.outcome.pad_attach_times_s[i] = float(self.engine.time) - self._dt
 
     def _diverged(self) -> bool:
-        """Whether MuJoCo warned of a bad state since the launch, or the state is not finite."""
-        w = self.data.warning
-        if any(w[i].number for i in _BAD_STATE_WARNINGS):
-            return True
-        return not (np.isfinite(self.data.qpos).all() and np.isfinite(self.data.qvel).all())
+        """Whether the physics broke down since the launch (the engine's check)."""
+        return self.engine.diverged()
 
     def _end_unless_diverged(self, reason: str, steps: int) -> None:
         """End with ``reason`` after ``steps`` bare steps, or as diverged if the state broke down
         (a reset state can look settled or falling)."""
-        if self._diverged():
+        if self.engine.diverged():
             self._end(DIVERGED, (self._step0 + steps) * self._dt)
         else:
             self._end(reason)
@@ -689,8 +681,13 @@ class LandingSim:
         """End the run. ``t_end_s``: when a diverged run ended, counted in steps (the clock of a
         state MuJoCo has reset is no longer the run's)."""
         self.outcome.end_reason = reason
-        self.outcome.t_end_s = float(self.data.time) if t_end_s is None else float(t_end_s)
+        self.outcome.t_end_s = float(self.engine.time) if t_end_s is None else float(t_end_s)
         self._done = True
+
+
+def _pitch_quat(pitch_rad: float) -> tuple[float, float, float, float]:
+    """(w, x, y, z) of a turn by ``pitch_rad`` about +y (nose-down for a positive angle)."""
+    return (math.cos(pitch_rad / 2), 0.0, math.sin(pitch_rad / 2), 0.0)
 
 
 def fly_scripted(

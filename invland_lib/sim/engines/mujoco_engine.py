@@ -1,0 +1,90 @@
+"""The MuJoCo engine: the MJCF model of :mod:`invland_lib.sim.model`, stepped by ``mj_step``.
+
+Contacts and the Velcro are MuJoCo's own (docs/reference.md §1): soft contacts with the solver
+settings of model.py, one ``connect`` equality per pad switched on at its first touch, the hip
+springs as joint stiffness and damping, and the thrust lag as each actuator's ``filterexact``
+filter.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from invland_lib.sim.model import LEG_NAMES, build_model, gear_mass_properties, nominal_totals, set_base_inertial
+from invland_lib.sim.params import MotorParams, RobotParams, WorldParams
+
+# MuJoCo's warnings of a state gone bad; each resets the state (unless autoreset is disabled).
+_BAD_STATE_WARNINGS = (
+    int(mujoco.mjtWarning.mjWARN_BADQPOS),
+    int(mujoco.mjtWarning.mjWARN_BADQVEL),
+    int(mujoco.mjtWarning.mjWARN_BADQACC),
+)
+
+
+class MujocoEngine:
+    """:class:`~invland_lib.sim.engines.base.Engine` on MuJoCo. ``model`` and ``data`` are open
+    to MuJoCo-only callers (rendering, tests)."""
+
+    name = "mujoco"
+
+    def __init__(self, robot: RobotParams, motors: MotorParams, world: WorldParams, thrust_gain: float):
+        self.robot = robot
+        self.model = build_model(robot, motors, world)
+        self.model.actuator_gainprm[:, 0] = thrust_gain
+        self.data = mujoco.MjData(self.model)
+        m, d = self.model, self.data
+        self._gear = gear_mass_properties(robot)
+        self._nominal_inertia = nominal_totals(robot)[1]
+        self._pad_bodies = [m.body(f"pad_{n}").id for n in LEG_NAMES]
+        self._base_id = m.body("base").id
+        self._velcro = [m.equality(f"velcro_{n}").id for n in LEG_NAMES]
+        self.dt = m.opt.timestep
+        # Views: read each step without re-wrapping. sensordata is the touch sensors of model.py.
+        self.qpos, self.qvel = d.qpos[0:7], d.qvel[0:6]
+        self.touch = d.sensordata
+        self.thrust = d.act
+
+    @property
+    def time(self) -> float:
+        return self.data.time
+
+    def reset(
+        self, total_mass_kg: float, total_iyy: float, qpos: np.ndarray, lin_vel: np.ndarray, thrust_n: np.ndarray
+    ) -> None:
+        m, d = self.model, self.data
+        set_base_inertial(m, self.robot, total_mass_kg, total_iyy, self._gear, self._nominal_inertia)
+        mujoco.mj_resetData(m, d)
+        mujoco.mj_setConst(m, d)
+        d.qpos[0:7] = qpos
+        d.qvel[0:3] = lin_vel
+        d.eq_active[:] = 0
+        d.act[:] = thrust_n
+        mujoco.mj_forward(m, d)
+
+    def set_motor_command(self, command_n: np.ndarray, tau_s: np.ndarray) -> None:
+        self.model.actuator_dynprm[:, 0] = tau_s
+        self.data.ctrl[:] = command_n
+
+    def step(self) -> int:
+        mujoco.mj_step(self.model, self.data)  # looked up per call: benchmarks/bench_sim.py records it
+        return self.data.ncon
+
+    def rotation(self) -> np.ndarray:
+        return self.data.xmat[self._base_id].reshape(3, 3)
+
+    def pin(self, pad: int) -> None:
+        """Velcro: fix the pad's centre where it is now (eq_data[3:6] is the anchor in the world)."""
+        m, d = self.model, self.data
+        eq = self._velcro[pad]
+        m.eq_data[eq, 0:3] = 0.0
+        m.eq_data[eq, 3:6] = d.xpos[self._pad_bodies[pad]]
+        d.eq_active[eq] = 1
+
+    def diverged(self) -> bool:
+        """A bad-state warning since the reset (MuJoCo then resets the state itself), or a state
+        that is not finite (before the next step's check would warn)."""
+        w = self.data.warning
+        if any(w[i].number for i in _BAD_STATE_WARNINGS):
+            return True
+        return not (np.isfinite(self.data.qpos).all() and np.isfinite(self.data.qvel).all())
