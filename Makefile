@@ -29,7 +29,7 @@ setup: $(STAMP)
 # torch goes in on its own, first: any looser torch request pulls a multi-GB CUDA build. Then the
 # exact versions of the lock file, then the package itself without resolving anything again.
 $(STAMP): pyproject.toml $(LOCK)
-	@bash scripts/system-deps.sh || echo "note: headless rendering packages could not be installed; rendering tests will skip"
+	@bash scripts/system-deps.sh || echo "note: system packages (headless rendering, libode) could not be installed; rendering and ODE tests will skip"
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet "$(TORCH)"
 	$(PY) -m pip install --quiet -r $(LOCK)

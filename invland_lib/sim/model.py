@@ -93,6 +93,35 @@ def leg_geometry(params: RobotParams) -> list[LegGeometry]:
     return legs
 
 
+@dataclass(frozen=True)
+class PartInertial:
+    """A rigid part of a leg: its mass, where its centre sits along the leg from the hip, and its
+    diagonal inertia about that centre in the leg frame (x splay, y swing, z along the leg)."""
+
+    mass_kg: float
+    along_m: float
+    diag_inertia: tuple[float, float, float]
+
+
+def leg_inertials(params: RobotParams) -> tuple[PartInertial, PartInertial]:
+    """The rod (a solid cylinder, hip to pad centre) and the pad (a solid 2 mm sphere at its end)
+    of one leg (docs/reference.md §1); every engine builds its legs from these."""
+    length = params.gear.leg_length_m
+    rod_i = params.leg_mass_kg * (3 * params.leg_radius_m**2 + length**2) / 12.0
+    rod_a = params.leg_mass_kg * params.leg_radius_m**2 / 2.0
+    pad_i = 0.4 * params.pad_mass_kg * params.pad_radius_m**2
+    return (
+        PartInertial(params.leg_mass_kg, length / 2, (rod_i, rod_i, rod_a)),
+        PartInertial(params.pad_mass_kg, length, (pad_i, pad_i, pad_i)),
+    )
+
+
+def leg_rod_length_m(params: RobotParams) -> float:
+    """The leg's collision capsule runs from the hip to this far along the leg: up to the pad
+    sphere's centre less the pad's radius (the capsule's end cap then stays inside the pad)."""
+    return params.gear.leg_length_m - params.pad_radius_m
+
+
 def _rod_inertia(mass: float, length: float, radius: float, axis: np.ndarray) -> np.ndarray:
     """Inertia tensor of a solid cylinder about its own centre, in the frame of ``axis``'s coords."""
     perp = mass * (3 * radius**2 + length**2) / 12.0
@@ -255,11 +284,13 @@ def build_mjcf(
         add(
             f'      <site name="rotor_{i}" type="cylinder" size="0.023 0.001" pos="{_vec(pos)}" rgba="0.8 0.2 0.2 0.5"/>'
         )
+    rod, pad = leg_inertials(robot)
+    rod_i, _, rod_a = rod.diag_inertia
+    pad_i = pad.diag_inertia[0]
+    rod_end = leg_rod_length_m(robot)
     for name, leg in zip(LEG_NAMES, legs):
         frame = leg.frame
         xyaxes = _vec(np.concatenate([frame[:, 0], frame[:, 1]]))
-        rod_i = robot.leg_mass_kg * (3 * robot.leg_radius_m**2 + length**2) / 12.0
-        rod_a = robot.leg_mass_kg * robot.leg_radius_m**2 / 2.0
         stiff, damp = robot.hip_stiffness_nm_per_rad, robot.hip_damping_nms_per_rad
         add(f'      <body name="leg_{name}" pos="{_vec(leg.hip)}" xyaxes="{xyaxes}">')
         if not robot.rigid_legs:
@@ -270,22 +301,21 @@ def build_mjcf(
                 f'        <joint name="hip_{name}_swing" type="hinge" axis="{_vec(swing_hinge_axis(robot))}" stiffness="{stiff:.9g}" damping="{damp:.9g}"/>'
             )
         add(
-            f'        <inertial pos="0 0 {length / 2:.9g}" mass="{robot.leg_mass_kg:.9g}" diaginertia="{rod_i:.9g} {rod_i:.9g} {rod_a:.9g}"/>'
+            f'        <inertial pos="0 0 {rod.along_m:.9g}" mass="{rod.mass_kg:.9g}" diaginertia="{rod_i:.9g} {rod_i:.9g} {rod_a:.9g}"/>'
         )
         add(
-            f'        <geom name="leg_{name}" type="capsule" fromto="0 0 0 0 0 {length - robot.pad_radius_m:.9g}" size="{robot.leg_radius_m:.9g}" mass="0" rgba="0.15 0.15 0.15 1"/>'
+            f'        <geom name="leg_{name}" type="capsule" fromto="0 0 0 0 0 {rod_end:.9g}" size="{robot.leg_radius_m:.9g}" mass="0" rgba="0.15 0.15 0.15 1"/>'
         )
         add(
-            f'        <site name="touch_leg_{name}" type="capsule" fromto="0 0 0 0 0 {length - robot.pad_radius_m:.9g}" size="{robot.leg_radius_m + 1e-3:.9g}" rgba="0 0 0 0"/>'
+            f'        <site name="touch_leg_{name}" type="capsule" fromto="0 0 0 0 0 {rod_end:.9g}" size="{robot.leg_radius_m + 1e-3:.9g}" rgba="0 0 0 0"/>'
         )
         add(f'        <body name="pad_{name}" pos="0 0 {length:.9g}">')
         if robot.pad_ball_joints:
             add(
                 f'          <joint name="pad_{name}_ball" type="ball" armature="{PAD_ARMATURE:.9g}" damping="{PAD_DAMPING:.9g}"/>'
             )
-        pad_i = 0.4 * robot.pad_mass_kg * robot.pad_radius_m**2
         add(
-            f'          <inertial pos="0 0 0" mass="{robot.pad_mass_kg:.9g}" diaginertia="{pad_i:.9g} {pad_i:.9g} {pad_i:.9g}"/>'
+            f'          <inertial pos="0 0 0" mass="{pad.mass_kg:.9g}" diaginertia="{pad_i:.9g} {pad_i:.9g} {pad_i:.9g}"/>'
         )
         pad_r = robot.pad_collision_radius_m(name)
         # Frictionless pads by default; with pad_friction a frictional contact (docs/reference.md §11).
@@ -341,6 +371,20 @@ def build_model(
     return model
 
 
+def randomized_base(
+    robot: RobotParams,
+    total_mass_kg: float,
+    total_iyy: float,
+    gear: MassProperties | None = None,
+    nominal_inertia: tuple[float, float, float] | None = None,
+) -> BaseInertial:
+    """The base of a robot with these totals (docs/reference.md §7): Ixx and Izz stay nominal,
+    the legs and pads as they are, the robot's CoM at ``robot.com_m`` (see :func:`set_base_inertial`)."""
+    ixx, _, izz = nominal_inertia or nominal_totals(robot)[1]
+    gear = gear or gear_mass_properties(robot)
+    return base_inertial(gear, total_mass_kg, (ixx, total_iyy, izz), robot.com_m)
+
+
 def set_base_inertial(
     model: mujoco.MjModel,
     robot: RobotParams,
@@ -356,9 +400,7 @@ def set_base_inertial(
     meant to have its CoM below it). ``gear`` and ``nominal_inertia`` may be passed in precomputed
     (they depend only on ``robot``).
     """
-    ixx, _, izz = nominal_inertia or nominal_totals(robot)[1]
-    gear = gear or gear_mass_properties(robot)
-    base = base_inertial(gear, total_mass_kg, (ixx, total_iyy, izz), robot.com_m)
+    base = randomized_base(robot, total_mass_kg, total_iyy, gear, nominal_inertia)
     bid = model.body("base").id
     model.body_mass[bid] = base.mass_kg
     model.body_ipos[bid] = base.com_m
