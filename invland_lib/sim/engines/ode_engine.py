@@ -30,8 +30,17 @@ from ctypes import POINTER, byref, sizeof
 import numpy as np
 
 from invland_lib.sim.engines.base import IMPACT_PARTS
-from invland_lib.sim.model import DIAGONALS, ROTOR_SPIN, leg_geometry, leg_inertials, leg_rod_length_m, randomized_base
-from invland_lib.sim.model import gear_mass_properties, nominal_totals, swing_hinge_axis
+from invland_lib.sim.model import (
+    DIAGONALS,
+    ROTOR_SPIN,
+    gear_mass_properties,
+    leg_geometry,
+    leg_inertials,
+    leg_rod_length_m,
+    nominal_totals,
+    randomized_base,
+    swing_hinge_axis,
+)
 from invland_lib.sim.params import GRAVITY, LEG_NAMES, MotorParams, RobotParams, WorldParams
 
 try:
@@ -59,8 +68,12 @@ CEILING_SIZE_M = (10.0, 2.0, 0.01)
 # dContactMu2 | Bounce | SoftERP | SoftCFM | Slip1 | Slip2 | Approx1 in stock ODE's bits (Gazebo's
 # flags; the fork's Approx1 and Approx3 bits differ from stock's, §11.2).
 CONTACT_MODE = 0x331D
-# The divergence check (docs/reference.md §11.1): MuJoCo's "huge value" bound.
-HUGE = 1e10
+# The divergence check (docs/reference.md §11.1). ODE has no warning of its own, and a blown-up
+# ODE state can stay finite for a while, so the bounds are physical: far beyond anything this
+# robot can do (approaches below 10 m/s, flips below 100 rad/s) and far below where it explodes.
+MAX_SOUND_POSITION_M = 1e3
+MAX_SOUND_SPEED_MPS = 1e3
+MAX_SOUND_RATE_RADPS = 1e5
 
 _kp = 1.0 / (1.0 / SURFACE_KP + 1.0 / SURFACE_KP)  # Gazebo: springs in series
 _kd = SURFACE_KD + SURFACE_KD  # Gazebo: dampers summed
@@ -126,8 +139,6 @@ class OdeEngine:
     name = "ode"
 
     def __init__(self, robot: RobotParams, motors: MotorParams, world: WorldParams, thrust_gain: float):
-        if robot.rigid_legs:
-            raise ValueError("rigid_legs is not built by the ODE engine (only MuJoCo's model has it)")
         if robot.pad_ball_joints:
             raise ValueError(
                 "pad_ball_joints is not built by the ODE engine: its Velcro is a ball joint at the pad's "
@@ -215,6 +226,12 @@ class OdeEngine:
             ode.dGeomSetOffsetPosition(sphere, *map(float, self._pad_offset))
             pads.append(sphere)
             self._geoms.append(cap)
+            self._leg_bodies.append(body)
+            if r.rigid_legs:  # welded to the base (a design-study option)
+                j = _create_fixed(w, None)
+                _attach(j, body.id, self._base.id)
+                ode.dJointSetFixed(j)
+                continue
             # The hip: a universal joint attached (leg, base), as Gazebo does: axis 1 (the swing
             # hinge) turns with the leg, axis 2 (the splay hinge) with the base. Angles are zero
             # in this pose, the springs' rest.
@@ -224,7 +241,6 @@ class OdeEngine:
             ode.dJointSetUniversalAxis1(j, *map(float, leg_rot @ swing))
             ode.dJointSetUniversalAxis2(j, *map(float, leg_rot @ np.array([1.0, 0.0, 0.0])))
             self._hips.append(j)
-            self._leg_bodies.append(body)
         # Touch order of IMPACT_PARTS: body box, base box, the pads, the leg rods.
         self._geoms = self._geoms[:2] + pads + self._geoms[2:]
         self._part_body = [self._base.id] * 2 + [b.id for b in self._leg_bodies] * 2
@@ -295,9 +311,14 @@ class OdeEngine:
         self._pinned[pad] = True
 
     def diverged(self) -> bool:
-        """ODE has no bad-state warning: a state that is not finite, or beyond MuJoCo's "huge"
-        bound, is its sign (a broken ODE state stays broken, so looking when asked suffices)."""
-        return not (np.abs(self.qpos).max() < HUGE and np.abs(self.qvel).max() < HUGE)  # NaN fails too
+        """ODE has no bad-state warning: a state that is not finite, or beyond the physical bounds
+        above, is its sign (a broken ODE state stays broken, so looking when asked suffices)."""
+        q, v = np.abs(self.qpos), np.abs(self.qvel)
+        return not (  # NaN fails every comparison
+            q[0:3].max() < MAX_SOUND_POSITION_M
+            and v[0:3].max() < MAX_SOUND_SPEED_MPS
+            and v[3:6].max() < MAX_SOUND_RATE_RADPS
+        )
 
     def step(self) -> int:
         dt = self.dt
