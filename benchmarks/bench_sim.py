@@ -13,8 +13,12 @@ The ratio (1) / (3) is what the episode machinery (event checks, Velcro, bookkee
 top of the physics (its target is printed by ``scripts/results.py --targets``). Also printed:
 episodes per second on one core, for the simulator alone and for whole Gymnasium episodes with a
 policy in the loop. Target: >= 100.
-Last, what the pads' optional ball joints (``RobotParams(pad_ball_joints=True)``) cost: the time
+Then what the pads' optional ball joints (``RobotParams(pad_ball_joints=True)``) cost: the time
 of a third of the same landings with them over without them.
+Last, the two engines side by side (docs/reference.md §11.2): the first ``--engine-episodes`` of the
+same landings flown with ``engine="mujoco"`` and ``engine="ode"``, landings per second of each, the
+ratio, and ODE's time per physics step, apart for steps without and with contacts (with contacts
+it solves twice).
 
 The figures go to ``data/bench_sim.parquet`` (columns key, value; provenance in the file's
 metadata), which ``scripts/results.py`` turns into README's simulator line.
@@ -77,6 +81,49 @@ def conditions(n: int, seed: int) -> list[tuple[float, float]]:
     return [(float(rng.uniform(1.5, 3.5)), float(rng.uniform(30.0, 90.0))) for _ in range(n)]
 
 
+def _timed(step, free: list, touching: list):
+    """``step``, adding its time and count to ``touching`` when it had contacts, else to ``free``."""
+
+    def timed_step() -> int:
+        t = time.perf_counter()
+        n = step()
+        acc = touching if n else free
+        acc[0] += time.perf_counter() - t
+        acc[1] += 1
+        return n
+
+    return timed_step
+
+
+def compare_engines(conds: list[tuple[float, float]]) -> dict[str, float]:
+    """The same scripted landings in both engines: landings/s, ms per step, and what they gave."""
+    out: dict[str, float] = {"engine_episodes": float(len(conds))}
+    for name in ("mujoco", "ode"):
+        sim = LandingSim(engine=name)
+        fly_scripted(sim, 2.5, 60.0, tau_trigger_s=0.21)  # warm up
+        free, touching = [0.0, 0], [0.0, 0]
+        if name == "ode":  # time each step apart, by whether it had contacts (and so two solves)
+            sim.engine.step = _timed(sim.engine.step, free, touching)
+        steps, four, diverged = 0, 0, 0
+        t0 = time.perf_counter()
+        for v, phi in conds:
+            o = fly_scripted(sim, v, phi, tau_trigger_s=0.21)
+            steps += int(round(o.t_end_s / sim.world.timestep_s))
+            four += o.four_leg
+            diverged += o.diverged
+        wall = time.perf_counter() - t0
+        out[f"{name}_landings_per_s"] = len(conds) / wall
+        out[f"{name}_ms_per_step"] = 1e3 * wall / steps
+        out[f"{name}_four_leg_rate"] = four / len(conds)
+        out[f"{name}_diverged"] = float(diverged)
+        if name == "ode":
+            out["ode_ms_per_free_step"] = 1e3 * free[0] / max(free[1], 1)
+            out["ode_ms_per_contact_step"] = 1e3 * touching[0] / max(touching[1], 1)
+            out["ode_contact_step_share"] = touching[1] / max(free[1] + touching[1], 1)
+    out["ode_time_ratio"] = out["mujoco_landings_per_s"] / out["ode_landings_per_s"]
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=300)
@@ -84,6 +131,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3, help="interleaved repeats; medians are reported")
     parser.add_argument("--out", type=str, default=str(OUT), help="the figures table (parquet with provenance)")
     parser.add_argument("--json", type=str, default="", help="also write the figures to this JSON file")
+    parser.add_argument("--engine-episodes", type=int, default=60, help="landings per engine in the engine comparison")
     args = parser.parse_args()
     conds = conditions(args.episodes, args.seed)
     sim = LandingSim()
@@ -144,6 +192,8 @@ def main() -> None:
             pair.append(time.perf_counter() - t0)
         ball_ratios.append(pair[1] / pair[0])
 
+    engines = compare_engines(conds[: max(1, args.engine_episodes)])
+
     figures = {
         "episodes": args.episodes,
         "physics_steps": steps,
@@ -157,6 +207,7 @@ def main() -> None:
         "env_episodes_per_s": args.episodes / t_env,
         "scripted_four_leg_rate": four / args.episodes,
         "pad_ball_joints_time_ratio": float(np.median(ball_ratios)),
+        **engines,
     }
     print(f"simulator benchmark, {args.episodes} scripted landings (1 core), median of {args.repeats} interleaved runs")
     print(f"  physics steps/s in whole episodes : {figures['episode_steps_per_s']:10.0f}")
@@ -171,6 +222,19 @@ def main() -> None:
     print(f"  landing episodes/s, simulator     : {figures['sim_episodes_per_s']:10.1f}  (target >= 100)")
     print(f"  landing episodes/s, env + policy  : {figures['env_episodes_per_s']:10.1f}")
     print(f"  pad ball joints on / off          : {figures['pad_ball_joints_time_ratio']:10.2f} x the landing time")
+    print(f"  engines, {engines['engine_episodes']:.0f} scripted landings each (1 core):")
+    print(
+        f"    landings/s  mujoco {engines['mujoco_landings_per_s']:8.1f}   ode {engines['ode_landings_per_s']:8.2f}"
+        f"   (ode takes {engines['ode_time_ratio']:.1f} x as long)"
+    )
+    print(
+        f"    ms per physics step  mujoco {engines['mujoco_ms_per_step']:.4f}   ode {engines['ode_ms_per_step']:.3f}"
+        f" (without contacts {engines['ode_ms_per_free_step']:.3f}, with {engines['ode_ms_per_contact_step']:.3f})"
+    )
+    print(
+        f"    four-leg rate  mujoco {engines['mujoco_four_leg_rate']:.2f}   ode {engines['ode_four_leg_rate']:.2f};"
+        f" diverged {engines['mujoco_diverged']:.0f} and {engines['ode_diverged']:.0f}"
+    )
     per_repeat = figures["machinery_cost_ratio_per_repeat"]
     flat = {k: float(v) for k, v in figures.items() if k != "machinery_cost_ratio_per_repeat"}
     flat.update(
@@ -179,7 +243,14 @@ def main() -> None:
         machinery_cost_ratio_max=float(max(per_repeat)),
     )
     prov = provenance(
-        {"episodes": args.episodes, "repeats": args.repeats, "tau_trigger_s": 0.21}, [args.seed], kind="bench_sim"
+        {
+            "episodes": args.episodes,
+            "repeats": args.repeats,
+            "tau_trigger_s": 0.21,
+            "engine_episodes": args.engine_episodes,
+        },
+        [args.seed],
+        kind="bench_sim",
     )
     out = write_parquet_atomic(pd.DataFrame({"key": list(flat), "value": list(flat.values())}), args.out, prov)
     print(f"wrote {out}")

@@ -122,6 +122,7 @@ class _Body:
         # here and added as an explicit torque each step (OdeEngine._gyroscopic).
         ode.dBodySetGyroscopicMode(self.id, 0)
         self.diag = np.asarray(diag, float)
+        self.diag_f = tuple(float(x) for x in diag)
         self.pos = _view(ode.dBodyGetPosition(self.id), 3)
         self.quat = _view(ode.dBodyGetQuaternion(self.id), 4)
         self.rot = _view(ode.dBodyGetRotation(self.id), 12).reshape(3, 4)
@@ -157,11 +158,11 @@ class OdeEngine:
         # The rotors, in the base frame: thrust along +z at each, yaw torque spin * k * thrust.
         self._rotor_xy = DIAGONALS * robot.rotor_arm_m
         self._yaw = ROTOR_SPIN * motors.yaw_torque_per_n
-        self._arm = np.zeros((3, 4))  # rotor thrusts -> base torque about its CoM (set at each build)
+        self._arm_f: tuple = ()  # rotor thrusts -> base torque about its CoM (set at each build)
         self.qpos, self.qvel = np.zeros(7), np.zeros(6)
         self.touch = np.zeros(len(IMPACT_PARTS))
         self.thrust = np.zeros(4)
-        self._command, self._alpha = np.zeros(4), np.ones(4)
+        self._command_f, self._alpha_f = [0.0] * 4, [1.0] * 4
         self._world = None
         self._contact_buf = (ode.dContactGeom * COLLIDE_CONTACTS)()
         self._contact = ode.dContact()
@@ -193,8 +194,10 @@ class OdeEngine:
         self._space = _simple_space(None)  # the robot's geoms only: no pair within the robot
         base = randomized_base(r, total_mass_kg, total_iyy, self._gear, self._nominal_inertia)
         self._com = base.com_m  # base CoM in the base frame: the ODE body's origin
+        self._com_f = tuple(float(x) for x in self._com)
         rx, ry = self._rotor_xy[:, 0] - self._com[0], self._rotor_xy[:, 1] - self._com[1]
-        self._arm = np.vstack([ry, -rx, self._yaw])  # r x (0, 0, f) = (y f, -x f, 0), and the yaw
+        # r x (0, 0, f) = (y f, -x f, 0), and the yaw: one row of four per torque component
+        self._arm_f = tuple(tuple(float(x) for x in row) for row in (ry, -rx, self._yaw))
         rot = _quat_to_rot(qpos[3:7])
         origin = np.asarray(qpos[0:3], float)
         self._base = _Body(w, base.mass_kg, base.diag_inertia, origin + rot @ self._com, rot)
@@ -287,14 +290,14 @@ class OdeEngine:
     ) -> None:
         self._build(total_mass_kg, total_iyy, qpos, lin_vel)
         self.thrust[:] = thrust_n
-        self._command[:] = thrust_n
+        self._command_f = [float(x) for x in thrust_n]
         self._time = 0.0
         self.touch[:] = 0.0
         self._read_state()
 
     def set_motor_command(self, command_n: np.ndarray, tau_s: np.ndarray) -> None:
-        self._command[:] = command_n
-        self._alpha[:] = np.exp(-self.dt / np.asarray(tau_s, float))
+        self._command_f = [float(x) for x in command_n]
+        self._alpha_f = [math.exp(-self.dt / float(t)) for t in tau_s]
 
     def rotation(self) -> np.ndarray:
         return self._base.rot[:, :3].copy()
@@ -323,12 +326,20 @@ class OdeEngine:
     def step(self) -> int:
         dt = self.dt
         # 1. The thrust lag (Gazebo's motor plugin updates the filter, then applies the force).
-        self.thrust[:] = self._alpha * self.thrust + (1.0 - self._alpha) * self._command
-        f = self.thrust_gain * self.thrust
+        # Python floats throughout: on 4- and 3-vectors they cost less than numpy's calls.
+        thrust = [a * t + (1.0 - a) * c for a, t, c in zip(self._alpha_f, self.thrust.tolist(), self._command_f)]
+        self.thrust[:] = thrust
+        g = self.thrust_gain
+        f = [g * t for t in thrust]
         base = self._base
-        tx, ty, tz = (self._arm @ f).tolist()  # sum of r x (0, 0, f), plus the yaw torques
-        ode.dBodyAddRelForce(base.id, 0.0, 0.0, float(f.sum()))
-        ode.dBodyAddRelTorque(base.id, tx, ty, tz)
+        ax, ay, az = self._arm_f  # sum of r x (0, 0, f), plus the yaw torques
+        ode.dBodyAddRelForce(base.id, 0.0, 0.0, f[0] + f[1] + f[2] + f[3])
+        ode.dBodyAddRelTorque(
+            base.id,
+            ax[0] * f[0] + ax[1] * f[1] + ax[2] * f[2] + ax[3] * f[3],
+            ay[0] * f[0] + ay[1] * f[1] + ay[2] * f[2] + ay[3] * f[3],
+            az[0] * f[0] + az[1] * f[1] + az[2] * f[2] + az[3] * f[3],
+        )
         # 2. Hip springs and dampers, explicit (Gazebo's default), then the gyroscopic torques.
         k, d = self.robot.hip_stiffness_nm_per_rad, self.robot.hip_damping_nms_per_rad
         for j in self._hips:
@@ -336,9 +347,15 @@ class OdeEngine:
             t2 = -k * ode.dJointGetUniversalAngle2(j) - d * ode.dJointGetUniversalAngle2Rate(j)
             ode.dJointAddUniversalTorques(j, t1, t2)
         for b in self._bodies:
-            rot = b.rot[:, :3]
+            (r00, r01, r02, _), (r10, r11, r12, _), (r20, r21, r22, _) = b.rot.tolist()
             wx, wy, wz = b.avel.tolist()
-            lx, ly, lz = (rot @ (b.diag * (rot.T @ b.avel))).tolist()  # angular momentum, world axes
+            ix, iy, iz = b.diag_f
+            bx = ix * (r00 * wx + r10 * wy + r20 * wz)  # I w in body axes
+            by = iy * (r01 * wx + r11 * wy + r21 * wz)
+            bz = iz * (r02 * wx + r12 * wy + r22 * wz)
+            lx = r00 * bx + r01 * by + r02 * bz  # ... and in world axes
+            ly = r10 * bx + r11 * by + r12 * bz
+            lz = r20 * bx + r21 * by + r22 * bz
             ode.dBodyAddTorque(b.id, -(wy * lz - wz * ly), -(wz * lx - wx * lz), -(wx * ly - wy * lx))
         # 3. Contacts with the ceiling, only when the robot's bounding box reaches it.
         self.touch[:] = 0.0
@@ -405,13 +422,21 @@ class OdeEngine:
     def _read_state(self) -> None:
         """qpos and qvel of the base frame's origin (the ODE body sits at the base's CoM)."""
         b = self._base
-        rot = b.rot[:, :3]
-        ox, oy, oz = offset = rot @ self._com
+        (r00, r01, r02, _), (r10, r11, r12, _), (r20, r21, r22, _) = b.rot.tolist()
+        cx, cy, cz = self._com_f
+        ox, oy, oz = r00 * cx + r01 * cy + r02 * cz, r10 * cx + r11 * cy + r12 * cz, r20 * cx + r21 * cy + r22 * cz
+        px, py, pz = b.pos.tolist()
         wx, wy, wz = b.avel.tolist()
-        self.qpos[0:3] = b.pos - offset
-        self.qpos[3:7] = b.quat
-        self.qvel[0:3] = b.lvel - (wy * oz - wz * oy, wz * ox - wx * oz, wx * oy - wy * ox)
-        self.qvel[3:6] = rot.T @ b.avel
+        vx, vy, vz = b.lvel.tolist()
+        self.qpos[:] = (px - ox, py - oy, pz - oz, *b.quat.tolist())
+        self.qvel[:] = (
+            vx - (wy * oz - wz * oy),
+            vy - (wz * ox - wx * oz),
+            vz - (wx * oy - wy * ox),
+            r00 * wx + r10 * wy + r20 * wz,
+            r01 * wx + r11 * wy + r21 * wz,
+            r02 * wx + r12 * wy + r22 * wz,
+        )
 
 
 def _quat_to_rot(q) -> np.ndarray:
