@@ -595,6 +595,13 @@ def _bench(data: Path) -> str:
             f"states (median {b['machinery_cost_ratio']:.2f}x of {b['repeats']:.0f} interleaved runs), and a core "
             f"flies {b['sim_episodes_per_s']:.0f} scripted landings per second ({b['env_episodes_per_s']:.0f} as "
             f"Gymnasium episodes with a policy in the loop)."
+            + (
+                f" On the same landings the ODE engine (docs/reference.md §11.2) flies {b['ode_landings_per_s']:.1f} "
+                f"per second against MuJoCo's {b['mujoco_landings_per_s']:.0f} ({b['ode_ms_per_step']:.2f} ms per "
+                "physics step)."
+                if "ode_landings_per_s" in b
+                else ""
+            )
         )
     else:
         lines.append("- **Simulator**: not measured in this tree (`make bench` writes `data/bench_sim.parquet`).")

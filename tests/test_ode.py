@@ -258,3 +258,21 @@ def test_absurd_springs_diverge_in_ode_too():
     """ODE has no warning; its state goes non-finite (or huge), and the run ends as diverged."""
     out = fly_scripted(LandingSim(robot=RobotParams(hip_stiffness_nm_per_rad=1e9), engine="ode"), 2.5, 60.0, seed=0)
     assert out.end_reason == "diverged" and not out.four_leg and out.t_end_s < 0.1
+
+
+def test_ode_runs_are_reproducible_and_independent_of_stretches():
+    """Seeded ODE landings (domain randomization on): the same run twice in one simulator, in a
+    fresh one, and with the full checks after every step (max_chunk_steps=1) give the same
+    outcome record, bit for bit (ODE's row-reordering generator is seeded at every reset)."""
+    from invland_lib.sim.params import Randomization
+
+    def sim(**kw) -> LandingSim:
+        return LandingSim(randomization=Randomization(enabled=True), engine="ode", **kw)
+
+    a, b, one_step = sim(), sim(), sim(max_chunk_steps=1)
+    for v, phi, seed in ((2.5, 60.0, 3), (1.8, 75.0, 4)):
+        first = fly_scripted(a, v, phi, 0.22, 7.8, seed=seed).as_dict()
+        fly_scripted(a, 3.0, 45.0, 0.22, 7.8, seed=9)  # something else in between
+        assert fly_scripted(a, v, phi, 0.22, 7.8, seed=seed).as_dict() == first
+        assert fly_scripted(b, v, phi, 0.22, 7.8, seed=seed).as_dict() == first
+        assert fly_scripted(one_step, v, phi, 0.22, 7.8, seed=seed).as_dict() == first

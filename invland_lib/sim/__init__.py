@@ -7,7 +7,8 @@ Offers: :class:`RobotParams`, :class:`MotorParams`, :class:`WorldParams`, :class
 (``params``), :func:`build_model` (``model``), :class:`Mixer` (``motors``), :class:`LandingSim`,
 :func:`fly_scripted` and :class:`Outcome` (``simulator``), :func:`cues` and :func:`observe`
 (``sensing``), :func:`render_frame` and :func:`render_landing_clip` (``render``, needs a GL backend,
-imported on demand).
+imported on demand); the physics engines below the simulator (``engines``: MuJoCo, and ODE as the
+authors' Gazebo world, imported on demand).
 """
 
 from invland_lib.sim.model import build_model

@@ -33,10 +33,14 @@ Rules (docs/reference.md §3):
 * before a flip the run ends at 0.7 s, at any ceiling contact, or on falling away
   (Vz <= -0.5 m/s below 1.5 m); after a flip, at 1.0 s in all, 0.5 s after the first impact, or
   on falling away.
-* a run whose physics breaks down (MuJoCo's warning of a NaN, Inf or huge position, velocity or
-  acceleration, after which MuJoCo silently resets the state; or any non-finite state) ends at
-  once with ``end_reason`` "diverged": such a run is no landing of any class, and sweeps count it
-  (docs/reference.md §11.1).
+* a run whose physics breaks down (the engine's check: MuJoCo's warning of a NaN, Inf or huge
+  position, velocity or acceleration, after which MuJoCo silently resets the state; a non-finite
+  or absurd state in ODE) ends at once with ``end_reason`` "diverged": such a run is no landing of
+  any class, and sweeps count it (docs/reference.md §11.1).
+
+Physics: an engine below (:mod:`invland_lib.sim.engines`, ``LandingSim(engine="mujoco" | "ode")``)
+owns the state, the stepping, the contacts, the pins and the rotor forces; everything above is
+the same for both.
 
 Speed: every rule is checked after every physics step, but most steps need only a few reads:
 d_min, the settled and falling-away rules, and whether there is a contact at all (``ncon``); only
@@ -44,7 +48,7 @@ a contact makes the touch sensors worth reading, and then only those of parts th
 touch for the first time. The work of the 100 Hz loops and the 90-degree cut (whose pitch takes a
 quaternion to compute) wait for the end of a stretch of steps: the next tick that has work, or,
 while flipping, the first step at which the cut could happen (the pitch against the fastest
-possible spin). Such a stretch runs in a bare loop, one MuJoCo call a step. Every outcome, d_min
+possible spin). Such a stretch runs in a bare loop, one engine step a call. Every outcome, d_min
 included, is therefore the same bit for bit as with ``max_chunk_steps=1`` (every check after
 every step; tests/test_stepping.py compares the two), and it does not depend on how callers
 split their ``advance`` calls. ``make bench`` measures the cost against raw stepping.
@@ -571,7 +575,7 @@ class LandingSim:
                 return
 
     def _bare_run(self, n: int) -> tuple[int, bool]:
-        """Take up to ``n`` steps that hold no tick work and no cut, one MuJoCo call each, with
+        """Take up to ``n`` steps that hold no tick work and no cut, one engine step each, with
         every rule after every step; returns the steps taken and whether a contact ended them.
 
         This is the inner loop of :meth:`advance` for the steps before a stretch's last: the
