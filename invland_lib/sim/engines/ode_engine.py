@@ -130,8 +130,15 @@ class _Body:
         self.avel = _view(ode.dBodyGetAngularVel(self.id), 3)
         self.force = _view(ode.dBodyGetForce(self.id), 3)
         self.torque = _view(ode.dBodyGetTorque(self.id), 3)
-        # pos, quat, R, velocities and the force accumulators: what the split step saves and restores
-        self.state = (self.pos, self.quat, self.rot, self.lvel, self.avel, self.force, self.torque)
+        # pos, quat, R, velocities and the force accumulators: what the split step saves and restores.
+        # ODE keeps them in one run of 36 dReals (pos 4, R 12, q 4, lvel, avel, force, torque 4
+        # each); where the layout says so, one view of the run saves and restores them at once.
+        start = ctypes.cast(ode.dBodyGetPosition(self.id), ctypes.c_void_p).value
+        end = ctypes.cast(ode.dBodyGetTorque(self.id), ctypes.c_void_p).value
+        if end - start == 32 * sizeof(_R):
+            self.state = (_view(ode.dBodyGetPosition(self.id), 36),)
+        else:
+            self.state = (self.pos, self.quat, self.rot, self.lvel, self.avel, self.force, self.torque)
 
 
 class OdeEngine:
