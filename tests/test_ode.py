@@ -276,3 +276,19 @@ def test_ode_runs_are_reproducible_and_independent_of_stretches():
         assert fly_scripted(a, v, phi, 0.22, 7.8, seed=seed).as_dict() == first
         assert fly_scripted(b, v, phi, 0.22, 7.8, seed=seed).as_dict() == first
         assert fly_scripted(one_step, v, phi, 0.22, 7.8, seed=seed).as_dict() == first
+
+
+def test_two_ode_simulators_in_one_process_do_not_share_a_generator():
+    """ODE's row-reordering generator is global; each engine keeps its own seed, so a landing
+    stepped in alternation with another simulator's gives the record it gives alone."""
+    alone = fly_scripted(LandingSim(engine="ode"), 3.0, 60.0, 0.22, 7.8, seed=0).as_dict()
+    a, b = LandingSim(engine="ode"), LandingSim(engine="ode")
+    a.launch(3.0, 60.0, seed=0)
+    b.launch(2.0, 40.0, seed=1)
+    while not (a.done and b.done):
+        for sim in (a, b):
+            if not sim.done:
+                if not sim.triggered and sim.true_tau_s <= 0.22 + 1e-4:
+                    sim.flip(7.8)
+                sim.advance(sim.world.steps_per_decision)
+    assert a.outcome.as_dict() == alone

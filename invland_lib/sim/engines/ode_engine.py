@@ -56,7 +56,8 @@ QUICKSTEP_ITERATIONS = 50
 QUICKSTEP_SOR = 1.3
 WORLD_ERP = 0.2
 WORLD_CFM = 0.0
-SURFACE_LAYER_M = 0.0  # Gazebo's per-body min_depth 0 overrides the world's 0.001 (§11.2)
+# FORK: the fork's per-body min_depth 0 overrides the world's 0.001; stock ODE takes the world's.
+SURFACE_LAYER_M = 0.0
 SURFACE_KP = 1e13  # N/m, every robot collision and the ceiling
 SURFACE_KD = 1.0  # N s/m
 ROBOT_MU = 1.0
@@ -196,7 +197,7 @@ class OdeEngine:
         ode.dWorldSetContactSurfaceLayer(w, SURFACE_LAYER_M)
         ode.dWorldSetAutoDisableFlag(w, 0)
         ode.dWorldSetDamping(w, 0.0, 0.0)
-        ode.dRandSetSeed(0)  # the row reordering's generator: every run the same
+        self._rand_seed = 0  # the row reordering's generator: every run the same (see step)
         self._contacts = ode.dJointGroupCreate(0)
         self._space = _simple_space(None)  # the robot's geoms only: no pair within the robot
         base = randomized_base(r, total_mass_kg, total_iyy, self._gear, self._nominal_inertia)
@@ -371,12 +372,16 @@ class OdeEngine:
         _space_aabb(self._space, self._aabb)
         if self._aabb[5] >= self._h:
             ncon = self._collide()
-        # 4. The solver: once, or twice to split the contact correction.
+        # 4. The solver: once, or twice to split the contact correction. ODE's generator is global:
+        # each engine carries its own seed across steps, so two engines in one process stay
+        # independent of how their steps interleave.
         w = self._world
+        ode.dRandSetSeed(self._rand_seed)
         if ncon:
             self._split_step()
         else:
             ode.dWorldQuickStep(w, dt)
+        self._rand_seed = ode.dRandGetSeed()
         self._time += dt
         self._read_state()
         return ncon
