@@ -120,9 +120,8 @@ class _Body:
         r = ode.dMatrix3(*[float(x) for row in rot for x in (*row, 0.0)])
         ode.dBodySetRotation(self.id, r)
         # FORK: the fork adds the gyroscopic torque explicitly; stock ODE's is implicit. So it is off
-        # here and added as an explicit torque each step (OdeEngine._gyroscopic).
+        # here and added as an explicit torque each step (in OdeEngine.step).
         ode.dBodySetGyroscopicMode(self.id, 0)
-        self.diag = np.asarray(diag, float)
         self.diag_f = tuple(float(x) for x in diag)
         self.pos = _view(ode.dBodyGetPosition(self.id), 3)
         self.quat = _view(ode.dBodyGetQuaternion(self.id), 4)
@@ -286,7 +285,10 @@ class OdeEngine:
 
     def __del__(self):
         if getattr(self, "_world", None) is not None:
-            self._destroy()
+            try:
+                self._destroy()
+            except Exception:  # at interpreter shutdown the binding may be gone first: nothing to free
+                pass
 
     # ------------------------------------------------------------------------------- interface
     @property
