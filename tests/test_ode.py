@@ -292,3 +292,36 @@ def test_two_ode_simulators_in_one_process_do_not_share_a_generator():
                     sim.flip(7.8)
                 sim.advance(sim.world.steps_per_decision)
     assert a.outcome.as_dict() == alone
+
+
+def test_pad_ball_joints_the_authors_layout():
+    """With pad_ball_joints the pads are bodies on ball joints and the sticky pad is a fixed joint
+    to the ceiling (the authors' layout): five scripted landings end in the same classes as with
+    the pads on the legs, and a pinned pad stays within 2 mm of where it was pinned (measured:
+    0.9 mm; a 0.16 g pad jointed to a 1520 kg ceiling is a hard case for 50 solver iterations)."""
+    conditions = ((2.5, 60.0), (3.0, 45.0), (2.0, 80.0), (1.8, 75.0), (3.2, 35.0))
+    plain = LandingSim(engine="ode")
+    balls = LandingSim(robot=RobotParams(pad_ball_joints=True), engine="ode")
+    eng = balls.engine
+    pin, anchors, drift = eng.pin, {}, [0.0]
+
+    def recording_pin(i: int) -> None:
+        pin(i)
+        anchors[i] = eng._pad_bodies[i].pos.copy()
+
+    step = eng.step
+
+    def recording_step() -> int:
+        n = step()
+        for i, a in anchors.items():
+            drift[0] = max(drift[0], float(np.linalg.norm(eng._pad_bodies[i].pos - a)))
+        return n
+
+    eng.pin, eng.step = recording_pin, recording_step
+    for v, phi in conditions:
+        anchors.clear()
+        a = fly_scripted(plain, v, phi, 0.22, 7.8, seed=0)
+        b = fly_scripted(balls, v, phi, 0.22, 7.8, seed=0)
+        assert (b.pads_attached, b.body_contact, b.end_reason) == (a.pads_attached, a.body_contact, a.end_reason)
+        assert len(eng._pad_bodies) == 4 and len(anchors) == b.pads_attached
+    assert 0.0 < drift[0] < 2e-3

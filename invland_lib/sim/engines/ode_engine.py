@@ -147,11 +147,6 @@ class OdeEngine:
     name = "ode"
 
     def __init__(self, robot: RobotParams, motors: MotorParams, world: WorldParams, thrust_gain: float):
-        if robot.pad_ball_joints:
-            raise ValueError(
-                "pad_ball_joints is not built by the ODE engine: its Velcro is a ball joint at the pad's "
-                "centre, which is what a fixed pad on a ball joint makes (docs/reference.md §11.2)"
-            )
         _init_ode()
         self.robot, self.motors, self.world = robot, motors, world
         self.thrust_gain = float(thrust_gain)
@@ -214,15 +209,18 @@ class OdeEngine:
             ode.dGeomSetBody(g, self._base.id)
             ode.dGeomSetOffsetPosition(g, *map(float, np.array([0.0, 0.0, z]) - self._com))
             self._geoms.append(g)
-        # Legs: rod and pad on one body whose origin is their joint CoM, on the leg's axis.
+        # Legs: rod and pad on one body whose origin is their joint CoM, on the leg's axis; with
+        # pad_ball_joints, the pad is a body of its own on a ball joint at its centre (the
+        # authors' layout).
         rod, pad = self._rod, self._pad
-        leg_mass = rod.mass_kg + pad.mass_kg
-        c = (rod.mass_kg * rod.along_m + pad.mass_kg * pad.along_m) / leg_mass
-        diag = np.array(rod.diag_inertia) + np.array(pad.diag_inertia)
-        diag[:2] += rod.mass_kg * (rod.along_m - c) ** 2 + pad.mass_kg * (pad.along_m - c) ** 2
+        balls = r.pad_ball_joints
+        leg_mass = rod.mass_kg + (0.0 if balls else pad.mass_kg)
+        c = rod.along_m if balls else (rod.mass_kg * rod.along_m + pad.mass_kg * pad.along_m) / leg_mass
+        diag = np.array(rod.diag_inertia) + (0.0 if balls else np.array(pad.diag_inertia))
+        diag[:2] += rod.mass_kg * (rod.along_m - c) ** 2 + (0.0 if balls else pad.mass_kg * (pad.along_m - c) ** 2)
         self._pad_offset = np.array([0.0, 0.0, pad.along_m - c])  # pad centre, leg body frame
         rod_end = leg_rod_length_m(r)
-        self._leg_bodies, self._hips, pads = [], [], []
+        self._leg_bodies, self._pad_bodies, self._hips, pads = [], [], [], []
         swing = swing_hinge_axis(r)
         for name, leg in zip(LEG_NAMES, self._legs):
             leg_rot = rot @ leg.frame
@@ -232,8 +230,17 @@ class OdeEngine:
             ode.dGeomSetBody(cap, body.id)
             ode.dGeomSetOffsetPosition(cap, 0.0, 0.0, rod_end / 2 - c)
             sphere = ode.dCreateSphere(self._space, r.pad_collision_radius_m(name))
-            ode.dGeomSetBody(sphere, body.id)
-            ode.dGeomSetOffsetPosition(sphere, *map(float, self._pad_offset))
+            if balls:
+                centre = body.pos + leg_rot @ self._pad_offset
+                pad_body = _Body(w, pad.mass_kg, np.array(pad.diag_inertia), centre, leg_rot)
+                ode.dGeomSetBody(sphere, pad_body.id)
+                ball = _create_ball(w, None)
+                _attach(ball, pad_body.id, body.id)
+                ode.dJointSetBallAnchor(ball, *map(float, centre))
+                self._pad_bodies.append(pad_body)
+            else:
+                ode.dGeomSetBody(sphere, body.id)
+                ode.dGeomSetOffsetPosition(sphere, *map(float, self._pad_offset))
             pads.append(sphere)
             self._geoms.append(cap)
             self._leg_bodies.append(body)
@@ -253,8 +260,9 @@ class OdeEngine:
             self._hips.append(j)
         # Touch order of IMPACT_PARTS: body box, base box, the pads, the leg rods.
         self._geoms = self._geoms[:2] + pads + self._geoms[2:]
-        self._part_body = [self._base.id] * 2 + [b.id for b in self._leg_bodies] * 2
-        self._bodies = [self._base, *self._leg_bodies]
+        pad_holders = self._pad_bodies if balls else self._leg_bodies
+        self._part_body = [self._base.id] * 2 + [b.id for b in pad_holders] + [b.id for b in self._leg_bodies]
+        self._bodies = [self._base, *self._leg_bodies, *self._pad_bodies]
         for b in self._bodies:
             ode.dBodySetLinearVel(b.id, *map(float, lin_vel))
         # The ceiling: a heavy body without gravity, fixed to the world (the authors' world).
@@ -313,14 +321,21 @@ class OdeEngine:
         return self._base.rot[:, :3].copy()
 
     def pin(self, pad: int) -> None:
-        """The sticky pad: a ball joint between the leg and the ceiling at the pad's centre, made
-        now and so acting from the next step; the pad-ceiling pair collides no more (Gazebo skips
-        jointed pairs), the leg rod still does."""
-        body = self._leg_bodies[pad]
-        centre = body.pos + body.rot[:, :3] @ self._pad_offset
-        j = _create_ball(self._world, None)
-        _attach(j, body.id, self._ceiling.id)
-        ode.dJointSetBallAnchor(j, *map(float, centre))
+        """The sticky pad, made now and so acting from the next step: with pad ball joints, as
+        the authors' plugin made it, a fixed joint between the pad and the ceiling that keeps
+        their relative pose as it is; without, a ball joint between the leg and the ceiling at
+        the pad's centre, which is what that fixed joint amounts to. The pad-ceiling pair
+        collides no more (Gazebo skips jointed pairs); the leg rod still does."""
+        if self._pad_bodies:
+            j = _create_fixed(self._world, None)
+            _attach(j, self._ceiling.id, self._pad_bodies[pad].id)  # (other, pad), as Gazebo does
+            ode.dJointSetFixed(j)
+        else:
+            body = self._leg_bodies[pad]
+            centre = body.pos + body.rot[:, :3] @ self._pad_offset
+            j = _create_ball(self._world, None)
+            _attach(j, body.id, self._ceiling.id)
+            ode.dJointSetBallAnchor(j, *map(float, centre))
         self._pinned[pad] = True
 
     def diverged(self) -> bool:
