@@ -4,8 +4,9 @@ as the authors' Gazebo 11 world (docs/reference.md §11.2).
 The robot is built from the same :class:`RobotParams` and the same geometry and mass functions as
 the MuJoCo model (model.py): a base body carrying the two collision boxes and the rotors, four
 legs on universal joints at the hips (the splay axis fixed in the base, the swing axis in the
-leg), each leg's rod capsule and pad sphere on one body, and the ceiling as a 10 x 2 x 0.01 m box
-on a heavy body fixed to the world. One step (docs/reference.md §11.2, in the order of Gazebo's
+leg), each leg's rod capsule and pad sphere on one body (or, with ``pad_ball_joints``, the pad
+on a ball joint of its own, the authors' layout), and the ceiling as a 10 x 2 x 0.01 m box on a
+heavy body fixed to the world. One step (docs/reference.md §11.2, in the order of Gazebo's
 World::Update):
 
 1. the thrust lag, then each rotor's force along the body z and its yaw torque;
