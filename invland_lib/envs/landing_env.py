@@ -87,7 +87,9 @@ class InvertedLandingEnv(gym.Env):
 
     **Episode end**: always ``terminated`` (the rules end the episode; there is no time limit
     beyond them): after the trigger step; or, without a trigger, at 0.7 s, at any ceiling contact,
-    or on falling away (reward 0 in all three).
+    or on falling away (reward 0 in all three). An episode whose physics diverges ends there,
+    with ``info["diverged"]`` True, ``end_reason`` "diverged" and reward 0, before or after the
+    trigger (docs/reference.md §11.1).
 
     **Presets and the authors' simulator.** ``preset`` names a set of the keywords below
     (:mod:`invland_lib.envs.presets`: ``"paper"``, the default, or ``"authors_gazebo"``); a keyword
@@ -130,6 +132,11 @@ class InvertedLandingEnv(gym.Env):
       leg name, "fl" "rl" "rr" "fr": that pad's collision sphere has 4 mm radius) and
       ``hip_axis_rotation_rad`` (the second hip hinge turned about the first; 0.786 rad in the
       authors' model).
+
+    ``engine``: the physics, ``"mujoco"`` (default) or ``"ode"`` (stock ODE set up as the authors'
+    Gazebo world, docs/reference.md §11.2); everything above is the same in both, except that the
+    contact keywords (``ceiling_friction``, ``pad_friction``) are MuJoCo's: ODE takes the
+    authors' surfaces.
 
     :meth:`options_record` returns all of them as resolved, for provenance.
 
@@ -176,6 +183,7 @@ class InvertedLandingEnv(gym.Env):
         pad_friction: float | None = UNSET,
         large_pad: str | None = UNSET,
         hip_axis_rotation_rad: float = UNSET,
+        engine: str = "mujoco",
     ):
         super().__init__()
         explicit = {
@@ -260,7 +268,7 @@ class InvertedLandingEnv(gym.Env):
         robot = replace(robot, **robot_changes)
         world = replace(world or WorldParams(), **{k: opts[k] for k in WORLD_KEYWORDS if k in opts})
         randomization = randomization or Randomization(enabled=bool(domain_randomization))
-        self.sim = LandingSim(robot, motors, world, randomization, thrust_gain=thrust_gain)
+        self.sim = LandingSim(robot, motors, world, randomization, thrust_gain=thrust_gain, engine=engine)
         self.my_max_nmm = self.sim.motor_params.my_max_nmm
 
         self.observation_space = spaces.Box(OBS_LOW, OBS_HIGH, dtype=np.float32)
@@ -300,6 +308,9 @@ class InvertedLandingEnv(gym.Env):
 
     def step(self, action):
         if self.sim.done:
+            if self._steps == 0:  # the run ended inside reset (its first clock phase): say so now
+                self._steps = 1
+                return self._obs.copy(), 0.0, True, False, self._info(self.sim.outcome, None, None)
             raise RuntimeError("step() called on a finished episode; call reset()")
         a = np.asarray(action, dtype=np.float64).reshape(-1)
         if a.shape != (2,) or not np.all(np.isfinite(a)):
@@ -312,9 +323,10 @@ class InvertedLandingEnv(gym.Env):
             obs_trg = self._obs.copy()
             self.sim.flip(my_nmm)
             outcome = self.sim.finish()
-            terms = self._reward(outcome)
+            # A run whose physics broke down earns nothing: its outcome is not a landing.
+            terms = None if outcome.diverged else self._reward(outcome)
             info = self._info(outcome, terms, obs_trg)
-            return self._obs.copy(), float(terms.total), True, False, info
+            return self._obs.copy(), float(info["reward"]), True, False, info
 
         self.sim.step_decision()
         self._obs = self._observe()
@@ -334,6 +346,7 @@ class InvertedLandingEnv(gym.Env):
         r, w = self.sim.robot, self.sim.world
         return {
             "preset": self.preset,
+            "engine": self.sim.engine_name,
             "reward_variant": self.reward_variant,
             "tau_gate_s": self.tau_gate_s,
             "trigger_threshold": self.trigger_threshold,
@@ -402,6 +415,7 @@ class InvertedLandingEnv(gym.Env):
             "t_first_impact_s": outcome.t_first_impact_s,
             "d_min_m": float(outcome.d_min_m),
             "end_reason": outcome.end_reason,
+            "diverged": outcome.diverged,
         }
         if obs_trg is not None:
             info["tau_trg_s"], info["theta_x_trg_per_s"], info["d_ceil_trg_m"] = (float(x) for x in obs_trg)
