@@ -10,7 +10,9 @@ LOCK := requirements.lock
 TORCH := $(shell grep -m1 '^torch==' $(LOCK))
 PROFILE ?= quick
 DRY_RUN ?=
-export MUJOCO_GL ?= egl
+# MUJOCO_GL is left alone: every render goes through invland_lib.sim.render.setup_gl, which keeps a
+# MUJOCO_GL that is set and, where it is unset, sets it to the first of egl, osmesa that renders here
+# (each tried in a throw-away process), so EGL is chosen only where it exists.
 
 .PHONY: setup test lint reproduce results bench clean-outputs help
 

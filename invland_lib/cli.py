@@ -1,79 +1,268 @@
-"""The ``invland`` command line: fly, train, sweep, export.
+"""invland: fly, train, sweep, export and study from the command line.
 
-(``make reproduce`` runs scripts/reproduce.py, which drives the notebooks.) Each subcommand is a
-thin wrapper over a library function; ``invland <cmd> --help`` lists its
-options. Heavy imports happen inside the subcommand so that ``--help`` is instant.
+Each subcommand is a thin wrapper over a library function; invland <command> --help lists its
+options with their defaults and units. Results go to stdout (as JSON with --json where offered);
+progress and messages go to stderr. make reproduce runs scripts/reproduce.py, which drives the
+notebooks.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
+
+from invland_lib import __version__
+from invland_lib.envs.landing_env import PHI_LIMITS_DEG, V_LIMITS_MPS
+from invland_lib.envs.presets import DEFAULT_PRESET, POLICY_MODES, PRESETS
+from invland_lib.extras import MissingExtra
+from invland_lib.sim.params import MotorParams
+from invland_lib.sim.render import RenderUnavailable
+
+MY_MAX_NMM = MotorParams.my_max_nmm  # the one My range, [0, 8] N mm (docs/reference.md §2)
+SCRIPTED_TAU_S = 0.21  # fly's scripted trigger: the README's clean four-leg landing at (2.5 m/s, 60 deg)
+DEFAULT_TRAIN_CONFIG = "quick"  # minutes, not hours: `--config paper` for the paper's 5 x 7000 episodes
 
 
-def _cmd_fly(args: argparse.Namespace) -> int:
-    from invland_lib.sim.simulator import LandingSim, fly_scripted
+class _Help(argparse.ArgumentDefaultsHelpFormatter):
+    """Every option's default in its help, except where there is none to show (None, a flag's False)."""
 
-    out = fly_scripted(LandingSim(), args.v, args.phi, tau_trigger_s=args.tau, my_nmm=args.my)
-    record = out.as_dict()
-    if args.json:
-        print(json.dumps(record, default=float, indent=2))
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        if action.default is None or action.default is False or action.default is argparse.SUPPRESS:
+            return action.help
+        return super()._get_help_string(action)
+
+
+def _number(kind: type, low: float | None = None, high: float | None = None, low_open: bool = False) -> Callable:
+    """An argparse ``type``: a finite ``kind`` (int or float) in [low, high] ((low, high] with
+    ``low_open``); argparse names the flag in the error ("argument --v: must be in (0, 10], got 20")."""
+
+    def parse(text: str) -> Any:
+        try:
+            value = kind(text)
+        except ValueError:
+            what = "a whole number" if kind is int else "a number"
+            raise argparse.ArgumentTypeError(f"{what} is needed, got {text!r}") from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"must be finite, got {text}")
+        too_low = low is not None and (value <= low if low_open else value < low)
+        if too_low or (high is not None and value > high):
+            raise argparse.ArgumentTypeError(f"must be in {_span(low, high, low_open)}, got {text}")
+        return value
+
+    parse.__name__ = kind.__name__  # argparse's own messages name the type by it
+    return parse
+
+
+def _span(low: float | None, high: float | None, low_open: bool = False) -> str:
+    """An interval as text: "(0, 10]", "[1, inf)"."""
+    lo = "(-inf" if low is None else f"{'(' if low_open else '['}{low:g}"
+    return f"{lo}, {'inf)' if high is None else f'{high:g}]'}"
+
+
+SPEED = _number(float, *V_LIMITS_MPS, low_open=True)
+ANGLE = _number(float, *PHI_LIMITS_DEG, low_open=True)
+MOMENT = _number(float, 0.0, MY_MAX_NMM)
+POSITIVE_S = _number(float, 0.0, low_open=True)
+COUNT = _number(int, 1)
+SEED = _number(int, 0)
+
+
+def _emit(args: argparse.Namespace, record: dict[str, Any], lines: list[str]) -> None:
+    """The result on stdout: ``record`` as strict JSON with --json (NaN and inf as null), else the text ``lines``."""
+    if getattr(args, "json", False):
+        print(json.dumps(_plain(record), indent=2, allow_nan=False))
     else:
-        verdict = "four-leg landing" if out.four_leg else ("two-leg landing" if out.two_leg else "failure")
-        print(
-            f"scripted landing at V = {args.v} m/s, phi = {args.phi} deg, trigger at tau <= {args.tau} s, "
-            f"My = {args.my} N mm"
-        )
-        print(f"  trigger at t = {out.t_trigger_s:.3f} s; motors cut at t = {out.t_motor_cut_s:.3f} s")
-        print(
-            f"  first impact at t = {out.t_first_impact_s:.3f} s, pitch {out.pitch_first_impact_deg:.1f} deg, "
-            f"by {out.first_impact_part or 'nothing'}"
-        )
-        print(
-            f"  pads attached: {out.pads_attached}; body contact: {out.body_contact}; "
-            f"least ceiling distance {out.d_min_m * 1000:.1f} mm"
-        )
-        print(f"  outcome: {verdict} (run ended: {out.end_reason} at t = {out.t_end_s:.3f} s)")
+        print("\n".join(lines))
+
+
+def _plain(x: Any) -> Any:
+    """``x`` with only JSON's types: paths as text, numpy scalars as Python numbers, NaN and inf as None."""
+    if isinstance(x, dict):
+        return {str(k): _plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_plain(v) for v in x]
+    if isinstance(x, (str, bool)) or x is None:
+        return x
+    if isinstance(x, Path):
+        return str(x)
+    try:
+        f = float(x)
+    except (TypeError, ValueError):
+        return str(x)
+    if not math.isfinite(f):
+        return None
+    return int(x) if isinstance(x, int) or (hasattr(x, "dtype") and x.dtype.kind in "iu") else f
+
+
+def _note(text: str) -> None:
+    print(text, file=sys.stderr)
+
+
+# ---------------------------------------------------------------------------------------- fly
+def _cmd_fly(args: argparse.Namespace) -> int:
+    from invland_lib.analysis.evaluation import explain_landing
+
+    render = Path(args.render) if args.render else None
+    if render is not None and render.suffix.lower() not in (".gif", ".mp4"):
+        raise ValueError(f"--render must name a .gif or .mp4 file, got {render}")
+    if args.policy is None:
+        record, heading = _fly_scripted_sim(args, render)
+    else:
+        record, heading = _fly_policy(args, render)
+    o = record["outcome"]
+    why = explain_landing(o, record["landing_class"])
+    record["explain"] = why
+    imp = why["first_impact"]
+    lines = [
+        heading,
+        f"  trigger at t = {o['t_trigger_s']:.3f} s; motors cut at t = {o['t_motor_cut_s']:.3f} s"
+        if o["triggered"]
+        else "  no trigger",
+        f"  first impact at t = {imp['t_s']:.3f} s, pitch {imp['pitch_deg']:.1f} deg, by {imp['part']}"
+        if imp["t_s"] is not None
+        else "  nothing touched the ceiling",
+        f"  pads attached: {len(why['pads'])} ({', '.join(why['pads']) or 'none'}); "
+        f"touched: {', '.join(why['touched']) or 'no box'}; least ceiling distance {o['d_min_m'] * 1000:.1f} mm",
+        f"  outcome: {why['verdict']} (run ended: {o['end_reason']} at t = {o['t_end_s']:.3f} s)",
+        *(f"  why: {r}" for r in why["reasons"]),
+    ]
+    _emit(args, record, lines)
     return 0
 
 
+def _fly_scripted_sim(args: argparse.Namespace, render: Path | None) -> tuple[dict[str, Any], str]:
+    """The scripted landing of the bare simulator (no preset, no randomization, phase-locked clock)."""
+    from invland_lib.sim.simulator import LandingSim, fly_scripted
+
+    only_with_policy = [
+        f"--{k.replace('_', '-')}" for k in ("preset", "seed", "policy_mode") if getattr(args, k) is not None
+    ]
+    only_with_policy += ["--no-dr"] if args.no_dr else []
+    if only_with_policy:
+        verb = "applies" if len(only_with_policy) == 1 else "apply"
+        flags = ", ".join(only_with_policy)
+        raise ValueError(f"{flags} {verb} to a --policy flight only; add --policy (e.g. scripted)")
+    tau = SCRIPTED_TAU_S if args.tau is None else args.tau
+    my = MY_MAX_NMM if args.my is None else args.my
+    out = fly_scripted(LandingSim(), args.v, args.phi, tau_trigger_s=tau, my_nmm=my)
+    if render is not None:
+        from invland_lib.sim.render import render_landing_clip
+
+        _note(f"wrote {render_landing_clip(render, args.v, args.phi, tau, my)}")
+    record = {
+        "v_mps": args.v,
+        "phi_deg": args.phi,
+        "policy": "scripted (bare simulator)",
+        "tau_trigger_s": tau,
+        "my_nmm": my,
+        "landing_class": "paper",
+        "outcome": out.as_dict(),
+        "render": render,
+    }
+    heading = f"scripted landing at V = {args.v} m/s, phi = {args.phi} deg, trigger at tau <= {tau} s, My = {my} N mm"
+    return record, heading
+
+
+def _fly_policy(args: argparse.Namespace, render: Path | None) -> tuple[dict[str, Any], str]:
+    """One approach flown by a policy in the environment, as one trial of a sweep flies it."""
+    from invland_lib.analysis.evaluation import fly_policy, render_flight
+    from invland_lib.learn.policies import ScriptedPolicy, make_policy
+
+    if args.policy == "scripted":
+        policy = ScriptedPolicy(
+            tau_trigger_s=SCRIPTED_TAU_S if args.tau is None else args.tau,
+            my_nmm=MY_MAX_NMM if args.my is None else args.my,
+        )
+    elif args.tau is not None or args.my is not None:
+        raise ValueError("--tau and --my set the scripted trigger; they do not apply to --policy " + args.policy)
+    else:
+        policy = make_policy(args.policy)
+    preset = args.preset or DEFAULT_PRESET
+    seed = 0 if args.seed is None else args.seed
+    env, info = fly_policy(
+        policy,
+        args.v,
+        args.phi,
+        seed=seed,
+        preset=preset,
+        policy_mode=args.policy_mode,
+        domain_randomization=not args.no_dr,
+    )
+    if render is not None:
+        _note(f"wrote {render_flight(env, info, seed, render)}")
+    env.close()
+    record = {
+        "v_mps": args.v,
+        "phi_deg": args.phi,
+        "policy": policy.describe(),
+        "preset": preset,
+        "seed": seed,
+        "domain_randomization": not args.no_dr,
+        "landing_class": info["landing_class"],
+        "tau_trg_s": info["tau_trg_s"],
+        "my_nmm": info["my_nmm"],
+        "reward": info["reward"],
+        "outcome": info["outcome"],
+        "render": render,
+    }
+    trig = f"triggered at tau = {info['tau_trg_s']:.3f} s with My = {info['my_nmm']:.2f} N mm"
+    heading = (
+        f"{policy.name} policy at V = {args.v} m/s, phi = {args.phi} deg (preset {preset}, seed {seed}): "
+        + (trig if info["triggered"] else "no trigger")
+        + f", reward {info['reward']:.3f}"
+    )
+    return record, heading
+
+
+# -------------------------------------------------------------------------------------- train
 def _cmd_train(args: argparse.Namespace) -> int:
     from invland_lib.learn.training import load_config, train, train_many
 
+    if args.seed is not None and args.seeds is not None:
+        raise ValueError("give --seed or --seeds, not both")
     cfg = load_config(args.config)
     if args.preset is not None:
         cfg = cfg.replace(preset=args.preset)
-    if args.seed is not None and args.seeds is not None:
-        raise ValueError("give --seed or --seeds, not both")
     seeds = [args.seed] if args.seed is not None else (args.seeds if args.seeds is not None else cfg.seeds)
     if len(set(seeds)) != len(seeds):
         raise ValueError(f"--seeds must be distinct, got {seeds}")
+    policies: dict[int, Path] = {}
     if len(seeds) == 1 or args.tensorboard:  # TensorBoard logging goes through train(), one seed at a time
         for seed in seeds:
             out = Path(args.out) if len(seeds) == 1 else Path(args.out) / f"seed_{seed}"
             tb = Path(args.tensorboard) / f"seed_{seed}" if args.tensorboard else None
-            policy = train(cfg, seed, out, episodes=args.episodes, progress=not args.no_progress, tensorboard_dir=tb)
-            print(f"seed {seed}: policy {policy}")
-        return 0
-    batched = not args.no_batch
-    if batched and cfg.algo != "fast_sac":
-        print(f"config algo is {cfg.algo!r}: batching needs fast_sac, training the seeds one after the other")
-        batched = False
-    outs = [Path(args.out) / f"seed_{seed}" for seed in seeds]
-    dirs = train_many(cfg, seeds, outs, episodes=args.episodes, progress=not args.no_progress, batched=batched)
-    for seed, out in zip(seeds, dirs):
-        print(f"seed {seed}: policy {out / 'policy.zip'}")
+            policies[seed] = train(
+                cfg, seed, out, episodes=args.episodes, progress=not args.no_progress, tensorboard_dir=tb
+            )
+    else:
+        batched = not args.no_batch
+        if batched and cfg.algo != "fast_sac":
+            _note(f"config algo is {cfg.algo!r}: batching needs fast_sac, training the seeds one after the other")
+            batched = False
+        outs = [Path(args.out) / f"seed_{seed}" for seed in seeds]
+        dirs = train_many(cfg, seeds, outs, episodes=args.episodes, progress=not args.no_progress, batched=batched)
+        policies = {seed: out / "policy.zip" for seed, out in zip(seeds, dirs)}
+    record = {"config": cfg.name, "preset": cfg.preset, "policies": {str(s): p for s, p in policies.items()}}
+    _emit(args, record, [f"seed {seed}: policy {path}" for seed, path in policies.items()])
     return 0
 
 
+# -------------------------------------------------------------------------------------- sweep
 def _cmd_sweep(args: argparse.Namespace) -> int:
     import numpy as np
 
     from invland_lib.analysis.evaluation import summarize_rates, sweep_tables
     from invland_lib.envs.presets import sweep_preset
 
+    for name in ("v", "phi"):
+        lo, hi = getattr(args, f"{name}_min"), getattr(args, f"{name}_max")
+        if lo > hi:
+            raise ValueError(f"--{name}-min ({lo}) must be <= --{name}-max ({hi})")
     out = Path(args.out)
     trials = args.trials if args.trials is not None else sweep_preset(args.preset)["trials"]
     trials_path = out.with_name(out.stem + "_trials.parquet")
@@ -92,27 +281,33 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         preset=args.preset,
         policy_mode=args.policy_mode,
     )
-    print(json.dumps(summarize_rates(rates), indent=2))
-    print(f"wrote {out} and {trials_path}")
+    summary = summarize_rates(rates)
+    _note(f"wrote {out} and {trials_path}")
+    _emit(
+        args,
+        {"rates": out, "trials": trials_path, "summary": summary},
+        [f"{k}: {v:.4g}" if isinstance(v, float) else f"{k}: {v}" for k, v in summary.items()],
+    )
     return 0
 
 
+# ------------------------------------------------------------------------------------- export
 def _cmd_export(args: argparse.Namespace) -> int:
     from invland_lib.hardware.export import export_policy
 
     paths = export_policy(args.policy, args.out, tau_gate_s=args.tau_gate if args.tau_gate > 0 else None)
-    for kind, path in paths.items():
-        print(f"{kind}: {path}")
+    _emit(args, dict(paths), [f"{kind}: {path}" for kind, path in paths.items()])
     return 0
 
 
+# -------------------------------------------------------------------------------------- study
 def _cmd_study(args: argparse.Namespace) -> int:
     from invland_lib.analysis.study import load_study, plan, run_study
 
     study = load_study(args.study)
     out = Path(args.out or study.out or Path("runs") / "studies" / study.name)
     for note in study.notes:
-        print(f"note: {note}", file=sys.stderr)
+        _note(f"note: {note}")
     if args.dry_run:
         tasks = plan(study, out)
         counts = tasks.groupby(["kind", "state"]).size()
@@ -130,89 +325,147 @@ def _cmd_study(args: argparse.Namespace) -> int:
     print(f"wrote {out / 'results.parquet'}: " + ", ".join(f"{n} {s}" for s, n in sorted(counts.items())))
     failed = table[table.status == "failed"]
     for row in failed.itertuples():
-        print(f"failed: {row.task_id}: {row.error}", file=sys.stderr)
+        _note(f"failed: {row.task_id}: {row.error}")
     return 1 if len(failed) else 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="invland", description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", required=True)
+# ------------------------------------------------------------------------------------- parser
+def _add_json(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--json", action="store_true", help="print the result as JSON on stdout (messages stay on stderr)")
 
-    fly = sub.add_parser("fly", help="fly one scripted landing and print its outcome")
-    fly.add_argument("--v", type=float, default=2.5, help="approach speed, m/s")
-    fly.add_argument("--phi", type=float, default=60.0, help="flight angle from horizontal, deg")
-    fly.add_argument("--tau", type=float, default=0.21, help="trigger once tau <= this, s")
-    fly.add_argument("--my", type=float, default=8.0, help="flip moment, N mm")
-    fly.add_argument("--json", action="store_true", help="print the outcome record as JSON")
+
+def _add_policy_mode(p: argparse.ArgumentParser, prefix: str = "") -> None:
+    p.add_argument(
+        "--policy-mode",
+        choices=POLICY_MODES,
+        default=None,
+        help=f"{prefix}act on the mean or sample the policy at every decision (default: the preset's)",
+    )
+
+
+def build_parser() -> argparse.ArgumentParser:
+    doc = __doc__.split("\n\n")
+    parser = argparse.ArgumentParser(prog="invland", description=doc[0], epilog=doc[1], formatter_class=_Help)
+    parser.add_argument("--version", action="version", version=f"invland {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    presets = sorted(PRESETS)
+
+    def command(name: str, help: str, description: str = "") -> argparse.ArgumentParser:
+        return sub.add_parser(name, help=help, description=description or help, formatter_class=_Help)
+
+    fly = command(
+        "fly",
+        "fly one landing and print its outcome and why it failed (if it did)",
+        "Fly one landing and print its outcome: pads attached, what touched the ceiling, pitch at impact, and "
+        "why a failure failed. Without --policy: the scripted flip of the bare simulator (no preset, no domain "
+        "randomization). With --policy: one approach in the environment, flown as one trial of a sweep flies it.",
+    )
+    fly.add_argument("--v", type=SPEED, default=2.5, help=f"approach speed V, m/s, in {_span(*V_LIMITS_MPS, True)}")
+    fly.add_argument(
+        "--phi",
+        type=ANGLE,
+        default=60.0,
+        help=f"flight angle phi from horizontal, deg, in {_span(*PHI_LIMITS_DEG, True)}",
+    )
+    fly.add_argument(
+        "--policy",
+        default=None,
+        help="who decides: 'scripted', 'random', a trained policy.zip (or any spec make_policy takes); "
+        "default: the scripted flip of the bare simulator",
+    )
+    fly.add_argument(
+        "--tau",
+        type=POSITIVE_S,
+        default=None,
+        help=f"scripted trigger: flip once tau <= this, s (default {SCRIPTED_TAU_S})",
+    )
+    fly.add_argument(
+        "--my",
+        type=MOMENT,
+        default=None,
+        help=f"scripted flip moment My, N mm, in {_span(0.0, MY_MAX_NMM)} (default {MY_MAX_NMM:g})",
+    )
+    fly.add_argument(
+        "--preset", choices=presets, default=None, help=f"with --policy: environment preset (default {DEFAULT_PRESET})"
+    )
+    fly.add_argument("--seed", type=SEED, default=None, help="with --policy: the episode's seed (default 0)")
+    _add_policy_mode(fly, "with --policy: ")
+    fly.add_argument("--no-dr", action="store_true", help="with --policy: domain randomization off")
+    fly.add_argument(
+        "--render", default=None, metavar="FILE", help="also write a clip of the landing: FILE.gif or FILE.mp4"
+    )
+    _add_json(fly)
     fly.set_defaults(func=_cmd_fly)
 
-    tr = sub.add_parser("train", help="train SAC policies (resumes an interrupted run in --out)")
+    tr = command("train", "train SAC policies (resumes an interrupted run in --out)")
     tr.add_argument(
         "--config",
-        default="paper",
-        help="train config: a name from invland_lib/learn/configs (paper, quick, sb3_defaults, no_dr) or a YAML path",
+        default=DEFAULT_TRAIN_CONFIG,
+        help="train config: a name from invland_lib/learn/configs (quick: 2 seeds x 3000 episodes; paper: "
+        "5 seeds x 7000; sb3_defaults; no_dr) or a YAML path",
     )
-    tr.add_argument("--seed", type=int, default=None, help="one seed (default: every seed of the config)")
-    tr.add_argument("--seeds", type=int, nargs="+", default=None, help="several seeds, e.g. --seeds 0 1 2 3 4")
+    tr.add_argument("--seed", type=SEED, default=None, help="one seed (default: every seed of the config)")
+    tr.add_argument("--seeds", type=SEED, nargs="+", default=None, help="several seeds, e.g. --seeds 0 1 2 3 4")
     tr.add_argument(
         "--no-batch",
         action="store_true",
         help="train several seeds one after the other (default: batched in one process, same results)",
     )
-    tr.add_argument("--episodes", type=int, default=None, help="episodes per seed (default: the config's)")
+    tr.add_argument("--episodes", type=COUNT, default=None, help="episodes per seed (default: the config's)")
     tr.add_argument("--out", required=True, help="run directory (per-seed subdirectories when several seeds)")
-    tr.add_argument(
-        "--preset", default=None, help="environment preset (paper, authors_gazebo; default: the config's `preset`)"
-    )
+    tr.add_argument("--preset", choices=presets, default=None, help="environment preset (default: the config's)")
     tr.add_argument(
         "--tensorboard",
         default=None,
         metavar="DIR",
-        help="also log each episode (reward, its terms, tau and My at trigger) to TensorBoard in DIR/seed_<seed>",
+        help="also log each episode (reward, its terms, tau and My at trigger) to TensorBoard in DIR/seed_<seed> "
+        "(needs the [tensorboard] extra)",
     )
-    tr.add_argument("--no-progress", action="store_true")
+    tr.add_argument("--no-progress", action="store_true", help="no progress bars")
+    _add_json(tr)
     tr.set_defaults(func=_cmd_train)
 
-    sw = sub.add_parser("sweep", help="landing-rate sweep of a policy over a (V, phi) grid")
-    sw.add_argument("--policy", required=True, help="policy.zip, 'scripted' or 'random'")
-    sw.add_argument("--out", required=True, help="rates parquet (trials go beside it)")
-    sw.add_argument("--v-min", type=float, default=1.5)
-    sw.add_argument("--v-max", type=float, default=3.5)
-    sw.add_argument("--n-v", type=int, default=21)
-    sw.add_argument("--phi-min", type=float, default=30.0)
-    sw.add_argument("--phi-max", type=float, default=90.0)
-    sw.add_argument("--n-phi", type=int, default=17)
-    sw.add_argument("--trials", type=int, default=None, help="trials per cell (default: the preset's, 30 or 20)")
-    sw.add_argument("--preset", default="paper", help="environment preset: paper or authors_gazebo")
+    sw = command("sweep", "landing-rate sweep of a policy over a (V, phi) grid")
     sw.add_argument(
-        "--policy-mode",
-        choices=["mean", "sampled"],
-        default=None,
-        help="act on the mean or sample the policy at every decision (default: the preset's)",
+        "--policy", required=True, help="policy.zip, 'scripted' or 'random' (or any spec make_policy takes)"
     )
-    sw.add_argument("--seed", type=int, default=0)
-    sw.add_argument("--workers", type=int, default=None)
+    sw.add_argument("--out", required=True, help="rates parquet (the trials go beside it, <out>_trials.parquet)")
+    sw.add_argument("--v-min", type=SPEED, default=1.5, help="lowest V, m/s")
+    sw.add_argument("--v-max", type=SPEED, default=3.5, help="highest V, m/s")
+    sw.add_argument("--n-v", type=COUNT, default=21, help="number of V values")
+    sw.add_argument("--phi-min", type=ANGLE, default=30.0, help="lowest phi, deg")
+    sw.add_argument("--phi-max", type=ANGLE, default=90.0, help="highest phi, deg")
+    sw.add_argument("--n-phi", type=COUNT, default=17, help="number of phi values")
+    sw.add_argument("--trials", type=COUNT, default=None, help="trials per cell (default: the preset's, 30 or 20)")
+    sw.add_argument("--preset", choices=presets, default=DEFAULT_PRESET, help="environment preset")
+    _add_policy_mode(sw)
+    sw.add_argument("--seed", type=SEED, default=0, help="sweep seed (each trial's seed follows from it)")
+    sw.add_argument("--workers", type=COUNT, default=None, help="worker processes (default: all cores)")
     sw.add_argument("--no-dr", action="store_true", help="turn domain randomization off")
-    sw.add_argument("--no-progress", action="store_true")
+    sw.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _add_json(sw)
     sw.set_defaults(func=_cmd_sweep)
 
-    ex = sub.add_parser("export", help="write the actor as a C header and an ONNX file")
+    ex = command("export", "write the actor as a C header and an ONNX file (ONNX needs the [export] extra)")
     ex.add_argument("--policy", required=True, help="a trained policy.zip")
     ex.add_argument("--out", required=True, help="output directory")
-    ex.add_argument("--tau-gate", type=float, default=0.4, help="firmware tau gate, s (<= 0 disables)")
+    ex.add_argument("--tau-gate", type=_number(float), default=0.4, help="firmware tau gate, s (<= 0 disables)")
+    _add_json(ex)
     ex.set_defaults(func=_cmd_export)
 
-    st = sub.add_parser("study", help="run a study YAML (training, sweeps, per-condition baselines) as Ray tasks")
+    st = command(
+        "study", "run a study YAML (training, sweeps, per-condition baselines) as Ray tasks (needs the [studies] extra)"
+    )
     st.add_argument("study", help="study YAML, e.g. studies/legs.yaml")
     st.add_argument("--out", default=None, help="study directory (default: the YAML's out, else runs/studies/<name>)")
     st.add_argument("--address", default=None, help="join this Ray cluster (default: RAY_ADDRESS, else a local Ray)")
-    st.add_argument("--num-cpus", type=int, default=None, help="CPUs of the local Ray (default: all cores)")
+    st.add_argument("--num-cpus", type=COUNT, default=None, help="CPUs of the local Ray (default: all cores)")
     st.add_argument("--dry-run", action="store_true", help="list the tasks and their state; run nothing")
     st.add_argument(
         "--no-batch", action="store_true",
         help="one training task per seed (default: seeds sharing a config train batched when tasks outnumber CPUs)",
     )  # fmt: skip
-    st.add_argument("--no-progress", action="store_true")
+    st.add_argument("--no-progress", action="store_true", help="no progress bars")
     st.set_defaults(func=_cmd_study)
 
     return parser
@@ -223,7 +476,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except (ValueError, FileNotFoundError) as err:
+    except (ValueError, FileNotFoundError, MissingExtra, RenderUnavailable) as err:
+        # RenderUnavailable: no headless OpenGL for --render; its message says what to install.
         print(f"invland {args.command}: error: {err}", file=sys.stderr)
         return 2
 

@@ -1,4 +1,5 @@
-"""Write requirements.lock: the exact versions of invland[dev]'s dependency closure in this venv.
+"""Write requirements.lock: the exact versions of the dependency closure of invland with its dev extras and
+every optional extra (studies, export, tensorboard) in this venv.
 
 Run it after an upgrade (``.venv/bin/python scripts/lock.py``); `make setup` installs the file.
 Local version labels (``+cpu``) are dropped: ``torch==2.13.0`` is satisfied by ``2.13.0+cpu``.
@@ -15,16 +16,20 @@ from packaging.markers import default_environment
 from packaging.requirements import Requirement
 
 HEADER = """\
-# Exact versions of every package the project (with its dev extras) runs on: what the committed
-# results were made with. `make setup` installs torch alone first, then this file, then the
+# Exact versions of every package the project (with its dev and optional extras) runs on: what the
+# committed results were made with. `make setup` installs torch alone first, then this file, then the
 # package itself with --no-deps; pyproject.toml declares the compatible ranges.
 # Regenerate after an upgrade with `.venv/bin/python scripts/lock.py` (the dependency closure of
-# invland[dev] in a working venv; local labels such as +cpu dropped). Every pin was checked to have a
-# wheel for CPython 3.11, 3.12 and 3.13 on manylinux x86_64 (pip download --only-binary=:all:).
+# invland[dev,studies,export,tensorboard] in a working venv; local labels such as +cpu dropped).
+# Every pin was checked to have a wheel for CPython 3.11, 3.12 and 3.13 on manylinux x86_64
+# (pip download --only-binary=:all:).
 """
 
 
-def closure(root: str = "invland", extras: tuple[str, ...] = ("dev",)) -> dict[str, str]:
+LOCKED_EXTRAS = ("dev", "studies", "export", "tensorboard")  # make setup installs them all
+
+
+def closure(root: str = "invland", extras: tuple[str, ...] = LOCKED_EXTRAS) -> dict[str, str]:
     """name -> installed version of everything ``root[extras]`` needs, transitively."""
     env = default_environment()
     seen: dict[str, str] = {}

@@ -173,3 +173,66 @@ def test_bad_actions_and_order():
     env.step(np.array([1.0, 1.0]))
     with pytest.raises(RuntimeError, match="reset"):
         env.step(np.array([1.0, 1.0]))
+
+
+# ------------------------------------------------------------------- reset never hands back a finished run
+ISSUE_CONDITION = (0.087, 6.7)  # authors_gazebo: Vz 10.2 mm/s, launched 4.1 mm below the ceiling (tau0 0.4 s)
+
+
+def test_a_launch_within_reach_of_the_ceiling_is_refused_by_name():
+    # The latest first decision (9 ms after the launch): the prop box reaches the ceiling before it.
+    env = InvertedLandingEnv(preset="authors_gazebo", decision_phase=0.009)
+    with pytest.raises(ValueError, match=r"V = 0.087 m/s, phi = 6.7 deg starts 4.1 mm below the ceiling"):
+        env.reset(seed=0, options={"condition": ISSUE_CONDITION})
+    # ... and the env is still usable: the next reset at a sound condition flies normally.
+    obs, _ = env.reset(seed=0, options={"condition": (2.5, 60.0)})
+    assert not env.sim.done and obs[2] == pytest.approx(0.4 * 2.5 * math.sin(math.radians(60)), abs=0.02)
+
+
+def test_reset_at_the_issue_condition_raises_or_gives_a_live_episode():
+    """Over the random decision phase, every reset either refuses the launch or can be stepped."""
+    env = InvertedLandingEnv(preset="authors_gazebo", condition=ISSUE_CONDITION)
+    refused = 0
+    for seed in range(20):
+        try:
+            env.reset(seed=seed)
+        except ValueError as err:
+            assert "before the first decision" in str(err)
+            refused += 1
+            continue
+        assert not env.sim.done
+        env.step(np.array([-1.0, 0.0]))
+    assert 0 < refused < 20  # late phases are refused, early ones leave the robot a decision
+
+
+@pytest.mark.parametrize("preset", ["paper", "authors_gazebo"])
+def test_fuzz_reset_and_step_over_random_conditions(preset):
+    """200 random conditions over everything the env accepts (a third of them with Vz < 0.05 m/s, the
+    region where a launch can start at the ceiling), flown with random actions to the end: a reset
+    either refuses the launch (only ever at Vz < 0.02 m/s) or hands back an episode that steps to
+    its end without "called on a finished episode"."""
+    rng = np.random.default_rng(25)
+    env = InvertedLandingEnv(preset=preset)
+    refused = flown = 0
+    for k in range(200):
+        phi = float(rng.uniform(0.5, 90.0))
+        if k % 3 == 0:
+            v = float(rng.uniform(0.001, 0.05)) / math.sin(math.radians(phi))
+        else:
+            v = float(rng.uniform(0.01, 10.0))
+        v = min(v, 10.0)
+        try:
+            env.reset(seed=k, options={"condition": (v, phi)})
+        except ValueError as err:
+            assert "below the ceiling" in str(err)
+            assert v * math.sin(math.radians(phi)) < 0.02
+            refused += 1
+            continue
+        assert not env.sim.done
+        for _ in range(80):  # 0.7 s at 100 Hz bounds an untriggered run
+            _, _, term, trunc, info = env.step(rng.uniform(-1.0, 1.0, size=2))
+            if term or trunc:
+                break
+        assert term and info["end_reason"]
+        flown += 1
+    assert refused > 0 and flown > 160

@@ -604,7 +604,9 @@ def test_cli_sweep_with_a_preset(tmp_path, capsys):
     config = read_parquet_provenance(out)["config"]
     assert config["preset"] == "authors_gazebo" and config["trials"] == 20  # the preset's trials per cell
     assert "mean_four_leg_rate_authors" in capsys.readouterr().out
-    assert main([*argv, "--preset", "gazebo"]) == 2
+    with pytest.raises(SystemExit) as exit_:  # argparse refuses an unknown preset, naming --preset
+        main([*argv, "--preset", "gazebo"])
+    assert exit_.value.code == 2 and "argument --preset: invalid choice: 'gazebo'" in capsys.readouterr().err
     args = build_parser().parse_args(["train", "--out", str(tmp_path), "--preset", "authors_gazebo"])
     assert args.preset == "authors_gazebo"
 

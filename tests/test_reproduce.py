@@ -190,7 +190,7 @@ def repo_copy(tmp_path_factory):
         profiles = yaml.safe_load(path.read_text())
         profiles["quick"] = TINY_PROFILE
         path.write_text(yaml.safe_dump(profiles))
-    env = {**os.environ, "PYTHONPATH": str(root), "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    env = {**os.environ, "PYTHONPATH": str(root)}  # MUJOCO_GL as it is: render.setup_gl picks a backend
     run = subprocess.run(
         # two workers: training groups in parallel, the light notebooks and HTML on the side lane
         [sys.executable, "scripts/reproduce.py", "--profile", "quick", "--workers", "2"],

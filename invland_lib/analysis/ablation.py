@@ -52,10 +52,11 @@ from invland_lib.analysis.evaluation import (
 )
 from invland_lib.analysis.parallel import check_workers, parallel_map
 from invland_lib.analysis.robustness import wilson_interval
-from invland_lib.envs.landing_env import InvertedLandingEnv
+from invland_lib.envs.landing_env import PHI_LIMITS_DEG, V_LIMITS_MPS, InvertedLandingEnv
 from invland_lib.envs.presets import resolved_options, sweep_preset
 from invland_lib.facts import DEPLOYED_TRIGGER, PUBLISHED, REGIONS
 from invland_lib.learn.policies import Policy
+from invland_lib.sim.params import MotorParams
 from invland_lib.sim.sensing import cues
 from invland_lib.sim.simulator import fly_scripted
 
@@ -625,11 +626,12 @@ def reach_limit(
     vs = [float(v_mps)] if isinstance(v_mps, (int, float, np.floating)) else [float(v) for v in v_mps]
     if not phis or not vs:
         raise ValueError("phi_values and v_mps must not be empty")
-    for name, values, lo, hi in (("phi_values", phis, 0.0, 90.0), ("v_mps", vs, 0.0, 10.0)):
+    for name, values, lo, hi in (("phi_values", phis, *PHI_LIMITS_DEG), ("v_mps", vs, *V_LIMITS_MPS)):
         if not all(math.isfinite(x) and lo < x <= hi for x in values):
             raise ValueError(f"{name} must be finite and in ({lo}, {hi}], got {values}")
-    if not (math.isfinite(my_nmm) and 0 < my_nmm <= 8.0):
-        raise ValueError(f"my_nmm must be in (0, 8] N mm, got {my_nmm!r}")
+    my_max = MotorParams().my_max_nmm
+    if not (math.isfinite(my_nmm) and 0 < my_nmm <= my_max):
+        raise ValueError(f"my_nmm must be in (0, {my_max:g}] N mm, got {my_nmm!r}")
     _reach_env(preset).close()  # a bad preset fails here, naming itself
     jobs = [(preset, v, phi, float(my_nmm), tau_check_s) for v in vs for phi in phis]
     return pd.DataFrame(parallel_map(_reach_job, jobs, check_workers(workers)))

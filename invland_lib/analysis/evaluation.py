@@ -34,7 +34,7 @@ import numpy as np
 import pandas as pd
 
 from invland_lib.analysis.parallel import parallel_map
-from invland_lib.envs.landing_env import InvertedLandingEnv
+from invland_lib.envs.landing_env import PHI_LIMITS_DEG, V_LIMITS_MPS, InvertedLandingEnv
 from invland_lib.envs.presets import DEFAULT_PRESET, POLICY_MODES, sweep_preset
 from invland_lib.facts import REGIONS
 from invland_lib.learn.policies import FIRMWARE_NOISE, Policy
@@ -117,6 +117,117 @@ def run_episode(
         if info.get("triggered"):
             traj.loc[traj.index[-1], "triggered_here"] = True
     return info, traj
+
+
+# How the outcome record names the parts that touched (sim.simulator.IMPACT_PARTS), in words.
+_BOXES = {"prop_contact": "the body/propeller box", "base_contact": "the lower base box"}
+
+
+def explain_landing(outcome: dict[str, Any], landing_class: str = "paper") -> dict[str, Any]:
+    """Why one run landed as it did, from its outcome record (``Outcome.as_dict()``, or ``info["outcome"]``).
+
+    Returns (JSON-friendly) ``verdict`` ("four-leg landing", "two-leg landing" or "failure", by
+    ``landing_class``: "paper" or "authors", docs/reference.md §9.2), ``pads`` (the legs whose pads
+    attached, in the order they did), ``touched`` (the boxes that touched the ceiling),
+    ``first_impact`` (part, time in s, body pitch in deg) and ``reasons``: for a failure, each
+    thing that made it one; for a landing, what kept it from the better class (if anything).
+    """
+    from invland_lib.sim.params import LEG_NAMES
+
+    times = list(outcome.get("pad_attach_times_s") or [])
+    pads = sorted((t, n) for t, n in zip(times, LEG_NAMES) if t == t)  # t == t: not NaN
+    pads = [n for _, n in pads]
+    prop = bool(outcome.get("prop_contact"))
+    body = bool(outcome.get("body_contact"))
+    touched = ([_BOXES["prop_contact"]] if prop else []) + ([_BOXES["base_contact"]] if body and not prop else [])
+    four = outcome.get("four_leg_authors" if landing_class == "authors" else "four_leg")
+    two = outcome.get("two_leg_authors" if landing_class == "authors" else "two_leg")
+    verdict = "four-leg landing" if four else ("two-leg landing" if two else "failure")
+    t_imp, pitch = outcome.get("t_first_impact_s", math.nan), outcome.get("pitch_first_impact_deg", math.nan)
+    reasons = []
+    if not outcome.get("triggered"):
+        end = outcome.get("end_reason", "")
+        how = {
+            "timeout": "the approach ran out of time (0.7 s) without a flip",
+            "contact_before_trigger": "the robot hit the ceiling before it flipped",
+            "fell": "the robot fell away before it flipped",
+        }.get(end, f"the run ended ({end}) without a flip")
+        reasons.append(f"no trigger: {how}")
+    elif not pads:
+        reasons.append("no pad attached" + (" (nothing touched the ceiling)" if t_imp != t_imp else ""))
+    elif not four:
+        reasons.append(f"{len(pads)} of 4 pads attached ({', '.join(pads)}); a four-leg landing needs 3")
+    if touched and landing_class == "paper" and (outcome.get("triggered") or pads):
+        reasons.append(f"{' and '.join(touched)} touched the ceiling (body contact)")
+    return {
+        "verdict": verdict,
+        "landing_class": landing_class,
+        "pads": pads,
+        "touched": touched,
+        "first_impact": {
+            "part": outcome.get("first_impact_part") or None,
+            "t_s": None if t_imp != t_imp else float(t_imp),
+            "pitch_deg": None if pitch != pitch else float(pitch),
+        },
+        "reasons": reasons,
+    }
+
+
+def fly_policy(
+    policy: Policy,
+    v_mps: float,
+    phi_deg: float,
+    seed: int = 0,
+    preset: str = DEFAULT_PRESET,
+    policy_mode: str | None = None,
+    domain_randomization: bool = True,
+    env_kwargs: dict[str, Any] | None = None,
+) -> tuple[InvertedLandingEnv, dict[str, Any]]:
+    """One approach at (V, phi) flown as one trial of a sweep flies it (same env keywords and policy
+    mode, :func:`sweep_settings`); returns the env and the final ``info``. Replay it with
+    :func:`render_flight`."""
+    kwargs, mode = sweep_settings(preset, policy_mode, env_kwargs)
+    acting, _ = apply_policy_mode(policy, mode, strict=policy_mode is not None)
+    kwargs.setdefault("domain_randomization", domain_randomization)
+    env = InvertedLandingEnv(**kwargs)
+    info, _ = run_episode(env, acting, (float(v_mps), float(phi_deg)), seed=seed)
+    return env, info
+
+
+def _same(a: Any, b: Any) -> bool:
+    """Equal, NaN equal to NaN (also inside lists)."""
+    if isinstance(a, list) and isinstance(b, list):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+    return a == b or (a != a and b != b)
+
+
+def replay_launch(env: InvertedLandingEnv, info: dict[str, Any], seed: int) -> tuple[int | None, float]:
+    """Launch the episode ``run_episode(env, ..., seed=seed)`` flew (and ended with ``info``) again:
+    the env is reset with the same seed and condition, so the same launch, inertia and clock.
+    Returns the physics step the flip fell on (None: no flip) and its My, N mm; stepping the sim
+    from here with that flip (e.g. :func:`~invland_lib.sim.render.render_replay_clip`) flies the
+    same run, whatever the policy (a sampled one's draws included)."""
+    env.reset(seed=seed, options={"condition": (info["v_mps"], info["phi_deg"])})
+    if not info["triggered"]:
+        return None, 0.0
+    return int(round(info["t_trigger_s"] / env.sim.model.opt.timestep)), float(info["my_nmm"])
+
+
+def render_flight(
+    env: InvertedLandingEnv, info: dict[str, Any], seed: int, path: str | os.PathLike[str], **clip: Any
+) -> Path:
+    """Write a GIF/MP4 of the episode ``run_episode(env, ..., seed=seed)`` flew and ended with ``info``
+    (:func:`replay_launch`, then :func:`~invland_lib.sim.render.render_replay_clip`; ``clip``: fps,
+    slowmo, width, height). A replay that ends otherwise than the flight is an error."""
+    from invland_lib.sim.render import render_replay_clip
+
+    trigger_step, my_nmm = replay_launch(env, info, seed)
+    out = render_replay_clip(path, env.sim, trigger_step, my_nmm, **clip)
+    flown, replayed = info["outcome"], env.sim.outcome.as_dict()
+    differ = [k for k in flown if not _same(flown[k], replayed[k])]
+    if differ:
+        raise RuntimeError(f"the replay of the flight differs from it in {differ}")
+    return out
 
 
 def trial_seed(base_seed: int, cell: int, trial: int, stream: int = 0) -> int:
@@ -210,8 +321,8 @@ def plan_sweep(
     """
     if not isinstance(trials, (int, np.integer)) or isinstance(trials, bool) or trials < 1:
         raise ValueError(f"trials must be a positive integer, got {trials!r}")
-    v_arr = _check_grid("v_values", v_values, 0.0, 10.0)
-    phi_arr = _check_grid("phi_values", phi_values, 0.0, 90.0)
+    v_arr = _check_grid("v_values", v_values, *V_LIMITS_MPS)
+    phi_arr = _check_grid("phi_values", phi_values, *PHI_LIMITS_DEG)
     env_kwargs, mode = sweep_settings(preset, policy_mode, env_kwargs)
     policy, mode = apply_policy_mode(policy, mode, strict=policy_mode is not None)
     env_kwargs.setdefault("domain_randomization", domain_randomization)

@@ -54,6 +54,7 @@ import pandas as pd
 import yaml
 
 from invland_lib.envs.presets import PRESETS, preset_kwargs
+from invland_lib.extras import require
 from invland_lib.learn.ephe import METHODS as PER_CONDITION_METHODS
 from invland_lib.learn.training import flatten_keys
 from invland_lib.provenance import provenance, write_json_atomic, write_parquet_atomic
@@ -506,7 +507,7 @@ def check_address(address: str, timeout_s: float = 3.0) -> None:
 
 def _init_ray(address: str | None, num_cpus: int | None) -> bool:
     """Start or join Ray; returns True if this call started it (and so should shut it down)."""
-    import ray
+    ray = require("ray", "invland study")
 
     if ray.is_initialized():
         return False
@@ -558,7 +559,7 @@ def run_study(
     states = plan(study, root)  # before Ray starts: a mismatched marker is an error here
     if address:
         check_address(address)
-    import ray
+    ray = require("ray", "invland study")
 
     by_id = {t.task_id: t for t in study.tasks}
     state = dict(zip(states.task_id, states.state))

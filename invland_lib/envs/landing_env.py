@@ -19,6 +19,10 @@ from invland_lib.sim.simulator import LandingSim
 TRIGGER_THRESHOLD = math.tanh(1.5)  # authors: atanh(a_Trg) >= 1.5, i.e. a_Trg >= 0.905
 V_RANGE_MPS = (1.5, 3.5)
 PHI_RANGE_DEG = (30.0, 90.0)
+# What the env accepts at all, the training ranges above included: V in (0, 10] m/s, phi in (0, 90] deg
+# (a collision course with the ceiling). The one place these limits live; sweeps and the CLI use them.
+V_LIMITS_MPS = (0.0, 10.0)
+PHI_LIMITS_DEG = (0.0, 90.0)
 LANDING_CLASSES = ("paper", "authors")
 # Preset-able keywords that set fields of WorldParams / RobotParams of the same name.
 WORLD_KEYWORDS = (
@@ -45,7 +49,7 @@ class _Unset:
 UNSET: Any = _Unset()
 
 
-def my_from_action(a_my: float, my_max_nmm: float = 8.0) -> float:
+def my_from_action(a_my: float, my_max_nmm: float = MotorParams.my_max_nmm) -> float:
     """Map a_My in [-1, 1] to My in [0, my_max_nmm] N mm (paper, Sec. II-B)."""
     return (float(np.clip(a_my, -1.0, 1.0)) + 1.0) / 2.0 * my_max_nmm
 
@@ -217,12 +221,12 @@ class InvertedLandingEnv(gym.Env):
             opts[key] = default
         reward_variant = opts["reward_variant"]
         tau_gate_s = opts["tau_gate_s"]
-        self.v_range_mps = _check_range("v_range_mps", v_range_mps, 0.0, 10.0, low_open=True)
-        self.phi_range_deg = _check_range("phi_range_deg", phi_range_deg, 0.0, 90.0, low_open=True)
+        self.v_range_mps = _check_range("v_range_mps", v_range_mps, *V_LIMITS_MPS, low_open=True)
+        self.phi_range_deg = _check_range("phi_range_deg", phi_range_deg, *PHI_LIMITS_DEG, low_open=True)
         if condition is not None:
             v, phi = condition
-            _check_range("condition V", (v, v), 0.0, 10.0, low_open=True)
-            _check_range("condition phi", (phi, phi), 0.0, 90.0, low_open=True)
+            _check_range("condition V", (v, v), *V_LIMITS_MPS, low_open=True)
+            _check_range("condition phi", (phi, phi), *PHI_LIMITS_DEG, low_open=True)
             condition = (float(v), float(phi))
         self.condition = condition
         if reward_variant not in REWARD_VARIANTS:
@@ -288,6 +292,8 @@ class InvertedLandingEnv(gym.Env):
             total_iyy=options.get("total_iyy"),
             d_ceil_m=options.get("d_ceil_m"),
         )
+        if self.sim.done:
+            self._refuse_finished_launch(float(v), float(phi), options.get("d_ceil_m"))
         self._steps = 0
         self._obs = self._observe()
         o = self.sim.outcome
@@ -356,6 +362,19 @@ class InvertedLandingEnv(gym.Env):
         }
 
     # ------------------------------------------------------------------------------ helpers
+    def _refuse_finished_launch(self, v: float, phi: float, d_ceil_m: float | None) -> None:
+        """A launch so close to the ceiling that the run ended before the first decision: an
+        episode that is over before it starts is refused rather than handed back (the launch
+        distance is tau0 * V sin(phi), docs/reference.md §3; only Vz below about 0.01 m/s gets here)."""
+        o = self.sim.outcome
+        d = d_ceil_m if d_ceil_m is not None else self.sim.world.tau0_s * v * math.sin(math.radians(phi))
+        raise ValueError(
+            f"the launch at V = {v:.4g} m/s, phi = {phi:.4g} deg starts {d * 1e3:.1f} mm below the ceiling "
+            f"(tau0 = {self.sim.world.tau0_s:g} s at Vz = {v * math.sin(math.radians(phi)):.3g} m/s), and the run "
+            f"ended ({o.end_reason}) at t = {o.t_end_s * 1e3:.0f} ms, before the first decision; give a larger "
+            f"V sin(phi)"
+        )
+
     def _observe(self) -> np.ndarray:
         """The observation of the current state (a subclass may model another sensor pipeline)."""
         return observe(self.sim, self.noise, self.np_random)

@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from invland_lib.envs.landing_env import TRIGGER_THRESHOLD
+from invland_lib.extras import require
 from invland_lib.learn.actor import (
     LOG_STD_MAX,
     LOG_STD_MIN,
@@ -374,9 +375,9 @@ def write_onnx(
     dynamic batch axis, and the given opset. Provenance goes into the model's metadata_props.
     Written atomically; returns the path.
     """
-    import onnx
     import torch
 
+    onnx = require("onnx", "the ONNX export")
     path = Path(path)
     if isinstance(model_or_policy, Mapping):
         weights = {k: np.asarray(v, dtype=np.float32) for k, v in model_or_policy.items()}

@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from invland_lib.extras import require
 from invland_lib.learn.ephe import (
     TAU0_CHOICES_S,
     ConditionResult,
@@ -75,8 +76,9 @@ def run_pgpe(
 ) -> ConditionResult:
     """One PGPE run at one condition; start, seeds and record as :func:`~invland_lib.learn.ephe.run_ephe`."""
     import torch
-    from evotorch import Problem
-    from evotorch.algorithms import PGPE
+
+    Problem = require("evotorch", "the PGPE baseline").Problem
+    PGPE = require("evotorch.algorithms", "the PGPE baseline").PGPE
 
     logging.getLogger("evotorch").setLevel(logging.WARNING)  # it logs every Problem's dtype and device
     s = settings or PGPESettings()

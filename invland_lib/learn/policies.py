@@ -25,6 +25,7 @@ import numpy as np
 
 from invland_lib.envs.landing_env import TRIGGER_THRESHOLD
 from invland_lib.learn.actor import actor_heads, actor_layers, actor_weights
+from invland_lib.sim.params import MotorParams
 
 _erfc = np.vectorize(math.erfc, otypes=[float])
 
@@ -76,7 +77,7 @@ class ScriptedPolicy:
 
     tau_trigger_s: float = 0.2
     my_nmm: float = 8.0
-    my_max_nmm: float = 8.0
+    my_max_nmm: float = MotorParams.my_max_nmm  # the one My range (docs/reference.md §2)
     name: str = "scripted"
 
     def __post_init__(self) -> None:

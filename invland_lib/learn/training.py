@@ -42,6 +42,7 @@ import yaml
 
 from invland_lib.envs.landing_env import InvertedLandingEnv
 from invland_lib.envs.presets import DEFAULT_PRESET, PRESETS
+from invland_lib.extras import require
 from invland_lib.provenance import (
     atomic_path,
     code_digest,
@@ -50,6 +51,7 @@ from invland_lib.provenance import (
     write_json_atomic,
     write_parquet_atomic,
 )
+from invland_lib.sim.params import GearPreset, MotorParams, Randomization, RobotParams, WorldParams, gear_preset
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
 
@@ -135,6 +137,8 @@ class TrainConfig:
             raise ConfigError(f"seeds must be a non-empty list of integers, got {self.seeds!r}")
         _check_keys("sac", self.sac, _sac_parameters())
         _check_keys("env", self.env, _env_parameters())
+        for key in sorted(set(self.env) & set(ENV_OBJECTS)):
+            env_object(key, self.env[key])  # a bad field is an error now, naming itself
         if self.preset not in PRESETS:
             raise ConfigError(f"preset must be one of {sorted(PRESETS)}, got {self.preset!r}")
         if "policy_kwargs" in self.sac:
@@ -191,6 +195,16 @@ def train_config_names() -> list[str]:
     return sorted(p.stem for p in CONFIG_DIR.glob("*.yaml"))
 
 
+def _check_fields(raw: Any, cls: type, where: str) -> None:
+    """``raw`` must be a mapping of fields of dataclass ``cls``: else a ConfigError naming ``where``."""
+    if not isinstance(raw, dict):
+        raise ConfigError(f"{where} must be a mapping of {cls.__name__} fields, got {raw!r}")
+    names = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(raw) - names)
+    if unknown:
+        raise ConfigError(f"unknown field(s) {unknown} in {where}; {cls.__name__} has {sorted(names)}")
+
+
 def load_config(path_or_name: str | os.PathLike[str]) -> TrainConfig:
     """Load a train config: a YAML path, or the name of one in ``invland_lib/learn/configs``."""
     path = Path(path_or_name)
@@ -202,19 +216,39 @@ def load_config(path_or_name: str | os.PathLike[str]) -> TrainConfig:
         raw = yaml.safe_load(path.read_text()) or {}
     except yaml.YAMLError as err:
         raise ConfigError(f"config {path} is not valid YAML: {err}") from None
-    if not isinstance(raw, dict):
-        raise ConfigError(f"config {path} must be a mapping at the top level")
-    allowed = {f.name for f in dataclasses.fields(TrainConfig)}
-    unknown = sorted(set(raw) - allowed)
-    if unknown:
-        raise ConfigError(f"unknown config key(s) {unknown} in {path}; allowed: {sorted(allowed)}")
+    _check_fields(raw, TrainConfig, f"the top level of config {path}")
     sac = dict(PAPER_SAC)
     sac.update(raw.pop("sac", {}) or {})
     return TrainConfig(sac=sac, **raw)
 
 
+# Env keywords that take a parameter object of invland_lib.sim.params: a config (YAML or JSON) gives
+# each as a mapping of that object's fields, e.g. ``env: {robot: {gear: WL, pad_friction: 1.0}}``.
+ENV_OBJECTS = {"robot": RobotParams, "motors": MotorParams, "world": WorldParams, "randomization": Randomization}
+
+
+def env_object(key: str, fields: Any) -> Any:
+    """The parameter object of env keyword ``key`` (:data:`ENV_OBJECTS`) from a config's mapping of
+    its fields (an object of that class is taken as it is); a bad field is a ConfigError naming
+    ``env.<key>.<field>``. ``robot.gear`` may be a gear preset's name (docs/reference.md §1)."""
+    cls = ENV_OBJECTS[key]
+    if isinstance(fields, cls):
+        return fields
+    _check_fields(fields, cls, f"env.{key}")
+    values = {k: tuple(v) if isinstance(v, list) else v for k, v in fields.items()}  # YAML lists: tuples
+    try:
+        if key == "robot" and isinstance(values.get("gear"), str):
+            values["gear"] = gear_preset(values["gear"])
+        elif key == "robot" and isinstance(values.get("gear"), dict):
+            values["gear"] = GearPreset(**values["gear"])
+        return cls(**values)
+    except (TypeError, ValueError) as err:
+        raise ConfigError(f"env.{key}: {err}") from None
+
+
 def make_env(config: TrainConfig) -> InvertedLandingEnv:
-    return InvertedLandingEnv(preset=config.preset, **config.env)
+    env = {k: env_object(k, v) if k in ENV_OBJECTS else v for k, v in config.env.items()}
+    return InvertedLandingEnv(preset=config.preset, **env)
 
 
 def _algo_class(name: str):
@@ -282,6 +316,8 @@ class TrainingRun:
         self._closed_env = None
         self._env_options: dict[str, Any] = {}
         self.tensorboard_dir = Path(tensorboard_dir) if tensorboard_dir is not None else None
+        if self.tensorboard_dir is not None:  # before anything is written: the extra may be missing
+            require("tensorboard", "TensorBoard logging (invland train --tensorboard)")
         self._tb = None  # an SB3 Logger writing TensorBoard events, while run() trains
 
     # paths
@@ -341,6 +377,8 @@ class TrainingRun:
         ident_path = self.out / "config.json"
         if not ident_path.exists():
             return "run", "no previous run"
+        if not self._committed():
+            return "run", "a previous start left no checkpoint and no policy"
         try:
             stored = json.loads(ident_path.read_text())
         except ValueError as err:
@@ -357,10 +395,23 @@ class TrainingRun:
             return "resume", f"{done} of {self.target} episodes done, code digest {digest} unchanged"
         return "run", "started but no checkpoint"
 
+    def _committed(self) -> bool:
+        """Whether the directory holds anything a run made: a checkpoint (its state.json, written
+        last) or a final policy. A start that failed before its first checkpoint made nothing."""
+        return (self.ckpt_dir / "state.json").exists() or self.policy_path.exists()
+
     def _check_or_write_identity(self) -> None:
+        """Refuse a directory holding another config's (or other code's) run; claim it otherwise.
+
+        Only a run that committed something is protected: the config.json of a start that failed
+        before its first checkpoint (a bad option, a crash) is replaced, so the corrected rerun in
+        the same directory goes ahead.
+        """
         ident_path = self.out / "config.json"
         ident = json.loads(json.dumps(self._run_identity()))
-        if ident_path.exists():
+        if ident_path.exists() and not self._committed():
+            write_json_atomic(ident_path, ident)
+        elif ident_path.exists():
             stored = json.loads(ident_path.read_text())
             reason = self._stale_reason(stored, ident)
             if reason:

@@ -404,6 +404,20 @@ def _advance_to(sim: LandingSim, step: int, trigger_step: int | None, my_nmm: fl
         sim.advance(target - now)
 
 
+def _clip_path(path: str | os.PathLike) -> Path:
+    """The clip's path as it will be written: ``.gif``, or ``.mp4`` (a ``.gif`` beside it, with a
+    warning, when imageio-ffmpeg is missing); any other suffix is a ValueError."""
+    path = Path(path)
+    if path.suffix.lower() == ".mp4" and not _mp4_writer_available():
+        warnings.warn(
+            f"imageio's ffmpeg plugin (imageio-ffmpeg) is not installed; writing a GIF instead of {path}", stacklevel=3
+        )
+        return path.with_suffix(".gif")
+    if path.suffix.lower() not in (".gif", ".mp4"):
+        raise ValueError(f"clip path must end in .gif or .mp4, got {path}")
+    return path
+
+
 def render_landing_clip(
     path: str | os.PathLike,
     v_mps: float = 2.5,
@@ -419,11 +433,39 @@ def render_landing_clip(
 ) -> Path:
     """Fly the scripted landing of :func:`~invland_lib.sim.simulator.fly_scripted` and write a clip of it.
 
-    A frame is captured every ``1 / (fps * slowmo)`` s of sim time from launch to the run's end
-    (plus the final state), so the clip plays ``slowmo`` times slower than real time at ``fps``.
     The flight is the very run ``fly_scripted(sim, v_mps, phi_deg, tau_trigger_s, my_nmm)`` flies
     (same trigger step, same outcome); with a ``sim`` passed in, its outcome is left in
-    ``sim.outcome``. ``seed`` only matters when the sim's domain randomization is on.
+    ``sim.outcome``. ``seed`` only matters when the sim's domain randomization is on. The clip
+    itself is :func:`render_replay_clip`'s (frames, formats, atomic write).
+    """
+    from invland_lib.sim.simulator import LandingSim
+
+    if not (fps > 0 and slowmo > 0):
+        raise ValueError(f"fps and slowmo must be > 0, got fps={fps!r}, slowmo={slowmo!r}")
+    path = _clip_path(path)
+    sim = sim or LandingSim()
+    trigger_step = _launch_scripted(sim, v_mps, phi_deg, tau_trigger_s, my_nmm, seed)
+    return render_replay_clip(path, sim, trigger_step, my_nmm, fps, slowmo, width, height)
+
+
+def render_replay_clip(
+    path: str | os.PathLike,
+    sim: LandingSim,
+    trigger_step: int | None,
+    my_nmm: float,
+    fps: float = 30,
+    slowmo: float = 4.0,
+    width: int = 480,
+    height: int = 360,
+) -> Path:
+    """Write a clip of a run replayed from its launch: ``sim`` just launched, the flip with
+    ``my_nmm`` at physics step ``trigger_step`` (None: never), then the run to its end by the rules.
+
+    Any flight can be replayed so (a policy's too: launch it again as it was launched and give the
+    step its trigger fell on); stepping is deterministic and does not depend on how it is split,
+    so the replay's outcome is the flight's. A frame is captured every ``1 / (fps * slowmo)`` s of
+    sim time from launch to the run's end (plus the final state), so the clip plays ``slowmo``
+    times slower than real time at ``fps``.
 
     The format follows the suffix: ``.gif`` (Pillow, always available) or ``.mp4`` when imageio's
     ffmpeg plugin (``imageio-ffmpeg``) is installed. Without it an ``.mp4`` request writes a GIF
@@ -433,26 +475,17 @@ def render_landing_clip(
     """
     from tqdm.auto import tqdm
 
-    from invland_lib.sim.simulator import LandingSim
-
     if not (fps > 0 and slowmo > 0):
         raise ValueError(f"fps and slowmo must be > 0, got fps={fps!r}, slowmo={slowmo!r}")
-    path = Path(path)
-    if path.suffix.lower() == ".mp4" and not _mp4_writer_available():
-        warnings.warn(
-            f"imageio's ffmpeg plugin (imageio-ffmpeg) is not installed; writing a GIF instead of {path}", stacklevel=2
-        )
-        path = path.with_suffix(".gif")
-    elif path.suffix.lower() not in (".gif", ".mp4"):
-        raise ValueError(f"clip path must end in .gif or .mp4, got {path}")
-    sim = sim or LandingSim()
+    if sim.done or sim.outcome is None:
+        raise ValueError("render_replay_clip needs a sim that has just been launched (sim.launch)")
+    path = _clip_path(path)
     dt = sim.model.opt.timestep
     frame_dt = 1.0 / (fps * slowmo)  # sim seconds between frames
     # The longest a run can last, for the progress bar (most end sooner; the total is fixed up).
     max_t = max(sim.world.max_time_after_trigger_total_s, sim.world.max_time_before_trigger_s)
     expected = int(max_t / frame_dt) + 2
-
-    trigger_step = _launch_scripted(sim, v_mps, phi_deg, tau_trigger_s, my_nmm, seed)
+    t0 = sim.time_s  # the launch may have run up to its first decision already
     frames: list[np.ndarray] = []
     with (
         _viewer(sim.model, width, height) as v,
@@ -463,7 +496,7 @@ def render_landing_clip(
             bar.update(1)
             if sim.done:
                 break
-            _advance_to(sim, int(round(len(frames) * frame_dt / dt)), trigger_step, my_nmm)
+            _advance_to(sim, int(round((t0 + len(frames) * frame_dt) / dt)), trigger_step, my_nmm)
         bar.total = len(frames)
         bar.refresh()
     _write_atomic(path, frames, fps)
