@@ -90,6 +90,8 @@ def _plain(x: Any) -> Any:
         return x
     if isinstance(x, Path):
         return str(x)
+    if getattr(getattr(x, "dtype", None), "kind", "") == "b":  # numpy's bool
+        return bool(x)
     try:
         f = float(x)
     except (TypeError, ValueError):
@@ -140,7 +142,9 @@ def _fly_scripted_sim(args: argparse.Namespace, render: Path | None) -> tuple[di
     from invland_lib.sim.simulator import LandingSim, fly_scripted
 
     only_with_policy = [
-        f"--{k.replace('_', '-')}" for k in ("preset", "seed", "policy_mode") if getattr(args, k) is not None
+        f"--{k.replace('_', '-')}"
+        for k in ("preset", "seed", "policy_mode", "env_class")
+        if getattr(args, k) is not None
     ]
     only_with_policy += ["--no-dr"] if args.no_dr else []
     if only_with_policy:
@@ -192,6 +196,7 @@ def _fly_policy(args: argparse.Namespace, render: Path | None) -> tuple[dict[str
         preset=preset,
         policy_mode=args.policy_mode,
         domain_randomization=not args.no_dr,
+        env_class=args.env_class,
     )
     if render is not None:
         _note(f"wrote {render_flight(env, info, seed, render)}")
@@ -280,6 +285,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         progress=not args.no_progress,
         preset=args.preset,
         policy_mode=args.policy_mode,
+        env_class=args.env_class,
     )
     summary = summarize_rates(rates)
     _note(f"wrote {out} and {trials_path}")
@@ -343,6 +349,15 @@ def _add_policy_mode(p: argparse.ArgumentParser, prefix: str = "") -> None:
     )
 
 
+def _add_env_class(p: argparse.ArgumentParser, prefix: str = "") -> None:
+    p.add_argument(
+        "--env-class",
+        default=None,
+        metavar="MODULE:CLASS",
+        help=f"{prefix}a subclass of InvertedLandingEnv to fly instead (default: InvertedLandingEnv)",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     doc = __doc__.split("\n\n")
     parser = argparse.ArgumentParser(prog="invland", description=doc[0], epilog=doc[1], formatter_class=_Help)
@@ -391,6 +406,7 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument("--seed", type=SEED, default=None, help="with --policy: the episode's seed (default 0)")
     _add_policy_mode(fly, "with --policy: ")
     fly.add_argument("--no-dr", action="store_true", help="with --policy: domain randomization off")
+    _add_env_class(fly, "with --policy: ")
     fly.add_argument(
         "--render", default=None, metavar="FILE", help="also write a clip of the landing: FILE.gif or FILE.mp4"
     )
@@ -442,6 +458,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--seed", type=SEED, default=0, help="sweep seed (each trial's seed follows from it)")
     sw.add_argument("--workers", type=COUNT, default=None, help="worker processes (default: all cores)")
     sw.add_argument("--no-dr", action="store_true", help="turn domain randomization off")
+    _add_env_class(sw)
     sw.add_argument("--no-progress", action="store_true", help="no progress bar")
     _add_json(sw)
     sw.set_defaults(func=_cmd_sweep)

@@ -150,6 +150,10 @@ def test_explain_names_pads_boxes_and_a_missing_trigger():
     why = explain_landing(base_box)
     assert why["verdict"] == "failure" and why["touched"] == ["the lower base box"]
     assert explain_landing(base_box, "authors")["reasons"] == why["reasons"][:1]  # authors: boxes do not count
+    hanging_on_the_props = {**base_box, "pad_attach_times_s": [0.40, 0.41, 0.41, 0.40], "prop_contact": True}
+    why = explain_landing(hanging_on_the_props)
+    assert why["verdict"] == "failure" and len(why["pads"]) == 4
+    assert why["reasons"] == ["the body/propeller box touched the ceiling (body contact)"]
     idle = {"triggered": False, "end_reason": "timeout", "pad_attach_times_s": [nan] * 4, "t_first_impact_s": nan}
     assert explain_landing(idle)["reasons"] == ["no trigger: the approach ran out of time (0.7 s) without a flip"]
 

@@ -228,8 +228,10 @@ def test_a_tiny_study_on_local_ray_then_skip_and_resume(tmp_path, capsys):
         # A failing task is recorded and fails the sweep waiting for it; nothing else is lost.
         sac_only = parse_study(_with(grid__method=["sac"], per_condition=None))
         bad = tmp_path / "bad"
-        (bad / sac_only.tasks[0].task_id).mkdir(parents=True)
+        # Another config's run that made a checkpoint (a start that made nothing would be replaced).
+        (bad / sac_only.tasks[0].task_id / "checkpoint").mkdir(parents=True)
         (bad / sac_only.tasks[0].task_id / "config.json").write_text(json.dumps({"config": {}, "seed": 0}))
+        (bad / sac_only.tasks[0].task_id / "checkpoint" / "state.json").write_text(json.dumps({"episodes": 1}))
         failed = run_study(sac_only, bad, progress=False)
     finally:
         ray.shutdown()

@@ -56,7 +56,7 @@ def test_unknown_keys_and_bad_values_are_named(tmp_path):
     bad.write_text("episodes: -5\n")
     with pytest.raises(ConfigError, match="episodes"):
         load_config(bad)
-    bad.write_text("algo: ppo\n")
+    bad.write_text("algo: a2c\n")  # SAC, TD3 and PPO are accepted (tests/test_extending.py)
     with pytest.raises(ConfigError, match="algo"):
         load_config(bad)
     bad.write_text("- just\n- a list\n")

@@ -34,6 +34,8 @@ import numpy as np
 import pandas as pd
 
 from invland_lib.analysis.parallel import parallel_map
+from invland_lib.envs.factory import entry_point
+from invland_lib.envs.factory import env_class as resolve_env_class
 from invland_lib.envs.landing_env import PHI_LIMITS_DEG, V_LIMITS_MPS, InvertedLandingEnv
 from invland_lib.envs.presets import DEFAULT_PRESET, POLICY_MODES, sweep_preset
 from invland_lib.facts import REGIONS
@@ -155,7 +157,7 @@ def explain_landing(outcome: dict[str, Any], landing_class: str = "paper") -> di
         reasons.append(f"no trigger: {how}")
     elif not pads:
         reasons.append("no pad attached" + (" (nothing touched the ceiling)" if t_imp != t_imp else ""))
-    elif not four:
+    elif len(pads) < 3:  # Outcome.four_leg: 3 or 4 pads (paper Sec. II-C)
         reasons.append(f"{len(pads)} of 4 pads attached ({', '.join(pads)}); a four-leg landing needs 3")
     if touched and landing_class == "paper" and (outcome.get("triggered") or pads):
         reasons.append(f"{' and '.join(touched)} touched the ceiling (body contact)")
@@ -182,6 +184,7 @@ def fly_policy(
     policy_mode: str | None = None,
     domain_randomization: bool = True,
     env_kwargs: dict[str, Any] | None = None,
+    env_class: str | type | None = None,
 ) -> tuple[InvertedLandingEnv, dict[str, Any]]:
     """One approach at (V, phi) flown as one trial of a sweep flies it (same env keywords and policy
     mode, :func:`sweep_settings`); returns the env and the final ``info``. Replay it with
@@ -189,7 +192,7 @@ def fly_policy(
     kwargs, mode = sweep_settings(preset, policy_mode, env_kwargs)
     acting, _ = apply_policy_mode(policy, mode, strict=policy_mode is not None)
     kwargs.setdefault("domain_randomization", domain_randomization)
-    env = InvertedLandingEnv(**kwargs)
+    env = resolve_env_class(env_class)(**kwargs)
     info, _ = run_episode(env, acting, (float(v_mps), float(phi_deg)), seed=seed)
     return env, info
 
@@ -238,8 +241,8 @@ def trial_seed(base_seed: int, cell: int, trial: int, stream: int = 0) -> int:
 
 
 def _run_cells(args: tuple) -> list[dict[str, Any]]:
-    policy, cells, trials, base_seed, env_kwargs, mode = args
-    env = InvertedLandingEnv(**env_kwargs)
+    policy, cells, trials, base_seed, env_kwargs, mode, env_cls = args
+    env = resolve_env_class(env_cls)(**env_kwargs)
     out = []
     for cell, v, phi in cells:
         for trial in range(trials):
@@ -313,6 +316,7 @@ def plan_sweep(
     env_kwargs: dict[str, Any] | None = None,
     preset: str = DEFAULT_PRESET,
     policy_mode: str | None = None,
+    env_class: str | type | None = None,
 ) -> SweepPlan:
     """The jobs of :func:`sweep` (same arguments), every option checked here, none flown yet.
 
@@ -326,14 +330,14 @@ def plan_sweep(
     env_kwargs, mode = sweep_settings(preset, policy_mode, env_kwargs)
     policy, mode = apply_policy_mode(policy, mode, strict=policy_mode is not None)
     env_kwargs.setdefault("domain_randomization", domain_randomization)
-    InvertedLandingEnv(**env_kwargs).close()  # a bad option fails here, naming itself, not in a worker
+    resolve_env_class(env_class)(**env_kwargs).close()  # a bad option fails here, naming itself, not in a worker
     cells = [(i * len(phi_arr) + j, v, phi) for i, v in enumerate(v_arr) for j, phi in enumerate(phi_arr)]
     workers = max(1, min(workers or os.cpu_count() or 1, len(cells)))
     # Small chunks keep both cores busy to the end and the progress bar moving.
     chunk = max(1, min(8, len(cells) // (workers * 4) or 1))
     return SweepPlan(
         tuple(
-            (policy, cells[k : k + chunk], int(trials), int(seed), env_kwargs, mode)
+            (policy, cells[k : k + chunk], int(trials), int(seed), env_kwargs, mode, env_class)
             for k in range(0, len(cells), chunk)
         )
     )
@@ -379,14 +383,26 @@ def sweep(
     progress: bool = True,
     preset: str = DEFAULT_PRESET,
     policy_mode: str | None = None,
+    env_class: str | type | None = None,
 ) -> pd.DataFrame:
     """Landing trials over a (V, phi) grid, in parallel; one row per trial.
 
     ``preset`` and ``policy_mode``: see the module docstring (the policy mode defaults to the
-    preset's; ``env_kwargs`` override the preset's keywords).
+    preset's; ``env_kwargs`` override the preset's keywords). ``env_class``: the environment, an
+    entry point "module:Class" or a subclass of InvertedLandingEnv (:mod:`invland_lib.envs.factory`).
     """
     plan = plan_sweep(
-        policy, v_values, phi_values, trials, seed, workers, domain_randomization, env_kwargs, preset, policy_mode
+        policy,
+        v_values,
+        phi_values,
+        trials,
+        seed,
+        workers,
+        domain_randomization,
+        env_kwargs,
+        preset,
+        policy_mode,
+        env_class,
     )
     return run_sweeps([plan], workers, progress)[0]
 
@@ -401,11 +417,13 @@ def sweep_inputs(
     preset: str = DEFAULT_PRESET,
     policy_mode: str | None = None,
     env_kwargs: dict[str, Any] | None = None,
+    env_class: str | type | None = None,
 ) -> dict[str, Any]:
     """What a sweep's tables depend on, as stored in their provenance ``config``: the policy
     (its file's hash), the grid, trials, seed, domain randomization, the preset, the policy mode,
-    every simulator option as the environment resolves it, and the code digest of the analysis
-    layer and below (:func:`invland_lib.provenance.code_digest`)."""
+    every simulator option as the environment resolves it, the environment class when it is not
+    the bundle's, and the code digest of the analysis layer and below
+    (:func:`invland_lib.provenance.code_digest`)."""
     from invland_lib.learn.policies import make_policy
     from invland_lib.provenance import code_digest, sha256_file
 
@@ -414,12 +432,15 @@ def sweep_inputs(
     kwargs, mode = sweep_settings(preset, policy_mode, env_kwargs)
     kwargs.setdefault("domain_randomization", domain_randomization)
     _, mode = apply_policy_mode(make_policy(policy_spec), mode, strict=policy_mode is not None)
-    env = InvertedLandingEnv(**kwargs)
+    cls = resolve_env_class(env_class)
+    env = cls(**kwargs)
     env_options = env.options_record()
     env.close()
+    custom = {} if env_class is None else {"env_class": entry_point(cls)}
     return json.loads(
         json.dumps(
             {
+                **custom,
                 "policy_sha256": sha256_file(policy_spec) if is_file else str(policy_spec),
                 "v_values": v_arr.tolist(),
                 "phi_values": phi_arr.tolist(),
@@ -468,6 +489,7 @@ def sweep_tables(
     preset: str = DEFAULT_PRESET,
     policy_mode: str | None = None,
     env_kwargs: dict[str, Any] | None = None,
+    env_class: str | type | None = None,
     **provenance_extra: Any,
 ) -> tuple[pd.DataFrame, pd.DataFrame, bool]:
     """Sweep ``policy_spec`` ("scripted", "random" or a policy.zip) and write both tables.
@@ -483,7 +505,7 @@ def sweep_tables(
 
     v_arr, phi_arr = np.asarray(list(v_values), float), np.asarray(list(phi_values), float)
     inputs = sweep_inputs(
-        policy_spec, v_arr, phi_arr, trials, seed, domain_randomization, preset, policy_mode, env_kwargs
+        policy_spec, v_arr, phi_arr, trials, seed, domain_randomization, preset, policy_mode, env_kwargs, env_class
     )
     rates_path, trials_path = Path(rates_path), Path(trials_path)
     if reuse and sweep_status(inputs, rates_path, trials_path)[0]:
@@ -504,6 +526,7 @@ def sweep_tables(
         progress=progress,
         preset=preset,
         policy_mode=policy_mode,
+        env_class=env_class,
     )
     rates = landing_rates(trial_rows)
     prov = provenance(

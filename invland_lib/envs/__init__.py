@@ -3,7 +3,8 @@
 May import: ``invland_lib.sim`` and the common modules (``facts``, ``provenance``).
 
 Offers: :class:`InvertedLandingEnv` (registered as ``invland/InvertedLanding-v0``),
-:data:`TRIGGER_THRESHOLD`, :func:`my_from_action`, and the reward's pure functions
+:data:`TRIGGER_THRESHOLD`, :func:`my_from_action`, :func:`~invland_lib.envs.factory.env_class` (a
+subclass by its entry point, for training and sweeps), and the reward's pure functions
 (:func:`episode_reward`, :class:`RewardTerms`, ``REWARD_VARIANTS``).
 """
 

@@ -4,7 +4,8 @@ A run lives in one directory::
 
     out/
       config.json         the resolved config and the code digest of the learn layer and below
-                          (a resume must match both)
+                          (a resume must match both; until the first checkpoint, a rerun with
+                          another config may replace it)
       provenance.json     config, seed, versions, git commit, date
       episodes.parquet    one row per finished episode (written at each checkpoint and at the end)
       checkpoint/         model.zip, replay.pkl, state.json (state.json is written last: the commit point)
@@ -16,11 +17,14 @@ seeds together in one process with one batched update per env step
 for it, tested in ``tests/test_batched_sac.py``).
 
 Train configs are YAML files (``invland_lib/learn/configs/<name>.yaml``, chosen with ``invland train
---config NAME``): the SAC settings of docs/reference.md §7 (the "Training" table), the environment
+--config NAME``; ``quick`` by default): the SAC settings of docs/reference.md §7 (the "Training" table),
+the learner (``algo:``, :data:`ALGOS`: FastSAC by default, or SB3's SAC, TD3 or PPO), the environment
 preset (``preset:``, :mod:`invland_lib.envs.presets`, default ``paper``), the environment options on
-top of it (``env:``) and the run length. Unknown keys are errors. Each run's provenance records every
-simulator option as the environment resolved it. (A train config is not a pipeline *profile*:
-see :mod:`invland_lib.analysis.profiles`.)
+top of it (``env:``; ``robot``, ``motors``, ``world`` and ``randomization`` as mappings of their
+fields), the environment class (``env_class:``, an entry point of a subclass,
+:mod:`invland_lib.envs.factory`) and the run length. Unknown keys are errors. Each run's provenance
+records every simulator option as the environment resolved it. (A train config is not a pipeline
+*profile*: see :mod:`invland_lib.analysis.profiles`.)
 """
 
 from __future__ import annotations
@@ -40,6 +44,7 @@ import numpy as np
 import pandas as pd
 import yaml
 
+from invland_lib.envs.factory import env_class as resolve_env_class
 from invland_lib.envs.landing_env import InvertedLandingEnv
 from invland_lib.envs.presets import DEFAULT_PRESET, PRESETS
 from invland_lib.extras import require
@@ -113,10 +118,11 @@ class ConfigError(ValueError):
 
 @dataclass
 class TrainConfig:
-    """What one training run needs. ``sac`` goes to the SAC constructor, ``env`` to the env."""
+    """What one training run needs. ``sac`` goes to the algorithm's constructor (SAC's settings, or
+    those of another of :data:`ALGOS`), ``env`` to the env."""
 
     name: str = "paper"
-    algo: str = "fast_sac"  # "fast_sac" (same update, less overhead) or "sac" (plain SB3)
+    algo: str = "fast_sac"  # a key of ALGOS: "fast_sac" (SAC's update, less overhead), "sac", "td3", "ppo"
     episodes: int = 3000
     seeds: list[int] = field(default_factory=lambda: [0, 1, 2, 3, 4])
     checkpoint_every: int = 500  # episodes
@@ -125,18 +131,27 @@ class TrainConfig:
     env: dict[str, Any] = field(default_factory=dict)
     preset: str = DEFAULT_PRESET  # environment preset; ``env`` overrides its keywords
     description: str = ""
+    # The environment class as an entry point "package.module:Class" (invland_lib.envs.factory): a
+    # subclass of InvertedLandingEnv with another reward trains through this pipeline. None: the bundle's.
+    env_class: str | None = None
 
     def __post_init__(self) -> None:
-        if self.algo not in ("sac", "fast_sac"):
-            raise ConfigError(f"algo must be 'sac' or 'fast_sac', got {self.algo!r}")
+        if self.algo not in ALGOS:
+            raise ConfigError(f"algo must be one of {sorted(ALGOS)}, got {self.algo!r}")
         for key in ("episodes", "checkpoint_every", "torch_threads"):
             value = getattr(self, key)
             if not isinstance(value, int) or isinstance(value, bool) or value < 1:
                 raise ConfigError(f"{key} must be a positive integer, got {value!r}")
         if not isinstance(self.seeds, list) or not self.seeds or not all(isinstance(s, int) for s in self.seeds):
             raise ConfigError(f"seeds must be a non-empty list of integers, got {self.seeds!r}")
-        _check_keys("sac", self.sac, _sac_parameters())
-        _check_keys("env", self.env, _env_parameters())
+        _check_keys("sac", self.sac, _algo_parameters(self.algo))
+        if self.env_class is not None and not isinstance(self.env_class, str):
+            raise ConfigError(f"env_class must be an entry point 'package.module:Class', got {self.env_class!r}")
+        try:
+            cls = resolve_env_class(self.env_class)
+        except ValueError as err:
+            raise ConfigError(str(err)) from None
+        _check_keys("env", self.env, _env_parameters(cls))
         for key in sorted(set(self.env) & set(ENV_OBJECTS)):
             env_object(key, self.env[key])  # a bad field is an error now, naming itself
         if self.preset not in PRESETS:
@@ -162,10 +177,21 @@ def flatten_keys(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
     return out
 
 
-def _sac_parameters() -> set[str]:
-    from stable_baselines3 import SAC
+# The algorithms a config may name: "module:Class" of each (imported when used). fast_sac is this
+# package's SAC (the same update as SB3's, less overhead; its own settings are SAC's); the others are
+# SB3's own, SAC's off-policy kin TD3 and the on-policy PPO, for comparing learners on one task.
+ALGOS = {
+    "fast_sac": "invland_lib.learn.fast_sac:FastSAC",
+    "sac": "stable_baselines3:SAC",
+    "td3": "stable_baselines3:TD3",
+    "ppo": "stable_baselines3:PPO",
+}
 
-    names = set(inspect.signature(SAC.__init__).parameters) - {
+
+def _algo_parameters(algo: str = "sac") -> set[str]:
+    """The settings ``algo``'s constructor takes (fast_sac: SAC's), plus ``net_arch``."""
+    cls = _algo_class("sac" if algo == "fast_sac" else algo)
+    names = set(inspect.signature(cls.__init__).parameters) - {
         "self",
         "policy",
         "env",
@@ -178,8 +204,13 @@ def _sac_parameters() -> set[str]:
     return names | {"net_arch"}
 
 
-def _env_parameters() -> set[str]:
-    return set(inspect.signature(InvertedLandingEnv.__init__).parameters) - {"self", "render_mode", "preset"}
+def _env_parameters(cls: type = InvertedLandingEnv) -> set[str]:
+    """The keywords env class ``cls`` takes (with ``**kwargs``, also those of InvertedLandingEnv it passes on)."""
+    params = inspect.signature(cls.__init__).parameters
+    names = {n for n, p in params.items() if p.kind not in (p.VAR_KEYWORD, p.VAR_POSITIONAL)}
+    if any(p.kind == p.VAR_KEYWORD for p in params.values()):
+        names |= set(inspect.signature(InvertedLandingEnv.__init__).parameters)
+    return names - {"self", "render_mode", "preset"}
 
 
 def _check_keys(section: str, values: dict[str, Any], allowed: set[str]) -> None:
@@ -217,7 +248,13 @@ def load_config(path_or_name: str | os.PathLike[str]) -> TrainConfig:
     except yaml.YAMLError as err:
         raise ConfigError(f"config {path} is not valid YAML: {err}") from None
     _check_fields(raw, TrainConfig, f"the top level of config {path}")
-    sac = dict(PAPER_SAC)
+    algo = raw.get("algo", TrainConfig.algo)
+    if algo not in ALGOS:
+        raise ConfigError(f"algo must be one of {sorted(ALGOS)}, got {algo!r} in {path}")
+    # The paper's settings (docs/reference.md §7) as far as the algorithm takes them (PPO keeps no
+    # replay buffer, so buffer_size and learning_starts are not its), then the config's own.
+    allowed = _algo_parameters(algo)
+    sac = {k: v for k, v in PAPER_SAC.items() if k in allowed}
     sac.update(raw.pop("sac", {}) or {})
     return TrainConfig(sac=sac, **raw)
 
@@ -248,17 +285,14 @@ def env_object(key: str, fields: Any) -> Any:
 
 def make_env(config: TrainConfig) -> InvertedLandingEnv:
     env = {k: env_object(k, v) if k in ENV_OBJECTS else v for k, v in config.env.items()}
-    return InvertedLandingEnv(preset=config.preset, **env)
+    return resolve_env_class(config.env_class)(preset=config.preset, **env)
 
 
 def _algo_class(name: str):
-    if name == "fast_sac":
-        from invland_lib.learn.fast_sac import FastSAC
+    import importlib
 
-        return FastSAC
-    from stable_baselines3 import SAC
-
-    return SAC
+    module, cls = ALGOS[name].split(":")
+    return getattr(importlib.import_module(module), cls)
 
 
 def build_model(config: TrainConfig, env, seed: int):
@@ -271,6 +305,11 @@ def build_model(config: TrainConfig, env, seed: int):
     return _algo_class(config.algo)(
         "MlpPolicy", env, seed=seed, policy_kwargs=policy_kwargs, device="cpu", verbose=0, **sac
     )
+
+
+def _off_policy(model) -> bool:
+    """Whether ``model`` learns from a replay buffer (SAC, TD3), which a checkpoint must keep."""
+    return hasattr(model, "save_replay_buffer")
 
 
 # ------------------------------------------------------------------------------ the run
@@ -350,6 +389,8 @@ class TrainingRun:
         cfg.pop("episodes")  # a run may be extended
         cfg.pop("seeds")
         cfg.pop("description", None)
+        if cfg.get("env_class") is None:  # the bundle's env: identities from before the option stay valid
+            cfg.pop("env_class", None)
         return {"config": cfg, "seed": self.seed, "code_digest": code_digest("learn")}
 
     def _stale_reason(self, stored: dict[str, Any], ident: dict[str, Any]) -> str:
@@ -467,8 +508,9 @@ class TrainingRun:
         self.ckpt_dir.mkdir(parents=True, exist_ok=True)
         with atomic_path(self.ckpt_dir / "model.zip", suffix=".zip") as tmp:
             model.save(tmp)
-        with atomic_path(self.ckpt_dir / "replay.pkl", suffix=".pkl") as tmp:
-            model.save_replay_buffer(tmp)
+        if _off_policy(model):  # on-policy learners (PPO) keep no replay buffer
+            with atomic_path(self.ckpt_dir / "replay.pkl", suffix=".pkl") as tmp:
+                model.save_replay_buffer(tmp)
         self._write_log()
         write_json_atomic(
             self.ckpt_dir / "state.json",
@@ -494,7 +536,8 @@ class TrainingRun:
             raise FileNotFoundError(f"checkpoint {self.ckpt_dir} has state.json but no model.zip")
         try:
             model = _algo_class(self.config.algo).load(model_path, env=env, device="cpu")
-            model.load_replay_buffer(self.ckpt_dir / "replay.pkl")
+            if _off_policy(model):
+                model.load_replay_buffer(self.ckpt_dir / "replay.pkl")
         except Exception as err:  # SB3 raises many kinds for a damaged zip or pickle
             raise ValueError(f"corrupt checkpoint in {self.ckpt_dir}: {type(err).__name__}: {err}") from None
         log = pd.read_parquet(self.log_path) if self.log_path.exists() else pd.DataFrame(columns=LOG_COLUMNS)
