@@ -157,7 +157,8 @@ def _fly_scripted_sim(args: argparse.Namespace, render: Path | None) -> tuple[di
     if render is not None:
         from invland_lib.sim.render import render_landing_clip
 
-        _note(f"wrote {render_landing_clip(render, args.v, args.phi, tau, my)}")
+        render = render_landing_clip(render, args.v, args.phi, tau, my)  # .mp4 without ffmpeg: a .gif
+        _note(f"wrote {render}")
     record = {
         "v_mps": args.v,
         "phi_deg": args.phi,
@@ -199,7 +200,8 @@ def _fly_policy(args: argparse.Namespace, render: Path | None) -> tuple[dict[str
         env_class=args.env_class,
     )
     if render is not None:
-        _note(f"wrote {render_flight(env, info, seed, render)}")
+        render = render_flight(env, info, seed, render)  # the path written (.mp4 without ffmpeg: a .gif)
+        _note(f"wrote {render}")
     env.close()
     record = {
         "v_mps": args.v,

@@ -44,6 +44,11 @@ def test_help_shows_defaults_and_units_without_restructured_text(capsys):
         main(["--help"])
     top = capsys.readouterr().out
     assert "``" not in top and ":func:" not in top
+    for command in ("fly", "train", "sweep", "export", "study"):
+        with pytest.raises(SystemExit):
+            main([command, "--help"])
+        text = capsys.readouterr().out
+        assert "``" not in text and ":mod:" not in text and ":func:" not in text, command
     with pytest.raises(SystemExit):
         main(["fly", "--help"])
     fly = " ".join(capsys.readouterr().out.split())  # argparse wraps lines
