@@ -25,7 +25,7 @@ from invland_lib.sim.render import RenderUnavailable
 
 MY_MAX_NMM = MotorParams.my_max_nmm  # the one My range, [0, 8] N mm (docs/reference.md §2)
 SCRIPTED_TAU_S = 0.21  # fly's scripted trigger: the README's clean four-leg landing at (2.5 m/s, 60 deg)
-DEFAULT_TRAIN_CONFIG = "quick"  # minutes, not hours: `--config paper` for the paper's 5 x 7000 episodes
+DEFAULT_TRAIN_CONFIG = "quick"  # minutes, not hours; `--config paper` for the paper's run
 
 
 class _Help(argparse.ArgumentDefaultsHelpFormatter):
@@ -351,6 +351,20 @@ def _add_policy_mode(p: argparse.ArgumentParser, prefix: str = "") -> None:
     )
 
 
+def _config_sizes() -> str:
+    """The shipped train configs with their seeds and episodes, read from their YAML files."""
+    import yaml
+
+    from invland_lib.learn.training import CONFIG_DIR, TrainConfig
+
+    sizes = []
+    for path in sorted(CONFIG_DIR.glob("*.yaml")):
+        raw = yaml.safe_load(path.read_text()) or {}
+        seeds, episodes = len(raw.get("seeds", TrainConfig().seeds)), raw.get("episodes", TrainConfig.episodes)
+        sizes.append(f"{path.stem}: {seeds} seed{'s' * (seeds != 1)} x {episodes} episodes")
+    return "; ".join(sizes)
+
+
 def _add_env_class(p: argparse.ArgumentParser, prefix: str = "") -> None:
     p.add_argument(
         "--env-class",
@@ -419,8 +433,7 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument(
         "--config",
         default=DEFAULT_TRAIN_CONFIG,
-        help="train config: a name from invland_lib/learn/configs (quick: 2 seeds x 3000 episodes; paper: "
-        "5 seeds x 7000; sb3_defaults; no_dr) or a YAML path",
+        help=f"train config: a name from invland_lib/learn/configs ({_config_sizes()}) or a YAML path",
     )
     tr.add_argument("--seed", type=SEED, default=None, help="one seed (default: every seed of the config)")
     tr.add_argument("--seeds", type=SEED, nargs="+", default=None, help="several seeds, e.g. --seeds 0 1 2 3 4")

@@ -227,7 +227,12 @@ def test_sweep_result_on_stdout_messages_on_stderr(tmp_path, capsys):
 
 
 # -------------------------------------------------------------------------------------- train
-def test_train_defaults_to_the_quick_config():
+def test_train_defaults_to_the_quick_config(capsys):
+    with pytest.raises(SystemExit):
+        main(["train", "--help"])
+    help_text = " ".join(capsys.readouterr().out.split())
+    assert "quick: 2 seeds x 3000 episodes" in help_text and "paper: 5 seeds x 7000 episodes" in help_text
+    assert "(default: quick)" in help_text
     args = build_parser().parse_args(["train", "--out", "x"])
     assert args.config == "quick"
     cfg = load_config(args.config)
