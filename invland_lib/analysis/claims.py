@@ -1,16 +1,23 @@
 """The paper's claims, judged against what this bundle measured.
 
-* :data:`CLAIMS`: one :class:`Claim` per published result (docs/reference.md §8.1-§8.6). Every
+* :data:`CLAIMS`: one :class:`Claim` per published result (docs/reference.md §8.1-§8.6, §8.8). Every
   published number a claim is judged against comes from :data:`invland_lib.facts.PUBLISHED` or
   :data:`invland_lib.facts.REGIONS`; the tolerances around them (how far off still counts as
-  "holds" or "partly") are this module's constants. A claim's rule text is written from the same
-  :class:`Band` objects its judge uses, so the two cannot disagree.
+  "holds" or "partly") are this module's constants, and every band is two-sided around the
+  published value. A claim's rule text is written from the same :class:`Band` objects its judge
+  uses, so the two cannot disagree.
+* Every claim has a :class:`Source`: the paper's text (with its section), a paper figure (a value
+  read from the figure) or the authors' data (with its docs/reference.md entry). The two
+  conclusions the paper states in words (``velocity_dominant``, ``low_angles_robust``) are
+  claims of their own; ``phi30`` and ``slow_shallow`` are readings of the authors' per-cell data,
+  and :func:`tensions` says where such a reading pulls against the text.
 * :func:`claims`: the claims table for a ``measured`` dict (see
   :func:`invland_lib.analysis.tables.measure_from_data`, or :func:`load_measured` for a JSON file).
 * :data:`VERDICTS`: "holds", "partly", "does not hold", "not tested".
 * :func:`seed_verdicts` and :func:`over_seeds`: the claims one landing sweep decides
   (:data:`SWEEP_CLAIMS`), judged again for the sweep of every trained seed, so a verdict can be
-  read against the spread between training seeds.
+  read against the spread between training seeds; :func:`seed_verdicts_of_cells` does the same
+  from one committed table of every seed's cells (:func:`invland_lib.analysis.tables.seed_cells`).
 """
 
 from __future__ import annotations
@@ -40,7 +47,7 @@ RATE_TOL_HOLDS = 0.07
 RATE_TOL_PARTLY = 0.15
 #: Region bands of Fig. 4a (docs/reference.md §8.3): the "partly" band is the band widened by this.
 REGION_TOL_PARTLY = 0.15
-#: Reward at episode 3000 (docs/reference.md §8.1): at least the paper's value minus this.
+#: Reward at episode 3000 (docs/reference.md §8.1): within this of the paper's value, either side.
 REWARD_TOL_HOLDS = 0.05
 REWARD_TOL_PARTLY = 0.15
 #: Final per-run reward (docs/reference.md §8.1): the published band widened by this.
@@ -48,16 +55,24 @@ FINAL_TOL_HOLDS = 0.02
 FINAL_TOL_PARTLY = 0.06
 #: Flip moment (docs/reference.md §8.2): "partly" from this share of the moment cap up.
 MY_PARTLY_SHARE_OF_CAP = 0.75
-#: Trigger region (docs/reference.md §8.5): the "partly" band is the plotted tau window widened by this, s.
-TRIGGER_REGION_TOL_PARTLY_S = 0.05
 #: phi = 30 column (docs/reference.md §8.3): share of speeds at which it must be the row's lowest cell.
 WEAKEST_SHARE_HOLDS = 0.75
 WEAKEST_SHARE_PARTLY = 0.5
 #: "Mostly two-leg" failures (docs/reference.md §8.3): more than this share; "partly" from the second.
 TWO_LEG_SHARE_HOLDS = 0.5
 TWO_LEG_SHARE_PARTLY = 0.30
-#: Experiments (docs/reference.md §8.4): a simulated cell is "high" when its four-leg rate is at least this.
+#: The Fig. 6 trials (docs/reference.md §8.4): a simulated cell is "high" when its four-leg rate is at least this.
 EXPERIMENT_HIGH_RATE = 0.5
+#: Velocity dominant (docs/reference.md §8.3, paper Sec. IV): the fast and slow rows compared, m/s, and
+#: by how much the fast rows' mean rate must exceed the slow rows'.
+DOMINANT_FAST_V_MPS = 3.0
+DOMINANT_SLOW_V_MPS = 2.0
+DOMINANT_MIN_GAIN = 0.2
+#: Low angles most robust (docs/reference.md §8.3, paper Sec. III-A, IV): the low speeds compared, m/s,
+#: and the low and steep angles, deg.
+ROBUST_V_MAX_MPS = 2.5
+ROBUST_LOW_PHI_MAX_DEG = 52.5
+ROBUST_STEEP_PHI_MIN_DEG = 67.5
 #: Rollout ratio (docs/reference.md §8.6): "holds" within this factor of the paper's ratio, "partly" within the second.
 RATIO_FACTOR_HOLDS = 1.5
 RATIO_FACTOR_PARTLY = 3.0
@@ -120,6 +135,33 @@ def band_rule(what: str, holds: Band, partly: Band, unit: str = "") -> str:
     return f"holds if {what} is {holds.text(unit)}; partly if {partly.text(unit)}; else does not hold"
 
 
+# ------------------------------------------------------------------------------ sources
+PAPER_TEXT, PAPER_FIGURE, AUTHORS_DATA = "paper text", "paper figure", "authors' data"
+#: Where a claim comes from: the paper's words, a value read off one of its figures, or the
+#: authors' data (their repository, bhabas/sar_simulation, docs/reference.md).
+SOURCE_KINDS = (PAPER_TEXT, PAPER_FIGURE, AUTHORS_DATA)
+
+
+@dataclass(frozen=True)
+class Source:
+    """Where a claim comes from: ``kind`` (one of :data:`SOURCE_KINDS`), ``where`` (the paper's
+    section or figure, or what of the authors' data) and ``ref``, its docs/reference.md entry."""
+
+    kind: str
+    where: str
+    ref: str
+
+    def __post_init__(self):
+        if self.kind not in SOURCE_KINDS:
+            raise ValueError(f"source kind must be one of {SOURCE_KINDS}, got {self.kind!r}")
+        if not self.ref.startswith("§"):
+            raise ValueError(f"source ref must be a docs/reference.md entry such as '§8.3', got {self.ref!r}")
+
+    @property
+    def text(self) -> str:
+        return f"{self.kind}, {self.where} (docs/reference.md {self.ref})"
+
+
 # ------------------------------------------------------------------------------ claims
 @dataclass(frozen=True)
 class Claim:
@@ -127,7 +169,8 @@ class Claim:
 
     ``judge(measured)`` returns ``(measured_text, verdict)``; it runs only when every key in
     ``keys`` is present and not NaN/None (otherwise the verdict is "not tested"); ``"a|b"``
-    means either key will do.
+    means either key will do. ``source`` says where the claim comes from; ``against`` names the
+    claims of the paper's text that a reading of the authors' data pulls against (:func:`tensions`).
     """
 
     id: str
@@ -136,6 +179,8 @@ class Claim:
     keys: tuple[str, ...]
     rule: str
     judge: Callable[[Mapping[str, Any]], tuple[str, str]] | None
+    source: Source
+    against: tuple[str, ...] = ()
 
 
 def _values(x: Any) -> list[float]:
@@ -157,8 +202,10 @@ def _band_claim(
     what: str,
     holds: Band,
     partly: Band,
+    source: Source,
     digits: int = 2,
     unit: str = "",
+    against: tuple[str, ...] = (),
 ) -> Claim:
     """A claim judged by where one measured number falls; rule and judge share the bands."""
 
@@ -166,7 +213,7 @@ def _band_claim(
         x = float(m[key])
         return f"{x:.{digits}f}{unit}", verdict_of(x, holds, partly)
 
-    return Claim(id, claim, paper, (key,), band_rule(what, holds, partly, unit), judge)
+    return Claim(id, claim, paper, (key,), band_rule(what, holds, partly, unit), judge, source, against)
 
 
 # --- reward convergence, docs/reference.md §8.1
@@ -228,8 +275,13 @@ def _actions_text(m: Mapping[str, Any], x: float, per_seed_key: str, digits: int
 
 
 def _judge_tau(m: Mapping[str, Any]) -> tuple[str, str]:
+    """The sweep's mean tau at the trigger judged; the policy region's trigger boundary (Fig. 6,
+    docs/reference.md §8.5) measures the same timing, so it is shown beside it and not judged again."""
     x = float(m["tau_trg_mean"])
-    return _actions_text(m, x, "tau_trg_per_seed", 3, " s"), verdict_of(x, TAU_HOLDS, TAU_PARTLY)
+    text = _actions_text(m, x, "tau_trg_per_seed", 3, " s")
+    if is_finite_number(m.get("trigger_boundary_tau_median")):
+        text += f"; policy-region trigger boundary {float(m['trigger_boundary_tau_median']):.3f} s (shown, not judged)"
+    return text, verdict_of(x, TAU_HOLDS, TAU_PARTLY)
 
 
 def _judge_my(m: Mapping[str, Any]) -> tuple[str, str]:
@@ -255,8 +307,8 @@ def _judge_weakest(m: Mapping[str, Any]) -> tuple[str, str]:
     return text, "does not hold"
 
 
-# --- experiments, docs/reference.md §8.4
-def _judge_experiments(m: Mapping[str, Any]) -> tuple[str, str]:
+# --- the trials named in Fig. 6, docs/reference.md §8.4
+def _judge_fig6_trials(m: Mapping[str, Any]) -> tuple[str, str]:
     trials = list(m["experiment_trials"])
     if not trials:
         return "", "not tested"
@@ -276,20 +328,13 @@ def _judge_experiments(m: Mapping[str, Any]) -> tuple[str, str]:
     return text, "does not hold"
 
 
-def _region_claim(id: str, claim: str, band_key: str, side: str) -> Claim:
-    """A Fig. 4a region trend: the mean four-leg rate of the region's cells against its published band.
-
-    ``side`` is "at_most" for a region that mostly fails (only the band's top counts: a lower rate
-    agrees as well) and "at_least" for one that mostly lands (only the band's bottom counts).
-    """
+def _region_claim(id: str, claim: str, band_key: str, source: Source, against: tuple[str, ...] = ()) -> Claim:
+    """A Fig. 4a region trend: the mean four-leg rate of the region's cells against its published
+    band (two-sided); "partly" is the band widened by :data:`REGION_TOL_PARTLY`, within [0, 1]."""
     lo, hi = PUBLISHED[band_key]
     label = REGIONS[id].label
-    if side == "at_most":
-        holds, partly = Band(hi=hi), Band(hi=_r(hi + REGION_TOL_PARTLY))
-    elif side == "at_least":
-        holds, partly = Band(lo), Band(_r(lo - REGION_TOL_PARTLY))
-    else:
-        raise ValueError(f"side must be 'at_most' or 'at_least', got {side!r}")
+    holds = Band(float(lo), float(hi))
+    partly = Band(max(0.0, _r(lo - REGION_TOL_PARTLY)), min(1.0, _r(hi + REGION_TOL_PARTLY)))
     return _band_claim(
         id,
         claim.format(label=label),
@@ -298,7 +343,39 @@ def _region_claim(id: str, claim: str, band_key: str, side: str) -> Claim:
         f"the mean four-leg rate of the cells with {label}",
         holds,
         partly,
+        source,
+        against=against,
     )
+
+
+# --- the paper's two stated conclusions, docs/reference.md §8.3 (paper Sec. III-A, Sec. IV)
+def _judge_velocity_dominant(m: Mapping[str, Any]) -> tuple[str, str]:
+    """Paper Sec. IV: "flight velocity was the dominant factor in landing success". Over the grid's
+    cells, the four-leg rate must rank with V more strongly than with phi (Spearman, in magnitude),
+    and the cells at V >= 3.0 m/s must land at least 0.2 more often, on average, than those at
+    V <= 2.0 m/s. Both: holds; one: partly; neither: does not hold."""
+    rho_v, rho_phi, gain = float(m["rate_v_spearman"]), float(m["rate_phi_spearman"]), float(m["fast_minus_slow"])
+    ranks = abs(rho_v) > abs(rho_phi)
+    gains = gain >= DOMINANT_MIN_GAIN
+    text = (
+        f"Spearman with V {rho_v:+.2f}, with phi {rho_phi:+.2f}; mean at V >= {DOMINANT_FAST_V_MPS:g} minus "
+        f"mean at V <= {DOMINANT_SLOW_V_MPS:g} m/s: {gain:+.2f}"
+    )
+    return text, "holds" if ranks and gains else "partly" if ranks or gains else "does not hold"
+
+
+def _judge_low_angles(m: Mapping[str, Any]) -> tuple[str, str]:
+    """Paper Sec. III-A: "in cases with a primarily vertical flight, a large flight velocity ... was
+    needed to achieve reliable inverted landing success. However, a large increase in robustness can
+    be observed in flight trajectories with a lower flight angle"; Sec. IV: "low flight angles
+    exhibited the greatest robustness". Among the cells at V <= 2.5 m/s, the mean four-leg rate at
+    phi <= 52.5 deg must exceed the mean at phi >= 67.5 deg: holds if it does, else does not hold."""
+    d = float(m["low_minus_steep_at_low_v"])
+    text = (
+        f"at V <= {ROBUST_V_MAX_MPS:g} m/s, mean at phi <= {ROBUST_LOW_PHI_MAX_DEG:g} minus mean at "
+        f"phi >= {ROBUST_STEEP_PHI_MIN_DEG:g} deg: {d:+.2f}"
+    )
+    return text, "holds" if d > 0 else "does not hold"
 
 
 # --- rollout ratio, docs/reference.md §8.6, §13 (in percent)
@@ -326,7 +403,12 @@ def _judge_ratio(m: Mapping[str, Any]) -> tuple[str, str]:
 
 REWARD_AT = float(PUBLISHED["reward_at_3000"])
 RATE_MEAN, RATE_MEDIAN = float(PUBLISHED["rate_mean"]), float(PUBLISHED["rate_median"])
-TRIGGER_REGION_BAND = tuple(PUBLISHED["trigger_region_tau_band_s"])
+#: The grid mean's and median's "holds" bands: one tolerance for both, here and in the fidelity targets.
+RATE_MEAN_HOLDS = around(RATE_MEAN, RATE_TOL_HOLDS)
+RATE_MEDIAN_HOLDS = around(RATE_MEDIAN, RATE_TOL_HOLDS)
+
+#: The claim of the paper's text that the phi = 30 and slow_shallow readings pull against.
+LOW_ANGLES = "low_angles_robust"
 
 CLAIMS: tuple[Claim, ...] = (
     _band_claim(
@@ -335,8 +417,9 @@ CLAIMS: tuple[Claim, ...] = (
         f"{REWARD_AT:g} at episode {CONVERGENCE_EPISODES} (5-run mean)",
         "reward_at_3000",
         f"the mean over seeds of the trailing-mean reward at episode {CONVERGENCE_EPISODES}",
-        Band(_r(REWARD_AT - REWARD_TOL_HOLDS)),
-        Band(_r(REWARD_AT - REWARD_TOL_PARTLY)),
+        around(REWARD_AT, REWARD_TOL_HOLDS),
+        around(REWARD_AT, REWARD_TOL_PARTLY),
+        Source(AUTHORS_DATA, "the mean curve of Fig. 3, per episode", "§8.1"),
     ),
     Claim(
         "convergence",
@@ -347,6 +430,7 @@ CLAIMS: tuple[Claim, ...] = (
         "partly if some do, or all do later; not tested if none did and every run was shorter than "
         f"{CONVERGENCE_EPISODES} episodes; else does not hold",
         _judge_convergence,
+        Source(PAPER_TEXT, "Sec. III-A and the Fig. 3 caption", "§8.1"),
     ),
     Claim(
         "final_reward",
@@ -356,6 +440,7 @@ CLAIMS: tuple[Claim, ...] = (
         f"holds if every run's final trailing mean is {FINAL_HOLDS.text()}; partly if their mean is "
         f"{FINAL_PARTLY.text()}; else does not hold",
         _judge_final,
+        Source(AUTHORS_DATA, "the final reward of each training run", "§8.1"),
     ),
     Claim(
         "tau_trg",
@@ -363,8 +448,10 @@ CLAIMS: tuple[Claim, ...] = (
         f"{TAU_HOLDS.lo:g}-{TAU_HOLDS.hi:g} s (mean {PUBLISHED['tau_trg_mean_s']:g})",
         ("tau_trg_mean",),
         band_rule("the mean tau at trigger over triggered sweep trials", TAU_HOLDS, TAU_PARTLY, " s")
-        + " (the partly band is the tau window of the paper's Fig. 6)",
+        + " (the partly band is the tau window of the paper's Fig. 6 policy region; its trigger boundary is "
+        "shown beside the sweep's tau, not judged again)",
         _judge_tau,
+        Source(AUTHORS_DATA, "tau at the flip per trial; Fig. 6 for the partly band", "§8.2, §8.5"),
     ),
     Claim(
         "my",
@@ -373,6 +460,7 @@ CLAIMS: tuple[Claim, ...] = (
         ("my_mean",),
         band_rule("the mean My at trigger", MY_HOLDS, MY_PARTLY, " N mm"),
         _judge_my,
+        Source(PAPER_TEXT, "Sec. III-A (the band: the authors' data)", "§8.2"),
     ),
     _band_claim(
         "rate_mean",
@@ -380,8 +468,9 @@ CLAIMS: tuple[Claim, ...] = (
         f"about {RATE_MEAN:g}",
         "rate_mean",
         "the grid mean",
-        around(RATE_MEAN, RATE_TOL_HOLDS),
+        RATE_MEAN_HOLDS,
         around(RATE_MEAN, RATE_TOL_PARTLY),
+        Source(AUTHORS_DATA, "the per-cell rates behind Fig. 4a", "§8.3"),
     ),
     _band_claim(
         "rate_median",
@@ -389,14 +478,48 @@ CLAIMS: tuple[Claim, ...] = (
         f"about {RATE_MEDIAN:g}",
         "rate_median",
         "the grid median",
-        around(RATE_MEDIAN, RATE_TOL_HOLDS),
+        RATE_MEDIAN_HOLDS,
         around(RATE_MEDIAN, RATE_TOL_PARTLY),
+        Source(AUTHORS_DATA, "the per-cell rates behind Fig. 4a", "§8.3"),
     ),
-    _region_claim("slow_steep", "Slow and steep approaches ({label}) mostly fail", "slow_steep_band", "at_most"),
+    Claim(
+        "velocity_dominant",
+        "Flight velocity is the dominant factor in landing success",
+        "“flight velocity was the dominant factor in landing success”",
+        ("fast_minus_slow", "rate_v_spearman", "rate_phi_spearman"),
+        "holds if, over the grid's cells, the four-leg rate's Spearman correlation with V is larger in magnitude "
+        f"than with phi and the mean rate at V >= {DOMINANT_FAST_V_MPS:g} m/s exceeds the mean at "
+        f"V <= {DOMINANT_SLOW_V_MPS:g} m/s by >= {DOMINANT_MIN_GAIN:g}; partly if one of the two; else does not hold",
+        _judge_velocity_dominant,
+        Source(PAPER_TEXT, "Sec. IV", "§8.3"),
+    ),
+    Claim(
+        LOW_ANGLES,
+        "Near-vertical flight needs speed; low flight angles are the most robust",
+        "“low flight angles exhibited the greatest robustness”",
+        ("low_minus_steep_at_low_v",),
+        f"holds if, among the cells at V <= {ROBUST_V_MAX_MPS:g} m/s, the mean four-leg rate at "
+        f"phi <= {ROBUST_LOW_PHI_MAX_DEG:g} deg exceeds the mean at phi >= {ROBUST_STEEP_PHI_MIN_DEG:g} deg; "
+        "else does not hold",
+        _judge_low_angles,
+        Source(PAPER_TEXT, "Sec. III-A and Sec. IV", "§8.3"),
+    ),
     _region_claim(
-        "slow_shallow", "At low speed, landings are best at middle angles ({label})", "slow_shallow_band", "at_least"
+        "slow_steep",
+        "Slow and steep approaches ({label}) mostly fail",
+        "slow_steep_band",
+        Source(PAPER_FIGURE, "Fig. 4a", "§8.3"),
     ),
-    _region_claim("fast", "Fast approaches ({label}) mostly land", "fast_band", "at_least"),
+    _region_claim(
+        "slow_shallow",
+        "At low speed, landings are best at middle angles ({label})",
+        "slow_shallow_band",
+        Source(AUTHORS_DATA, "a reading of the per-cell rates behind Fig. 4a", "§8.3, §8.8"),
+        against=(LOW_ANGLES,),
+    ),
+    _region_claim(
+        "fast", "Fast approaches ({label}) mostly land", "fast_band", Source(PAPER_FIGURE, "Fig. 4a", "§8.3")
+    ),
     Claim(
         "phi30",
         f"phi = {WEAKEST_PHI_DEG:g} deg is the weakest column at every speed",
@@ -406,6 +529,8 @@ CLAIMS: tuple[Claim, ...] = (
         f"phi = {WEAKEST_PHI_DEG:g} is the lowest (or tied) cell at >= {100 * WEAKEST_SHARE_HOLDS:g}% of speeds; "
         f"partly if only one of the two (share >= {100 * WEAKEST_SHARE_PARTLY:g}%); else does not hold",
         _judge_weakest,
+        Source(AUTHORS_DATA, "a reading of the per-cell rates behind Fig. 4a", "§8.3, §8.8, §12"),
+        against=(LOW_ANGLES,),
     ),
     _band_claim(
         "two_leg_failures",
@@ -413,31 +538,21 @@ CLAIMS: tuple[Claim, ...] = (
         "most failures are two-leg contacts",
         "two_leg_share_of_failures",
         "the share of two-leg landings among the non-four-leg sweep trials",
-        Band(TWO_LEG_SHARE_HOLDS, lo_open=True),
-        Band(TWO_LEG_SHARE_PARTLY),
+        Band(TWO_LEG_SHARE_HOLDS, 1.0, lo_open=True),
+        Band(TWO_LEG_SHARE_PARTLY, 1.0),
+        Source(PAPER_TEXT, "Sec. III-A", "§8.3"),
     ),
     Claim(
-        "experiments",
-        "Real trials match the simulated map (the three named trials of Fig. 6)",
-        "high-rate regions gave four-leg, low-rate regions two-leg landings",
+        "fig6_trials",
+        "The three real trials named in Fig. 6 land as the simulated map at their cells predicts",
+        "(a) 2.25 m/s 70 deg two-leg; (b) 2.75 m/s 40 deg and (c) 2.50 m/s 40 deg four-leg",
         ("experiment_trials",),
         f"a trial agrees when its outcome is four-leg and the nearest simulated cell's four-leg rate is "
         f">= {EXPERIMENT_HIGH_RATE:g}, or it is not four-leg and the rate is < {EXPERIMENT_HIGH_RATE:g}; holds if "
         "all agree; partly if at least half agree or every four-leg trial's cell rate exceeds every other "
-        "trial's; else does not hold",
-        _judge_experiments,
-    ),
-    _band_claim(
-        "trigger_region",
-        "Trigger region of the policy in (theta_x, tau, D_ceil) (Fig. 6)",
-        f"tau {TRIGGER_REGION_BAND[0]:g}-{TRIGGER_REGION_BAND[1]:g} s",
-        "trigger_boundary_tau_median",
-        "the largest tau at which the mean tanh(mu_Trg) reaches the threshold, as a median over the "
-        "(D_ceil, theta_x) columns of the policy-region grid,",
-        Band(*TRIGGER_REGION_BAND),
-        widened(TRIGGER_REGION_BAND, TRIGGER_REGION_TOL_PARTLY_S),
-        digits=3,
-        unit=" s",
+        "trial's; else does not hold (Fig. 4b's markers are not in the reference, so they are not judged)",
+        _judge_fig6_trials,
+        Source(PAPER_TEXT, "the Fig. 6 caption and Sec. III-B", "§8.4"),
     ),
     Claim(
         "pgpe_rollouts",
@@ -456,17 +571,22 @@ CLAIMS: tuple[Claim, ...] = (
         + f"; when no SAC seed converged, does not hold if even its run length gives > {RATIO_PARTLY.hi:g}%, "
         "else not tested",
         _judge_ratio,
+        Source(PAPER_TEXT, "Sec. III-A", "§8.6"),
     ),
 )
+CLAIM_IDS = tuple(c.id for c in CLAIMS)
+
+
+COLUMNS = ["claim", "paper", "source", "source_kind", "measured", "verdict", "rule", "id"]
 
 
 def claims(measured: Mapping[str, Any]) -> pd.DataFrame:
     """Judge each of the paper's claims (:data:`CLAIMS`) against ``measured``.
 
-    Returns columns ``claim, paper, measured, verdict, rule, id`` with verdict one of
-    :data:`VERDICTS`. A claim whose keys are missing (or None/NaN) is "not tested". Keys of
-    ``measured`` (all optional; :func:`invland_lib.analysis.tables.measure_from_data` fills them
-    from a profile's tables):
+    Returns :data:`COLUMNS` (``claim, paper, source, source_kind, measured, verdict, rule, id``)
+    with verdict one of :data:`VERDICTS` and ``source_kind`` one of :data:`SOURCE_KINDS`. A claim
+    whose keys are missing (or None/NaN) is "not tested". Keys of ``measured`` (all optional;
+    :func:`invland_lib.analysis.tables.measure_from_data` fills them from a profile's tables):
 
     ==============================  ===========================================================
     key                             meaning
@@ -490,8 +610,13 @@ def claims(measured: Mapping[str, Any]) -> pd.DataFrame:
     ``weakest_phi``                 phi of the column with the lowest mean four-leg rate, deg
     ``phi30_weakest_share``         share of speeds at which the phi = 30 cell is the row's lowest
     ``two_leg_share_of_failures``   share of non-four-leg sweep trials that were two-leg landings
+    ``rate_v_spearman``             Spearman correlation over the cells of the four-leg rate with V
+    ``rate_phi_spearman``           the same with phi
+    ``fast_minus_slow``             mean four-leg rate at V >= 3.0 minus the mean at V <= 2.0 m/s
+    ``low_minus_steep_at_low_v``    at V <= 2.5 m/s: mean rate at phi <= 52.5 minus at phi >= 67.5 deg
     ``experiment_trials``           list of {trial_id, V_mps, phi_deg, outcome, sim_four_leg_rate}
     ``trigger_boundary_tau_median`` median over (D_ceil, theta_x) of the largest triggering tau, s
+                                    (shown beside ``tau_trg``, not judged)
     ``pgpe_rollout_ratio``          SAC (to convergence) / EPHE rollouts over the claim's grid (``CLAIM_GRID``)
     ``pgpe_rollout_ratio_min``      its lower bound (SAC's run length) when no SAC seed converged
     ``pgpe_rollouts``               dict: ``per_condition_rollouts``, ``sac_rollouts``, ``level``,
@@ -513,9 +638,18 @@ def claims(measured: Mapping[str, Any]) -> pd.DataFrame:
         if verdict not in VERDICTS:
             raise RuntimeError(f"claim {c.id!r} gave verdict {verdict!r}, not one of {VERDICTS}")
         rows.append(
-            {"claim": c.claim, "paper": c.paper, "measured": text, "verdict": verdict, "rule": c.rule, "id": c.id}
+            {
+                "claim": c.claim,
+                "paper": c.paper,
+                "source": c.source.text,
+                "source_kind": c.source.kind,
+                "measured": text,
+                "verdict": verdict,
+                "rule": c.rule,
+                "id": c.id,
+            }
         )
-    return pd.DataFrame(rows, columns=["claim", "paper", "measured", "verdict", "rule", "id"])
+    return pd.DataFrame(rows, columns=COLUMNS)
 
 
 #: The claims whose measured values come from one landing sweep alone (its rates and trials,
@@ -526,46 +660,127 @@ SWEEP_CLAIMS = (
     "my",
     "rate_mean",
     "rate_median",
+    "velocity_dominant",
+    LOW_ANGLES,
     "slow_steep",
     "slow_shallow",
     "fast",
     "phi30",
     "two_leg_failures",
 )
+SEED_VERDICT_COLUMNS = ["id", "seed", "chosen", "value", "measured", "verdict"]
+#: The rule that picks the one policy per preset that the claims table judges (the pipeline's).
+CHOSEN_SEED_RULE = "the seed with the highest final training reward"
 
 
-def seed_verdicts(runs: Iterable[tuple[int, bool, pd.DataFrame, pd.DataFrame]]) -> pd.DataFrame:
+def seed_verdicts(runs: Iterable[tuple[int, bool, pd.DataFrame, pd.DataFrame | None]]) -> pd.DataFrame:
     """The :data:`SWEEP_CLAIMS` judged for each trained seed's own sweep.
 
     ``runs`` holds ``(seed, chosen, rates, trials)``: a seed's landing-rate and trial tables under
-    one preset, ``chosen`` marking the policy the claims table judges. Columns ``id``, ``seed``,
-    ``chosen``, ``measured`` and ``verdict``, one row per claim and seed.
+    one preset (``trials`` may be None: the per-cell rates then give the trigger and failure
+    figures, :func:`invland_lib.analysis.tables.sweep_measures`), ``chosen`` marking the policy
+    the claims table judges. Columns :data:`SEED_VERDICT_COLUMNS`, one row per claim and seed;
+    ``value`` is the claim's first measured number (its first key), whose range over the seeds
+    :func:`over_seeds` gives.
     """
     rows = []
+    by_id = {c.id: c for c in CLAIMS}
     for seed, chosen, rates, trials in runs:
-        table = claims(sweep_measures(rates, trials))
+        measures = sweep_measures(rates, trials)
+        table = claims(measures)
         for r in table[table["id"].isin(SWEEP_CLAIMS)].itertuples():
+            key = by_id[r.id].keys[0].split("|")[0]  # the claim's first number: its range over seeds
+            value = float(measures[key]) if is_finite_number(measures.get(key)) else math.nan
             rows.append(
-                {"id": r.id, "seed": int(seed), "chosen": bool(chosen), "measured": r.measured, "verdict": r.verdict}
+                {
+                    "id": r.id,
+                    "seed": int(seed),
+                    "chosen": bool(chosen),
+                    "value": value,
+                    "measured": r.measured,
+                    "verdict": r.verdict,
+                }
             )
     if not rows:
         raise ValueError("seed_verdicts needs at least one run")
-    table = pd.DataFrame(rows, columns=["id", "seed", "chosen", "measured", "verdict"])
+    table = pd.DataFrame(rows, columns=SEED_VERDICT_COLUMNS)
     twice = sorted({int(x) for x in table.loc[table.duplicated(["id", "seed"]), "seed"]})
     if twice:
         raise ValueError(f"a seed is given twice: {twice}")
     return table
 
 
+def seed_verdicts_of_cells(cells: pd.DataFrame, preset: str) -> pd.DataFrame | None:
+    """:func:`seed_verdicts` of the seeds of ``preset`` in a table of every seed's cells
+    (:func:`invland_lib.analysis.tables.seed_cells`); None when the table has no seed of it."""
+    missing = [c for c in ("preset", "seed", "chosen") if c not in cells.columns]
+    if missing:
+        raise ValueError(f"seed cells table lacks column(s) {missing}; pass tables.seed_cells()")
+    runs = cells[cells["preset"] == preset]
+    if runs.empty:
+        return None
+    return seed_verdicts(
+        (int(seed), bool(grp["chosen"].iloc[0]), grp.reset_index(drop=True), None)
+        for seed, grp in runs.groupby("seed", sort=True)
+    )
+
+
 def over_seeds(verdicts: pd.DataFrame) -> dict[str, str]:
-    """Per claim id of a :func:`seed_verdicts` table, how its verdicts fall over the seeds, e.g.
-    "holds 1, partly 3, does not hold 1 (of 5 seeds)"."""
+    """Per claim id of a :func:`seed_verdicts` table, the range of its value and how its verdicts
+    fall over the seeds, e.g. "0.71-0.77 over 5 seeds: holds 1, partly 4"."""
     out = {}
     for claim_id, grp in verdicts.groupby("id", sort=False):
         counts = grp["verdict"].value_counts()
-        parts = [f"{v} {int(counts[v])}" for v in VERDICTS if v in counts]
-        out[str(claim_id)] = f"{', '.join(parts)} (of {len(grp)} seed{'' if len(grp) == 1 else 's'})"
+        parts = ", ".join(f"{v} {int(counts[v])}" for v in VERDICTS if v in counts)
+        n = f"{len(grp)} seed{'' if len(grp) == 1 else 's'}"
+        values = grp["value"].dropna().to_numpy(float) if "value" in grp.columns else np.array([])
+        if values.size:
+            lo, hi = f"{values.min():.3g}", f"{values.max():.3g}"
+            out[str(claim_id)] = f"{lo if lo == hi else f'{lo} to {hi}'} over {n}: {parts}"
+        else:
+            out[str(claim_id)] = f"{parts} (of {n})"
     return out
+
+
+def tensions(table: pd.DataFrame) -> list[dict[str, str]]:
+    """Where a reading of the authors' data pulls against a claim of the paper's text: one entry
+    per pair of a :func:`claims` table (``claim``, ``against``, and each one's source and verdict),
+    whatever the verdicts. The phi = 30 and slow_shallow readings put the weakest or not the best
+    cells at the lowest angles, which the text calls the most robust (docs/reference.md §8.8)."""
+    rows = table.set_index("id")
+    out = []
+    for c in CLAIMS:
+        for other in c.against:
+            if c.id in rows.index and other in rows.index:
+                out.append(
+                    {
+                        "claim": c.id,
+                        "claim_source": str(rows.loc[c.id, "source"]),
+                        "claim_verdict": str(rows.loc[c.id, "verdict"]),
+                        "against": other,
+                        "against_source": str(rows.loc[other, "source"]),
+                        "against_verdict": str(rows.loc[other, "verdict"]),
+                    }
+                )
+    return out
+
+
+def describe_tensions(table: pd.DataFrame) -> str:
+    """The :func:`tensions` of a claims table in one generated paragraph ("" when there are none)."""
+    items = tensions(table)
+    if not items:
+        return ""
+    parts = [
+        f"`{t['claim']}` ({t['claim_source']}; {t['claim_verdict']}) pulls against `{t['against']}` "
+        f"({t['against_source']}; {t['against_verdict']})"
+        for t in items
+    ]
+    return (
+        "Readings of the authors' data that pull against the paper's text: "
+        + "; ".join(parts)
+        + ". The text calls the lowest angles the most robust, while these readings put the weakest column, "
+        "or not the best cells, at the lowest angle; a verdict on one is no verdict on the other."
+    )
 
 
 def with_over_seeds(table: pd.DataFrame, verdicts: pd.DataFrame | None) -> pd.DataFrame:

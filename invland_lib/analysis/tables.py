@@ -10,7 +10,9 @@
   trigger boundary off it.
 * :func:`measure_from_data`: the ``measured`` dict that :func:`invland_lib.analysis.claims.claims`
   judges, from the tables the notebooks write into ``data/`` for one profile;
-  :func:`sweep_measures` is its part that one landing sweep gives.
+  :func:`sweep_measures` is its part that one landing sweep gives (from its per-cell rates alone
+  when its trials are not at hand), and :func:`seed_cells` the committable table of every trained
+  seed's cells that the claims over seeds read.
 """
 
 from __future__ import annotations
@@ -211,11 +213,68 @@ def trigger_boundary_tau(region: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def spearman(x, y) -> float:
+    """Spearman's rank correlation of two equal-length sequences (ties get their mean rank); NaN
+    when either is constant."""
+    a, b = pd.Series(np.asarray(x, float)).rank(), pd.Series(np.asarray(y, float)).rank()
+    if len(a) != len(b):
+        raise ValueError(f"spearman needs sequences of one length, got {len(a)} and {len(b)}")
+    if len(a) < 2 or a.nunique() < 2 or b.nunique() < 2:
+        return math.nan
+    return float(np.corrcoef(a, b)[0, 1])
+
+
+def conclusion_measures(rates: pd.DataFrame) -> dict[str, float]:
+    """The figures that judge the paper's two stated conclusions (docs/reference.md §8.3), of a
+    landing-rate table: the four-leg rate's Spearman correlation over the cells with V and with phi,
+    the mean at V >= 3.0 m/s minus the mean at V <= 2.0 m/s, and, among the cells at V <= 2.5 m/s,
+    the mean at phi <= 52.5 deg minus the mean at phi >= 67.5 deg (the limits:
+    :mod:`invland_lib.analysis.claims`). A figure whose cells the grid lacks is left out."""
+    from invland_lib.analysis import claims as c  # the limits live beside the rules that use them
+
+    v, phi, r = (rates[k].to_numpy(float) for k in ("v_mps", "phi_deg", "four_leg_rate"))
+    m: dict[str, float] = {}
+    rho_v, rho_phi = spearman(r, v), spearman(r, phi)
+    if math.isfinite(rho_v) and math.isfinite(rho_phi):
+        m["rate_v_spearman"], m["rate_phi_spearman"] = rho_v, rho_phi
+    fast, slow = r[v >= c.DOMINANT_FAST_V_MPS - 1e-9], r[v <= c.DOMINANT_SLOW_V_MPS + 1e-9]
+    if fast.size and slow.size:
+        m["fast_minus_slow"] = float(fast.mean() - slow.mean())
+    low_v = v <= c.ROBUST_V_MAX_MPS + 1e-9
+    low = r[low_v & (phi <= c.ROBUST_LOW_PHI_MAX_DEG + 1e-9)]
+    steep = r[low_v & (phi >= c.ROBUST_STEEP_PHI_MIN_DEG - 1e-9)]
+    if low.size and steep.size:
+        m["low_minus_steep_at_low_v"] = float(low.mean() - steep.mean())
+    return m
+
+
+def cell_trigger_measures(rates: pd.DataFrame) -> dict[str, float]:
+    """The trigger and failure figures of a sweep from its per-cell rates alone (no trial table):
+    the mean tau and My at the trigger over the triggered trials (each cell's mean weighted by its
+    triggered trials) and the two-leg share of the non-four-leg trials. The same numbers as from the
+    trials, since a cell's means cover its triggered trials and the two classes exclude each other."""
+    n = rates["n"].to_numpy(float)
+    m: dict[str, float] = {}
+    if {"trigger_rate", "mean_tau_trg_s", "mean_my_nmm"} <= set(rates.columns):
+        w = n * rates["trigger_rate"].to_numpy(float)
+        tau, my = rates["mean_tau_trg_s"].to_numpy(float), rates["mean_my_nmm"].to_numpy(float)
+        ok = (w > 0) & np.isfinite(tau) & np.isfinite(my)
+        if ok.any():
+            m["tau_trg_mean"] = float(np.sum(w[ok] * tau[ok]) / np.sum(w[ok]))
+            m["my_mean"] = float(np.sum(w[ok] * my[ok]) / np.sum(w[ok]))
+    failures = float(np.sum(n * (1.0 - rates["four_leg_rate"].to_numpy(float))))
+    if failures > 0.5 and "two_leg_rate" in rates.columns:
+        m["two_leg_share_of_failures"] = float(np.sum(n * rates["two_leg_rate"].to_numpy(float)) / failures)
+    return m
+
+
 def sweep_measures(rates: pd.DataFrame | None, trials: pd.DataFrame | None = None) -> dict[str, Any]:
     """The ``measured`` keys of one policy's landing sweep: from its per-cell ``rates`` the grid's
-    mean and median, the region means, the weakest column and how often phi = 30 is a row's lowest
-    cell; from its ``trials`` the mean tau and My at the trigger and the two-leg share of the
-    failures. Either table may be None (its keys are left out)."""
+    mean and median, the region means, the weakest column, how often phi = 30 is a row's lowest
+    cell and the figures of the paper's two conclusions (:func:`conclusion_measures`); from its
+    ``trials`` the mean tau and My at the trigger and the two-leg share of the failures (from the
+    rates, :func:`cell_trigger_measures`, when ``trials`` is None). Either table may be None (its
+    keys are left out)."""
     m: dict[str, Any] = {}
     if rates is not None:
         s = summarize_rates(rates)
@@ -233,7 +292,12 @@ def sweep_measures(rates: pd.DataFrame | None, trials: pd.DataFrame | None = Non
             wide = rates.pivot_table(index="v_mps", columns="phi_deg", values="four_leg_rate")
             col_weak = wide.columns[np.isclose(wide.columns.to_numpy(float), PUBLISHED["weakest_phi_deg"])][0]
             m["phi30_weakest_share"] = float((wide[col_weak] <= wide.min(axis=1) + 1e-12).mean())
+        m.update(conclusion_measures(rates))
         m["n_cells"] = int(len(rates))
+        if trials is None:
+            m.update(cell_trigger_measures(rates))
+            if "tau_trg_mean" in m:
+                m["actions_source"] = "landing sweep"
     if trials is not None:
         trig = trials[trials["triggered"].astype(bool)]
         if len(trig):
@@ -245,6 +309,46 @@ def sweep_measures(rates: pd.DataFrame | None, trials: pd.DataFrame | None = Non
             m["two_leg_share_of_failures"] = float(failures["two_leg"].astype(bool).mean())
         m["n_trials"] = int(len(trials))
     return m
+
+
+#: The per-cell columns of a landing-rate table that the sweep's claims read (:func:`sweep_measures`
+#: without trials): :func:`seed_cells` keeps these, and a table of them is small enough to commit.
+SEED_CELL_COLUMNS = (
+    "v_mps",
+    "phi_deg",
+    "n",
+    "four_leg_rate",
+    "two_leg_rate",
+    "trigger_rate",
+    "mean_tau_trg_s",
+    "mean_my_nmm",
+)
+
+
+def seed_cells(runs: Iterable[tuple[str, int, bool, pd.DataFrame]]) -> pd.DataFrame:
+    """Every trained seed's landing-rate cells in one table, the input of the claims over seeds
+    (:func:`invland_lib.analysis.claims.seed_verdicts_of_cells`): ``runs`` holds ``(preset, seed,
+    chosen, rates)``; columns ``preset, seed, chosen`` and :data:`SEED_CELL_COLUMNS`."""
+    frames = []
+    for preset, seed, chosen, rates in runs:
+        missing = [c for c in SEED_CELL_COLUMNS if c not in rates.columns]
+        if missing:
+            raise ValueError(f"landing-rate table of {preset} seed {seed} lacks column(s) {missing}")
+        part = rates[list(SEED_CELL_COLUMNS)].copy()
+        part.insert(0, "chosen", bool(chosen))
+        part.insert(0, "seed", int(seed))
+        part.insert(0, "preset", str(preset))
+        frames.append(part)
+    if not frames:
+        raise ValueError("seed_cells needs at least one run")
+    table = pd.concat(frames, ignore_index=True)
+    per = table.drop_duplicates(["preset", "seed"])
+    if len(per) != len(frames):
+        raise ValueError("a (preset, seed) is given twice")
+    chosen = per.groupby("preset")["chosen"].sum()
+    if (chosen != 1).any():
+        raise ValueError(f"each preset needs exactly one chosen seed: {chosen.to_dict()}")
+    return table
 
 
 def measure_from_data(data_dir: str | os.PathLike[str], profile: str) -> dict[str, Any]:
