@@ -64,7 +64,6 @@ def summary_inputs(data: Path, profile: str) -> list[Path]:
         f"landing_rates_scripted_{p}.parquet",
         f"landing_rates_authors_gazebo_{p}.parquet",
         f"seed_trends_{p}.parquet",
-        f"fidelity_whatif_{p}.parquet",
         f"twin_comparison_{p}.parquet",
         f"twin_trials_{p}.csv",
         f"robustness_{p}.parquet",
@@ -102,36 +101,6 @@ def cells_at_least_as_good(learned: pd.DataFrame, scripted: pd.DataFrame) -> flo
     if merged.isna().any().any() or len(merged) != len(learned):
         raise ResultsError("the learned and scripted landing-rate tables cover different (V, phi) cells")
     return float((merged["four_leg_rate_x"] >= merged["four_leg_rate_y"] - 1e-12).mean())
-
-
-def whatif_summary(table: pd.DataFrame) -> dict[str, float]:
-    """The recounts' figures the README gives (:mod:`invland_lib.analysis.whatif`): per target trend,
-    whether it misses as counted and the least and largest loss that puts it on target (NaN: none);
-    the losses at which every trend that misses, and can be put on target, is on target at once;
-    the prop-strike share and the trends with prop-strike landings counted as failures."""
-    from invland_lib.analysis import whatif
-    from invland_lib.analysis.fidelity import TARGETS
-
-    out: dict[str, float] = {}
-
-    def span(losses: list[float], key: str) -> None:
-        out[f"{key}.lo"], out[f"{key}.hi"] = (min(losses), max(losses)) if losses else (math.nan, math.nan)
-
-    at0 = table[table["loss"] == 0.0].set_index(["counting", "trend"])["value"]
-    missed_trends = {t.trend for t in whatif.missed_targets(table)}
-    reachable = []
-    for t in TARGETS:
-        missed = t.trend in missed_trends
-        out[f"whatif.{t.trend}.missed"] = float(missed)
-        met = whatif.met_losses(table, t.trend)
-        span(met, f"whatif.{t.trend}")
-        out[f"whatif.{t.trend}.strikes_fail"] = float(at0[(whatif.STRIKES_FAIL, t.trend)])
-        if missed and met:
-            reachable.append(t.trend)
-    span(whatif.all_met_losses(table, whatif.AS_COUNTED, reachable) if reachable else [], "whatif.joint")
-    out["whatif.strike_share"] = float(table["strike_share"].iloc[0])
-    out["whatif.max_loss"] = float(table["loss"].max())
-    return out
 
 
 def build_summary(data: Path, profile: str) -> dict[str, float]:
@@ -186,9 +155,6 @@ def build_summary(data: Path, profile: str) -> dict[str, float]:
             for trend in SEED_TRENDS:
                 out[f"seeds.{preset}.{trend}.min"] = float(grp[trend].min())
                 out[f"seeds.{preset}.{trend}.max"] = float(grp[trend].max())
-    whatif_path = data / f"fidelity_whatif_{profile}.parquet"
-    if whatif_path.is_file():  # notebook 09_fidelity's recounts of the authors_gazebo trials
-        out.update(whatif_summary(pd.read_parquet(whatif_path)))
     failures = trials[~trials["four_leg"].astype(bool)]
     out["map.two_leg_share_of_failures"] = float(failures["two_leg"].astype(bool).mean()) if len(failures) else math.nan
     out["map.domain_randomization"] = float(
@@ -322,11 +288,6 @@ def _pct(x: float) -> str:
     return "n/a" if not math.isfinite(x) else f"{100 * x:.0f}%"
 
 
-def _loss(x: float) -> str:
-    """A share of trials lost, at the recounts' 2.5 % resolution ("7.5%")."""
-    return "n/a" if not math.isfinite(x) else f"{100 * x:g}%"
-
-
 def _ep(x: float) -> str:
     return "never" if not math.isfinite(x) else f"{x:.0f}"
 
@@ -377,7 +338,8 @@ def _learning(s: Mapping[str, float], prov: Mapping[str, Any]) -> str:
         longer = f"; its longer runs ended at {lo:.2f}-{hi:.2f}" if n_ep <= 3000 else ""
         lines.append(
             f"  - mean reward over episodes {3001 - win}-3000: {_range(at3000)} per seed, mean "
-            f"{_f(float(np.mean(at3000)), 3)} (paper: {PAPER_FIG3[3000]:.2f} at episode 3000{longer});"
+            f"{_f(float(np.mean(at3000)), 3)} (the authors' data for Fig. 3: {PAPER_FIG3[3000]:.2f} at episode "
+            f"3000{longer});"
         )
     lines.append(
         f"  - the trailing {win}-episode mean reaches {CONVERGENCE_LEVEL:g} at episodes "
@@ -386,12 +348,13 @@ def _learning(s: Mapping[str, float], prov: Mapping[str, Any]) -> str:
     )
     if n_ep > 3000 or not all(math.isfinite(x) for x in at3000):
         lines.append(
-            f"  - final mean reward (last {win} of {n_ep:.0f}): {_range(final)} (paper: {lo:.2f}-{hi:.2f} per run);"
+            f"  - final mean reward (last {win} of {n_ep:.0f}): {_range(final)} (the authors' data: "
+            f"{lo:.2f}-{hi:.2f} per run);"
         )
     (tlo, thi), (mlo, mhi) = PUBLISHED["tau_trg_band_s"], PUBLISHED["my_band_nmm"]
     lines.append(
         f"  - learned actions over the last {win} episodes: trigger tau {_range(taus)} s and My "
-        f"{_range(mys, 2)} N mm (paper: {tlo:.2f}-{thi:.2f} s and {mlo:.1f}-{mhi:.1f} N mm)."
+        f"{_range(mys, 2)} N mm (the authors' data: {tlo:.2f}-{thi:.2f} s and {mlo:.1f}-{mhi:.1f} N mm)."
     )
     return "\n".join(lines)
 
@@ -429,91 +392,90 @@ def _seeds(s: Mapping[str, float]) -> str:
     )
 
 
-def _whatif(s: Mapping[str, float]) -> str:
-    """The recounts of the authors_gazebo trials ("" without them, or when no trend misses)."""
-    from invland_lib.analysis.fidelity import TARGETS
-
-    if "whatif.strike_share" not in s:
-        return ""
-    missed = [t for t in TARGETS if s[f"whatif.{t.trend}.missed"]]
-    if not missed:
-        return ""
-    reach = [t for t in missed if math.isfinite(s[f"whatif.{t.trend}.lo"])]
-    never = [t for t in missed if t not in reach]
-    most = _loss(s["whatif.max_loss"])
-    if len(reach) > 1 and math.isfinite(s["whatif.joint.lo"]):
-        lost = f"between {_loss(s['whatif.joint.lo'])} and {_loss(s['whatif.joint.hi'])} of them lost"
-        brings = f"would bring the {_list([t.label for t in reach])} on target together"
-    elif reach:
-        lost = "some of them lost"
-        brings = "would bring " + _list(
-            [
-                f"the {t.label} on target ({_loss(s[f'whatif.{t.trend}.lo'])}-{_loss(s[f'whatif.{t.trend}.hi'])})"
-                for t in reach
-            ]
-        )
-    else:
-        lost, brings = f"up to {most} of them lost", "would bring no trend that misses on target"
-    text = (
-        f" Recounting the `authors_gazebo` trials (notebook 09_fidelity, `data/fidelity_whatif_<profile>.parquet`):"
-        f" with {lost} at random, as the authors' counting of crashed and timed-out rollouts as failures could"
-        f" give (its rate is not known), the recount {brings}"
-    )
-    if never:
-        t = never[0] if len(never) == 1 else None
-        words = _list([x.label for x in never])
-        text += f"; the {words} would stay off target up to {most}"
-        if t is not None and math.isfinite(s[f"whatif.{t.trend}.strikes_fail"]):
-            text += (
-                f", and counting the prop-strike landings ({_pct(s['whatif.strike_share'])} of the four-leg trials)"
-                f" as failures would make it {_f(s[f'whatif.{t.trend}.strikes_fail'])}"
-            )
-    return text + ". Neither recount is applied to a preset or a claim."
-
-
 def _landing(s: Mapping[str, float]) -> str:
+    """The landing-rate map: the ranges over every trained seed first, then the chosen seed's map."""
+    from invland_lib.analysis.claims import CHOSEN_SEED_RULE
+
     dr = "on" if s.get("map.domain_randomization", 1.0) else "off"
     text = (
-        f"- **Landing-rate map** (best seed, {s['map.n_v']:.0f} x {s['map.n_phi']:.0f} grid, "
-        f"{s['map.trials_per_cell']:.0f} trials per cell, domain randomization {dr}): four-leg rate mean "
-        f"{_f(s['map.mean'])}, median {_f(s['map.median'])} (paper: about {PUBLISHED['rate_mean']:.2f} and "
-        f"{PUBLISHED['rate_median']:.2f}); {REGIONS['fast'].label}: {_f(s['map.fast_mean'])}; slow and steep "
-        f"({REGIONS['slow_steep'].label}): {_f(s['map.slow_steep_mean'])} (paper: "
-        f"{PUBLISHED['slow_steep_band'][0]:g}-{PUBLISHED['slow_steep_band'][1]:g}); "
-        f"{_pct(s['map.two_leg_share_of_failures'])} of failures are two-leg contacts; the weakest column is "
-        f"phi = {s['map.weakest_phi_deg']:g} deg (paper: {PUBLISHED['weakest_phi_deg']:g} deg); "
-        f"{_pct(s['map.all_or_nothing_share'])} of the cells are exactly 0 or 1."
+        f"- **Landing-rate map** ({s['map.n_v']:.0f} x {s['map.n_phi']:.0f} grid, {s['map.trials_per_cell']:.0f} "
+        f"trials per cell, domain randomization {dr}; the authors' data: mean about {PUBLISHED['rate_mean']:.2f}, "
+        f"median {PUBLISHED['rate_median']:.2f}; paper Fig. 4a: slow and steep ({REGIONS['slow_steep'].label}) "
+        f"{PUBLISHED['slow_steep_band'][0]:g}-{PUBLISHED['slow_steep_band'][1]:g})."
+    )
+    text += _seeds(s)
+    text += (
+        f" The chosen seed ({CHOSEN_SEED_RULE}): four-leg rate mean {_f(s['map.mean'])}, median "
+        f"{_f(s['map.median'])}; {REGIONS['fast'].label}: {_f(s['map.fast_mean'])}; slow and steep "
+        f"{_f(s['map.slow_steep_mean'])}; {_pct(s['map.two_leg_share_of_failures'])} of failures are two-leg "
+        f"contacts; the weakest column is phi = {s['map.weakest_phi_deg']:g} deg (the authors' data: "
+        f"{PUBLISHED['weakest_phi_deg']:g} deg); {_pct(s['map.all_or_nothing_share'])} of the cells are exactly 0 or 1."
     )
     if "authors.mean" in s:
         text += (
-            f" Under the `authors_gazebo` preset (its own policy, sampled actions, the authors' landing classes, "
+            f" Under the `authors_gazebo` preset, its chosen seed (sampled actions, the authors' landing classes, "
             f"{s['authors.trials_per_cell']:.0f} trials per cell): mean {_f(s['authors.mean'])}, median "
             f"{_f(s['authors.median'])}, fast {_f(s['authors.fast_mean'])}, slow and steep "
             f"{_f(s['authors.slow_steep_mean'])}, weakest column phi = {s['authors.weakest_phi_deg']:g} deg, "
             f"{_pct(s['authors.all_or_nothing_share'])} of the cells exactly 0 or 1."
         )
-    text += _seeds(s)
-    text += _whatif(s)
     text += (
         f" The scripted baseline (trigger at tau <= {_f(s['scripted.tau_trigger_s'])} s, "
         f"{s['scripted.my_nmm']:g} N mm) lands on four legs in {_pct(s['scripted.mean'])} of the same cells' "
-        f"trials; the learned policy does at least as well in "
+        f"trials; the chosen policy does at least as well in "
         f"{_pct(s['scripted.share_cells_learned_at_least_as_good'])} of the cells."
     )
     return text
 
 
-def _claims(claims: pd.DataFrame, profile: str) -> str:
+#: The paper's two stated conclusions (docs/reference.md §8.3), which the claims line names apart.
+CONCLUSIONS = ("velocity_dominant", "low_angles_robust")
+
+
+def _claims(claims: pd.DataFrame, profile: str, others: Mapping[str, pd.DataFrame] | None = None) -> str:
+    """The claims: their sources, then their verdicts over training seeds, then the chosen seed's;
+    the paper's two conclusions under each preset (``others``: preset -> its claims table)."""
+    from invland_lib.analysis.claims import CHOSEN_SEED_RULE, SOURCE_KINDS, seed_headline, tensions
+
     counts = claims["verdict"].value_counts()
     words = {"holds": ("holds", "hold"), "partly": ("holds partly", "hold partly")}
     words.update({"does not hold": ("does not hold", "do not hold"), "not tested": ("not tested",) * 2})
     parts = [f"{int(counts[v])} {words[v][int(counts[v] != 1)]}" for v in words if v in counts]
     failing = claims.loc[claims["verdict"] == "does not hold", "id"].tolist()
-    text = (
-        f"- **Claims** (`data/claims_{profile}.parquet`, listed in `reports/index.html`): of "
-        f"{len(claims)} claims of the paper, {', '.join(parts)}"
-    )
-    return text + (f" (does not hold: {', '.join(f'`{c}`' for c in failing)})." if failing else ".")
+    text = f"- **Claims** (`data/claims_{profile}.parquet`, listed in `reports/index.html`): {len(claims)} claims"
+    if "source_kind" in claims.columns:
+        kinds = claims["source_kind"].value_counts()
+        text += " (sources: " + ", ".join(f"{int(kinds.get(k, 0))} {k}" for k in SOURCE_KINDS) + ")"
+    head = seed_headline(claims)
+    if head["claims"]:
+        text += (
+            f". Over the training seeds (up to {head['n_seeds']} per preset), of the {head['claims']} claims a "
+            f"landing sweep decides, {head['every']} hold for every seed, {head['some']} for some and "
+            f"{head['none']} for none"
+        )
+    text += f". The chosen seed ({CHOSEN_SEED_RULE}): {', '.join(parts)}"
+    text += f" (does not hold: {', '.join(f'`{c}`' for c in failing)})." if failing else "."
+    by_id = claims.set_index("id")
+    tables = {"paper": by_id, **{p: t.set_index("id") for p, t in (others or {}).items()}}
+    said = []
+    for preset, t in tables.items():
+        items = [
+            f"`{c}` {t.loc[c, 'over_seeds'] or t.loc[c, 'verdict']}"
+            for c in CONCLUSIONS
+            if c in t.index and "over_seeds" in t.columns
+        ]
+        if items:
+            said.append(f"under `{preset}`, {'; '.join(items)}")
+    if said:
+        text += " The paper's two stated conclusions (Sec. III-A, IV): " + "; ".join(said) + "."
+    if "source" in claims.columns:
+        pulls = sorted({f"`{t['claim']}`" for t in tensions(claims)})
+        if pulls:
+            text += (
+                f" {_list(pulls)} (readings of the authors' data) pull against `low_angles_robust` (the text); "
+                "`reports/index.html` gives both verdicts."
+            )
+    return text
 
 
 def _transfer(s: Mapping[str, float]) -> str:
@@ -701,13 +663,18 @@ def render_block(data: Path, profile: str) -> str:
     if not claims_path.is_file():
         raise ResultsError(f"{claims_path} is missing: run `make reproduce PROFILE={profile}`")
     claims = pd.read_parquet(claims_path)
+    others = {
+        preset: pd.read_parquet(path)
+        for preset in ("authors_gazebo",)
+        if (path := data / f"claims_{preset}_{profile}.parquet").is_file()
+    }
     head = (
         f"<!-- Generated by `make results` (scripts/results.py) from data/summary_{profile}.parquet, "
-        f"data/claims_{profile}.parquet and data/bench_*.parquet: edit those, not this block. -->\n"
+        f"data/claims[_authors_gazebo]_{profile}.parquet and data/bench_*.parquet: edit those, not this block. -->\n"
         f"Profile `{profile}` (`make reproduce PROFILE={profile}`), {_stamp(prov)}; `make reproduce` rewrites "
         f"this block from your own run, `make bench` re-measures the speeds."
     )
-    parts = [head, "", _learning(s, prov), _landing(s), _claims(claims, profile), _transfer(s), _robustness(s)]
+    parts = [head, "", _learning(s, prov), _landing(s), _claims(claims, profile, others), _transfer(s), _robustness(s)]
     ref = _reference(s)
     if ref:
         parts.append(ref)

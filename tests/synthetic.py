@@ -35,34 +35,3 @@ def sweep_trials(
                 }
             )
     return pd.DataFrame(rows)
-
-
-def whatif_rows(
-    values: dict[str, dict[str, list[float]]],
-    losses: Sequence[float] = (0.0, 0.05, 0.1, 0.15),
-    strike_share: float = 0.4,
-    slow_steep_strike_share: float = 0.5,
-) -> pd.DataFrame:
-    """A made-up :func:`invland_lib.analysis.whatif.whatif_table`: the given value per counting, trend
-    and loss, with ``met`` as the targets judge it."""
-    from invland_lib.analysis.fidelity import TARGETS
-    from invland_lib.analysis.whatif import COLUMNS
-
-    by = {t.trend: t for t in TARGETS}
-    rows = [
-        {
-            "counting": counting,
-            "loss": loss,
-            "trend": trend,
-            "value": x,
-            "value_sd": 0.0,
-            "met": by[trend].met(x),
-            "draws": 1,
-            "strike_share": strike_share,
-            "slow_steep_strike_share": slow_steep_strike_share,
-        }
-        for counting, trends in values.items()
-        for trend, xs in trends.items()
-        for loss, x in zip(losses, xs, strict=True)
-    ]
-    return pd.DataFrame(rows, columns=COLUMNS)

@@ -34,10 +34,15 @@ def test_band_contains_and_text():
 
 # (claim id, measured key, value, verdict): just inside and just outside each band edge.
 BAND_CASES = [
+    # two-sided around the published 0.81: holds within 0.05, partly within 0.15
     ("reward_3000", "reward_at_3000", 0.76, "holds"),
+    ("reward_3000", "reward_at_3000", 0.86, "holds"),
     ("reward_3000", "reward_at_3000", 0.759, "partly"),
+    ("reward_3000", "reward_at_3000", 0.861, "partly"),
     ("reward_3000", "reward_at_3000", 0.66, "partly"),
+    ("reward_3000", "reward_at_3000", 0.96, "partly"),
     ("reward_3000", "reward_at_3000", 0.659, "does not hold"),
+    ("reward_3000", "reward_at_3000", 0.961, "does not hold"),
     ("tau_trg", "tau_trg_mean", 0.21, "holds"),
     ("tau_trg", "tau_trg_mean", 0.26, "holds"),
     ("tau_trg", "tau_trg_mean", 0.209, "partly"),
@@ -72,12 +77,15 @@ BAND_CASES = [
     ("slow_steep", "slow_steep_mean", 0.351, "partly"),
     ("slow_steep", "slow_steep_mean", 0.50, "partly"),
     ("slow_steep", "slow_steep_mean", 0.501, "does not hold"),
-    ("slow_shallow", "slow_shallow_mean", 1.0, "holds"),
+    ("slow_shallow", "slow_shallow_mean", 0.95, "holds"),  # the published 0.75-0.95, two-sided
+    ("slow_shallow", "slow_shallow_mean", 0.951, "partly"),
+    ("slow_shallow", "slow_shallow_mean", 1.0, "partly"),
     ("slow_shallow", "slow_shallow_mean", 0.75, "holds"),
     ("slow_shallow", "slow_shallow_mean", 0.749, "partly"),
     ("slow_shallow", "slow_shallow_mean", 0.60, "partly"),
     ("slow_shallow", "slow_shallow_mean", 0.599, "does not hold"),
     ("fast", "fast_mean", 0.70, "holds"),
+    ("fast", "fast_mean", 1.0, "holds"),
     ("fast", "fast_mean", 0.699, "partly"),
     ("fast", "fast_mean", 0.55, "partly"),
     ("fast", "fast_mean", 0.549, "does not hold"),
@@ -85,14 +93,10 @@ BAND_CASES = [
     ("two_leg_failures", "two_leg_share_of_failures", 0.5, "partly"),  # "mostly" = more than half
     ("two_leg_failures", "two_leg_share_of_failures", 0.30, "partly"),
     ("two_leg_failures", "two_leg_share_of_failures", 0.299, "does not hold"),
-    ("trigger_region", "trigger_boundary_tau_median", 0.15, "holds"),
-    ("trigger_region", "trigger_boundary_tau_median", 0.30, "holds"),
-    ("trigger_region", "trigger_boundary_tau_median", 0.149, "partly"),
-    ("trigger_region", "trigger_boundary_tau_median", 0.301, "partly"),
-    ("trigger_region", "trigger_boundary_tau_median", 0.10, "partly"),
-    ("trigger_region", "trigger_boundary_tau_median", 0.35, "partly"),
-    ("trigger_region", "trigger_boundary_tau_median", 0.099, "does not hold"),
-    ("trigger_region", "trigger_boundary_tau_median", 0.351, "does not hold"),
+    # the paper's two stated conclusions (docs/reference.md §8.3)
+    ("low_angles_robust", "low_minus_steep_at_low_v", 0.001, "holds"),
+    ("low_angles_robust", "low_minus_steep_at_low_v", 0.0, "does not hold"),
+    ("low_angles_robust", "low_minus_steep_at_low_v", -0.3, "does not hold"),
 ]
 
 
@@ -184,19 +188,19 @@ def trial(outcome: str, rate: float, v: float = 2.5, phi: float = 40.0) -> dict:
         ([trial("four_leg", 0.1), trial("failure", 0.9), trial("two_leg", 0.2)], "does not hold"),  # 1 of 3
     ],
 )
-def test_experiments(trials, expected):
-    assert verdict({"experiment_trials": trials}, "experiments") == expected
+def test_fig6_trials(trials, expected):
+    assert verdict({"experiment_trials": trials}, "fig6_trials") == expected
 
 
-def test_experiments_text_lists_each_trial():
-    text = claims({"experiment_trials": [trial("four_leg", 0.93, 2.75, 40.0)]}).set_index("id").loc["experiments"]
+def test_fig6_trials_text_lists_each_trial():
+    text = claims({"experiment_trials": [trial("four_leg", 0.93, 2.75, 40.0)]}).set_index("id").loc["fig6_trials"]
     assert text["measured"] == "2.75 m/s 40 deg: four-leg vs sim 0.93"
 
 
 @pytest.mark.parametrize("missing", [None, math.nan, [], float("nan")])
 def test_missing_keys_are_not_tested(missing):
     table = claims({})
-    assert list(table.columns) == ["claim", "paper", "measured", "verdict", "rule", "id"]
+    assert list(table.columns) == ["claim", "paper", "source", "source_kind", "measured", "verdict", "rule", "id"]
     assert list(table["id"]) == IDS
     assert set(table["verdict"]) == {"not tested"} and set(table["measured"]) == {""}
     keys = {k for c in CLAIMS for alt in c.keys for k in alt.split("|")}
@@ -266,8 +270,12 @@ def test_every_claim_gets_its_expected_verdict():
         "phi30_weakest_share": 0.6,
         "two_leg_share_of_failures": 0.8,
         "experiment_trials": [trial("four_leg", 0.9), trial("two_leg", 0.2, 2.25, 70.0)],
-        "trigger_boundary_tau_median": 0.32,
+        "trigger_boundary_tau_median": 0.32,  # shown beside tau_trg, never judged
         "pgpe_rollout_ratio": 0.5,
+        "rate_v_spearman": 0.5,
+        "rate_phi_spearman": -0.6,  # larger in magnitude than with V
+        "fast_minus_slow": 0.25,  # but the fast rows gain >= 0.2: partly
+        "low_minus_steep_at_low_v": 0.1,
     }
     expected = {
         "reward_3000": "partly",
@@ -281,16 +289,17 @@ def test_every_claim_gets_its_expected_verdict():
         "slow_shallow": "partly",
         "fast": "does not hold",
         "phi30": "partly",
+        "velocity_dominant": "partly",
+        "low_angles_robust": "holds",
         "two_leg_failures": "holds",
-        "experiments": "holds",
-        "trigger_region": "partly",
+        "fig6_trials": "holds",
         "pgpe_rollouts": "does not hold",
     }
     table = claims(measured).set_index("id")
     assert table["verdict"].to_dict() == expected
-    assert (
-        table.loc["tau_trg", "measured"]
-        == "0.236 s (landing sweep); end of training 0.220-0.250 s (mean 0.235, 2 runs)"
+    assert table.loc["tau_trg", "measured"] == (
+        "0.236 s (landing sweep); end of training 0.220-0.250 s (mean 0.235, 2 runs); "
+        "policy-region trigger boundary 0.320 s (shown, not judged)"
     )
     assert table.loc["final_reward", "measured"] == "0.70-0.72 (mean 0.71, 2 runs)"
     assert set(table["verdict"]) <= set(VERDICTS)
@@ -301,9 +310,10 @@ def test_rule_texts_show_the_judges_bands():
     rules = claims({}).set_index("id")["rule"]
     assert "in [0.58, 0.72]; partly if in [0.5, 0.8]" in rules["rate_mean"]
     assert "in [0.21, 0.26] s; partly if in [0.15, 0.3] s" in rules["tau_trg"]
-    assert "is <= 0.35; partly if <= 0.5" in rules["slow_steep"]
-    assert "is > 0.5; partly if >= 0.3" in rules["two_leg_failures"]
-    assert ">= 0.76; partly if >= 0.66" in rules["reward_3000"]
+    assert "is in (0.5, 1]; partly if in [0.3, 1]" in rules["two_leg_failures"]
+    assert "is in [0.76, 0.86]; partly if in [0.66, 0.96]" in rules["reward_3000"]
+    assert "is in [0, 0.35]; partly if in [0, 0.5]" in rules["slow_steep"]
+    assert "is in [0.75, 0.95]; partly if in [0.6, 1]" in rules["slow_shallow"]
 
 
 def test_bands_follow_the_published_numbers(monkeypatch):
@@ -315,7 +325,7 @@ def test_bands_follow_the_published_numbers(monkeypatch):
         table = mod.claims({"rate_mean": 0.43, "fast_mean": 0.79}).set_index("id")
         assert table.loc["rate_mean", "verdict"] == "holds"
         assert "in [0.43, 0.57]" in table.loc["rate_mean", "rule"] and table.loc["rate_mean", "paper"] == "about 0.5"
-        assert table.loc["fast", "verdict"] == "partly" and ">= 0.8;" in table.loc["fast", "rule"]
+        assert table.loc["fast", "verdict"] == "partly" and "in [0.8, 1];" in table.loc["fast", "rule"]
     finally:
         monkeypatch.undo()
         importlib.reload(claims_mod)
@@ -357,7 +367,7 @@ def test_seed_verdicts_judge_each_seeds_sweep():
     good = _sweep([0.75, 0.25, 1.0, 0.75])  # mean 0.6875, slow and steep 0.25, phi = 60 the weakest
     bad = _sweep([0.0, 1.0, 1.0, 1.0], two_leg_failures=False)  # phi = 30 weakest; failures body contacts
     v = seed_verdicts([(0, True, *good), (3, False, *bad)])
-    assert list(v.columns) == ["id", "seed", "chosen", "measured", "verdict"]
+    assert list(v.columns) == ["id", "seed", "chosen", "value", "measured", "verdict"]
     assert set(v["id"]) == set(SWEEP_CLAIMS) and len(v) == 2 * len(SWEEP_CLAIMS)
     by = v.set_index(["id", "seed"])["verdict"]
     assert by[("rate_mean", 0)] == "holds" and by[("rate_mean", 3)] == "partly"  # 0.6875; 0.75
@@ -370,8 +380,11 @@ def test_seed_verdicts_judge_each_seeds_sweep():
     table = claims(sweep_measures(*good)).set_index("id")["verdict"]
     assert all(by[(i, 0)] == table[i] for i in SWEEP_CLAIMS)
     spread = over_seeds(v)
-    assert spread["slow_steep"] == "holds 1, does not hold 1 (of 2 seeds)"
-    assert spread["tau_trg"] == "holds 2 (of 2 seeds)"
+    assert spread["slow_steep"] == "0.25 to 1 over 2 seeds: holds 1, does not hold 1"  # the range leads
+    assert spread["tau_trg"] == "0.23 over 2 seeds: holds 2"
+    # ... and the same verdicts from the seeds' per-cell rates alone (no trial tables)
+    same = seed_verdicts([(0, True, good[0], None), (3, False, bad[0], None)])
+    assert same["verdict"].tolist() == v["verdict"].tolist() and same["value"].equals(v["value"])
     with pytest.raises(ValueError, match="at least one run"):
         seed_verdicts([])
     with pytest.raises(ValueError, match=r"a seed is given twice: \[0\]"):
@@ -383,7 +396,139 @@ def test_with_over_seeds_fills_the_sweep_claims_only():
 
     table = claims({"rate_mean": 0.65})
     v = seed_verdicts([(0, True, *_sweep([0.75, 0.25, 0.75, 1.0]))])
-    out = with_over_seeds(table, v).set_index("id")["over_seeds"]
-    assert out["rate_mean"] == "holds 1 (of 1 seed)" and out["convergence"] == ""
+    full = with_over_seeds(table, v).set_index("id")
+    out = full["over_seeds"]
+    assert out["rate_mean"] == "0.688 over 1 seed: holds 1" and out["convergence"] == ""
     assert (out[list(SWEEP_CLAIMS)] != "").all()
-    assert (with_over_seeds(table, None)["over_seeds"] == "").all()
+    assert full.loc["rate_mean", "seeds_n"] == 1 and full.loc["rate_mean", "seeds_holds"] == 1
+    assert full.loc["slow_steep", "seeds_holds"] == 1 and full.loc["phi30", "seeds_holds"] == 0
+    assert full.loc["convergence", "seeds_n"] == 0
+    plain = with_over_seeds(table, None)
+    assert (plain["over_seeds"] == "").all() and (plain["seeds_n"] == 0).all()
+
+
+def test_seed_headline_counts_claims_holding_for_every_seed_some_and_none():
+    from invland_lib.analysis.claims import seed_headline, seed_verdicts, with_over_seeds
+
+    v = seed_verdicts([(0, True, *_sweep([0.75, 0.25, 1.0, 0.75])), (1, False, *_sweep([0.0, 1.0, 1.0, 1.0]))])
+    table = with_over_seeds(claims({}), v)
+    head = seed_headline(table)
+    judged = table[table["seeds_n"] > 0]
+    assert head["claims"] == len(judged) == 11 and head["n_seeds"] == 2
+    assert head["every"] == int((judged["seeds_holds"] == 2).sum())
+    assert head["some"] == int((judged["seeds_holds"] == 1).sum()) >= 1  # slow_steep: seed 0 only
+    assert head["every"] + head["some"] + head["none"] == 11
+    assert seed_headline(claims({}))["claims"] == 0
+
+
+# ------------------------------------------------------------------------------ sources
+def test_every_claim_has_a_source_with_its_reference_entry():
+    from invland_lib.analysis.claims import SOURCE_KINDS, Source
+
+    table = claims({}).set_index("id")
+    assert set(table["source_kind"]) == set(SOURCE_KINDS)
+    assert all("docs/reference.md §" in t for t in table["source"])
+    kinds = table["source_kind"].to_dict()
+    # the paper's two stated conclusions are its text; phi30 and slow_shallow readings of the authors' data
+    assert kinds["velocity_dominant"] == kinds["low_angles_robust"] == "paper text"
+    assert kinds["phi30"] == kinds["slow_shallow"] == "authors' data"
+    assert kinds["slow_steep"] == kinds["fast"] == "paper figure"
+    assert table.loc["velocity_dominant", "source"] == "paper text, Sec. IV (docs/reference.md §8.3)"
+    with pytest.raises(ValueError, match="source kind must be one of"):
+        Source("blog", "x", "§1")
+    with pytest.raises(ValueError, match="docs/reference.md entry"):
+        Source("paper text", "Sec. IV", "8.3")
+
+
+def test_tensions_pair_the_authors_data_readings_with_the_text():
+    from invland_lib.analysis.claims import describe_tensions, tensions
+
+    table = claims({"weakest_phi": 30.0, "low_minus_steep_at_low_v": 0.2, "slow_shallow_mean": 0.5})
+    pairs = {(t["claim"], t["against"]): (t["claim_verdict"], t["against_verdict"]) for t in tensions(table)}
+    assert pairs == {
+        ("slow_shallow", "low_angles_robust"): ("does not hold", "holds"),
+        ("phi30", "low_angles_robust"): ("holds", "holds"),
+    }
+    text = describe_tensions(table)
+    assert text.count("pulls against `low_angles_robust`") == 2
+    assert describe_tensions(table[table["id"] != "low_angles_robust"]) == ""
+
+
+# ------------------------------------------------------------------------------ the paper's conclusions
+@pytest.mark.parametrize(
+    "rho_v, rho_phi, gain, expected",
+    [
+        (0.5, -0.3, 0.2, "holds"),  # V ranks stronger and the fast rows gain >= 0.2
+        (-0.5, 0.3, 0.25, "holds"),  # magnitudes compare
+        (0.5, -0.3, 0.199, "partly"),
+        (0.3, -0.3, 0.3, "partly"),  # a tie in magnitude is not "more strongly"
+        (0.2, 0.6, 0.1, "does not hold"),
+    ],
+)
+def test_velocity_dominant(rho_v, rho_phi, gain, expected):
+    m = {"rate_v_spearman": rho_v, "rate_phi_spearman": rho_phi, "fast_minus_slow": gain}
+    assert verdict(m, "velocity_dominant") == expected
+
+
+def _grid(rate_of):
+    """The paper's 21 x 17 grid with a rate per cell from ``rate_of(v, phi)``."""
+    import numpy as np
+    import pandas as pd
+
+    v, phi = np.meshgrid(np.round(np.linspace(1.5, 3.5, 21), 3), np.round(np.linspace(30, 90, 17), 3), indexing="ij")
+    r = np.vectorize(rate_of)(v, phi)
+    return pd.DataFrame({"v_mps": v.ravel(), "phi_deg": phi.ravel(), "n": 30, "four_leg_rate": r.ravel()}).assign(
+        two_leg_rate=lambda d: 1 - d.four_leg_rate
+    )
+
+
+def test_conclusion_measures_on_the_paper_grid():
+    from invland_lib.analysis.tables import conclusion_measures, spearman
+
+    # rate rises with V only: rank correlation 1 with V (over distinct ranks), none with phi
+    m = conclusion_measures(_grid(lambda v, phi: (v - 1.5) / 2))
+    assert m["rate_v_spearman"] == pytest.approx(1.0) and abs(m["rate_phi_spearman"]) < 1e-12
+    # cells at V >= 3.0 (3.0..3.5) average 0.875, at V <= 2.0 (1.5..2.0) 0.125
+    assert m["fast_minus_slow"] == pytest.approx(0.875 - 0.125)
+    assert m["low_minus_steep_at_low_v"] == pytest.approx(0.0)
+    # at low speed, lower angles land more: phi <= 52.5 at 0.9, phi >= 67.5 at 0.3
+    m = conclusion_measures(_grid(lambda v, phi: 0.9 if phi <= 52.5 else 0.3 if phi >= 67.5 else 0.6))
+    assert m["low_minus_steep_at_low_v"] == pytest.approx(0.6)
+    assert abs(m["rate_v_spearman"]) < 1e-12 and m["rate_phi_spearman"] < -0.9  # varies with phi only
+    assert spearman([1, 2, 3], [3, 2, 1]) == pytest.approx(-1.0) and math.isnan(spearman([1, 1], [1, 2]))
+    with pytest.raises(ValueError, match="one length"):
+        spearman([1, 2], [1, 2, 3])
+
+
+def test_trigger_measures_from_rates_equal_those_from_trials():
+    from invland_lib.analysis.tables import cell_trigger_measures, sweep_measures
+
+    rates, trials = _sweep([0.75, 0.25, 1.0, 0.5], two_leg_failures=False)
+    trials.loc[trials.index % 3 == 0, "two_leg"] = ~trials.loc[trials.index % 3 == 0, "four_leg"]
+    trials.loc[trials.index % 4 == 1, ["triggered", "tau_trg_s", "my_nmm"]] = [False, math.nan, math.nan]
+    from invland_lib.analysis.evaluation import landing_rates
+
+    rates = landing_rates(trials)
+    by_trials, by_rates = sweep_measures(rates, trials), cell_trigger_measures(rates)
+    for key in ("tau_trg_mean", "my_mean", "two_leg_share_of_failures"):
+        assert by_rates[key] == pytest.approx(by_trials[key], abs=1e-12)
+    assert 0 < by_trials["two_leg_share_of_failures"] < 1
+
+
+def test_seed_cells_and_their_verdicts():
+    from invland_lib.analysis.claims import seed_verdicts, seed_verdicts_of_cells
+    from invland_lib.analysis.tables import seed_cells
+
+    a, b = _sweep([0.75, 0.25, 1.0, 0.75]), _sweep([0.0, 1.0, 1.0, 1.0])
+    cells = seed_cells([("paper", 0, True, a[0]), ("paper", 1, False, b[0]), ("authors_gazebo", 0, True, b[0])])
+    assert len(cells) == 12 and list(cells.columns[:3]) == ["preset", "seed", "chosen"]
+    v = seed_verdicts_of_cells(cells, "paper")
+    direct = seed_verdicts([(0, True, a[0], None), (1, False, b[0], None)])
+    assert v["verdict"].tolist() == direct["verdict"].tolist()
+    assert seed_verdicts_of_cells(cells, "other") is None
+    with pytest.raises(ValueError, match="exactly one chosen seed"):
+        seed_cells([("paper", 0, True, a[0]), ("paper", 1, True, b[0])])
+    with pytest.raises(ValueError, match="given twice"):
+        seed_cells([("paper", 0, True, a[0]), ("paper", 0, False, b[0])])
+    with pytest.raises(ValueError, match=r"lacks column\(s\) \['trigger_rate'"):
+        seed_cells([("paper", 0, True, a[0].drop(columns="trigger_rate"))])

@@ -348,20 +348,24 @@ def test_07_summary_and_html(nb01, nb03, nb04, nb06, work, kernel):
         "slow_steep": "holds",  # the (2.0, 70) cell: 0 <= 0.35
         "slow_shallow": "does not hold",  # the (2.0, 40) cell: 0
         "fast": "does not hold",  # the V = 3.0 cells: 0
+        "velocity_dominant": "not tested",  # every rate 0: no rank correlation with V or phi
+        "low_angles_robust": "does not hold",  # at V <= 2.5: the phi 40 cell (0) does not exceed the phi 70 cell (0)
         "phi30": "not tested",  # the grid has no phi = 30 column
         "two_leg_failures": "does not hold",  # every failure is a no-contact trial
-        "experiments": "does not hold",  # only the two-leg trial agrees with a 0 rate
-        "trigger_region": "not tested",  # the mean trigger action never reaches the threshold
+        "fig6_trials": "does not hold",  # only the two-leg trial agrees with a 0 rate
         "pgpe_rollouts": "not tested",
     }
     assert claims.set_index("id")["verdict"].to_dict() == expected
     # The sweep's claims again for each seed: the chosen one's verdict, and the all-landing seed's.
     over = claims.set_index("id")["over_seeds"]
-    assert over["slow_steep"] == "holds 1, does not hold 1 (of 2 seeds)"
-    assert over["fast"] == "holds 1, does not hold 1 (of 2 seeds)"
-    assert over["rate_mean"] == "does not hold 2 (of 2 seeds)"  # 0 and 1, both far from 0.65
+    assert over["slow_steep"] == "0 to 1 over 2 seeds: holds 1, does not hold 1"
+    assert over["fast"] == "0 to 1 over 2 seeds: holds 1, does not hold 1"
+    assert over["rate_mean"] == "0 to 1 over 2 seeds: does not hold 2"  # 0 and 1, both far from 0.65
     assert over["tau_trg"] == "not tested 2 (of 2 seeds)"  # no trial triggered
-    assert over["convergence"] == "" and over["experiments"] == ""
+    assert over["convergence"] == "" and over["fig6_trials"] == ""
+    # ... judged from the committable table of every seed's cells that the notebook wrote
+    cells = pd.read_parquet(work["data"] / f"seed_cells_{PROFILE}.parquet")
+    assert len(cells) == 2 * 4 and sorted(set(cells["seed"])) == [0, 1] and cells["chosen"].sum() == 4
     # The index page (written by scripts/reproduce.py) links the figures and shows the verdicts.
     from invland_lib.analysis.report import write_index
 
@@ -470,7 +474,7 @@ def test_09_fidelity(work, kernel, policy_path):
     seeds_path = write_parquet_atomic(
         seeds, work["data"] / f"seed_trends_{PROFILE}.parquet", provenance({}, [0, 1], profile=PROFILE)
     )
-    # A made-up authors_gazebo sweep for the recounts: 4 cells x 20 trials, all four-leg, and every
+    # A made-up authors_gazebo sweep for its landing classes: 4 cells x 20 trials, all four-leg, and every
     # other trial of the slow and steep cell (1.5 m/s, 60 deg) after a prop strike.
     sweep = pd.DataFrame(
         [
@@ -480,6 +484,10 @@ def test_09_fidelity(work, kernel, policy_path):
                 "trial": i,
                 "four_leg": True,
                 "two_leg": False,
+                "four_leg_authors": True,
+                "two_leg_authors": False,
+                "four_leg_paper": not (v == 1.5 and phi == 60.0 and i % 2 == 0),
+                "two_leg_paper": False,
                 "prop_contact": v == 1.5 and phi == 60.0 and i % 2 == 0,
             }
             for v in (1.5, 3.0)
@@ -515,7 +523,6 @@ def test_09_fidelity(work, kernel, policy_path):
         f"fig_reach_limit_{PROFILE}",
         f"fig_approach_offsets_{PROFILE}",
         f"fig_seed_trends_{PROFILE}",
-        f"fig_fidelity_whatif_{PROFILE}",
     ):
         assert_figure(work["figures"], stem)
     cells = pd.read_parquet(work["data"] / f"ablation_{PROFILE}.parquet")
@@ -541,16 +548,18 @@ def test_09_fidelity(work, kernel, policy_path):
     from invland_lib.analysis.fidelity import describe_seeds
 
     assert json.dumps(describe_seeds(seeds), ensure_ascii=False)[1:-1] in out.read_text()
-    # The recounts: the slow and steep cell lands 0.5 with strikes as failures, and the page's paragraph.
-    from invland_lib.analysis.whatif import AS_COUNTED, STRIKES_FAIL, describe_whatif
-
-    recount = pd.read_parquet(work["data"] / f"fidelity_whatif_{PROFILE}.parquet")
-    at0 = recount[(recount.loss == 0.0) & (recount.trend == "slow_steep_mean")].set_index("counting")["value"]
-    assert at0[AS_COUNTED] == 1.0 and at0[STRIKES_FAIL] == 0.5
-    assert (recount["strike_share"] == 10 / 80).all()
-    prov = read_parquet_provenance(work["data"] / f"fidelity_whatif_{PROFILE}.parquet")
-    assert prov["kind"] == "fidelity_whatif" and prov["config"]["trials_seeds"] == [5]
-    assert json.dumps(describe_whatif(recount), ensure_ascii=False)[1:-1] in out.read_text()
+    # The landing classes: the slow and steep cell lands 0.5 with prop strikes as failures; no recount.
+    classes = pd.read_parquet(work["data"] / f"landing_classes_{PROFILE}.parquet").set_index("landing_class")
+    assert (
+        classes.loc["authors", "slow_steep_mean"] == 1.0 and classes.loc["authors_no_strike", "slow_steep_mean"] == 0.5
+    )
+    assert (
+        classes.loc["authors", "prop_strike_share"] == 10 / 80
+        and classes.loc["authors_no_strike", "prop_strike_share"] == 0
+    )
+    prov = read_parquet_provenance(work["data"] / f"landing_classes_{PROFILE}.parquet")
+    assert prov["kind"] == "landing_classes" and prov["config"]["trials_seeds"] == [5]
+    assert not (work["data"] / f"fidelity_whatif_{PROFILE}.parquet").exists()
 
 
 @pytest.mark.parametrize(

@@ -37,7 +37,7 @@ def test_index_shows_notebooks_claims_figures_and_provenance(tmp_path, figures):
     assert '<span class="verdict v-holds">holds</span> 1,' in page
     assert '<span class="verdict v-partly">partly</span> 1,' in page
     assert '<span class="verdict v-does-not-hold">does not hold</span> 1,' in page
-    assert '<span class="verdict v-not-tested">not tested</span> 12' in page
+    assert '<span class="verdict v-not-tested">not tested</span> 13' in page
     assert page.count("<tr><td>") == len(table)
     # figures relative to the page; a PDF link only where the PDF exists; the clip as an image
     assert '<img src="../figures/fig3_quick.png"' in page and 'href="../figures/fig3_quick.pdf">PDF' in page
@@ -111,7 +111,7 @@ def test_index_shows_the_fidelity_table(tmp_path):
         "(357 cells, 30 trials per cell); not holding: grid mean; grid median; share of cells at exactly 0 or 1."
         in page
     )
-    assert "No parameter was tuned to fit" in page
+    assert "No parameter was tuned to these trends" in page and "approach pitch, which is inferred" in page
     assert "(authors-trained policy)" in page and "indicative only" not in page
     assert '<tr class="fidelity-row"><td>slow and steep (V &lt;= 2.0 m/s, phi &gt;= 60 deg)</td>' in page
     assert '<td>0.75</td>\n<td><span class="verdict v-does-not-hold">no</span></td>' in page
@@ -134,26 +134,28 @@ def test_index_shows_the_fidelity_table(tmp_path):
     assert path.read_text().count('<tr class="fidelity-row">') == 4
 
 
-def test_index_shows_the_recounts_of_the_authors_trials(tmp_path):
-    import markupsafe
-    import pandas as pd
+def test_index_shows_the_landing_classes_and_no_recount(tmp_path):
+    from invland_lib.analysis.fidelity import landing_class_trends
 
-    from invland_lib.analysis.whatif import describe_whatif, whatif_table
-
+    n = 20
     trials = pd.DataFrame(
         {
-            "v_mps": [1.5] * 20 + [3.0] * 20,
+            "v_mps": [1.5] * n + [3.0] * n,
             "phi_deg": 60.0,
-            "four_leg": [True] * 40,
-            "two_leg": False,
-            "prop_contact": [True] * 10 + [False] * 30,
+            "four_leg_paper": [False] * n + [True] * n,
+            "two_leg_paper": [True] * n + [False] * n,
+            "four_leg_authors": True,
+            "two_leg_authors": False,
+            "prop_contact": [True] * 10 + [False] * 30,  # 10 of the slow cell's 20 landings struck a prop
         }
     )
-    recount = whatif_table(trials, losses=(0.0, 0.1), draws=3)
-    page = render_index(tmp_path, [], None, None, fidelity_df=_fidelity(), whatif_df=recount)
-    assert "<h3>What the factors leave</h3>" in page
-    assert str(markupsafe.escape(describe_whatif(recount))) in page
-    assert "What the factors leave" not in render_index(tmp_path, [], None, None, fidelity_df=_fidelity())
+    classes = landing_class_trends(trials)
+    page = render_index(tmp_path, [], None, None, fidelity_df=_fidelity(), classes_df=classes)
+    assert "<h3>The landing classes</h3>" in page and page.count('<tr class="class-row">') == 3
+    # authors' class: every trial four-leg (mean 1.00); 10 of its 40 landings struck a prop (25%)
+    assert "<td>1.00</td>" in page and "<td>25%</td>" in page
+    assert "What the factors leave" not in page and "lost at random" not in page
+    assert "landing classes" not in render_index(tmp_path, [], None, None, fidelity_df=_fidelity())
 
 
 def test_index_shows_the_trends_over_training_seeds(tmp_path):
@@ -175,19 +177,28 @@ def test_index_shows_the_trends_over_training_seeds(tmp_path):
     page = render_index(tmp_path, [], None, None, fidelity_df=table, seeds_df=seeds)
     assert "<th>over training seeds</th>" in page
     assert '<td class="seeds-cell">0.65-1.00 (1 of 2 met)</td>' in page  # grid mean
-    assert '<td class="seeds-cell">0.00-1.00 (1 of 2 met)</td>' in page  # all or nothing
+    # all or nothing: 0 and 1, both outside the two-sided band around the authors' 0.13
+    assert '<td class="seeds-cell">0.00-1.00 (0 of 2 met)</td>' in page
     assert "<h3>The trends over training seeds</h3>" in page and str(escape(describe_seeds(seeds))) in page
     plain = render_index(tmp_path, [], None, None, fidelity_df=_fidelity())
     assert "over training seeds" not in plain and "seeds-cell" not in plain
 
 
 def test_index_shows_the_claims_over_training_seeds(tmp_path):
-    table = claims({"rate_mean": 0.65, "rate_median": 0.9}).assign(over_seeds="")
-    table.loc[table["id"] == "rate_mean", "over_seeds"] = "holds 1, partly 4 (of 5 seeds)"
+    table = claims({"rate_mean": 0.65, "rate_median": 0.9}).assign(over_seeds="", seeds_n=0, seeds_holds=0)
+    at = table["id"] == "rate_mean"
+    table.loc[at, ["over_seeds", "seeds_n", "seeds_holds"]] = ["0.6 to 0.7 over 5 seeds: holds 1, partly 4", 5, 1]
     page = render_index(tmp_path, [], table, {})
     assert "<th>over training seeds</th>" in page
-    assert '<td class="claim-seeds">holds 1, partly 4 (of 5 seeds)</td>' in page
+    assert '<td class="claim-seeds">0.6 to 0.7 over 5 seeds: holds 1, partly 4</td>' in page
     assert page.count('<td class="claim-seeds"></td>') == len(table) - 1
+    # the spread over seeds leads, before the chosen seed's counts
+    assert page.index('class="seed-headline"') < page.index("The policy the table judges")
+    assert "1 claims a landing sweep decides, 0 hold for every seed,\n1 for some and 0 for none" in page
+    assert "the seed with the highest final training reward" in page
+    assert '<td class="claim-source">paper text, Sec. IV (docs/reference.md §8.3)</td>' in page
+    # phi30 and slow_shallow (authors' data) pull against low_angles_robust (paper text)
+    assert page.count("pulls against `low_angles_robust`") == 2
     assert "judges the claims a landing sweep decides for every seed" in page
     plain = render_index(tmp_path, [], claims({"rate_mean": 0.65}), {})
     assert "over training seeds" not in plain and "claim-seeds" not in plain

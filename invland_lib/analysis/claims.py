@@ -784,10 +784,37 @@ def describe_tensions(table: pd.DataFrame) -> str:
 
 
 def with_over_seeds(table: pd.DataFrame, verdicts: pd.DataFrame | None) -> pd.DataFrame:
-    """``table`` (of :func:`claims`) with an ``over_seeds`` column: :func:`over_seeds` of
-    ``verdicts`` for the :data:`SWEEP_CLAIMS`, "" for the other claims and without ``verdicts``."""
-    spread = over_seeds(verdicts) if verdicts is not None and len(verdicts) else {}
-    return table.assign(over_seeds=[spread.get(i, "") for i in table["id"]])
+    """``table`` (of :func:`claims`) with the claims' spread over training seeds: ``over_seeds``
+    (:func:`over_seeds` of ``verdicts`` for the :data:`SWEEP_CLAIMS`, "" for the other claims and
+    without ``verdicts``), ``seeds_n`` (the seeds judged, 0 for those) and ``seeds_holds`` (how
+    many of them hold)."""
+    have = verdicts is not None and len(verdicts) > 0
+    spread = over_seeds(verdicts) if have else {}
+    by = verdicts.groupby("id")["verdict"] if have else None
+    n = {str(k): len(g) for k, g in by} if by is not None else {}
+    holds = {str(k): int((g == "holds").sum()) for k, g in by} if by is not None else {}
+    ids = list(table["id"])
+    return table.assign(
+        over_seeds=[spread.get(i, "") for i in ids],
+        seeds_n=[n.get(i, 0) for i in ids],
+        seeds_holds=[holds.get(i, 0) for i in ids],
+    )
+
+
+def seed_headline(table: pd.DataFrame) -> dict[str, int]:
+    """Of the claims a :func:`with_over_seeds` table judged over seeds: how many hold for every
+    seed, for some and for none, and the most seeds any was judged for (``n_seeds``)."""
+    if "seeds_n" not in table.columns:
+        return {"claims": 0, "every": 0, "some": 0, "none": 0, "n_seeds": 0}
+    judged = table[table["seeds_n"] > 0]
+    n, k = judged["seeds_n"].to_numpy(int), judged["seeds_holds"].to_numpy(int)
+    return {
+        "claims": len(judged),
+        "every": int(((k == n) & (n > 0)).sum()),
+        "some": int(((k > 0) & (k < n)).sum()),
+        "none": int((k == 0).sum()),
+        "n_seeds": int(n.max()) if len(n) else 0,
+    }
 
 
 def _present(x: Any) -> bool:

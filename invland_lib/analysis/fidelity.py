@@ -13,7 +13,10 @@ The approach comes first in that simulator: :func:`approach_offsets` measures ho
 the flip fall from the commanded velocity under ``authors_gazebo``, and :func:`approach_by_phi`
 sets them beside the authors' per-cell data (docs/reference.md §10.1).
 
-No parameter is tuned here: the settings are the authors' values as the presets hold them.
+No parameter is tuned to the trends here. The preset's settings are those read from the authors'
+code or data, plus the ones this bundle infers or calibrates (the approach pitch, docs/reference.md
+§10.4, is inferred from the authors' vx excess); :func:`landing_class_trends` gives the trends under
+each landing class, the paper's, the authors' and the authors' with prop strikes as failures.
 """
 
 from __future__ import annotations
@@ -27,7 +30,7 @@ import numpy as np
 import pandas as pd
 
 from invland_lib.analysis.ablation import MOVES_SE, TARGET
-from invland_lib.analysis.claims import RATE_MEAN, RATE_MEDIAN, RATE_TOL_HOLDS, Band, around
+from invland_lib.analysis.claims import RATE_MEAN, RATE_MEAN_HOLDS, RATE_MEDIAN, RATE_MEDIAN_HOLDS, Band
 from invland_lib.analysis.evaluation import all_or_nothing_share, summarize_rates
 from invland_lib.analysis.parallel import parallel_map
 from invland_lib.envs.landing_env import InvertedLandingEnv
@@ -47,12 +50,9 @@ TARGET_PROFILE = "paper"
 #: How many factors a "why" names at most (the largest first).
 MAX_FACTORS_NAMED = 3
 
-# The bundle's tolerances around the published values (not published numbers themselves).
-#: Grid median: wider than the mean's (the claims' "holds" band, RATE_TOL_HOLDS), since a median of
-#: cell rates moves in whole-trial steps (1/20 at the authors' trials per cell, docs/reference.md §9.2).
-MEDIAN_TOL = 0.10
-#: All-or-nothing share: fewer than this, about twice the authors' 13 % (docs/reference.md §10.3).
-ALL_OR_NOTHING_MAX = 0.25
+# The bundle's tolerance around a published value (not a published number itself).
+#: All-or-nothing share: within this factor of the authors' 13 %, either side (docs/reference.md §10.3).
+ALL_OR_NOTHING_FACTOR = 2.0
 
 
 @dataclass(frozen=True)
@@ -74,25 +74,27 @@ class Target:
 
 
 _SLOW_STEEP_BAND = PUBLISHED["slow_steep_band"]
-#: The four target trends, defined once (centres and bands from :data:`invland_lib.facts.PUBLISHED`):
+_ALL_OR_NOTHING = float(PUBLISHED["all_or_nothing_share"])
+#: The four target trends, defined once (centres and bands from :data:`invland_lib.facts.PUBLISHED`;
+#: the mean's and median's are the claims' "holds" bands, so one tolerance serves both tables):
 TARGETS: tuple[Target, ...] = (
-    # docs/reference.md §8.3: grid mean about 0.65 (authors' data for Fig. 4a), +- the claims' tolerance.
-    Target("mean_four_leg_rate", "grid mean", around(RATE_MEAN, RATE_TOL_HOLDS), f"published about {RATE_MEAN:g}"),
+    # docs/reference.md §8.3: grid mean about 0.65 (authors' data for Fig. 4a).
+    Target("mean_four_leg_rate", "grid mean", RATE_MEAN_HOLDS, f"published about {RATE_MEAN:g}"),
     # docs/reference.md §8.3: grid median about 0.75.
-    Target("median_four_leg_rate", "grid median", around(RATE_MEDIAN, MEDIAN_TOL), f"published about {RATE_MEDIAN:g}"),
-    # docs/reference.md §8.3: slow and steep approaches mostly fail, 0-0.35 (only the top counts).
+    Target("median_four_leg_rate", "grid median", RATE_MEDIAN_HOLDS, f"published about {RATE_MEDIAN:g}"),
+    # docs/reference.md §8.3: slow and steep approaches mostly fail, 0-0.35.
     Target(
         "slow_steep_mean",
         f"slow and steep ({REGIONS['slow_steep'].label})",
-        Band(hi=float(_SLOW_STEEP_BAND[1])),
+        Band(float(_SLOW_STEEP_BAND[0]), float(_SLOW_STEEP_BAND[1])),
         f"published {_SLOW_STEEP_BAND[0]:g}-{_SLOW_STEEP_BAND[1]:g}",
     ),
     # docs/reference.md §10.3: about 13 % of the authors' cells are exactly 0 or 1.
     Target(
         "all_or_nothing_share",
         "share of cells at exactly 0 or 1",
-        Band(hi=ALL_OR_NOTHING_MAX, hi_open=True),
-        f"authors' data about {PUBLISHED['all_or_nothing_share']:g}",
+        Band(round(_ALL_OR_NOTHING / ALL_OR_NOTHING_FACTOR, 6), round(_ALL_OR_NOTHING * ALL_OR_NOTHING_FACTOR, 6)),
+        f"authors' data about {_ALL_OR_NOTHING:g}",
     ),
 )
 
@@ -252,6 +254,62 @@ def fidelity_table(
         )
     table = pd.DataFrame(rows, columns=COLUMNS)
     return table.astype({"n_seeds": int, "seeds_met": int})
+
+
+# ------------------------------------------------------------------------------ landing classes
+#: The landing classes a sweep's trials can be counted under (docs/reference.md §9.2): the paper's
+#: (3-4 pads, no body contact), the authors' (3 or more pads, whatever else touched) and, as one more
+#: class beside them, the authors' with a prop strike counted as a failure (name -> label).
+LANDING_CLASSES: dict[str, str] = {
+    "paper": "the paper's: 3-4 pads, no body contact",
+    "authors": "the authors': 3 or more pads, whatever else touched",
+    "authors_no_strike": "the authors', with a prop strike counted as a failure",
+}
+CLASS_COLUMNS = ["landing_class", "label", *(t.trend for t in TARGETS), "targets_met", "prop_strike_share"]
+
+
+def class_outcomes(trials: pd.DataFrame, landing_class: str) -> tuple[np.ndarray, np.ndarray]:
+    """The four-leg and two-leg landings of each trial under one of :data:`LANDING_CLASSES`."""
+    if landing_class not in LANDING_CLASSES:
+        raise ValueError(f"landing_class must be one of {list(LANDING_CLASSES)}, got {landing_class!r}")
+    base = "paper" if landing_class == "paper" else "authors"
+    need = [f"four_leg_{base}", f"two_leg_{base}", "prop_contact"]
+    missing = [c for c in need if c not in trials.columns]
+    if missing:
+        raise ValueError(f"trials table lacks column(s) {missing}; pass a sweep's landing_trials table")
+    four, two = (trials[f"{k}_{base}"].to_numpy(bool) for k in ("four_leg", "two_leg"))
+    if landing_class == "authors_no_strike":
+        clean = ~trials["prop_contact"].to_numpy(bool)
+        four, two = four & clean, two & clean
+    return four, two
+
+
+def landing_class_trends(trials: pd.DataFrame) -> pd.DataFrame:
+    """The :data:`TARGETS` trends of one sweep's trials under each of :data:`LANDING_CLASSES`, with
+    how many targets each class meets and the share of its four-leg landings that came with a prop
+    strike (0 for the prop-strike class by construction). Columns: :data:`CLASS_COLUMNS`."""
+    if trials.empty:
+        raise ValueError("trials table has no trials")
+    keys = ["v_mps", "phi_deg"]
+    rows = []
+    for name, label in LANDING_CLASSES.items():
+        four, two = class_outcomes(trials, name)
+        per = trials[keys].assign(four_leg_rate=four.astype(float), two_leg_rate=two.astype(float), n=1)
+        rates = per.groupby(keys, sort=True).agg(
+            n=("n", "size"), four_leg_rate=("four_leg_rate", "mean"), two_leg_rate=("two_leg_rate", "mean")
+        )
+        summary = run_summary(rates.reset_index())
+        strike = trials["prop_contact"].to_numpy(bool)
+        rows.append(
+            {
+                "landing_class": name,
+                "label": label,
+                **{t.trend: float(summary[t.trend]) for t in TARGETS},
+                "targets_met": sum(t.met(float(summary[t.trend])) for t in TARGETS),
+                "prop_strike_share": float((four & strike).sum() / four.sum()) if four.any() else math.nan,
+            }
+        )
+    return pd.DataFrame(rows, columns=CLASS_COLUMNS)
 
 
 # ------------------------------------------------------------------------------ the approach

@@ -1,9 +1,11 @@
 """``reports/index.html``, the landing page of a reproduction, rendered from a Jinja2 template.
 
 :func:`write_index` gathers what the page shows (links to the rendered notebooks, the claims
-table with its verdict counts, the fidelity table of the authors' simulator with the trends'
-spread over training seeds, its approach against their data and the recounts of its trials, the figures and the
-landing clip as thumbnails, the provenance record) and renders ``templates/index.html.j2`` with
+table, led by its spread over training seeds and then the chosen seed's verdicts, with each
+claim's source and where a reading of the authors' data pulls against the paper's text; the
+fidelity table of the authors' simulator with the trends' spread over training seeds, its trends
+under each landing class and its approach against their data; the figures and the landing clip as
+thumbnails, the provenance record) and renders ``templates/index.html.j2`` with
 autoescaping on, so no value can inject markup. The page is self-contained: plain HTML with inline CSS, no network.
 """
 
@@ -17,16 +19,16 @@ from typing import Any
 import jinja2
 import pandas as pd
 
-from invland_lib.analysis.claims import VERDICTS
+from invland_lib.analysis.claims import CHOSEN_SEED_RULE, VERDICTS, describe_tensions, seed_headline
 from invland_lib.analysis.fidelity import (
     MIN_TRIALS_PER_CELL,
     PRESET,
     TARGET_PROFILE,
+    TARGETS,
     approach_by_phi,
     describe_approach,
     describe_seeds,
 )
-from invland_lib.analysis.whatif import describe_whatif
 from invland_lib.provenance import write_text_atomic
 
 TEMPLATE = "index.html.j2"
@@ -139,9 +141,24 @@ def _seeds_text(seeds_df: pd.DataFrame | None) -> str:
     return "" if seeds_df is None or seeds_df.empty else describe_seeds(seeds_df)
 
 
-def _whatif_text(whatif_df: pd.DataFrame | None) -> str:
-    """The recounts of :func:`~invland_lib.analysis.whatif.describe_whatif` ("" without a table)."""
-    return "" if whatif_df is None or whatif_df.empty else describe_whatif(whatif_df)
+def _classes_context(classes_df: pd.DataFrame | None) -> dict[str, Any] | None:
+    """The trends under each landing class (:func:`~invland_lib.analysis.fidelity.landing_class_trends`),
+    or None without a table."""
+    if classes_df is None or classes_df.empty:
+        return None
+    return {
+        "trends": [t.label for t in TARGETS],
+        "n_targets": len(TARGETS),
+        "rows": [
+            {
+                "label": r["label"],
+                "cells": [f"{float(r[t.trend]):.2f}" for t in TARGETS],
+                "met": int(r["targets_met"]),
+                "strike": "" if pd.isna(r["prop_strike_share"]) else f"{100 * float(r['prop_strike_share']):.0f}%",
+            }
+            for r in classes_df.to_dict("records")
+        ],
+    }
 
 
 def _approach_context(approach_df: pd.DataFrame | None) -> dict[str, Any] | None:
@@ -177,7 +194,7 @@ def render_index(
     fidelity_df: pd.DataFrame | None = None,
     approach_df: pd.DataFrame | None = None,
     seeds_df: pd.DataFrame | None = None,
-    whatif_df: pd.DataFrame | None = None,
+    classes_df: pd.DataFrame | None = None,
 ) -> str:
     """The HTML of ``index.html`` (see :func:`write_index` for the arguments), without writing it."""
     out = Path(reports_dir)
@@ -192,6 +209,7 @@ def render_index(
             {
                 "claim": r["claim"],
                 "paper": r["paper"],
+                "source": r.get("source", ""),
                 "measured": r["measured"],
                 "verdict": str(r["verdict"]),
                 "rule": r.get("rule", ""),
@@ -208,11 +226,14 @@ def render_index(
         "notebooks": [{"title": t, "href": f, "description": d} for t, f, d in notebooks],
         "claims": claim_rows,
         "claims_over_seeds": any(r["over_seeds"] for r in claim_rows),
+        "seed_headline": seed_headline(claims_df) if has_claims else seed_headline(pd.DataFrame()),
+        "chosen_rule": CHOSEN_SEED_RULE,
+        "tensions_text": describe_tensions(claims_df) if has_claims and "source" in claims_df.columns else "",
         "verdict_counts": [(v, int(counts.get(v, 0))) for v in VERDICTS],
         "fidelity": _fidelity_context(fidelity_df, _provenance_profile(prov)),
         "approach": _approach_context(approach_df),
         "seeds_text": _seeds_text(seeds_df),
-        "whatif_text": _whatif_text(whatif_df),
+        "classes": _classes_context(classes_df),
         "figures": _figure_entries(figures or [], out),
         "provenance_rows": _provenance_rows(prov),
         "versions": list((prov.get("versions") or {}).items()),
@@ -231,6 +252,7 @@ def write_index(
     approach_df: pd.DataFrame | None = None,
     seeds_df: pd.DataFrame | None = None,
     whatif_df: pd.DataFrame | None = None,
+    classes_df: pd.DataFrame | None = None,
 ) -> Path:
     """Write ``reports_dir/index.html`` atomically: notebooks, claims, fidelity, figures, provenance.
 
@@ -248,14 +270,16 @@ def write_index(
     the authors' data; None or empty leaves it out. ``seeds_df``, the table of
     :func:`invland_lib.analysis.fidelity.seed_trends`, adds its generated reading to that section
     (the fidelity table's ``n_seeds``, ``seeds_met``, ``seeds_min`` and ``seeds_max`` fill its
-    "over seeds" column). ``whatif_df``, the table of :func:`invland_lib.analysis.whatif.whatif_table`,
-    adds its generated recounts of the ``authors_gazebo`` trials to that section.
+    "over seeds" column). ``classes_df``, the table of
+    :func:`invland_lib.analysis.fidelity.landing_class_trends`, adds the trends under each landing
+    class. ``whatif_df`` is ignored: the random-loss recount it held was removed (issue 23); the
+    argument stays only until the pipeline stops passing it.
     """
     out = Path(reports_dir)
     out.mkdir(parents=True, exist_ok=True)
     path = out / "index.html"
     html = render_index(
-        out, notebooks, claims_df, provenance, figures, title, fidelity_df, approach_df, seeds_df, whatif_df
+        out, notebooks, claims_df, provenance, figures, title, fidelity_df, approach_df, seeds_df, classes_df
     )
     write_text_atomic(path, html)
     return path
