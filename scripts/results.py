@@ -435,7 +435,7 @@ CONCLUSIONS = ("velocity_dominant", "low_angles_robust")
 def _claims(claims: pd.DataFrame, profile: str, others: Mapping[str, pd.DataFrame] | None = None) -> str:
     """The claims: their sources, then their verdicts over training seeds, then the chosen seed's;
     the paper's two conclusions under each preset (``others``: preset -> its claims table)."""
-    from invland_lib.analysis.claims import CHOSEN_SEED_RULE, SOURCE_KINDS, seed_headline, tensions
+    from invland_lib.analysis.claims import CHOSEN_SEED_RULE, SOURCE_KINDS, SWEEP_CLAIMS, seed_headline, tensions
 
     counts = claims["verdict"].value_counts()
     words = {"holds": ("holds", "hold"), "partly": ("holds partly", "hold partly")}
@@ -449,10 +449,13 @@ def _claims(claims: pd.DataFrame, profile: str, others: Mapping[str, pd.DataFram
     head = seed_headline(claims)
     if head["claims"]:
         text += (
-            f". Over the training seeds (up to {head['n_seeds']} per preset), of the {head['claims']} claims a "
-            f"landing sweep decides, {head['every']} hold for every seed, {head['some']} for some and "
-            f"{head['none']} for none"
+            f". Over the training seeds (up to {head['n_seeds']} per preset), of the {head['claims']} claims judged "
+            f"for every seed, {head['every']} hold for every seed, {head['some']} for some and {head['none']} for none"
         )
+        if head["claims"] < len(SWEEP_CLAIMS):
+            text += (
+                f" ({len(SWEEP_CLAIMS) - head['claims']} of the {len(SWEEP_CLAIMS)} a landing sweep decides not yet)"
+            )
     text += f". The chosen seed ({CHOSEN_SEED_RULE}): {', '.join(parts)}"
     text += f" (does not hold: {', '.join(f'`{c}`' for c in failing)})." if failing else "."
     by_id = claims.set_index("id")

@@ -653,15 +653,20 @@ def _why(summary: dict, effects: pd.DataFrame, trend: str) -> str:
         ("mean_four_leg_rate", 0.579, False),
         ("mean_four_leg_rate", 0.72, True),
         ("mean_four_leg_rate", 0.721, False),
-        ("median_four_leg_rate", 0.65, True),
-        ("median_four_leg_rate", 0.649, False),
-        ("median_four_leg_rate", 0.85, True),
-        ("median_four_leg_rate", 0.851, False),
+        # the median: the claims' one tolerance, +- 0.07 around 0.75
+        ("median_four_leg_rate", 0.68, True),
+        ("median_four_leg_rate", 0.679, False),
+        ("median_four_leg_rate", 0.82, True),
+        ("median_four_leg_rate", 0.821, False),
         ("slow_steep_mean", 0.35, True),
         ("slow_steep_mean", 0.351, False),
         ("slow_steep_mean", 0.0, True),
-        ("all_or_nothing_share", 0.249, True),
-        ("all_or_nothing_share", 0.25, False),  # fewer than 25 %: 0.25 itself misses
+        # the all-or-nothing share: within a factor 2 of the authors' 0.13, either side
+        ("all_or_nothing_share", 0.26, True),
+        ("all_or_nothing_share", 0.261, False),
+        ("all_or_nothing_share", 0.065, True),
+        ("all_or_nothing_share", 0.064, False),
+        ("all_or_nothing_share", 0.03, False),
         ("slow_steep_mean", math.nan, False),  # a grid without slow-steep cells
     ],
 )
@@ -677,13 +682,18 @@ def test_fidelity_targets_are_the_published_values_with_their_tolerances():
     text = {t.trend: t.text for t in TARGETS}
     assert text == {
         "mean_four_leg_rate": "in [0.58, 0.72] (published about 0.65)",
-        "median_four_leg_rate": "in [0.65, 0.85] (published about 0.75)",
-        "slow_steep_mean": "<= 0.35 (published 0-0.35)",
-        "all_or_nothing_share": "< 0.25 (authors' data about 0.13)",
+        "median_four_leg_rate": "in [0.68, 0.82] (published about 0.75)",
+        "slow_steep_mean": "in [0, 0.35] (published 0-0.35)",
+        "all_or_nothing_share": "in [0.065, 0.26] (authors' data about 0.13)",
     }
     table = fidelity_table(_summary(), _effects([])).set_index("trend")
     assert table.loc["mean_four_leg_rate", "why"] == "Met: 0.65 is in [0.58, 0.72]."
-    assert table.loc["all_or_nothing_share", "why"] == "Met: 0.13 is < 0.25."
+    assert table.loc["all_or_nothing_share", "why"] == "Met: 0.13 is in [0.065, 0.26]."
+    # one tolerance for the median: the claims' band
+    from invland_lib.analysis.claims import CLAIMS
+
+    rule = {c.id: c.rule for c in CLAIMS}["rate_median"]
+    assert "in [0.68, 0.82]" in rule
     assert set(FIDELITY_COLUMNS) <= {"trend", *table.columns}  # what the report shows
 
 
@@ -824,9 +834,10 @@ def _seed_table():
 
     return seed_trends(
         [
-            ("authors_gazebo", 0, False, _seed_rates([0.6, 0.3, 0.8, 0.9])),  # every target met
+            # every target met but the all-or-nothing share (no cell at 0 or 1: below the two-sided band)
+            ("authors_gazebo", 0, False, _seed_rates([0.6, 0.3, 0.8, 0.9])),
             ("authors_gazebo", 1, True, _seed_rates([1.0, 1.0, 1.0, 0.0], tau=0.25)),  # none met
-            ("authors_gazebo", 2, False, _seed_rates([0.7, 0.9, 1.0, 0.5])),  # the median only
+            ("authors_gazebo", 2, False, _seed_rates([0.7, 0.9, 1.0, 0.5])),  # the median and the share
             ("paper", 3, True, _seed_rates([1.0, 0.2, 1.0, 1.0])),
         ]
     )
@@ -892,7 +903,7 @@ def test_describe_seeds_reads_the_spread():
         "Under authors_gazebo, over the 3 policies trained under it (seed 1 is the one evaluated): "
         "grid mean 0.65-0.78 (1 of 3 on target), grid median 0.70-1.00 (2 of 3 on target)"
     )
-    assert "At least one seed meets 4 of the 4 targets; 1 of the 3 seeds meets all 4." in text
+    assert "At least one seed meets 4 of the 4 targets; 0 of the 3 seeds meet all 4." in text
     assert "Under paper, over the 1 policies trained under it (seed 3 is the one evaluated)" in text
     assert "0 of the 1 seeds meet all 4." in text
     seeds = _seed_table()
@@ -939,3 +950,41 @@ def test_fidelity_table_carries_the_spread_over_seeds():
     assert not with_seeds["met"].any()  # the evaluated seed (1) misses all four
     without = fidelity_table(chosen.to_dict(), effects)
     assert (without["n_seeds"] == 0).all() and without["seeds_min"].isna().all()
+
+
+def test_landing_classes_count_the_same_trials_three_ways():
+    """docs/reference.md §9.2: the paper's class needs no body contact, the authors' counts 3 or more
+    pads whatever touched, and the prop-strike class fails the authors' landings that struck a prop."""
+    from invland_lib.analysis.fidelity import LANDING_CLASSES, landing_class_trends
+
+    n = 10
+    cells = [(1.5, 60.0), (3.0, 30.0)]
+    rows = []
+    for v, phi in cells:
+        for k in range(n):
+            strike = v == 1.5 and k < 4  # 4 of the slow cell's 10 landings struck a prop
+            rows.append(
+                {
+                    "v_mps": v,
+                    "phi_deg": phi,
+                    "four_leg_authors": True,
+                    "two_leg_authors": False,
+                    "four_leg_paper": not strike and k < 8,
+                    "two_leg_paper": False,
+                    "prop_contact": strike,
+                }
+            )
+    table = landing_class_trends(pd.DataFrame(rows)).set_index("landing_class")
+    assert list(table.index) == list(LANDING_CLASSES)
+    assert table.loc["authors", "mean_four_leg_rate"] == 1.0 and table.loc["authors", "all_or_nothing_share"] == 1.0
+    assert table.loc["authors_no_strike", "slow_steep_mean"] == pytest.approx(0.6)
+    assert table.loc["paper", "slow_steep_mean"] == pytest.approx(0.4)  # k 4..7
+    assert table.loc["authors", "prop_strike_share"] == pytest.approx(4 / 20)
+    assert table.loc["authors_no_strike", "prop_strike_share"] == 0.0
+    assert table.loc["authors", "targets_met"] == 0  # mean 1, median 1, slow and steep 1, all cells at 1
+    with pytest.raises(ValueError, match="landing_class must be one of"):
+        from invland_lib.analysis.fidelity import class_outcomes
+
+        class_outcomes(pd.DataFrame(rows), "mine")
+    with pytest.raises(ValueError, match=r"lacks column\(s\) \['prop_contact'\]"):
+        landing_class_trends(pd.DataFrame(rows).drop(columns="prop_contact"))

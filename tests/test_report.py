@@ -194,7 +194,7 @@ def test_index_shows_the_claims_over_training_seeds(tmp_path):
     assert page.count('<td class="claim-seeds"></td>') == len(table) - 1
     # the spread over seeds leads, before the chosen seed's counts
     assert page.index('class="seed-headline"') < page.index("The policy the table judges")
-    assert "1 claims a landing sweep decides, 0 hold for every seed,\n1 for some and 0 for none" in page
+    assert "1 claims judged for every seed, 0 hold for every seed,\n1 for some and 0 for none" in page
     assert "the seed with the highest final training reward" in page
     assert '<td class="claim-source">paper text, Sec. IV (docs/reference.md §8.3)</td>' in page
     # phi30 and slow_shallow (authors' data) pull against low_angles_robust (paper text)

@@ -4,14 +4,13 @@ from __future__ import annotations
 
 import importlib.util
 import json
-import math
 import sys
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
-from synthetic import sweep_trials, whatif_rows
+from synthetic import sweep_trials
 
 from invland_lib.analysis import claims as claims_module
 from invland_lib.analysis import tables
@@ -112,7 +111,7 @@ def test_summary_values_come_from_the_tables(results, data):
     assert "twin.n_trials" not in values and "robust.noise.dr_minus_no_dr" not in values
     body = results.render_block(data, "quick")
     assert "lands on four legs in 31% of the same cells' trials" in body
-    assert "the learned policy does at least as well in 75% of the cells" in body
+    assert "the chosen policy does at least as well in 75% of the cells" in body
     assert "four-leg rate mean 0.44, median 0.38" in body and "67% of failures are two-leg contacts" in body
     assert "- **Speed**: not measured in this tree" in body
     assert (
@@ -276,37 +275,34 @@ def test_the_trends_over_training_seeds_come_from_the_seed_table(results, data):
     )
 
 
-def test_the_recounts_in_the_readme_come_from_the_whatif_table(results, data):
-    from invland_lib.analysis.whatif import AS_COUNTED, STRIKES_FAIL
+def test_the_claims_line_leads_with_the_seeds_and_names_sources_and_conclusions(results, data):
+    """Over seeds first, then the chosen seed with the rule that chose it; no hypothetical recount."""
+    from invland_lib.analysis.claims import seed_verdicts, with_over_seeds
 
-    # The mean meets its target (0.58-0.72) at 10-15 % lost, the median (0.65-0.85) from 5 %, the
-    # share of 0-or-1 cells (< 0.25) from 5 %; slow and steep (<= 0.35) never, 0.37 with strikes failed.
-    values = {
-        AS_COUNTED: {
-            "mean_four_leg_rate": [0.80, 0.75, 0.70, 0.65],
-            "median_four_leg_rate": [0.90, 0.85, 0.80, 0.75],
-            "slow_steep_mean": [0.70, 0.68, 0.66, 0.64],
-            "all_or_nothing_share": [0.40, 0.20, 0.10, 0.05],
-        },
-        STRIKES_FAIL: {
-            "mean_four_leg_rate": [0.45] * 4,
-            "median_four_leg_rate": [0.40] * 4,
-            "slow_steep_mean": [0.37] * 4,
-            "all_or_nothing_share": [0.17] * 4,
-        },
-    }
-    table = whatif_rows(values, strike_share=0.393, slow_steep_strike_share=0.52)
-    write_parquet_atomic(table, data / "fidelity_whatif_quick.parquet", provenance(kind="fidelity_whatif"))
-    summary, _ = results.read_table(results.write_summary(data, "quick"))
-    assert summary["whatif.joint.lo"] == 0.1 and summary["whatif.joint.hi"] == 0.15
-    assert math.isnan(summary["whatif.slow_steep_mean.lo"]) and summary["whatif.median_four_leg_rate.lo"] == 0.05
-    assert summary["whatif.slow_steep_mean.strikes_fail"] == 0.37
-    body = results.render_block(data, "quick")
+    results.write_summary(data, "quick")
+    rates = pd.read_parquet(data / "landing_rates_quick.parquet")
+    all_land = rates.assign(four_leg_rate=1.0, two_leg_rate=0.0)
+    verdicts = seed_verdicts([(0, True, rates, None), (1, False, all_land, None)])
+    claims = with_over_seeds(claims_module.claims(tables.measure_from_data(data, "quick")), verdicts)
+    write_parquet_atomic(claims, data / "claims_quick.parquet", provenance(kind="claims"))
+    authors = with_over_seeds(claims_module.claims(tables.sweep_measures(all_land)), verdicts.iloc[:0])
+    write_parquet_atomic(authors, data / "claims_authors_gazebo_quick.parquet", provenance(kind="claims"))
+    line = next(ln for ln in results.render_block(data, "quick").splitlines() if ln.startswith("- **Claims**"))
+    kinds = claims["source_kind"].value_counts()
     assert (
-        "Recounting the `authors_gazebo` trials (notebook 09_fidelity, `data/fidelity_whatif_<profile>.parquet`): "
-        "with between 10% and 15% of them lost at random, as the authors' counting of crashed and timed-out "
-        "rollouts as failures could give (its rate is not known), the recount would bring the grid mean, grid "
-        "median and share of cells at exactly 0 or 1 on target together; the slow and steep (V <= 2.0 m/s, "
-        "phi >= 60 deg) would stay off target up to 15%, and counting the prop-strike landings (39% of the "
-        "four-leg trials) as failures would make it 0.37. Neither recount is applied to a preset or a claim." in body
+        f"{len(claims)} claims (sources: {kinds['paper text']} paper text, {kinds['paper figure']} paper figure, "
+        in line
     )
+    head = claims_module.seed_headline(claims)
+    assert head["claims"] == 11 and head["n_seeds"] == 2
+    seeds_at = line.index(f"of the 11 claims judged for every seed, {head['every']} hold for every seed")
+    assert seeds_at < line.index("The chosen seed (the seed with the highest final training reward)")
+    over = claims.set_index("id")["over_seeds"]
+    assert f"under `paper`, `velocity_dominant` {over['velocity_dominant']}; `low_angles_robust`" in line
+    # no seeds judged under authors_gazebo: its conclusions carry the chosen seed's verdict
+    assert "under `authors_gazebo`, `velocity_dominant` not tested" in line  # constant rates: no rank correlation
+    assert "`phi30` and `slow_shallow` (readings of the authors' data) pull against `low_angles_robust`" in line
+    # an old recount table in data/ is not read
+    pd.DataFrame({"loss": [0.1]}).to_parquet(data / "fidelity_whatif_quick.parquet")
+    body = results.render_block(data, "quick")
+    assert "lost at random" not in body and "Recount" not in body and "whatif" not in body

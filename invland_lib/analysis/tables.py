@@ -351,6 +351,16 @@ def seed_cells(runs: Iterable[tuple[str, int, bool, pd.DataFrame]]) -> pd.DataFr
     return table
 
 
+#: The small tables of one preset and profile (``<stem>_<profile>.parquet``, or
+#: ``<stem>_<preset>_<profile>.parquet``) that the claims' verdicts are judged from
+#: (:func:`measure_from_data`): committed to git, they make every verdict re-derivable
+#: (tests/test_rederive.py). The policy region is shown beside ``tau_trg`` only, and the trials are
+#: not needed (:func:`cell_trigger_measures`), so neither large table is among them.
+CLAIM_TABLES = ("reward_convergence", "landing_rates", "experiment_comparison", "efficiency")
+#: The table of every trained seed's cells (:func:`seed_cells`), one per profile: the claims over seeds.
+SEED_CELLS = "seed_cells"
+
+
 def measure_from_data(data_dir: str | os.PathLike[str], profile: str) -> dict[str, Any]:
     """The ``measured`` dict for :func:`invland_lib.analysis.claims.claims`, from ``data_dir/*_<profile>.parquet``.
 
