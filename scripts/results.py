@@ -452,10 +452,8 @@ def _claims(claims: pd.DataFrame, profile: str, others: Mapping[str, pd.DataFram
             f". Over the training seeds (up to {head['n_seeds']} per preset), of the {head['claims']} claims judged "
             f"for every seed, {head['every']} hold for every seed, {head['some']} for some and {head['none']} for none"
         )
-        if head["claims"] < len(SWEEP_CLAIMS):
-            text += (
-                f" ({len(SWEEP_CLAIMS) - head['claims']} of the {len(SWEEP_CLAIMS)} a landing sweep decides not yet)"
-            )
+        if head["pending"]:
+            text += f" ({head['pending']} of the {len(SWEEP_CLAIMS)} a landing sweep decides not yet)"
     text += f". The chosen seed ({CHOSEN_SEED_RULE}): {', '.join(parts)}"
     text += f" (does not hold: {', '.join(f'`{c}`' for c in failing)})." if failing else "."
     by_id = claims.set_index("id")

@@ -414,7 +414,7 @@ def test_seed_headline_counts_claims_holding_for_every_seed_some_and_none():
     table = with_over_seeds(claims({}), v)
     head = seed_headline(table)
     judged = table[table["seeds_n"] > 0]
-    assert head["claims"] == len(judged) == 11 and head["n_seeds"] == 2
+    assert head["claims"] == len(judged) == 11 and head["n_seeds"] == 2 and head["pending"] == 0
     assert head["every"] == int((judged["seeds_holds"] == 2).sum())
     assert head["some"] == int((judged["seeds_holds"] == 1).sum()) >= 1  # slow_steep: seed 0 only
     assert head["every"] + head["some"] + head["none"] == 11
@@ -532,3 +532,12 @@ def test_seed_cells_and_their_verdicts():
         seed_cells([("paper", 0, True, a[0]), ("paper", 0, False, b[0])])
     with pytest.raises(ValueError, match=r"lacks column\(s\) \['trigger_rate'"):
         seed_cells([("paper", 0, True, a[0].drop(columns="trigger_rate"))])
+
+
+def test_seed_headline_counts_the_sweep_claims_not_yet_judged_over_seeds():
+    from invland_lib.analysis.claims import SWEEP_CLAIMS, seed_headline
+
+    table = claims({}).assign(seeds_n=0, seeds_holds=0)
+    table.loc[table["id"].isin(["rate_mean", "fast"]), ["seeds_n", "seeds_holds"]] = [5, 5]
+    head = seed_headline(table)
+    assert head["claims"] == 2 and head["every"] == 2 and head["pending"] == len(SWEEP_CLAIMS) - 2

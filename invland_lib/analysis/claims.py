@@ -778,8 +778,9 @@ def describe_tensions(table: pd.DataFrame) -> str:
     return (
         "Readings of the authors' data that pull against the paper's text: "
         + "; ".join(parts)
-        + ". The text calls the lowest angles the most robust, while these readings put the weakest column, "
-        "or not the best cells, at the lowest angle; a verdict on one is no verdict on the other."
+        + ". The text calls low flight angles the most robust; the phi = 30 reading makes the lowest angle the "
+        "weakest column, and the slow_shallow reading puts the best low-speed cells at middle angles. A verdict on "
+        "one is no verdict on the other."
     )
 
 
@@ -803,12 +804,14 @@ def with_over_seeds(table: pd.DataFrame, verdicts: pd.DataFrame | None) -> pd.Da
 
 def seed_headline(table: pd.DataFrame) -> dict[str, int]:
     """Of the claims a :func:`with_over_seeds` table judged over seeds: how many hold for every
-    seed, for some and for none, and the most seeds any was judged for (``n_seeds``)."""
+    seed, for some and for none, the most seeds any was judged for (``n_seeds``) and how many of
+    the :data:`SWEEP_CLAIMS` were not judged over seeds (``pending``, 0 when none was)."""
     if "seeds_n" not in table.columns:
-        return {"claims": 0, "every": 0, "some": 0, "none": 0, "n_seeds": 0}
+        return {"claims": 0, "every": 0, "some": 0, "none": 0, "n_seeds": 0, "pending": 0}
     judged = table[table["seeds_n"] > 0]
     n, k = judged["seeds_n"].to_numpy(int), judged["seeds_holds"].to_numpy(int)
     return {
+        "pending": len(SWEEP_CLAIMS) - len(judged) if len(judged) else 0,
         "claims": len(judged),
         "every": int(((k == n) & (n > 0)).sum()),
         "some": int(((k > 0) & (k < n)).sum()),
