@@ -75,9 +75,17 @@ def _git(*args: str) -> str | None:
     return res.stdout.strip() if res.returncode == 0 else None
 
 
+#: What the pipeline writes into the tree (its committed tables, figures, reports and README's
+#: results block): a change there does not make the code that wrote a table uncommitted, so
+#: :func:`git_state` leaves these out of ``git_dirty``. Otherwise the first committed table a run
+#: rewrites would mark every later one dirty.
+OUTPUT_PATHS = ("data", "figures", "reports", "README.md")
+
+
 def git_state() -> dict[str, Any]:
+    """The commit and whether any tracked file outside :data:`OUTPUT_PATHS` differs from it."""
     commit = _git("rev-parse", "HEAD")
-    status = _git("status", "--porcelain", "--untracked-files=no")
+    status = _git("status", "--porcelain", "--untracked-files=no", "--", ".", *(f":(exclude){p}" for p in OUTPUT_PATHS))
     return {"git_commit": commit or "unknown", "git_dirty": bool(status) if status is not None else None}
 
 

@@ -165,3 +165,30 @@ def test_provenance_names_the_cpu_and_the_torch_kernels():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert json.loads(out) == [False, False]
+
+
+def test_git_dirty_leaves_out_what_the_pipeline_writes(tmp_path, monkeypatch):
+    """A changed committed table (data/), figure, report or README block does not make the code dirty;
+    a changed library file does (issue 23: the first table a run rewrote marked every later one dirty)."""
+    import subprocess
+
+    import invland_lib.provenance as prov
+
+    repo = tmp_path / "repo"
+    for rel in ("data/t.parquet", "README.md", "invland_lib/x.py"):
+        (repo / rel).parent.mkdir(parents=True, exist_ok=True)
+        (repo / rel).write_text("a")
+
+    def git(*args):
+        return subprocess.run(["git", *args], cwd=repo, capture_output=True, text=True, check=True)
+
+    git("init", "-q")
+    git("add", ".")
+    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "c")
+    monkeypatch.setattr(prov, "_REPO", repo)
+    assert prov.git_state()["git_dirty"] is False
+    (repo / "data" / "t.parquet").write_text("b")
+    (repo / "README.md").write_text("b")
+    assert prov.git_state()["git_dirty"] is False
+    (repo / "invland_lib" / "x.py").write_text("b")
+    assert prov.git_state()["git_dirty"] is True
