@@ -14,12 +14,13 @@ DRY_RUN ?=
 # MUJOCO_GL that is set and, where it is unset, sets it to the first of egl, osmesa that renders here
 # (each tried in a throw-away process), so EGL is chosen only where it exists.
 
-.PHONY: setup test lint reproduce results bench clean-outputs help
+.PHONY: demo setup test lint reproduce results bench clean-outputs help
 
 help:
 	@echo "make reproduce [PROFILE=quick|paper]  regenerate figures, tables, reports/index.html and README's results"
 	@echo "make reproduce DRY_RUN=1              list each step, whether it would run or be reused, and why"
 	@echo "make results                          rewrite README's results block from the tables in data/"
+	@echo "make demo                             map and landing GIF of the shipped policy (figures/demo/), no training"
 	@echo "make test                             run the test suite"
 	@echo "make lint                             ruff (lint + format check) and the layer contract (import-linter)"
 	@echo "make bench                            simulator and training benchmarks"
@@ -37,6 +38,10 @@ $(STAMP): pyproject.toml $(LOCK)
 	$(PY) -m pip install --quiet -r $(LOCK)
 	$(PY) -m pip install --quiet --no-deps -e .
 	touch $(STAMP)
+
+# A landing-rate map and a landing GIF of the shipped policy in figures/demo/, no training (about a minute).
+demo: $(STAMP)
+	$(VENV)/bin/invland demo
 
 test: $(STAMP)
 	$(PY) -m pytest -q

@@ -262,6 +262,25 @@ def _cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
+# --------------------------------------------------------------------------------------- demo
+def _cmd_demo(args: argparse.Namespace) -> int:
+    from invland_lib.analysis.demo import run_demo
+
+    res = run_demo(args.out, args.policy, args.preset, workers=args.workers, clip=not args.no_clip)
+    s = res["summary"]
+    lines = [
+        f"four-leg landing rate over the quick grid: mean {s['mean_four_leg_rate']:.2f}, "
+        f"median {s['median_four_leg_rate']:.2f}, slow and steep {s['slow_steep_mean']:.2f}",
+        f"map: {res['map'][0]} (sweep {res['sweep_s']:.0f} s)",
+    ]
+    if "clip" in res:
+        lines.append(
+            f"clip: {res['clip']} ({res['clip_outcome']['pads_attached']} pads attached, {res['clip_s']:.0f} s)"
+        )
+    _emit(args, {k: v for k, v in res.items() if k != "clip_outcome"}, lines)
+    return 0
+
+
 # -------------------------------------------------------------------------------------- sweep
 def _cmd_sweep(args: argparse.Namespace) -> int:
     import numpy as np
@@ -468,6 +487,19 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--no-progress", action="store_true", help="no progress bars")
     _add_json(tr)
     tr.set_defaults(func=_cmd_train)
+
+    de = command("demo", "landing-rate map of a shipped policy over the quick grid, and a landing GIF (no training)")
+    de.add_argument("--out", default="figures/demo", help="output directory")
+    de.add_argument(
+        "--policy",
+        default="pretrained",
+        help="a shipped policy (pretrained, pretrained:authors_gazebo) or a policy.zip",
+    )
+    de.add_argument("--preset", choices=presets, default=DEFAULT_PRESET, help="environment preset")
+    de.add_argument("--workers", type=COUNT, default=None, help="worker processes (default: all cores)")
+    de.add_argument("--no-clip", action="store_true", help="skip the GIF")
+    _add_json(de)
+    de.set_defaults(func=_cmd_demo)
 
     sw = command("sweep", "landing-rate sweep of a policy over a (V, phi) grid")
     sw.add_argument(

@@ -7,6 +7,8 @@ import json
 import shutil
 import warnings
 
+import imageio.v3 as iio
+import pandas as pd
 import pytest
 
 from invland_lib.analysis.evaluation import landing_rates, sweep
@@ -111,8 +113,6 @@ def test_landing_rate_notebook_runs_from_a_fresh_clone(tmp_path):
     import sys
     from pathlib import Path
 
-    import pandas as pd
-
     repo = Path(__file__).resolve().parents[1]
     (tmp_path / "notebooks").mkdir()
     shutil.copy(repo / "notebooks" / "03_landing_rates.ipynb", tmp_path / "notebooks")
@@ -130,3 +130,26 @@ def test_landing_rate_notebook_runs_from_a_fresh_clone(tmp_path):
     summary = pd.read_parquet(repo / "data" / "summary_paper.parquet").set_index("key")["value"]
     assert rates["four_leg_rate"].mean() == summary["map.mean"]
     assert (tmp_path / "figures" / "fig4a_landing_rates_quick.png").stat().st_size > 10_000
+
+
+@pytest.mark.slow
+@pytest.mark.render
+def test_demo_maps_the_quick_grid_and_renders_a_four_leg_landing(tmp_path):
+    """`make demo` (invland demo): the quick grid swept with the shipped policy, its map, and a GIF of
+    a learned four-leg landing."""
+    from invland_lib.analysis.demo import CLIP_CONDITION, run_demo
+    from invland_lib.sim import render
+
+    try:
+        render.setup_gl()
+    except render.RenderUnavailable as err:
+        pytest.skip(f"no headless OpenGL: {err}")
+    res = run_demo(tmp_path, progress=False)
+    rates = pd.read_parquet(tmp_path / "landing_rates.parquet")
+    assert len(rates) == 11 * 9 and (rates["n"] == 20).all()
+    assert res["summary"]["mean_four_leg_rate"] == rates["four_leg_rate"].mean()
+    assert (tmp_path / "landing_rates.png").stat().st_size > 10_000
+    assert CLIP_CONDITION == (3.0, 60.0)
+    assert res["clip_outcome"]["pads_attached"] == 4 and not res["clip_outcome"]["body_contact"]
+    frames = iio.imread(res["clip"])
+    assert frames.shape[0] > 30 and frames.shape[1:] == (240, 320, 3)
