@@ -179,6 +179,7 @@ def _fly_policy(args: argparse.Namespace, render: Path | None) -> tuple[dict[str
     """One approach flown by a policy in the environment, as one trial of a sweep flies it."""
     from invland_lib.analysis.evaluation import fly_policy, render_flight
     from invland_lib.learn.policies import ScriptedPolicy, make_policy
+    from invland_lib.learn.pretrained import trained_preset
 
     if args.policy == "scripted":
         policy = ScriptedPolicy(
@@ -189,7 +190,7 @@ def _fly_policy(args: argparse.Namespace, render: Path | None) -> tuple[dict[str
         raise ValueError("--tau and --my set the scripted trigger; they do not apply to --policy " + args.policy)
     else:
         policy = make_policy(args.policy)
-    preset = args.preset or DEFAULT_PRESET
+    preset = args.preset or trained_preset(args.policy) or DEFAULT_PRESET
     seed = 0 if args.seed is None else args.seed
     env, info = fly_policy(
         policy,
@@ -265,8 +266,10 @@ def _cmd_train(args: argparse.Namespace) -> int:
 # --------------------------------------------------------------------------------------- demo
 def _cmd_demo(args: argparse.Namespace) -> int:
     from invland_lib.analysis.demo import run_demo
+    from invland_lib.learn.pretrained import trained_preset
 
-    res = run_demo(args.out, args.policy, args.preset, workers=args.workers, clip=not args.no_clip)
+    preset = args.preset or trained_preset(args.policy) or DEFAULT_PRESET
+    res = run_demo(args.out, args.policy, preset, workers=args.workers, clip=not args.no_clip)
     s = res["summary"]
     lines = [
         f"four-leg landing rate over the quick grid: mean {s['mean_four_leg_rate']:.2f}, "
@@ -448,7 +451,10 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"scripted flip moment My, N mm, in {_span(0.0, MY_MAX_NMM)} (default {MY_MAX_NMM:g})",
     )
     fly.add_argument(
-        "--preset", choices=presets, default=None, help=f"with --policy: environment preset (default {DEFAULT_PRESET})"
+        "--preset",
+        choices=presets,
+        default=None,
+        help=f"with --policy: environment preset (default: a shipped policy's own, else {DEFAULT_PRESET})",
     )
     fly.add_argument("--seed", type=SEED, default=None, help="with --policy: the episode's seed (default 0)")
     _add_policy_mode(fly, "with --policy: ")
@@ -495,7 +501,12 @@ def build_parser() -> argparse.ArgumentParser:
         default="pretrained",
         help="a shipped policy (pretrained, pretrained:authors_gazebo) or a policy.zip",
     )
-    de.add_argument("--preset", choices=presets, default=DEFAULT_PRESET, help="environment preset")
+    de.add_argument(
+        "--preset",
+        choices=presets,
+        default=None,
+        help=f"environment preset (default: the policy's own, else {DEFAULT_PRESET})",
+    )
     de.add_argument("--workers", type=COUNT, default=None, help="worker processes (default: all cores)")
     de.add_argument("--no-clip", action="store_true", help="skip the GIF")
     _add_json(de)

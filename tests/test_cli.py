@@ -341,3 +341,18 @@ def test_makefile_leaves_mujoco_gl_to_setup_gl():
     """MUJOCO_GL is set only where it is unset and a backend renders (render.setup_gl), never forced."""
     make = (REPO / "Makefile").read_text()
     assert not any(line.strip().startswith(("export MUJOCO_GL", "MUJOCO_GL")) for line in make.splitlines())
+
+
+def test_fly_a_shipped_policy_in_the_preset_it_was_trained_under(capsys):
+    """`invland fly --policy pretrained:authors_gazebo` flies under authors_gazebo unless told otherwise,
+    and the flight is the one fly_policy flies for that policy and preset."""
+    from invland_lib.learn.policies import make_policy
+
+    assert main(["fly", "--policy", "pretrained:authors_gazebo", "--v", "1.8", "--phi", "75", "--json"]) == 0
+    record = json.loads(capsys.readouterr().out)
+    assert record["preset"] == "authors_gazebo" and record["landing_class"] == "authors"
+    _, info = fly_policy(make_policy("pretrained:authors_gazebo"), 1.8, 75.0, seed=0, preset="authors_gazebo")
+    assert record["outcome"]["pads_attached"] == info["pads_attached"]
+    assert record["tau_trg_s"] == pytest.approx(info["tau_trg_s"])
+    assert main(["fly", "--policy", "pretrained:authors_gazebo", "--preset", "paper", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["preset"] == "paper"

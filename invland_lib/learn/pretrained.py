@@ -100,6 +100,12 @@ def pretrained_path(spec: str | os.PathLike[str] = PREFIX, check: bool = True) -
     return path
 
 
+def trained_preset(spec: str | os.PathLike[str]) -> str | None:
+    """The environment preset a shipped policy was trained under (None for any other spec), the
+    preset to fly it in unless another is asked for."""
+    return pretrained_record(spec)["config"]["preset"] if is_pretrained(spec) else None
+
+
 def resolve_policy_spec(spec: str | os.PathLike[str]) -> str:
     """``spec`` with a shipped policy's name replaced by its zip's path; anything else unchanged."""
     return str(pretrained_path(spec)) if is_pretrained(spec) else str(spec)
