@@ -16,3 +16,11 @@ def test_readme_has_python_examples():
 @pytest.mark.parametrize("index", range(len(BLOCKS)))
 def test_readme_example_runs(index, capsys):
     exec(compile(BLOCKS[index], f"README.md python block {index}", "exec"), {"__name__": "readme_example"})
+
+
+def test_readme_pictures_are_committed():
+    """Every picture the README shows is a file in the repository (figures/demo/ comes from `make demo`)."""
+    pictures = re.findall(r"!\[[^\]]+\]\(([^)]+)\)", README.read_text())
+    assert "figures/demo/landing_rates.png" in pictures and "figures/demo/landing.gif" in pictures
+    for rel in pictures:
+        assert (README.parent / rel).stat().st_size > 10_000, rel
