@@ -115,3 +115,24 @@ def sweep_preset(name: str = DEFAULT_PRESET) -> dict[str, Any]:
     _check_name(name)
     s = SWEEP_PRESETS[name]
     return {"policy_mode": s["policy_mode"], "env": dict(s["env"]), "trials": s["trials"]}
+
+
+def register_preset(
+    name: str,
+    options: dict[str, Any],
+    policy_mode: str = "mean",
+    sweep_env: dict[str, Any] | None = None,
+    trials: int = 30,
+) -> None:
+    """Add a preset of your own (docs/extending.md): its environment ``options`` (preset-able keywords,
+    checked here), and the sweep settings every sweep under it uses (:func:`sweep_preset`). A name
+    already taken is refused, so a bundled preset is never redefined."""
+    if name in PRESETS:
+        raise ValueError(f"preset {name!r} exists already; choose another name")
+    resolved_options(DEFAULT_PRESET, **options)  # unknown keywords fail here, naming themselves
+    if policy_mode not in POLICY_MODES:
+        raise ValueError(f"policy_mode must be one of {list(POLICY_MODES)}, got {policy_mode!r}")
+    if not isinstance(trials, int) or isinstance(trials, bool) or trials < 1:
+        raise ValueError(f"trials must be a positive integer, got {trials!r}")
+    PRESETS[name] = dict(options)
+    SWEEP_PRESETS[name] = {"policy_mode": policy_mode, "env": dict(sweep_env or {}), "trials": trials}
