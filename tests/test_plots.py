@@ -131,3 +131,20 @@ def test_policy_region_draws_the_saved_table():
         plots.policy_region(region.drop(columns="mean_trg"))
     with pytest.raises(ValueError, match="several thresholds"):
         plots.policy_region(region.assign(threshold=np.where(region.tau_s > 0.2, 0.5, 0.6)))
+
+
+def test_every_saved_figure_gets_alternative_text(tmp_path):
+    """save_figure's alt text (shown in notebooks and the HTML reports): titles and axis labels."""
+    import matplotlib.pyplot as plt
+
+    from invland_lib.analysis.plots import figure_alt_text, save_figure
+
+    fig, ax = plt.subplots()
+    ax.plot([0, 1], [0, 1])
+    ax.set(title="Four-leg rate", xlabel="V (m/s)", ylabel="rate")
+    assert figure_alt_text(fig, "fig_x") == "Figure fig_x: Four-leg rate (V (m/s), rate)."
+    fig.suptitle("Sweep")
+    assert figure_alt_text(fig, "fig_x").startswith("Figure fig_x: Sweep; Four-leg rate")
+    save_figure(fig, "fig_x", tmp_path)  # outside a notebook: saved, not shown or closed
+    assert plt.fignum_exists(fig.number)
+    plt.close(fig)

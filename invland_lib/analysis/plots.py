@@ -71,17 +71,33 @@ def provenance_text(prov: Mapping[str, Any] | str | None) -> str:
     return " | ".join(parts)
 
 
+def figure_alt_text(fig: Figure, stem: str) -> str:
+    """A sentence describing ``fig`` for a screen reader: its titles and axis labels, and the file it is."""
+    parts = []
+    if fig._suptitle is not None and fig._suptitle.get_text():
+        parts.append(fig._suptitle.get_text())
+    for ax in fig.get_axes():
+        bits = [t for t in (ax.get_title(), ax.get_xlabel(), ax.get_ylabel()) if t]
+        if bits and ax.get_label() != "<colorbar>":
+            parts.append(": ".join(bits[:1]) + (f" ({', '.join(bits[1:])})" if len(bits) > 1 else ""))
+    described = "; ".join(dict.fromkeys(parts)) or "a figure"
+    return f"Figure {stem}: {described}."
+
+
 def save_figure(
     fig: Figure,
     stem: str,
     out_dir: str | os.PathLike[str],
     provenance: Mapping[str, Any] | str | None = None,
     dpi: int = 150,
+    alt: str | None = None,
 ) -> list[Path]:
     """Write ``out_dir/<stem>.png`` and ``out_dir/<stem>.pdf`` atomically; returns both paths.
 
     ``provenance`` (a record from :func:`invland_lib.provenance.provenance`, or a string) is
-    embedded as one line of text in the PNG (``Description``) and the PDF (``Subject``).
+    embedded as one line of text in the PNG (``Description``) and the PDF (``Subject``). Inside a
+    notebook the figure is also shown, once, with ``alt`` (by default :func:`figure_alt_text`) as
+    its alternative text, which the HTML reports carry.
     """
     if not stem or Path(stem).name != stem or stem.startswith("."):
         raise ValueError(f"stem must be a plain file name without directories, got {stem!r}")
@@ -97,7 +113,33 @@ def save_figure(
         with atomic_path(path, suffix=f".{ext}") as tmp:
             fig.savefig(tmp, format=ext, dpi=dpi, metadata=metadata, bbox_inches="tight")
         paths.append(path)
+    _show_in_notebook(fig, alt or figure_alt_text(fig, stem))
     return paths
+
+
+def _show_in_notebook(fig: Figure, alt: str) -> None:
+    """In a Jupyter kernel: display ``fig`` with alternative text and close it, so that the inline
+    backend does not show it a second time without any. Elsewhere: nothing."""
+    try:
+        from IPython import get_ipython
+    except ImportError:
+        return
+    shell = get_ipython()
+    if shell is None or "IPKernelApp" not in getattr(shell, "config", {}):
+        return
+    import base64
+    import html
+    import io
+
+    from IPython.display import display
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", bbox_inches="tight")
+    png = base64.b64encode(buf.getvalue()).decode("ascii")
+    # nbconvert's lab template drops image/png alt metadata; an HTML <img> carries it into the report.
+    bundle = {"image/png": png, "text/html": f'<img src="data:image/png;base64,{png}" alt="{html.escape(alt)}"/>'}
+    display(bundle, raw=True, metadata={"image/png": {"alt": alt}})
+    plt.close(fig)
 
 
 # ------------------------------------------------------------------------------ Fig. 3
