@@ -103,3 +103,20 @@ def test_sb3_algorithms_train_checkpoint_and_resume(algo, tmp_path):
         TrainConfig(algo="ppo", sac={"buffer_size": 10})
     with pytest.raises(ConfigError, match="algo must be one of"):
         TrainConfig(algo="a2c")
+
+
+def test_a_sweep_takes_any_sb3_model(tmp_path):
+    """A TD3 or PPO policy.zip sweeps like SAC's: make_policy wraps it (SB3Policy), workers load it."""
+    from invland_lib.learn.policies import SB3Policy, make_policy, sb3_algo
+
+    out = tmp_path / "td3"
+    train(TrainConfig(name="td3", algo="td3", episodes=3, seeds=[0], checkpoint_every=3), 0, out, progress=False)
+    policy = make_policy(out / "policy.zip")
+    assert isinstance(policy, SB3Policy) and sb3_algo(out / "policy.zip") == "td3"
+    one = sweep(policy, [2.5], [60.0], trials=2, seed=0, workers=1, progress=False)
+    two = sweep(policy, [2.5, 3.0], [60.0], trials=2, seed=0, workers=2, progress=False)  # via worker processes
+    pd.testing.assert_frame_equal(one, two[two.v_mps == 2.5].reset_index(drop=True), check_exact=True)
+    with pytest.raises(ValueError, match="mean only"):
+        make_policy(out / "policy.zip", stochastic=True)
+    with pytest.raises(ValueError, match="policy_mode='sampled' needs a policy with Gaussian heads"):
+        sweep(policy, [2.5], [60.0], trials=1, workers=1, progress=False, policy_mode="sampled")

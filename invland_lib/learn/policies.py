@@ -8,15 +8,17 @@ exactly what the environment takes, so a sweep or a plot never cares which one i
   instead, with numpy's normal or (``noise="sum_of_12_uniforms"``) the authors' firmware's.
 * :class:`ScriptedPolicy` — the scripted baseline: trigger once tau <= 0.2 s with My = 8 N mm.
 * :class:`RandomPolicy` — uniform random actions (it triggers on ~5% of steps).
+* :class:`SB3Policy` — any other SB3 model (TD3, PPO), acting through ``model.predict``.
 
-Policies are plain picklable objects (numpy arrays, no torch), so sweeps can ship them to worker
-processes.
+Policies are plain picklable objects (numpy arrays, or a path that loads lazily), so sweeps can
+ship them to worker processes.
 """
 
 from __future__ import annotations
 
 import math
 import os
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
@@ -158,9 +160,61 @@ class SACPolicy:
         return {"policy": self.name, "source": self.source, "stochastic": self.stochastic, "noise": self.noise}
 
 
+#: SB3 algorithms by the package their policy class lives in (a zip's ``data["policy_class"]``).
+SB3_ALGOS = {"sac": "SAC", "td3": "TD3", "ppo": "PPO"}
+
+
+def sb3_algo(path: str | os.PathLike[str]) -> str:
+    """The SB3 algorithm (``"sac"``, ``"td3"``, ``"ppo"``) that wrote the model zip at ``path``."""
+    import json
+    import zipfile
+
+    try:
+        with zipfile.ZipFile(path) as zf:
+            module = json.loads(zf.read("data"))["policy_class"]["__module__"]
+    except (zipfile.BadZipFile, KeyError, ValueError) as err:
+        raise ValueError(f"{path} is not an SB3 model zip ({type(err).__name__}: {err})") from err
+    algo = module.split(".")[1] if module.startswith("stable_baselines3.") else ""
+    if algo not in SB3_ALGOS:
+        raise ValueError(f"{path} was written by {module!r}; a policy zip of one of {sorted(SB3_ALGOS)} is needed")
+    return algo
+
+
+@dataclass
+class SB3Policy:
+    """Any other SB3 model (TD3, PPO) as a policy: its deterministic action, ``model.predict``.
+
+    The model loads lazily in each process and is not pickled (sweeps ship the path to their
+    workers). Having no numpy Gaussian of its own, it acts on the mean only (policy mode "fixed").
+    """
+
+    path: str
+    algo: str
+    name: str = "sb3"
+    _model: Any = field(default=None, repr=False, compare=False)
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {**self.__dict__, "_model": None}
+
+    def _loaded(self) -> Any:
+        if self._model is None:
+            import stable_baselines3
+
+            self._model = getattr(stable_baselines3, SB3_ALGOS[self.algo]).load(self.path, device="cpu")
+        return self._model
+
+    def act(self, obs: np.ndarray, rng: np.random.Generator | None = None) -> np.ndarray:
+        action, _ = self._loaded().predict(np.asarray(obs, dtype=np.float32), deterministic=True)
+        return np.asarray(action, dtype=np.float32)
+
+    def describe(self) -> dict[str, Any]:
+        return {"policy": self.name, "algo": self.algo, "source": self.path}
+
+
 def make_policy(spec: str | os.PathLike[str], stochastic: bool = False) -> Policy:
     """``"scripted"``, ``"random"``, a shipped policy (``"pretrained"``, ``"pretrained:<name>"``,
-    :mod:`invland_lib.learn.pretrained`) or a path to a trained ``policy.zip``."""
+    :mod:`invland_lib.learn.pretrained`) or a path to a trained ``policy.zip``: SAC's becomes the
+    numpy :class:`SACPolicy`, another SB3 algorithm's (TD3, PPO) an :class:`SB3Policy`."""
     if str(spec) == "scripted":
         return ScriptedPolicy()
     if str(spec) == "random":
@@ -168,6 +222,10 @@ def make_policy(spec: str | os.PathLike[str], stochastic: bool = False) -> Polic
     path = Path(resolve_policy_spec(spec))
     if not path.exists():
         raise FileNotFoundError(f"policy not found: {path} (or use 'pretrained', 'scripted' or 'random')")
+    if zipfile.is_zipfile(path) and sb3_algo(path) != "sac":
+        if stochastic:
+            raise ValueError(f"{path} is a {sb3_algo(path).upper()} model: it acts on its mean only")
+        return SB3Policy(str(path), sb3_algo(path))
     return SACPolicy.load(path, stochastic=stochastic)
 
 
