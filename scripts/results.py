@@ -66,6 +66,7 @@ def summary_inputs(data: Path, profile: str) -> list[Path]:
         f"seed_trends_{p}.parquet",
         f"twin_comparison_{p}.parquet",
         f"twin_trials_{p}.csv",
+        f"twin_latency_{p}.parquet",
         f"robustness_{p}.parquet",
         f"reproduce_timings_{p}.json",
         *REFERENCE_LOGS.values(),
@@ -185,6 +186,14 @@ def build_summary(data: Path, profile: str) -> dict[str, float]:
         out["twin.sim_four_leg_rate"] = float(twin["sim_four_leg_rate"].mean())
         out["twin.correlation"] = float(twin["twin_four_leg_rate"].corr(twin["sim_four_leg_rate"]))
         out["twin.body_contact_share_of_failures"] = float(fail["body_contact"].mean()) if len(fail) else math.nan
+    # The twin's latency sweep (notebook 04, invland_lib.hardware.twin.latency_table), one entry per latency.
+    sweep_path = data / f"twin_latency_{profile}.parquet"
+    if sweep_path.is_file():
+        sweep = pd.read_parquet(sweep_path).sort_values("latency_ms").reset_index(drop=True)
+        out["twin.sweep.n"] = float(len(sweep))
+        for i, r in sweep.iterrows():
+            for key in ("latency_ms", "four_leg_rate", "body_contact_share_of_failures"):
+                out[f"twin.sweep.{i}.{key}"] = float(r[key])
 
     robust_path = data / f"robustness_{profile}.parquet"
     if robust_path.is_file():
@@ -483,13 +492,36 @@ def _transfer(s: Mapping[str, float]) -> str:
     if "twin.n_trials" not in s:
         return "- **Transfer**: not measured in this run (notebook 04 flies the hardware twin when given a policy)."
     per = s["twin.n_trials"] / max(s["twin.n_conditions"], 1)
-    return (
-        f"- **Transfer** (hardware twin, `invland_lib.hardware.twin`, one-shot, {per:.0f} trials at each of "
+    text = (
+        f"- **Transfer** (a simulated hardware twin, `invland_lib.hardware.twin`, not real flights: the policy flown "
+        f"once per trial, with no further training, on a perturbed copy of the simulator, {per:.0f} trials at each of "
         f"{s['twin.n_conditions']:.0f} feasible conditions): {_pct(s['twin.four_leg_rate'])} four-leg landings "
         f"against {_pct(s['twin.sim_four_leg_rate'])} in simulation at the same conditions (per-condition "
         f"correlation {_f(s['twin.correlation'])}); {_pct(s['twin.body_contact_share_of_failures'])} of the twin's "
-        f"failures are body contacts."
+        "failures are body contacts"
     )
+    body = s["twin.body_contact_share_of_failures"]
+    # The paper's flights: failures were two-leg contacts "without body or propeller collisions" (Sec. III-B).
+    text += (
+        ", against the paper's real flights, whose failures were two-leg contacts without body or propeller "
+        "collisions (Sec. III-B)."
+        if math.isfinite(body) and body > 0.5
+        else "."
+    )
+    n = int(s.get("twin.sweep.n", 0))
+    if n:
+        rows = [
+            [s[f"twin.sweep.{i}.{k}"] for k in ("latency_ms", "four_leg_rate", "body_contact_share_of_failures")]
+            for i in range(n)
+        ]
+        listed = ", ".join(
+            f"{lat:g} ms: {_pct(four)} four-leg, {_pct(body)} of failures body contacts" for lat, four, body in rows
+        )
+        mostly_body = all(body > 0.5 for _, _, body in rows if math.isfinite(body))
+        text += f" Over the mocap latencies it is flown at: {listed}" + (
+            "; most failures are body contacts at every latency." if mostly_body else "."
+        )
+    return text
 
 
 def _robustness(s: Mapping[str, float]) -> str:

@@ -46,7 +46,8 @@ def test_a_grouped_key_that_does_not_differ_is_an_error(monkeypatch):
 def test_variants_design():
     names = A.variant_names()
     n = len(A.FACTORS)
-    assert len(names) == 2 + 2 * n
+    assert len(names) == 2 + 2 * n + 2 * len(A.SENSITIVITIES)
+    assert "approach pitch" not in A.FACTORS  # inferred, in no preset: a sensitivity (docs/reference.md §10.4)
     assert names[0] == "paper" and names[n + 1] == "authors_gazebo"
     by = {v.name: v for v in A.variants()}
     paper, authors = A.preset_settings("paper"), A.preset_settings("authors_gazebo")
@@ -65,6 +66,14 @@ def test_variants_design():
     assert by["paper + landing classes"].simulation_key() == by["paper"].simulation_key()
     assert by["authors_gazebo - landing classes"].simulation_key() == by["authors_gazebo"].simulation_key()
     assert len({v.simulation_key() for v in A.variants()}) == len(names) - 2
+    # The inferred pitch, added to each preset: 1.02 deg at phi = 30 on both, nothing else changed.
+    assert A.SENSITIVITIES == {"approach pitch": {"approach_pitch_deg": 1.02}}
+    assert names[-2:] == ["paper + approach pitch", "authors_gazebo + approach pitch"]
+    for preset, base in (("paper", paper), ("authors_gazebo", authors)):
+        sens = by[f"{preset} + approach pitch"]
+        assert sens.kind == A.SENSITIVITY and sens.factor == "approach pitch"
+        assert {k: v for k, v in sens.settings.items() if base[k] != v} == {"approach_pitch_deg": 1.02}
+        assert base["approach_pitch_deg"] == 0.0
     with pytest.raises(ValueError, match=re.escape("unknown variant 'paper + nothing'")):
         A.run_ablation(ScriptedPolicy(), ([2.0], [60.0]), trials=1, names=["paper + nothing"])
 
@@ -141,6 +150,35 @@ def test_factor_effects_and_movers():
     assert "No trend changes at all with **policy sampled**" in text  # every change exactly 0
     with pytest.raises(ValueError, match="baseline variant 'paper'"):
         A.factor_effects(trends[trends.variant != "paper"])
+
+
+def test_sensitivity_effects_add_the_inferred_option_to_each_preset():
+    """paper + pitch raises phi = 60 from 0.5 to 0.9 (grid mean +0.20); authors_gazebo + pitch lowers
+    phi = 30 from 0.5 to 0.2 (grid mean -0.15; phi = 30 becomes the weakest column by 0.30)."""
+    tables = [
+        _fake_rates("paper", {30.0: 0.5, 60.0: 0.5}),
+        _fake_rates("authors_gazebo", {30.0: 0.5, 60.0: 0.5}),
+        _fake_rates("paper + approach pitch", {30.0: 0.5, 60.0: 0.9}, kind="sensitivity", factor="approach pitch"),
+        _fake_rates(
+            "authors_gazebo + approach pitch", {30.0: 0.2, 60.0: 0.5}, kind="sensitivity", factor="approach pitch"
+        ),
+    ]
+    trends = A.trend_table(pd.concat(tables, ignore_index=True))
+    sens = A.sensitivity_effects(trends).set_index(["option", "trend"])
+    row = sens.loc[("approach pitch", "mean_four_leg_rate")]
+    assert row.on_paper_delta == pytest.approx(0.2) and row.on_authors_delta == pytest.approx(-0.15)
+    # SE of a 6-cell mean difference: cells at 0.5 and 0.9 (n = 20) against cells at 0.5.
+    se_paper = math.hypot(math.sqrt(3 * 0.25 / 20 + 3 * 0.09 / 20) / 6, math.sqrt(6 * 0.25 / 20) / 6)
+    assert row.on_paper_se == pytest.approx(se_paper) and row.moves
+    assert sens.loc[("approach pitch", "phi30_margin"), "on_authors_delta"] == pytest.approx(0.3)
+    text = A.describe_sensitivities(A.sensitivity_effects(trends))
+    assert "The inferred **approach pitch** (in no preset, docs/reference.md §10.4), added, changes" in text
+    assert "mean_four_leg_rate by +0.20 (SE" in text and "-0.15 (SE" in text
+    # Without the sensitivity variants the deltas are NaN, not an error.
+    bare = A.sensitivity_effects(trends[~trends.variant.str.contains("pitch")])
+    assert bare.on_paper_delta.isna().all() and not bare.moves.any()
+    with pytest.raises(ValueError, match="baseline variant 'authors_gazebo'"):
+        A.sensitivity_effects(trends[trends.variant != "authors_gazebo"])
 
 
 # ------------------------------------------------------------------------------ simulation

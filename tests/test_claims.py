@@ -6,10 +6,11 @@ import importlib
 import json
 import math
 
+import pandas as pd
 import pytest
 
 from invland_lib.analysis import claims as claims_mod
-from invland_lib.analysis.claims import CLAIMS, VERDICTS, Band, claims, load_measured
+from invland_lib.analysis.claims import CLAIMS, VERDICTS, Band, claims, load_measured, ratio_choice_verdicts
 from invland_lib.facts import PUBLISHED
 
 IDS = [c.id for c in CLAIMS]
@@ -227,27 +228,65 @@ def test_rollout_ratio_at_its_band_edges(ratio, expected):
 
 
 def test_rollout_ratio_text_and_rule_name_the_grid():
+    """PGPE, the method the paper names, is judged; EPHE's ratio and PGPE's 2 x 2 are shown beside."""
     measured = {
         "pgpe_rollout_ratio": 1000 / 20000,
-        "pgpe_rollouts": {"per_condition_rollouts": 20000.0, "sac_rollouts": 1000.0, "level": 0.8, "measured_runs": 30},
+        "pgpe_rollouts": {
+            "per_condition_rollouts": 20000.0,
+            "sac_rollouts": 1000.0,
+            "level": 0.8,
+            "measured_runs": 30,
+            "capped_share": 1.0,
+        },
+        "ephe_rollout_ratio": 1000 / 16000,
+        "ephe_rollouts": {"per_condition_rollouts": 16000.0, "sac_rollouts": 1000.0, "measured_runs": 30},
+        "rollout_ratio_choices": [
+            {"method": "pgpe", "runs_per_cell": 3, "sac_source": "paper", "ratio": 3000 / 20000},
+            {"method": "pgpe", "runs_per_cell": 1, "sac_source": "convergence", "ratio": 3000 / 20000},
+            {"method": "pgpe", "runs_per_cell": 3, "sac_source": "convergence", "ratio": 1000 / 20000},
+            {"method": "pgpe", "runs_per_cell": 1, "sac_source": "paper", "ratio": 9000 / 20000},
+            {"method": "ephe", "runs_per_cell": 1, "sac_source": "paper", "ratio": 0.9},
+        ],
     }
     row = claims(measured).set_index("id").loc["pgpe_rollouts"]
-    assert row["verdict"] == "partly"
-    assert row["measured"].startswith("5.0% (SAC 1000 / 20000 rollouts); EPHE over 21x17, 3 runs per cell (authors)")
-    assert row["measured"].endswith("from 30 measured runs")
+    assert row["verdict"] == "partly"  # 5.0 % in [4.67, 42]
+    assert row["measured"] == (
+        "PGPE 5.0% (SAC 1000 / 20000 rollouts, from 30 measured runs, 100% of them stopped at the episode cap) "
+        "over 21x17, 3 runs per cell (authors); beside it, EPHE 6.2% (SAC 1000 / 16000 rollouts, from 30 measured "
+        "runs); over the unstated choices, PGPE 1/cell, SAC's own count: 15.0% (holds), 1/cell, the paper's 3000: "
+        "45.0% (does not hold), 3/cell, SAC's own count: 5.0% (partly), 3/cell, the paper's 3000: 15.0% (holds); "
+        "direction at the claim's choice: SAC more efficient than claimed"
+    )
     assert "21x17, 3 runs per cell (authors) grid" in row["rule"] and "trailing-mean reward reached 0.8" in row["rule"]
     assert "is in [9.33, 21]%; partly if in [4.67, 42]%" in row["rule"]
+    assert "100 x SAC's rollouts / PGPE's" in row["rule"] and "EPHE (the method the authors' code ran)" in row["rule"]
+    # EPHE alone is shown but not judged.
+    only_ephe = claims({"ephe_rollout_ratio": 0.0198}).set_index("id").loc["pgpe_rollouts"]
+    assert only_ephe["verdict"] == "not tested"
+    assert only_ephe["measured"] == "PGPE not measured over 21x17, 3 runs per cell (authors); beside it, EPHE 2.0%"
+
+
+def test_ratio_choice_verdicts_use_the_claims_bands():
+    choices = pd.DataFrame({"method": ["pgpe"] * 3, "ratio": [0.14, 0.03, math.nan]})
+    out = ratio_choice_verdicts(choices)
+    assert out["ratio_pct"].iloc[0] == pytest.approx(14.0)
+    assert out["verdict"].tolist() == ["holds", "does not hold", "not tested"]
+    with pytest.raises(ValueError, match="lacks 'ratio'"):
+        ratio_choice_verdicts(choices.drop(columns="ratio"))
 
 
 @pytest.mark.parametrize("low, expected", [(0.4201, "does not hold"), (0.42, "not tested"), (0.05, "not tested")])
 def test_rollout_ratio_when_sac_never_reached_the_level(low, expected):
-    """Only a lower bound (SAC's run length / EPHE's rollouts): decisive only above the partly band."""
+    """Only a lower bound (SAC's run length / PGPE's rollouts): decisive only above the partly band."""
     row = claims({"pgpe_rollout_ratio_min": low}).set_index("id").loc["pgpe_rollouts"]
-    assert row["verdict"] == expected and row["measured"].startswith(f"> {100 * low:.1f}%: no SAC seed converged")
+    assert row["verdict"] == expected
+    assert row["measured"].startswith(f"PGPE > {100 * low:.1f}% (no SAC seed converged within its run)")
 
 
 def test_a_measured_ratio_wins_over_its_lower_bound():
     assert verdict({"pgpe_rollout_ratio": 0.14, "pgpe_rollout_ratio_min": 0.9}, "pgpe_rollouts") == "holds"
+    # EPHE's ratio never decides the verdict.
+    assert verdict({"pgpe_rollout_ratio": 0.14, "ephe_rollout_ratio": 0.01}, "pgpe_rollouts") == "holds"
 
 
 def test_every_claim_gets_its_expected_verdict():

@@ -322,6 +322,53 @@ def test_efficiency_tables_and_sentence():
         efficiency_sentence(table, method=method, source="paper")
 
 
+def test_capped_share_counts_the_runs_stopped_at_the_episode_cap():
+    from invland_lib.analysis.efficiency import capped_share
+
+    runs = _results().assign(converged=[True, False])
+    assert capped_share(runs) == 0.5
+    assert per_condition_rollouts(runs, 357, 3)["capped_share"] == 0.5
+    assert math.isnan(capped_share(_results()))  # no converged column
+
+
+def test_ratio_choices_give_the_2x2_and_its_direction():
+    """runs per cell (1 or 3) x SAC's count (its own 1400 episodes or the paper's 3000): per-condition
+    72 rollouts per run over 357 cells, so 1400 / (72 x 357) = 5.4 %, ... 3000 / (72 x 357) = 11.7 %."""
+    from invland_lib.analysis.efficiency import (
+        RATIO_CHOICE_COLUMNS,
+        describe_ratio_choices,
+        direction_of,
+        efficiency_tables,
+        ratio_choices,
+    )
+
+    results = pd.concat([_results().assign(converged=[True, False]), _results(method="pgpe").assign(converged=False)])
+    ep = np.arange(1, 2001)
+    log = pd.DataFrame({"seed": 0, "episode": ep, "reward": (ep > 1000).astype(float), "four_leg": False})
+    table = efficiency_tables(results, log)
+    ch = ratio_choices(table)
+    assert list(ch.columns) == RATIO_CHOICE_COLUMNS and len(ch) == 8
+    assert list(ch["method"].drop_duplicates()) == ["pgpe", "ephe"]  # the claim's method first
+    pg = ch[ch.method == "pgpe"].set_index(["runs_per_cell", "sac_source"])
+    assert pg.loc[(1, "convergence"), "ratio"] == pytest.approx(1400 / (72 * 357))  # 5.45 %
+    assert pg.loc[(3, "convergence"), "ratio"] == pytest.approx(1400 / (72 * 1071))  # 1.82 %
+    assert pg.loc[(1, "paper"), "ratio"] == pytest.approx(3000 / (72 * 357))  # 11.7 %
+    assert pg.loc[(3, "paper"), "ratio"] == pytest.approx(3000 / (72 * 1071))  # 3.89 %
+    assert (pg["direction"] == "SAC more efficient than claimed").all()
+    assert pg["claim_choice"].tolist() == [False, False, True, False]
+    assert (pg["capped_share"] == 1.0).all() and (ch[ch.method == "ephe"]["capped_share"] == 0.5).all()
+    assert direction_of(0.2) == "SAC less efficient than claimed" and direction_of(0.14) == "as claimed"
+    assert direction_of(math.nan) == ""
+    text = describe_ratio_choices(ch)
+    assert text.startswith("PGPE (paper: about 14%): 1 run per cell with SAC's own episodes to convergence: 5.4%;")
+    assert "3 runs per cell with the paper's 3000 episodes: 3.9%. Direction: SAC more efficient than claimed." in text
+    assert "100% of its runs stopped at the episode cap." in text and "50% of its runs stopped" in text
+    with pytest.raises(ValueError, match="0 rows for 'pgpe', grid '21x17, 1 run per cell'"):
+        ratio_choices(table[table.grid != "21x17, 1 run per cell"])
+    with pytest.raises(ValueError, match="lacks column"):
+        ratio_choices(table.drop(columns="sac_rollouts"))
+
+
 def test_per_condition_grid_matches_the_study_seeding_and_reads_back_from_a_study():
     from invland_lib.analysis.efficiency import (
         RESULT_COLUMNS,

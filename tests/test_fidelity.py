@@ -27,7 +27,16 @@ from invland_lib.analysis.fidelity import PRESET as PRESET_NAME
 from invland_lib.analysis.profiles import load_profile
 from invland_lib.analysis.report import FIDELITY_COLUMNS
 from invland_lib.envs.landing_env import InvertedLandingEnv
-from invland_lib.envs.presets import DEFAULTS, PRESETS, SWEEP_PRESETS, preset_kwargs, resolved_options, sweep_preset
+from invland_lib.envs.presets import (
+    DEFAULTS,
+    INFERRED_OPTIONS,
+    PRESETS,
+    SWEEP_PRESETS,
+    inferred_option,
+    preset_kwargs,
+    resolved_options,
+    sweep_preset,
+)
 from invland_lib.learn.policies import ScriptedPolicy
 from invland_lib.learn.training import ConfigError, load_config, make_env
 from invland_lib.provenance import read_parquet_provenance, sha256_file
@@ -127,8 +136,10 @@ def test_velocity_hold_settles_at_the_feed_forward_deficit_over_the_gain(mass_se
 def test_approach_offsets_are_the_flip_state_against_the_commanded_velocity():
     """approach_offsets: vz and vx at a scripted flip minus V sin(phi) and V cos(phi), the sweep
     launch of the preset. Under authors_gazebo the sag nears the deficit over the gain (0.210 m/s)
-    and vx is held (no x loop); under paper the approach holds the velocity."""
+    and vx is held (no x loop, level: no vx excess); the inferred approach pitch, an option on top,
+    builds the excess at phi = 30; under paper the approach holds the velocity."""
     table = approach_offsets(v_values=(2.0,), phi_values=(30.0, 90.0), seeds=2)
+    assert table.vx_offset_mps.abs().max() < 1e-12, table  # the preset flies level
     assert list(table.columns) == APPROACH_COLUMNS and len(table) == 4
     env = InvertedLandingEnv(
         preset="authors_gazebo", domain_randomization=False, **sweep_preset("authors_gazebo")["env"]
@@ -138,9 +149,13 @@ def test_approach_offsets_are_the_flip_state_against_the_commanded_velocity():
     assert row.vz_offset_mps == o.vz_trg_mps - 2.0 * math.sin(math.radians(30.0))
     assert row.t_trigger_s == o.t_trigger_s
     assert (-table.vz_offset_mps).between(0.19, 0.215).all(), table
-    # vx: the approach pitch's excess (test_approach_pitch_builds_the_authors_vx_excess), none at 90.
-    assert table[table.phi_deg == 90.0].vx_offset_mps.abs().max() < 1e-12
-    assert table[table.phi_deg == 30.0].vx_offset_mps.between(0.04, 0.07).all(), table
+    # vx with the pitch option: its excess (test_approach_pitch_builds_the_authors_vx_excess), none at 90.
+    pitched = approach_offsets(
+        v_values=(2.0,), phi_values=(30.0, 90.0), seeds=2, options=inferred_option("approach pitch")
+    )
+    assert pitched[pitched.phi_deg == 90.0].vx_offset_mps.abs().max() < 1e-12
+    assert pitched[pitched.phi_deg == 30.0].vx_offset_mps.between(0.04, 0.07).all(), pitched
+    assert np.allclose(pitched.vz_offset_mps, table.vz_offset_mps, atol=0.01)
     paper = approach_offsets(v_values=(2.0,), phi_values=(30.0,), seeds=2, preset="paper")
     assert paper.vz_offset_mps.abs().max() < 1e-4
     with pytest.raises(ValueError, match="seeds must be an integer >= 1"):
@@ -228,6 +243,47 @@ def test_authors_approach_sags_within_the_published_range(v, phi):
     )
 
 
+# Every authors_gazebo keyword and the docs/reference.md section that reads it (the report lists them).
+AUTHORS_READ = {
+    "reward_variant": "§6",
+    "tau_gate_s": "§9.1",
+    "observation_age": "§10.3",
+    "approach": "§10.1",
+    "motor_cut_clock": "§10.3",
+    "mass_properties": "§10.2",
+    "sensing_frame": "§10.3",
+    "landing_class": "§9.2",
+    "ceiling_friction": "§11",
+    "pad_friction": "§11",
+    "large_pad": "§11.3",
+    "hip_axis_rotation_rad": "§11",
+}
+
+
+def test_authors_gazebo_holds_read_values_only_and_flies_level():
+    """docs/reference.md §10.4: the approach pitch is inferred (fitted to the vx excess), so it is in no
+    preset; the preset resolves to a level approach, and its keys are exactly the read ones."""
+    assert set(PRESETS["authors_gazebo"]) == set(AUTHORS_READ)
+    assert resolved_options("authors_gazebo")["approach_pitch_deg"] == 0.0
+    assert set(INFERRED_OPTIONS) == {"approach pitch"}
+    for kv in INFERRED_OPTIONS.values():
+        assert not set(kv) & set(PRESETS["authors_gazebo"]) and not set(kv) & set(PRESETS["paper"])
+    env = InvertedLandingEnv(preset="authors_gazebo", condition=(2.0, 30.0), domain_randomization=False)
+    env.reset(seed=0)
+    assert env.sim.pitch_deg == 0.0
+    pitched = InvertedLandingEnv(
+        preset="authors_gazebo", condition=(2.0, 30.0), domain_randomization=False, **inferred_option("approach pitch")
+    )
+    pitched.reset(seed=0)
+    assert pitched.sim.pitch_deg == pytest.approx(-1.02, abs=1e-6)  # nose-down
+    doc = (Path(__file__).resolve().parent.parent / "docs" / "reference.md").read_text()
+    for section in set(AUTHORS_READ.values()):
+        assert f"\n### {section} " in doc or f"\n## {section} " in doc, section
+    assert "### §11.3 Which pad is the large one (read)" in doc and "pad 1, the front-left pad" in doc
+    with pytest.raises(ValueError, match="unknown inferred option 'pitch'"):
+        inferred_option("pitch")
+
+
 @pytest.mark.parametrize("phi", [30.0, 60.0, 90.0])
 def test_approach_pitch_is_held_and_tilts_the_thrust_by_g_sin_pitch(phi):
     """docs/reference.md §10.3: a nose-down pitch, scaled by cos(phi) / cos(30 deg), held to the
@@ -248,15 +304,20 @@ def test_approach_pitch_is_held_and_tilts_the_thrust_by_g_sin_pitch(phi):
 
 
 def test_approach_pitch_builds_the_authors_vx_excess():
-    """The authors_gazebo pitch is the one whose thrust builds their vx excess at phi = 30 (+0.06 m/s,
-    docs/reference.md §10.1) over the sweeps' launch-to-flip time there, within the reference's
-    "about 1-2 deg" (§10.3); the time it assumes is the one the sweep launch takes."""
+    """The inferred pitch option (in no preset, docs/reference.md §10.4) is the one whose thrust builds
+    the authors' vx excess at phi = 30 (+0.06 m/s, §10.1) over the sweeps' launch-to-flip time there,
+    within the reference's "about 1-2 deg" (§10.3); the time it assumes is the one the sweep launch
+    takes. It is 1.02 deg at phi = 30 and cos(90)/cos(30) of that, 0, at phi = 90."""
     from invland_lib.facts import AUTHORS_APPROACH_OFFSETS_MPS as ref
     from invland_lib.sim.params import APPROACH_PITCH_AT_30_DEG, APPROACH_TIME_AT_30_S
 
-    assert PRESETS["authors_gazebo"]["approach_pitch_deg"] == APPROACH_PITCH_AT_30_DEG
-    assert 1.0 <= APPROACH_PITCH_AT_30_DEG <= 2.0
-    table = approach_offsets(v_values=(1.5, 2.5, 3.5), phi_values=(30.0,), seeds=3)
+    option = inferred_option("approach pitch")
+    assert option == {"approach_pitch_deg": APPROACH_PITCH_AT_30_DEG} and APPROACH_PITCH_AT_30_DEG == 1.02
+    world = WorldParams(**option)
+    assert math.degrees(world.approach_pitch_rad(30.0)) == pytest.approx(1.02, abs=1e-12)
+    assert math.degrees(world.approach_pitch_rad(60.0)) == pytest.approx(1.02 / math.sqrt(3.0), abs=1e-12)
+    assert abs(world.approach_pitch_rad(90.0)) < 1e-17
+    table = approach_offsets(v_values=(1.5, 2.5, 3.5), phi_values=(30.0,), seeds=3, options=option)
     assert table.t_trigger_s.mean() == pytest.approx(APPROACH_TIME_AT_30_S, abs=0.01)
     assert table.vx_offset_mps.mean() == pytest.approx(ref["vx_by_phi"][30.0], abs=0.008)
     level = approach_offsets(v_values=(2.5,), phi_values=(30.0,), seeds=1, preset="paper")
@@ -271,7 +332,7 @@ def test_approach_pitch_builds_the_authors_vx_excess():
 def test_the_approach_pitch_shortens_the_body_frame_tau_at_shallow_phi():
     """Body axes tilted nose-down by the pitch see Vz_body = Vz cos(p) + Vx sin(p): tau is shorter
     than the world-frame tau by that factor, most at shallow phi (docs/reference.md §10.3)."""
-    pitch_30 = PRESETS["authors_gazebo"]["approach_pitch_deg"]
+    pitch_30 = inferred_option("approach pitch")["approach_pitch_deg"]
     shortening = {}
     for phi in (30.0, 90.0):
         obs = {}
@@ -284,6 +345,7 @@ def test_the_approach_pitch_shortens_the_body_frame_tau_at_shallow_phi():
                 domain_randomization=False,
                 sensing_frame=frame,
                 tau0_s=0.5,
+                approach_pitch_deg=pitch_30,
             )
             obs[frame], _ = env.reset(seed=0)
         p = math.radians(pitch_30) * math.cos(math.radians(phi)) / math.cos(math.radians(30.0))

@@ -191,6 +191,9 @@ def test_pipeline_profiles_are_not_train_configs():
     # The ablation: a coarse grid for quick, an 11 x 9 grid for paper (36 sweeps), >= 20 trials per cell.
     assert quick["ablation"] == {"n_v": 5, "n_phi": 5, "trials": 20, "seed": 0}
     assert paper["ablation"] == {"n_v": 11, "n_phi": 9, "trials": 20, "seed": 0}
+    # The twin's latency sweep: 0-30 ms on its 10 ms mocap grid; quick flies 3 trials per feasible cell.
+    assert quick["twin"] == {"latencies_ms": [0, 10, 20, 30], "trials_per_condition": 3}
+    assert paper["twin"] == {"latencies_ms": [0, 10, 20, 30], "trials_per_condition": 5}
     # Every profile names a train config that loads, and its no-DR policy trains as long as those
     # with DR (the robustness study compares the two); the paper profile trains the paper's 5 seeds.
     for name, prof in pipeline_profiles().items():

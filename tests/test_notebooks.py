@@ -309,6 +309,14 @@ def test_04_experiment_comparison(nb04, work):
     assert len(twin) == 38 and twin["source"].str.contains("hardware twin").all()
     matched = pd.read_parquet(work["data"] / f"twin_comparison_{PROFILE}.parquet")
     assert matched["twin_four_leg_rate"].between(0, 1).all()
+    # The latency sweep (0-30 ms): the default 10 ms row is the twin trials' own, the same seeds at each.
+    lat = pd.read_parquet(work["data"] / f"twin_latency_{PROFILE}.parquet")
+    assert lat["latency_ms"].tolist() == [0.0, 10.0, 20.0, 30.0] and lat["default"].tolist() == [0, 1, 0, 0]
+    assert (lat["n_trials"] == 38).all() and lat["sim_four_leg_rate"].between(0, 1).all()
+    assert lat.loc[1, "four_leg_rate"] == pytest.approx(twin["outcome"].eq("four_leg").mean())
+    text = nb04.read_text()
+    assert "Simulated twin, no real flights. At 10 ms: 38 twin trials" in text
+    assert "The hardware twin is a simulation, not a real flight" in text
 
 
 def test_06_policy_region(nb06, work):
@@ -423,7 +431,12 @@ def test_10_per_condition_baseline(work, kernel, runs_dir, nb01, nb03):
     fixed = eff[eff.sac_source == "paper"]
     assert (fixed["sac_rollouts"] == 3000).all()
     assert np.allclose(fixed["ratio_sac_to_per_condition"], 3000 / fixed["rollouts"])
-    assert "Over the 21x17, 3 runs per cell (authors) grid, EPHE would need 6,426 rollouts" in out.read_text()
+    text = out.read_text()
+    # PGPE (the method the paper names) first, EPHE beside it, then the 2 x 2 of the unstated choices.
+    assert "Over the 21x17, 3 runs per cell (authors) grid, PGPE would need 6,426 rollouts" in text
+    assert "Beside it: Over the 21x17, 3 runs per cell (authors) grid, EPHE would need 6,426 rollouts" in text
+    assert "PGPE (paper: about 14%): 1 run per cell with SAC" in text and "3 runs per cell with the paper" in text
+    assert "100% of its runs stopped at the episode cap" in text  # one episode each: every run hits the cap
     # The same runs read back from a study's results table give the same efficiency table.
     study = work["root"] / "study10" / "results.parquet"
     from invland_lib.provenance import write_parquet_atomic

@@ -111,7 +111,9 @@ def test_index_shows_the_fidelity_table(tmp_path):
         "(357 cells, 30 trials per cell); not holding: grid mean; grid median; share of cells at exactly 0 or 1."
         in page
     )
-    assert "No parameter was tuned to these trends" in page and "approach pitch, which is inferred" in page
+    assert "The preset holds only the settings read from the authors' simulator" in page
+    assert "approach pitch, which this bundle inferred from their data (§10.4), is in no preset" in page
+    assert "No parameter was tuned" not in page
     assert "(authors-trained policy)" in page and "indicative only" not in page
     assert '<tr class="fidelity-row"><td>slow and steep (V &lt;= 2.0 m/s, phi &gt;= 60 deg)</td>' in page
     assert '<td>0.75</td>\n<td><span class="verdict v-does-not-hold">no</span></td>' in page
@@ -202,3 +204,38 @@ def test_index_shows_the_claims_over_training_seeds(tmp_path):
     assert "judges the claims a landing sweep decides for every seed" in page
     plain = render_index(tmp_path, [], claims({"rate_mean": 0.65}), {})
     assert "over training seeds" not in plain and "claim-seeds" not in plain
+
+
+def _twin_table() -> pd.DataFrame:
+    """A twin latency table (invland_lib.hardware.twin.latency_table's columns): 0, 10 (default), 20 ms."""
+    return pd.DataFrame(
+        {
+            "latency_ms": [0.0, 10.0, 20.0],
+            "default": [False, True, False],
+            "n_trials": 114,
+            "n_conditions": 38,
+            "four_leg_rate": [0.58, 0.32, 0.11],
+            "sim_four_leg_rate": 0.64,
+            "correlation": [0.31, 0.15, -0.05],
+            "n_failures": [48, 78, 102],
+            "two_leg_share_of_failures": [0.46, 0.13, 0.0],
+            "body_contact_share_of_failures": [0.54, 0.87, 1.0],
+            "low_phi_four_leg_rate": [0.89, 0.54, 0.19],
+            "steep_phi_four_leg_rate": [0.22, 0.03, 0.0],
+        }
+    )
+
+
+def test_index_shows_the_simulated_twin_and_where_it_contradicts_the_paper(tmp_path):
+    page = render_index(tmp_path, [], None, None, twin_df=_twin_table())
+    assert "<h2>Hardware twin (simulated; no real flights)</h2>" in page
+    assert page.count('<tr class="twin-row">') == 3
+    assert "<td>10 (default)</td><td>114</td><td>0.32</td><td>0.64</td><td>13%</td><td>87%</td>" in page
+    assert "The hardware twin is a simulation, not a real flight" in page
+    assert "contradicts the paper&#39;s Sec. III-B at every latency: 54%-100% of its failures had body contact" in page
+    assert "It agrees with Sec. III-B at every latency: the four-leg rate is 0.19-0.89 at low angles" in page
+    assert "It contradicts the paper&#39;s Sec. III-B at 20 ms: the per-condition correlation" in page
+    assert "At the twin&#39;s default 10 ms: four-leg rate 0.32, 87% of the failures with body contact." in page
+    assert "Hardware twin" not in render_index(tmp_path, [], None, None)
+    path = write_index(tmp_path, [], None, None, twin_df=_twin_table())
+    assert "twin-row" in path.read_text()

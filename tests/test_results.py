@@ -306,3 +306,37 @@ def test_the_claims_line_leads_with_the_seeds_and_names_sources_and_conclusions(
     pd.DataFrame({"loss": [0.1]}).to_parquet(data / "fidelity_whatif_quick.parquet")
     body = results.render_block(data, "quick")
     assert "lost at random" not in body and "Recount" not in body and "whatif" not in body
+
+
+def test_the_transfer_line_calls_the_twin_simulated_and_gives_its_latency_sweep(results):
+    s = {
+        "twin.n_trials": 114.0,
+        "twin.n_conditions": 38.0,
+        "twin.four_leg_rate": 0.32,
+        "twin.sim_four_leg_rate": 0.71,
+        "twin.correlation": 0.63,
+        "twin.body_contact_share_of_failures": 0.87,
+    }
+    line = results._transfer(s)
+    assert line.startswith("- **Transfer** (a simulated hardware twin, `invland_lib.hardware.twin`, not real flights")
+    assert "3 trials at each of 38 feasible conditions): 32% four-leg landings against 71%" in line
+    assert line.endswith(
+        "87% of the twin's failures are body contacts, against the paper's real flights, whose "
+        "failures were two-leg contacts without body or propeller collisions (Sec. III-B)."
+    )
+    sweep = {
+        "twin.sweep.n": 2.0,
+        "twin.sweep.0.latency_ms": 0.0,
+        "twin.sweep.0.four_leg_rate": 0.58,
+        "twin.sweep.0.body_contact_share_of_failures": 0.54,
+        "twin.sweep.1.latency_ms": 30.0,
+        "twin.sweep.1.four_leg_rate": 0.0,
+        "twin.sweep.1.body_contact_share_of_failures": 1.0,
+    }
+    line = results._transfer({**s, **sweep})
+    assert line.endswith(
+        " Over the mocap latencies it is flown at: 0 ms: 58% four-leg, 54% of failures body contacts, 30 ms: 0% "
+        "four-leg, 100% of failures body contacts; most failures are body contacts at every latency."
+    )
+    calm = results._transfer({**s, "twin.body_contact_share_of_failures": 0.2})
+    assert calm.endswith("20% of the twin's failures are body contacts.")

@@ -121,18 +121,28 @@ def test_measure_from_data_feeds_the_claims(tmp_path):
 
 
 def test_measure_from_data_reads_the_rollout_ratio(tmp_path):
+    """PGPE's row is the judged one, EPHE's beside it; the 2 x 2 of choices and the cap share come along."""
     from invland_lib.analysis.efficiency import efficiency_tables
 
-    results = pd.DataFrame(
-        {
-            "method": ["ephe"] * 4,
-            "v_mps": [2.0, 2.0, 3.0, 3.0],
-            "phi_deg": [40.0, 70.0, 40.0, 70.0],
-            "run": 0,
-            "rollouts_to_convergence": [60, 90, 60, 90],
-            "rollouts_total": [78, 108, 78, 108],
-            "four_leg_rate": 0.5,
-        }
+    cells = {"v_mps": [2.0, 2.0, 3.0, 3.0], "phi_deg": [40.0, 70.0, 40.0, 70.0], "run": 0, "four_leg_rate": 0.5}
+    results = pd.concat(
+        [
+            # EPHE: two runs converge after 60 rollouts, two stop at the cap of 90
+            pd.DataFrame(
+                {
+                    "method": "ephe",
+                    **cells,
+                    "converged": [True, False, True, False],
+                    "rollouts_to_convergence": [60, 90, 60, 90],
+                    "rollouts_total": [78, 108, 78, 108],
+                }
+            ),
+            # PGPE: every run stops at the cap
+            pd.DataFrame(
+                {"method": "pgpe", **cells, "converged": False, "rollouts_to_convergence": 90, "rollouts_total": 108}
+            ),
+        ],
+        ignore_index=True,
     )
     # SAC's reward steps from 0 to 1 at episode 1001: the trailing 500-episode mean reaches 0.8 at episode 1400.
     ep = np.arange(1, 2001)
@@ -141,11 +151,21 @@ def test_measure_from_data_reads_the_rollout_ratio(tmp_path):
     assert set(table["sac_source"]) == {"convergence", "coverage", "paper"}
     write_parquet_atomic(table, tmp_path / "efficiency_t.parquet", {"config": {}})
     m = measure_from_data(tmp_path, "t")
-    # 21 x 17 cells x 3 runs x 75 rollouts per run
-    assert m["pgpe_rollouts"]["per_condition_rollouts"] == 21 * 17 * 3 * 75
-    assert m["pgpe_rollout_ratio"] == pytest.approx(1400 / (21 * 17 * 3 * 75))
-    assert claims(m).set_index("id").loc["pgpe_rollouts", "verdict"] == "does not hold"  # 1.7 % < 4.67 %
+    # 21 x 17 cells x 3 runs x 90 rollouts per run (PGPE), 75 (EPHE)
+    assert m["pgpe_rollouts"]["per_condition_rollouts"] == 21 * 17 * 3 * 90
+    assert m["pgpe_rollout_ratio"] == pytest.approx(1400 / (21 * 17 * 3 * 90))
+    assert m["pgpe_rollouts"]["capped_share"] == 1.0 and m["ephe_rollouts"]["capped_share"] == 0.5
+    assert m["ephe_rollout_ratio"] == pytest.approx(1400 / (21 * 17 * 3 * 75))
+    choices = {(r["method"], r["runs_per_cell"], r["sac_source"]): r["ratio"] for r in m["rollout_ratio_choices"]}
+    assert len(choices) == 8
+    assert choices[("pgpe", 1, "paper")] == pytest.approx(3000 / (21 * 17 * 90))  # 9.3 %
+    assert choices[("ephe", 3, "convergence")] == pytest.approx(m["ephe_rollout_ratio"])
+    row = claims(m).set_index("id").loc["pgpe_rollouts"]
+    assert row["verdict"] == "does not hold"  # PGPE 1.5 % < 4.67 %
+    assert "PGPE 1.5% (SAC 1400 / 96390 rollouts, from 4 measured runs, 100% of them" in row["measured"]
+    assert "beside it, EPHE 1.7% (SAC 1400 / 80325 rollouts" in row["measured"]
+    assert "1/cell, the paper's 3000: 9.3% (holds)" in row["measured"]  # 9.34 % >= 9.33 %
     never = efficiency_tables(results, log.assign(reward=0.5))
     write_parquet_atomic(never, tmp_path / "efficiency_t.parquet", {"config": {}})
     m = measure_from_data(tmp_path, "t")
-    assert "pgpe_rollout_ratio" not in m and m["pgpe_rollout_ratio_min"] == pytest.approx(2000 / (21 * 17 * 3 * 75))
+    assert "pgpe_rollout_ratio" not in m and m["pgpe_rollout_ratio_min"] == pytest.approx(2000 / (21 * 17 * 3 * 90))

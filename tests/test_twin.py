@@ -29,6 +29,8 @@ from invland_lib.analysis.robustness import (
 from invland_lib.envs.landing_env import InvertedLandingEnv
 from invland_lib.hardware.trials import load_trials, write_trials
 from invland_lib.hardware.twin import (
+    LATENCY_COLUMNS,
+    LATENCY_SWEEP_S,
     TRAINING_IYY,
     TRAINING_IYY_STD,
     TRAINING_MASS_KG,
@@ -39,6 +41,8 @@ from invland_lib.hardware.twin import (
     default_conditions,
     feasible,
     feasible_region,
+    latency_sweep,
+    latency_table,
     max_speed_mps,
     twin_per_condition,
     twin_trials,
@@ -285,6 +289,95 @@ def _rate_table(rows):
     """A study table: (policy, level, n, four_leg) rows, with the rates the studies report."""
     df = pd.DataFrame(rows, columns=["policy", "level", "n", "four_leg"])
     return df.assign(four_leg_rate=df.four_leg / df.n)
+
+
+def test_latency_sweep_flies_the_same_trials_at_each_latency():
+    """0-30 ms on the 10 ms mocap grid by default; each latency is twin_trials with only the latency
+    changed and the same seeds, so the default 10 ms slice is exactly the twin's own trials."""
+    assert LATENCY_SWEEP_S == (0.0, 0.01, 0.02, 0.03) and TwinConfig().latency_s in LATENCY_SWEEP_S
+    policy, conds = ScriptedPolicy(tau_trigger_s=0.25), [(2.75, 40.0), (2.25, 70.0)]
+    sweep = latency_sweep(policy, (0.0, 0.01), conds, trials_per_condition=2, seed=3)
+    assert sweep["latency_s"].tolist() == [0.0] * 4 + [0.01] * 4
+    alone = twin_trials(policy, conds, trials_per_condition=2, seed=3)
+    pd.testing.assert_frame_equal(
+        sweep[sweep.latency_s == 0.01].drop(columns="latency_s").reset_index(drop=True), alone
+    )
+    # The latency moves the tau the policy saw at the trigger (its cue is older), not the trial seeds.
+    zero = sweep[sweep.latency_s == 0.0].reset_index(drop=True)
+    assert (zero["trial_id"] == alone["trial_id"]).all() and not np.allclose(zero["tau_trg_s"], alone["tau_trg_s"])
+    with pytest.raises(ValueError, match="multiple of the 10 ms mocap period"):
+        latency_sweep(policy, (0.005,), conds, 1)
+    with pytest.raises(ValueError, match="repeats a value"):
+        latency_sweep(policy, (0.01, 0.01), conds, 1)
+    with pytest.raises(ValueError, match="latencies_s is empty"):
+        latency_sweep(policy, (), conds, 1)
+
+
+def _latency_trials() -> pd.DataFrame:
+    """Two latencies x four trials: at 0 ms three four-leg landings and one two-leg one; at 20 ms one
+    four-leg landing (phi 40), one two-leg and two failures with body contact."""
+    rows = []
+    for lat, outcomes, bodies in (
+        (0.0, ["four_leg", "four_leg", "four_leg", "two_leg"], [False, False, False, False]),
+        (0.02, ["four_leg", "two_leg", "failure", "failure"], [False, False, True, True]),
+    ):
+        for (v, phi), o, b in zip([(2.0, 40.0), (2.5, 40.0), (2.0, 70.0), (2.5, 70.0)], outcomes, bodies):
+            rows.append({"latency_s": lat, "V_mps": v, "phi_deg": phi, "outcome": o, "body_contact": b})
+    return pd.DataFrame(rows)
+
+
+def test_latency_table_counts_outcomes_per_latency():
+    table = latency_table(_latency_trials())
+    assert list(table.columns) == LATENCY_COLUMNS and table["latency_ms"].tolist() == [0.0, 20.0]
+    zero, twenty = table.iloc[0], table.iloc[1]
+    assert not zero["default"] and not twenty["default"]  # the default 10 ms is not in this table
+    assert zero.four_leg_rate == 0.75 and zero.n_failures == 1 and zero.two_leg_share_of_failures == 1.0
+    assert zero.body_contact_share_of_failures == 0.0
+    assert zero.low_phi_four_leg_rate == 1.0 and zero.steep_phi_four_leg_rate == 0.5  # phi 40 vs phi 70
+    assert twenty.four_leg_rate == 0.25 and twenty.n_failures == 3 and twenty.n_conditions == 4
+    assert twenty.two_leg_share_of_failures == pytest.approx(1 / 3)
+    assert twenty.body_contact_share_of_failures == pytest.approx(2 / 3)
+    assert twenty.low_phi_four_leg_rate == 0.5 and twenty.steep_phi_four_leg_rate == 0.0
+    assert table["sim_four_leg_rate"].isna().all()  # no simulated map given
+    # With a map: the rates of the nearest cells (0.9 at phi 40, 0.3 at phi 70) and the correlation.
+    cells = [(v, phi) for v in (2.0, 2.5) for phi in (40.0, 70.0)]
+    rates = pd.DataFrame(
+        {
+            "v_mps": [v for v, _ in cells],
+            "phi_deg": [p for _, p in cells],
+            "four_leg_rate": [0.9 if p == 40.0 else 0.3 for _, p in cells],
+            "two_leg_rate": 0.0,
+            "n": 20,
+        }
+    )
+    mapped = latency_table(_latency_trials(), rates)
+    assert mapped["sim_four_leg_rate"].tolist() == pytest.approx([0.6, 0.6])
+    assert mapped["correlation"].iloc[0] == pytest.approx(0.57735, abs=1e-5)  # (1, 1, 1, 0) against (.9, .9, .3, .3)
+    with pytest.raises(ValueError, match=r"lacks column\(s\) \['latency_s'\]"):
+        latency_table(_latency_trials().drop(columns="latency_s"))
+
+
+def test_describe_twin_says_where_it_contradicts_the_paper():
+    """Sec. III-B: failures two-leg without body contact; low angles reliable; four-leg where the map is high."""
+    from invland_lib.analysis.report import describe_twin
+
+    table = latency_table(_latency_trials())
+    text = describe_twin(table)
+    assert text.startswith("The hardware twin is a simulation, not a real flight")
+    assert "Its four-leg rate is 0.75 at 0 ms, 0.25 at 20 ms." in text
+    # 0 ms: all failures two-leg (agrees); 20 ms: one of three (contradicts).
+    assert (
+        "It contradicts the paper's Sec. III-B at 20 ms: 0%-67% of its failures had body contact and 33%-100% were "
+        "two-leg landings, where the real robot's failures were two-leg contacts without body or propeller collisions."
+    ) in text
+    assert "It agrees with Sec. III-B at every latency: the four-leg rate is 0.50-1.00 at low angles" in text
+    assert "correlation" not in text  # no simulated map, no correlation to read
+    worse = table.assign(body_contact_share_of_failures=1.0, two_leg_share_of_failures=0.0)
+    assert "It contradicts the paper's Sec. III-B at every latency: 100% of its failures had body contact" in (
+        describe_twin(worse)
+    )
+    with pytest.raises(ValueError, match="lacks column"):
+        describe_twin(table.drop(columns="default"))
 
 
 def test_pooled_difference_by_hand():

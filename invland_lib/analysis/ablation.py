@@ -10,6 +10,11 @@ from what the presets say. :func:`variants` builds the one-at-a-time design:
 * ``authors_gazebo`` and ``authors_gazebo - <factor>``: the authors' simulator with one item set
   back to the paper's value (the factor **left out**).
 
+Values this bundle inferred rather than read are in neither preset
+(:data:`~invland_lib.envs.presets.INFERRED_OPTIONS`, docs/reference.md §10.4). Each is a
+**sensitivity**: ``paper + <option>`` and ``authors_gazebo + <option>``, the option added to each
+preset; :func:`sensitivity_effects` gives its change of each trend on both.
+
 :func:`run_ablation` sweeps one fixed policy through every variant on one (V, phi) grid. Every
 variant uses the same trial seeds (the sweep's seeds depend on the cell and the trial only), so
 differences between variants are paired. Variants that differ only in the landing class share
@@ -53,7 +58,7 @@ from invland_lib.analysis.evaluation import (
 from invland_lib.analysis.parallel import check_workers, parallel_map
 from invland_lib.analysis.robustness import wilson_interval
 from invland_lib.envs.landing_env import PHI_LIMITS_DEG, V_LIMITS_MPS, InvertedLandingEnv
-from invland_lib.envs.presets import resolved_options, sweep_preset
+from invland_lib.envs.presets import INFERRED_OPTIONS, resolved_options, sweep_preset
 from invland_lib.facts import DEPLOYED_TRIGGER, PUBLISHED, REGIONS
 from invland_lib.learn.policies import Policy
 from invland_lib.sim.params import MotorParams
@@ -73,7 +78,6 @@ FACTOR_KEYS: dict[str, tuple[str, ...]] = {
     "policy sampled": (POLICY_MODE_KEY,),  # §9.1
     "timing": ("observation_age", "motor_cut_clock"),  # §10.3
     "approach": ("approach", "tau0_s"),  # §10.1: the sag, and the sweeps' launch at 0.5 s
-    "approach pitch": ("approach_pitch_deg",),  # §10.3, inferred from the vx excess of §10.1
     "mass": ("mass_properties",),  # §10.2
     "sensing frame": ("sensing_frame",),  # §10.3
     "landing classes": ("landing_class",),  # §9.2
@@ -81,7 +85,7 @@ FACTOR_KEYS: dict[str, tuple[str, ...]] = {
     "gate and reward": ("tau_gate_s", "reward_variant"),  # §5, §6, §9.1
 }
 
-BASELINE, ALONE, LEFT_OUT = "baseline", "alone", "left out"
+BASELINE, ALONE, LEFT_OUT, SENSITIVITY = "baseline", "alone", "left out", "sensitivity"
 #: A change "moves" a trend when it exceeds this many of its standard errors (:func:`factor_effects`).
 MOVES_SE = 2.0
 
@@ -113,6 +117,23 @@ def _build_factors() -> dict[str, dict[str, tuple[Any, Any]]]:
 
 #: factor name -> {key: (paper value, authors_gazebo value)}, read from the presets.
 FACTORS: dict[str, dict[str, tuple[Any, Any]]] = _build_factors()
+
+
+def _build_sensitivities() -> dict[str, dict[str, Any]]:
+    out = {}
+    for name, kv in INFERRED_OPTIONS.items():
+        if name in FACTOR_KEYS:
+            raise RuntimeError(f"inferred option {name!r} has the name of a factor")
+        for preset in (BASE, TARGET):
+            same = [k for k, v in kv.items() if preset_settings(preset)[k] == v]
+            if same:
+                raise RuntimeError(f"inferred option {name!r}: {preset} already has {same} at the option's value")
+        out[name] = dict(kv)
+    return out
+
+
+#: inferred option name -> {key: value}: the sensitivities, each added to both presets.
+SENSITIVITIES: dict[str, dict[str, Any]] = _build_sensitivities()
 
 
 @dataclass(frozen=True)
@@ -150,12 +171,18 @@ class Variant:
 
 
 def variants() -> list[Variant]:
-    """``paper``, ``paper + <factor>`` per factor, ``authors_gazebo``, ``authors_gazebo - <factor>``."""
+    """``paper``, ``paper + <factor>`` per factor, ``authors_gazebo``, ``authors_gazebo - <factor>``, then
+    ``paper + <option>`` and ``authors_gazebo + <option>`` per inferred option (:data:`SENSITIVITIES`)."""
     out = [Variant(BASE, BASELINE, "", BASE)]
     out += [Variant(f"{BASE} + {f}", ALONE, f, BASE, {k: v[1] for k, v in kv.items()}) for f, kv in FACTORS.items()]
     out.append(Variant(TARGET, BASELINE, "", TARGET))
     out += [
         Variant(f"{TARGET} - {f}", LEFT_OUT, f, TARGET, {k: v[0] for k, v in kv.items()}) for f, kv in FACTORS.items()
+    ]
+    out += [
+        Variant(f"{preset} + {name}", SENSITIVITY, name, preset, dict(kv))
+        for preset in (BASE, TARGET)
+        for name, kv in SENSITIVITIES.items()
     ]
     return out
 
@@ -375,6 +402,26 @@ EFFECT_TRENDS = (
 )
 
 
+def _by_variant(trends: pd.DataFrame) -> pd.DataFrame:
+    """The trend table indexed by variant, checked to hold both baselines."""
+    by = trends.set_index("variant")
+    for base in (BASE, TARGET):
+        if base not in by.index:
+            raise ValueError(f"trends lack the baseline variant {base!r}")
+    return by
+
+
+def _moves(row: Mapping[str, Any], labels: Iterable[str]) -> bool:
+    """Whether any ``<label>_delta`` of ``row`` exceeds :data:`MOVES_SE` times its ``<label>_se``."""
+    return bool(
+        any(
+            abs(row[f"{lab}_delta"]) > MOVES_SE * row[f"{lab}_se"]
+            for lab in labels
+            if np.isfinite(row[f"{lab}_delta"]) and np.isfinite(row[f"{lab}_se"])
+        )
+    )
+
+
 def factor_effects(trends: pd.DataFrame, trend_names: Sequence[str] = EFFECT_TRENDS) -> pd.DataFrame:
     """Which factor moves which trend and by how much: one row per (factor, trend).
 
@@ -386,10 +433,7 @@ def factor_effects(trends: pd.DataFrame, trend_names: Sequence[str] = EFFECT_TRE
     ``alone_weakest_is_phi30`` and ``left_out_weakest_is_phi30`` say whether phi = 30 is the
     weakest column in the variant.
     """
-    by = trends.set_index("variant")
-    for base in (BASE, TARGET):
-        if base not in by.index:
-            raise ValueError(f"trends lack the baseline variant {base!r}")
+    by = _by_variant(trends)
     rows = []
     for factor in FACTORS:
         alone, left = f"{BASE} + {factor}", f"{TARGET} - {factor}"
@@ -399,19 +443,69 @@ def factor_effects(trends: pd.DataFrame, trend_names: Sequence[str] = EFFECT_TRE
                 if name not in by.index:
                     row.update({f"{label}_delta": math.nan, f"{label}_se": math.nan})
                     continue
-                row[f"{label}_delta"] = float(by.at[name, trend] - by.at[base, trend])
-                se = f"{trend}_se"
-                row[f"{label}_se"] = float(math.hypot(by.at[name, se], by.at[base, se])) if se in by else math.nan
+                row[f"{label}_delta"], row[f"{label}_se"] = _delta(by, name, base, trend)
                 row[f"{label}_weakest_is_phi30"] = bool(by.at[name, "weakest_is_phi30"])
-            row["moves"] = bool(
-                any(
-                    abs(row[f"{lab}_delta"]) > MOVES_SE * row[f"{lab}_se"]
-                    for lab in ("alone", "left_out")
-                    if np.isfinite(row[f"{lab}_delta"]) and np.isfinite(row[f"{lab}_se"])
-                )
-            )
+            row["moves"] = _moves(row, ("alone", "left_out"))
             rows.append(row)
     return pd.DataFrame(rows)
+
+
+#: The columns of :func:`sensitivity_effects`, per preset the option is added to.
+SENSITIVITY_ON = {BASE: "on_paper", TARGET: "on_authors"}
+
+
+def _delta(by: pd.DataFrame, name: str, base: str, trend: str) -> tuple[float, float]:
+    """trend(name) - trend(base) and its standard error (the two taken as independent; NaN if none)."""
+    se = f"{trend}_se"
+    d = float(by.at[name, trend] - by.at[base, trend])
+    return d, (float(math.hypot(by.at[name, se], by.at[base, se])) if se in by else math.nan)
+
+
+def sensitivity_effects(trends: pd.DataFrame, trend_names: Sequence[str] = EFFECT_TRENDS) -> pd.DataFrame:
+    """What each inferred option (:data:`SENSITIVITIES`) changes: one row per (option, trend).
+
+    ``on_paper_delta`` = trend(paper + option) - trend(paper); ``on_authors_delta`` =
+    trend(authors_gazebo + option) - trend(authors_gazebo); ``*_se`` as in :func:`factor_effects`;
+    ``moves`` when either change exceeds :data:`MOVES_SE` standard errors. A variant not in
+    ``trends`` gives NaN. The options are in no preset (docs/reference.md §10.4), so these are
+    sensitivities of the result to a hypothesis, not parts of either simulator.
+    """
+    by = _by_variant(trends)
+    rows = []
+    for option in SENSITIVITIES:
+        for trend in trend_names:
+            row: dict[str, Any] = {"option": option, "trend": trend}
+            for base, label in SENSITIVITY_ON.items():
+                name = f"{base} + {option}"
+                d, se = _delta(by, name, base, trend) if name in by.index else (math.nan, math.nan)
+                row.update({f"{label}_delta": d, f"{label}_se": se})
+            row["moves"] = _moves(row, SENSITIVITY_ON.values())
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def describe_sensitivities(sens: pd.DataFrame, trend: str = "slow_shallow_mean") -> str:
+    """One generated sentence per inferred option: its change of the grid mean and of ``trend`` on
+    each preset (numbers from :func:`sensitivity_effects`)."""
+    parts = []
+    by = sens.set_index(["option", "trend"])
+    for option in dict.fromkeys(sens["option"]):
+        bits = []
+        for t in dict.fromkeys(["mean_four_leg_rate", trend]):
+            if (option, t) not in by.index:
+                continue
+            r = by.loc[(option, t)]
+            bits.append(
+                f"{t} by {_pm(r.on_paper_delta, r.on_paper_se)} on `{BASE}` and "
+                f"{_pm(r.on_authors_delta, r.on_authors_se)} on `{TARGET}`"
+            )
+        if bits:
+            parts.append(
+                f"The inferred **{option}** (in no preset, docs/reference.md §10.4), added, changes "
+                + "; ".join(bits)
+                + "."
+            )
+    return " ".join(parts)
 
 
 def biggest_movers(effects: pd.DataFrame) -> pd.DataFrame:

@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from invland_lib.analysis.efficiency import CLAIM_GRID, CLAIM_METHOD
+from invland_lib.analysis.efficiency import BESIDE_METHOD, CHOICE_SAC_SOURCES, CLAIM_GRID, CLAIM_METHOD
 from invland_lib.analysis.tables import is_finite_number, sweep_measures
 from invland_lib.facts import CONVERGENCE_LEVEL, PUBLISHED, REGIONS
 
@@ -384,21 +384,74 @@ RATIO_HOLDS = Band(round(RATIO_PCT / RATIO_FACTOR_HOLDS, 2), round(RATIO_PCT * R
 RATIO_PARTLY = Band(round(RATIO_PCT / RATIO_FACTOR_PARTLY, 2), round(RATIO_PCT * RATIO_FACTOR_PARTLY, 2))
 
 
+def _ratio_text(m: Mapping[str, Any], method: str) -> tuple[float | None, str]:
+    """One method's ratio in percent (None if not measured; a lower bound gives None too) and its text."""
+    d = m.get(f"{method}_rollouts") or {}
+    name = method.upper()
+    if _present(m.get(f"{method}_rollout_ratio")):
+        x = 100 * float(m[f"{method}_rollout_ratio"])
+        pc = d.get("per_condition_rollouts")
+        counts = f" (SAC {d['sac_rollouts']:.0f} / {pc:.0f} rollouts" if is_finite_number(pc) else ""
+        if counts and d.get("measured_runs") is not None:
+            counts += f", from {d['measured_runs']} measured runs"
+        if counts and is_finite_number(d.get("capped_share")):
+            counts += f", {100 * float(d['capped_share']):.0f}% of them stopped at the episode cap"
+        return x, f"{name} {x:.1f}%" + (counts + ")" if counts else "")
+    if _present(m.get(f"{method}_rollout_ratio_min")):
+        return (
+            None,
+            f"{name} > {100 * float(m[f'{method}_rollout_ratio_min']):.1f}% (no SAC seed converged within its run)",
+        )
+    return None, f"{name} not measured"
+
+
+#: The short names of SAC's counts in the 2 x 2 (docs/reference.md §13).
+_SAC_COUNT_NAMES = {"convergence": "SAC's own count", "paper": "the paper's 3000"}
+
+
+def _choices_text(m: Mapping[str, Any], method: str) -> str:
+    """The 2 x 2 of unstated choices (runs per cell x SAC's count) for ``method``: each ratio and verdict."""
+    rows = [r for r in (m.get("rollout_ratio_choices") or []) if r.get("method") == method]
+    if not rows:
+        return ""
+    bits = []
+    for r in sorted(rows, key=lambda r: (r["runs_per_cell"], CHOICE_SAC_SOURCES.index(r["sac_source"]))):
+        if not is_finite_number(r.get("ratio")):
+            continue
+        x = 100 * float(r["ratio"])
+        bits.append(
+            f"{r['runs_per_cell']}/cell, {_SAC_COUNT_NAMES[r['sac_source']]}: {x:.1f}% "
+            f"({verdict_of(x, RATIO_HOLDS, RATIO_PARTLY)})"
+        )
+    return f"; over the unstated choices, {method.upper()} " + ", ".join(bits) if bits else ""
+
+
 def _judge_ratio(m: Mapping[str, Any]) -> tuple[str, str]:
-    d = m.get("pgpe_rollouts") or {}
-    pc = d.get("per_condition_rollouts")
-    where = f"{CLAIM_METHOD.upper()} over {CLAIM_GRID}"
-    if d.get("measured_runs") is not None:
-        where += f", from {d['measured_runs']} measured runs"
-    if _present(m.get("pgpe_rollout_ratio")):
-        x = 100 * float(m["pgpe_rollout_ratio"])
-        counts = f" (SAC {d['sac_rollouts']:.0f} / {pc:.0f} rollouts)" if is_finite_number(pc) else ""
-        if d.get("sac_seeds"):
-            where += f"; SAC: mean of the {d['sac_seeds_reached']} of {d['sac_seeds']} seeds that converged"
-        return f"{x:.1f}%{counts}; {where}", verdict_of(x, RATIO_HOLDS, RATIO_PARTLY)
-    low = 100 * float(m["pgpe_rollout_ratio_min"])
-    text = f"> {low:.1f}%: no SAC seed converged within its run; {where}"
-    return text, "does not hold" if low > RATIO_PARTLY.hi else "not tested"
+    """PGPE's ratio, the method the paper names (docs/reference.md §8.6), judged; EPHE's beside it."""
+    d = m.get(f"{CLAIM_METHOD}_rollouts") or {}
+    x, text = _ratio_text(m, CLAIM_METHOD)
+    where = f" over {CLAIM_GRID}"
+    if x is not None and d.get("sac_seeds"):
+        where += f"; SAC: mean of the {d['sac_seeds_reached']} of {d['sac_seeds']} seeds that converged"
+    _, beside = _ratio_text(m, BESIDE_METHOD)
+    text = f"{text}{where}; beside it, {beside}{_choices_text(m, CLAIM_METHOD)}"
+    if x is not None:
+        direction = "SAC more efficient than claimed" if x < RATIO_PCT else "SAC less efficient than claimed"
+        return f"{text}; direction at the claim's choice: {direction}", verdict_of(x, RATIO_HOLDS, RATIO_PARTLY)
+    low = m.get(f"{CLAIM_METHOD}_rollout_ratio_min")
+    if _present(low):
+        return text, "does not hold" if 100 * float(low) > RATIO_PARTLY.hi else "not tested"
+    return text, "not tested"
+
+
+def ratio_choice_verdicts(choices: pd.DataFrame) -> pd.DataFrame:
+    """:func:`~invland_lib.analysis.efficiency.ratio_choices` with ``ratio_pct`` and the ``verdict`` the
+    claim's bands give each of the 2 x 2 choices (docs/reference.md §8.6; NaN ratio: "not tested")."""
+    if "ratio" not in choices.columns:
+        raise ValueError("pass the table efficiency.ratio_choices() returns (it lacks 'ratio')")
+    pct = 100 * choices["ratio"].astype(float)
+    verdicts = [verdict_of(x, RATIO_HOLDS, RATIO_PARTLY) if math.isfinite(x) else "not tested" for x in pct]
+    return choices.assign(ratio_pct=pct, verdict=verdicts)
 
 
 REWARD_AT = float(PUBLISHED["reward_at_3000"])
@@ -558,7 +611,7 @@ CLAIMS: tuple[Claim, ...] = (
         "pgpe_rollouts",
         f"Deep RL needed about {RATIO_PCT:g}% of the rollouts of per-condition PGPE",
         f"about {RATIO_PCT:g}%",
-        ("pgpe_rollout_ratio|pgpe_rollout_ratio_min",),
+        (f"{CLAIM_METHOD}_rollout_ratio|{CLAIM_METHOD}_rollout_ratio_min|{BESIDE_METHOD}_rollout_ratio",),
         band_rule(
             f"100 x SAC's rollouts / {CLAIM_METHOD.upper()}'s over the {CLAIM_GRID} grid ({CLAIM_METHOD.upper()}'s: "
             "the measured mean rollouts to convergence per run, times the grid's runs; SAC's: the mean over seeds "
@@ -569,7 +622,9 @@ CLAIMS: tuple[Claim, ...] = (
             "%",
         )
         + f"; when no SAC seed converged, does not hold if even its run length gives > {RATIO_PARTLY.hi:g}%, "
-        "else not tested",
+        f"else not tested; {CLAIM_METHOD.upper()} not measured is not tested. {BESIDE_METHOD.upper()} (the method "
+        "the authors' code ran) is shown beside, not judged, and so is the ratio for each of the 2 x 2 choices the "
+        "paper leaves open (1 or 3 runs per cell; SAC's own count or the paper's 3000 episodes)",
         _judge_ratio,
         Source(PAPER_TEXT, "Sec. III-A", "§8.6"),
     ),
@@ -617,10 +672,15 @@ def claims(measured: Mapping[str, Any]) -> pd.DataFrame:
     ``experiment_trials``           list of {trial_id, V_mps, phi_deg, outcome, sim_four_leg_rate}
     ``trigger_boundary_tau_median`` median over (D_ceil, theta_x) of the largest triggering tau, s
                                     (shown beside ``tau_trg``, not judged)
-    ``pgpe_rollout_ratio``          SAC (to convergence) / EPHE rollouts over the claim's grid (``CLAIM_GRID``)
+    ``pgpe_rollout_ratio``          SAC (to convergence) / PGPE rollouts over the claim's grid (``CLAIM_GRID``)
     ``pgpe_rollout_ratio_min``      its lower bound (SAC's run length) when no SAC seed converged
     ``pgpe_rollouts``               dict: ``per_condition_rollouts``, ``sac_rollouts``, ``level``,
-                                    ``measured_runs`` (shown in the text only)
+                                    ``measured_runs``, ``capped_share`` (shown in the text only)
+    ``ephe_rollout_ratio``,         the same for EPHE (``BESIDE_METHOD``), shown beside PGPE's,
+    ``ephe_rollout_ratio_min``,     not judged
+    ``ephe_rollouts``
+    ``rollout_ratio_choices``       list of {method, runs_per_cell, sac_source, ratio}: the 2 x 2 of
+                                    :func:`~invland_lib.analysis.efficiency.ratio_choices` (shown only)
     ==============================  ===========================================================
     """
     measured = dict(measured)

@@ -18,8 +18,14 @@ count (docs/reference.md §8.6, §13). These functions make the count explicit f
   with the seeds a study (:mod:`invland_lib.analysis.study`) gives the same cells, and
   :func:`per_condition_from_study`: the same table from a finished study's ``results.parquet``.
 
-The claim of docs/reference.md §8.6 is judged on :data:`CLAIM_METHOD` (EPHE, the method the authors
-ran, §13) over :data:`CLAIM_GRID` (the Fig. 4a grid with the authors' three runs per cell).
+The claim of docs/reference.md §8.6 is judged on :data:`CLAIM_METHOD` (PGPE, the method the paper
+names) over :data:`CLAIM_GRID` (the Fig. 4a grid with the authors' three runs per cell), with
+:data:`BESIDE_METHOD` (EPHE, the method the authors' code ran, §13) beside it. The ratio rests on
+two choices the paper does not state, the runs per cell and SAC's count; :func:`ratio_choices`
+gives it for each of the 2 x 2 (:data:`CHOICE_GRIDS` x :data:`CHOICE_SAC_SOURCES`) with the
+direction of its difference from the paper's, and ``capped_share`` (in every row of
+:func:`efficiency_table`) the share of a method's runs that stopped at the episode cap, whose
+rollouts the cap, not convergence, sets.
 """
 
 from __future__ import annotations
@@ -44,9 +50,16 @@ GRIDS: dict[str, tuple[int, int]] = {
     "6x5, 1 run per cell": (6 * 5, 1),
 }
 ROLLOUT_COUNTS = ("rollouts_to_convergence", "rollouts_total")
-#: The grid and method the claims table judges the 14 % against (docs/reference.md §8.6, §13).
+#: The grid and method the claims table judges the 14 % against: PGPE, the method the paper names
+#: (docs/reference.md §8.6), and EPHE, the one the authors' code ran (§13), beside it.
 CLAIM_GRID = "21x17, 3 runs per cell (authors)"
-CLAIM_METHOD = "ephe"
+CLAIM_METHOD = "pgpe"
+BESIDE_METHOD = "ephe"
+#: The choices the paper leaves open (docs/reference.md §13), two values each: the runs per cell on
+#: the 21 x 17 map (runs per cell -> grid name) and SAC's count (its measured episodes to
+#: convergence, or the paper's about 3000 episodes; :data:`SAC_SOURCES`).
+CHOICE_GRIDS: dict[int, str] = {1: "21x17, 1 run per cell", 3: CLAIM_GRID}
+CHOICE_SAC_SOURCES = ("convergence", "paper")
 #: The columns of a per-condition results table (one row per run; a ConditionResult summary).
 RESULT_COLUMNS = tuple(k for k in ConditionResult.__dataclass_fields__ if k != "rollouts")
 
@@ -93,7 +106,17 @@ def per_condition_rollouts(
         "rollouts": per_run * runs,
         "extrapolated": runs != len(results),
         "grid_mean_four_leg": grid_mean_four_leg(results),
+        "capped_share": capped_share(results),
     }
+
+
+def capped_share(results: pd.DataFrame) -> float:
+    """Share of the runs that stopped at the episode cap instead of converging (``converged`` False,
+    docs/reference.md §13: 15 episodes of 6 rollouts); NaN when the table has no ``converged`` column.
+    A capped run's rollouts are the cap's, so a high share means the cap, not the method, sets the count."""
+    if "converged" not in results.columns or results.empty:
+        return math.nan
+    return float(1.0 - results["converged"].astype(bool).mean())
 
 
 def sac_episodes_to_reach(log: pd.DataFrame, level: float, column: str = "four_leg", window: int = 500) -> pd.Series:
@@ -216,6 +239,99 @@ def efficiency_tables(
         ],
         ignore_index=True,
     )
+
+
+RATIO_CHOICE_COLUMNS = [
+    "method",
+    "runs_per_cell",
+    "sac_source",
+    "per_condition_rollouts",
+    "sac_rollouts",
+    "ratio",
+    "ratio_min",
+    "direction",
+    "capped_share",
+    "claim_choice",
+]
+
+
+def direction_of(ratio: float, paper: float = float(PUBLISHED["rollout_ratio"])) -> str:
+    """How a measured SAC / per-condition ratio differs from the paper's: "SAC more efficient than
+    claimed" below it, "SAC less efficient than claimed" above it, "as claimed" equal, "" if NaN."""
+    if not math.isfinite(ratio):
+        return ""
+    if math.isclose(ratio, paper, rel_tol=1e-9):
+        return "as claimed"
+    return "SAC more efficient than claimed" if ratio < paper else "SAC less efficient than claimed"
+
+
+def ratio_choices(table: pd.DataFrame, methods: Sequence[str] | None = None) -> pd.DataFrame:
+    """The rollout ratio for each of the 2 x 2 unstated choices, per method, from :func:`efficiency_tables`.
+
+    One row per (method, runs per cell in :data:`CHOICE_GRIDS`, SAC count in
+    :data:`CHOICE_SAC_SOURCES`): the per-condition total, SAC's count, ``ratio`` = SAC / per-condition
+    (NaN if no SAC seed converged; ``ratio_min`` then bounds it by SAC's run length), the
+    ``direction`` of its difference from the paper's ratio (:func:`direction_of`), the method's
+    ``capped_share`` and ``claim_choice`` (the claims table's: :data:`CLAIM_GRID`, :data:`CLAIM_SAC_SOURCE`).
+    Methods: ``methods`` or every method of the table, :data:`CLAIM_METHOD` first.
+    """
+    needed = {"sac_source", "grid", "method", "rollouts", "sac_rollouts", "ratio_sac_to_per_condition"}
+    missing = sorted(needed - set(table.columns))
+    if missing:
+        raise ValueError(f"efficiency table lacks column(s) {missing}; pass efficiency_tables()")
+    present = list(dict.fromkeys(table["method"]))
+    chosen = list(methods) if methods is not None else sorted(present, key=lambda m: m != CLAIM_METHOD)
+    rows = []
+    for method in chosen:
+        for runs_per_cell, grid in CHOICE_GRIDS.items():
+            for source in CHOICE_SAC_SOURCES:
+                sel = table[(table["method"] == method) & (table["grid"] == grid) & (table["sac_source"] == source)]
+                if len(sel) != 1:
+                    raise ValueError(
+                        f"the efficiency table has {len(sel)} rows for {method!r}, grid {grid!r}, SAC count {source!r}"
+                    )
+                r = sel.iloc[0]
+                ratio = float(r["ratio_sac_to_per_condition"])
+                run_len = float(r["sac_run_episodes"]) if "sac_run_episodes" in r else math.nan
+                rows.append(
+                    {
+                        "method": method,
+                        "runs_per_cell": runs_per_cell,
+                        "sac_source": source,
+                        "per_condition_rollouts": float(r["rollouts"]),
+                        "sac_rollouts": float(r["sac_rollouts"]),
+                        "ratio": ratio,
+                        "ratio_min": run_len / float(r["rollouts"]) if not math.isfinite(ratio) else math.nan,
+                        "direction": direction_of(ratio),
+                        "capped_share": float(r["capped_share"]) if "capped_share" in r else math.nan,
+                        "claim_choice": grid == CLAIM_GRID and source == CLAIM_SAC_SOURCE,
+                    }
+                )
+    return pd.DataFrame(rows, columns=RATIO_CHOICE_COLUMNS)
+
+
+def describe_ratio_choices(choices: pd.DataFrame) -> str:
+    """The 2 x 2 in words, per method: each choice's ratio in percent and its direction, and the
+    share of runs stopped by the cap (numbers from :func:`ratio_choices`)."""
+    paper_pct = 100 * float(PUBLISHED["rollout_ratio"])
+    names = {"convergence": "SAC's own episodes to convergence", "paper": "the paper's 3000 episodes"}
+    parts = []
+    for method, grp in choices.groupby("method", sort=False):
+        cells = []
+        for r in grp.itertuples():
+            pct = f"{100 * r.ratio:.1f}%" if math.isfinite(r.ratio) else f"> {100 * r.ratio_min:.1f}%"
+            cells.append(
+                f"{r.runs_per_cell} run{'s' if r.runs_per_cell > 1 else ''} per cell with {names[r.sac_source]}: {pct}"
+            )
+        dirs = sorted(set(grp["direction"]) - {""})
+        cap = grp["capped_share"].iloc[0]
+        parts.append(
+            f"{method.upper()} (paper: about {paper_pct:g}%): "
+            + "; ".join(cells)
+            + (f". Direction: {' / '.join(dirs)}" if dirs else "")
+            + (f". {cap:.0%} of its runs stopped at the episode cap." if math.isfinite(cap) else ".")
+        )
+    return " ".join(parts)
 
 
 # ------------------------------------------------------------------------------ running a grid

@@ -13,10 +13,13 @@ The approach comes first in that simulator: :func:`approach_offsets` measures ho
 the flip fall from the commanded velocity under ``authors_gazebo``, and :func:`approach_by_phi`
 sets them beside the authors' per-cell data (docs/reference.md §10.1).
 
-No parameter is tuned to the trends here. The preset's settings are those read from the authors'
-code or data, plus the ones this bundle infers or calibrates (the approach pitch, docs/reference.md
-§10.4, is inferred from the authors' vx excess); :func:`landing_class_trends` gives the trends under
-each landing class, the paper's, the authors' and the authors' with prop strikes as failures.
+The preset holds only values read from the authors' code or data, plus the contact settings
+matched to their engine (docs/reference.md §11); none of them is fitted to the trends. The one value
+this bundle inferred from a result, the approach pitch (fitted to the authors' vx excess with a time
+measured in this simulator, docs/reference.md §10.4), is in no preset: the primary run flies without
+it, and the ablation reports it as a sensitivity (:func:`invland_lib.analysis.ablation.sensitivity_effects`).
+:func:`landing_class_trends` gives the trends under each landing class, the paper's, the authors'
+and the authors' with prop strikes as failures.
 """
 
 from __future__ import annotations
@@ -329,10 +332,12 @@ BY_PHI_COLUMNS = ["phi_deg", "vz_offset_mps", "vx_offset_mps", "authors_vz_offse
 
 
 def _approach_job(job: tuple) -> dict[str, Any]:
-    preset, v, phi, seed = job
+    preset, options, v, phi, seed = job
     # The preset's sweep: its launch (tau0 0.5 s for authors_gazebo), approach, clock and robot,
     # without domain randomization, so that only the clock's phase differs between seeds.
-    env = InvertedLandingEnv(preset=preset, domain_randomization=False, **sweep_preset(preset)["env"])
+    env = InvertedLandingEnv(
+        preset=preset, domain_randomization=False, **{**sweep_preset(preset)["env"], **dict(options)}
+    )
     o = fly_scripted(env.sim, v, phi, tau_trigger_s=APPROACH_TRIGGER_TAU_S, my_nmm=APPROACH_MY_NMM, seed=seed)
     rad = math.radians(phi)
     triggered = bool(o.triggered)
@@ -347,16 +352,24 @@ def _approach_job(job: tuple) -> dict[str, Any]:
 
 
 def approach_offsets(
-    v_values=APPROACH_V_MPS, phi_values=APPROACH_PHI_DEG, seeds: int = 5, preset: str = PRESET, workers: int = 1
+    v_values=APPROACH_V_MPS,
+    phi_values=APPROACH_PHI_DEG,
+    seeds: int = 5,
+    preset: str = PRESET,
+    workers: int = 1,
+    options: Mapping[str, Any] | None = None,
 ) -> pd.DataFrame:
     """vz and vx at the flip minus the commanded V sin(phi) and V cos(phi), per (V, phi, seed).
 
     Each run is the sweep launch of ``preset`` flown to a scripted flip at the deployed trigger
-    tau; the seeds draw the decision clock's phase. Columns: :data:`APPROACH_COLUMNS` (m/s, s).
+    tau; the seeds draw the decision clock's phase. ``options``: environment keywords on top, e.g.
+    an inferred option (:func:`~invland_lib.envs.presets.inferred_option`, docs/reference.md §10.4).
+    Columns: :data:`APPROACH_COLUMNS` (m/s, s).
     """
     if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
         raise ValueError(f"seeds must be an integer >= 1, got {seeds!r}")
-    jobs = [(preset, float(v), float(phi), s) for v in v_values for phi in phi_values for s in range(seeds)]
+    opts = tuple(sorted(dict(options or {}).items()))
+    jobs = [(preset, opts, float(v), float(phi), s) for v in v_values for phi in phi_values for s in range(seeds)]
     if not jobs:
         raise ValueError("approach_offsets needs at least one V and one phi")
     return pd.DataFrame(parallel_map(_approach_job, jobs, workers), columns=APPROACH_COLUMNS)

@@ -4,9 +4,9 @@ A *profile* is not a *train config*. A train config (``invland_lib/learn/configs
 ``invland train --config NAME``, :func:`invland_lib.learn.training.load_config`) sets up one
 training run. A profile (``invland_lib/analysis/profiles.yaml``, ``scripts/reproduce.py --profile
 NAME``, the notebooks' ``profile`` parameter) picks a train config for the pipeline and sizes the
-sweep, the baselines, the robustness study, the per-condition baselines and the fidelity ablation,
-and names the landing-gear study results to render; it also names the pipeline's outputs
-(``data/*_<profile>.parquet``, ``figures/*_<profile>.png``).
+sweep, the baselines, the robustness study, the per-condition baselines, the fidelity ablation and
+the hardware twin's latency sweep, and names the landing-gear study results to render; it also names
+the pipeline's outputs (``data/*_<profile>.parquet``, ``figures/*_<profile>.png``).
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ REQUIRED_KEYS = (
     "per_condition",
     "legs",
     "ablation",
+    "twin",
 )
 # The sections that are mappings, with their keys.
 SECTION_KEYS = {
@@ -37,6 +38,7 @@ SECTION_KEYS = {
     # notebooks/11: the landing-gear study whose results it renders
     "legs": ("results",),
     "ablation": ("n_v", "n_phi", "trials", "seed"),  # notebook 09 (invland_lib.analysis.ablation)
+    "twin": ("latencies_ms", "trials_per_condition"),  # notebook 04 (invland_lib.hardware.twin.latency_sweep)
 }
 
 

@@ -11,6 +11,8 @@
 # ..., 90 deg keeps the phi = 30 column, the slow-shallow band at 45 and the steep columns) with
 # 20 trials, to keep the simulated variants (ablation.variants(), for each of two policies) to
 # a few minutes on 2 cores; paper: an 11 x 9 grid, 20 trials.
+# twin: notebook 04's latency sweep of the simulated hardware twin (invland_lib.hardware.twin): the
+# latencies (whole 10 ms mocap periods) and the trials per feasible condition at each.
 quick:
   train_config: quick          # 2 seeds x 3000 episodes
   no_dr: {seed: 0, episodes: 3000}
@@ -23,6 +25,9 @@ quick:
   # the committed results of studies/legs_small.yaml (rendered, not retrained)
   legs: {results: data/studies/legs_small/results.parquet}
   ablation: {n_v: 5, n_phi: 5, trials: 20, seed: 0}
+  # notebook 04: the hardware twin's latency sweep (0-30 ms, its 10 ms mocap grid) at every feasible
+  # cell of its coarse grid (38 cells): 4 x 3 x 38 = 456 simulated trials, about half a minute on one core
+  twin: {latencies_ms: [0, 10, 20, 30], trials_per_condition: 3}
 paper:
   train_config: paper          # 5 seeds x 7000 episodes
   no_dr: {seed: 0, episodes: 7000}
@@ -35,3 +40,4 @@ paper:
   # the committed reduced study until studies/legs.yaml has been run (then its results.parquet)
   legs: {results: data/studies/legs_small/results.parquet}
   ablation: {n_v: 11, n_phi: 9, trials: 20, seed: 0}  # the full grid would take about half an hour
+  twin: {latencies_ms: [0, 10, 20, 30], trials_per_condition: 5}

@@ -4,22 +4,31 @@
 table, led by its spread over training seeds and then the chosen seed's verdicts, with each
 claim's source and where a reading of the authors' data pulls against the paper's text; the
 fidelity table of the authors' simulator with the trends' spread over training seeds, its trends
-under each landing class and its approach against their data; the figures and the landing clip as
+under each landing class and its approach against their data; the simulated hardware twin's
+latency sweep and where it contradicts the paper's flights; the figures and the landing clip as
 thumbnails, the provenance record) and renders ``templates/index.html.j2`` with
 autoescaping on, so no value can inject markup. The page is self-contained: plain HTML with inline CSS, no network.
 """
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
 import jinja2
+import numpy as np
 import pandas as pd
 
-from invland_lib.analysis.claims import CHOSEN_SEED_RULE, VERDICTS, describe_tensions, seed_headline
+from invland_lib.analysis.claims import (
+    CHOSEN_SEED_RULE,
+    TWO_LEG_SHARE_HOLDS,
+    VERDICTS,
+    describe_tensions,
+    seed_headline,
+)
 from invland_lib.analysis.fidelity import (
     MIN_TRIALS_PER_CELL,
     PRESET,
@@ -161,6 +170,140 @@ def _classes_context(classes_df: pd.DataFrame | None) -> dict[str, Any] | None:
     }
 
 
+#: The columns of a twin latency table (invland_lib.hardware.twin.latency_table) the page reads.
+TWIN_COLUMNS = (
+    "latency_ms",
+    "default",
+    "n_trials",
+    "four_leg_rate",
+    "sim_four_leg_rate",
+    "correlation",
+    "two_leg_share_of_failures",
+    "body_contact_share_of_failures",
+    "low_phi_four_leg_rate",
+    "steep_phi_four_leg_rate",
+)
+
+
+def _ms_list(values: Iterable[float]) -> str:
+    ms = [f"{float(v):g}" for v in values]
+    return (", ".join(ms[:-1]) + " and " + ms[-1] if len(ms) > 1 else "".join(ms)) + " ms"
+
+
+def describe_twin(twin_df: pd.DataFrame) -> str:
+    """Where the simulated hardware twin agrees with the paper's real flights (paper Sec. III-B) and
+    where it contradicts them, over its latency sweep; every number from ``twin_df``.
+
+    The three statements of Sec. III-B it is read against: failures were two-leg contacts "without
+    body or propeller collisions" (contradicted at a latency where two-leg landings are not more
+    than ``TWO_LEG_SHARE_HOLDS`` of the failures, the claims' "mostly two-leg" rule); "low flight
+    angles result in reliable four-leg landings" (contradicted where the low angles' four-leg rate
+    is not above the steep ones'); high simulated rates go with four-leg landings (contradicted
+    where the per-condition correlation with the simulated map is not positive).
+    """
+    missing = [c for c in TWIN_COLUMNS if c not in twin_df.columns]
+    if missing:
+        raise ValueError(f"twin table lacks column(s) {missing}; pass invland_lib.hardware.twin.latency_table()")
+    if twin_df.empty:
+        raise ValueError("twin table is empty")
+    t = twin_df.sort_values("latency_ms")
+    lat = t["latency_ms"].to_numpy(float)
+    parts = [
+        f"The hardware twin is a simulation, not a real flight: the trained policy flown once per trial on "
+        f"a perturbed copy of the simulator, at each mocap latency of {_ms_list(lat)} "
+        f"({int(t['n_trials'].iloc[0])} trials at each). Its four-leg rate is "
+        + ", ".join(f"{r:.2f} at {x:g} ms" for r, x in zip(t["four_leg_rate"].astype(float), lat))
+        + (
+            f" (the simulated map at the same conditions: {t['sim_four_leg_rate'].iloc[0]:.2f})."
+            if math.isfinite(float(t["sim_four_leg_rate"].iloc[0]))
+            else "."
+        )
+    ]
+
+    def where(bad: pd.Series, measured: str, paper: str, judged: pd.Series | None = None) -> str:
+        """The sentence for one statement; ``judged`` marks the latencies it can be judged at."""
+        ok = np.ones(len(lat), bool) if judged is None else judged.to_numpy(bool)
+        at = lat[bad.to_numpy(bool) & ok]
+        skipped = f" (not defined at {_ms_list(lat[~ok])})" if (~ok).any() else ""
+        if len(at) and len(at) == ok.sum():
+            return f"It contradicts the paper's Sec. III-B at every latency{skipped}: {measured}, where {paper}."
+        if len(at):
+            return f"It contradicts the paper's Sec. III-B at {_ms_list(at)}{skipped}: {measured}, where {paper}."
+        return f"It agrees with Sec. III-B at every latency{skipped}: {measured}, as {paper}."
+
+    def span(col: str, pct: bool = False) -> str:
+        lo, hi = float(t[col].min()), float(t[col].max())
+        f = (lambda x: f"{100 * x:.0f}%") if pct else (lambda x: f"{x:.2f}")
+        return f(lo) if math.isclose(lo, hi) else f"{f(lo)}-{f(hi)}"
+
+    two = t["two_leg_share_of_failures"].astype(float)
+    parts.append(
+        where(
+            ~(two > TWO_LEG_SHARE_HOLDS),
+            f"{span('body_contact_share_of_failures', True)} of its failures had body contact and "
+            f"{span('two_leg_share_of_failures', True)} were two-leg landings",
+            "the real robot's failures were two-leg contacts without body or propeller collisions",
+            judged=two.notna(),  # a latency without failures says nothing about them
+        )
+    )
+    low, steep = t["low_phi_four_leg_rate"].astype(float), t["steep_phi_four_leg_rate"].astype(float)
+    parts.append(
+        where(
+            ~(low > steep),
+            f"the four-leg rate is {span('low_phi_four_leg_rate')} at low angles and "
+            f"{span('steep_phi_four_leg_rate')} at steep ones",
+            "low flight angles gave reliable four-leg landings",
+            judged=low.notna() & steep.notna(),
+        )
+    )
+    corr = t["correlation"].astype(float)
+    if corr.notna().any():
+        parts.append(
+            where(
+                ~(corr > 0),
+                f"the per-condition correlation with the simulated map is {span('correlation')}",
+                "high simulated rates went with four-leg landings",
+                judged=corr.notna(),
+            )
+        )
+    default = t[t["default"].astype(bool)]
+    if len(default):
+        d = default.iloc[0]
+        parts.append(
+            f"At the twin's default {float(d['latency_ms']):g} ms: four-leg rate {float(d['four_leg_rate']):.2f}, "
+            f"{100 * float(d['body_contact_share_of_failures']):.0f}% of the failures with body contact."
+        )
+    return " ".join(parts)
+
+
+def _twin_context(twin_df: pd.DataFrame | None) -> dict[str, Any] | None:
+    """The twin's latency table and its reading (:func:`describe_twin`), or None without a table."""
+    if twin_df is None or twin_df.empty:
+        return None
+
+    def cell(x: Any, pct: bool = False) -> str:
+        if x is None or pd.isna(x):
+            return ""
+        return f"{100 * float(x):.0f}%" if pct else f"{float(x):.2f}"
+
+    return {
+        "text": describe_twin(twin_df),
+        "rows": [
+            {
+                "latency": f"{float(r['latency_ms']):g}" + (" (default)" if bool(r["default"]) else ""),
+                "n": int(r["n_trials"]),
+                "four_leg": cell(r["four_leg_rate"]),
+                "sim": cell(r["sim_four_leg_rate"]),
+                "two_leg": cell(r["two_leg_share_of_failures"], True),
+                "body": cell(r["body_contact_share_of_failures"], True),
+                "low": cell(r["low_phi_four_leg_rate"]),
+                "steep": cell(r["steep_phi_four_leg_rate"]),
+            }
+            for r in twin_df.sort_values("latency_ms").to_dict("records")
+        ],
+    }
+
+
 def _approach_context(approach_df: pd.DataFrame | None) -> dict[str, Any] | None:
     """The approach paragraph and its per-phi table, or None without an approach table."""
     if approach_df is None or approach_df.empty:
@@ -195,6 +338,7 @@ def render_index(
     approach_df: pd.DataFrame | None = None,
     seeds_df: pd.DataFrame | None = None,
     classes_df: pd.DataFrame | None = None,
+    twin_df: pd.DataFrame | None = None,
 ) -> str:
     """The HTML of ``index.html`` (see :func:`write_index` for the arguments), without writing it."""
     out = Path(reports_dir)
@@ -234,6 +378,7 @@ def render_index(
         "approach": _approach_context(approach_df),
         "seeds_text": _seeds_text(seeds_df),
         "classes": _classes_context(classes_df),
+        "twin": _twin_context(twin_df),
         "figures": _figure_entries(figures or [], out),
         "provenance_rows": _provenance_rows(prov),
         "versions": list((prov.get("versions") or {}).items()),
@@ -253,6 +398,7 @@ def write_index(
     seeds_df: pd.DataFrame | None = None,
     whatif_df: pd.DataFrame | None = None,
     classes_df: pd.DataFrame | None = None,
+    twin_df: pd.DataFrame | None = None,
 ) -> Path:
     """Write ``reports_dir/index.html`` atomically: notebooks, claims, fidelity, figures, provenance.
 
@@ -272,14 +418,17 @@ def write_index(
     (the fidelity table's ``n_seeds``, ``seeds_met``, ``seeds_min`` and ``seeds_max`` fill its
     "over seeds" column). ``classes_df``, the table of
     :func:`invland_lib.analysis.fidelity.landing_class_trends`, adds the trends under each landing
-    class. ``whatif_df`` is ignored: the random-loss recount it held was removed (issue 23); the
-    argument stays only until the pipeline stops passing it.
+    class. ``twin_df``, the table of :func:`invland_lib.hardware.twin.latency_table` (the simulated
+    hardware twin's latency sweep), adds a section that says where the twin contradicts the paper's
+    real flights (:func:`describe_twin`); None or empty leaves it out. ``whatif_df`` is ignored: the
+    random-loss recount it held was removed (issue 23); the argument stays only until the pipeline
+    stops passing it.
     """
     out = Path(reports_dir)
     out.mkdir(parents=True, exist_ok=True)
     path = out / "index.html"
     html = render_index(
-        out, notebooks, claims_df, provenance, figures, title, fidelity_df, approach_df, seeds_df, classes_df
+        out, notebooks, claims_df, provenance, figures, title, fidelity_df, approach_df, seeds_df, classes_df, twin_df
     )
     write_text_atomic(path, html)
     return path

@@ -26,7 +26,15 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from invland_lib.analysis.efficiency import CLAIM_GRID, CLAIM_METHOD, CLAIM_SAC_SOURCE
+from invland_lib.analysis.efficiency import (
+    BESIDE_METHOD,
+    CHOICE_GRIDS,
+    CHOICE_SAC_SOURCES,
+    CLAIM_GRID,
+    CLAIM_METHOD,
+    CLAIM_SAC_SOURCE,
+    ratio_choices,
+)
 from invland_lib.analysis.evaluation import summarize_rates
 from invland_lib.analysis.plots import choose_window, trailing_mean_rewards
 from invland_lib.envs.landing_env import TRIGGER_THRESHOLD
@@ -361,14 +369,44 @@ CLAIM_TABLES = ("reward_convergence", "landing_rates", "experiment_comparison", 
 SEED_CELLS = "seed_cells"
 
 
+def _ratio_measures(e: pd.DataFrame, method: str, where: Path) -> dict[str, Any]:
+    """The claim's keys for ``method`` (``<method>_rollouts``, ``<method>_rollout_ratio`` or
+    ``<method>_rollout_ratio_min``) from an efficiency table's row over the claim's grid and SAC count."""
+    sel = e[(e["sac_source"] == CLAIM_SAC_SOURCE) & (e["method"] == method) & (e["grid"] == CLAIM_GRID)]
+    if len(sel) > 1:
+        raise ValueError(f"{where} holds {len(sel)} rows for {method} over {CLAIM_GRID}")
+    if not len(sel):
+        return {}
+    row = sel.iloc[0]
+    out: dict[str, Any] = {
+        f"{method}_rollouts": {
+            "per_condition_rollouts": float(row["rollouts"]),
+            "sac_rollouts": float(row["sac_rollouts"]),
+            "level": float(row["level"]),
+            "sac_window": int(row["sac_window"]),
+            "sac_seeds": int(row["sac_seeds"]),
+            "sac_seeds_reached": int(row["sac_seeds_reached"]),
+            "measured_runs": int(row["measured_runs"]),
+        }
+    }
+    if "capped_share" in row and is_finite_number(row["capped_share"]):
+        out[f"{method}_rollouts"]["capped_share"] = float(row["capped_share"])
+    if is_finite_number(row["ratio_sac_to_per_condition"]):
+        out[f"{method}_rollout_ratio"] = float(row["ratio_sac_to_per_condition"])
+    elif is_finite_number(row["sac_run_episodes"]):
+        out[f"{method}_rollout_ratio_min"] = float(row["sac_run_episodes"]) / float(row["rollouts"])
+    return out
+
+
 def measure_from_data(data_dir: str | os.PathLike[str], profile: str) -> dict[str, Any]:
     """The ``measured`` dict for :func:`invland_lib.analysis.claims.claims`, from ``data_dir/*_<profile>.parquet``.
 
     Reads whichever of these exist (a missing file leaves its keys out, so those claims come out
     "not tested"): ``reward_convergence_``, ``landing_rates_``, ``landing_trials_``,
     ``experiment_comparison_``, ``policy_region_`` and ``efficiency_<profile>.parquet`` (its row
-    for :data:`~invland_lib.analysis.efficiency.CLAIM_METHOD` over
-    :data:`~invland_lib.analysis.efficiency.CLAIM_GRID`, with SAC's count to convergence).
+    for :data:`~invland_lib.analysis.efficiency.CLAIM_METHOD` and ``BESIDE_METHOD`` over
+    :data:`~invland_lib.analysis.efficiency.CLAIM_GRID`, with SAC's count to convergence, and the
+    2 x 2 of :func:`~invland_lib.analysis.efficiency.ratio_choices`).
     """
     d = Path(data_dir)
     m: dict[str, Any] = {}
@@ -419,22 +457,20 @@ def measure_from_data(data_dir: str | os.PathLike[str], profile: str) -> dict[st
             m["trigger_boundary_tau_median"] = float(b.median())
     if path("efficiency").exists():
         e = pd.read_parquet(path("efficiency"))
-        sel = e[(e["sac_source"] == CLAIM_SAC_SOURCE) & (e["method"] == CLAIM_METHOD) & (e["grid"] == CLAIM_GRID)]
-        if len(sel) > 1:
-            raise ValueError(f"{path('efficiency')} holds {len(sel)} rows for {CLAIM_METHOD} over {CLAIM_GRID}")
-        if len(sel):
-            row = sel.iloc[0]
-            m["pgpe_rollouts"] = {
-                "per_condition_rollouts": float(row["rollouts"]),
-                "sac_rollouts": float(row["sac_rollouts"]),
-                "level": float(row["level"]),
-                "sac_window": int(row["sac_window"]),
-                "sac_seeds": int(row["sac_seeds"]),
-                "sac_seeds_reached": int(row["sac_seeds_reached"]),
-                "measured_runs": int(row["measured_runs"]),
-            }
-            if is_finite_number(row["ratio_sac_to_per_condition"]):
-                m["pgpe_rollout_ratio"] = float(row["ratio_sac_to_per_condition"])
-            elif is_finite_number(row["sac_run_episodes"]):
-                m["pgpe_rollout_ratio_min"] = float(row["sac_run_episodes"]) / float(row["rollouts"])
+        for method in (CLAIM_METHOD, BESIDE_METHOD):
+            m.update(_ratio_measures(e, method, path("efficiency")))
+        # The 2 x 2 needs the 21 x 17 grids and both SAC counts (a table made with other grids has none).
+        has_choices = set(CHOICE_GRIDS.values()) <= set(e["grid"]) and set(CHOICE_SAC_SOURCES) <= set(e["sac_source"])
+        methods = [x for x in (CLAIM_METHOD, BESIDE_METHOD) if x in set(e["method"])]
+        if has_choices and methods:
+            choices = ratio_choices(e, methods=methods)
+            m["rollout_ratio_choices"] = [
+                {
+                    "method": str(r.method),
+                    "runs_per_cell": int(r.runs_per_cell),
+                    "sac_source": str(r.sac_source),
+                    "ratio": float(r.ratio),
+                }
+                for r in choices.itertuples()
+            ]
     return m

@@ -8,7 +8,15 @@ the top, and §9-§11), each difference is its own keyword of
   :data:`DEFAULTS` as they are, which includes a random phase of the 100 Hz decision clock against
   the launch (docs/reference.md §10.3: nothing in the paper locks the clock to the launch, and a
   locked clock makes every run of one condition trigger at the same tau).
-* ``authors_gazebo``: what the authors' simulator did (values below, each with its section).
+* ``authors_gazebo``: what the authors' simulator did. It holds only values read from the authors'
+  code or data (docs/reference.md marks each item read or inferred), plus the contact settings
+  matched to their engine (§11), which come from the engine, not from any result. Each value below
+  names its section.
+
+A value this bundle inferred rather than read is an option of its own in :data:`INFERRED_OPTIONS`,
+off in every preset, and is reported as a sensitivity (``invland_lib.analysis.ablation``): the
+approach pitch, fitted to the authors' vx excess with a time measured in this simulator and scaled
+by cos(phi), a choice of this bundle (docs/reference.md §10.4).
 
 A preset is data: a dict of environment keywords. :func:`preset_kwargs` resolves a name and
 applies overrides on top; the environment's ``preset=`` keyword does the same, with any keyword
@@ -58,9 +66,9 @@ PRESETS: dict[str, dict[str, Any]] = {
         "reward_variant": "authors_code",  # their leg table (docs/reference.md §6)
         "tau_gate_s": 0.4,  # the firmware's gate on tau (docs/reference.md §5, §9.1)
         "observation_age": "random",  # 0-10 ms old sensor sample (docs/reference.md §10.3)
-        "approach": "velocity_hold",  # controller mass 34.3 g, gain 0.35 N per m/s (§10.1)
-        # Nose-down on the approach, most at phi = 30, inferred from their vx excess (§10.3).
-        "approach_pitch_deg": APPROACH_PITCH_AT_30_DEG,
+        # Their controller's 34.3 g mass default and 0.35 N per m/s z gain, read from their code;
+        # that it ran with the default (the sag's cause) is the inferred part (§10.1).
+        "approach": "velocity_hold",
         "motor_cut_clock": "decision",  # the cut-off read the 100 Hz attitude (§10.3)
         "mass_properties": "authors_gazebo",  # about 41.8 g, Iyy 42.4e-6, CoM 3.7 mm low (§10.2)
         "sensing_frame": "body",  # the sensor plugin's body-frame velocities (§10.3)
@@ -70,13 +78,19 @@ PRESETS: dict[str, dict[str, Any]] = {
         # so the ceiling is set to 1 as well.
         "ceiling_friction": 1.0,
         "pad_friction": 1.0,
-        # One pad's collision sphere has a 4 mm radius (§11). The reference does not say which;
-        # the preset takes the front-left pad (+x, +y), the first leg of the authors' model.
+        # One pad's collision sphere has a 4 mm radius: pad 1, the front-left one (+x, +y) (§11.3).
         "large_pad": "fl",
         "hip_axis_rotation_rad": 0.786,  # the turned universal-joint frame (§11)
     },
 }
 DEFAULT_PRESET = "paper"
+
+#: Values this bundle inferred, not read (module docstring): option name -> environment keywords.
+#: None is in any preset; each is a sensitivity of its own (docs/reference.md §10.4).
+INFERRED_OPTIONS: dict[str, dict[str, Any]] = {
+    # Nose-down on the approach, 1.02 deg at phi = 30 times cos(phi) / cos(30 deg) (§10.3, §10.4).
+    "approach pitch": {"approach_pitch_deg": APPROACH_PITCH_AT_30_DEG},
+}
 
 # Evaluation settings per preset (module docstring): the policy mode of sweeps, environment
 # keywords that apply to sweeps only, and the default number of trials per cell.
@@ -108,6 +122,13 @@ def resolved_options(name: str = DEFAULT_PRESET, **overrides: Any) -> dict[str, 
     if unknown:
         raise ValueError(f"not preset-able keyword(s) {unknown}; preset-able: {sorted(DEFAULTS)}")
     return {**DEFAULTS, **preset_kwargs(name, **overrides)}
+
+
+def inferred_option(name: str) -> dict[str, Any]:
+    """The environment keywords of inferred option ``name`` (:data:`INFERRED_OPTIONS`), to pass as overrides."""
+    if name not in INFERRED_OPTIONS:
+        raise ValueError(f"unknown inferred option {name!r}; known: {sorted(INFERRED_OPTIONS)}")
+    return dict(INFERRED_OPTIONS[name])
 
 
 def sweep_preset(name: str = DEFAULT_PRESET) -> dict[str, Any]:

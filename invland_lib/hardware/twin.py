@@ -1,7 +1,8 @@
-"""A *hardware twin*: a stand-in for the real Crazyflie flights of the paper's one-shot transfer.
+"""A *hardware twin*: a simulated stand-in for the real Crazyflie flights of the paper's one-shot transfer.
 
-**This is not the training simulator.** It is the same MuJoCo robot deliberately made to differ
-from what the policy was trained on, in the ways the real test flights (paper Sec. III-B,
+**It flies no real robot**: every twin trial is a MuJoCo simulation, and none of its numbers is a
+measurement of hardware. **It is not the training simulator either.** It is the same MuJoCo robot
+deliberately made to differ from what the policy was trained on, in the ways the real test flights (paper Sec. III-B,
 docs/reference.md §8.4 differ from the simulation, so that a trained policy
 can be flown on it exactly once, with no further training, as the authors flew theirs:
 
@@ -10,9 +11,11 @@ can be flown on it exactly once, with no further training, as the authors flew t
   Gaussian noise (``position_noise_std_m`` on the height, ``velocity_noise_std_mps`` on Vx and Vz,
   independent per sample) and computes tau, theta_x and D_ceil from those with
   :func:`invland_lib.sim.sensing.cues`; the policy sees the cue of ``latency_s`` ago (default 10 ms,
-  one decision period: mocap processing and the radio link; 20 ms already turns most of the
-  simulator's four-leg landings into body contacts, which the paper's flights did not show). The training env
-  instead sees clean cues of the current state.
+  one decision period: mocap processing and the radio link). The real latency is not known, so
+  :func:`latency_sweep` flies the twin at each of :data:`LATENCY_SWEEP_S` (0-30 ms on the mocap's
+  10 ms grid) and :func:`latency_table` gives, per latency, the four-leg rate and the share of
+  failures with body contact, which the paper's flights did not show (paper Sec. III-B). The
+  training env instead sees clean cues of the current state.
 * **Motors off by plausible amounts**: the first-order lag's time constants scaled by
   ``tau_rise_scale`` / ``tau_fall_scale`` and a ``thrust_gain`` < 1 (a flip command yields that
   fraction of the moment asked for; the approach still holds its velocity on feedback).
@@ -54,6 +57,7 @@ import gymnasium as gym
 import numpy as np
 import pandas as pd
 
+from invland_lib.analysis.claims import ROBUST_LOW_PHI_MAX_DEG, ROBUST_STEEP_PHI_MIN_DEG
 from invland_lib.analysis.evaluation import run_episode, trial_seed
 from invland_lib.envs.landing_env import InvertedLandingEnv
 from invland_lib.hardware.trials import outcome as trial_outcome
@@ -68,6 +72,9 @@ TRAINING_MASS_KG = RobotParams().total_mass_kg
 TRAINING_IYY = RobotParams().total_inertia[1]
 TRAINING_MASS_STD_KG = Randomization().mass_std_kg
 TRAINING_IYY_STD = Randomization().iyy_std
+#: The latencies :func:`latency_sweep` flies by default: 0-30 ms, every mocap period (a latency is a
+#: whole number of 10 ms samples, :class:`TwinConfig`).
+LATENCY_SWEEP_S = (0.0, 0.01, 0.02, 0.03)
 # Default conditions of twin_trials: a coarse version of the paper's Fig. 4a grid.
 COARSE_V_GRID = tuple(np.round(np.arange(1.5, 3.5 + 1e-9, 0.25), 3))
 COARSE_PHI_GRID = tuple(np.round(np.arange(30.0, 90.0 + 1e-9, 10.0), 3))
@@ -576,3 +583,99 @@ def twin_vs_sim(per_condition: pd.DataFrame, rates: pd.DataFrame) -> tuple[pd.Da
         "correlation": float(matched["twin_four_leg_rate"].corr(matched["sim_four_leg_rate"])),
     }
     return matched, summary
+
+
+# ------------------------------------------------------------------------------ latency sweep
+#: Flight angles that count as low and as steep in :func:`latency_table` (deg): the bounds of the
+#: claims' "low angles most robust" rule (docs/reference.md §8.8), so the twin is read as the map is.
+LOW_PHI_MAX_DEG = ROBUST_LOW_PHI_MAX_DEG
+STEEP_PHI_MIN_DEG = ROBUST_STEEP_PHI_MIN_DEG
+LATENCY_COLUMNS = [
+    "latency_ms",
+    "default",
+    "n_trials",
+    "n_conditions",
+    "four_leg_rate",
+    "sim_four_leg_rate",
+    "correlation",
+    "n_failures",
+    "two_leg_share_of_failures",
+    "body_contact_share_of_failures",
+    "low_phi_four_leg_rate",
+    "steep_phi_four_leg_rate",
+]
+
+
+def latency_sweep(
+    policy: Policy,
+    latencies_s: Iterable[float] = LATENCY_SWEEP_S,
+    conditions: Sequence[tuple[float, float]] | None = None,
+    trials_per_condition: int = 3,
+    seed: int = 0,
+    cfg: TwinConfig | None = None,
+    progress: bool = False,
+) -> pd.DataFrame:
+    """:func:`twin_trials` at each latency of ``latencies_s`` (s), the rest of ``cfg`` unchanged.
+
+    Every latency flies the same conditions with the same trial seeds, so the latencies differ in
+    the observation's age alone. Returns the trial tables stacked, with a ``latency_s`` column.
+    """
+    cfg = cfg or TwinConfig()
+    lats = [float(x) for x in latencies_s]
+    if not lats:
+        raise ValueError("latencies_s is empty")
+    if len(set(lats)) != len(lats):
+        raise ValueError(f"latencies_s repeats a value: {lats}")
+    tables = []
+    for lat in lats:
+        one = replace(cfg, latency_s=lat)  # TwinConfig checks the value (>= 0, a whole mocap period)
+        trials = twin_trials(policy, conditions, trials_per_condition, seed=seed, cfg=one, progress=progress)
+        tables.append(trials.assign(latency_s=lat))
+    return pd.concat(tables, ignore_index=True)
+
+
+def latency_table(trials: pd.DataFrame, rates: pd.DataFrame | None = None) -> pd.DataFrame:
+    """Per latency of a :func:`latency_sweep` table: the twin's outcomes against the paper's flights.
+
+    Columns :data:`LATENCY_COLUMNS`: ``latency_ms``, ``default`` (the :class:`TwinConfig` default),
+    the trials and conditions, the ``four_leg_rate``, the failures (trials not on four legs) and the
+    shares of them that were two-leg landings (paper Sec. III-B: the quadrotor "still managed to
+    achieve a two-leg contact without body or propeller collisions") and that had body contact, and
+    the four-leg rates at low (phi <= :data:`LOW_PHI_MAX_DEG`) and steep (phi >=
+    :data:`STEEP_PHI_MIN_DEG`) angles (Sec. III-B: "low flight angles result in reliable four-leg
+    landings"). With ``rates`` (a simulated landing-rate map), ``sim_four_leg_rate`` and the
+    per-condition ``correlation`` of :func:`twin_vs_sim` (Sec. III-B: high simulated rates go with
+    four-leg landings); NaN without.
+    """
+    missing = [c for c in ("latency_s", "V_mps", "phi_deg", "outcome", "body_contact") if c not in trials.columns]
+    if missing:
+        raise ValueError(f"trials lacks column(s) {missing}; pass the table latency_sweep returns")
+    if trials.empty:
+        raise ValueError("trials is empty")
+    default_s = TwinConfig().latency_s
+    rows = []
+    for lat, grp in trials.groupby("latency_s", sort=True):
+        four = grp["outcome"].eq("four_leg")
+        fail = grp[~four]
+        low, steep = grp[grp["phi_deg"] <= LOW_PHI_MAX_DEG], grp[grp["phi_deg"] >= STEEP_PHI_MIN_DEG]
+        row = {
+            "latency_ms": round(float(lat) * 1e3, 6),
+            "default": bool(math.isclose(float(lat), default_s, abs_tol=1e-9)),
+            "n_trials": len(grp),
+            "n_conditions": int(grp.groupby(["V_mps", "phi_deg"]).ngroups),
+            "four_leg_rate": float(four.mean()),
+            "sim_four_leg_rate": math.nan,
+            "correlation": math.nan,
+            "n_failures": len(fail),
+            "two_leg_share_of_failures": float(fail["outcome"].eq("two_leg").mean()) if len(fail) else math.nan,
+            "body_contact_share_of_failures": float(fail["body_contact"].astype(bool).mean())
+            if len(fail)
+            else math.nan,
+            "low_phi_four_leg_rate": float(low["outcome"].eq("four_leg").mean()) if len(low) else math.nan,
+            "steep_phi_four_leg_rate": float(steep["outcome"].eq("four_leg").mean()) if len(steep) else math.nan,
+        }
+        if rates is not None:
+            _, summary = twin_vs_sim(twin_per_condition(grp), rates)
+            row["sim_four_leg_rate"], row["correlation"] = summary["sim_four_leg_rate"], summary["correlation"]
+        rows.append(row)
+    return pd.DataFrame(rows, columns=LATENCY_COLUMNS)
