@@ -546,6 +546,10 @@ def test_09_fidelity(work, kernel, policy_path):
     assert (cells.loc[cells.policy == "authors-trained", "four_leg_rate"] == 0).all()  # never triggers
     trends = pd.read_parquet(work["data"] / f"ablation_trends_{PROFILE}.parquet")
     assert len(trends) == 2 * len(names) and trends["all_or_nothing_share"].between(0, 1).all()
+    # The inferred approach pitch as a sensitivity of both presets, per policy (7 trends each).
+    sens = pd.read_parquet(work["data"] / f"ablation_sensitivity_{PROFILE}.parquet")
+    assert set(sens["option"]) == {"approach pitch"} and len(sens) == 2 * 7
+    assert "The inferred **approach pitch** (in no preset, docs/reference.md §10.4), added, changes" in out.read_text()
     reach = pd.read_parquet(work["data"] / f"reach_limit_{PROFILE}.parquet")
     assert set(reach["preset"]) == {"paper", "authors_gazebo"} and len(reach) == 2 * 4
     assert reach["reach_limit_tau_s"].between(0.2, 0.35).all()
