@@ -15,6 +15,7 @@ from invland_lib.envs.reward import REWARD_VARIANTS, RewardTerms, episode_reward
 from invland_lib.sim.params import MASS_PROPERTIES, MotorParams, Randomization, RobotParams, WorldParams, gear_preset
 from invland_lib.sim.sensing import OBS_HIGH, OBS_LOW, SensorNoise, cues, observe
 from invland_lib.sim.simulator import LandingSim
+from invland_lib.sim.surface import SURFACE_ANGLE_RANGE_DEG, check_surface_angle
 
 TRIGGER_THRESHOLD = math.tanh(1.5)  # authors: atanh(a_Trg) >= 1.5, i.e. a_Trg >= 0.905
 V_RANGE_MPS = (1.5, 3.5)
@@ -35,6 +36,7 @@ WORLD_KEYWORDS = (
     "approach_pitch_deg",
     "motor_cut_clock",
     "ceiling_friction",
+    "surface_angle_deg",
 )
 ROBOT_KEYWORDS = ("sensing_frame", "pad_friction", "large_pad", "hip_axis_rotation_rad")
 
@@ -137,6 +139,15 @@ class InvertedLandingEnv(gym.Env):
       ``hip_axis_rotation_rad`` (the second hip hinge turned about the first; 0.786 rad in the
       authors' model).
 
+    **Surface** (docs/reference.md §3.1): ``surface_angle_deg`` is the landing plane's inclination,
+    0 a floor, 90 a wall, 180 the paper's ceiling (default); gravity stays world -z. V, phi and the
+    cues are then relative to the plane (tau and D_ceil along its normal, theta_x along it), the
+    reward and episode rules are the same, and the flip stays the nose-up My (the plane is turned
+    toward the robot's nose). ``surface_angle_range_deg=(lo, hi)`` draws the angle per episode
+    instead, uniform, after V and phi; ``reset(options={"surface_angle_deg": a})`` sets one episode's.
+    The last step's ``info["surface_angle_deg"]`` reports it (and ``env.sim.surface_angle_deg``
+    after the reset). ``sensing_frame="body"`` is refused off the ceiling.
+
     ``engine``: the physics, ``"mujoco"`` (default) or ``"ode"`` (stock ODE set up as the authors'
     Gazebo world, docs/reference.md §11.2); everything above is the same in both, except that the
     contact keywords (``ceiling_friction``, ``pad_friction``) are MuJoCo's: ODE takes the
@@ -187,6 +198,8 @@ class InvertedLandingEnv(gym.Env):
         pad_friction: float | None = UNSET,
         large_pad: str | None = UNSET,
         hip_axis_rotation_rad: float = UNSET,
+        surface_angle_deg: float = UNSET,
+        surface_angle_range_deg: tuple[float, float] | None = None,
         engine: str = "mujoco",
     ):
         super().__init__()
@@ -210,6 +223,7 @@ class InvertedLandingEnv(gym.Env):
                 pad_friction=pad_friction,
                 large_pad=large_pad,
                 hip_axis_rotation_rad=hip_axis_rotation_rad,
+                surface_angle_deg=surface_angle_deg,
             ).items()
             if v is not UNSET
         }
@@ -273,6 +287,16 @@ class InvertedLandingEnv(gym.Env):
         world = replace(world or WorldParams(), **{k: opts[k] for k in WORLD_KEYWORDS if k in opts})
         randomization = randomization or Randomization(enabled=bool(domain_randomization))
         self.sim = LandingSim(robot, motors, world, randomization, thrust_gain=thrust_gain, engine=engine)
+        self.surface_angle_range_deg = None
+        if surface_angle_range_deg is not None:
+            self.surface_angle_range_deg = _check_range(
+                "surface_angle_range_deg", surface_angle_range_deg, *SURFACE_ANGLE_RANGE_DEG, low_open=False
+            )
+            if self.sim.robot.sensing_frame == "body" and self.surface_angle_range_deg != (180.0, 180.0):
+                raise ValueError(
+                    f"surface_angle_range_deg={surface_angle_range_deg!r} leaves the ceiling, where "
+                    f"sensing_frame='body' (the authors' ceiling sensor) does not apply; use sensing_frame='world'"
+                )
         self.my_max_nmm = self.sim.motor_params.my_max_nmm
 
         self.observation_space = spaces.Box(OBS_LOW, OBS_HIGH, dtype=np.float32)
@@ -292,6 +316,13 @@ class InvertedLandingEnv(gym.Env):
         else:
             v = rng.uniform(*self.v_range_mps)
             phi = rng.uniform(*self.phi_range_deg)
+        # The surface: the option, else a draw from the range (after V and phi), else the env's own.
+        if "surface_angle_deg" in options:
+            surface = check_surface_angle(options["surface_angle_deg"])
+        elif self.surface_angle_range_deg is not None:
+            surface = float(rng.uniform(*self.surface_angle_range_deg))
+        else:
+            surface = self.sim.world.surface_angle_deg
         self.sim.launch(
             float(v),
             float(phi),
@@ -299,6 +330,7 @@ class InvertedLandingEnv(gym.Env):
             total_mass_kg=options.get("total_mass_kg"),
             total_iyy=options.get("total_iyy"),
             d_ceil_m=options.get("d_ceil_m"),
+            surface_angle_deg=surface,
         )
         if self.sim.done and not self.sim.outcome.diverged:  # a divergence is an outcome: step() reports it
             self._refuse_finished_launch(float(v), float(phi), options.get("d_ceil_m"))
@@ -364,6 +396,9 @@ class InvertedLandingEnv(gym.Env):
             "gear": r.gear.name,
             **{k: getattr(w, k) for k in WORLD_KEYWORDS},
             **{k: getattr(r, k) for k in ROBOT_KEYWORDS},
+            "surface_angle_range_deg": None
+            if self.surface_angle_range_deg is None
+            else list(self.surface_angle_range_deg),
             "large_pad_radius_m": r.large_pad_radius_m,
             "domain_randomization": self.sim.randomization.enabled,
             "mass_std_kg": self.sim.randomization.mass_std_kg,
@@ -428,6 +463,7 @@ class InvertedLandingEnv(gym.Env):
             "vx_trg_mps": outcome.vx_trg_mps,
             "clock_phase_s": outcome.clock_phase_s,
             "obs_age_s": outcome.obs_age_s,
+            "surface_angle_deg": self.sim.surface_angle_deg,
             "my_nmm": outcome.my_nmm if outcome.triggered else math.nan,
             "pitch_impact_deg": outcome.pitch_first_impact_deg,
             "t_trigger_s": outcome.t_trigger_s,

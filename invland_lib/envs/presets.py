@@ -50,6 +50,7 @@ DEFAULTS: dict[str, Any] = {
     "pad_friction": None,  # frictionless pads, pinned at first touch
     "large_pad": None,  # all pads 2 mm (docs/reference.md §1)
     "hip_axis_rotation_rad": 0.0,  # hip hinges perpendicular to the leg
+    "surface_angle_deg": WorldParams().surface_angle_deg,  # 180: the ceiling (docs/reference.md §3.1)
 }
 
 PRESETS: dict[str, dict[str, Any]] = {

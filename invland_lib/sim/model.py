@@ -3,7 +3,8 @@
 The model is generated from :class:`~invland_lib.sim.params.RobotParams`, so leg angle, leg length,
 masses and inertia are parameters rather than hand-edited XML (docs/reference.md §1).
 
-Frames: world z up, the ceiling is a plane at ``ceiling_height_m`` facing down. The robot's body
+Frames: world z up, the ceiling is a plane at ``ceiling_height_m`` facing down (or that plane
+turned to ``WorldParams.surface_angle_deg``, docs/reference.md §3.1). The robot's body
 frame is x forward, y left, z up through the props, with its origin at the centre of mass of the
 whole robot (or ``RobotParams.com_below_origin_m`` above it: the authors' simulated robot had its
 CoM 3.7 mm below the base origin, docs/reference.md §10.2). A nose-up pitch is a rotation about -y.
@@ -30,6 +31,7 @@ import mujoco
 import numpy as np
 
 from invland_lib.sim.params import GRAVITY, LEG_NAMES, MotorParams, RobotParams, WorldParams
+from invland_lib.sim.surface import SurfaceFrame, quat_mul
 
 __all__ = ["LEG_NAMES", "build_mjcf", "build_model", "set_base_inertial", "total_mass_properties"]
 # Diagonal directions (x, y) of the legs and rotors, in the order of LEG_NAMES.
@@ -254,10 +256,12 @@ def build_mjcf(
     add("  </asset>")
     add("  <worldbody>")
     add('    <light name="top" pos="0 -1.5 1" dir="0 1 0.4" diffuse="0.8 0.8 0.8"/>')
-    # A plane's collision side is its +z; flip it to face down.
+    # A plane's collision side is its +z; flip it to face down (the ceiling), then turn it with the
+    # surface (sim/surface.py): its pose is the surface frame's.
+    pos, quat = surface_plane_pose(SurfaceFrame(world.surface_angle_deg, world.ceiling_height_m))
     add(
-        f'    <geom name="ceiling" type="plane" size="6 6 0.01" pos="0 0 {world.ceiling_height_m:.9g}" '
-        f'quat="0 1 0 0" contype="0" conaffinity="{_CEILING_CONAFFINITY}" rgba="1 1 1 1" '
+        f'    <geom name="ceiling" type="plane" size="6 6 0.01" pos="{_vec(pos)}" '
+        f'quat="{_vec(quat)}" contype="0" conaffinity="{_CEILING_CONAFFINITY}" rgba="1 1 1 1" '
         f'friction="{world.ceiling_friction:.9g} 0.005 0.0001" material="ceiling"/>'
     )
     add('    <body name="base" pos="0 0 1">')
@@ -358,6 +362,18 @@ def build_mjcf(
     add("  </sensor>")
     add("</mujoco>")
     return "\n".join(parts)
+
+
+def surface_plane_pose(frame: SurfaceFrame) -> tuple[np.ndarray, np.ndarray]:
+    """Position and (w, x, y, z) quaternion of the landing plane: the downward-facing ceiling turned
+    by the surface frame (docs/reference.md §3.1); the paper's ceiling is (0, 0, h), (0, 1, 0, 0)."""
+    return frame.pivot_m, quat_mul(frame.quat, (0.0, 1.0, 0.0, 0.0))
+
+
+def set_surface_plane(model: mujoco.MjModel, frame: SurfaceFrame) -> None:
+    """Move the compiled model's landing plane to ``frame`` (a new surface without a rebuild)."""
+    gid = model.geom("ceiling").id
+    model.geom_pos[gid], model.geom_quat[gid] = surface_plane_pose(frame)
 
 
 def build_model(

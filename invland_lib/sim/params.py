@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from invland_lib.facts import AUTHORS_APPROACH_OFFSETS_MPS
+from invland_lib.sim.surface import CEILING_ANGLE_DEG, check_surface_angle
 
 GRAVITY = 9.8066  # m/s^2, docs/reference.md §3
 G_PER_KG = 1000.0
@@ -266,7 +267,7 @@ class MotorParams:
 
 @dataclass(frozen=True)
 class WorldParams:
-    """Ceiling, step size and the episode rules (docs/reference.md §3)."""
+    """The landing surface, step size and the episode rules (docs/reference.md §3, §3.1)."""
 
     ceiling_height_m: float = 2.1
     timestep_s: float = 0.001
@@ -303,8 +304,13 @@ class WorldParams:
     # When the 90-degree motor cut is checked: every physics "step" or only at the 100 Hz
     # "decision" ticks (the authors' cut-off read the 100 Hz attitude, docs/reference.md §10.3).
     motor_cut_clock: str = "step"
+    # Inclination of the landing plane, deg: 0 a floor, 90 a wall, 180 the paper's ceiling
+    # (docs/reference.md §3.1, sim/surface.py). ceiling_height_m is then the height of the point the
+    # ceiling is turned about, and every distance and rule above is read along the plane's normal.
+    surface_angle_deg: float = CEILING_ANGLE_DEG
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "surface_angle_deg", check_surface_angle(self.surface_angle_deg))
         for name in (
             "ceiling_height_m",
             "timestep_s",

@@ -7,6 +7,9 @@ docs/reference.md §4 (the paper emulated these cues from motion capture at 100 
   the opposite sign ("OFy"); here it is positive when flying forward, toward +x;
 * ``D_ceil``: ceiling height minus the sensor's height (12 mm above the CoM), m.
 
+On a surface other than the ceiling (docs/reference.md §3.1) the same formulas hold in its frame:
+D_ceil along the plane's normal, Vz the speed along it, Vx the speed along the plane.
+
 Two details of the authors' simulator are options of the robot and world (docs/reference.md §10.3):
 
 * ``RobotParams.sensing_frame``: the velocities behind tau and theta_x are world-frame ("world",

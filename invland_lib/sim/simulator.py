@@ -38,6 +38,14 @@ Rules (docs/reference.md §3):
   or absurd state in ODE) ends at once with ``end_reason`` "diverged": such a run is no landing of
   any class, and sweeps count it (docs/reference.md §11.1).
 
+Surface (docs/reference.md §3.1): ``WorldParams.surface_angle_deg`` (or ``launch(surface_angle_deg=)``)
+turns the landing plane from the ceiling (180 deg) to any inclination down to a floor (0 deg),
+gravity staying world -z. Every rule above is then read in the surface frame, in which the plane
+is the ceiling: V and phi from the plane, distances and tau along its normal, falling away as
+moving off it along the normal; the robot launches level in the world. Only the 90-degree cut
+reads the pitch against the world's level (the robot's own rule); on the ceiling the two are one.
+``position_m``, ``velocity_mps`` and ``pitch_deg`` are in the surface frame.
+
 Physics: an engine below (:mod:`invland_lib.sim.engines`, ``LandingSim(engine="mujoco" | "ode")``)
 owns the state, the stepping, the contacts, the pins and the rotor forces; everything above is
 the same for both.
@@ -65,6 +73,7 @@ from invland_lib.sim.engines import IMPACT_PARTS, Engine, make_engine
 from invland_lib.sim.model import nominal_totals
 from invland_lib.sim.motors import Mixer, lag_time_constants
 from invland_lib.sim.params import GRAVITY, MotorParams, Randomization, RobotParams, WorldParams
+from invland_lib.sim.surface import SurfaceFrame, check_surface_angle
 
 # Bound used to prove a stretch of steps free of the 90-degree cut (conservative on purpose).
 MAX_ANGULAR_ACCEL = 600.0  # rad/s^2, about twice the largest My / Iyy (times the thrust gain, when above 1)
@@ -160,11 +169,11 @@ def _check_launch(v_mps: float, phi_deg: float) -> None:
     if v_mps <= 0:
         raise ValueError(f"v_mps must be > 0, got {v_mps!r}")
     if not 0 < phi_deg <= 90:
-        raise ValueError(f"phi_deg must be in (0, 90] degrees (a collision course with the ceiling), got {phi_deg!r}")
+        raise ValueError(f"phi_deg must be in (0, 90] degrees (a collision course with the surface), got {phi_deg!r}")
 
 
 class LandingSim:
-    """One robot, one ceiling; reusable across runs (``launch`` resets it)."""
+    """One robot, one landing surface (the ceiling by default); reusable across runs (``launch`` resets it)."""
 
     def __init__(
         self,
@@ -200,6 +209,7 @@ class LandingSim:
         self.world = world or WorldParams()
         self.randomization = randomization or Randomization(enabled=False)
         self.engine: Engine = make_engine(engine, self.robot, self.motor_params, self.world, self.thrust_gain)
+        self._use_surface(self.engine.surface)
         self.mixer = Mixer(self.robot, self.motor_params)
         self.nominal_mass_kg, self._nominal_inertia = nominal_totals(self.robot)
         self.nominal_iyy = self._nominal_inertia[1]
@@ -216,6 +226,35 @@ class LandingSim:
         self._sensor_z = self.robot.sensor_height_m
         self.outcome: Outcome | None = None
         self._done = True
+
+    # --------------------------------------------------------------------------------- surface
+    @property
+    def surface(self) -> SurfaceFrame:
+        """The landing surface of the current run (docs/reference.md §3.1)."""
+        return self._surface
+
+    @property
+    def surface_angle_deg(self) -> float:
+        return self._surface.angle_deg
+
+    def _use_surface(self, frame: SurfaceFrame) -> None:
+        """Land on ``frame`` from the next launch: the engine's plane and the pitch readings."""
+        if not frame.is_ceiling and self.robot.sensing_frame == "body":
+            raise ValueError(
+                f"sensing_frame='body' is the authors' ceiling sensor (docs/reference.md §10.3): its body "
+                f"axes look at the surface only on the ceiling (180 deg), not at {frame.angle_deg:g} deg; "
+                f"use sensing_frame='world' (the cues along the surface's normal, docs/reference.md §3.1)"
+            )
+        if frame != self.engine.surface:
+            self.engine.set_surface(frame)
+        self._surface = frame
+        self._alpha = frame.alpha_rad
+        self._on_ceiling = frame.is_ceiling
+        self._up = frame.up_in_surface
+        if self._on_ceiling:  # the surface's pitch and the world's are one: the paper's readings
+            self._surface_pitch_rad = self._cut_pitch_rad = self._pitch_rad
+        else:
+            self._surface_pitch_rad, self._cut_pitch_rad = self._unwrapped_pitch_rad, self._world_pitch_rad
 
     # ----------------------------------------------------------------------------------- state
     @property
@@ -270,25 +309,38 @@ class LandingSim:
 
     @property
     def pitch_deg(self) -> float:
-        """Nose-up pitch, from the body z axis in the world x-z plane (continuous through 90)."""
-        return math.degrees(self._pitch_rad())
+        """Nose-up pitch against the surface, from the body z axis in the surface frame's x-z plane
+        (continuous through 90): 0 with the legs away from the surface, 180 with them on it. On the
+        ceiling it lies in (-180, 180]; on another surface, within 180 deg of the world-level
+        robot's alpha = 180 deg - surface angle (docs/reference.md §3.1)."""
+        return math.degrees(self._surface_pitch_rad())
 
     def _pitch_rad(self) -> float:
+        """atan2 of the body z axis in the surface frame's x-z plane, in (-pi, pi]."""
         w, x, y, z = self.engine.qpos[3:7].tolist()  # Python floats: cheaper scalar maths, same bits
         zx = 2.0 * (x * z + w * y)
         zz = 1.0 - 2.0 * (x * x + y * y)
         return math.atan2(-zx, zz)
 
+    def _world_pitch_rad(self) -> float:
+        """Nose-up pitch against the world's level, in [-pi, pi] (the turn about y shifts it by alpha)."""
+        return math.remainder(self._pitch_rad() - self._alpha, 2.0 * math.pi)
+
+    def _unwrapped_pitch_rad(self) -> float:
+        """The surface pitch, unwrapped about the world-level robot's alpha (see :attr:`pitch_deg`)."""
+        return self._world_pitch_rad() + self._alpha
+
     @property
     def ceiling_distance_m(self) -> float:
-        """D_ceil: ceiling height minus the sensor's height (sensor 12 mm above the CoM)."""
+        """D_ceil: the sensor's distance to the surface along its normal (the ceiling height minus
+        the sensor's height on the ceiling; the sensor 12 mm above the CoM, docs/reference.md §3.1)."""
         z0, w, x, y, z = self.engine.qpos[2:7].tolist()
         zz = 1.0 - 2.0 * (x * x + y * y)
         return self._h - (z0 + self._sensor_z * zz)
 
     @property
     def true_tau_s(self) -> float:
-        """True time to contact D_ceil / Vz (inf when not climbing)."""
+        """True time to contact D_ceil / Vz, Vz the speed along the surface's normal (inf when not closing)."""
         vz = self.engine.qvel[2]
         return self.ceiling_distance_m / vz if vz > 0 else math.inf
 
@@ -337,6 +389,7 @@ class LandingSim:
         total_mass_kg: float | None = None,
         total_iyy: float | None = None,
         d_ceil_m: float | None = None,
+        surface_angle_deg: float | None = None,
     ) -> None:
         """Start a run: level (or at the approach pitch, §10.3), on a collision course at tau0
         (docs/reference.md §3, §10.1).
@@ -346,8 +399,14 @@ class LandingSim:
         random draws come in this order: mass and Iyy (if randomized), then the decision phase
         and the observation age (if "random"). The run is then advanced to its first decision,
         ``decision_phase`` after the launch (no time at all with a phase-locked clock).
+
+        ``surface_angle_deg`` lands on that surface from this run on (default: the current one,
+        ``WorldParams.surface_angle_deg`` at first). V and phi are then relative to it, and the robot
+        starts level in the world: gravity is world -z (docs/reference.md §3.1).
         """
         _check_launch(v_mps, phi_deg)
+        if surface_angle_deg is not None and check_surface_angle(surface_angle_deg) != self._surface.angle_deg:
+            self._use_surface(SurfaceFrame(surface_angle_deg, self._h))
         if d_ceil_m is not None and not (math.isfinite(d_ceil_m) and 0.0 < d_ceil_m < self._h):
             raise ValueError(f"d_ceil_m must be in (0, {self._h}) m, got {d_ceil_m!r}")
         if rng is None:
@@ -366,14 +425,16 @@ class LandingSim:
         phi = math.radians(phi_deg)
         vx, vz = v_mps * math.cos(phi), v_mps * math.sin(phi)
         start_d = w.tau0_s * vz if d_ceil_m is None else d_ceil_m
-        # Level, or tilted nose-down by the approach pitch (docs/reference.md §10.3): a turn about
-        # +y takes the body z axis toward +x. The sensor still starts start_d below the ceiling.
-        pitch = w.approach_pitch_rad(phi_deg)
-        qpos = (0.0, 0.0, self._h - start_d - self._sensor_z * math.cos(pitch), *_pitch_quat(pitch))
+        # Level in the world, or tilted nose-down by the approach pitch (docs/reference.md §10.3): a
+        # turn about +y takes the body z axis toward +x. Against a surface turned by alpha from the
+        # ceiling that is a turn by pitch - alpha (docs/reference.md §3.1). The sensor still starts
+        # start_d from the surface.
+        tilt = w.approach_pitch_rad(phi_deg) - self._alpha
+        qpos = (0.0, 0.0, self._h - start_d - self._sensor_z * math.cos(tilt), *_pitch_quat(tilt))
         hover = np.full(4, mass * GRAVITY / 4 / self.thrust_gain)  # the approach holds velocity
         # velocity_hold: the motors still carry the weight they hovered with
         self.engine.reset(mass, iyy, np.array(qpos), np.array((vx, 0.0, vz)), hover)
-        self._vz_hold = vz
+        self._vz_hold = vz if self._on_ceiling else self._up[0] * vx + self._up[1] * vz  # world Vz
         self._command(self._approach_thrust() if w.approach == "velocity_hold" else hover)
         self.mass_kg, self.iyy = mass, iyy
         dt = self._dt
@@ -404,9 +465,12 @@ class LandingSim:
             self.advance(self._phase_steps)
 
     def _approach_thrust(self) -> np.ndarray:
-        """Rotor commands of the velocity-holding approach controller (docs/reference.md §10.1)."""
+        """Rotor commands of the velocity-holding approach controller (docs/reference.md §10.1): it
+        holds the world Vz against gravity on any surface (docs/reference.md §3.1)."""
         w = self.world
-        force = w.approach_ctrl_mass_kg * GRAVITY + w.approach_vz_gain_n_per_mps * (self._vz_hold - self.engine.qvel[2])
+        v = self.engine.qvel
+        vz = v[2] if self._on_ceiling else self._up[0] * v[0] + self._up[1] * v[2]
+        force = w.approach_ctrl_mass_kg * GRAVITY + w.approach_vz_gain_n_per_mps * (self._vz_hold - vz)
         return self.mixer.mix(max(float(force), 0.0))
 
     def _steps_to_tick(self, now: int) -> int:
@@ -483,7 +547,7 @@ class LandingSim:
         if self._flipping:
             if self._impact:  # contact moments have no such bound: look after every step
                 return 1
-            left = math.pi / 2 - self._pitch_rad()
+            left = math.pi / 2 - self._cut_pitch_rad()
             if left <= 0:
                 return 1
             rate = abs(float(self.engine.qvel[4]))
@@ -617,8 +681,10 @@ class LandingSim:
         return n, False
 
     def _cut_past_90(self) -> bool:
-        """The 90-degree motor cut: once the body has pitched past 90 deg, all motors off."""
-        if self._pitch_rad() < math.pi / 2:
+        """The 90-degree motor cut: once the body has pitched past 90 deg against the world's level
+        (its z axis below the horizon: the robot's own rule, whatever the surface, docs/reference.md
+        §3.1), all motors off."""
+        if self._cut_pitch_rad() < math.pi / 2:
             return False
         self._flipping = False
         self.outcome.t_motor_cut_s = float(self.engine.time)

@@ -20,6 +20,9 @@ World::Update):
    next step, as the authors' sticky-pad plugin's did).
 
 Where stock ODE differs from Gazebo's fork, the code says ``FORK:``.
+
+A surface other than the ceiling (docs/reference.md §3.1) turns the ceiling's box about the point
+(0, 0, h) with gravity left at world -z; the state is then reported in the surface frame (base.py).
 """
 
 from __future__ import annotations
@@ -43,6 +46,7 @@ from invland_lib.sim.model import (
     swing_hinge_axis,
 )
 from invland_lib.sim.params import GRAVITY, LEG_NAMES, MotorParams, RobotParams, WorldParams
+from invland_lib.sim.surface import SurfaceFrame
 
 try:
     import odepy as ode
@@ -174,12 +178,24 @@ class OdeEngine:
         s.bounce, s.bounce_vel = 0.0, 1e6
         s.soft_erp, s.soft_cfm = self._soft_erp, self._soft_cfm
         self._time = 0.0
+        self.set_surface(SurfaceFrame(world.surface_angle_deg, world.ceiling_height_m))
+
+    def set_surface(self, frame: SurfaceFrame) -> None:
+        """The landing surface of the next reset (each reset builds a new world)."""
+        self.surface = frame
+        # The contact pre-check: the robot's bounding box reaches the plane when its support along
+        # the normal into the surface (nx >= 0, nz) reaches the plane's offset h cos(alpha).
+        c, s = frame.cos_sin
+        self._normal_f = (s, c)
+        self._plane_offset = frame.height_m * c
 
     # --------------------------------------------------------------------------------- building
     def _build(self, total_mass_kg: float, total_iyy: float, qpos: np.ndarray, lin_vel: np.ndarray) -> None:
         """A new world with the robot at ``qpos`` (legs at rest) and the ceiling."""
         if self._world is not None:
             self._destroy()
+        if not self.surface.is_ceiling:  # the launch is given in the surface frame
+            qpos, lin_vel = self.surface.to_world(qpos, lin_vel)
         r = self.robot
         w = self._world = ode.dWorldCreate()
         ode.dWorldSetGravity(w, 0.0, 0.0, -GRAVITY)
@@ -268,12 +284,14 @@ class OdeEngine:
             ode.dBodySetLinearVel(b.id, *map(float, lin_vel))
         # The ceiling: a heavy body without gravity, fixed to the world (the authors' world).
         sx, sy, sz = CEILING_SIZE_M
+        # On another surface, the same box turned about (0, 0, h), its underside the plane.
+        turn = self.surface.rotation
         self._ceiling = _Body(
             w,
             CEILING_MASS_KG,
             CEILING_MASS_KG / 12.0 * np.array([sy**2 + sz**2, sx**2 + sz**2, sx**2 + sy**2]),
-            np.array([0.0, 0.0, self._h + sz / 2]),
-            np.eye(3),
+            np.array([0.0, 0.0, self._h]) + turn @ np.array([0.0, 0.0, sz / 2]),
+            turn,
         )
         ode.dBodySetGravityMode(self._ceiling.id, 0)
         self._ceiling_geom = ode.dCreateBox(None, sx, sy, sz)
@@ -319,7 +337,8 @@ class OdeEngine:
         self._alpha_f = [math.exp(-self.dt / float(t)) for t in tau_s]
 
     def rotation(self) -> np.ndarray:
-        return self._base.rot[:, :3].copy()
+        rot = self._base.rot[:, :3].copy()
+        return rot if self.surface.is_ceiling else self.surface.rotation.T @ rot
 
     def pin(self, pad: int) -> None:
         """The sticky pad, made now and so acting from the next step: with pad ball joints, as
@@ -388,7 +407,13 @@ class OdeEngine:
         ncon = 0
         ode.dJointGroupEmpty(self._contacts)
         _space_aabb(self._space, self._aabb)
-        if self._aabb[5] >= self._h:
+        if self.surface.is_ceiling:
+            reach = self._aabb[5] >= self._h
+        else:
+            nx, nz = self._normal_f
+            a = self._aabb
+            reach = nx * a[1] + nz * (a[5] if nz >= 0 else a[4]) >= self._plane_offset
+        if reach:
             ncon = self._collide()
         # 4. The solver: once, or twice to split the contact correction. ODE's generator is global:
         # each engine carries its own seed across steps, so two engines in one process stay
@@ -467,6 +492,8 @@ class OdeEngine:
             r01 * wx + r11 * wy + r21 * wz,
             r02 * wx + r12 * wy + r22 * wz,
         )
+        if not self.surface.is_ceiling:
+            self.surface.from_world(self.qpos, self.qvel[0:3], self.qpos, self.qvel[0:3])
 
 
 def _quat_to_rot(q) -> np.ndarray:
