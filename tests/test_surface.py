@@ -43,10 +43,10 @@ def test_surface_frame_directions_and_round_trip():
         frame = SurfaceFrame(angle)
         q = rng.standard_normal(4)
         qpos = np.concatenate([rng.standard_normal(3), q / np.linalg.norm(q)])
-        vel = rng.standard_normal(3)
-        qw, vw = frame.to_world(qpos, vel)
-        back_q, back_v = np.zeros(7), np.zeros(3)
-        frame.from_world(qw, vw, back_q, back_v)
+        vel = rng.standard_normal(6)  # linear (turned) and body-axes angular (kept)
+        qw, vw = frame.to_world(qpos, vel[0:3])
+        back_q, back_v = np.zeros(7), np.zeros(6)
+        frame.from_world(qw, np.concatenate([vw, vel[3:6]]), back_q, back_v)
         assert np.allclose(back_q, qpos, atol=1e-14) and np.allclose(back_v, vel, atol=1e-14)
 
 

@@ -24,7 +24,7 @@ The engines simulate in the world (gravity -z, the plane turned) and report the 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -59,9 +59,13 @@ class SurfaceFrame:
 
     angle_deg: float = CEILING_ANGLE_DEG
     height_m: float = 2.1
+    # cos and sin of alpha and of alpha / 2, kept: from_world runs after every physics step
+    _trig: tuple[float, float, float, float] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "angle_deg", check_surface_angle(self.angle_deg))
+        alpha = CEILING_ANGLE_DEG - self.angle_deg
+        object.__setattr__(self, "_trig", (*_cos_sin_deg(alpha), *_cos_sin_deg(alpha / 2.0)))
 
     @property
     def alpha_deg(self) -> float:
@@ -80,12 +84,12 @@ class SurfaceFrame:
     @property
     def cos_sin(self) -> tuple[float, float]:
         """(cos alpha, sin alpha)."""
-        return _cos_sin_deg(self.alpha_deg)
+        return self._trig[0], self._trig[1]
 
     @property
     def half_cos_sin(self) -> tuple[float, float]:
         """(cos alpha/2, sin alpha/2): the turn's quaternion is (c, 0, s, 0)."""
-        return _cos_sin_deg(self.alpha_deg / 2.0)
+        return self._trig[2], self._trig[3]
 
     @property
     def rotation(self) -> np.ndarray:
@@ -123,16 +127,16 @@ class SurfaceFrame:
         quat = quat_mul(self.quat, q[3:7])
         return np.concatenate([pos, quat]), rot @ np.asarray(lin_vel, dtype=float)
 
-    def from_world(self, qpos_w, lin_vel_w, qpos_out: np.ndarray, lin_vel_out: np.ndarray) -> None:
-        """The inverse of :meth:`to_world`, written into ``qpos_out`` (7) and ``lin_vel_out`` (3).
+    def from_world(self, qpos_w: np.ndarray, qvel_w: np.ndarray, qpos_out: np.ndarray, qvel_out: np.ndarray) -> None:
+        """The inverse of :meth:`to_world` for a free joint's state, written into ``qpos_out`` (7) and
+        ``qvel_out`` (6: the linear velocity turned, the body-axes angular velocity as it is).
 
         Python floats: called after every physics step on a tilted surface."""
-        c, s = self.cos_sin
-        h = self.height_m
-        x, y, z, w, qx, qy, qz = (float(v) for v in qpos_w)
-        vx, vy, vz = (float(v) for v in lin_vel_w)
-        hc, hs = self.half_cos_sin
+        c, s, hc, hs = self._trig
         hs = -hs  # the inverse turn
+        h = self.height_m
+        x, y, z, w, qx, qy, qz = qpos_w.tolist()
+        vx, vy, vz, wx, wy, wz = qvel_w.tolist()
         dz = z - h
         qpos_out[:] = (
             c * x - s * dz,
@@ -143,7 +147,7 @@ class SurfaceFrame:
             hc * qy + hs * w,
             hc * qz - hs * qx,
         )
-        lin_vel_out[:] = (c * vx - s * vz, vy, s * vx + c * vz)
+        qvel_out[:] = (c * vx - s * vz, vy, s * vx + c * vz, wx, wy, wz)
 
 
 def quat_mul(a, b) -> np.ndarray:

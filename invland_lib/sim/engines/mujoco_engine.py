@@ -64,6 +64,7 @@ class MujocoEngine:
         else:
             self.qpos, self.qvel = np.zeros(7), np.zeros(6)  # in the surface frame, after each step
             self._from_world = frame.from_world
+            self._world_state = (d.qpos[0:7], d.qvel[0:6], self.qpos, self.qvel)
             self.step = self._step_in_surface_frame
 
     @property
@@ -97,16 +98,14 @@ class MujocoEngine:
     def _step_in_surface_frame(self) -> int:
         """``step`` on a surface other than the ceiling: the state converted after the step."""
         mujoco.mj_step(self.model, self.data)
-        self._to_surface()
+        self._from_world(*self._world_state)
         return self.data.ncon
 
     def _to_surface(self) -> None:
         """The state in the surface frame (the body-axes angular velocity is the same in both)."""
         if self.surface.is_ceiling:
             return
-        d = self.data
-        self._from_world(d.qpos[0:7], d.qvel[0:3], self.qpos, self.qvel[0:3])
-        self.qvel[3:6] = d.qvel[3:6]
+        self._from_world(*self._world_state)
 
     def rotation(self) -> np.ndarray:
         rot = self.data.xmat[self._base_id].reshape(3, 3)

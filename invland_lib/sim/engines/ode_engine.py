@@ -493,7 +493,7 @@ class OdeEngine:
             r02 * wx + r12 * wy + r22 * wz,
         )
         if not self.surface.is_ceiling:
-            self.surface.from_world(self.qpos, self.qvel[0:3], self.qpos, self.qvel[0:3])
+            self.surface.from_world(self.qpos, self.qvel, self.qpos, self.qvel)
 
 
 def _quat_to_rot(q) -> np.ndarray:
