@@ -189,6 +189,23 @@ def test_the_velocity_hold_holds_world_vz_on_a_wall():
     assert steady == pytest.approx(-0.1065, abs=1e-3)
 
 
+@pytest.mark.parametrize("angle", (180.0, 135.0, 90.0))
+def test_the_motor_cut_reads_the_worlds_level(angle):
+    """The robot starts level in the world, at a pitch of 180 deg - angle against the surface, and
+    its motors are cut once it has turned 90 deg from the world's level (the body z axis below the
+    horizon), whatever the surface: at a surface pitch of 270 - angle, within the 1 ms step's turn.
+    The flip is triggered at the launch, 0.4 s out, so that nothing touches first."""
+    sim = _sim(angle)
+    sim.launch(2.0, 80.0, seed=0)
+    assert sim.pitch_deg == pytest.approx(180.0 - angle, abs=1e-9)
+    sim.flip(8.0)
+    while math.isnan(sim.outcome.t_motor_cut_s) and not sim.done:
+        sim.advance(1)
+    assert math.isnan(sim.outcome.t_first_impact_s)
+    step_turn_deg = math.degrees(abs(sim.engine.qvel[4]) * sim.world.timestep_s)
+    assert 0.0 <= sim.pitch_deg - (270.0 - angle) <= step_turn_deg + 1e-9
+
+
 # ------------------------------------------------------------------------------------- the Velcro
 def _pad_centres_world(sim: LandingSim) -> np.ndarray:
     if sim.engine_name == "mujoco":
@@ -235,11 +252,12 @@ def test_the_velcro_pins_on_contact_with_a_tilted_plane(angle, engine):
     assert sim.ceiling_distance_m > 0.03  # hanging on its legs, the body off the plane
 
 
-def test_a_surface_per_launch_is_the_surface_built_in():
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a_surface_per_launch_is_the_surface_built_in(engine):
     """``launch(surface_angle_deg=...)`` moves the plane of an existing simulator: the outcome is
     the one of a simulator built for that surface, and back at 180 the ceiling's, bit for bit."""
-    built = fly_scripted(_sim(135.0), 2.5, 70.0, 0.18, 8.0, seed=1).as_dict()
-    sim = _sim(180.0)
+    built = fly_scripted(_sim(135.0, engine), 2.5, 70.0, 0.18, 8.0, seed=1).as_dict()
+    sim = _sim(180.0, engine)
     ceiling = fly_scripted(sim, 2.5, 70.0, 0.18, 8.0, seed=1).as_dict()
     assert fly_scripted(sim, 2.5, 70.0, 0.18, 8.0, seed=1, surface_angle_deg=135.0).as_dict() == built
     assert fly_scripted(sim, 2.5, 70.0, 0.18, 8.0, seed=1, surface_angle_deg=180.0).as_dict() == ceiling
