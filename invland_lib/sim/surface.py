@@ -13,9 +13,14 @@ about the world y axis by ``alpha = 180 deg - surface_angle_deg`` about the poin
 * into the surface (S +z) is world (sin alpha, 0, cos alpha): up at 180 deg, +x at 90, down at 0.
   S +x is world (cos alpha, 0, -sin alpha): forward at 180, down the wall at 90, backward at 0.
 
-The turn is about +y, so a robot level in the world is pitched nose-up by alpha against the surface
-(turns about +y are nose-down, simulator.py): a nose-up turn by the surface angle brings its legs
-onto the plane, and the flip stays the paper's nose-up moment (docs/reference.md §3.1).
+The flip direction: the policy's moment stays the paper's one-signed, nose-up My about the body y
+axis, and the surface frame is chosen so that nose-up swings the legs toward the surface. The turn
+is about +y with the plane leaning toward the robot's nose, so a robot level in the world is pitched
+nose-up by alpha against the surface (turns about +y are nose-down, simulator.py), and a nose-up turn
+by exactly ``surface_angle_deg`` lays its legs on the plane: none on a floor, 90 deg at a wall, 180
+on the ceiling. One sign therefore covers the whole range; a plane leaning the other way is a plane
+of this family mirrored in x, flown the other way round, so a two-signed action would only double
+the search (docs/reference.md §3.1).
 
 The engines simulate in the world (gravity -z, the plane turned) and report the robot's state in S
 (engines/base.py); :class:`SurfaceFrame` converts.
