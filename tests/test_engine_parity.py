@@ -14,12 +14,15 @@ import numpy as np
 
 from invland_lib.analysis.evaluation import run_episode
 from invland_lib.envs.landing_env import InvertedLandingEnv
-from invland_lib.envs.presets import preset_kwargs
+from invland_lib.envs.presets import inferred_option, preset_kwargs
 from invland_lib.learn.policies import RandomPolicy, ScriptedPolicy
 from invland_lib.sim.simulator import fly_scripted
 
 REFERENCE = Path(__file__).resolve().parent / "data" / "mujoco_reference.json"
 PRESETS = ("paper", "authors_gazebo")
+# The record was made when authors_gazebo still held the inferred approach pitch; that preset has
+# since moved it to an option of its own (presets.INFERRED_OPTIONS), so the record flies it with it.
+RECORDED_OPTIONS = {"paper": {}, "authors_gazebo": inferred_option("approach pitch")}
 
 
 def _landings() -> list[tuple[float, float, float, float, int]]:
@@ -55,7 +58,7 @@ def _plain(x):
 def record() -> dict:
     out: dict = {}
     for preset in PRESETS:
-        env = InvertedLandingEnv(**preset_kwargs(preset, domain_randomization=True))
+        env = InvertedLandingEnv(**preset_kwargs(preset, **RECORDED_OPTIONS[preset], domain_randomization=True))
         out[f"{preset}/scripted"] = [
             fly_scripted(env.sim, v, phi, tau, my, seed=seed).as_dict() for v, phi, tau, my, seed in _landings()
         ]
