@@ -1,8 +1,8 @@
 """BatchedSAC: seed k of a batch is the single-seed FastSAC run with seed k.
 
 Pinned: after 300 env steps (200 gradient steps) every actor, critic and target parameter,
-every Adam moment and step count and ``log_ent_coef`` of each member is within ATOL = 1e-6 of
-the single-seed run with that seed (measured: identical, difference 0.0), and every
+every Adam moment and step count and ``log_ent_coef`` of each member equals, bit for bit
+(ATOL = 0), the single-seed run with that seed, and every
 minibatch drew the same indices. On the landing env, ``train_many`` writes the same episode
 logs (all but wall time) and the same policies as ``train`` one seed at a time, and an
 interrupted batched run resumes every seed from its own checkpoint.
@@ -25,7 +25,7 @@ from invland_lib.learn.fast_sac import FastSAC
 from invland_lib.learn.policies import SACPolicy
 from invland_lib.learn.training import ConfigError, TrainingRun, load_config, read_log, train, train_many
 
-ATOL = 1e-6
+ATOL = 0.0  # seed k of a batch is the single-seed run bit for bit
 STEPS = 300  # learning_starts = 100: 200 gradient steps
 
 

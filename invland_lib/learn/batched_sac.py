@@ -4,12 +4,15 @@ The networks of the authors' SAC are tiny ([12, 12], docs/reference.md §7), so 
 gradient step is almost all per-call overhead (a few dozen NumPy calls on 256 x 12 arrays).
 ``BatchedSAC`` keeps K seeds' actors, critics, target critics, entropy coefficients, Adam
 moments and replay buffers stacked along a leading axis and runs each NumPy call once for
-all K (``np.matmul`` over ``(K, n, in) x (K, in, out)``; the critics of one seed are a
-further axis, as in FastSAC). The environments are stepped one after the other in a plain
-loop (each seed its own env, episode boundaries, counters and logs); the update is batched.
+all K: the SAC kernel of :mod:`invland_lib.learn.sac_kernel`, which FastSAC runs with K = 1
+(``np.matmul`` over ``(K, n, in) x (K, in, out)``; the critics of one seed are a further
+axis). The environments are stepped one after the other in a plain loop (each seed its own
+env, episode boundaries, counters and logs); the update is batched.
 
 Exactness. Seed k of a batch computes what a single-seed :class:`FastSAC` run with that seed
-computes, bit for bit on this machine (``tests/test_batched_sac.py``):
+computes, bit for bit (``tests/test_batched_sac.py`` asserts a difference of exactly 0 in
+every parameter and Adam moment, K = 1, 2, 5; ``train_many`` and ``train`` write the same
+logs and policies):
 
 * every member is a real FastSAC model (built, seeded and saved as usual); its parameters
   and Adam state are copied into the stacks and written back (``sync``) before anything
@@ -21,10 +24,9 @@ computes, bit for bit on this machine (``tests/test_batched_sac.py``):
   ``normal_`` of shape (batch, act_dim) twice per update (action at s, action at s') and of
   shape (1, act_dim) per exploration step; warm-up actions come from the model's own
   ``action_space.sample()``;
-* the per-seed slices of every batched matmul are the same BLAS calls as FastSAC's
-  unbatched ones, elementwise maths is elementwise, and the per-seed Adam bias corrections
-  (seeds may have taken different numbers of updates, e.g. after a resume) are computed
-  per seed exactly as FastSAC computes them;
+* both run the one kernel, in which a seed's numbers never depend on K (see
+  :mod:`invland_lib.learn.sac_kernel`); the per-seed Adam bias corrections (seeds may have
+  taken different numbers of updates, e.g. after a resume) are computed per seed;
 * the rollout mirrors SB3's ``DummyVecEnv`` + ``OffPolicyAlgorithm.collect_rollouts`` +
   ``_store_transition`` for one env: terminal observation stored as next observation,
   ``TimeLimit.truncated`` as timeout, float32 buffers, the same action scale/unscale round
@@ -62,23 +64,10 @@ from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.type_aliases import TrainFrequencyUnit
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from invland_lib.learn.fast_sac import _LOG_SQRT_2PI, _LOG_STD_MAX, _LOG_STD_MIN, FastSAC, _act_bwd, _act_fwd
+from invland_lib.learn.fast_sac import FastSAC
+from invland_lib.learn.sac_kernel import SACKernel, StackedGroup
 
 __all__ = ["BatchedSAC", "Member", "SeedStreams"]
-
-_F32 = np.float32
-
-
-def _sum_last(x: np.ndarray) -> np.ndarray:
-    """``x.sum(axis=-1)`` for a short last axis (the action's), added left to right.
-
-    NumPy reduces a short axis in the same order, so the result is bit for bit the same; over
-    an axis of 2 it is about ten times faster than the reduction machinery.
-    """
-    out = x[..., 0].copy()
-    for j in range(1, x.shape[-1]):
-        out += x[..., j]
-    return out
 
 
 @dataclass
@@ -183,72 +172,38 @@ def _settings(model: FastSAC) -> dict[str, Any]:
     }
 
 
-class _Group:
-    """One parameter group (actor / critic / target / log_ent_coef) of several seeds, stacked.
+class _Group(StackedGroup):
+    """One parameter group of several members, copied into (K, size) stacks.
 
-    ``p``, ``g``, ``m``, ``v`` are (K, size) float32; ``t`` the per-seed Adam step counts.
     Built from, and written back to, the members' FastSAC flat groups.
     """
 
     def __init__(self, flats: list, adam: bool):
         self.flats = flats
-        self.p = np.stack([f.p for f in flats])
+        self.p = np.concatenate([f.p for f in flats])
         self.adam = adam
         if adam:
             self.g = np.zeros_like(self.p)
-            self.m = np.stack([f.m for f in flats])
-            self.v = np.stack([f.v for f in flats])
-            self.t = [int(f.t) for f in flats]
+            self.m = np.concatenate([f.m for f in flats])
+            self.v = np.concatenate([f.v for f in flats])
+            self.t = [f.t[0] for f in flats]
             grp = flats[0].optimizer.param_groups[0]
             self.beta1, self.beta2 = grp["betas"]
             self.eps = grp["eps"]
         self.block_offsets = flats[0].block_offsets
 
-    def view(self, arr: np.ndarray, block: int, shape: tuple[int, ...]) -> np.ndarray:
-        o = self.block_offsets[block]
-        n = int(np.prod(shape))
-        out = arr[:, o : o + n].reshape((arr.shape[0], *shape))
-        assert np.shares_memory(out, arr)  # a view: gradients written into it land in the buffer
-        return out
-
     def write_back(self, i: int) -> None:
         f = self.flats[i]
-        f.p[:] = self.p[i]
+        f.p[0] = self.p[i]
         if self.adam:
-            f.m[:] = self.m[i]
-            f.v[:] = self.v[i]
-            f.t = self.t[i]
+            f.m[0] = self.m[i]
+            f.v[0] = self.v[i]
+            f.t[0] = self.t[i]
             f.steps[:] = self.t[i]
 
-    def adam_step(self, lr: float) -> None:
-        """FastSAC's ``_FlatGroup.adam_step`` on every seed at once (per-seed bias corrections)."""
-        beta1, beta2, eps = self.beta1, self.beta2, self.eps
-        g, m, v = self.g, self.m, self.v
-        self.t = [t + 1 for t in self.t]
-        t0 = self.t[0]
-        if all(t == t0 for t in self.t):
-            step = _F32(-(lr / (1 - beta1**t0)))
-            bc2 = _F32((1 - beta2**t0) ** 0.5)
-        else:  # the same double-precision scalars, per seed, then rounded to float32 like FastSAC's
-            step = np.array([-(lr / (1 - beta1 ** float(t))) for t in self.t], dtype=_F32).reshape(-1, 1)
-            bc2 = np.array([(1 - beta2 ** float(t)) ** 0.5 for t in self.t], dtype=_F32).reshape(-1, 1)
-        tmp = g - m
-        tmp *= 1 - beta1
-        m += tmp
-        v *= beta2
-        tmp = g * (1 - beta2)
-        tmp *= g
-        v += tmp
-        denom = np.sqrt(v)
-        denom /= bc2
-        denom += eps
-        tmp = m / denom
-        tmp *= step
-        self.p += tmp
 
-
-class _StackedKernel:
-    """FastSAC's ``_NumpySACKernel`` maths over the stacked parameters of the members ``rows``."""
+class _StackedKernel(SACKernel):
+    """The SAC kernel over stacked copies of the parameters of the members ``rows``."""
 
     def __init__(self, members: list[Member], rows: list[int]):
         self.rows = rows
@@ -257,217 +212,21 @@ class _StackedKernel:
         if any(k is None for k in kerns):
             raise ValueError("BatchedSAC: a member lost FastSAC's fast path")
         k0 = kerns[0]
-        self.K = len(rows)
-        self.obs_dim, self.act_dim, self.act_eps = k0.obs_dim, k0.act_dim, k0.act_eps
-        self.n_critics = C = k0.n_critics
-        A = self.act_dim
-        self.ga = _Group([k.ga for k in kerns], adam=True)
-        self.gc = _Group([k.gc for k in kerns], adam=True)
-        self.gt = _Group([k.gt for k in kerns], adam=False)
-        self.ge = _Group([k.ge for k in kerns], adam=True) if k0.ge is not None else None
-        if self.ge is None:
-            self.fixed_alpha = np.stack([k.fixed_alpha for k in kerns])  # (K, 1)
-        self.groups = [g for g in (self.ga, self.gc, self.gt, self.ge) if g is not None]
-
-        ga = self.ga
-        self.a_layers = []
-        for i, (W, _, _, _, act) in enumerate(k0.a_layers):
-            out_f, in_f = W.shape
-            self.a_layers.append(
-                (
-                    ga.view(ga.p, 2 * i, (out_f, in_f)),
-                    ga.view(ga.p, 2 * i + 1, (1, out_f)),
-                    ga.view(ga.g, 2 * i, (out_f, in_f)),
-                    ga.view(ga.g, 2 * i + 1, (1, out_f)),
-                    act,
-                )
-            )
-        j = 2 * len(k0.a_layers)
-        in_f = k0.head[0].shape[1]
-        self.head = (
-            ga.view(ga.p, j, (2 * A, in_f)),
-            ga.view(ga.p, j + 1, (1, 2 * A)),
-            ga.view(ga.g, j, (2 * A, in_f)),
-            ga.view(ga.g, j + 1, (1, 2 * A)),
+        ge = _Group([k.ge for k in kerns], adam=True) if k0.ge is not None else None
+        super().__init__(
+            k0.layout,
+            _Group([k.ga for k in kerns], adam=True),
+            _Group([k.gc for k in kerns], adam=True),
+            _Group([k.gt for k in kerns], adam=False),
+            ge,
+            None if ge is not None else np.concatenate([k.fixed_alpha for k in kerns]),
         )
-        self.c_layers, self.t_layers = [], []
-        for i, (W, _, _, _, act) in enumerate(k0.c_layers):
-            _, out_f, in_f = W.shape
-            w_shape, b_shape = (C, out_f, in_f), (C, 1, out_f)
-            gc, gt = self.gc, self.gt
-            self.c_layers.append(
-                (
-                    gc.view(gc.p, 2 * i, w_shape),
-                    gc.view(gc.p, 2 * i + 1, b_shape),
-                    gc.view(gc.g, 2 * i, w_shape),
-                    gc.view(gc.g, 2 * i + 1, b_shape),
-                    act,
-                )
-            )
-            self.t_layers.append((gt.view(gt.p, 2 * i, w_shape), gt.view(gt.p, 2 * i + 1, b_shape), None, None, act))
-        self._ones: dict[int, np.ndarray] = {}
 
     def write_back(self, i: int | None = None) -> None:
         """Copy row ``i`` (all rows when None) into its member's FastSAC buffers."""
         for r in range(self.K) if i is None else [i]:
             for g in self.groups:
                 g.write_back(r)
-
-    def ones(self, n: int) -> np.ndarray:
-        o = self._ones.get(n)
-        if o is None:
-            o = self._ones[n] = np.ones((1, n), dtype=_F32)
-        return o
-
-    # ------------------------------------------------------------------ networks
-    def actor_forward(self, x: np.ndarray, eps: np.ndarray, need_log_prob: bool, keep: bool):
-        """(K, N, obs) -> squashed actions (K, N, A), log pi (K, N, 1); eps is the Normal noise."""
-        hs = [x]
-        h = x
-        for W, b, _, _, act in self.a_layers:
-            z = np.matmul(h, W.transpose(0, 2, 1))
-            z += b
-            _act_fwd(z, act)
-            hs.append(z)
-            h = z
-        Wh, bh, _, _ = self.head
-        head = np.matmul(h, Wh.transpose(0, 2, 1))
-        head += bh
-        A = self.act_dim
-        mean, ls_raw = head[..., :A], head[..., A:]
-        log_std = np.minimum(np.maximum(ls_raw, _F32(_LOG_STD_MIN)), _F32(_LOG_STD_MAX))
-        std = np.exp(log_std)
-        g = mean + eps * std
-        a = np.tanh(g)
-        if not need_log_prob:
-            return a, None, None
-        u = g - mean
-        var = std * std
-        num = -(u * u)
-        den = var * 2
-        lp = _sum_last(num / den - np.log(std) - _F32(_LOG_SQRT_2PI))
-        sq = 1 - a * a + self.act_eps
-        lp -= _sum_last(np.log(sq))
-        cache = (hs, a, u, std, num, den, eps, sq, ls_raw) if keep else None
-        return a, lp[..., None], cache
-
-    def actor_backward(self, cache, da_crit: np.ndarray, cl: np.ndarray) -> None:
-        hs, a, u, std, num, den, eps, sq, ls_raw = cache
-        da = da_crit + (cl / sq) * (2 * a)
-        dg = da * (1 - a * a)
-        t1 = cl / den
-        du = -t1 * (2 * u)
-        dden = -cl * ((num / den) / den)
-        dg = dg + du
-        dmean = dg - du
-        dstd = dg * eps + (dden * 2) * (2 * std) - cl / std
-        dls = dstd * std
-        dls *= (ls_raw >= _LOG_STD_MIN) & (ls_raw <= _LOG_STD_MAX)
-        dhead = np.concatenate([dmean, dls], axis=2)
-        ones = self.ones(dhead.shape[1])
-        Wh, _, gWh, gbh = self.head
-        np.matmul(dhead.transpose(0, 2, 1), hs[-1], out=gWh)
-        np.matmul(ones, dhead, out=gbh)
-        n = len(self.a_layers)
-        if n == 0:
-            return
-        dh = np.matmul(dhead, Wh)
-        for i in range(n - 1, -1, -1):
-            W, _, gW, gb, act = self.a_layers[i]
-            dz = _act_bwd(dh, hs[i + 1], act)
-            np.matmul(dz.transpose(0, 2, 1), hs[i], out=gW)
-            np.matmul(ones, dz, out=gb)
-            if i:
-                dh = np.matmul(dz, W)
-
-    @staticmethod
-    def critic_forward(qin: np.ndarray, layers) -> tuple[np.ndarray, list[np.ndarray]]:
-        """(K, N, D) -> (K, n_critics, N, 1)."""
-        h = qin[:, None]
-        hs = [h]
-        last = len(layers) - 1
-        for i, (W, b, _, _, act) in enumerate(layers):
-            z = np.matmul(h, W.transpose(0, 1, 3, 2))
-            z += b
-            if i < last:
-                _act_fwd(z, act)
-            hs.append(z)
-            h = z
-        return h, hs
-
-    def critic_backward(self, dq: np.ndarray, hs: list[np.ndarray], weights: bool) -> np.ndarray | None:
-        layers = self.c_layers
-        ones = self.ones(dq.shape[2])
-        dz = dq
-        for i in range(len(layers) - 1, -1, -1):
-            W, _, gW, gb, _ = layers[i]
-            if weights:
-                np.matmul(dz.transpose(0, 1, 3, 2), hs[i], out=gW)
-                np.matmul(ones, dz, out=gb)
-                if i == 0:
-                    return None
-            if i == 0:
-                dx = np.matmul(dz, W[:, :, :, self.obs_dim :])
-                return dx.sum(axis=1) if dx.shape[1] > 1 else dx[:, 0]
-            # the output layer's (N, 1) x (1, H) product has one term per entry: a broadcast
-            # multiply gives the same bits without matmul's slow path for an inner size of 1
-            dh = dz * W if W.shape[-2] == 1 else np.matmul(dz, W)
-            dz = _act_bwd(dh, hs[i], layers[i - 1][4])
-        return None
-
-    # ------------------------------------------------------------------ one SAC step, all rows
-    def gradient_step(self, batch, eps1, eps2, lr: float, target_entropy: float, gamma: float, tau: float,
-                      polyak: bool) -> None:  # fmt: skip
-        obs, actions, next_obs, dones, rewards = batch
-        N = obs.shape[1]
-        inv_n = _F32(1.0 / N)
-        C = self.n_critics
-
-        a_pi, log_prob, cache = self.actor_forward(obs, eps1, True, True)
-
-        ge = self.ge
-        if ge is not None:
-            alpha = np.exp(ge.p)  # (K, 1)
-            c_mean = (log_prob + target_entropy).sum(axis=1) / _F32(N)  # (K, 1)
-            np.negative(c_mean, out=ge.g)
-            ge.adam_step(lr)
-        else:
-            alpha = self.fixed_alpha
-        alpha3 = alpha[:, None]  # (K, 1, 1)
-
-        next_a, next_log_prob, _ = self.actor_forward(next_obs, eps2, True, False)
-        nq, _ = self.critic_forward(np.concatenate([next_obs, next_a], axis=2), self.t_layers)
-        nq = nq.min(axis=1) if C > 1 else nq[:, 0]
-        nq = nq - alpha3 * next_log_prob
-        target_q = rewards + (1 - dones) * gamma * nq
-
-        q, hs = self.critic_forward(np.concatenate([obs, actions], axis=2), self.c_layers)
-        diff = q - target_q[:, None]
-        self.critic_backward(diff * inv_n, hs, weights=True)
-        self.gc.adam_step(lr)
-
-        qpi, hs = self.critic_forward(np.concatenate([obs, a_pi], axis=2), self.c_layers)
-        if C == 2:
-            sel0 = qpi[:, 0] <= qpi[:, 1]
-            dq = np.stack([sel0, ~sel0], axis=1) * (-inv_n)
-        elif C > 2:
-            idx = qpi.argmin(axis=1)
-            dq = (np.arange(C).reshape(1, C, 1, 1) == idx[:, None]) * (-inv_n)
-        else:
-            dq = np.full_like(qpi, -inv_n)
-        da = self.critic_backward(dq.astype(_F32, copy=False), hs, weights=False)
-        self.actor_backward(cache, da, alpha3 * inv_n)
-        self.ga.adam_step(lr)
-
-        if polyak:
-            tp = self.gt.p
-            tp *= 1 - tau
-            tp += self.gc.p * tau
-
-    def explore(self, obs: np.ndarray, eps: np.ndarray) -> np.ndarray:
-        """(K, obs) -> squashed exploration actions (K, A)."""
-        a, _, _ = self.actor_forward(obs[:, None], eps, False, False)
-        return a[:, 0]
 
 
 class BatchedSAC:
@@ -642,7 +401,7 @@ class BatchedSAC:
                 noise = th.empty((kern.K, 1, A), dtype=th.float32)
                 for r, k in enumerate(kern.rows):
                     noise[r].normal_(generator=self.members[k].streams.th_rng)
-                squashed = kern.explore(self.last_obs[kern.idx], noise.numpy())
+                squashed = kern.explore(self.last_obs[kern.idx][:, None], noise.numpy())[:, 0]
                 unscaled[kern.idx] = pol.unscale_action(squashed)
             for k in live:
                 if self.num_timesteps[k] < ls:

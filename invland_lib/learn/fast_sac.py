@@ -35,11 +35,12 @@ things in the same order:
 
 What differs (speed only)
 -------------------------
-* The update is hand-differentiated NumPy (float32) instead of torch autograd. For
-  256x12 matrices the cost is per-call overhead, and a NumPy call costs a fraction of a
-  torch op + autograd node + optimizer step. The two critics are evaluated as one stacked
-  ``(n_critics, batch, features)`` matmul (same weights, same maths; SB3's separate modules
-  are kept as views into the stacked arrays).
+* The update is hand-differentiated NumPy (float32) instead of torch autograd: the one SAC
+  kernel of :mod:`invland_lib.learn.sac_kernel`, run with K = 1 seed (BatchedSAC runs it with
+  K seeds). For 256x12 matrices the cost is per-call overhead, and a NumPy call costs a
+  fraction of a torch op + autograd node + optimizer step. The two critics are evaluated as
+  one stacked ``(n_critics, batch, features)`` matmul (same weights, same maths; SB3's
+  separate modules are kept as views into the stacked arrays).
 * All parameters, gradients and Adam moments of one optimizer live in one flat buffer; the
   SB3 modules' parameters and the torch optimizers' state tensors are *views* into these
   buffers (rebound automatically after ``load``/``set_parameters``), so Adam and Polyak are
@@ -53,7 +54,10 @@ What differs (speed only)
 Numerics: results agree with SB3 to float32 rounding (NumPy/OpenBLAS and torch/MKL sum in
 different orders, and torch's Adam uses fused multiply-adds), not bit for bit. Over a long
 run, as for any two float implementations, trajectories eventually diverge; the learning
-algorithm is the same.
+algorithm is the same. Against itself FastSAC is exact: one seed gives the same bits run
+after run on one machine, and the same bits as that seed in a BatchedSAC batch
+(``tests/test_batched_sac.py``, tolerance 0); ``tests/test_sac_kernel.py`` pins the bits
+against a record made on this machine.
 
 Supported fast path: CPU, ``Box`` observations (not images) and actions, ``MlpPolicy`` with
 ``Linear`` + ``ReLU``/``Tanh`` layers, no gSDE, Adam without weight decay/amsgrad. Anything
@@ -75,7 +79,6 @@ from __future__ import annotations
 
 import contextlib
 import copy
-import math
 from typing import Any
 
 import numpy as np
@@ -92,11 +95,11 @@ from stable_baselines3.common.utils import should_collect_more_steps
 from stable_baselines3.common.vec_env import VecEnv
 from torch import nn
 
+from invland_lib.learn.sac_kernel import Layout, SACKernel, StackedGroup
+
 __all__ = ["FastSAC"]
 
 _F32 = np.float32
-_LOG_SQRT_2PI = math.log(math.sqrt(2 * math.pi))
-_LOG_STD_MIN, _LOG_STD_MAX = -20.0, 2.0  # stable_baselines3.sac.policies
 _ACTIVATIONS = {nn.ReLU: "relu", nn.Tanh: "tanh"}
 
 
@@ -206,8 +209,9 @@ def unsupported_reason(model: SAC) -> str | None:
     return None
 
 
-class _FlatGroup:
-    """Parameters laid out back to back in one float32 buffer (plus grad and Adam moments).
+class _FlatGroup(StackedGroup):
+    """One optimizer's parameters laid out back to back in one float32 buffer (plus grad and
+    Adam moments): a :class:`StackedGroup` of K = 1 whose arrays are the SB3 model's own storage.
 
     ``blocks`` is a list of parameter lists; the parameters of one block are contiguous,
     in order, so a block can be viewed as one stacked array.
@@ -225,7 +229,7 @@ class _FlatGroup:
                 off += p.numel()
         self.size = off
         self.p_t = th.empty(off, dtype=th.float32)
-        self.p = self.p_t.numpy()
+        self.p = self.p_t.numpy().reshape(1, off)
         self.optimizer = optimizer
         # copy current values, then make the parameters views of the buffer
         with th.no_grad():
@@ -236,11 +240,12 @@ class _FlatGroup:
         self.ptrs = [p.data_ptr() for p in self.params]
         if optimizer is None:
             return
-        self.g = np.zeros(off, dtype=_F32)
+        self.g = np.zeros((1, off), dtype=_F32)
         self.m_t = th.zeros(off, dtype=th.float32)
         self.v_t = th.zeros(off, dtype=th.float32)
         self.steps_t = th.zeros(len(self.params), dtype=th.float32)
-        self.m, self.v, self.steps = self.m_t.numpy(), self.v_t.numpy(), self.steps_t.numpy()
+        self.m, self.v = self.m_t.numpy().reshape(1, off), self.v_t.numpy().reshape(1, off)
+        self.steps = self.steps_t.numpy()
         step_vals = set()
         for p, o in zip(self.params, self.offsets):
             st = optimizer.state.get(p)
@@ -253,8 +258,8 @@ class _FlatGroup:
                 step_vals.add(0.0)
         if len(step_vals) != 1:
             raise ValueError("parameters of one optimizer have different Adam step counts")
-        self.t = int(step_vals.pop())
-        self.steps[:] = self.t
+        self.t = [int(step_vals.pop())]
+        self.steps[:] = self.t[0]
         for i, (p, o) in enumerate(zip(self.params, self.offsets)):
             n = p.numel()
             optimizer.state[p] = {
@@ -264,9 +269,18 @@ class _FlatGroup:
             }
         self.sentinel = (self.params[0], optimizer.state[self.params[0]]["exp_avg"])
 
-    def view(self, arr: np.ndarray, block: int, shape: tuple[int, ...]) -> np.ndarray:
-        o = self.block_offsets[block]
-        return arr[o : o + int(np.prod(shape))].reshape(shape)
+    # the optimizer's hyper-parameters, read at each step as torch does
+    @property
+    def beta1(self) -> float:  # type: ignore[override]
+        return self.optimizer.param_groups[0]["betas"][0]  # type: ignore[union-attr]
+
+    @property
+    def beta2(self) -> float:  # type: ignore[override]
+        return self.optimizer.param_groups[0]["betas"][1]  # type: ignore[union-attr]
+
+    @property
+    def eps(self) -> float:  # type: ignore[override]
+        return self.optimizer.param_groups[0]["eps"]  # type: ignore[union-attr]
 
     def bound(self, full: bool = False) -> bool:
         params = self.params if full else self.params[:1]
@@ -282,56 +296,20 @@ class _FlatGroup:
         return True
 
     def adam_step(self, lr: float) -> None:
-        """torch.optim.Adam (single-tensor, non-capturable) on the whole buffer at once."""
-        grp = self.optimizer.param_groups[0]  # type: ignore[union-attr]
-        beta1, beta2 = grp["betas"]
-        eps = grp["eps"]
-        g, m, v = self.g, self.m, self.v
-        self.steps += 1
-        self.t += 1
-        t = float(self.t)
-        # exp_avg.lerp_(grad, 1 - beta1)
-        tmp = g - m
-        tmp *= 1 - beta1
-        m += tmp
-        # exp_avg_sq.mul_(beta2).addcmul_(grad, grad, value=1 - beta2)
-        v *= beta2
-        tmp = g * (1 - beta2)
-        tmp *= g
-        v += tmp
-        step_size = lr / (1 - beta1**t)
-        bias_correction2_sqrt = (1 - beta2**t) ** 0.5
-        denom = np.sqrt(v)
-        denom /= bias_correction2_sqrt
-        denom += eps
-        tmp = m / denom
-        tmp *= -step_size
-        self.p += tmp
+        self.steps += 1  # the torch optimizer's own step counters (saved with the model)
+        super().adam_step(lr)
 
 
-def _act_fwd(z: np.ndarray, act: str) -> None:
-    if act == "relu":
-        np.maximum(z, 0, out=z)
-    else:
-        np.tanh(z, out=z)
-
-
-def _act_bwd(dh: np.ndarray, h: np.ndarray, act: str) -> np.ndarray:
-    if act == "relu":
-        return dh * (h > 0)
-    return dh * (1 - h * h)
-
-
-class _NumpySACKernel:
-    """Hand-differentiated SAC update over views of the SB3 model's parameters."""
+class _SB3Binding:
+    """The SB3 model's parameters bound as a K = 1 :class:`SACKernel`, with SB3's minibatch
+    sampling and torch's noise draws."""
 
     def __init__(self, model: SAC):
         self.model = model
         pol = model.policy
         actor, critic, target = pol.actor, pol.critic, pol.critic_target
         self.obs_dim = int(np.prod(model.observation_space.shape))
-        self.act_dim = A = int(np.prod(model.action_space.shape))
-        self.act_eps = _F32(actor.action_dist.epsilon)
+        self.act_dim = int(np.prod(model.action_space.shape))
 
         # ---- actor: latent layers, then [mu; log_std] stacked as one head
         a_layers = _mlp_layers(actor.latent_pi, last_has_act=True) or []
@@ -340,26 +318,6 @@ class _NumpySACKernel:
             blocks += [[lin.weight], [lin.bias]]
         blocks += [[actor.mu.weight, actor.log_std.weight], [actor.mu.bias, actor.log_std.bias]]
         self.ga = _FlatGroup(blocks, actor.optimizer)
-        self.a_layers = []
-        for i, (lin, act) in enumerate(a_layers):
-            out_f, in_f = lin.weight.shape
-            self.a_layers.append(
-                (
-                    self.ga.view(self.ga.p, 2 * i, (out_f, in_f)),
-                    self.ga.view(self.ga.p, 2 * i + 1, (out_f,)),
-                    self.ga.view(self.ga.g, 2 * i, (out_f, in_f)),
-                    self.ga.view(self.ga.g, 2 * i + 1, (out_f,)).reshape(1, out_f),
-                    act,
-                )
-            )
-        k = 2 * len(a_layers)
-        in_f = actor.mu.weight.shape[1]
-        self.head = (
-            self.ga.view(self.ga.p, k, (2 * A, in_f)),
-            self.ga.view(self.ga.p, k + 1, (2 * A,)),
-            self.ga.view(self.ga.g, k, (2 * A, in_f)),
-            self.ga.view(self.ga.g, k + 1, (2 * A,)).reshape(1, 2 * A),
-        )
 
         # ---- critic and target: layer l of all q-networks stacked as (n_critics, out, in)
         def critic_blocks(c: nn.Module) -> tuple[list[list[th.Tensor]], list]:
@@ -371,151 +329,36 @@ class _NumpySACKernel:
 
         c_blocks, c_proto = critic_blocks(critic)
         t_blocks, _ = critic_blocks(target)
-        self.n_critics = C = len(critic.q_networks)
         self.gc = _FlatGroup(c_blocks, critic.optimizer)
         self.gt = _FlatGroup(t_blocks, None)
-        self.c_layers, self.t_layers = [], []
-        for i, (lin, act) in enumerate(c_proto):
-            out_f, in_f = lin.weight.shape
-            w_shape, b_shape = (C, out_f, in_f), (C, 1, out_f)
-            self.c_layers.append(
-                (
-                    self.gc.view(self.gc.p, 2 * i, w_shape),
-                    self.gc.view(self.gc.p, 2 * i + 1, b_shape),
-                    self.gc.view(self.gc.g, 2 * i, w_shape),
-                    self.gc.view(self.gc.g, 2 * i + 1, b_shape),
-                    act,
-                )
-            )
-            self.t_layers.append(
-                (self.gt.view(self.gt.p, 2 * i, w_shape), self.gt.view(self.gt.p, 2 * i + 1, b_shape), None, None, act)
-            )
 
         # ---- entropy coefficient
         self.ge: _FlatGroup | None = None
+        self.fixed_alpha: np.ndarray | None = None
         if model.ent_coef_optimizer is not None:
             self.ge = _FlatGroup([[model.log_ent_coef]], model.ent_coef_optimizer)
         else:
-            self.fixed_alpha = np.asarray(model.ent_coef_tensor.detach().cpu().numpy(), dtype=_F32).reshape(1)
+            self.fixed_alpha = np.asarray(model.ent_coef_tensor.detach().cpu().numpy(), dtype=_F32).reshape(1, 1)
         self.groups = [g for g in (self.ga, self.gc, self.gt, self.ge) if g is not None]
-        self._ones: dict[int, np.ndarray] = {}
+
+        self.layout = Layout(
+            obs_dim=self.obs_dim,
+            act_dim=self.act_dim,
+            act_eps=_F32(actor.action_dist.epsilon),
+            actor=tuple((lin.out_features, lin.in_features, act) for lin, act in a_layers),
+            head_in=actor.mu.in_features,
+            critic=tuple((lin.out_features, lin.in_features, act) for lin, act in c_proto),
+            n_critics=len(critic.q_networks),
+        )
+        self.maths = SACKernel(self.layout, self.ga, self.gc, self.gt, self.ge, self.fixed_alpha)
         self._rb_cache: tuple[Any, ...] | None = None
 
-    # ------------------------------------------------------------------ bookkeeping
     def bound(self, full: bool = False) -> bool:
         return all(g.bound(full) for g in self.groups)
 
-    def ones(self, n: int) -> np.ndarray:
-        o = self._ones.get(n)
-        if o is None:
-            o = self._ones[n] = np.ones((1, n), dtype=_F32)
-        return o
-
-    # ------------------------------------------------------------------ networks
-    def actor_forward(self, x: np.ndarray, need_log_prob: bool, keep: bool):
-        """SB3's ``Actor.action_log_prob`` (or ``forward`` when need_log_prob is False)."""
-        hs = [x]
-        h = x
-        for W, b, _, _, act in self.a_layers:
-            z = h @ W.T
-            z += b
-            _act_fwd(z, act)
-            hs.append(z)
-            h = z
-        Wh, bh, _, _ = self.head
-        head = h @ Wh.T
-        head += bh
-        A = self.act_dim
-        mean, ls_raw = head[:, :A], head[:, A:]
-        log_std = np.minimum(np.maximum(ls_raw, _F32(_LOG_STD_MIN)), _F32(_LOG_STD_MAX))
-        std = np.exp(log_std)
-        # Normal(mean, std).rsample(): eps from torch's generator, exactly as torch draws it
-        eps = th.empty((x.shape[0], A), dtype=th.float32).normal_().numpy()
-        g = mean + eps * std
-        a = np.tanh(g)
-        if not need_log_prob:
-            return a, None, None
-        # Normal.log_prob + SquashedDiagGaussianDistribution correction, term by term
-        u = g - mean
-        var = std * std
-        num = -(u * u)
-        den = var * 2
-        lp = (num / den - np.log(std) - _F32(_LOG_SQRT_2PI)).sum(axis=1)
-        sq = 1 - a * a + self.act_eps
-        lp -= np.log(sq).sum(axis=1)
-        cache = (hs, a, u, std, num, den, eps, sq, ls_raw) if keep else None
-        return a, lp.reshape(-1, 1), cache
-
-    def actor_backward(self, cache, da_crit: np.ndarray, cl: np.ndarray) -> None:
-        """Gradient of ``mean(alpha * log_pi - minQ)`` into ``ga.g``.
-
-        ``da_crit`` is d(-mean minQ)/da, ``cl`` = alpha / N is d loss / d log_pi_i. The chain
-        mirrors autograd's through the ops of :meth:`actor_forward`.
-        """
-        hs, a, u, std, num, den, eps, sq, ls_raw = cache
-        # squash correction: log_pi -= sum log(1 - a^2 + eps)
-        da = da_crit + (cl / sq) * (2 * a)
-        dg = da * (1 - a * a)  # tanh
-        # -(u^2) / (2 var)
-        t1 = cl / den
-        du = -t1 * (2 * u)
-        dden = -cl * ((num / den) / den)
-        dg = dg + du  # total d/dg (g = mean + eps * std, u = g - mean)
-        dmean = dg - du  # d/dmean: through g, minus through u
-        dstd = dg * eps + (dden * 2) * (2 * std) - cl / std  # via g, via var = std^2, via log(std)
-        dls = dstd * std  # std = exp(log_std)
-        dls *= (ls_raw >= _LOG_STD_MIN) & (ls_raw <= _LOG_STD_MAX)  # clamp
-        dhead = np.concatenate([dmean, dls], axis=1)
-        ones = self.ones(dhead.shape[0])
-        Wh, _, gWh, gbh = self.head
-        np.matmul(dhead.T, hs[-1], out=gWh)
-        np.matmul(ones, dhead, out=gbh)
-        n = len(self.a_layers)
-        if n == 0:
-            return
-        dh = dhead @ Wh
-        for i in range(n - 1, -1, -1):
-            W, _, gW, gb, act = self.a_layers[i]
-            dz = _act_bwd(dh, hs[i + 1], act)
-            np.matmul(dz.T, hs[i], out=gW)
-            np.matmul(ones, dz, out=gb)
-            if i:
-                dh = dz @ W
-
-    @staticmethod
-    def critic_forward(qin: np.ndarray, layers) -> tuple[np.ndarray, list[np.ndarray]]:
-        """All q-networks at once: (N, D) -> (n_critics, N, 1)."""
-        hs = [qin]
-        h = qin
-        last = len(layers) - 1
-        for i, (W, b, _, _, act) in enumerate(layers):
-            z = np.matmul(h, W.transpose(0, 2, 1))
-            z += b
-            if i < last:
-                _act_fwd(z, act)
-            hs.append(z)
-            h = z
-        return h, hs
-
-    def critic_backward(self, dq: np.ndarray, hs: list[np.ndarray], weights: bool) -> np.ndarray | None:
-        """Back-propagate dq (n_critics, N, 1). weights=True: parameter grads into gc.g;
-        weights=False: return d/d(action inputs), summed over critics, (N, act_dim)."""
-        layers = self.c_layers
-        ones = self.ones(dq.shape[1])
-        dz = dq
-        for i in range(len(layers) - 1, -1, -1):
-            W, _, gW, gb, _ = layers[i]
-            if weights:
-                np.matmul(dz.transpose(0, 2, 1), hs[i], out=gW)
-                np.matmul(ones, dz, out=gb)
-                if i == 0:
-                    return None
-            if i == 0:
-                dx = np.matmul(dz, W[:, :, self.obs_dim :])
-                return dx.sum(axis=0) if dx.shape[0] > 1 else dx[0]
-            dh = np.matmul(dz, W)
-            dz = _act_bwd(dh, hs[i], layers[i - 1][4])
-        return None
+    def noise(self, n: int) -> np.ndarray:
+        """Normal(mean, std).rsample()'s standard normal noise, from torch's global generator as torch draws it."""
+        return th.empty((n, self.act_dim), dtype=th.float32).normal_().numpy()
 
     # ------------------------------------------------------------------ data
     def sample(self, batch_size: int):
@@ -571,75 +414,24 @@ class _NumpySACKernel:
 
     # ------------------------------------------------------------------ one SAC step
     def gradient_step(self, batch_size: int, lr: float, polyak: bool) -> tuple[float, float, float, float | None]:
+        """One SAC update (K = 1); returns (ent_coef, critic_loss, actor_loss, ent_coef_loss)."""
         m = self.model
         obs, actions, next_obs, dones, rewards, discounts = self.sample(batch_size)
         N = obs.shape[0]
-        inv_n = _F32(1.0 / N)
-        C = self.n_critics
-
-        # action of the current actor for s (kept for the actor loss)
-        a_pi, log_prob, cache = self.actor_forward(obs, True, True)
-
-        # entropy coefficient (alpha taken before its update)
-        ge = self.ge
-        if ge is not None:
-            alpha = np.exp(ge.p)  # (1,)
-            c_mean = (log_prob + m.target_entropy).sum() / _F32(N)  # mean, without np.mean's overhead
-            ge.g[0] = -c_mean
-            ent_coef_loss = float(-(ge.p[0] * c_mean))
-            ge.adam_step(lr)
-        else:
-            alpha = self.fixed_alpha
-            ent_coef_loss = None
-
-        # target (no gradient)
-        next_a, next_log_prob, _ = self.actor_forward(next_obs, True, False)
-        nq, _ = self.critic_forward(np.concatenate([next_obs, next_a], axis=1), self.t_layers)
-        nq = nq.min(axis=0) if C > 1 else nq[0]
-        nq = nq - alpha * next_log_prob
-        target_q = rewards + (1 - dones) * discounts * nq
-
-        # critic
-        q, hs = self.critic_forward(np.concatenate([obs, actions], axis=1), self.c_layers)
-        diff = q - target_q
-        critic_loss = 0.5 * float(np.dot(diff.ravel(), diff.ravel())) / N
-        self.critic_backward(diff * inv_n, hs, weights=True)
-        self.gc.adam_step(lr)
-
-        # actor, against the updated critic
-        qpi, hs = self.critic_forward(np.concatenate([obs, a_pi], axis=1), self.c_layers)
-        # d(-mean min_k Q_k)/dQ_k: -1/N for the critic that is the minimum (first on ties,
-        # like torch.min), 0 for the others
-        if C == 2:
-            q0, q1 = qpi[0], qpi[1]
-            min_q = np.minimum(q0, q1)
-            sel0 = q0 <= q1
-            dq = np.stack([sel0, ~sel0]) * (-inv_n)
-        elif C > 2:
-            idx = qpi.argmin(axis=0)
-            min_q = np.take_along_axis(qpi, idx[None], axis=0)[0]
-            dq = (np.arange(C).reshape(C, 1, 1) == idx[None]) * (-inv_n)
-        else:
-            min_q = qpi[0]
-            dq = np.full_like(qpi, -inv_n)
-        actor_loss = float((alpha * log_prob - min_q).sum()) / N
-        da = self.critic_backward(dq.astype(_F32, copy=False), hs, weights=False)
-        self.actor_backward(cache, da, alpha * inv_n)
-        self.ga.adam_step(lr)
-
-        if polyak:
-            tau = m.tau
-            tp = self.gt.p
-            tp *= 1 - tau
-            tp += self.gc.p * tau
-        return float(alpha[0]), critic_loss, actor_loss, ent_coef_loss
+        # the noise of the actions at s, then at s' (the order SB3's train draws them in)
+        eps1, eps2 = self.noise(N), self.noise(N)
+        gamma = discounts.reshape(1, N, 1) if isinstance(discounts, np.ndarray) else discounts
+        (out,) = self.maths.gradient_step(  # type: ignore[misc]
+            tuple(x[None] for x in (obs, actions, next_obs, dones, rewards)), eps1[None], eps2[None], lr,
+            m.target_entropy, gamma, m.tau, polyak, losses=True,
+        )  # fmt: skip
+        return out.ent_coef, out.critic_loss, out.actor_loss, out.ent_coef_loss
 
     # ------------------------------------------------------------------ acting
     def explore(self, obs: np.ndarray) -> np.ndarray:
         """``policy.predict(obs, deterministic=False)`` before unscaling: squashed actions."""
         x = np.asarray(obs).reshape(len(obs), -1).astype(_F32, copy=False)
-        a, _, _ = self.actor_forward(x, False, False)
-        return a
+        return self.maths.explore(x[None], self.noise(x.shape[0])[None])[0]
 
 
 class FastSAC(SAC):
@@ -666,7 +458,7 @@ class FastSAC(SAC):
         self.torch_threads = torch_threads
         self.fast_train = fast_train
         self.fast_collect = fast_collect
-        self._fast_kernel: _NumpySACKernel | None = None
+        self._fast_kernel: _SB3Binding | None = None
         self._fast_reason: str | None = "not set up"
         super().__init__(*args, **kwargs)
 
@@ -683,7 +475,7 @@ class FastSAC(SAC):
         """None if the NumPy fast path is usable, else the reason it is not."""
         return self._fast_reason
 
-    def _kernel(self, full_check: bool = False) -> _NumpySACKernel | None:
+    def _kernel(self, full_check: bool = False) -> _SB3Binding | None:
         if getattr(self, "_fast_reason", "x") is not None:
             return None
         k = self._fast_kernel
@@ -694,7 +486,7 @@ class FastSAC(SAC):
                 self._fast_kernel = None
                 return None
             try:
-                k = self._fast_kernel = _NumpySACKernel(self)
+                k = self._fast_kernel = _SB3Binding(self)
             except ValueError as e:  # e.g. Adam step counts differ between parameters
                 self._fast_kernel, self._fast_reason = None, str(e)
                 return None
