@@ -9,6 +9,7 @@ import pytest
 import invland_lib  # noqa: F401  (registers the environment)
 from invland_lib.analysis.evaluation import run_episode
 from invland_lib.envs.landing_env import TRIGGER_THRESHOLD, InvertedLandingEnv, my_from_action
+from invland_lib.envs.presets import inferred_option
 from invland_lib.learn.policies import ScriptedPolicy
 
 
@@ -180,8 +181,9 @@ ISSUE_CONDITION = (0.087, 6.7)  # authors_gazebo: Vz 10.2 mm/s, launched 4.1 mm 
 
 
 def test_a_launch_within_reach_of_the_ceiling_is_refused_by_name():
-    # The latest first decision (9 ms after the launch): the prop box reaches the ceiling before it.
-    env = InvertedLandingEnv(preset="authors_gazebo", decision_phase=0.009)
+    # The latest first decision (9 ms after the launch): the prop box reaches the ceiling before it
+    # (as the issue found it, with the approach pitch on: the nose-down tilt lifts the box's edge).
+    env = InvertedLandingEnv(preset="authors_gazebo", decision_phase=0.009, **inferred_option("approach pitch"))
     with pytest.raises(ValueError, match=r"V = 0.087 m/s, phi = 6.7 deg starts 4.1 mm below the ceiling"):
         env.reset(seed=0, options={"condition": ISSUE_CONDITION})
     # ... and the env is still usable: the next reset at a sound condition flies normally.
@@ -191,7 +193,7 @@ def test_a_launch_within_reach_of_the_ceiling_is_refused_by_name():
 
 def test_reset_at_the_issue_condition_raises_or_gives_a_live_episode():
     """Over the random decision phase, every reset either refuses the launch or can be stepped."""
-    env = InvertedLandingEnv(preset="authors_gazebo", condition=ISSUE_CONDITION)
+    env = InvertedLandingEnv(preset="authors_gazebo", condition=ISSUE_CONDITION, **inferred_option("approach pitch"))
     refused = 0
     for seed in range(20):
         try:
