@@ -1,4 +1,5 @@
-# invland: `make reproduce` regenerates every figure and report; `make test` runs the tests.
+# invland: `make reproduce` regenerates every figure and report (the Snakemake workflow in workflow/);
+# `make test` runs the fast tests, `make test-all` every test.
 # Both set up .venv first when it is missing (or when pyproject.toml or requirements.lock changed).
 SHELL := /bin/bash
 PYTHON ?= python3
@@ -12,13 +13,15 @@ PROFILE ?= quick
 DRY_RUN ?=
 export MUJOCO_GL ?= egl
 
-.PHONY: setup test lint reproduce results bench clean-outputs help
+.PHONY: setup test test-slow test-all lint reproduce results bench clean-outputs help
 
 help:
 	@echo "make reproduce [PROFILE=quick|paper]  regenerate figures, tables, reports/index.html and README's results"
-	@echo "make reproduce DRY_RUN=1              list each step, whether it would run or be reused, and why"
+	@echo "make reproduce DRY_RUN=1              list the jobs that would run, and why (snakemake -n)"
 	@echo "make results                          rewrite README's results block from the tables in data/"
-	@echo "make test                             run the test suite"
+	@echo "make test                             the fast tests (not marked slow; a few minutes)"
+	@echo "make test-slow                        the slow tests: the whole workflow, learning, the notebooks"
+	@echo "make test-all                         every test"
 	@echo "make lint                             ruff (lint + format check) and the layer contract (import-linter)"
 	@echo "make bench                            simulator and training benchmarks"
 	@echo "make setup                            create .venv with the exact versions of requirements.lock"
@@ -36,8 +39,16 @@ $(STAMP): pyproject.toml $(LOCK)
 	$(PY) -m pip install --quiet --no-deps -e .
 	touch $(STAMP)
 
+# Exit code 5 is pytest's "no test was collected": a tier with nothing in it is not a failure.
+PYTEST = $(PY) -m pytest -q $(PYTEST_ARGS)
 test: $(STAMP)
-	$(PY) -m pytest -q
+	$(PYTEST) -m "not slow" || [ $$? -eq 5 ]
+
+test-slow: $(STAMP)
+	$(PYTEST) -m slow || [ $$? -eq 5 ]
+
+test-all: $(STAMP)
+	$(PYTEST) || [ $$? -eq 5 ]
 
 # The codebase's own checks: style, and the layer contract of pyproject.toml [tool.importlinter].
 lint: $(STAMP)
@@ -45,9 +56,11 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff format --check .
 	$(VENV)/bin/lint-imports
 
-# Ends by rewriting README's results block (scripts/results.py); DRY_RUN=1 only says what would run.
+# The Snakemake workflow (workflow/Snakefile); it ends by rewriting README's results block
+# (scripts/results.py). DRY_RUN=1 lists the jobs that would run and why, and runs nothing.
+# SNAKEMAKE_ARGS passes more options (e.g. --executor slurm, README "The pipeline").
 reproduce: $(STAMP)
-	$(PY) scripts/reproduce.py --profile $(PROFILE) $(if $(DRY_RUN),--dry-run)
+	$(VENV)/bin/snakemake --cores all --rerun-incomplete --config profile=$(PROFILE) $(if $(DRY_RUN),-n) $(SNAKEMAKE_ARGS)
 
 # README's "What was measured" block from data/summary_<profile>.parquet, claims and bench tables.
 results: $(STAMP)
@@ -63,10 +76,10 @@ bench: $(STAMP)
 
 # Everything `make reproduce` wrote, except what is kept in git (the reference curves and the
 # summary and claims tables in data/, figures/robot.png). Cleaning is never needed for
-# correctness: re-runs redo every step whose inputs, config or code digest changed.
+# correctness: re-runs redo every job whose inputs, config or code digest changed.
 clean-outputs:
-	rm -rf data/runs figures/*_quick.* figures/*_paper.* figures/landing.gif figures/.landing.inputs.json \
-	  reports/*.html reports/*.ipynb reports/.*.inputs.json
+	rm -rf data/runs .snakemake figures/*_quick.* figures/*_paper.* figures/landing.gif \
+	  reports/*.html reports/*.ipynb
 	find data -maxdepth 1 -type f \( -name '*_quick.*' -o -name '*_paper.*' \) \
 	  ! -name 'summary_*.parquet' ! -name 'claims_*.parquet' ! -name 'fidelity_*.parquet' \
 	  ! -name 'ablation_effects_*.parquet' ! -name 'landing_rates_authors_gazebo_*.parquet' \

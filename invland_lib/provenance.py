@@ -9,16 +9,18 @@ interrupted run never leaves a half-written file where a good one was.
 
 from __future__ import annotations
 
+import ast
 import contextlib
 import datetime as _dt
 import hashlib
+import inspect
 import json
 import os
 import platform
 import subprocess
 import sys
 import tempfile
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -155,6 +157,170 @@ def code_digest(
         path = Path(path)
         h.update(f"extra:{path.name}\0{_cached_sha256(path)}\n".encode())
     return h.hexdigest()[:16]
+
+
+# ------------------------------------------------------------------------------ per-module digests
+def _module_file(name: str, pkg: Path) -> Path | None:
+    """The file of library module ``name`` (``invland_lib.analysis.plots``) under ``pkg``, if any."""
+    parts = name.split(".")
+    if parts[0] != pkg.name:
+        return None
+    base = pkg.joinpath(*parts[1:])
+    for path in (base.with_suffix(".py"), base / "__init__.py"):
+        if path.is_file():
+            return path
+    return None
+
+
+def _imported_names(nodes: Iterable[ast.AST], module: str, is_package: bool, top_level: bool) -> set[str]:
+    """The absolute module names the import statements among ``nodes`` name (relative ones resolved).
+
+    ``top_level``: only statements that run when the module is imported (not those in a function).
+    ``from a.b import c`` gives ``a.b`` and ``a.b.c`` (the caller keeps those that are modules).
+    """
+    out: set[str] = set()
+    todo = list(nodes)
+    while todo:
+        node = todo.pop()
+        if top_level and isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef | ast.Lambda):
+            continue
+        if isinstance(node, ast.Import):
+            out.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                here = module.split(".") if is_package else module.split(".")[:-1]
+                here = here[: len(here) - (node.level - 1)]
+                base = ".".join(here + ([base] if base else []))
+            out.add(base)
+            out.update(f"{base}.{alias.name}" for alias in node.names)
+        todo.extend(ast.iter_child_nodes(node))
+    return out
+
+
+def _data_files(source: str, folder: Path) -> list[Path]:
+    """The non-Python files of ``folder`` that a module there names in a string (``"configs"``,
+    ``"profiles.yaml"``, ``"templates"``): what it reads besides code. Subpackages are left to
+    their own modules."""
+    strings = " ".join(
+        n.value for n in ast.walk(ast.parse(source)) if isinstance(n, ast.Constant) and isinstance(n.value, str)
+    )
+    out = []
+    for path in sorted(folder.rglob("*")):
+        rel = path.relative_to(folder)
+        if not path.is_file() or path.suffix in (".py", ".pyc") or "__pycache__" in rel.parts:
+            continue
+        if any(part.startswith(".") for part in rel.parts) or (folder / rel.parts[0] / "__init__.py").exists():
+            continue
+        if rel.parts[0] in strings:
+            out.append(path)
+    return out
+
+
+def module_files(modules: Iterable[str], root: str | os.PathLike[str] | None = None) -> list[Path]:
+    """The library files that importing ``modules`` runs or reads, sorted.
+
+    Each module's file; the ``__init__.py`` of every package above it; every library module it
+    imports at its top level, transitively (an import inside a function runs only when that
+    function is called, so it is left out: :func:`function_digest` follows those of one
+    function); and the data files a module names (:func:`_data_files`). Names outside the
+    package (numpy, a missing module) are ignored. ``root`` is the package directory.
+    """
+    pkg = Path(root) if root is not None else _PACKAGE
+    seen: set[Path] = set()
+    todo = list(modules)
+    while todo:
+        name = todo.pop()
+        parts = name.split(".")
+        todo.extend(".".join(parts[:i]) for i in range(1, len(parts)) if parts[0] == pkg.name)
+        path = _module_file(name, pkg)
+        if path is None or path in seen:
+            continue
+        seen.add(path)
+        data_files, imports = _module_info(path, name)
+        seen.update(data_files)
+        todo.extend(imports)
+    return sorted(seen)
+
+
+_MODULE_INFO: dict[tuple[str, str, int, int], tuple[list[Path], set[str]]] = {}
+
+
+def _module_info(path: Path, name: str) -> tuple[list[Path], set[str]]:
+    """(data files, top-level imports) of module ``name`` at ``path``, cached on its mtime and size."""
+    st = path.stat()
+    key = (str(path), name, st.st_mtime_ns, st.st_size)
+    if key not in _MODULE_INFO:
+        source = path.read_text()
+        imports = _imported_names(ast.parse(source).body, name, path.name == "__init__.py", top_level=True)
+        _MODULE_INFO[key] = (_data_files(source, path.parent), imports)
+    return _MODULE_INFO[key]
+
+
+def module_digest(
+    modules: Iterable[str], extra: Sequence[str | os.PathLike[str]] = (), root: str | os.PathLike[str] | None = None
+) -> str:
+    """A 16-hex-digit digest of the files :func:`module_files` lists for ``modules`` (and of
+    ``extra`` files): a workflow step keyed on it reruns when the code it imports changes, and
+    not when another module does (an edit to ``analysis/plots.py`` leaves the training and sweep
+    steps' digests as they were)."""
+    pkg = Path(root) if root is not None else _PACKAGE
+    h = hashlib.sha256()
+    for path in module_files(modules, pkg):
+        h.update(f"{path.relative_to(pkg).as_posix()}\0{_cached_sha256(path)}\n".encode())
+    for path in extra:
+        path = Path(path)
+        h.update(f"extra:{path.name}\0{_cached_sha256(path)}\n".encode())
+    return h.hexdigest()[:16]
+
+
+def function_digest(fn: Callable[..., Any], root: str | os.PathLike[str] | None = None) -> str:
+    """A 16-hex-digit digest of what calling ``fn`` runs from the library.
+
+    The source of ``fn`` and of the functions of its own module that it names (transitively),
+    and :func:`module_digest` of the library modules those import, inside their bodies or at
+    their module's top level. The rest of ``fn``'s module does not count: an edit to one step
+    of a module of steps reruns that step only.
+    """
+    module = sys.modules[fn.__module__]
+    pkg = Path(root) if root is not None else _PACKAGE
+    mod_tree = ast.parse(inspect.getsource(module))
+    names = _imported_names(mod_tree.body, module.__name__, hasattr(module, "__path__"), top_level=True)
+    sources: dict[str, str] = {}
+    todo = [fn]
+    while todo:
+        f = todo.pop()
+        if f.__qualname__ in sources:
+            continue
+        src = inspect.getsource(f)
+        sources[f.__qualname__] = src
+        tree = ast.parse(src.strip() if not src.startswith((" ", "\t")) else f"if True:\n{src}")
+        names |= _imported_names([tree], module.__name__, hasattr(module, "__path__"), top_level=False)
+        for node in ast.walk(tree):
+            obj = getattr(module, node.id, None) if isinstance(node, ast.Name) else None
+            if inspect.isfunction(obj) and obj.__module__ == module.__name__:
+                todo.append(obj)
+    own = _module_file(module.__name__, pkg)
+    files = [p for p in module_files(sorted(names), pkg) if p != own]
+    h = hashlib.sha256()
+    for path in files:
+        h.update(f"{path.relative_to(pkg).as_posix()}\0{_cached_sha256(path)}\n".encode())
+    for name in sorted(sources):
+        h.update(f"def:{name}\0{hashlib.sha256(sources[name].encode()).hexdigest()}\n".encode())
+    return h.hexdigest()[:16]
+
+
+def notebook_modules(path: str | os.PathLike[str]) -> list[str]:
+    """The library modules a notebook's code cells import (IPython magics and shell lines skipped)."""
+    nb = json.loads(Path(path).read_text())
+    out: set[str] = set()
+    for cell in nb.get("cells", []):
+        if cell.get("cell_type") != "code":
+            continue
+        src = "".join(cell.get("source", []))
+        src = "\n".join(line for line in src.splitlines() if not line.lstrip().startswith(("%", "!")))
+        out |= _imported_names([ast.parse(src)], "__main__", False, top_level=False)
+    return sorted(n for n in out if n.split(".")[0] == _PACKAGE.name)
 
 
 def describe_change(old: Any, new: Any, prefix: str = "") -> str:

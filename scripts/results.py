@@ -179,7 +179,7 @@ def build_summary(data: Path, profile: str) -> dict[str, float]:
         out["authors.all_or_nothing_share"] = all_or_nothing_share(authors)
     out["map.all_or_nothing_share"] = all_or_nothing_share(rates)
     seeds_path = data / f"seed_trends_{profile}.parquet"
-    if seeds_path.is_file():  # every trained seed swept under its own preset (scripts/reproduce.py)
+    if seeds_path.is_file():  # every trained seed swept under its own preset (the workflow, workflow/)
         seeds = pd.read_parquet(seeds_path)
         for preset, grp in seeds.groupby("preset", sort=False):
             out[f"seeds.{preset}.n"] = len(grp)
@@ -798,12 +798,16 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--check", action="store_true", help="exit 1 if README's block disagrees with the tables")
     parser.add_argument("--targets", action="store_true", help="print the speed targets beside what was measured")
+    parser.add_argument("--summary", metavar="PROFILE", help="write data/summary_PROFILE.parquet (a workflow step)")
     parser.add_argument("--readme", default=str(README))
     parser.add_argument("--data", default=str(DATA))
     args = parser.parse_args(argv)
     try:
         if args.targets:
             print_speed_targets(Path(args.data))
+            return 0
+        if args.summary:
+            print(f"wrote {write_summary(Path(args.data), args.summary)}")
             return 0
         if args.check:
             problems = check_readme(Path(args.readme), Path(args.data))

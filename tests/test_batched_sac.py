@@ -16,8 +16,8 @@ import numpy as np
 import pandas as pd
 import pytest
 import torch as th
+from sac_reference import AUTHORS, TinyEnv, all_tensors, max_abs_diff
 from stable_baselines3 import SAC
-from test_fast_sac import AUTHORS, TinyEnv, _all_tensors, _max_abs_diff
 
 from invland_lib.cli import main
 from invland_lib.learn.batched_sac import BatchedSAC, Member, SeedStreams
@@ -30,11 +30,8 @@ STEPS = 300  # learning_starts = 100: 200 gradient steps
 
 
 @pytest.fixture(scope="module", autouse=True)
-def one_torch_thread():
-    old = th.get_num_threads()
-    th.set_num_threads(1)
-    yield
-    th.set_num_threads(old)
+def _one_thread(one_torch_thread):
+    """Every test here on one torch thread (conftest.one_torch_thread)."""
 
 
 def _single_seed(seed: int, monkeypatch, steps: int = STEPS, first: int = 0, **kwargs):
@@ -63,7 +60,7 @@ def _assert_same(ref, ref_idx, model, idx) -> float:
     assert len(idx) == len(ref_idx) == ref._n_updates == model._n_updates
     for a, b in zip(ref_idx, idx, strict=True):
         np.testing.assert_array_equal(a, b)
-    diff, where = _max_abs_diff(_all_tensors(ref), _all_tensors(model))
+    diff, where = max_abs_diff(all_tensors(ref), all_tensors(model))
     assert diff <= ATOL, f"{where} differs by {diff:.3g}"
     assert model.num_timesteps == ref.num_timesteps and model._episode_num == ref._episode_num
     return diff
@@ -126,7 +123,7 @@ def test_a_member_saves_and_loads_as_sb3_sac(tmp_path):
         for cls in (SAC, FastSAC):
             loaded = cls.load(path, env=TinyEnv())
             np.testing.assert_array_equal(loaded.predict(obs, deterministic=True)[0], want)
-            assert _max_abs_diff(_all_tensors(mem.model), _all_tensors(loaded))[0] == 0.0
+            assert max_abs_diff(all_tensors(mem.model), all_tensors(loaded))[0] == 0.0
         mem.model.save_replay_buffer(tmp_path / "rb.pkl")
         fresh = FastSAC("MlpPolicy", TinyEnv(), seed=0, **AUTHORS)
         fresh.load_replay_buffer(tmp_path / "rb.pkl")
@@ -165,6 +162,7 @@ def _same_policy(a, b) -> None:
     assert max((pa[k] - pb[k]).abs().max().item() for k in pa) == 0.0
 
 
+@pytest.mark.slow  # trains on the landing env: the slow tier
 def test_train_many_is_train_seed_by_seed(tmp_path, tiny_config):
     dirs = train_many(tiny_config, [3, 4], [tmp_path / "b3", tmp_path / "b4"], progress=False)
     assert dirs == [tmp_path / "b3", tmp_path / "b4"]
@@ -184,6 +182,7 @@ def test_train_many_is_train_seed_by_seed(tmp_path, tiny_config):
     assert (dirs[0] / "policy.zip").stat().st_mtime_ns == mtime
 
 
+@pytest.mark.slow  # trains on the landing env: the slow tier
 def test_runs_of_other_environments_batch_together_and_match_their_single_runs(tmp_path, tiny_config):
     """One config and episode count per seed: a paper run, a run without domain randomization
     (7 episodes) and an authors_gazebo run of the same seed, in one batch. Each is what train()
@@ -210,6 +209,7 @@ def test_runs_of_other_environments_batch_together_and_match_their_single_runs(t
         train_many([tiny_config, other], [3, 4], [tmp_path / "a", tmp_path / "b"])
 
 
+@pytest.mark.slow  # trains on the landing env: the slow tier
 def test_an_interrupted_batched_run_resumes_every_seed(tmp_path, tiny_config):
     seeds, dirs = [1, 2], [tmp_path / "b1", tmp_path / "b2"]
     train_many(tiny_config, seeds, dirs, progress=False, stop_after=7)
@@ -230,6 +230,7 @@ def test_an_interrupted_batched_run_resumes_every_seed(tmp_path, tiny_config):
         _same_policy(d, ref)
 
 
+@pytest.mark.slow  # trains on the landing env: the slow tier
 def test_a_crash_loses_no_checkpointed_episode(tmp_path, tiny_config, monkeypatch):
     """A batched run killed at seed 2's 8th episode: every seed resumes from its last checkpoint."""
     seeds, dirs = [1, 2], [tmp_path / "b1", tmp_path / "b2"]

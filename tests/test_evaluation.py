@@ -8,22 +8,12 @@ import pytest
 from invland_lib.analysis.evaluation import landing_rates, plan_sweep, run_episode, run_sweeps, summarize_rates, sweep
 from invland_lib.envs.landing_env import InvertedLandingEnv
 from invland_lib.learn.policies import RandomPolicy, SACPolicy, ScriptedPolicy, make_policy
-from invland_lib.learn.training import build_model, load_config
 
 
 @pytest.fixture(scope="module")
-def sac_zip(tmp_path_factory):
+def sac_zip(untrained_sac):
     """An untrained [12, 12] SAC whose weights are scaled up so its outputs are not all ~0."""
-    import torch
-
-    env = InvertedLandingEnv()
-    model = build_model(load_config("quick"), env, seed=0)
-    with torch.no_grad():
-        for p in model.policy.actor.parameters():
-            p.mul_(3.0)
-    path = tmp_path_factory.mktemp("sac") / "policy.zip"
-    model.save(path)
-    return path, model
+    return untrained_sac("quick", seed=0, scale=3.0)
 
 
 def test_numpy_actor_matches_sb3(sac_zip):

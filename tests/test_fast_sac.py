@@ -11,11 +11,10 @@ from __future__ import annotations
 
 import copy
 
-import gymnasium as gym
 import numpy as np
 import pytest
 import torch as th
-from gymnasium import spaces
+from sac_reference import AUTHORS, TinyEnv, all_tensors, max_abs_diff
 from stable_baselines3 import SAC
 from stable_baselines3.common.logger import configure
 
@@ -23,56 +22,6 @@ from invland_lib.learn.fast_sac import FastSAC
 
 ATOL = 1e-5
 K_STEPS = 5
-AUTHORS = dict(learning_rate=2e-3, gamma=0.999, policy_kwargs=dict(net_arch=[12, 12]))
-
-
-class TinyEnv(gym.Env):
-    """Box(3) obs, Box([-1, 1]^2) actions; ends when a[0] > 0.905 (reward in [0, 1]) or at 40 steps."""
-
-    def __init__(self):
-        self.observation_space = spaces.Box(-np.inf, np.inf, (3,), np.float32)
-        self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
-        self._x = np.zeros(3)
-        self._t = 0
-
-    def reset(self, *, seed=None, options=None):
-        super().reset(seed=seed)
-        self._t = 0
-        self._x = self.np_random.uniform(-1.0, 1.0, 3)
-        return self._x.astype(np.float32), {}
-
-    def step(self, action):
-        self._t += 1
-        self._x = 0.95 * self._x + 0.05 * np.array([np.sin(self._t), action[1], 1.0])
-        terminated = bool(action[0] > 0.905)
-        truncated = not terminated and self._t >= 40
-        reward = float(np.clip(1.0 - abs(self._x[0] - action[1]), 0.0, 1.0)) if terminated else 0.0
-        return self._x.astype(np.float32), reward, terminated, truncated, {}
-
-
-def _all_tensors(model) -> dict[str, th.Tensor]:
-    out = {}
-    for name in ("actor", "critic", "critic_target"):
-        for k, p in getattr(model, name).named_parameters():
-            out[f"{name}.{k}"] = p.detach().clone()
-    if model.log_ent_coef is not None:
-        out["log_ent_coef"] = model.log_ent_coef.detach().clone()
-    opts = {"actor.opt": model.actor.optimizer, "critic.opt": model.critic.optimizer}
-    if model.ent_coef_optimizer is not None:
-        opts["ent.opt"] = model.ent_coef_optimizer
-    for oname, opt in opts.items():
-        for i, p in enumerate(opt.param_groups[0]["params"]):
-            st = opt.state.get(p, {})
-            for key in ("exp_avg", "exp_avg_sq", "step"):
-                if key in st:
-                    out[f"{oname}.{i}.{key}"] = st[key].detach().clone().reshape(-1).float()
-    return out
-
-
-def _max_abs_diff(a: dict[str, th.Tensor], b: dict[str, th.Tensor]) -> tuple[float, str]:
-    assert a.keys() == b.keys()
-    worst = max(a, key=lambda k: (a[k] - b[k]).abs().max().item())
-    return (a[worst] - b[worst]).abs().max().item(), worst
 
 
 def _twin(sac: SAC, fresh_optimizers: bool, **kwargs) -> tuple[SAC, FastSAC]:
@@ -121,12 +70,8 @@ def _train_recording_indices(model, monkeypatch, seed: int) -> list[np.ndarray]:
 
 
 @pytest.fixture(scope="module", autouse=True)
-def one_torch_thread():
-    """SB3 SAC with 2 torch threads crawls on a busy 2-core machine (OpenMP spinning)."""
-    old = th.get_num_threads()
-    th.set_num_threads(1)
-    yield
-    th.set_num_threads(old)
+def _one_thread(one_torch_thread):
+    """Every test here on one torch thread (conftest.one_torch_thread)."""
 
 
 @pytest.fixture(scope="module")
@@ -142,8 +87,8 @@ def trained_sac(one_torch_thread) -> SAC:
 def test_k_gradient_steps_match_sb3(trained_sac, monkeypatch, fresh_optimizers):
     ref, fast = _twin(trained_sac, fresh_optimizers, **AUTHORS)
     assert fast.fast_path_reason() is None
-    before = _all_tensors(ref)
-    assert _max_abs_diff(before, _all_tensors(fast))[0] == 0.0
+    before = all_tensors(ref)
+    assert max_abs_diff(before, all_tensors(fast))[0] == 0.0
 
     idx_ref = _train_recording_indices(ref, monkeypatch, seed=123)
     idx_fast = _train_recording_indices(fast, monkeypatch, seed=123)
@@ -151,10 +96,10 @@ def test_k_gradient_steps_match_sb3(trained_sac, monkeypatch, fresh_optimizers):
     for a, b in zip(idx_ref, idx_fast, strict=True):
         np.testing.assert_array_equal(a, b)
 
-    after_ref, after_fast = _all_tensors(ref), _all_tensors(fast)
+    after_ref, after_fast = all_tensors(ref), all_tensors(fast)
     moved = max((after_ref[k] - before[k]).abs().max().item() for k in before if ".opt." not in k)
     assert moved > 1e-3  # the steps did something
-    diff, where = _max_abs_diff(after_ref, after_fast)
+    diff, where = max_abs_diff(after_ref, after_fast)
     assert diff < ATOL, f"{where} differs by {diff:.3g}"
     assert fast._n_updates == ref._n_updates
     for key in ("train/actor_loss", "train/critic_loss", "train/ent_coef", "train/ent_coef_loss"):
@@ -177,7 +122,7 @@ def test_k_gradient_steps_match_sb3_other_settings(monkeypatch, kwargs):
     assert fast.fast_path_reason() is None
     _train_recording_indices(ref, monkeypatch, seed=7)
     _train_recording_indices(fast, monkeypatch, seed=7)
-    diff, where = _max_abs_diff(_all_tensors(ref), _all_tensors(fast))
+    diff, where = max_abs_diff(all_tensors(ref), all_tensors(fast))
     assert diff < ATOL, f"{where} differs by {diff:.3g}"
 
 
@@ -193,11 +138,11 @@ def test_learn_matches_sb3_from_same_seed():
     np.testing.assert_array_equal(rb_f.dones[:steps], rb_r.dones[:steps])
     assert fast._n_updates == ref._n_updates == steps - ref.learning_starts
     assert fast._episode_num == ref._episode_num
-    diff, where = _max_abs_diff(_all_tensors(ref), _all_tensors(fast))
+    diff, where = max_abs_diff(all_tensors(ref), all_tensors(fast))
     assert diff < ATOL, f"{where} differs by {diff:.3g}"
     # and FastSAC itself is bit-for-bit reproducible from a seed
     again = FastSAC("MlpPolicy", TinyEnv(), seed=5, **AUTHORS).learn(steps)
-    assert _max_abs_diff(_all_tensors(fast), _all_tensors(again))[0] == 0.0
+    assert max_abs_diff(all_tensors(fast), all_tensors(again))[0] == 0.0
     np.testing.assert_array_equal(again.replay_buffer.actions, rb_f.actions)
 
 
@@ -209,7 +154,7 @@ def test_save_load_round_trip(tmp_path):
     want, _ = model.predict(obs, deterministic=True)
     th.manual_seed(9)
     want_sto, _ = model.predict(obs, deterministic=False)
-    state = _all_tensors(model)
+    state = all_tensors(model)
 
     for cls in (SAC, FastSAC):
         loaded = cls.load(path, env=TinyEnv())
@@ -220,7 +165,7 @@ def test_save_load_round_trip(tmp_path):
         th.manual_seed(9)
         got_sto, _ = loaded.predict(obs, deterministic=False)
         np.testing.assert_array_equal(got_sto, want_sto)
-        assert _max_abs_diff(state, _all_tensors(loaded))[0] == 0.0  # weights, Adam state, log_ent_coef
+        assert max_abs_diff(state, all_tensors(loaded))[0] == 0.0  # weights, Adam state, log_ent_coef
         loaded.learn(20, reset_num_timesteps=False)  # and it trains on from there
 
     # an SB3-saved model loads into FastSAC and trains with the fast path

@@ -122,17 +122,9 @@ def runs_dir(work):
 
 
 @pytest.fixture(scope="module")
-def policy_path(work):
+def policy_path(untrained_sac):
     """An untrained SB3 SAC policy with the paper's [12, 12] ReLU network, saved as policy.zip."""
-    from invland_lib.envs.landing_env import InvertedLandingEnv
-    from invland_lib.learn.training import build_model, load_config
-
-    env = InvertedLandingEnv()
-    model = build_model(load_config("quick").replace(algo="sac"), env, seed=0)
-    path = work["root"] / "policy.zip"
-    model.save(path)
-    env.close()
-    return path
+    return untrained_sac("quick", seed=0, algo="sac")[0]
 
 
 def run(name: str, work, kernel: str, **params) -> Path:
@@ -362,7 +354,7 @@ def test_07_summary_and_html(nb01, nb03, nb04, nb06, work, kernel):
     assert over["rate_mean"] == "does not hold 2 (of 2 seeds)"  # 0 and 1, both far from 0.65
     assert over["tau_trg"] == "not tested 2 (of 2 seeds)"  # no trial triggered
     assert over["convergence"] == "" and over["experiments"] == ""
-    # The index page (written by scripts/reproduce.py) links the figures and shows the verdicts.
+    # The index page (the workflow's index step, pipeline.index) links the figures and shows the verdicts.
     from invland_lib.analysis.report import write_index
 
     figures = sorted(work["figures"].glob(f"*_{PROFILE}.png"))

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import shutil
 import tomllib
 from pathlib import Path
 
@@ -17,13 +16,6 @@ from invland_lib.provenance import LAYERS, code_digest, describe_change, library
 
 REPO = Path(__file__).resolve().parents[1]
 PACKAGE = REPO / "invland_lib"
-
-
-@pytest.fixture
-def package_copy(tmp_path):
-    dst = tmp_path / "invland_lib"
-    shutil.copytree(PACKAGE, dst, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
-    return dst
 
 
 def test_layers_are_the_import_contract_of_pyproject():

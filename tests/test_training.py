@@ -94,6 +94,7 @@ def test_a_run_writes_log_policy_checkpoint_and_provenance(tmp_path, tiny_config
     assert policy.stat().st_mtime_ns == mtime
 
 
+@pytest.mark.slow  # trains on the landing env: the slow tier
 def test_same_seed_same_run(tmp_path, tiny_config):
     train(tiny_config, 5, tmp_path / "a", progress=False)
     train(tiny_config, 5, tmp_path / "b", progress=False)

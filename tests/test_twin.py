@@ -382,20 +382,9 @@ def test_robustness_studies_on_a_tiny_budget():
 
 # ------------------------------------------------------------------------------ notebook
 @pytest.fixture(scope="module")
-def tiny_policies(tmp_path_factory):
+def tiny_policies(untrained_sac):
     """Two untrained [12, 12] SB3 SAC policies (DR on / off envs), saved as policy.zip."""
-    from invland_lib.learn.training import build_model, load_config
-
-    root = tmp_path_factory.mktemp("twin_policies")
-    paths = {}
-    for name, seed in (("quick", 0), ("no_dr", 1)):
-        cfg = load_config(name).replace(algo="sac")
-        env = InvertedLandingEnv(**cfg.env)
-        path = root / f"{name}.zip"
-        build_model(cfg, env, seed=seed).save(path)
-        env.close()
-        paths[name] = path
-    return paths
+    return {name: untrained_sac(name, seed=seed, algo="sac")[0] for name, seed in (("quick", 0), ("no_dr", 1))}
 
 
 def _run_notebook(tmp_path: Path, **params) -> Path:
@@ -412,6 +401,7 @@ def _run_notebook(tmp_path: Path, **params) -> Path:
     return out
 
 
+@pytest.mark.slow  # runs a notebook: the slow tier
 def test_robustness_notebook_runs(tmp_path, tiny_policies):
     from invland_lib.provenance import read_parquet_provenance
 
@@ -437,6 +427,7 @@ def test_robustness_notebook_runs(tmp_path, tiny_policies):
         assert (figures / f"fig_robustness_quick.{ext}").stat().st_size > 1000
 
 
+@pytest.mark.slow  # runs a notebook: the slow tier
 def test_robustness_notebook_fails_first_on_a_missing_policy(tmp_path, tiny_policies):
     from papermill.exceptions import PapermillExecutionError
 

@@ -199,8 +199,8 @@ def efficiency_tables(
     (the trailing-mean reward reaches ``CONVERGENCE_LEVEL``, as the convergence claim counts it),
     ``coverage`` (the trailing four-leg rate reaches the method's grid mean) and ``paper`` (fixed
     at the paper's about 3000 episodes). The trailing window is
-    :func:`invland_lib.analysis.plots.choose_window` of ``window`` (a quarter of short runs)."""
-    from invland_lib.analysis.plots import choose_window
+    :func:`invland_lib.analysis.tables.choose_window` of ``window`` (a quarter of short runs)."""
+    from invland_lib.analysis.tables import choose_window
 
     win = choose_window(sac_log, window)
     common = {"grids": grids, "count": count, "window": win}

@@ -293,10 +293,10 @@ def sweep_inputs(
 ) -> dict[str, Any]:
     """What a sweep's tables depend on, as stored in their provenance ``config``: the policy
     (its file's hash), the grid, trials, seed, domain randomization, the preset, the policy mode,
-    every simulator option as the environment resolves it, and the code digest of the analysis
-    layer and below (:func:`invland_lib.provenance.code_digest`)."""
+    every simulator option as the environment resolves it, and the code digest of this module and
+    what it imports (:func:`invland_lib.provenance.module_digest`: a plot edit keeps the tables)."""
     from invland_lib.learn.policies import make_policy
-    from invland_lib.provenance import code_digest, sha256_file
+    from invland_lib.provenance import module_digest, sha256_file
 
     v_arr, phi_arr = np.asarray(list(v_values), float), np.asarray(list(phi_values), float)
     is_file = Path(policy_spec).is_file()
@@ -318,7 +318,7 @@ def sweep_inputs(
                 "preset": preset,
                 "policy_mode": mode,
                 "env_options": env_options,
-                "code_digest": code_digest("analysis"),
+                "code_digest": module_digest([__name__]),
             }
         )
     )

@@ -101,41 +101,6 @@ def save_figure(
 
 
 # ------------------------------------------------------------------------------ Fig. 3
-def choose_window(logs: pd.DataFrame, window: int = 500) -> int:
-    """The trailing-mean window: ``window``, or a quarter of the shortest run when runs are short.
-
-    A run needs at least two windows for its curve to show anything; shorter runs get
-    ``max(10, shortest // 4)`` (a 600-episode run gets 150, a 3000-episode run keeps 500).
-    """
-    if not isinstance(window, (int, np.integer)) or isinstance(window, bool) or window < 1:
-        raise ValueError(f"window must be a positive integer, got {window!r}")
-    if logs.empty:
-        raise ValueError("the training log is empty")
-    shortest = int(logs.groupby("seed")["episode"].size().min())
-    if shortest >= 2 * window:
-        return int(window)
-    return int(max(1, min(window, max(10, shortest // 4))))
-
-
-def trailing_mean_rewards(logs: pd.DataFrame, window: int, min_periods: int | None = None) -> pd.DataFrame:
-    """Wide table: index = episode, one column per seed, the mean reward of the last ``window`` episodes.
-
-    ``min_periods`` defaults to ``window`` (NaN until a full window exists, as
-    :func:`invland_lib.learn.training.episodes_to_reach` counts).
-    """
-    missing = {"seed", "episode", "reward"} - set(logs.columns)
-    if missing:
-        raise ValueError(f"training log lacks column(s) {sorted(missing)}")
-    min_periods = window if min_periods is None else min_periods
-    out = {}
-    for seed, grp in logs.sort_values(["seed", "episode"]).groupby("seed", sort=True):
-        series = pd.Series(grp["reward"].to_numpy(dtype=float), index=grp["episode"].to_numpy())
-        out[seed] = series.rolling(window, min_periods=min_periods).mean()
-    wide = pd.DataFrame(out)
-    wide.index.name = "episode"
-    return wide
-
-
 def reward_convergence(
     logs: pd.DataFrame,
     window: int = 500,
@@ -145,9 +110,13 @@ def reward_convergence(
 ) -> Figure:
     """Fig. 3: trailing-mean reward vs episode per seed (faint), their mean (bold), the paper's curve.
 
-    ``window`` is shortened for short runs (:func:`choose_window`); curves start once a fifth of a
-    window exists. ``baselines`` maps a name to a mean reward, drawn as a horizontal line.
+    ``window`` is shortened for short runs (:func:`invland_lib.analysis.tables.choose_window`);
+    curves start once a fifth of a window exists. ``baselines`` maps a name to a mean reward, drawn as a
+    horizontal line.
     """
+    # here, not at the top: tables imports the simulator stack, which drawing does not need
+    from invland_lib.analysis.tables import choose_window, trailing_mean_rewards
+
     win = choose_window(logs, window)
     wide = trailing_mean_rewards(logs, win, min_periods=max(1, win // 5))
     n_seeds = wide.shape[1]

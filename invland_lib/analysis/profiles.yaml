@@ -1,4 +1,4 @@
-# Pipeline profiles of `make reproduce` (scripts/reproduce.py --profile NAME): which train config
+# Pipeline profiles of `make reproduce` (PROFILE=NAME, the workflow in workflow/): which train config
 # to train (a name from invland_lib/learn/configs/), how big a sweep, how many baseline episodes.
 # A profile also names the outputs (data/*_<profile>.parquet, figures/*_<profile>.png).
 # quick: finishes in minutes on 2 cores and still shows the paper's shapes. Its maps take every

@@ -26,7 +26,6 @@ import pandas as pd
 
 from invland_lib.analysis.efficiency import CLAIM_GRID, CLAIM_METHOD, CLAIM_SAC_SOURCE
 from invland_lib.analysis.evaluation import summarize_rates
-from invland_lib.analysis.plots import choose_window, trailing_mean_rewards
 from invland_lib.envs.landing_env import TRIGGER_THRESHOLD
 from invland_lib.facts import CONVERGENCE_LEVEL, PAPER_FIG3, PUBLISHED, REGIONS
 from invland_lib.learn.training import episodes_to_reach
@@ -43,6 +42,41 @@ def is_finite_number(x: Any) -> bool:
         return False
 
 
+def choose_window(logs: pd.DataFrame, window: int = 500) -> int:
+    """The trailing-mean window: ``window``, or a quarter of the shortest run when runs are short.
+
+    A run needs at least two windows for its curve to show anything; shorter runs get
+    ``max(10, shortest // 4)`` (a 600-episode run gets 150, a 3000-episode run keeps 500).
+    """
+    if not isinstance(window, (int, np.integer)) or isinstance(window, bool) or window < 1:
+        raise ValueError(f"window must be a positive integer, got {window!r}")
+    if logs.empty:
+        raise ValueError("the training log is empty")
+    shortest = int(logs.groupby("seed")["episode"].size().min())
+    if shortest >= 2 * window:
+        return int(window)
+    return int(max(1, min(window, max(10, shortest // 4))))
+
+
+def trailing_mean_rewards(logs: pd.DataFrame, window: int, min_periods: int | None = None) -> pd.DataFrame:
+    """Wide table: index = episode, one column per seed, the mean reward of the last ``window`` episodes.
+
+    ``min_periods`` defaults to ``window`` (NaN until a full window exists, as
+    :func:`invland_lib.learn.training.episodes_to_reach` counts).
+    """
+    missing = {"seed", "episode", "reward"} - set(logs.columns)
+    if missing:
+        raise ValueError(f"training log lacks column(s) {sorted(missing)}")
+    min_periods = window if min_periods is None else min_periods
+    out = {}
+    for seed, grp in logs.sort_values(["seed", "episode"]).groupby("seed", sort=True):
+        series = pd.Series(grp["reward"].to_numpy(dtype=float), index=grp["episode"].to_numpy())
+        out[seed] = series.rolling(window, min_periods=min_periods).mean()
+    wide = pd.DataFrame(out)
+    wide.index.name = "episode"
+    return wide
+
+
 def reward_convergence_table(
     logs: pd.DataFrame,
     window: int = 500,
@@ -52,7 +86,7 @@ def reward_convergence_table(
     """One row per seed, then ``mean`` (of the seeds) and ``paper`` (docs/reference.md §8.1 Fig. 3).
 
     Columns: ``run`` ("0", "1", ..., "mean", "paper"), ``seed`` (nullable int), ``n_episodes``,
-    ``window`` (the trailing-mean window, :func:`invland_lib.analysis.plots.choose_window`),
+    ``window`` (the trailing-mean window, :func:`choose_window`),
     ``episodes_to_0p8`` (first episode whose trailing mean reaches ``level``; NA if never; the
     ``mean`` row holds the mean over seeds that reached it), ``reward_at_<e>`` (trailing mean
     ending at episode e; NaN when the run is shorter than e or than one window),

@@ -1,0 +1,321 @@
+"""`make reproduce`: the steps of invland_lib.analysis.pipeline, the digests that decide what the
+Snakemake workflow reruns, and (slow) the whole workflow on a tiny profile in a copy of the
+repository, with what its dry run lists after nothing changed, after a plot edit and after a
+simulator edit.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import yaml
+
+from invland_lib.analysis import pipeline
+from invland_lib.provenance import (
+    module_digest,
+    module_files,
+    notebook_modules,
+    read_parquet_provenance,
+    write_parquet_atomic,
+)
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+# ------------------------------------------------------------------------------ digests
+def test_a_module_digest_follows_the_files_its_module_imports_and_no_other(package_copy):
+    evaluation = module_files(["invland_lib.analysis.evaluation"], package_copy)
+    rel = {p.relative_to(package_copy).as_posix() for p in evaluation}
+    # its own file, the packages above it, the simulator stack it imports and the facts' CSV
+    assert {"analysis/evaluation.py", "analysis/__init__.py", "__init__.py", "sim/simulator.py"} <= rel
+    assert "facts/paper_trials.csv" in rel
+    assert "analysis/plots.py" not in rel and "analysis/report.py" not in rel
+    # a module naming a data folder of its own depends on its files
+    training = {
+        p.relative_to(package_copy).as_posix() for p in module_files(["invland_lib.learn.training"], package_copy)
+    }
+    assert "learn/configs/quick.yaml" in training and "analysis/plots.py" not in training
+
+    names = ["invland_lib.analysis.evaluation", "invland_lib.learn.training", "invland_lib.analysis.plots"]
+    before = {n: module_digest([n], root=package_copy) for n in names}
+    assert all(re.fullmatch(r"[0-9a-f]{16}", d) for d in before.values())
+    plots = package_copy / "analysis" / "plots.py"
+    plots.write_text(plots.read_text() + "\n# an edit to a plot\n")
+    after = {n: module_digest([n], root=package_copy) for n in names}
+    assert after["invland_lib.analysis.plots"] != before["invland_lib.analysis.plots"]
+    assert after["invland_lib.analysis.evaluation"] == before["invland_lib.analysis.evaluation"]
+    assert after["invland_lib.learn.training"] == before["invland_lib.learn.training"]
+    sim = package_copy / "sim" / "simulator.py"
+    sim.write_text(sim.read_text() + "\n# an edit to the simulator\n")
+    assert all(module_digest([n], root=package_copy) != after[n] for n in names)
+
+
+def test_an_import_inside_a_function_is_not_a_dependency_of_its_module(tmp_path):
+    pkg = tmp_path / "invland_lib"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    (pkg / "a.py").write_text("from invland_lib import b\n\ndef f():\n    from invland_lib import c\n")
+    (pkg / "b.py").write_text("from . import d\n")
+    (pkg / "c.py").write_text("")
+    (pkg / "d.py").write_text("")
+    got = [p.name for p in module_files(["invland_lib.a"], pkg)]
+    assert got == ["__init__.py", "a.py", "b.py", "d.py"]
+
+
+def test_notebook_modules_are_the_library_imports_of_its_cells():
+    mods = notebook_modules(REPO / "notebooks" / "03_landing_rates.ipynb")
+    assert "invland_lib.analysis.plots" in mods and "invland_lib.analysis.evaluation" in mods
+    assert all(m.startswith("invland_lib") for m in mods)
+
+
+def test_a_step_digest_is_of_the_step_alone():
+    digests = {s: pipeline.step_digest(s) for s in pipeline.STEPS}
+    assert len(set(digests.values())) == len(digests)  # each step runs other code
+    nb = pipeline.step_digest("notebook", REPO / "notebooks" / "06_policy_region.ipynb")
+    assert nb.startswith(digests["notebook"] + "-")
+    with pytest.raises(ValueError, match="unknown step 'trian'"):
+        pipeline.step_digest("trian")
+
+
+# ------------------------------------------------------------------------------ steps
+def test_every_notebook_parameter_the_pipeline_sets_is_declared_in_the_notebook(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    runs = tmp_path / "data" / "runs" / "quick"
+    runs.mkdir(parents=True)
+    for preset in pipeline.PRESET_ORDER:
+        (runs / f"{preset}.chosen.json").write_text(json.dumps({"policy": str(runs / "seed_0" / "policy.zip")}))
+    for name, _, _ in pipeline.NOTEBOOKS:
+        nb = json.loads((REPO / "notebooks" / f"{name}.ipynb").read_text())
+        cell = next(c for c in nb["cells"] if "parameters" in c.get("metadata", {}).get("tags", []))
+        declared = set(re.findall(r"^(\w+)\s*:", "".join(cell["source"]), re.M))
+        params = pipeline.notebook_params(name, "quick", workers=2)
+        assert set(params) <= declared, (name, set(params) - declared)
+        assert params["profile"] == "quick" and Path(params["data_dir"]).is_absolute()
+    assert pipeline.notebook_params("03_landing_rates", "quick", 2)["n_v"] == 11
+    with pytest.raises(ValueError, match="unknown notebook 'nb99'"):
+        pipeline.notebook_params("nb99", "quick", 2)
+
+
+def _log(path: Path, rewards: list[float], seed: int) -> None:
+    path.mkdir(parents=True)
+    write_parquet_atomic(
+        pd.DataFrame({"seed": seed, "episode": range(1, len(rewards) + 1), "reward": rewards}),
+        path / "episodes.parquet",
+    )
+
+
+def test_choose_takes_the_seed_with_the_best_final_reward(tmp_path):
+    runs = tmp_path / "runs"
+    _log(runs / "seed_0", [0.9] * 100 + [0.2] * 500, 0)  # better early, worse over the last 500
+    _log(runs / "seed_1", [0.1] * 100 + [0.5] * 500, 1)
+    _log(runs / "no_dr", [1.0] * 600, 0)  # never chosen: not a seed of the preset
+    manifest = tmp_path / "paper.trained.json"
+    entries = [
+        {"seed": 0, "dir": str(runs / "seed_0"), "no_dr": False},
+        {"seed": 1, "dir": str(runs / "seed_1"), "no_dr": False},
+        {"seed": 0, "dir": str(runs / "no_dr"), "no_dr": True},
+    ]
+    manifest.write_text(json.dumps({"runs": entries}))
+    out = pipeline.choose(manifest, tmp_path / "paper.chosen.json")
+    assert json.loads(out.read_text()) == {"policy": str(runs / "seed_1" / "policy.zip"), "seed": 1}
+    assert pipeline.trained_runs(manifest, no_dr=True) == [runs / "no_dr"]
+
+
+def test_seed_sweeps_sweep_every_run_but_the_chosen_one(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    runs = Path("data/runs/quick/authors_gazebo")
+    manifest = tmp_path / "m.json"
+    manifest.write_text(
+        json.dumps({"runs": [{"seed": s, "dir": str(runs / f"seed_{s}"), "no_dr": False} for s in (0, 1, 2)]})
+    )
+    chosen = tmp_path / "c.json"
+    chosen.write_text(json.dumps({"policy": str(runs / "seed_1" / "policy.zip"), "seed": 1}))
+    swept = []
+    monkeypatch.setattr(
+        pipeline,
+        "sweep",
+        lambda profile, policy, rates, trials, workers, preset, step: swept.append(
+            (Path(policy).relative_to(tmp_path).as_posix(), rates, preset, step)
+        ),
+    )
+    out = pipeline.seed_sweeps(
+        "quick", "authors_gazebo", manifest, chosen, "main_r.parquet", "main_t.parquet", tmp_path / "e.json", 2
+    )
+    a = "data/runs/quick/authors_gazebo"
+    assert swept == [
+        (f"{a}/seed_0/policy.zip", f"{a}/seed_0/landing_rates.parquet", "authors_gazebo", f"sweep {a}/seed_0"),
+        (f"{a}/seed_2/policy.zip", f"{a}/seed_2/landing_rates.parquet", "authors_gazebo", f"sweep {a}/seed_2"),
+    ]
+    assert json.loads(out.read_text())["entries"] == [
+        ["authors_gazebo", 0, False, f"{a}/seed_0/landing_rates.parquet", f"{a}/seed_0/landing_trials.parquet"],
+        ["authors_gazebo", 1, True, "main_r.parquet", "main_t.parquet"],
+        ["authors_gazebo", 2, False, f"{a}/seed_2/landing_rates.parquet", f"{a}/seed_2/landing_trials.parquet"],
+    ]
+
+
+def test_the_seed_trends_step_tabulates_every_run_and_feeds_the_fidelity_table(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    data = Path("data")
+    data.mkdir()
+    cells = [(v, phi) for v in (1.5, 3.0) for phi in (30.0, 60.0)]
+
+    def rates(name, r):
+        table = pd.DataFrame({"v_mps": [c[0] for c in cells], "phi_deg": [c[1] for c in cells], "n": 20})
+        write_parquet_atomic(
+            table.assign(four_leg_rate=r, two_leg_rate=0.0, mean_tau_trg_s=0.23, std_tau_trg_landed_s=0.003),
+            data / name,
+        )
+        return str(data / name)
+
+    def trials(name):
+        write_parquet_atomic(pd.DataFrame({"trial": [0]}), data / name)
+        return str(data / name)
+
+    authors = [
+        ["authors_gazebo", 0, True, rates("a0.parquet", [0.6, 0.3, 0.8, 0.9]), trials("t0.parquet")],
+        ["authors_gazebo", 1, False, rates("a1.parquet", [1.0, 1.0, 1.0, 0.0]), trials("t1.parquet")],
+    ]
+    paper = [["paper", 0, True, rates("p0.parquet", [1.0, 0.2, 1.0, 1.0]), trials("t2.parquet")]]
+    (data / "a.json").write_text(json.dumps({"entries": authors}))
+    (data / "p.json").write_text(json.dumps({"entries": paper}))
+    # the paper preset's runs come first, whatever order the lists are given in
+    path = pipeline.seed_trends([str(data / "a.json"), str(data / "p.json")], str(data / "st.parquet"), "quick")
+    table = pd.read_parquet(path)
+    assert table[["preset", "seed", "chosen"]].values.tolist() == [
+        ["paper", 0, True],
+        ["authors_gazebo", 0, True],
+        ["authors_gazebo", 1, False],
+    ]
+    assert table["mean_four_leg_rate"].tolist() == pytest.approx([0.8, 0.65, 0.75])
+    assert table["rates_path"].tolist() == ["data/p0.parquet", "data/a0.parquet", "data/a1.parquet"]
+    prov = read_parquet_provenance(path)
+    assert prov["kind"] == "seed_trends" and prov["seeds"] == [0, 1]
+    assert set(prov["config"]["inputs"]) == {f"data/{n}.parquet" for n in ("a0", "a1", "p0", "t0", "t1", "t2")}
+    # The fidelity table reads it: the spread over the authors_gazebo seeds.
+    write_parquet_atomic(pd.DataFrame(columns=["factor", "trend", "left_out_delta", "left_out_se"]), data / "e.parquet")
+    out = pipeline.fidelity("data/e.parquet", authors[0][3], str(path), "data/f.parquet", "quick")
+    fidelity = pd.read_parquet(out).set_index("trend")
+    assert fidelity["n_seeds"].tolist() == [2] * 4
+    assert fidelity.loc["mean_four_leg_rate", ["seeds_min", "seeds_max", "seeds_met"]].tolist() == pytest.approx(
+        [0.65, 0.75, 1]
+    )
+    assert read_parquet_provenance(out)["kind"] == "fidelity"
+
+
+def test_timings_count_the_jobs_that_ran_since_the_workflow_started(tmp_path):
+    bench = tmp_path / "bench"
+    bench.mkdir()
+    for name, s in (("train_paper", 100.0), ("train_authors_gazebo", 80.0), ("notebook_01", 5.0), ("old", 9.0)):
+        (bench / f"{name}.tsv").write_text(f"s\th:m:s\n{s}\t0:00:00\n")
+    os.utime(bench / "old.tsv", (1.0, 1.0))  # from an earlier run
+    (bench / ".started").write_text("1000.0")
+    out = pipeline.timings("quick", str(bench), str(tmp_path / "t.json"))
+    t = json.loads(out.read_text())["timings"]
+    assert t["train_s"] == 100.0 and t["notebooks_s"] == 5.0
+    assert (t["steps"], t["steps_run"], t["train_steps_run"]) == (4, 3, 2)
+
+
+def test_the_step_command_names_a_wrong_option(capsys):
+    with pytest.raises(SystemExit):
+        pipeline.main(["choose", "--manifest", "m.json", "--oops", "x"])
+    assert "step choose takes no --oops; it takes manifest, out" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        pipeline.main(["baselines", "--profile", "quik", "--out", "x.json"])
+    assert "unknown profile 'quik'" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------------------ the whole workflow
+TINY_PROFILE = {
+    "train_config": "quick",
+    "no_dr": {"seed": 0, "episodes": 20},
+    "sweep": {"n_v": 2, "n_phi": 2, "trials": 1, "seed": 0},
+    "baseline_episodes": 3,
+    "robustness": {"n_episodes": 1},
+    "per_condition": {"n_v": 2, "n_phi": 2, "runs": [0], "eval_landings": 1, "max_episodes": 1, "results": ""},
+    "legs": {"results": "data/studies/legs_small/results.parquet"},
+    "ablation": {"n_v": 2, "n_phi": 2, "trials": 1, "seed": 0},
+}
+
+
+@pytest.fixture(scope="module")
+def repo_copy(tmp_path_factory):
+    """A copy of the repository whose quick profile is tiny, after one whole workflow run."""
+    root = tmp_path_factory.mktemp("repo")
+    items = ("invland_lib", "scripts", "notebooks", "workflow", "README.md", "pyproject.toml", "data/studies")
+    for item in items:
+        src = REPO / item
+        if src.is_dir():
+            shutil.copytree(src, root / item, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+        else:
+            shutil.copy2(src, root / item)
+    for name in ("convergence_paper_3000ep.parquet", "convergence_sb3_defaults_3000ep.parquet"):
+        shutil.copy2(REPO / "data" / name, root / "data" / name)
+    cfg_path = root / "invland_lib" / "learn" / "configs" / "quick.yaml"
+    cfg = yaml.safe_load(cfg_path.read_text())
+    cfg.update(seeds=[0, 1], episodes=20, checkpoint_every=10)
+    cfg_path.write_text(yaml.safe_dump(cfg))
+    path = root / "invland_lib" / "analysis" / "profiles.yaml"
+    profiles = yaml.safe_load(path.read_text())
+    profiles["quick"] = TINY_PROFILE
+    path.write_text(yaml.safe_dump(profiles))
+    env = {**os.environ, "PYTHONPATH": str(root), "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    run = _snakemake(root, env)
+    assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
+    return root, env
+
+
+def _snakemake(root: Path, env: dict, *args: str) -> subprocess.CompletedProcess:
+    cmd = [sys.executable, "-m", "snakemake", "--cores", "2", "--config", "profile=quick", *args]
+    return subprocess.run(cmd, cwd=root, env=env, capture_output=True, text=True, timeout=1500)
+
+
+def _dry_run(root: Path, env: dict) -> dict[str, str]:
+    """rule -> reason, of each job a dry run lists."""
+    run = _snakemake(root, env, "-n")
+    assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
+    jobs, rule = {}, None
+    for line in run.stdout.splitlines():
+        m = re.match(r"(?:local)?rule (\w+):", line)
+        if m:
+            rule = m.group(1)
+        m = re.match(r"\s+reason: (.*)", line)
+        if m and rule:
+            jobs[rule] = m.group(1)
+    return jobs
+
+
+@pytest.mark.slow
+def test_the_workflow_reruns_what_an_edit_touches(repo_copy):
+    root, env = repo_copy
+    for path in ("reports/index.html", "data/summary_quick.parquet", "data/fidelity_quick.parquet"):
+        assert (root / path).is_file(), path
+    readme = (root / "README.md").read_text()
+    assert "- **Landing-rate map**" in readme and "<!-- results:end -->" in readme
+    assert json.loads((root / "data/reproduce_timings_quick.json").read_text())["timings"]["train_steps_run"] == 2
+    assert _dry_run(root, env) == {}  # nothing changed: nothing to do
+
+    plots = root / "invland_lib" / "analysis" / "plots.py"
+    original = plots.read_text()
+    plots.write_text(original + "\n# touched\n")
+    jobs = _dry_run(root, env)
+    notebooks = {f"notebook_{nb}" for nb, _, _ in pipeline.NOTEBOOKS}
+    assert notebooks <= set(jobs)
+    # the notebooks' tables feed the report's tables; nothing trains or sweeps
+    assert set(jobs) - notebooks <= {"all", "summary", "fidelity", "timings", "index"}, jobs
+    assert "Params have changed since last execution" in jobs["notebook_06_policy_region"]
+    plots.write_text(original)
+
+    sim = root / "invland_lib" / "sim" / "simulator.py"
+    sim.write_text(sim.read_text() + "\n# touched\n")
+    jobs = _dry_run(root, env)
+    for rule in ("train", "baselines", "sweep_scripted", "clip"):
+        assert "Params have changed since last execution" in jobs[rule], (rule, jobs.get(rule))
+    assert {"sweep_learned", "seed_trends", "notebook_07_summary", "summary"} <= set(jobs)
