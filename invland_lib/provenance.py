@@ -150,12 +150,21 @@ def code_digest(
     sweeps, notebook runs) therefore follow the code.
     """
     pkg = Path(root) if root is not None else _PACKAGE
+    return _files_digest(library_files(upto, pkg), pkg, extra)
+
+
+def _files_digest(
+    paths: Iterable[Path], pkg: Path, extra: Sequence[str | os.PathLike[str]] = (), more: str = ""
+) -> str:
+    """16 hex digits of the files' paths (relative to ``pkg``) and contents, ``extra`` files by name
+    and content, and ``more`` text."""
     h = hashlib.sha256()
-    for path in library_files(upto, pkg):
+    for path in paths:
         h.update(f"{path.relative_to(pkg).as_posix()}\0{_cached_sha256(path)}\n".encode())
     for path in extra:
         path = Path(path)
         h.update(f"extra:{path.name}\0{_cached_sha256(path)}\n".encode())
+    h.update(more.encode())
     return h.hexdigest()[:16]
 
 
@@ -265,13 +274,7 @@ def module_digest(
     not when another module does (an edit to ``analysis/plots.py`` leaves the training and sweep
     steps' digests as they were)."""
     pkg = Path(root) if root is not None else _PACKAGE
-    h = hashlib.sha256()
-    for path in module_files(modules, pkg):
-        h.update(f"{path.relative_to(pkg).as_posix()}\0{_cached_sha256(path)}\n".encode())
-    for path in extra:
-        path = Path(path)
-        h.update(f"extra:{path.name}\0{_cached_sha256(path)}\n".encode())
-    return h.hexdigest()[:16]
+    return _files_digest(module_files(modules, pkg), pkg, extra)
 
 
 def function_digest(fn: Callable[..., Any], root: str | os.PathLike[str] | None = None) -> str:
@@ -302,12 +305,8 @@ def function_digest(fn: Callable[..., Any], root: str | os.PathLike[str] | None 
                 todo.append(obj)
     own = _module_file(module.__name__, pkg)
     files = [p for p in module_files(sorted(names), pkg) if p != own]
-    h = hashlib.sha256()
-    for path in files:
-        h.update(f"{path.relative_to(pkg).as_posix()}\0{_cached_sha256(path)}\n".encode())
-    for name in sorted(sources):
-        h.update(f"def:{name}\0{hashlib.sha256(sources[name].encode()).hexdigest()}\n".encode())
-    return h.hexdigest()[:16]
+    defs = "".join(f"def:{name}\0{hashlib.sha256(src.encode()).hexdigest()}\n" for name, src in sorted(sources.items()))
+    return _files_digest(files, pkg, more=defs)
 
 
 def notebook_modules(path: str | os.PathLike[str]) -> list[str]:

@@ -376,11 +376,8 @@ def notebook_params(name: str, profile: str, workers: int, data: str = "data", f
     runs = runs_dir(profile, d)
     common = {"profile": profile, "data_dir": str(d), "figures_dir": str(Path(figures).resolve())}
     # the chosen policy, read only by the notebooks that take it (01 runs before it is chosen)
-    policy = (
-        str(chosen_policy(runs / "paper.chosen.json").resolve())
-        if name not in ("01_reward_convergence", "11_leg_designs")
-        else ""
-    )
+    takes_policy = name not in ("01_reward_convergence", "11_leg_designs")
+    policy = str(chosen_policy(runs / "paper.chosen.json").resolve()) if takes_policy else ""
     rates_path = str(d / profiled("landing_rates.parquet", profile))
     seeds_path = str(d / profiled("seed_trends.parquet", profile))
     if name == "01_reward_convergence":
