@@ -2,7 +2,7 @@
 
 Each subcommand is a thin wrapper over a library function; invland <command> --help lists its
 options with their defaults and units. Results go to stdout (as JSON with --json where offered);
-progress and messages go to stderr. make reproduce runs scripts/reproduce.py, which drives the
+progress and messages go to stderr. make reproduce runs the Snakemake workflow (workflow/), which drives the
 notebooks.
 """
 

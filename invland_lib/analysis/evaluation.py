@@ -423,10 +423,10 @@ def sweep_inputs(
     """What a sweep's tables depend on, as stored in their provenance ``config``: the policy
     (its file's hash), the grid, trials, seed, domain randomization, the preset, the policy mode,
     every simulator option as the environment resolves it, the environment class when it is not
-    the bundle's, and the code digest of the analysis layer and below
-    (:func:`invland_lib.provenance.code_digest`)."""
+    the bundle's, and the code digest of this module and what it imports
+    (:func:`invland_lib.provenance.module_digest`: a plot edit keeps the tables)."""
     from invland_lib.learn.policies import make_policy, policy_sha256
-    from invland_lib.provenance import code_digest
+    from invland_lib.provenance import module_digest
 
     v_arr, phi_arr = np.asarray(list(v_values), float), np.asarray(list(phi_values), float)
     kwargs, mode = sweep_settings(preset, policy_mode, env_kwargs)
@@ -450,7 +450,7 @@ def sweep_inputs(
                 "preset": preset,
                 "policy_mode": mode,
                 "env_options": env_options,
-                "code_digest": code_digest("analysis"),
+                "code_digest": module_digest([__name__]),
             }
         )
     )
