@@ -3,8 +3,9 @@
 A *profile* is not a *train config*. A train config (``invland_lib/learn/configs/<name>.yaml``,
 ``invland train --config NAME``, :func:`invland_lib.learn.training.load_config`) sets up one
 training run. A profile (``invland_lib/analysis/profiles.yaml``, ``make reproduce PROFILE=NAME``,
-the notebooks' ``profile`` parameter) picks a train config for the pipeline and sizes the sweep, the baselines, the robustness study, the per-condition baselines, the fidelity ablation and
-the hardware twin's latency sweep, and names the landing-gear study results to render; it also names
+the notebooks' ``profile`` parameter) picks a train config for the pipeline and sizes the sweep,
+the baselines, the robustness study, the per-condition baselines, the fidelity ablation and the
+hardware twin's latency sweep, and names the landing-gear study results to render; it also names
 the pipeline's outputs (``data/*_<profile>.parquet``, ``figures/*_<profile>.png``).
 """
 
