@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch as th
-from test_fast_sac import AUTHORS, TinyEnv, _all_tensors
+from sac_reference import AUTHORS, TinyEnv, all_tensors
 
 from invland_lib.learn.batched_sac import BatchedSAC, Member, SeedStreams
 from invland_lib.learn.fast_sac import FastSAC
@@ -37,7 +37,7 @@ SETTINGS = {
 
 
 def _state(model, prefix: str, out: dict[str, np.ndarray]) -> None:
-    for k, v in _all_tensors(model).items():
+    for k, v in all_tensors(model).items():
         out[f"{prefix}/{k}"] = v.numpy()
     out[f"{prefix}/actions"] = model.replay_buffer.actions[: model.replay_buffer.pos].copy()
 
