@@ -35,11 +35,13 @@ setup: $(STAMP)
 # torch goes in on its own, first: any looser torch request pulls a multi-GB CUDA build. Then the
 # exact versions of the lock file, then the package itself without resolving anything again.
 $(STAMP): pyproject.toml $(LOCK)
+	@date +%s > .setup_start
 	@bash scripts/system-deps.sh || echo "note: system packages (headless rendering, libode) could not be installed; rendering and ODE tests will skip"
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet "$(TORCH)"
 	$(PY) -m pip install --quiet -r $(LOCK)
 	$(PY) -m pip install --quiet --no-deps -e .
+	@echo $$(( $$(date +%s) - $$(cat .setup_start) )) > $(VENV)/.setup_seconds && rm -f .setup_start  # for make bench
 	touch $(STAMP)
 
 # A landing-rate map and a landing GIF of the shipped policy in figures/demo/, no training (about a minute).
@@ -78,6 +80,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_sim.py
 	$(PY) benchmarks/bench_sac.py --repeats 3
 	$(PY) benchmarks/bench_pipeline.py
+	$(PY) benchmarks/bench_quickstart.py
 	$(PY) scripts/results.py
 	$(PY) scripts/results.py --targets
 

@@ -46,6 +46,7 @@ END = "<!-- results:end -->"
 BLOCK_RE = re.compile(r"<!-- results:begin profile=(?P<profile>\w+) -->\n(?P<body>.*?)<!-- results:end -->", re.S)
 REFERENCE_LOGS = {"fast_sac": "convergence_paper_3000ep.parquet", "sb3": "convergence_sb3_defaults_3000ep.parquet"}
 BENCH_TABLES = ("bench_pipeline.parquet", "bench_sim.parquet")
+QS_BEGIN, QS_END = "<!-- quickstart:begin -->", "<!-- quickstart:end -->"
 NUMBER_RE = re.compile(r"(?<![\w.])[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
 
 
@@ -769,9 +770,57 @@ def numbers(text: str) -> list[str]:
     return NUMBER_RE.findall(text)
 
 
+# ------------------------------------------------------------------------------ the quickstart table
+def _minutes(seconds: float) -> str:
+    return f"{seconds:.0f} s" if seconds < 90 else f"{seconds / 60:.1f} min"
+
+
+def render_quickstart(data: Path) -> str:
+    """The README's quickstart table, from ``data/bench_quickstart.parquet`` (set-up, the demo, the
+    fast tests: ``benchmarks/bench_quickstart.py``) and the profiles' summaries (their wall times,
+    counted only from a run that ran every step)."""
+    data = Path(data)
+    rows = ["| step | command | measured here |", "|---|---|---|"]
+    bench = data / "bench_quickstart.parquet"
+    q = read_table(bench)[0] if bench.is_file() else {}
+    na = "not measured yet (`make bench`)"
+    setup = _minutes(q["setup_s"]) if "setup_s" in q else na
+    if "venv_mb" in q:
+        setup += f", a {q['venv_mb'] / 1000:.1f} GB `.venv`"
+    rows.append(f"| set up | `make setup` | {setup} |")
+    rows.append(f"| a map and a landing of the shipped policy | `make demo` | {_minutes(q['demo_s']) if 'demo_s' in q else na} |")
+    rows.append(f"| the fast tests | `make test` | {_minutes(q['fast_tests_s']) if 'fast_tests_s' in q else na} |")
+    for profile in ("quick", "paper"):
+        path = data / f"summary_{profile}.parquet"
+        s = read_table(path)[0] if path.is_file() else {}
+        whole = "time.total_s" in s and s.get("time.steps_run") == s.get("time.steps")
+        cell = _minutes(s["time.total_s"]) if whole else "no run of every step yet"
+        command = "`make reproduce`" if profile == "quick" else "`make reproduce PROFILE=paper`"
+        rows.append(f"| every figure, profile {profile} | {command} | {cell} |")
+    note = "On 2 cores; the times come from `data/bench_quickstart.parquet` and `data/summary_<profile>.parquet`."
+    return "\n".join(rows) + "\n\n" + note + "\n"
+
+
+def quickstart_block(text: str) -> str | None:
+    """The body of README's quickstart block, or None when it has none."""
+    start, end = text.find(QS_BEGIN), text.find(QS_END)
+    return text[start + len(QS_BEGIN) + 1 : end] if 0 <= start < end else None
+
+
+def replace_quickstart(text: str, body: str) -> str:
+    start, end = text.find(QS_BEGIN), text.find(QS_END)
+    if not 0 <= start < end:
+        return text
+    return text[:start] + f"{QS_BEGIN}\n{body}" + text[end:]
+
+
 def check_readme(readme: Path, data: Path) -> list[str]:
-    """Differences between README's block and the block the tables give ([] when they agree)."""
-    profile, body = readme_block(Path(readme).read_text())
+    """Differences between README's blocks and those the tables give ([] when they agree)."""
+    text = Path(readme).read_text()
+    quick = quickstart_block(text)
+    if quick is not None and quick != render_quickstart(data):
+        return ["README's quickstart table differs from the one the tables give (make results rewrites it)"]
+    profile, body = readme_block(text)
     expected = render_block(data, profile)
     if body == expected:
         return []
@@ -792,7 +841,7 @@ def write_readme_block(readme: Path, data: Path, profile: str = "auto") -> Path:
 
     profile = choose_profile(data, profile)
     text = Path(readme).read_text()
-    new = replace_block(text, profile, render_block(data, profile))
+    new = replace_quickstart(replace_block(text, profile, render_block(data, profile)), render_quickstart(data))
     if new != text:
         write_text_atomic(readme, new)
     return Path(readme)

@@ -340,3 +340,26 @@ def test_the_transfer_line_calls_the_twin_simulated_and_gives_its_latency_sweep(
     )
     calm = results._transfer({**s, "twin.body_contact_share_of_failures": 0.2})
     assert calm.endswith("20% of the twin's failures are body contacts.")
+
+
+def test_the_quickstart_table_comes_from_the_bench_and_summary_tables(results, tmp_path):
+    """README's quickstart times: set-up, demo and fast tests from bench_quickstart, the profiles'
+    wall times only from a run that ran every step."""
+    from invland_lib.provenance import provenance, write_parquet_atomic
+
+    def kv(name, values):
+        table = pd.DataFrame({"key": list(values), "value": list(values.values())})
+        write_parquet_atomic(table, tmp_path / name, provenance({}))
+
+    assert "not measured yet" in results.render_quickstart(tmp_path)
+    kv("bench_quickstart.parquet", {"setup_s": 150.0, "venv_mb": 2050.0, "demo_s": 37.4, "fast_tests_s": 250.0})
+    kv("summary_quick.parquet", {"time.total_s": 556.0, "time.steps": 22.0, "time.steps_run": 22.0})
+    kv("summary_paper.parquet", {"time.total_s": 1986.0, "time.steps": 34.0, "time.steps_run": 22.0})
+    table = results.render_quickstart(tmp_path)
+    assert "| set up | `make setup` | 2.5 min, a 2.0 GB `.venv` |" in table
+    assert "| `make demo` | 37 s |" in table and "| `make test` | 4.2 min |" in table
+    assert "profile quick | `make reproduce` | 9.3 min |" in table
+    assert "profile paper | `make reproduce PROFILE=paper` | no run of every step yet |" in table
+    readme = tmp_path / "README.md"
+    readme.write_text(f"x\n{results.QS_BEGIN}\nold\n{results.QS_END}\ny\n")
+    assert results.quickstart_block(results.replace_quickstart(readme.read_text(), table)) == table
