@@ -788,8 +788,10 @@ def render_quickstart(data: Path) -> str:
     if "venv_mb" in q:
         setup += f", a {q['venv_mb'] / 1000:.1f} GB `.venv`"
     rows.append(f"| set up | `make setup` | {setup} |")
-    rows.append(f"| a map and a landing of the shipped policy | `make demo` | {_minutes(q['demo_s']) if 'demo_s' in q else na} |")
-    rows.append(f"| the fast tests | `make test` | {_minutes(q['fast_tests_s']) if 'fast_tests_s' in q else na} |")
+    demo = _minutes(q["demo_s"]) if "demo_s" in q else na
+    tests = _minutes(q["fast_tests_s"]) if "fast_tests_s" in q else na
+    rows.append(f"| a map and a landing of the shipped policy | `make demo` | {demo} |")
+    rows.append(f"| the fast tests | `make test` | {tests} |")
     for profile in ("quick", "paper"):
         path = data / f"summary_{profile}.parquet"
         s = read_table(path)[0] if path.is_file() else {}
