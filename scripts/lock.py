@@ -1,5 +1,5 @@
 """Write requirements.lock: the exact versions of the dependency closure of invland with its dev extras and
-every optional extra (studies, export, tensorboard) in this venv.
+every optional extra (studies, export, tensorboard, calibrate) in this venv.
 
 Run it after an upgrade (``.venv/bin/python scripts/lock.py``); `make setup` installs the file.
 Local version labels (``+cpu``) are dropped: ``torch==2.13.0`` is satisfied by ``2.13.0+cpu``.
@@ -20,13 +20,13 @@ HEADER = """\
 # committed results were made with. `make setup` installs torch alone first, then this file, then the
 # package itself with --no-deps; pyproject.toml declares the compatible ranges.
 # Regenerate after an upgrade with `.venv/bin/python scripts/lock.py` (the dependency closure of
-# invland[dev,studies,export,tensorboard] in a working venv; local labels such as +cpu dropped).
+# invland[dev,studies,export,tensorboard,calibrate] in a working venv; local labels such as +cpu dropped).
 # Every pin was checked to have a wheel for CPython 3.11, 3.12 and 3.13 on manylinux x86_64
 # (pip download --only-binary=:all:).
 """
 
 
-LOCKED_EXTRAS = ("dev", "studies", "export", "tensorboard")  # make setup installs them all
+LOCKED_EXTRAS = ("dev", "studies", "export", "tensorboard", "calibrate")  # make setup installs them all
 
 
 def closure(root: str = "invland", extras: tuple[str, ...] = LOCKED_EXTRAS) -> dict[str, str]:

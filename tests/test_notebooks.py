@@ -562,6 +562,40 @@ def test_09_fidelity(work, kernel, policy_path):
     assert not (work["data"] / f"fidelity_whatif_{PROFILE}.parquet").exists()
 
 
+def test_12_engines(work, kernel):
+    """Both engines (and calibrated MuJoCo, when the committed table has it) on 2 x 2 cells, 2
+    trials, one held-out cell; a second run reads every table back."""
+    pytest.importorskip("invland_lib.sim.engines.ode_engine", reason="the ODE engine needs libode")
+    tiny = dict(
+        v_values=[1.8, 3.0],
+        phi_values=[40.0, 75.0],
+        trials=2,
+        heldout_v=[1.8],
+        heldout_phi=[75.0],
+        heldout_trials=2,
+        workers=1,
+        profile=PROFILE,
+        **DIRS(work),
+    )
+    out = run("12_engines", work, kernel, **tiny)
+    for stem in ("scripted_maps", "scripted_difference", "traces", "third_pad", "policy_maps"):
+        assert_figure(work["figures"], f"fig_engines_{stem}_{PROFILE}")
+    trials = pd.read_parquet(work["data"] / f"engines_scripted_trials_{PROFILE}.parquet")
+    assert {"mujoco", "ode"} <= set(trials["run"]) and len(trials) == 8 * trials["run"].nunique()
+    assert not trials["diverged"].any()
+    summary = pd.read_parquet(work["data"] / f"engines_summary_{PROFILE}.parquet")
+    held = summary[summary["flights"] == "heldout_scripted"].set_index("run")
+    assert {"ode_perturbed", "mujoco"} <= set(held.index)
+    assert 0.0 <= held.loc["ode_perturbed", "per_landing_agreement"] <= 1.0
+    policy = summary[summary["flights"] == "pretrained:authors_gazebo"].set_index("run")
+    assert policy.loc["ode", "n_cells"] == 4
+    nb = out.read_text()
+    assert "Landing by landing the two engines agree on the class of" in nb
+    mtime = (work["data"] / f"engines_policy_trials_{PROFILE}.parquet").stat().st_mtime
+    run("12_engines", work, kernel, **tiny)  # read back, not flown again
+    assert (work["data"] / f"engines_policy_trials_{PROFILE}.parquet").stat().st_mtime == mtime
+
+
 @pytest.mark.parametrize(
     "name, params, message",
     [
@@ -582,6 +616,7 @@ def test_09_fidelity(work, kernel, policy_path):
         ("11_leg_designs", {"results": "/nonexistent/results.parquet"}, "does not exist"),
         ("09_fidelity", {"policy": "scripted", "n_phi": 1}, "n_phi must be an integer >= 2"),
         ("09_fidelity", {"policy": "scripted", "policy_authors": "/nonexistent/policy.zip"}, "does not exist"),
+        ("12_engines", {"trials": 0}, "trials must be an integer >= 1"),
     ],
 )
 def test_bad_parameter_fails_in_first_cell(name, params, message, work, kernel, policy_path, runs_dir):
@@ -592,6 +627,7 @@ def test_bad_parameter_fails_in_first_cell(name, params, message, work, kernel, 
         "10_per_condition_baseline": {"runs_dir": str(runs_dir), "sac_rates": ""},
         "11_leg_designs": {},
         "09_fidelity": {},
+        "12_engines": {},
     }[name]
     with pytest.raises(PapermillExecutionError) as err:
         run(name, work, kernel, **{**base, **DIRS(work), **params})

@@ -75,6 +75,8 @@ TRIAL_COLUMNS = [
     "end_reason",
     "diverged",
     "policy_mode",
+    "t_first_impact_s",
+    "third_pad_after_impact_s",
 ]
 FIXED_POLICY = "fixed"  # policy_mode of a policy without a Gaussian (scripted, random)
 
@@ -241,6 +243,15 @@ def trial_seed(base_seed: int, cell: int, trial: int, stream: int = 0) -> int:
     return (int(base_seed) * 1_000_003 + cell * 1_009 + trial + stream) % (2**31 - 1)
 
 
+def third_pad_after_impact_s(outcome: dict[str, Any]) -> float:
+    """Time from the first impact to the third pad's attachment, s, of one outcome record; NaN
+    when fewer than three pads attached (docs/reference.md §11.4)."""
+    times = sorted(t for t in (outcome.get("pad_attach_times_s") or []) if t == t)  # t == t: not NaN
+    if len(times) < 3:
+        return math.nan
+    return float(times[2] - outcome["t_first_impact_s"])
+
+
 def _run_cells(args: tuple) -> list[dict[str, Any]]:
     policy, cells, trials, base_seed, env_kwargs, mode, env_cls = args
     env = resolve_env_class(env_cls)(**env_kwargs)
@@ -250,6 +261,7 @@ def _run_cells(args: tuple) -> list[dict[str, Any]]:
             seed = trial_seed(base_seed, cell, trial)
             info, _ = run_episode(env, policy, (float(v), float(phi)), seed=seed)
             row = {k: info.get(k, math.nan) for k in TRIAL_COLUMNS}
+            row["third_pad_after_impact_s"] = third_pad_after_impact_s(info.get("outcome") or {})
             row.update(v_mps=float(v), phi_deg=float(phi), trial=trial, seed=seed, policy_mode=mode)
             out.append(row)
     return out

@@ -12,6 +12,7 @@ from gymnasium import spaces
 
 from invland_lib.envs.presets import DEFAULTS, PRESETS, preset_kwargs
 from invland_lib.envs.reward import REWARD_VARIANTS, RewardTerms, episode_reward
+from invland_lib.sim.contacts import contact_record, mujoco_contact
 from invland_lib.sim.params import MASS_PROPERTIES, MotorParams, Randomization, RobotParams, WorldParams, gear_preset
 from invland_lib.sim.sensing import OBS_HIGH, OBS_LOW, SensorNoise, cues, observe
 from invland_lib.sim.simulator import LandingSim
@@ -135,7 +136,9 @@ class InvertedLandingEnv(gym.Env):
       it), ``pad_friction`` (None: frictionless pads; 1: the authors'), ``large_pad`` (None or a
       leg name, "fl" "rl" "rr" "fr": that pad's collision sphere has 4 mm radius) and
       ``hip_axis_rotation_rad`` (the second hip hinge turned about the first; 0.786 rad in the
-      authors' model).
+      authors' model). ``contact``: MuJoCo's solver and contact settings, a name of
+      :mod:`invland_lib.sim.contacts` (``"default"``; ``"ode_calibrated"``, chosen to agree with
+      the ODE engine) or a mapping of :class:`~invland_lib.sim.params.MujocoContact` fields (§11.3).
 
     ``engine``: the physics, ``"mujoco"`` (default) or ``"ode"`` (stock ODE set up as the authors'
     Gazebo world, docs/reference.md §11.2); everything above is the same in both, except that the
@@ -188,6 +191,7 @@ class InvertedLandingEnv(gym.Env):
         large_pad: str | None = UNSET,
         hip_axis_rotation_rad: float = UNSET,
         engine: str = "mujoco",
+        contact: str | dict | None = UNSET,
     ):
         super().__init__()
         explicit = {
@@ -210,6 +214,7 @@ class InvertedLandingEnv(gym.Env):
                 pad_friction=pad_friction,
                 large_pad=large_pad,
                 hip_axis_rotation_rad=hip_axis_rotation_rad,
+                contact=contact,
             ).items()
             if v is not UNSET
         }
@@ -271,6 +276,8 @@ class InvertedLandingEnv(gym.Env):
             robot_changes.update(MASS_PROPERTIES[self.mass_properties])
         robot = replace(robot, **robot_changes)
         world = replace(world or WorldParams(), **{k: opts[k] for k in WORLD_KEYWORDS if k in opts})
+        if "contact" in opts:
+            world = replace(world, mujoco_contact=mujoco_contact(opts["contact"]))
         randomization = randomization or Randomization(enabled=bool(domain_randomization))
         self.sim = LandingSim(robot, motors, world, randomization, thrust_gain=thrust_gain, engine=engine)
         self.my_max_nmm = self.sim.motor_params.my_max_nmm
@@ -365,6 +372,7 @@ class InvertedLandingEnv(gym.Env):
             **{k: getattr(w, k) for k in WORLD_KEYWORDS},
             **{k: getattr(r, k) for k in ROBOT_KEYWORDS},
             "large_pad_radius_m": r.large_pad_radius_m,
+            "mujoco_contact": contact_record(w.mujoco_contact),
             "domain_randomization": self.sim.randomization.enabled,
             "mass_std_kg": self.sim.randomization.mass_std_kg,
             "iyy_std": self.sim.randomization.iyy_std,

@@ -50,6 +50,7 @@ DEFAULTS: dict[str, Any] = {
     "pad_friction": None,  # frictionless pads, pinned at first touch
     "large_pad": None,  # all pads 2 mm (docs/reference.md §1)
     "hip_axis_rotation_rad": 0.0,  # hip hinges perpendicular to the leg
+    "contact": "default",  # MuJoCo's contact settings (invland_lib/sim/contacts.py, docs/reference.md §11.3)
 }
 
 PRESETS: dict[str, dict[str, Any]] = {

@@ -98,6 +98,50 @@ class ScriptedPolicy:
 
 
 @dataclass
+class DrawnScriptedPolicy:
+    """A scripted flip whose trigger tau and My are drawn once per episode, uniformly from
+    ``tau_range_s`` and ``my_range_nmm``: the cross-engine comparison's flips (docs/reference.md §11.4).
+
+    The draw is a function of the episode's generator's seed alone (read, never advanced), so one
+    trial seed gives the same flip in every engine and the policy keeps no state between calls.
+    """
+
+    tau_range_s: tuple[float, float] = (0.20, 0.26)
+    my_range_nmm: tuple[float, float] = (6.0, 8.0)
+    my_max_nmm: float = MotorParams.my_max_nmm
+    name: str = "scripted_drawn"
+    _last: tuple = field(default=(None, 0.0, 0.0), repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        lo, hi = self.tau_range_s = tuple(float(x) for x in self.tau_range_s)
+        if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo <= hi):
+            raise ValueError(f"tau_range_s must be (low, high) with 0 < low <= high, got {self.tau_range_s!r}")
+        lo, hi = self.my_range_nmm = tuple(float(x) for x in self.my_range_nmm)
+        if not (0.0 <= lo <= hi <= self.my_max_nmm):
+            raise ValueError(f"my_range_nmm must be (low, high) in [0, {self.my_max_nmm}], got {self.my_range_nmm!r}")
+
+    def draw(self, rng: np.random.Generator) -> tuple[float, float]:
+        """(tau_trigger_s, my_nmm) of the episode whose generator is ``rng``."""
+        ss = rng.bit_generator.seed_seq
+        key = (ss.entropy, tuple(ss.spawn_key))
+        if self._last[0] != key:  # one draw per episode; the decisions after it reuse it
+            u = np.random.default_rng(np.random.SeedSequence(ss.entropy, spawn_key=(*ss.spawn_key, 7))).random(2)
+            (t0, t1), (m0, m1) = self.tau_range_s, self.my_range_nmm
+            self._last = (key, t0 + (t1 - t0) * u[0], m0 + (m1 - m0) * u[1])
+        return self._last[1], self._last[2]
+
+    def act(self, obs: np.ndarray, rng: np.random.Generator | None = None) -> np.ndarray:
+        if rng is None:
+            raise ValueError("DrawnScriptedPolicy needs the episode's generator (run_episode passes it)")
+        tau_s, my_nmm = self.draw(rng)
+        trigger = 1.0 if obs[0] <= tau_s + 1e-4 else -1.0
+        return np.array([trigger, 2.0 * my_nmm / self.my_max_nmm - 1.0], dtype=np.float32)
+
+    def describe(self) -> dict[str, Any]:
+        return {"policy": self.name, "tau_range_s": list(self.tau_range_s), "my_range_nmm": list(self.my_range_nmm)}
+
+
+@dataclass
 class RandomPolicy:
     """Uniform random actions: the floor any learner must beat."""
 

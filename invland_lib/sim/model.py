@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from invland_lib.sim.params import GRAVITY, LEG_NAMES, MotorParams, RobotParams, WorldParams
+from invland_lib.sim.params import GRAVITY, LEG_NAMES, MotorParams, MujocoContact, RobotParams, WorldParams
 
 __all__ = ["LEG_NAMES", "build_mjcf", "build_model", "set_base_inertial", "total_mass_properties"]
 # Diagonal directions (x, y) of the legs and rotors, in the order of LEG_NAMES.
@@ -39,17 +39,42 @@ ROTOR_SPIN = np.array([-1.0, 1.0, -1.0, 1.0])
 
 # Contact bits: robot geoms collide with the ceiling only, never with each other.
 _ROBOT_CONTYPE, _CEILING_CONAFFINITY = 2, 2
-# Stiff but stable contact and Velcro constraint (time constant >= 2 physics steps).
-CONTACT_SOLREF = (0.004, 1.0)
-VELCRO_SOLREF = (0.004, 1.0)
+# Stiff but stable contact and Velcro constraint (time constant >= 2 physics steps): the defaults
+# of MujocoContact (params.py), which a world's mujoco_contact may change per part.
+CONTACT_SOLREF = MujocoContact().solref_pad
 # Tiny armature on the pad ball joint: the sphere's own inertia (~2.5e-10 kg m^2) is too small for
 # a 1 ms step; its rotation does not change the contact, so the value does not matter physically.
 PAD_ARMATURE = 1e-8
 PAD_DAMPING = 1e-6
 # Newton converges in a few iterations on this small model; a 1e-6 tolerance is far below what
 # changes an outcome (checked: the same landings as 1e-8) and makes hanging steps cheaper.
-SOLVER_ITERATIONS = 10
 SOLVER_TOLERANCE = 1e-6
+
+
+def _contact_options(mc: MujocoContact, default: MujocoContact) -> str:
+    """The <option> attributes of ``mc`` that differ from MuJoCo's defaults (docs/reference.md
+    §11.3); none for the defaults, so that the default model's XML is unchanged."""
+    out = ""
+    if mc.solver != default.solver:
+        out += f' solver="{mc.solver}"'
+    if mc.cone != default.cone:
+        out += f' cone="{mc.cone}"'
+    if mc.impratio != default.impratio:
+        out += f' impratio="{mc.impratio:.9g}"'
+    if mc.noslip_iterations != default.noslip_iterations:
+        out += f' noslip_iterations="{mc.noslip_iterations}"'
+    return out
+
+
+def _part_solver(mc: MujocoContact, default: MujocoContact, part: str) -> str:
+    """A robot part's solref/solimp attributes where ``mc`` differs from the defaults."""
+    out = ""
+    ref, imp = getattr(mc, f"solref_{part}"), getattr(mc, f"solimp_{part}")
+    if ref != getattr(default, f"solref_{part}"):
+        out += f' solref="{_vec(ref)}"'
+    if imp != getattr(default, f"solimp_{part}"):
+        out += f' solimp="{_vec(imp)}"'
+    return out
 
 
 @dataclass(frozen=True)
@@ -234,13 +259,20 @@ def build_mjcf(
     legs = leg_geometry(robot)
     length = robot.gear.leg_length_m
     solref = _vec(CONTACT_SOLREF)
+    mc = world.mujoco_contact
+    default = MujocoContact()
+    box_sol, leg_sol, pad_sol = (_part_solver(mc, default, part) for part in ("box", "leg", "pad"))
+    # solmix 0 on the ceiling: a contact takes the robot part's solref and solimp as they are
+    # (MuJoCo mixes two geoms' by their solmix weights); unwritten for the defaults.
+    ceiling_mix = ' solmix="0"' if (box_sol or leg_sol or pad_sol) else ""
     parts: list[str] = []
     add = parts.append
     add(f'<mujoco model="crazyflie21_{robot.gear.name}">')
     add('  <compiler angle="radian" autolimits="true"/>')
     add(
         f'  <option timestep="{world.timestep_s:.9g}" gravity="0 0 {-GRAVITY:.9g}" integrator="implicitfast" '
-        f'iterations="{SOLVER_ITERATIONS}" ls_iterations="{SOLVER_ITERATIONS}" tolerance="{SOLVER_TOLERANCE:g}"/>'
+        f'iterations="{mc.iterations}" ls_iterations="{mc.iterations}" tolerance="{SOLVER_TOLERANCE:g}"'
+        f"{_contact_options(mc, default)}/>"
     )
     add('  <visual><global offwidth="640" offheight="480"/></visual>')
     add("  <default>")
@@ -257,7 +289,7 @@ def build_mjcf(
     # A plane's collision side is its +z; flip it to face down.
     add(
         f'    <geom name="ceiling" type="plane" size="6 6 0.01" pos="0 0 {world.ceiling_height_m:.9g}" '
-        f'quat="0 1 0 0" contype="0" conaffinity="{_CEILING_CONAFFINITY}" rgba="1 1 1 1" '
+        f'quat="0 1 0 0" contype="0" conaffinity="{_CEILING_CONAFFINITY}"{ceiling_mix} rgba="1 1 1 1" '
         f'friction="{world.ceiling_friction:.9g} 0.005 0.0001" material="ceiling"/>'
     )
     add('    <body name="base" pos="0 0 1">')
@@ -265,11 +297,11 @@ def build_mjcf(
     add(f'      <inertial pos="{_vec(base.com_m)}" mass="{base.mass_kg:.9g}" diaginertia="{_vec(placeholder)}"/>')
     bx, by, bz = robot.body_box_half_m
     add(
-        f'      <geom name="body_box" type="box" size="{bx:.9g} {by:.9g} {bz:.9g}" pos="0 0 {robot.body_box_z_m:.9g}" rgba="0.3 0.3 0.35 0.35"/>'
+        f'      <geom name="body_box" type="box" size="{bx:.9g} {by:.9g} {bz:.9g}" pos="0 0 {robot.body_box_z_m:.9g}"{box_sol} rgba="0.3 0.3 0.35 0.35"/>'
     )
     lx, ly, lz = robot.base_box_half_m
     add(
-        f'      <geom name="base_box" type="box" size="{lx:.9g} {ly:.9g} {lz:.9g}" pos="0 0 {robot.base_box_z_m:.9g}" rgba="0.1 0.5 0.2 1"/>'
+        f'      <geom name="base_box" type="box" size="{lx:.9g} {ly:.9g} {lz:.9g}" pos="0 0 {robot.base_box_z_m:.9g}"{box_sol} rgba="0.1 0.5 0.2 1"/>'
     )
     # Touch sensors read contact force inside their site: the cheap way to see contacts each step.
     add(
@@ -304,7 +336,7 @@ def build_mjcf(
             f'        <inertial pos="0 0 {rod.along_m:.9g}" mass="{rod.mass_kg:.9g}" diaginertia="{rod_i:.9g} {rod_i:.9g} {rod_a:.9g}"/>'
         )
         add(
-            f'        <geom name="leg_{name}" type="capsule" fromto="0 0 0 0 0 {rod_end:.9g}" size="{robot.leg_radius_m:.9g}" mass="0" rgba="0.15 0.15 0.15 1"/>'
+            f'        <geom name="leg_{name}" type="capsule" fromto="0 0 0 0 0 {rod_end:.9g}" size="{robot.leg_radius_m:.9g}" mass="0"{leg_sol} rgba="0.15 0.15 0.15 1"/>'
         )
         add(
             f'        <site name="touch_leg_{name}" type="capsule" fromto="0 0 0 0 0 {rod_end:.9g}" size="{robot.leg_radius_m + 1e-3:.9g}" rgba="0 0 0 0"/>'
@@ -325,7 +357,7 @@ def build_mjcf(
             else f'condim="3" friction="{robot.pad_friction:.9g} 0.005 0.0001"'
         )
         add(
-            f'          <geom name="pad_{name}" type="sphere" size="{pad_r:.9g}" mass="0" {contact} rgba="0.9 0.75 0.2 1"/>'
+            f'          <geom name="pad_{name}" type="sphere" size="{pad_r:.9g}" mass="0" {contact}{pad_sol} rgba="0.9 0.75 0.2 1"/>'
         )
         add(f'          <site name="touch_pad_{name}" type="sphere" size="{pad_r + 1e-3:.9g}" rgba="0 0 0 0"/>')
         add("        </body>")
@@ -335,7 +367,7 @@ def build_mjcf(
     add("  <equality>")
     for name in LEG_NAMES:
         add(
-            f'    <connect name="velcro_{name}" body1="pad_{name}" anchor="0 0 0" active="false" solref="{_vec(VELCRO_SOLREF)}"/>'
+            f'    <connect name="velcro_{name}" body1="pad_{name}" anchor="0 0 0" active="false" solref="{_vec(mc.solref_velcro)}"/>'
         )
     add("  </equality>")
     # Thrust along each rotor's z, with its reaction torque about the same axis. The thrust lag is

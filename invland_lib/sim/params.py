@@ -264,6 +264,62 @@ class MotorParams:
             raise ValueError(f"collective_limit_frac must be in (0, 1], got {self.collective_limit_frac!r}")
 
 
+# MuJoCo's own solver and contact settings (docs/reference.md §11.3): the values MuJoCo uses
+# when a model does not set them, which the model leaves unwritten.
+MUJOCO_SOLVERS = ("Newton", "CG", "PGS")
+MUJOCO_CONES = ("pyramidal", "elliptic")
+MUJOCO_DEFAULT_SOLIMP = (0.9, 0.95, 0.001, 0.5, 2.0)
+
+
+@dataclass(frozen=True)
+class MujocoContact:
+    """MuJoCo's solver and contact settings of the landing model (docs/reference.md §11.3).
+
+    The defaults are the bundle's own choices (Newton, 10 iterations, pyramidal cones, impratio 1,
+    solref (0.004, 1) everywhere, MuJoCo's default solimp, no noslip). ``solref_*`` and
+    ``solimp_*`` apply to each robot part's contact with the ceiling ("pad", "box": either
+    collision box, "leg": the leg rods), and ``solref_velcro`` to the pad's pin. The ODE engine
+    ignores them: it has the authors' contact law.
+    """
+
+    solver: str = "Newton"
+    iterations: int = 10
+    cone: str = "pyramidal"
+    impratio: float = 1.0
+    noslip_iterations: int = 0
+    solref_pad: tuple[float, float] = (0.004, 1.0)
+    solref_box: tuple[float, float] = (0.004, 1.0)
+    solref_leg: tuple[float, float] = (0.004, 1.0)
+    solref_velcro: tuple[float, float] = (0.004, 1.0)
+    solimp_pad: tuple[float, ...] = MUJOCO_DEFAULT_SOLIMP
+    solimp_box: tuple[float, ...] = MUJOCO_DEFAULT_SOLIMP
+    solimp_leg: tuple[float, ...] = MUJOCO_DEFAULT_SOLIMP
+
+    def __post_init__(self) -> None:
+        _check_choice("solver", self.solver, MUJOCO_SOLVERS)
+        _check_choice("cone", self.cone, MUJOCO_CONES)
+        for name in ("iterations", "noslip_iterations"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < (1 if name == "iterations" else 0):
+                raise ValueError(f"{name} must be an int >= {1 if name == 'iterations' else 0}, got {value!r}")
+        if not (math.isfinite(self.impratio) and self.impratio >= 1.0):
+            raise ValueError(f"impratio must be a finite number >= 1, got {self.impratio!r}")
+        for name in ("solref_pad", "solref_box", "solref_leg", "solref_velcro"):
+            ref = tuple(getattr(self, name))
+            if len(ref) != 2 or not all(math.isfinite(x) and x > 0 for x in ref):
+                raise ValueError(f"{name} must be (time constant s, damping ratio), both > 0, got {ref!r}")
+            object.__setattr__(self, name, tuple(float(x) for x in ref))
+        for name in ("solimp_pad", "solimp_box", "solimp_leg"):
+            imp = tuple(getattr(self, name))
+            ok = len(imp) == 5 and 0 < imp[0] <= imp[1] < 1 and imp[2] > 0 and 0 < imp[3] < 1 and imp[4] >= 1
+            if not ok:
+                raise ValueError(
+                    f"{name} must be (dmin, dmax, width m, midpoint, power) with 0 < dmin <= dmax < 1, "
+                    f"width > 0, 0 < midpoint < 1, power >= 1; got {imp!r}"
+                )
+            object.__setattr__(self, name, tuple(float(x) for x in imp))
+
+
 @dataclass(frozen=True)
 class WorldParams:
     """Ceiling, step size and the episode rules (docs/reference.md §3)."""
@@ -303,6 +359,8 @@ class WorldParams:
     # When the 90-degree motor cut is checked: every physics "step" or only at the 100 Hz
     # "decision" ticks (the authors' cut-off read the 100 Hz attitude, docs/reference.md §10.3).
     motor_cut_clock: str = "step"
+    # MuJoCo's solver and contact settings (MujocoContact; docs/reference.md §11.3).
+    mujoco_contact: MujocoContact = field(default_factory=MujocoContact)
 
     def __post_init__(self) -> None:
         for name in (
@@ -329,6 +387,8 @@ class WorldParams:
                 f"(nose-down positive), got {self.approach_pitch_deg!r}"
             )
         _check_choice("motor_cut_clock", self.motor_cut_clock, MOTOR_CUT_CLOCKS)
+        if not isinstance(self.mujoco_contact, MujocoContact):
+            raise ValueError(f"mujoco_contact must be a MujocoContact, got {self.mujoco_contact!r}")
 
     def clock_steps(self, name: str, rng: np.random.Generator | None) -> int:
         """``decision_phase`` or ``observation_age`` as whole physics steps; "random" draws from ``rng``."""

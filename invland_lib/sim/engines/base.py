@@ -74,3 +74,8 @@ class Engine(Protocol):
     def diverged(self) -> bool:
         """Whether the physics broke down since the reset (docs/reference.md §11.1)."""
         ...
+
+    def hip_angles(self) -> np.ndarray:
+        """Each leg's hip angles now, (4, 2): (splay, swing) in rad from the springs' rest, in
+        ``LEG_NAMES`` order (zeros for rigid legs). Read-only: for traces (docs/reference.md §11.4)."""
+        ...

@@ -44,6 +44,12 @@ class MujocoEngine:
         self.qpos, self.qvel = d.qpos[0:7], d.qvel[0:6]
         self.touch = d.sensordata
         self.thrust = d.act
+        # qpos addresses of each hip's (splay, swing) hinges (none with rigid legs)
+        self._hip_adr = (
+            []
+            if robot.rigid_legs
+            else [[m.jnt_qposadr[m.joint(f"hip_{n}_{a}").id] for a in ("splay", "swing")] for n in LEG_NAMES]
+        )
 
     @property
     def time(self) -> float:
@@ -88,3 +94,8 @@ class MujocoEngine:
         if any(w[i].number for i in _BAD_STATE_WARNINGS):
             return True
         return not (np.isfinite(self.data.qpos).all() and np.isfinite(self.data.qvel).all())
+
+    def hip_angles(self) -> np.ndarray:
+        if not self._hip_adr:
+            return np.zeros((4, 2))
+        return self.data.qpos[np.asarray(self._hip_adr)].copy()

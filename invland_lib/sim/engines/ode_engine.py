@@ -349,6 +349,14 @@ class OdeEngine:
             and v[3:6].max() < MAX_SOUND_RATE_RADPS
         )
 
+    def hip_angles(self) -> np.ndarray:
+        """Axis 2 of each universal joint is the splay hinge, axis 1 the swing hinge (see _build)."""
+        if not self._hips:
+            return np.zeros((4, 2))
+        return np.array(
+            [(ode.dJointGetUniversalAngle2(j), ode.dJointGetUniversalAngle1(j)) for j in self._hips], dtype=float
+        )
+
     def step(self) -> int:
         dt = self.dt
         # 1. The thrust lag (Gazebo's motor plugin updates the filter, then applies the force).
