@@ -247,3 +247,13 @@ def test_a_tiny_search_runs_and_counts_agreement(tmp_path):
     table = named_contacts(path)
     assert mujoco_contact(table["probe"]["settings"]) == best
     assert table["probe"]["provenance"]["agreement"] == search["agreement"].max()
+
+
+def test_the_committed_calibration_loads_and_beat_the_default_on_its_set():
+    table = named_contacts()
+    cal = table["ode_calibrated"]
+    mc = mujoco_contact("ode_calibrated")
+    assert mc != MujocoContact() and mc.solref_pad[0] >= 0.002  # a stable time constant at 1 ms
+    prov = cal["provenance"]
+    assert prov["agreement"] >= prov["default_agreement"] and prov["preset"] == "authors_gazebo"
+    assert prov["n_search_trials"] >= 10 and "ODE" in prov["objective"]

@@ -39,15 +39,17 @@ HELDOUT_PHI = (40.0, 60.0, 75.0, 90.0)
 HELDOUT_TRIALS = 20
 HELDOUT_SEED = 12
 CALIBRATED_NAME = "ode_calibrated"
-#: ODE's own ceiling: the same landings launched 1e-9 s further off (tau0), i.e. 1-4 nm.
+#: ODE's own ceiling: the same landings launched 1e-9 s further off (tau0), i.e. 1-4 nm; and, as a
+#: physical scale beside it, 1e-4 s (0.1-0.35 mm, well inside any real launch's spread).
 PERTURBATION_TAU0_S = 1e-9
+PHYSICAL_PERTURBATION_TAU0_S = 1e-4
 SEARCH_SEED = 0
 
 
-def perturbed_ode_run(preset: str = PRESET) -> dict[str, Any]:
-    """The ODE run of the ceiling: the preset's sweep launch distance plus 1e-9 s."""
+def perturbed_ode_run(preset: str = PRESET, dtau0_s: float = PERTURBATION_TAU0_S) -> dict[str, Any]:
+    """The ODE run of the ceiling: the preset's sweep launch distance plus ``dtau0_s`` (1e-9 s)."""
     tau0 = sweep_preset(preset)["env"].get("tau0_s", 0.4)
-    return {"engine": "ode", "tau0_s": tau0 + PERTURBATION_TAU0_S}
+    return {"engine": "ode", "tau0_s": tau0 + dtau0_s}
 
 
 def suggest_contact(trial) -> MujocoContact:
@@ -208,10 +210,16 @@ def save_calibration(
 
 
 def heldout_runs(preset: str = PRESET, contact: str | Mapping[str, Any] | None = CALIBRATED_NAME) -> dict[str, dict]:
-    """The held-out comparison's runs: ODE, ODE perturbed (:func:`perturbed_ode_run`), MuJoCo with
+    """The held-out comparison's runs: ODE, ODE perturbed (:func:`perturbed_ode_run`: 1e-9 s, and
+    1e-4 s as a physical scale), MuJoCo with
     the bundle's contacts and, when ``contact`` is given (a name: when the table has it), MuJoCo
     with it (its values, not its name, so a stored table stays tied to the values it flew)."""
-    runs = {"ode": {"engine": "ode"}, "ode_perturbed": perturbed_ode_run(preset), "mujoco": {"engine": "mujoco"}}
+    runs = {
+        "ode": {"engine": "ode"},
+        "ode_perturbed": perturbed_ode_run(preset),
+        "ode_perturbed_0.1ms": perturbed_ode_run(preset, PHYSICAL_PERTURBATION_TAU0_S),
+        "mujoco": {"engine": "mujoco"},
+    }
     if contact is not None and (not isinstance(contact, str) or contact in named_contacts()):
         runs["mujoco_calibrated"] = {"engine": "mujoco", "contact": contact_record(mujoco_contact(contact))}
     return runs
