@@ -252,7 +252,7 @@ def post_impact_traces(
     NaN before it; ``pitch_deg``, unwrapped; ``splay_<leg>_deg`` and ``swing_<leg>_deg``, the hip angles;
     ``pads_attached``; ``prop_touch``, the prop box touching in that step); events one row per
     condition and run (each pad's attach time from the first impact, ``pad_<leg>_s``, the first
-    prop-box contact ``prop_s``, the pads and the landing class)."""
+    prop-box contact ``prop_s``, the part that touched first, the pads and the landing class)."""
     traces, events = [], []
     for name, kw in runs.items():
         env_kwargs, _ = sweep_settings(preset, None, dict(kw))
@@ -284,7 +284,9 @@ def post_impact_traces(
             for leg, ta in zip(LEG_NAMES, o.pad_attach_times_s):
                 event[f"pad_{leg}_s"] = ta - o.t_first_impact_s
             prop = t.loc[t["prop_touch"], "t_s"]
-            event["prop_s"] = float(prop.iloc[0]) if len(prop) else math.nan
+            # a touch read after a step was found at the step's start (as the outcome's times are)
+            event["prop_s"] = float(prop.iloc[0]) - eng.dt if len(prop) else math.nan
+            event["first_impact_part"] = o.first_impact_part
             event["landing_class"] = landing_class(
                 pd.DataFrame(
                     {
