@@ -2,7 +2,7 @@
 
 Each subcommand is a thin wrapper over a library function; invland <command> --help lists its
 options with their defaults and units. Results go to stdout (as JSON with --json where offered);
-progress and messages go to stderr. make reproduce runs scripts/reproduce.py, which drives the
+progress and messages go to stderr. make reproduce runs the Snakemake workflow (workflow/), which drives the
 notebooks.
 """
 
@@ -179,6 +179,7 @@ def _fly_policy(args: argparse.Namespace, render: Path | None) -> tuple[dict[str
     """One approach flown by a policy in the environment, as one trial of a sweep flies it."""
     from invland_lib.analysis.evaluation import fly_policy, render_flight
     from invland_lib.learn.policies import ScriptedPolicy, make_policy
+    from invland_lib.learn.pretrained import trained_preset
 
     if args.policy == "scripted":
         policy = ScriptedPolicy(
@@ -189,7 +190,7 @@ def _fly_policy(args: argparse.Namespace, render: Path | None) -> tuple[dict[str
         raise ValueError("--tau and --my set the scripted trigger; they do not apply to --policy " + args.policy)
     else:
         policy = make_policy(args.policy)
-    preset = args.preset or DEFAULT_PRESET
+    preset = args.preset or trained_preset(args.policy) or DEFAULT_PRESET
     seed = 0 if args.seed is None else args.seed
     env, info = fly_policy(
         policy,
@@ -259,6 +260,27 @@ def _cmd_train(args: argparse.Namespace) -> int:
         policies = {seed: out / "policy.zip" for seed, out in zip(seeds, dirs)}
     record = {"config": cfg.name, "preset": cfg.preset, "policies": {str(s): p for s, p in policies.items()}}
     _emit(args, record, [f"seed {seed}: policy {path}" for seed, path in policies.items()])
+    return 0
+
+
+# --------------------------------------------------------------------------------------- demo
+def _cmd_demo(args: argparse.Namespace) -> int:
+    from invland_lib.analysis.demo import run_demo
+    from invland_lib.learn.pretrained import trained_preset
+
+    preset = args.preset or trained_preset(args.policy) or DEFAULT_PRESET
+    res = run_demo(args.out, args.policy, preset, workers=args.workers, clip=not args.no_clip)
+    s = res["summary"]
+    lines = [
+        f"four-leg landing rate over the quick grid: mean {s['mean_four_leg_rate']:.2f}, "
+        f"median {s['median_four_leg_rate']:.2f}, slow and steep {s['slow_steep_mean']:.2f}",
+        f"map: {res['map'][0]} (sweep {res['sweep_s']:.0f} s)",
+    ]
+    if "clip" in res:
+        lines.append(
+            f"clip: {res['clip']} ({res['clip_outcome']['pads_attached']} pads attached, {res['clip_s']:.0f} s)"
+        )
+    _emit(args, {k: v for k, v in res.items() if k != "clip_outcome"}, lines)
     return 0
 
 
@@ -429,7 +451,10 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"scripted flip moment My, N mm, in {_span(0.0, MY_MAX_NMM)} (default {MY_MAX_NMM:g})",
     )
     fly.add_argument(
-        "--preset", choices=presets, default=None, help=f"with --policy: environment preset (default {DEFAULT_PRESET})"
+        "--preset",
+        choices=presets,
+        default=None,
+        help=f"with --policy: environment preset (default: a shipped policy's own, else {DEFAULT_PRESET})",
     )
     fly.add_argument("--seed", type=SEED, default=None, help="with --policy: the episode's seed (default 0)")
     _add_policy_mode(fly, "with --policy: ")
@@ -468,6 +493,24 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--no-progress", action="store_true", help="no progress bars")
     _add_json(tr)
     tr.set_defaults(func=_cmd_train)
+
+    de = command("demo", "landing-rate map of a shipped policy over the quick grid, and a landing GIF (no training)")
+    de.add_argument("--out", default="figures/demo", help="output directory")
+    de.add_argument(
+        "--policy",
+        default="pretrained",
+        help="a shipped policy (pretrained, pretrained:authors_gazebo) or a policy.zip",
+    )
+    de.add_argument(
+        "--preset",
+        choices=presets,
+        default=None,
+        help=f"environment preset (default: the policy's own, else {DEFAULT_PRESET})",
+    )
+    de.add_argument("--workers", type=COUNT, default=None, help="worker processes (default: all cores)")
+    de.add_argument("--no-clip", action="store_true", help="skip the GIF")
+    _add_json(de)
+    de.set_defaults(func=_cmd_demo)
 
     sw = command("sweep", "landing-rate sweep of a policy over a (V, phi) grid")
     sw.add_argument(

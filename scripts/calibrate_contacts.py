@@ -1,4 +1,4 @@
-"""Calibrate MuJoCo's contact settings against the ODE engine (issue 22 item 4, docs/reference.md §11.3).
+"""Calibrate MuJoCo's contact settings against the ODE engine (issue 22 item 4, docs/reference.md §11.4).
 
 Flies ODE's scripted landings on the calibration set once (``data/engines_calibration_ode.parquet``,
 read back on a rerun), runs the Optuna search (:func:`invland_lib.analysis.calibration.calibrate_contact`:

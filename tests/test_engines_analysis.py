@@ -1,5 +1,5 @@
 """The cross-engine comparison's library (invland_lib.analysis.engines, .calibration; docs/reference.md
-§11.3-§11.4), pinned with numbers on small synthetic tables and a few real landings."""
+§11.4-§11.5), pinned with numbers on small synthetic tables and a few real landings."""
 
 import math
 

@@ -1,4 +1,4 @@
-"""MuJoCo's contact settings calibrated against ODE (issue 22 item 4, docs/reference.md §11.3).
+"""MuJoCo's contact settings calibrated against ODE (issue 22 item 4, docs/reference.md §11.4).
 
 The objective is agreement with ODE only: the share of scripted landings of a calibration set
 (:data:`CALIBRATION_V` x :data:`CALIBRATION_PHI`, :data:`CALIBRATION_TRIALS` each, domain

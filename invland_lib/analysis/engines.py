@@ -1,4 +1,4 @@
-"""The two engines compared (issue 22 items 3-5, docs/reference.md §11.4): the same landings flown
+"""The two engines compared (issue 22 items 3-5, docs/reference.md §11.5): the same landings flown
 in MuJoCo and in ODE set up as the authors' Gazebo world, landing by landing.
 
 * :func:`fly_runs`: one policy over a grid under several environment settings ("runs", e.g. the
@@ -316,8 +316,9 @@ def runs_table(
 ) -> pd.DataFrame:
     """:func:`fly_runs` of ``policy_spec`` (``"scripted_drawn"``: :func:`scripted_policy`; else
     any :func:`~invland_lib.learn.policies.make_policy` spec, flown in the preset's policy mode),
-    stored at ``path`` as a trial table whose provenance names each run's keywords, the grid,
-    trials, seed and preset. With ``reuse``, the runs already stored under the same inputs are read
+    stored at ``path`` as a trial table whose provenance names each run's keywords and every
+    simulator option as its environment resolves them (so a changed preset or default flies again),
+    the grid, trials, seed and preset. With ``reuse``, the runs already stored under the same inputs are read
     back and only the missing ones flown (the code digest is recorded, not compared: the table is
     a result to read, like the other committed tables)."""
     from invland_lib.learn.policies import make_policy, policy_sha256
@@ -342,9 +343,9 @@ def runs_table(
         config = (read_parquet_provenance(path) or {}).get("config") or {}
         if {k: config.get(k) for k in base} == base:
             stored, stored_runs = pd.read_parquet(path), dict(config.get("runs") or {})
-    wanted = {name: dict(kw) for name, kw in runs.items()}
+    wanted = {name: _run_record(kw, preset) for name, kw in runs.items()}
     keep = [n for n in wanted if stored_runs.get(n) == wanted[n]]
-    missing = {n: kw for n, kw in wanted.items() if n not in keep}
+    missing = {n: dict(runs[n]) for n in wanted if n not in keep}
     parts = [stored[stored["run"].isin(keep)]] if keep else []
     if missing:
         policy = scripted_policy() if scripted else make_policy(policy_spec)
@@ -352,6 +353,18 @@ def runs_table(
     out = pd.concat(parts, ignore_index=True)
     out = out[out["run"].isin(wanted)].reset_index(drop=True)
     if missing or set(stored_runs) != set(wanted):
-        all_runs = {**{n: stored_runs[n] for n in keep}, **missing}
+        all_runs = {n: wanted[n] for n in wanted}
         write_parquet_atomic(out, path, provenance({**base, "runs": all_runs}, [seed], kind="engine_runs"))
     return out
+
+
+def _run_record(keywords: Mapping[str, Any], preset: str) -> dict[str, Any]:
+    """A run as :func:`runs_table` stores it: its keywords and its environment's resolved options."""
+    import json
+
+    kwargs, _ = sweep_settings(preset, None, dict(keywords))
+    kwargs.setdefault("domain_randomization", True)
+    env = InvertedLandingEnv(**kwargs)
+    options = env.options_record()
+    env.close()
+    return json.loads(json.dumps({"keywords": dict(keywords), "env_options": options}))

@@ -245,7 +245,7 @@ def trial_seed(base_seed: int, cell: int, trial: int, stream: int = 0) -> int:
 
 def third_pad_after_impact_s(outcome: dict[str, Any]) -> float:
     """Time from the first impact to the third pad's attachment, s, of one outcome record; NaN
-    when fewer than three pads attached (docs/reference.md §11.4)."""
+    when fewer than three pads attached (docs/reference.md §11.5)."""
     times = sorted(t for t in (outcome.get("pad_attach_times_s") or []) if t == t)  # t == t: not NaN
     if len(times) < 3:
         return math.nan
@@ -435,10 +435,10 @@ def sweep_inputs(
     """What a sweep's tables depend on, as stored in their provenance ``config``: the policy
     (its file's hash), the grid, trials, seed, domain randomization, the preset, the policy mode,
     every simulator option as the environment resolves it, the environment class when it is not
-    the bundle's, and the code digest of the analysis layer and below
-    (:func:`invland_lib.provenance.code_digest`)."""
+    the bundle's, and the code digest of this module and what it imports
+    (:func:`invland_lib.provenance.module_digest`: a plot edit keeps the tables)."""
     from invland_lib.learn.policies import make_policy, policy_sha256
-    from invland_lib.provenance import code_digest
+    from invland_lib.provenance import module_digest
 
     v_arr, phi_arr = np.asarray(list(v_values), float), np.asarray(list(phi_values), float)
     kwargs, mode = sweep_settings(preset, policy_mode, env_kwargs)
@@ -462,7 +462,7 @@ def sweep_inputs(
                 "preset": preset,
                 "policy_mode": mode,
                 "env_options": env_options,
-                "code_digest": code_digest("analysis"),
+                "code_digest": module_digest([__name__]),
             }
         )
     )

@@ -71,17 +71,33 @@ def provenance_text(prov: Mapping[str, Any] | str | None) -> str:
     return " | ".join(parts)
 
 
+def figure_alt_text(fig: Figure, stem: str) -> str:
+    """A sentence describing ``fig`` for a screen reader: its titles and axis labels, and the file it is."""
+    parts = []
+    if fig._suptitle is not None and fig._suptitle.get_text():
+        parts.append(fig._suptitle.get_text())
+    for ax in fig.get_axes():
+        bits = [t for t in (ax.get_title(), ax.get_xlabel(), ax.get_ylabel()) if t]
+        if bits and ax.get_label() != "<colorbar>":
+            parts.append(": ".join(bits[:1]) + (f" ({', '.join(bits[1:])})" if len(bits) > 1 else ""))
+    described = "; ".join(dict.fromkeys(parts)) or "a figure"
+    return f"Figure {stem}: {described}."
+
+
 def save_figure(
     fig: Figure,
     stem: str,
     out_dir: str | os.PathLike[str],
     provenance: Mapping[str, Any] | str | None = None,
     dpi: int = 150,
+    alt: str | None = None,
 ) -> list[Path]:
     """Write ``out_dir/<stem>.png`` and ``out_dir/<stem>.pdf`` atomically; returns both paths.
 
     ``provenance`` (a record from :func:`invland_lib.provenance.provenance`, or a string) is
-    embedded as one line of text in the PNG (``Description``) and the PDF (``Subject``).
+    embedded as one line of text in the PNG (``Description``) and the PDF (``Subject``). Inside a
+    notebook the figure is also shown, once, with ``alt`` (by default :func:`figure_alt_text`) as
+    its alternative text, which the HTML reports carry.
     """
     if not stem or Path(stem).name != stem or stem.startswith("."):
         raise ValueError(f"stem must be a plain file name without directories, got {stem!r}")
@@ -97,45 +113,36 @@ def save_figure(
         with atomic_path(path, suffix=f".{ext}") as tmp:
             fig.savefig(tmp, format=ext, dpi=dpi, metadata=metadata, bbox_inches="tight")
         paths.append(path)
+    _show_in_notebook(fig, alt or figure_alt_text(fig, stem))
     return paths
 
 
+def _show_in_notebook(fig: Figure, alt: str) -> None:
+    """In a Jupyter kernel: display ``fig`` with alternative text and close it, so that the inline
+    backend does not show it a second time without any. Elsewhere: nothing."""
+    try:
+        from IPython import get_ipython
+    except ImportError:
+        return
+    shell = get_ipython()
+    if shell is None or "IPKernelApp" not in getattr(shell, "config", {}):
+        return
+    import base64
+    import html
+    import io
+
+    from IPython.display import display
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", bbox_inches="tight")
+    png = base64.b64encode(buf.getvalue()).decode("ascii")
+    # nbconvert's lab template drops image/png alt metadata; an HTML <img> carries it into the report.
+    bundle = {"image/png": png, "text/html": f'<img src="data:image/png;base64,{png}" alt="{html.escape(alt)}"/>'}
+    display(bundle, raw=True, metadata={"image/png": {"alt": alt}})
+    plt.close(fig)
+
+
 # ------------------------------------------------------------------------------ Fig. 3
-def choose_window(logs: pd.DataFrame, window: int = 500) -> int:
-    """The trailing-mean window: ``window``, or a quarter of the shortest run when runs are short.
-
-    A run needs at least two windows for its curve to show anything; shorter runs get
-    ``max(10, shortest // 4)`` (a 600-episode run gets 150, a 3000-episode run keeps 500).
-    """
-    if not isinstance(window, (int, np.integer)) or isinstance(window, bool) or window < 1:
-        raise ValueError(f"window must be a positive integer, got {window!r}")
-    if logs.empty:
-        raise ValueError("the training log is empty")
-    shortest = int(logs.groupby("seed")["episode"].size().min())
-    if shortest >= 2 * window:
-        return int(window)
-    return int(max(1, min(window, max(10, shortest // 4))))
-
-
-def trailing_mean_rewards(logs: pd.DataFrame, window: int, min_periods: int | None = None) -> pd.DataFrame:
-    """Wide table: index = episode, one column per seed, the mean reward of the last ``window`` episodes.
-
-    ``min_periods`` defaults to ``window`` (NaN until a full window exists, as
-    :func:`invland_lib.learn.training.episodes_to_reach` counts).
-    """
-    missing = {"seed", "episode", "reward"} - set(logs.columns)
-    if missing:
-        raise ValueError(f"training log lacks column(s) {sorted(missing)}")
-    min_periods = window if min_periods is None else min_periods
-    out = {}
-    for seed, grp in logs.sort_values(["seed", "episode"]).groupby("seed", sort=True):
-        series = pd.Series(grp["reward"].to_numpy(dtype=float), index=grp["episode"].to_numpy())
-        out[seed] = series.rolling(window, min_periods=min_periods).mean()
-    wide = pd.DataFrame(out)
-    wide.index.name = "episode"
-    return wide
-
-
 def reward_convergence(
     logs: pd.DataFrame,
     window: int = 500,
@@ -145,9 +152,13 @@ def reward_convergence(
 ) -> Figure:
     """Fig. 3: trailing-mean reward vs episode per seed (faint), their mean (bold), the paper's curve.
 
-    ``window`` is shortened for short runs (:func:`choose_window`); curves start once a fifth of a
-    window exists. ``baselines`` maps a name to a mean reward, drawn as a horizontal line.
+    ``window`` is shortened for short runs (:func:`invland_lib.analysis.tables.choose_window`);
+    curves start once a fifth of a window exists. ``baselines`` maps a name to a mean reward, drawn as a
+    horizontal line.
     """
+    # here, not at the top: tables imports the simulator stack, which drawing does not need
+    from invland_lib.analysis.tables import choose_window, trailing_mean_rewards
+
     win = choose_window(logs, window)
     wide = trailing_mean_rewards(logs, win, min_periods=max(1, win // 5))
     n_seeds = wide.shape[1]

@@ -1,5 +1,5 @@
 """Named MuJoCo contact settings (:class:`~invland_lib.sim.params.MujocoContact`), and the
-committed table of them (``contacts.yaml``, docs/reference.md §11.3).
+committed table of them (``contacts.yaml``, docs/reference.md §11.4).
 
 ``"default"`` is the bundle's own choice; ``"ode_calibrated"`` (when the table has it) is the
 setting a search chose for agreeing landing by landing with the ODE engine, with the search's
@@ -69,7 +69,7 @@ def write_named_contact(
     table = (yaml.safe_load(path.read_text()) or {}) if path.exists() else {}
     table[name] = {"settings": contact_record(contact), "provenance": provenance}
     path.write_text(
-        "# Named MuJoCo contact settings (invland_lib/sim/contacts.py, docs/reference.md §11.3).\n"
+        "# Named MuJoCo contact settings (invland_lib/sim/contacts.py, docs/reference.md §11.4).\n"
         + yaml.safe_dump(table, sort_keys=True)
     )
     return path

@@ -1,4 +1,4 @@
-# Named MuJoCo contact settings (invland_lib/sim/contacts.py, docs/reference.md §11.3).
+# Named MuJoCo contact settings (invland_lib/sim/contacts.py, docs/reference.md §11.4).
 ode_calibrated:
   provenance:
     agreement: 0.93

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from invland_lib.facts import AUTHORS_APPROACH_OFFSETS_MPS
+from invland_lib.sim.surface import CEILING_ANGLE_DEG, check_surface_angle
 
 GRAVITY = 9.8066  # m/s^2, docs/reference.md §3
 G_PER_KG = 1000.0
@@ -264,7 +265,7 @@ class MotorParams:
             raise ValueError(f"collective_limit_frac must be in (0, 1], got {self.collective_limit_frac!r}")
 
 
-# MuJoCo's own solver and contact settings (docs/reference.md §11.3): the values MuJoCo uses
+# MuJoCo's own solver and contact settings (docs/reference.md §11.4): the values MuJoCo uses
 # when a model does not set them, which the model leaves unwritten.
 MUJOCO_SOLVERS = ("Newton", "CG", "PGS")
 MUJOCO_CONES = ("pyramidal", "elliptic")
@@ -273,7 +274,7 @@ MUJOCO_DEFAULT_SOLIMP = (0.9, 0.95, 0.001, 0.5, 2.0)
 
 @dataclass(frozen=True)
 class MujocoContact:
-    """MuJoCo's solver and contact settings of the landing model (docs/reference.md §11.3).
+    """MuJoCo's solver and contact settings of the landing model (docs/reference.md §11.4).
 
     The defaults are the bundle's own choices (Newton, 10 iterations, pyramidal cones, impratio 1,
     solref (0.004, 1) everywhere, MuJoCo's default solimp, no noslip). ``solref_*`` and
@@ -322,7 +323,7 @@ class MujocoContact:
 
 @dataclass(frozen=True)
 class WorldParams:
-    """Ceiling, step size and the episode rules (docs/reference.md §3)."""
+    """The landing surface, step size and the episode rules (docs/reference.md §3, §3.1)."""
 
     ceiling_height_m: float = 2.1
     timestep_s: float = 0.001
@@ -359,10 +360,15 @@ class WorldParams:
     # When the 90-degree motor cut is checked: every physics "step" or only at the 100 Hz
     # "decision" ticks (the authors' cut-off read the 100 Hz attitude, docs/reference.md §10.3).
     motor_cut_clock: str = "step"
-    # MuJoCo's solver and contact settings (MujocoContact; docs/reference.md §11.3).
+    # Inclination of the landing plane, deg: 0 a floor, 90 a wall, 180 the paper's ceiling
+    # (docs/reference.md §3.1, sim/surface.py). ceiling_height_m is then the height of the point the
+    # ceiling is turned about, and every distance and rule above is read along the plane's normal.
+    surface_angle_deg: float = CEILING_ANGLE_DEG
+    # MuJoCo's solver and contact settings (MujocoContact; docs/reference.md §11.4).
     mujoco_contact: MujocoContact = field(default_factory=MujocoContact)
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "surface_angle_deg", check_surface_angle(self.surface_angle_deg))
         for name in (
             "ceiling_height_m",
             "timestep_s",
