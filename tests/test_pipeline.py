@@ -242,6 +242,8 @@ TINY_PROFILE = {
     "per_condition": {"n_v": 2, "n_phi": 2, "runs": [0], "eval_landings": 1, "max_episodes": 1, "results": ""},
     "legs": {"results": "data/studies/legs_small/results.parquet"},
     "ablation": {"n_v": 2, "n_phi": 2, "trials": 1, "seed": 0},
+    "twin": {"latencies_ms": [0, 10], "trials_per_condition": 1},
+    "engines": {"n_v": 2, "n_phi": 2, "trials": 1, "heldout_v": [2.0], "heldout_phi": [60.0], "heldout_trials": 1},
 }
 
 

@@ -96,6 +96,12 @@ NOTEBOOKS = [
         "which difference between the paper's and the authors' simulator moves which landing-map trend, "
         "and the phi = 30 reach limit",
     ),
+    (
+        "12_engines",
+        "Physics engines: MuJoCo and ODE",
+        "scripted flips and the authors_gazebo policy in MuJoCo, in ODE as the authors' Gazebo world ran it, "
+        "and in MuJoCo calibrated to ODE",
+    ),
     ("07_summary", "Claims summary", "each published claim against what this reproduction measured"),
 ]
 
@@ -123,6 +129,8 @@ NOTEBOOK_OUTPUTS = {
         "ablation_sensitivity.parquet",
     ],
     "07_summary": ["claims.parquet", "claims_authors_gazebo.parquet", "seed_cells.parquet"],
+    # its trial tables are caches it reuses while their inputs hold (engines.runs_table), not outputs
+    "12_engines": ["engines_summary.parquet"],
 }
 # The tables invland_lib.analysis.tables.measure_from_data reads for the claims (07_summary).
 CLAIM_INPUTS = [
@@ -460,6 +468,20 @@ def notebook_params(name: str, profile: str, workers: int, data: str = "data", f
             "workers": workers,
             "runs_dir": str(runs),
             "sac_rates": rates_path,
+        }
+    if name == "12_engines":
+        eng = prof["engines"]
+        v, phi = grid(eng)
+        return {
+            **common,
+            "policy_file": str(chosen_policy(runs / "authors_gazebo.chosen.json").resolve()),
+            "v_values": [float(x) for x in v],
+            "phi_values": [float(x) for x in phi],
+            "trials": int(eng["trials"]),
+            "heldout_v": [float(x) for x in eng["heldout_v"]],
+            "heldout_phi": [float(x) for x in eng["heldout_phi"]],
+            "heldout_trials": int(eng["heldout_trials"]),
+            "workers": workers,
         }
     if name == "09_fidelity":
         ab = prof["ablation"]

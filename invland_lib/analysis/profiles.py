@@ -27,6 +27,7 @@ REQUIRED_KEYS = (
     "legs",
     "ablation",
     "twin",
+    "engines",
 )
 # The sections that are mappings, with their keys.
 SECTION_KEYS = {
@@ -39,6 +40,8 @@ SECTION_KEYS = {
     "legs": ("results",),
     "ablation": ("n_v", "n_phi", "trials", "seed"),  # notebook 09 (invland_lib.analysis.ablation)
     "twin": ("latencies_ms", "trials_per_condition"),  # notebook 04 (invland_lib.hardware.twin.latency_sweep)
+    # notebook 12 (invland_lib.analysis.engines, .calibration): the map grid and the held-out cells
+    "engines": ("n_v", "n_phi", "trials", "heldout_v", "heldout_phi", "heldout_trials"),
 }
 
 

@@ -28,6 +28,9 @@ quick:
   # notebook 04: the hardware twin's latency sweep (0-30 ms, its 10 ms mocap grid) at every feasible
   # cell of its coarse grid (38 cells): 4 x 3 x 38 = 456 simulated trials, about half a minute on one core
   twin: {latencies_ms: [0, 10, 20, 30], trials_per_condition: 3}
+  # notebook 12: scripted flips and the authors_gazebo policy in MuJoCo, ODE and calibrated MuJoCo on the
+  # quick grid (11 x 9, 20 trials; ODE costs ~5x MuJoCo), and the calibration's held-out cells
+  engines: {n_v: 11, n_phi: 9, trials: 20, heldout_v: [1.5, 1.8, 2.0, 2.5, 3.1], heldout_phi: [40.0, 60.0, 75.0, 90.0], heldout_trials: 20}
 paper:
   train_config: paper          # 5 seeds x 7000 episodes
   no_dr: {seed: 0, episodes: 7000}
@@ -41,3 +44,6 @@ paper:
   legs: {results: data/studies/legs_small/results.parquet}
   ablation: {n_v: 11, n_phi: 9, trials: 20, seed: 0}  # the full grid would take about half an hour
   twin: {latencies_ms: [0, 10, 20, 30], trials_per_condition: 5}
+  # notebook 12: scripted flips and the authors_gazebo policy in MuJoCo, ODE and calibrated MuJoCo on the
+  # quick grid in both profiles (11 x 9, 20 trials; ODE costs ~5x MuJoCo), and the calibration's held-out cells
+  engines: {n_v: 11, n_phi: 9, trials: 20, heldout_v: [1.5, 1.8, 2.0, 2.5, 3.1], heldout_phi: [40.0, 60.0, 75.0, 90.0], heldout_trials: 20}

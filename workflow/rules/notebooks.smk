@@ -20,6 +20,7 @@ NOTEBOOK_INPUTS = {
         tables("landing_trials.parquet", "authors_gazebo"),
         tables("seed_trends.parquet"),
     ],
+    "12_engines": [f"{RUNS}/authors_gazebo.chosen.json"],
     # the tables invland_lib.analysis.tables.measure_from_data reads, of each preset
     "07_summary": [tables(f"{n}.parquet") for n in pipeline.CLAIM_INPUTS]
     + [tables(f"{n}.parquet", "authors_gazebo") for n in ("reward_convergence", "landing_rates", "landing_trials")]
@@ -32,6 +33,7 @@ NOTEBOOK_CONFIG = {
     "10_per_condition_baseline": "per_condition",
     "11_leg_designs": "legs",
     "09_fidelity": "ablation",
+    "12_engines": "engines",
 }
 
 for _nb, _title, _desc in pipeline.NOTEBOOKS:
