@@ -51,6 +51,12 @@ class MujocoEngine:
         self.dt = m.opt.timestep
         self.touch = d.sensordata  # a view: the touch sensors of model.py
         self.thrust = d.act
+        # qpos addresses of each hip's (splay, swing) hinges (none with rigid legs)
+        self._hip_adr = (
+            []
+            if robot.rigid_legs
+            else [[m.jnt_qposadr[m.joint(f"hip_{n}_{a}").id] for a in ("splay", "swing")] for n in LEG_NAMES]
+        )
         self.set_surface(SurfaceFrame(world.surface_angle_deg, world.ceiling_height_m))
 
     def set_surface(self, frame: SurfaceFrame) -> None:
@@ -126,3 +132,8 @@ class MujocoEngine:
         if any(w[i].number for i in _BAD_STATE_WARNINGS):
             return True
         return not (np.isfinite(self.data.qpos).all() and np.isfinite(self.data.qvel).all())
+
+    def hip_angles(self) -> np.ndarray:
+        if not self._hip_adr:
+            return np.zeros((4, 2))
+        return self.data.qpos[np.asarray(self._hip_adr)].copy()
