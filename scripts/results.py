@@ -743,9 +743,15 @@ def render_block(data: Path, profile: str) -> str:
 
 
 def choose_profile(data: Path, profile: str = "auto") -> str:
+    """``profile``, or for ``auto`` the profile whose summary was written last (the last run's)."""
     if profile != "auto":
         return profile
-    return "paper" if (Path(data) / "summary_paper.parquet").is_file() else "quick"
+    dated = []
+    for name in ("paper", "quick"):
+        path = Path(data) / f"summary_{name}.parquet"
+        if path.is_file():
+            dated.append(((read_parquet_provenance(path) or {}).get("date_utc", ""), name))
+    return max(dated)[1] if dated else "quick"
 
 
 def replace_block(text: str, profile: str, body: str) -> str:
@@ -838,7 +844,7 @@ def check_readme(readme: Path, data: Path) -> list[str]:
 
 
 def write_readme_block(readme: Path, data: Path, profile: str = "auto") -> Path:
-    """Rewrite README's block from the tables (the profile: ``auto`` = paper if summarised, else quick)."""
+    """Rewrite README's block from the tables (the profile: ``auto`` = the one summarised last)."""
     from invland_lib.provenance import write_text_atomic
 
     profile = choose_profile(data, profile)
@@ -851,9 +857,7 @@ def write_readme_block(readme: Path, data: Path, profile: str = "auto") -> Path:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument(
-        "--profile", default="auto", help="auto (paper if data/summary_paper.parquet exists), quick, paper"
-    )
+    parser.add_argument("--profile", default="auto", help="auto (the profile summarised last), quick, paper")
     parser.add_argument("--check", action="store_true", help="exit 1 if README's block disagrees with the tables")
     parser.add_argument("--targets", action="store_true", help="print the speed targets beside what was measured")
     parser.add_argument("--summary", metavar="PROFILE", help="write data/summary_PROFILE.parquet (a workflow step)")

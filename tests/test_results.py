@@ -363,3 +363,14 @@ def test_the_quickstart_table_comes_from_the_bench_and_summary_tables(results, t
     readme = tmp_path / "README.md"
     readme.write_text(f"x\n{results.QS_BEGIN}\nold\n{results.QS_END}\ny\n")
     assert results.quickstart_block(results.replace_quickstart(readme.read_text(), table)) == table
+
+
+def test_auto_picks_the_profile_summarised_last(results, tmp_path):
+    from invland_lib.provenance import write_parquet_atomic
+
+    assert results.choose_profile(tmp_path) == "quick"
+    for name, date in (("paper", "2026-12-17T00:00:00Z"), ("quick", "2026-12-18T00:00:00Z")):
+        write_parquet_atomic(
+            pd.DataFrame({"key": ["x"], "value": [1.0]}), tmp_path / f"summary_{name}.parquet", {"date_utc": date}
+        )
+    assert results.choose_profile(tmp_path) == "quick" and results.choose_profile(tmp_path, "paper") == "paper"
