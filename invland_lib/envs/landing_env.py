@@ -290,6 +290,8 @@ class InvertedLandingEnv(gym.Env):
             robot_changes.update(MASS_PROPERTIES[self.mass_properties])
         robot = replace(robot, **robot_changes)
         world = replace(world or WorldParams(), **{k: opts[k] for k in WORLD_KEYWORDS if k in opts})
+        # The contact settings' name (a world passed in with its own keeps "custom", as mass_properties does).
+        self.contact = opts.get("contact", "custom")
         if "contact" in opts:
             world = replace(world, mujoco_contact=mujoco_contact(opts["contact"]))
         randomization = randomization or Randomization(enabled=bool(domain_randomization))
@@ -407,6 +409,7 @@ class InvertedLandingEnv(gym.Env):
             if self.surface_angle_range_deg is None
             else list(self.surface_angle_range_deg),
             "large_pad_radius_m": r.large_pad_radius_m,
+            "contact": self.contact,
             "mujoco_contact": contact_record(w.mujoco_contact),
             "domain_randomization": self.sim.randomization.enabled,
             "mass_std_kg": self.sim.randomization.mass_std_kg,
