@@ -266,10 +266,11 @@ def make_policy(spec: str | os.PathLike[str], stochastic: bool = False) -> Polic
     path = Path(resolve_policy_spec(spec))
     if not path.exists():
         raise FileNotFoundError(f"policy not found: {path} (or use 'pretrained', 'scripted' or 'random')")
-    if zipfile.is_zipfile(path) and sb3_algo(path) != "sac":
+    algo = sb3_algo(path) if zipfile.is_zipfile(path) else "sac"  # not a zip: SACPolicy.load says so
+    if algo != "sac":
         if stochastic:
-            raise ValueError(f"{path} is a {sb3_algo(path).upper()} model: it acts on its mean only")
-        return SB3Policy(str(path), sb3_algo(path))
+            raise ValueError(f"{path} is a {algo.upper()} model: it acts on its mean only")
+        return SB3Policy(str(path), algo)
     return SACPolicy.load(path, stochastic=stochastic)
 
 
