@@ -91,6 +91,7 @@ LOG_COLUMNS = [
     "pitch_impact_deg",
     "v_mps",
     "phi_deg",
+    "surface_angle_deg",  # the episode's surface (docs/reference.md §3.1): 180 unless the config draws it
     "total_mass_kg",
     "total_iyy",
     "end_reason",
