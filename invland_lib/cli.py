@@ -338,6 +338,8 @@ def _cmd_export(args: argparse.Namespace) -> int:
 def _cmd_study(args: argparse.Namespace) -> int:
     from invland_lib.analysis.study import load_study, plan, run_study
 
+    if _is_search(args.study):
+        return _cmd_search(args)
     study = load_study(args.study)
     out = Path(args.out or study.out or Path("runs") / "studies" / study.name)
     for note in study.notes:
@@ -361,6 +363,39 @@ def _cmd_study(args: argparse.Namespace) -> int:
     for row in failed.itertuples():
         _note(f"failed: {row.task_id}: {row.error}")
     return 1 if len(failed) else 0
+
+
+def _is_search(path: str) -> bool:
+    """Whether a study YAML is a search (a ``search`` section: :mod:`invland_lib.analysis.leg_search`)."""
+    import yaml
+
+    from invland_lib.analysis.leg_search import is_search_study
+
+    p = Path(path)
+    try:
+        return p.is_file() and is_search_study(yaml.safe_load(p.read_text()))
+    except yaml.YAMLError:
+        return False  # load_study reports it
+
+
+def _cmd_search(args: argparse.Namespace) -> int:
+    from invland_lib.analysis.leg_search import load_search, run_leg_search
+
+    search = load_search(args.study)
+    out = Path(args.out or search.out or Path("runs") / "studies" / search.name)
+    if args.dry_run:
+        print(f"search {search.name}: {search.trials} trials ({len(search.presets)} presets first), "
+              f"{search.batch} at a time, into {out}")  # fmt: skip
+        return 0
+    table = run_leg_search(search, out, address=args.address, num_cpus=args.num_cpus, progress=not args.no_progress)
+    best = table.iloc[0]
+    print(
+        f"wrote {out / 'results.parquet'}: {len(table)} trials; best {best.label} "
+        f"(angle {best.leg_angle_deg:.1f} deg, length {best.leg_length_m * 1000:.1f} mm, "
+        f"hip {best.hip_stiffness_nm_per_rad:.3f} N m/rad): four-leg rate {best.objective:.2f} "
+        f"at {search.target_surface_deg:g} deg"
+    )
+    return 0
 
 
 # ------------------------------------------------------------------------------------- parser

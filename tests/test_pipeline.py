@@ -244,6 +244,14 @@ TINY_PROFILE = {
     "ablation": {"n_v": 2, "n_phi": 2, "trials": 1, "seed": 0},
     "twin": {"latencies_ms": [0, 10], "trials_per_condition": 1},
     "engines": {"n_v": 2, "n_phi": 2, "trials": 1, "heldout_v": [2.0], "heldout_phi": [60.0], "heldout_trials": 1},
+    "surfaces": {
+        "n_v": 2,
+        "n_phi": 2,
+        "trials": 1,
+        "seed": 0,
+        "angles": [90, 135, 180],
+        "leg_search": "data/studies/leg_search/results.parquet",
+    },
 }
 
 

@@ -17,7 +17,7 @@ Where each step's results go (``P`` is the profile, ``data/runs/P`` its run dire
 - ``choose``: the seed with the best final training reward (the paper deployed one policy),
   ``data/runs/P/<preset>.chosen.json``;
 - ``baselines``, ``sweep``, ``convergence``, ``seed-sweeps``, ``seed-trends``, ``fidelity``,
-  ``clip``, ``notebook``, ``timings``, ``index``: see each function.
+  ``surfaces``, ``clip``, ``notebook``, ``timings``, ``index``: see each function.
 """
 
 from __future__ import annotations
@@ -102,6 +102,12 @@ NOTEBOOKS = [
         "scripted flips and the authors_gazebo policy in MuJoCo, in ODE as the authors' Gazebo world ran it, "
         "and in MuJoCo calibrated to ODE",
     ),
+    (
+        "13_surfaces",
+        "Surfaces from wall to ceiling, and legs by search",
+        "landing-rate maps at 90, 135 and 180 deg for a policy trained over 90-180 deg and for the ceiling-only "
+        "policy, the learned trigger against the surface angle, and searched landing gears against the six presets",
+    ),
     ("07_summary", "Claims summary", "each published claim against what this reproduction measured"),
 ]
 
@@ -131,6 +137,7 @@ NOTEBOOK_OUTPUTS = {
     "07_summary": ["claims.parquet", "claims_authors_gazebo.parquet", "seed_cells.parquet"],
     # its trial tables are caches it reuses while their inputs hold (engines.runs_table), not outputs
     "12_engines": ["engines_summary.parquet"],
+    "13_surfaces": [],  # it reads the surfaces rule's table and the leg search's results
 }
 # The tables invland_lib.analysis.tables.measure_from_data reads for the claims (07_summary).
 CLAIM_INPUTS = [
@@ -387,6 +394,24 @@ def fidelity(effects: str, rates: str, seeds: str, out: str, profile: str) -> Pa
     return write_parquet_atomic(table, out, prov)
 
 
+def surfaces(profile: str, out: str, workers: int) -> Path:
+    """``data/surfaces_<profile>.parquet``: the surfaces policy and the ceiling-only one flown over
+    the profile's coarse grid at each of its surface angles, per-cell rates with the mean trigger
+    tau and My (:func:`invland_lib.analysis.surfaces.surface_rates`; notebook 13)."""
+    from invland_lib.analysis.surfaces import SURFACE_POLICIES, surface_rates, surface_trials
+    from invland_lib.learn.policies import policy_sha256
+
+    sec = load_profile(profile)["surfaces"]
+    v, phi = grid(sec)
+    trials = surface_trials(
+        SURFACE_POLICIES, sec["angles"], v, phi, int(sec["trials"]), int(sec["seed"]), workers=workers, progress=True
+    )
+    inputs = {**sec, "policies": {k: policy_sha256(p) for k, p in SURFACE_POLICIES.items()}}
+    return write_parquet_atomic(
+        surface_rates(trials), out, provenance(inputs, [int(sec["seed"])], profile=profile, kind="surfaces")
+    )
+
+
 def clip(out: str) -> Path | None:
     """A slow-motion GIF of one scripted landing for the report (an empty file without a GL backend,
     so that the workflow does not try again until the simulator changes)."""
@@ -497,6 +522,13 @@ def notebook_params(name: str, profile: str, workers: int, data: str = "data", f
             "seed_trends": seeds_path,
             "trials_authors": str(d / profiled("landing_trials.parquet", profile, "authors_gazebo")),
         }
+    if name == "13_surfaces":
+        sec = prof["surfaces"]
+        return {
+            **common,
+            "surfaces_table": str(d / profiled("surfaces.parquet", profile)),
+            "leg_search_results": str(Path(sec["leg_search"]).resolve()),
+        }
     if name == "07_summary":
         return {**common, "measured_json": "", "presets": list(PRESET_ORDER), "seed_trends": seeds_path}
     raise ValueError(f"unknown notebook {name!r}; known: {[n for n, _, _ in NOTEBOOKS]}")
@@ -593,6 +625,7 @@ def index(profile: str, timings_json: str, data: str = "data", figures: str = "f
 # ------------------------------------------------------------------------------ digests and the command
 STEPS: dict[str, Callable[..., Any]] = {
     "train": train,
+    "surfaces": surfaces,
     "choose": choose,
     "ship": ship,
     "baselines": baselines,

@@ -28,6 +28,7 @@ REQUIRED_KEYS = (
     "ablation",
     "twin",
     "engines",
+    "surfaces",
 )
 # The sections that are mappings, with their keys.
 SECTION_KEYS = {
@@ -42,6 +43,9 @@ SECTION_KEYS = {
     "twin": ("latencies_ms", "trials_per_condition"),  # notebook 04 (invland_lib.hardware.twin.latency_sweep)
     # notebook 12 (invland_lib.analysis.engines, .calibration): the map grid and the held-out cells
     "engines": ("n_v", "n_phi", "trials", "heldout_v", "heldout_phi", "heldout_trials"),
+    # notebook 13 (invland_lib.analysis.surfaces): the coarse grid, its surface angles (deg), and
+    # the committed leg search (studies/leg_search.yaml) whose results it renders
+    "surfaces": ("n_v", "n_phi", "trials", "seed", "angles", "leg_search"),
 }
 
 

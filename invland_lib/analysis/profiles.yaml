@@ -31,6 +31,10 @@ quick:
   # notebook 12: scripted flips and the authors_gazebo policy in MuJoCo, ODE and calibrated MuJoCo on the
   # quick grid (11 x 9, 20 trials; ODE costs ~5x MuJoCo), and the calibration's held-out cells
   engines: {n_v: 11, n_phi: 9, trials: 20, heldout_v: [1.5, 1.8, 2.0, 2.5, 3.1], heldout_phi: [40.0, 60.0, 75.0, 90.0], heldout_trials: 20}
+  # notebook 13: the surfaces policy and the ceiling-only one on a coarse 6 x 5 grid x 10 trials at
+  # seven surface angles from the wall to the ceiling (2 x 7 x 300 = 4200 landings, a minute or two
+  # on 2 cores), and the committed leg search (studies/leg_search.yaml, rendered, not rerun)
+  surfaces: {n_v: 6, n_phi: 5, trials: 10, seed: 0, angles: [90, 105, 120, 135, 150, 165, 180], leg_search: data/studies/leg_search/results.parquet}
 paper:
   train_config: paper          # 5 seeds x 7000 episodes
   no_dr: {seed: 0, episodes: 7000}
@@ -47,3 +51,4 @@ paper:
   # notebook 12: scripted flips and the authors_gazebo policy in MuJoCo, ODE and calibrated MuJoCo on the
   # quick grid in both profiles (11 x 9, 20 trials; ODE costs ~5x MuJoCo), and the calibration's held-out cells
   engines: {n_v: 11, n_phi: 9, trials: 20, heldout_v: [1.5, 1.8, 2.0, 2.5, 3.1], heldout_phi: [40.0, 60.0, 75.0, 90.0], heldout_trials: 20}
+  surfaces: {n_v: 11, n_phi: 9, trials: 20, seed: 0, angles: [90, 105, 120, 135, 150, 165, 180], leg_search: data/studies/leg_search/results.parquet}

@@ -12,7 +12,10 @@ Which policies ship (the paper profile's choices, ``make reproduce PROFILE=paper
 * ``paper``: the ``paper`` train config under the ``paper`` preset, the seed with the highest mean
   reward over its last 500 episodes;
 * ``authors_gazebo``: the same train config under the ``authors_gazebo`` preset, chosen the same way;
-* ``no_dr``: the ``no_dr`` train config (domain randomization off), for the robustness study.
+* ``no_dr``: the ``no_dr`` train config (domain randomization off), for the robustness study;
+* ``surfaces``: the ``surfaces_quick`` train config (each episode's surface drawn from 90-180 deg,
+  docs/reference.md §3.1), chosen the same way among its seeds; trained by hand (its record says
+  how), not by the paper profile, for notebook 13.
 
 A policy trained by other code may not be the one the current code would train: loading one whose
 recorded code digest (of the learn layer and below, the digest that keys training runs) differs
@@ -33,7 +36,7 @@ from invland_lib.provenance import code_digest, sha256_file, write_json_atomic
 #: Where the shipped policies live, one folder per name.
 PRETRAINED_DIR = Path(__file__).resolve().parent / "pretrained"
 #: The names a spec may give after ``pretrained:``; plain ``pretrained`` is the first.
-PRETRAINED_NAMES = ("paper", "authors_gazebo", "no_dr")
+PRETRAINED_NAMES = ("paper", "authors_gazebo", "no_dr", "surfaces")
 PREFIX = "pretrained"
 POLICY_FILE, RECORD_FILE = "policy.zip", "provenance.json"
 

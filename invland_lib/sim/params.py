@@ -127,6 +127,35 @@ GEAR_PRESETS: dict[str, GearPreset] = {
 }
 
 
+#: The continuous landing-gear design space of the leg search (docs/reference.md §1.1, which gives
+#: the reasons): (low, high) of each design parameter. The six presets sit inside it.
+LEG_DESIGN_BOUNDS: dict[str, tuple[float, float]] = {
+    "leg_angle_deg": (0.0, 60.0),
+    "leg_length_m": (SHORT_LEG_M, LONG_LEG_M),
+    "hip_stiffness_nm_per_rad": (0.02, 0.32),
+}
+
+
+def leg_design(leg_angle_deg: float, leg_length_m: float, name: str = "design") -> GearPreset:
+    """A gear anywhere in :data:`LEG_DESIGN_BOUNDS` (angle and length; the stiffness is a
+    :class:`RobotParams` field). Outside the bounds is a ValueError naming the parameter."""
+    check_leg_design({"leg_angle_deg": leg_angle_deg, "leg_length_m": leg_length_m})
+    return GearPreset(name, float(leg_angle_deg), float(leg_length_m))
+
+
+def check_leg_design(design: dict[str, float]) -> dict[str, float]:
+    """``design`` (a subset of :data:`LEG_DESIGN_BOUNDS`' keys -> values) checked against the bounds."""
+    out = {}
+    for key, value in design.items():
+        if key not in LEG_DESIGN_BOUNDS:
+            raise ValueError(f"unknown leg design parameter {key!r}; known: {sorted(LEG_DESIGN_BOUNDS)}")
+        lo, hi = LEG_DESIGN_BOUNDS[key]
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not lo <= value <= hi:
+            raise ValueError(f"{key} must be a number in [{lo:g}, {hi:g}] (docs/reference.md §1.1), got {value!r}")
+        out[key] = float(value)
+    return out
+
+
 def gear_preset(name: str) -> GearPreset:
     """Look up a gear preset by name (NL, NS, WL, WS, XNL, XNS)."""
     try:

@@ -21,6 +21,11 @@ NOTEBOOK_INPUTS = {
         tables("seed_trends.parquet"),
     ],
     "12_engines": [f"{RUNS}/authors_gazebo.chosen.json"],
+    "13_surfaces": [
+        tables("surfaces.parquet"),
+        PROFILE["surfaces"]["leg_search"],
+        str(Path(PROFILE["surfaces"]["leg_search"]).with_name("sweep_rates.parquet")),
+    ],
     # the tables invland_lib.analysis.tables.measure_from_data reads, of each preset
     "07_summary": [tables(f"{n}.parquet") for n in pipeline.CLAIM_INPUTS]
     + [tables(f"{n}.parquet", "authors_gazebo") for n in ("reward_convergence", "landing_rates", "landing_trials")]
@@ -34,6 +39,7 @@ NOTEBOOK_CONFIG = {
     "11_leg_designs": "legs",
     "09_fidelity": "ablation",
     "12_engines": "engines",
+    "13_surfaces": "surfaces",
 }
 
 for _nb, _title, _desc in pipeline.NOTEBOOKS:
