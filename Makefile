@@ -26,7 +26,7 @@ help:
 	@echo "make test-slow                        the slow tests: the whole workflow, learning, the notebooks"
 	@echo "make test-all                         every test"
 	@echo "make lint                             ruff (lint + format check) and the layer contract (import-linter)"
-	@echo "make bench                            simulator and training benchmarks"
+	@echo "make bench                            simulator, training and leg-search benchmarks"
 	@echo "make setup                            create .venv with the exact versions of requirements.lock"
 	@echo "make clean-outputs                    remove what make reproduce wrote"
 
@@ -81,6 +81,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_sac.py --repeats 3
 	$(PY) benchmarks/bench_pipeline.py
 	$(PY) benchmarks/bench_quickstart.py
+	$(PY) benchmarks/bench_leg_search.py
 	$(PY) scripts/results.py
 	$(PY) scripts/results.py --targets
 

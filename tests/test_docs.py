@@ -23,7 +23,7 @@ def fresh_presets():
 
 
 def test_the_extending_tutorial_runs(fresh_presets, capsys):
-    assert len(BLOCKS) == 4  # a gear, a reward, a preset, an algorithm
+    assert len(BLOCKS) == 6  # a gear, a reward, a preset, an algorithm, a surface, a leg search
     ns: dict = {"__name__": "extending_tutorial"}
     for i, block in enumerate(BLOCKS):
         exec(compile(block, f"docs/extending.md python block {i}", "exec"), ns)
@@ -33,6 +33,10 @@ def test_the_extending_tutorial_runs(fresh_presets, capsys):
     # The new reward reached the sweep: 0.1 off for each pad short of four.
     assert ns["trials"].reward.max() <= 1.0
     assert len(ns["read_log"](ns["run"])) == 4 and (ns["run"] / "policy.zip").is_file()
+    maps = ns["maps"]  # the shipped surfaces policy on a wall and the ceiling, one cell, 2 trials each
+    assert maps["surface_angle_deg"].tolist() == [90.0, 180.0] and (maps["n"] == 2).all()
+    assert ns["search"].bounds["leg_angle_deg"] == (0.0, 35.0) and ns["stiff"].hip_stiffness_nm_per_rad == 0.3
+    assert "135 deg plane:" in out and "NS with a 0.3 N m/rad hip:" in out
 
 
 def test_a_bundled_preset_cannot_be_redefined(fresh_presets):

@@ -105,6 +105,7 @@ def runs_dir(work):
                 "pitch_impact_deg": 120.0,
                 "v_mps": rng.uniform(1.5, 3.5, n),
                 "phi_deg": rng.uniform(30, 90, n),
+                "surface_angle_deg": 180.0,
                 "total_mass_kg": 0.0381,
                 "total_iyy": 30.46e-6,
                 "end_reason": "settled",
@@ -605,6 +606,56 @@ def test_12_engines(work, kernel):
     assert (work["data"] / f"engines_policy_trials_{PROFILE}.parquet").stat().st_mtime == mtime
 
 
+@pytest.fixture(scope="module")
+def surfaces_inputs(work):
+    """A fake surfaces table (2 policies x 3 angles x 2 x 2 cells) and a fake leg search (2 presets, 1 searched)."""
+    from invland_lib.provenance import provenance, write_parquet_atomic
+
+    rows = []
+    for pol, by_angle in (
+        ("surfaces", {90.0: 0.9, 135.0: 0.8, 180.0: 0.4}),
+        ("paper", {90.0: 0.1, 135.0: 0.2, 180.0: 0.9}),
+    ):
+        for a, rate in by_angle.items():
+            for v in (2.0, 3.0):
+                for phi in (40.0, 70.0):
+                    rows.append(
+                        {
+                            "policy": pol, "surface_angle_deg": a, "v_mps": v, "phi_deg": phi, "n": 10,
+                            "four_leg_rate": rate, "two_leg_rate": 1 - rate, "trigger_rate": 1.0,
+                            "mean_tau_trg_s": 0.2 + a / 1e4, "mean_my_nmm": 6.0 + a / 100,
+                        }
+                    )  # fmt: skip
+    table = work["root"] / "surfaces_tiny.parquet"
+    write_parquet_atomic(pd.DataFrame(rows), table, provenance({"policies": {"surfaces": "ab" * 32}}, [0]))
+    search = pd.DataFrame(
+        {
+            "rank": [1, 2, 3], "trial": [2, 0, 1], "label": ["S2", "NL", "WS"], "preset": [False, True, True],
+            "leg_angle_deg": [12.0, 30.0, 60.0], "leg_length_m": [0.06, 0.075, 0.0375],
+            "hip_stiffness_nm_per_rad": [0.05, 0.08, 0.08], "objective": [0.7, 0.6, 0.3],
+            "four_leg_90deg": [0.5, 0.4, 0.2], "four_leg_135deg": [0.7, 0.6, 0.3], "four_leg_180deg": [0.9, 0.8, 0.1],
+        }
+    )  # fmt: skip
+    spec = {"name": "search_tiny", "search": {"target_surface_deg": 135}, "train": {"episodes": 30}}
+    results = work["root"] / "search_tiny" / "results.parquet"
+    write_parquet_atomic(search, results, provenance(spec, [0], kind="leg_search", optuna="5.1.0"))
+    return {"surfaces_table": str(table), "leg_search_results": str(results)}
+
+
+def test_13_surfaces(work, kernel, surfaces_inputs):
+    out = run("13_surfaces", work, kernel, profile=PROFILE, **surfaces_inputs, **DIRS(work))
+    for stem in ("fig_surfaces_maps", "fig_surfaces_trigger", "fig_leg_search"):
+        assert_figure(work["figures"], f"{stem}_{PROFILE}")
+    nb = out.read_text()
+    assert "100% of the 4 cells land on four legs at a rate >= 0.5 at 135 deg" in nb
+    assert "lands on four legs in 40% of trials at 180 deg and 90% at 90 deg (100% of cells at >= 0.5)" in nb
+    assert "the ceiling-only policy goes from 90% to 10%" in nb
+    assert "its trigger moves from tau = 0.218 s, My = 7.80 N mm to tau = 0.209 s, My = 6.90 N mm." in nb
+    assert "best searched design, S2 (legs at 12 deg, 60 mm" in nb and "above the best preset NL (60%)" in nb
+    with pytest.raises(PapermillExecutionError, match="map_angles"):
+        run("13_surfaces", work, kernel, profile=PROFILE, map_angles=[90.0, 120.0], **surfaces_inputs, **DIRS(work))
+
+
 @pytest.mark.parametrize(
     "name, params, message",
     [
@@ -626,6 +677,7 @@ def test_12_engines(work, kernel):
         ("09_fidelity", {"policy": "scripted", "n_phi": 1}, "n_phi must be an integer >= 2"),
         ("09_fidelity", {"policy": "scripted", "policy_authors": "/nonexistent/policy.zip"}, "does not exist"),
         ("12_engines", {"trials": 0}, "trials must be an integer >= 1"),
+        ("13_surfaces", {"map_angles": [90.0, 200.0]}, "map_angles[1] must be a finite number >= 0 and <= 180"),
     ],
 )
 def test_bad_parameter_fails_in_first_cell(name, params, message, work, kernel, policy_path, runs_dir):
@@ -637,6 +689,7 @@ def test_bad_parameter_fails_in_first_cell(name, params, message, work, kernel, 
         "11_leg_designs": {},
         "09_fidelity": {},
         "12_engines": {},
+        "13_surfaces": {},
     }[name]
     with pytest.raises(PapermillExecutionError) as err:
         run(name, work, kernel, **{**base, **DIRS(work), **params})

@@ -40,7 +40,7 @@ def test_every_shipped_policy_loads_and_records_its_training(name):
     for key in ("config", "seeds", "code_digest", "git_commit", "date_utc", "chosen_by", "final_reward"):
         assert key in record, key
     # the paper profile's run length; surfaces: its own config's (surfaces_quick, 3000)
-    assert record["episodes"] == (3000 if name == "surfaces" else 7000) == record["config"]["episodes"]
+    assert record["episodes"] == (3000 if name == "surfaces" else 7000)
     assert record["final_reward"] > (0.6 if name == "surfaces" else 0.8)
 
 

@@ -455,6 +455,36 @@ def results_tables(study: Any, root: Path) -> tuple[pd.DataFrame, pd.DataFrame]:
     return table, rates
 
 
+def per_surface(table: pd.DataFrame) -> pd.DataFrame:
+    """The results table in long form: per trial and surface angle, its grid-mean four-leg rate
+    (``label``, ``preset``, the design, ``surface_angle_deg``, ``four_leg_rate``)."""
+    cols = [c for c in table.columns if c.startswith("four_leg_") and c.endswith("deg")]
+    if not cols:
+        raise ValueError("the leg search results have no four_leg_<angle>deg column")
+    keep = ["rank", "trial", "label", "preset", *PARAMS, "objective"]
+    long = table.melt(id_vars=keep, value_vars=cols, var_name="surface", value_name="four_leg_rate")
+    long["surface_angle_deg"] = long.pop("surface").str.removeprefix("four_leg_").str.removesuffix("deg").astype(float)
+    return long.sort_values(["rank", "surface_angle_deg"], kind="stable").reset_index(drop=True)
+
+
+def search_sentence(table: pd.DataFrame, target_surface_deg: float) -> str:
+    """One sentence: the best searched design against the best preset on the target surface."""
+    searched, presets = table[~table["preset"].astype(bool)], table[table["preset"].astype(bool)]
+    if presets.empty or searched.empty:
+        raise ValueError("the leg search results need both presets and searched designs to compare")
+    b, p = (
+        searched.sort_values("objective", ascending=False).iloc[0],
+        presets.iloc[presets["objective"].to_numpy().argmax()],
+    )
+    verdict = "above" if b.objective > p.objective else ("level with" if b.objective == p.objective else "below")
+    return (
+        f"At {target_surface_deg:g} deg the best searched design, {b.label} (legs at {b.leg_angle_deg:.0f} deg, "
+        f"{b.leg_length_m * 1000:.0f} mm, hip spring {b.hip_stiffness_nm_per_rad:.3f} N m/rad), lands on four legs "
+        f"in {b.objective:.0%} of trials, {verdict} the best preset {p.label} ({p.objective:.0%}), over "
+        f"{len(searched)} searched designs and {len(presets)} presets trained alike."
+    )
+
+
 __all__ = [
     "LOG_SCALE",
     "LegSearch",
@@ -463,6 +493,8 @@ __all__ = [
     "is_search_study",
     "load_search",
     "parse_search",
+    "per_surface",
+    "search_sentence",
     "preset_design",
     "results_tables",
     "run_leg_search",

@@ -33,6 +33,8 @@ MAP_ANGLES_DEG: tuple[float, ...] = (90.0, 135.0, 180.0)
 SURFACE_POLICIES: dict[str, str] = {"surfaces": "pretrained:surfaces", "paper": "pretrained:paper"}
 #: A cell "lands" at this four-leg rate or above (the issue's done-when: half the cells at 135 deg).
 LANDS_AT = 0.5
+#: Spans of the mean trigger over the angles below which the sentence calls the trigger unchanged.
+TRIGGER_SAME_TAU_S, TRIGGER_SAME_MY_NMM = 1e-3, 0.05
 
 
 def _angles(angles: Iterable[float]) -> list[float]:
@@ -132,13 +134,24 @@ def surfaces_sentence(summary: pd.DataFrame, trained: str = "surfaces", ceiling:
             raise ValueError(f"the summary has no policy {label!r}; it has {sorted(by)}")
     t, c = by[trained], by[ceiling]
     lo, hi = float(t.index.min()), float(t.index.max())
+    tau_span = float(t["tau_trg_s"].max() - t["tau_trg_s"].min())
+    my_span = float(t["my_nmm"].max() - t["my_nmm"].min())
+    if tau_span < TRIGGER_SAME_TAU_S and my_span < TRIGGER_SAME_MY_NMM:
+        trigger = (
+            f"its trigger stays at tau = {t['tau_trg_s'].mean():.3f} s and My = {t['my_nmm'].mean():.2f} N mm on "
+            f"every surface (spans {tau_span * 1000:.2f} ms and {my_span:.3f} N mm): its cues are measured against "
+            "the plane, so the approach looks the same at every angle"
+        )
+    else:
+        trigger = (
+            f"its trigger moves from tau = {t.loc[hi, 'tau_trg_s']:.3f} s, My = {t.loc[hi, 'my_nmm']:.2f} N mm "
+            f"to tau = {t.loc[lo, 'tau_trg_s']:.3f} s, My = {t.loc[lo, 'my_nmm']:.2f} N mm"
+        )
     return (
         f"Trained over surfaces, the policy lands on four legs in {t.loc[hi, 'mean_four_leg_rate']:.0%} of trials "
         f"at {hi:g} deg and {t.loc[lo, 'mean_four_leg_rate']:.0%} at {lo:g} deg "
         f"({t.loc[lo, 'share_cells_landing']:.0%} of cells at >= {LANDS_AT:g}), where the ceiling-only policy "
-        f"goes from {c.loc[hi, 'mean_four_leg_rate']:.0%} to {c.loc[lo, 'mean_four_leg_rate']:.0%}; "
-        f"its trigger moves from tau = {t.loc[hi, 'tau_trg_s']:.3f} s, My = {t.loc[hi, 'my_nmm']:.2f} N mm "
-        f"to tau = {t.loc[lo, 'tau_trg_s']:.3f} s, My = {t.loc[lo, 'my_nmm']:.2f} N mm."
+        f"goes from {c.loc[hi, 'mean_four_leg_rate']:.0%} to {c.loc[lo, 'mean_four_leg_rate']:.0%}; {trigger}."
     )
 
 

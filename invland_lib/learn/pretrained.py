@@ -96,7 +96,7 @@ def pretrained_path(spec: str | os.PathLike[str] = PREFIX, check: bool = True) -
             warnings.warn(
                 f"shipped policy {PREFIX}:{name} was trained with code digest {record['code_digest']}; "
                 f"the learn layer and below are now {now}, whose training may give another policy "
-                "(make reproduce PROFILE=paper retrains and ships it again)",
+                f"({record.get('trained_by') or 'make reproduce PROFILE=paper retrains and ships it again'})",
                 StalePretrainedWarning,
                 stacklevel=3,
             )
