@@ -677,7 +677,7 @@ def test_13_surfaces(work, kernel, surfaces_inputs):
         ("09_fidelity", {"policy": "scripted", "n_phi": 1}, "n_phi must be an integer >= 2"),
         ("09_fidelity", {"policy": "scripted", "policy_authors": "/nonexistent/policy.zip"}, "does not exist"),
         ("12_engines", {"trials": 0}, "trials must be an integer >= 1"),
-        ("13_surfaces", {"map_angles": [90.0, 200.0]}, "map_angles[1] must be a finite number >= 0 and <= 180"),
+        ("13_surfaces", {"surfaces_table": "/nonexistent/s.parquet"}, "surfaces_table '/nonexistent/s.parquet' does"),
     ],
 )
 def test_bad_parameter_fails_in_first_cell(name, params, message, work, kernel, policy_path, runs_dir):
