@@ -29,7 +29,7 @@ def tiny_config():
 
 
 def test_train_configs_load_with_the_authors_sac_settings():
-    assert train_config_names() == ["no_dr", "paper", "quick", "sb3_defaults"]
+    assert train_config_names() == ["no_dr", "paper", "quick", "sb3_defaults", "surfaces_quick"]
     for name in train_config_names():
         cfg = load_config(name)
         assert cfg.sac["gamma"] == 0.999
@@ -40,6 +40,7 @@ def test_train_configs_load_with_the_authors_sac_settings():
     assert load_config("paper").seeds == [0, 1, 2, 3, 4]
     assert load_config("sb3_defaults").algo == "sac"
     assert load_config("no_dr").env["domain_randomization"] is False
+    assert load_config("surfaces_quick").env["surface_angle_range_deg"] == [90.0, 180.0]
 
 
 def test_unknown_keys_and_bad_values_are_named(tmp_path):
