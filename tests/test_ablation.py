@@ -32,7 +32,7 @@ def test_factors_cover_exactly_the_preset_differences():
     assert union == expected == set(A.preset_differences())
     # No key is in two factors, and the values are the presets' own.
     assert sum(len(kv) for kv in A.FACTORS.values()) == len(union)
-    assert A.FACTORS["approach"] == {"approach": ("constant_velocity", "velocity_hold"), "tau0_s": (0.4, 0.5)}
+    assert A.FACTORS["approach"] == {"approach": ("constant_velocity", "gtc"), "tau0_s": (0.4, 0.5)}
     assert A.FACTORS["policy sampled"] == {"policy_mode": ("mean", "sampled")}
     assert A.FACTORS["contact"]["hip_axis_rotation_rad"] == (0.0, 0.786)
 
@@ -66,13 +66,16 @@ def test_variants_design():
     assert by["paper + landing classes"].simulation_key() == by["paper"].simulation_key()
     assert by["authors_gazebo - landing classes"].simulation_key() == by["authors_gazebo"].simulation_key()
     assert len({v.simulation_key() for v in A.variants()}) == len(names) - 2
-    # The inferred pitch, added to each preset: 1.02 deg at phi = 30 on both, nothing else changed.
-    assert A.SENSITIVITIES == {"approach pitch": {"approach_pitch_deg": 1.02}}
+    # The inferred pitch, added to each preset: 1.02 deg at phi = 30 on both, with the velocity hold it was fitted with.
+    assert A.SENSITIVITIES == {"approach pitch": {"approach": "velocity_hold", "approach_pitch_deg": 1.02}}
     assert names[-2:] == ["paper + approach pitch", "authors_gazebo + approach pitch"]
     for preset, base in (("paper", paper), ("authors_gazebo", authors)):
         sens = by[f"{preset} + approach pitch"]
         assert sens.kind == A.SENSITIVITY and sens.factor == "approach pitch"
-        assert {k: v for k, v in sens.settings.items() if base[k] != v} == {"approach_pitch_deg": 1.02}
+        changed = {k: v for k, v in sens.settings.items() if base[k] != v}
+        # the velocity hold is a change from the paper's constant velocity and from the authors'
+        # controller alike (docs/reference.md §10.4, §10.5)
+        assert changed == {"approach": "velocity_hold", "approach_pitch_deg": 1.02}
         assert base["approach_pitch_deg"] == 0.0
     with pytest.raises(ValueError, match=re.escape("unknown variant 'paper + nothing'")):
         A.run_ablation(ScriptedPolicy(), ([2.0], [60.0]), trials=1, names=["paper + nothing"])

@@ -20,9 +20,11 @@ from invland_lib.sim.simulator import fly_scripted
 
 REFERENCE = Path(__file__).resolve().parent / "data" / "mujoco_reference.json"
 PRESETS = ("paper", "authors_gazebo")
-# The record was made when authors_gazebo still held the inferred approach pitch; that preset has
-# since moved it to an option of its own (presets.INFERRED_OPTIONS), so the record flies it with it.
-RECORDED_OPTIONS = {"paper": {}, "authors_gazebo": inferred_option("approach pitch")}
+# The record was made when authors_gazebo still flew the velocity hold with the inferred approach
+# pitch and MuJoCo's default contacts; the preset has since moved the pitch (and that approach) to
+# an option of its own (presets.INFERRED_OPTIONS) and taken the authors' controller and the
+# ODE-calibrated contacts, so the record flies the option and the default contacts.
+RECORDED_OPTIONS = {"paper": {}, "authors_gazebo": {**inferred_option("approach pitch"), "contact": "default"}}
 
 
 def _landings() -> list[tuple[float, float, float, float, int]]:

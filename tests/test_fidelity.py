@@ -135,11 +135,13 @@ def test_velocity_hold_settles_at_the_feed_forward_deficit_over_the_gain(mass_se
 
 def test_approach_offsets_are_the_flip_state_against_the_commanded_velocity():
     """approach_offsets: vz and vx at a scripted flip minus V sin(phi) and V cos(phi), the sweep
-    launch of the preset. Under authors_gazebo the sag nears the deficit over the gain (0.210 m/s)
-    and vx is held (no x loop, level: no vx excess); the inferred approach pitch, an option on top,
-    builds the excess at phi = 30; under paper the approach holds the velocity."""
+    launch of the preset. Under authors_gazebo (the authors' controller, §10.5) the sag is the
+    deficit plus the saturating integral over the gain (0.21-0.28 m/s) and the x integral pulls vx
+    back a few mm/s at phi = 30 (none at 90); the inferred approach pitch, an option flown with the
+    plain velocity hold, builds the excess at phi = 30; under paper the approach holds the velocity."""
     table = approach_offsets(v_values=(2.0,), phi_values=(30.0, 90.0), seeds=2)
-    assert table.vx_offset_mps.abs().max() < 1e-12, table  # the preset flies level
+    assert table[table.phi_deg == 90.0].vx_offset_mps.abs().max() < 1e-12, table
+    assert table[table.phi_deg == 30.0].vx_offset_mps.between(-0.01, -0.002).all(), table
     assert list(table.columns) == APPROACH_COLUMNS and len(table) == 4
     env = InvertedLandingEnv(
         preset="authors_gazebo", domain_randomization=False, **sweep_preset("authors_gazebo")["env"]
@@ -148,14 +150,14 @@ def test_approach_offsets_are_the_flip_state_against_the_commanded_velocity():
     row = table[(table.phi_deg == 30.0) & (table.seed == 1)].iloc[0]
     assert row.vz_offset_mps == o.vz_trg_mps - 2.0 * math.sin(math.radians(30.0))
     assert row.t_trigger_s == o.t_trigger_s
-    assert (-table.vz_offset_mps).between(0.19, 0.215).all(), table
+    assert (-table.vz_offset_mps).between(0.24, 0.29).all(), table
     # vx with the pitch option: its excess (test_approach_pitch_builds_the_authors_vx_excess), none at 90.
     pitched = approach_offsets(
         v_values=(2.0,), phi_values=(30.0, 90.0), seeds=2, options=inferred_option("approach pitch")
     )
     assert pitched[pitched.phi_deg == 90.0].vx_offset_mps.abs().max() < 1e-12
     assert pitched[pitched.phi_deg == 30.0].vx_offset_mps.between(0.04, 0.07).all(), pitched
-    assert np.allclose(pitched.vz_offset_mps, table.vz_offset_mps, atol=0.01)
+    assert (-pitched.vz_offset_mps).between(0.19, 0.215).all(), pitched  # the deficit over the gain alone
     paper = approach_offsets(v_values=(2.0,), phi_values=(30.0,), seeds=2, preset="paper")
     assert paper.vz_offset_mps.abs().max() < 1e-4
     with pytest.raises(ValueError, match="seeds must be an integer >= 1"):
@@ -176,15 +178,16 @@ def test_the_authors_approach_offsets_are_those_of_the_reference_document():
 
 def test_approach_by_phi_sets_ours_beside_the_authors_and_says_whether_the_trend_holds():
     """docs/reference.md §10.1: -0.24, -0.19 and -0.14 m/s at phi 30, 45, 90 (none at 60). Our sag
-    barely changes with phi, so the sentence says the trend is not reproduced; a table with the
-    authors' own trend reads as reproduced."""
+    (the authors' controller, §10.5) grows by about 0.03 m/s from phi = 90 to 30, less than their
+    0.10, so the sentence says the trend is not reproduced; a table with the authors' own trend
+    reads as reproduced."""
     table = approach_offsets(v_values=(1.5, 3.5), phi_values=(30.0, 60.0, 90.0), seeds=1)
     by = approach_by_phi(table).set_index("phi_deg")
     assert by.loc[30.0, "authors_vz_offset_mps"] == -0.24 and by.loc[90.0, "authors_vz_offset_mps"] == -0.14
     assert math.isnan(by.loc[60.0, "authors_vz_offset_mps"]) and by.loc[30.0, "authors_vx_offset_mps"] == 0.06
     assert by.loc[30.0, "vz_offset_mps"] == pytest.approx(table[table.phi_deg == 30.0].vz_offset_mps.mean())
     growth = by.loc[90.0, "vz_offset_mps"] - by.loc[30.0, "vz_offset_mps"]
-    assert 0.0 < growth < 0.03  # the sag grows a little towards shallow phi (a longer approach)
+    assert 0.02 < growth < 0.05  # the sag grows towards shallow phi (a longer approach: more integral)
     text = describe_approach(table)
     assert f"the authors' sag grows by 0.10 m/s and ours by {growth:.2f}" in text
     assert "the trend with the angle is not reproduced" in text
@@ -231,11 +234,11 @@ def test_approach_figure_draws_vz_and_vx_beside_the_authors():
 @pytest.mark.parametrize("phi", [30.0, 90.0])
 @pytest.mark.parametrize("v", [2.0, 3.0])
 def test_authors_approach_sags_within_the_published_range(v, phi):
-    """docs/reference.md §10.1: vz at the flip 0.07-0.30 m/s below V sin(phi), about 0.14-0.27 by phi."""
+    """docs/reference.md §10.1: vz at the flip 0.07-0.30 m/s below V sin(phi) over the authors' grid."""
     env = InvertedLandingEnv(preset="authors_gazebo", condition=(v, phi), domain_randomization=False, tau0_s=0.5)
     info, _ = run_episode(env, SCRIPTED, seed=0)
     sag = v * math.sin(math.radians(phi)) - info["vz_trg_mps"]
-    assert 0.14 <= sag <= 0.27
+    assert 0.07 <= sag <= 0.30
     # The paper's approach holds the launch velocity exactly.
     paper = InvertedLandingEnv(condition=(v, phi), domain_randomization=False)
     assert run_episode(paper, SCRIPTED, seed=0)[0]["vz_trg_mps"] == pytest.approx(
@@ -248,7 +251,7 @@ AUTHORS_READ = {
     "reward_variant": "§6",
     "tau_gate_s": "§9.1",
     "observation_age": "§10.3",
-    "approach": "§10.1",
+    "approach": "§10.5",
     "motor_cut_clock": "§10.3",
     "mass_properties": "§10.2",
     "sensing_frame": "§10.3",
@@ -257,6 +260,7 @@ AUTHORS_READ = {
     "pad_friction": "§11",
     "large_pad": "§11.3",
     "hip_axis_rotation_rad": "§11",
+    "contact": "§11.4",  # matched to the ODE engine, not to a result
 }
 
 
@@ -266,8 +270,8 @@ def test_authors_gazebo_holds_read_values_only_and_flies_level():
     assert set(PRESETS["authors_gazebo"]) == set(AUTHORS_READ)
     assert resolved_options("authors_gazebo")["approach_pitch_deg"] == 0.0
     assert set(INFERRED_OPTIONS) == {"approach pitch"}
-    for kv in INFERRED_OPTIONS.values():
-        assert not set(kv) & set(PRESETS["authors_gazebo"]) and not set(kv) & set(PRESETS["paper"])
+    # the inferred value itself is in no preset (the option also names the approach it was fitted with)
+    assert "approach_pitch_deg" not in PRESETS["authors_gazebo"] and "approach_pitch_deg" not in PRESETS["paper"]
     env = InvertedLandingEnv(preset="authors_gazebo", condition=(2.0, 30.0), domain_randomization=False)
     env.reset(seed=0)
     assert env.sim.pitch_deg == 0.0
@@ -312,7 +316,8 @@ def test_approach_pitch_builds_the_authors_vx_excess():
     from invland_lib.sim.params import APPROACH_PITCH_AT_30_DEG, APPROACH_TIME_AT_30_S
 
     option = inferred_option("approach pitch")
-    assert option == {"approach_pitch_deg": APPROACH_PITCH_AT_30_DEG} and APPROACH_PITCH_AT_30_DEG == 1.02
+    assert option == {"approach": "velocity_hold", "approach_pitch_deg": APPROACH_PITCH_AT_30_DEG}
+    assert APPROACH_PITCH_AT_30_DEG == 1.02
     world = WorldParams(**option)
     assert math.degrees(world.approach_pitch_rad(30.0)) == pytest.approx(1.02, abs=1e-12)
     assert math.degrees(world.approach_pitch_rad(60.0)) == pytest.approx(1.02 / math.sqrt(3.0), abs=1e-12)
@@ -527,7 +532,7 @@ def test_gym_make_with_a_preset_and_overrides():
     json.dumps(rec)  # provenance-ready
     over = gym.make("invland/InvertedLanding-v0", preset="authors_gazebo", sensing_frame="world", tau_gate_s=None)
     assert over.unwrapped.sim.robot.sensing_frame == "world" and over.unwrapped.tau_gate_s is None
-    assert over.unwrapped.sim.world.approach == "velocity_hold"
+    assert over.unwrapped.sim.world.approach == "gtc"
     paper = InvertedLandingEnv().options_record()
     assert {k: paper[k] for k in DEFAULTS} == DEFAULTS  # paper = the defaults, random phase included
     with pytest.raises(ValueError, match=r"unknown preset 'gazebo'; known presets: \['authors_gazebo', 'paper'\]"):
@@ -582,7 +587,7 @@ def test_sweep_tables_record_preset_policy_mode_and_both_classes(tmp_path):
     )
     config = read_parquet_provenance(tmp_path / "r.parquet")["config"]
     assert config["preset"] == "authors_gazebo" and config["policy_mode"] == "fixed"  # scripted: no Gaussian
-    assert config["env_options"]["tau0_s"] == 0.5 and config["env_options"]["approach"] == "velocity_hold"
+    assert config["env_options"]["tau0_s"] == 0.5 and config["env_options"]["approach"] == "gtc"
     assert set(trials.policy_mode) == {"fixed"} and rates.loc[0, "policy_mode"] == "fixed"
     for col in ("four_leg_rate", "four_leg_rate_paper", "four_leg_rate_authors", "two_leg_rate_authors"):
         assert col in rates.columns
@@ -648,7 +653,7 @@ def test_training_config_preset_key(tmp_path):
     cfg = load_config(path)
     assert cfg.preset == "authors_gazebo"
     env = make_env(cfg)
-    assert env.preset == "authors_gazebo" and env.sim.world.approach == "velocity_hold"
+    assert env.preset == "authors_gazebo" and env.sim.world.approach == "gtc"
     assert not env.sim.randomization.enabled
     path.write_text("name: t\npreset: gazebo\n")
     with pytest.raises(ConfigError, match="preset must be one of"):
@@ -683,7 +688,7 @@ def test_cli_train_with_a_preset_records_the_options(tmp_path):
     assert prov["config"]["preset"] == "authors_gazebo"
     opts = prov["env_options"]
     assert opts["preset"] == "authors_gazebo" and opts["mass_properties"] == "authors_gazebo"
-    assert opts["approach"] == "velocity_hold" and opts["tau0_s"] == 0.4  # training launches at 0.4 s
+    assert opts["approach"] == "gtc" and opts["tau0_s"] == 0.4  # training launches at 0.4 s
     assert read_parquet_provenance(out / "episodes.parquet")["env_options"]["sensing_frame"] == "body"
     # The run directory now belongs to that preset: another one is refused, naming the key.
     assert main([*argv, "--preset", "paper"]) == 2

@@ -81,7 +81,7 @@ FACTOR_KEYS: dict[str, tuple[str, ...]] = {
     "mass": ("mass_properties",),  # §10.2
     "sensing frame": ("sensing_frame",),  # §10.3
     "landing classes": ("landing_class",),  # §9.2
-    "contact": ("ceiling_friction", "pad_friction", "large_pad", "hip_axis_rotation_rad"),  # §11
+    "contact": ("ceiling_friction", "pad_friction", "large_pad", "hip_axis_rotation_rad", "contact"),  # §11, §11.4
     "gate and reward": ("tau_gate_s", "reward_variant"),  # §5, §6, §9.1
 }
 

@@ -114,13 +114,15 @@ class InvertedLandingEnv(gym.Env):
       1 ms steps in [0, 10 ms), drawn from the episode's seed) or fixed in s (0 = phase-locked)
       (§10.3). ``observation_age``: age of the sensor sample a decision acts on, 0 (default),
       ``"random"`` (0-9 ms, per episode) or fixed in s (§10.3).
-    * ``approach``: ``"constant_velocity"`` (thrust = weight) or ``"velocity_hold"``: a controller
+    * ``approach``: ``"constant_velocity"`` (thrust = weight), ``"velocity_hold"``: a controller
       with feed-forward mass ``approach_ctrl_mass_kg`` (34.3 g) and z velocity gain
       ``approach_vz_gain_n_per_mps`` (0.35 N per m/s); a robot heavier than the controller thinks
-      sags below its launch Vz by (m - m_ctrl) g / gain (§10.1). ``approach_pitch_deg``: the
-      nose-down pitch held from the launch to the trigger, in deg at phi = 30 and scaled by
-      cos(phi) / cos(30 deg); 0 (level) by default, ``APPROACH_PITCH_AT_30_DEG`` under
-      ``authors_gazebo`` (inferred from the authors' vx excess, §10.3, §10.4). Thrust along the
+      sags below its launch Vz by (m - m_ctrl) g / gain (§10.1), or ``"gtc"`` (``authors_gazebo``):
+      the authors' geometric tracking controller with the same mass and gain, its x velocity loop,
+      its position integral toward the origin and its attitude law (§10.5). ``approach_pitch_deg``:
+      the nose-down pitch at the launch (held to the trigger by the velocity hold), in deg at phi = 30
+      and scaled by cos(phi) / cos(30 deg); 0 (level) by default, ``APPROACH_PITCH_AT_30_DEG`` in the
+      inferred option "approach pitch" (from the authors' vx excess, §10.3, §10.4). Thrust along the
       tilted body z builds a vx excess of about g tan(pitch) per second, and with
       ``sensing_frame="body"`` the pitch changes the cues.
     * ``motor_cut_clock``: ``"step"`` or ``"decision"`` (the 90-degree cut seen only at the 100 Hz

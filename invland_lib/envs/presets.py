@@ -16,7 +16,8 @@ the top, and §9-§11), each difference is its own keyword of
 A value this bundle inferred rather than read is an option of its own in :data:`INFERRED_OPTIONS`,
 off in every preset, and is reported as a sensitivity (``invland_lib.analysis.ablation``): the
 approach pitch, fitted to the authors' vx excess with a time measured in this simulator and scaled
-by cos(phi), a choice of this bundle (docs/reference.md §10.4).
+by cos(phi), a choice of this bundle (docs/reference.md §10.4), flown with the plain velocity hold
+it was fitted with in place of the authors' controller (§10.5).
 
 A preset is data: a dict of environment keywords. :func:`preset_kwargs` resolves a name and
 applies overrides on top; the environment's ``preset=`` keyword does the same, with any keyword
@@ -47,7 +48,7 @@ DEFAULTS: dict[str, Any] = {
     "decision_phase": "random",  # docs/reference.md §10.3
     "observation_age": 0.0,  # the cue of the state now
     "approach": "constant_velocity",  # docs/reference.md §3
-    "approach_ctrl_mass_kg": APPROACH_CTRL_MASS_KG,  # used by approach="velocity_hold" only
+    "approach_ctrl_mass_kg": APPROACH_CTRL_MASS_KG,  # used by approach="velocity_hold" and "gtc" only
     "approach_vz_gain_n_per_mps": APPROACH_VZ_GAIN_N_PER_MPS,
     "approach_pitch_deg": 0.0,  # level (docs/reference.md §3)
     "motor_cut_clock": "step",  # the 90-degree cut seen at the physics step it happens
@@ -68,9 +69,10 @@ PRESETS: dict[str, dict[str, Any]] = {
         "reward_variant": "authors_code",  # their leg table (docs/reference.md §6)
         "tau_gate_s": 0.4,  # the firmware's gate on tau (docs/reference.md §5, §9.1)
         "observation_age": "random",  # 0-10 ms old sensor sample (docs/reference.md §10.3)
-        # Their controller's 34.3 g mass default and 0.35 N per m/s z gain, read from their code;
-        # that it ran with the default (the sag's cause) is the inferred part (§10.1).
-        "approach": "velocity_hold",
+        # Their geometric tracking controller in velocity mode, with the gains their simulation
+        # loaded and its integral term (§10.5), and its 34.3 g mass default; that it ran with the
+        # default (the sag's cause) is the inferred part (§10.1).
+        "approach": "gtc",
         "motor_cut_clock": "decision",  # the cut-off read the 100 Hz attitude (§10.3)
         "mass_properties": "authors_gazebo",  # about 41.8 g, Iyy 42.4e-6, CoM 3.7 mm low (§10.2)
         "sensing_frame": "body",  # the sensor plugin's body-frame velocities (§10.3)
@@ -83,6 +85,9 @@ PRESETS: dict[str, dict[str, Any]] = {
         # One pad's collision sphere has a 4 mm radius: pad 1, the front-left one (+x, +y) (§11.3).
         "large_pad": "fl",
         "hip_axis_rotation_rad": 0.786,  # the turned universal-joint frame (§11)
+        # MuJoCo's contact settings chosen to agree landing by landing with the ODE engine set up as
+        # their Gazebo world (§11.4; the search's objective is agreement with ODE, never a result).
+        "contact": "ode_calibrated",
     },
 }
 DEFAULT_PRESET = "paper"
@@ -90,8 +95,9 @@ DEFAULT_PRESET = "paper"
 #: Values this bundle inferred, not read (module docstring): option name -> environment keywords.
 #: None is in any preset; each is a sensitivity of its own (docs/reference.md §10.4).
 INFERRED_OPTIONS: dict[str, dict[str, Any]] = {
-    # Nose-down on the approach, 1.02 deg at phi = 30 times cos(phi) / cos(30 deg) (§10.3, §10.4).
-    "approach pitch": {"approach_pitch_deg": APPROACH_PITCH_AT_30_DEG},
+    # The earlier model of the approach (§10.4): the velocity hold without the controller's integral
+    # and attitude law, launched nose-down by 1.02 deg at phi = 30 times cos(phi) / cos(30 deg).
+    "approach pitch": {"approach": "velocity_hold", "approach_pitch_deg": APPROACH_PITCH_AT_30_DEG},
 }
 
 # Evaluation settings per preset (module docstring): the policy mode of sweeps, environment

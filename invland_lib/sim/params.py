@@ -39,6 +39,25 @@ MASS_PROPERTIES: dict[str, dict[str, Any]] = {
 # feed-forward (a parameter that was never set, so its 34.3 g default) and its z velocity gain.
 APPROACH_CTRL_MASS_KG = 0.0343
 APPROACH_VZ_GAIN_N_PER_MPS = 0.35
+
+
+@dataclass(frozen=True)
+class GtcGains:
+    """Gains of the authors' geometric tracking controller as their simulation loaded them
+    (docs/reference.md §10.5): the velocity (kd, N per m/s) and integral (ki, N per m s) gains and
+    the integral's clamp (m s), in the plane (xy) and vertically (z); the attitude gains about
+    the pitch axis (kr_y, N m per rad; komega_y, N m s per rad)."""
+
+    kd_xy: float = 0.35
+    kd_z: float = APPROACH_VZ_GAIN_N_PER_MPS
+    ki_xy: float = 0.07
+    ki_z: float = 0.1
+    i_limit_xy: float = 0.3
+    i_limit_z: float = 0.25
+    kr_y: float = 0.004
+    komega_y: float = 0.0017
+
+
 # The approach pitch (docs/reference.md §10.3, inferred): the authors' robot reached the flip with
 # vx above V cos(phi), +0.06 m/s at phi = 30 deg (§10.1), which a small nose-down tilt explains:
 # its thrust's horizontal share, g tan(theta), builds that excess over the sweeps' launch-to-flip
@@ -52,7 +71,7 @@ APPROACH_PITCH_AT_30_DEG = round(
 APPROACH_PITCH_MAX_DEG = 10.0  # a bound on the option, far above the reference's 1-2 deg
 
 SENSING_FRAMES = ("world", "body")
-APPROACH_MODES = ("constant_velocity", "velocity_hold")
+APPROACH_MODES = ("constant_velocity", "velocity_hold", "gtc")
 MOTOR_CUT_CLOCKS = ("step", "decision")
 
 
@@ -346,7 +365,9 @@ class WorldParams:
     # weight) or "velocity_hold" (a controller holding the launch velocity: thrust =
     # approach_ctrl_mass_kg * g + approach_vz_gain_n_per_mps * (Vz_launch - Vz), updated at each
     # 100 Hz decision; a controller mass below the real one leaves a steady sag of
-    # (m - m_ctrl) g / gain).
+    # (m - m_ctrl) g / gain) or "gtc" (the authors' geometric tracking controller in velocity mode:
+    # the velocity loop in x and z, its position integral toward the origin, thrust along body z
+    # steered by its attitude law, all with approach_ctrl_mass_kg and GtcGains; docs/reference.md §10.5).
     approach: str = "constant_velocity"
     approach_ctrl_mass_kg: float = APPROACH_CTRL_MASS_KG
     approach_vz_gain_n_per_mps: float = APPROACH_VZ_GAIN_N_PER_MPS

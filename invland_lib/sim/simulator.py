@@ -18,7 +18,9 @@ Rules (docs/reference.md §3):
   docs/reference.md §10.1), velocity (V cos phi, 0, V sin phi). With
   ``approach="constant_velocity"`` thrust balances gravity, so the approach is at constant
   velocity; with ``"velocity_hold"`` a controller holds the launch velocity with a thrust
-  feed-forward that may be short of the weight, so Vz sags (docs/reference.md §10.1).
+  feed-forward that may be short of the weight, so Vz sags (docs/reference.md §10.1); with
+  ``"gtc"`` the authors' geometric tracking controller flies it, integral term and attitude law
+  included (:mod:`invland_lib.sim.controller`, docs/reference.md §10.5).
 * decision clock (docs/reference.md §10.3): decisions fall every 10 ms from ``decision_phase``
   after the launch (``launch`` runs the approach up to the first one), and the sensor sample a
   decision acts on is ``observation_age`` old (``sensor_reading``). Both are whole physics steps,
@@ -65,14 +67,15 @@ split their ``advance`` calls. ``make bench`` measures the cost against raw step
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
+from invland_lib.sim.controller import ApproachController
 from invland_lib.sim.engines import IMPACT_PARTS, Engine, make_engine
 from invland_lib.sim.model import nominal_totals
 from invland_lib.sim.motors import Mixer, lag_time_constants
-from invland_lib.sim.params import GRAVITY, MotorParams, Randomization, RobotParams, WorldParams
+from invland_lib.sim.params import GRAVITY, GtcGains, MotorParams, Randomization, RobotParams, WorldParams
 from invland_lib.sim.surface import SurfaceFrame, check_surface_angle
 
 # Bound used to prove a stretch of steps free of the 90-degree cut (conservative on purpose).
@@ -218,6 +221,11 @@ class LandingSim:
         self._age_steps = 0
         self._sample: tuple[float, np.ndarray, np.ndarray] | None = None
         self._vz_hold = 0.0
+        # The authors' approach controller, for approach="gtc" (docs/reference.md §10.5).
+        self._gtc = ApproachController(
+            replace(GtcGains(), kd_z=self.world.approach_vz_gain_n_per_mps), self.world.approach_ctrl_mass_kg
+        )
+        self._gtc_last_s = 0.0
         # touch readings, in IMPACT_PARTS order: body, base, 4 pads, 4 leg rods
         self._sd = self.engine.touch  # a view: read each step without re-wrapping
         self._watch: tuple[int, ...] = ()  # touch sensors still worth reading (see _news)
@@ -435,7 +443,11 @@ class LandingSim:
         # velocity_hold: the motors still carry the weight they hovered with
         self.engine.reset(mass, iyy, np.array(qpos), np.array((vx, 0.0, vz)), hover)
         self._vz_hold = vz if self._on_ceiling else self._up[0] * vx + self._up[1] * vz  # world Vz
-        self._command(self._approach_thrust() if w.approach == "velocity_hold" else hover)
+        if w.approach == "gtc":
+            c, s = self._surface.cos_sin  # world from S: a turn by alpha about +y
+            self._gtc.reset(c * vx + s * vz, -s * vx + c * vz)
+            self._gtc_last_s = 0.0
+        self._command(hover if w.approach == "constant_velocity" else self._approach_thrust())
         self.mass_kg, self.iyy = mass, iyy
         dt = self._dt
         self.outcome = Outcome(
@@ -465,10 +477,20 @@ class LandingSim:
             self.advance(self._phase_steps)
 
     def _approach_thrust(self) -> np.ndarray:
-        """Rotor commands of the velocity-holding approach controller (docs/reference.md §10.1): it
-        holds the world Vz against gravity on any surface (docs/reference.md §3.1)."""
+        """Rotor commands of the approach controller: ``"velocity_hold"`` holds the world Vz against
+        gravity on any surface (docs/reference.md §10.1, §3.1); ``"gtc"`` is the authors' geometric
+        tracking controller (:mod:`invland_lib.sim.controller`, docs/reference.md §10.5), fed the
+        world position and velocity and the world pitch."""
         w = self.world
         v = self.engine.qvel
+        if w.approach == "gtc":
+            pos, vel = self._surface.to_world(self.engine.qpos, v[0:3])
+            now = float(self.engine.time)
+            out = self._gtc.update(
+                pos[0], pos[2], vel[0], vel[2], -self._world_pitch_rad(), float(v[4]), now - self._gtc_last_s
+            )
+            self._gtc_last_s = now
+            return self.mixer.mix(out.thrust_n, 0.0, out.tau_y_nm, 0.0)
         vz = v[2] if self._on_ceiling else self._up[0] * v[0] + self._up[1] * v[2]
         force = w.approach_ctrl_mass_kg * GRAVITY + w.approach_vz_gain_n_per_mps * (self._vz_hold - vz)
         return self.mixer.mix(max(float(force), 0.0))
@@ -488,7 +510,7 @@ class LandingSim:
         if self._age_steps and not o.triggered and (now - self._phase_steps + self._age_steps) % per == 0:
             self._take_sample()
         decision = (now - self._phase_steps) % per == 0
-        if decision and not o.triggered and self.world.approach == "velocity_hold":
+        if decision and not o.triggered and self.world.approach != "constant_velocity":
             self._command(self._approach_thrust())
         return decision
 
@@ -583,7 +605,7 @@ class LandingSim:
         o, w, h = self.outcome, self.world, self._h
         q, v = eng.qpos, eng.qvel
         cut_every_step = w.motor_cut_clock == "step"
-        hold = w.approach == "velocity_hold"
+        hold = w.approach != "constant_velocity"  # an approach controller runs at the ticks
         fall_vz, fall_z = w.fall_vz_mps, w.fall_height_m
         step, on_tick = eng.step, self._on_tick
         cut_free_steps, bare_run = self._cut_free_steps, self._bare_run
