@@ -257,3 +257,23 @@ def test_the_committed_calibration_loads_and_beat_the_default_on_its_set():
     prov = cal["provenance"]
     assert prov["agreement"] >= prov["default_agreement"] and prov["preset"] == "authors_gazebo"
     assert prov["n_search_trials"] >= 10 and "ODE" in prov["objective"]
+
+
+def test_trigger_by_phi_takes_medians_over_the_trials_that_triggered():
+    t = pd.DataFrame(
+        {
+            "run": ["a"] * 4 + ["b"] * 2,
+            "phi_deg": [30.0, 30.0, 30.0, 90.0, 30.0, 30.0],
+            "triggered": [True, True, False, True, False, False],
+            "tau_trg_s": [0.20, 0.24, float("nan"), 0.22, float("nan"), float("nan")],
+            "my_nmm": [7.0, 8.0, float("nan"), 6.5, float("nan"), float("nan")],
+        }
+    )
+    out = E.trigger_by_phi(t).set_index(["run", "phi_deg"])
+    assert out.loc[("a", 30.0), "triggered_share"] == pytest.approx(2 / 3)
+    assert out.loc[("a", 30.0), "tau_trg_median_s"] == pytest.approx(0.22)
+    assert out.loc[("a", 30.0), "my_median_nmm"] == pytest.approx(7.5)
+    assert out.loc[("a", 90.0), "tau_trg_median_s"] == 0.22
+    assert out.loc[("b", 30.0), "triggered_share"] == 0.0 and np.isnan(out.loc[("b", 30.0), "tau_trg_median_s"])
+    with pytest.raises(ValueError, match="lacks column 'my_nmm'"):
+        E.trigger_by_phi(t.drop(columns="my_nmm"))

@@ -218,7 +218,7 @@ def heldout_runs(preset: str = PRESET, contact: str | Mapping[str, Any] | None =
         "ode": {"engine": "ode"},
         "ode_perturbed": perturbed_ode_run(preset),
         "ode_perturbed_0.1ms": perturbed_ode_run(preset, PHYSICAL_PERTURBATION_TAU0_S),
-        "mujoco": {"engine": "mujoco"},
+        "mujoco": {"engine": "mujoco", "contact": "default"},
     }
     if contact is not None and (not isinstance(contact, str) or contact in named_contacts()):
         runs["mujoco_calibrated"] = {"engine": "mujoco", "contact": contact_record(mujoco_contact(contact))}

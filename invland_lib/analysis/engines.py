@@ -48,8 +48,12 @@ SCRIPTED_MY_RANGE_NMM = (6.0, 8.0)
 #: The quick grid of the comparison: every other V and phi of the paper's grid (11 x 9).
 QUICK_V_GRID = PAPER_V_GRID[::2]
 QUICK_PHI_GRID = PAPER_PHI_GRID[::2]
-#: The two engines as runs of :func:`fly_runs` (environment keywords on top of the preset's).
-ENGINE_RUNS: dict[str, dict[str, Any]] = {"mujoco": {"engine": "mujoco"}, "ode": {"engine": "ode"}}
+#: The two engines as runs of :func:`fly_runs` (environment keywords on top of the preset's). MuJoCo
+#: flies its default contacts here, whatever the preset's (the calibrated ones are a run of their own).
+ENGINE_RUNS: dict[str, dict[str, Any]] = {
+    "mujoco": {"engine": "mujoco", "contact": "default"},
+    "ode": {"engine": "ode"},
+}
 #: The traced conditions (V m/s, phi deg) and their flip (issue 22's probe).
 TRACE_CONDITIONS = ((1.8, 75.0), (3.0, 60.0), (2.0, 40.0))
 TRACE_TAU_S, TRACE_MY_NMM = 0.22, 7.8
@@ -234,6 +238,23 @@ def map_trends(rates: pd.DataFrame, column: str = "four_leg_rate") -> pd.DataFra
             }
         )
     return pd.DataFrame(rows)
+
+
+def trigger_by_phi(trials: pd.DataFrame) -> pd.DataFrame:
+    """Where a policy triggers: per run and flight angle, the share of trials that triggered and the
+    median tau (the policy's cue, s) and My (N mm) at the trigger over those that did (docs/reference.md
+    §12 gives the authors' deployed network's timing)."""
+    for col in ("run", "phi_deg", "triggered", "tau_trg_s", "my_nmm"):
+        if col not in trials.columns:
+            raise ValueError(f"trials table lacks column {col!r}")
+    fired = trials[trials["triggered"].astype(bool)]
+    out = (
+        fired.groupby(["run", "phi_deg"], sort=False)
+        .agg(tau_trg_median_s=("tau_trg_s", "median"), my_median_nmm=("my_nmm", "median"))
+        .reset_index()
+    )
+    share = trials.groupby(["run", "phi_deg"], sort=False)["triggered"].mean().rename("triggered_share").reset_index()
+    return share.merge(out, on=["run", "phi_deg"], how="left")
 
 
 def post_impact_traces(
