@@ -49,7 +49,10 @@ demo: $(STAMP)
 	$(VENV)/bin/invland demo
 
 # Exit code 5 is pytest's "no test was collected": a tier with nothing in it is not a failure.
-PYTEST = $(PY) -m pytest -q $(PYTEST_ARGS)
+# The tests spread over TEST_WORKERS processes (pytest-xdist; "auto": one per core), a test file
+# per process so that a file's module fixtures are built once; TEST_WORKERS=0 runs them in one.
+TEST_WORKERS ?= auto
+PYTEST = $(PY) -m pytest -q $(if $(filter 0,$(TEST_WORKERS)),,-n $(TEST_WORKERS) --dist loadfile) $(PYTEST_ARGS)
 test: $(STAMP)
 	$(PYTEST) -m "not slow" || [ $$? -eq 5 ]
 

@@ -277,3 +277,42 @@ def test_trigger_by_phi_takes_medians_over_the_trials_that_triggered():
     assert out.loc[("b", 30.0), "triggered_share"] == 0.0 and np.isnan(out.loc[("b", 30.0), "tau_trg_median_s"])
     with pytest.raises(ValueError, match="lacks column 'my_nmm'"):
         E.trigger_by_phi(t.drop(columns="my_nmm"))
+
+
+def _engines_summary() -> pd.DataFrame:
+    nan = float("nan")
+    return pd.DataFrame(
+        {
+            "run": ["mujoco", "ode", "mujoco", "ode", "mujoco"],
+            "flights": ["scripted", "scripted", "policy", "policy", "heldout_scripted"],
+            "mean": [0.48, 0.54, 0.76, 0.78, nan],
+            "slow_steep_mean": [0.23, 0.27, 0.79, 0.82, nan],
+            "spearman_v": [0.74, 0.78, 0.31, 0.22, nan],
+            "spearman_phi": [-0.24, -0.09, -0.11, -0.14, nan],
+            "n_diverged": [0.0, 0.0, 0.0, 0.0, 0.0],
+            "per_landing_agreement": [nan, nan, nan, nan, 0.9],
+            "cells_within": [nan, nan, nan, nan, 0.85],
+            "slow_steep_difference": [nan, nan, nan, nan, -0.04],
+        }
+    )
+
+
+def test_describe_engines_says_under_which_runs_the_papers_finding_appears():
+    text = E.describe_engines(_engines_summary())
+    assert "Four-leg rate, scripted: mujoco 0.48 (slow and steep 0.23, Spearman with V +0.74, with phi -0.24)" in text
+    assert "the paper's finding (V first, slow and steep lowest) appears under mujoco, ode." in text
+    # the policy's slow-steep corner lands more often than its grid: no run shows the finding
+    assert "Four-leg rate, policy: " in text and "under no run does the rate both follow V first" in text
+    assert "Held out, agreement with ODE: mujoco 0.90 of landings and 0.85 of cells within 0.15" in text
+    with pytest.raises(ValueError, match="lacks column 'flights'"):
+        E.describe_engines(_engines_summary().drop(columns="flights"))
+
+
+def test_the_report_has_an_engines_section_from_the_summary(tmp_path):
+    from invland_lib.analysis.report import render_index
+
+    page = render_index(tmp_path, [], None, None, engines_df=_engines_summary())
+    assert "<h2>Physics engines: MuJoCo against ODE</h2>" in page
+    assert page.count('<tr class="engines-row">') == 4  # the map rows; the held-out one is in the text
+    assert "<td>policy</td><td>ode</td><td>0.78</td><td>0.82</td><td>+0.22</td><td>-0.14</td><td>0</td>" in page
+    assert "Physics engines" not in render_index(tmp_path, [], None, None)

@@ -389,3 +389,39 @@ def _run_record(keywords: Mapping[str, Any], preset: str) -> dict[str, Any]:
     options = env.options_record()
     env.close()
     return json.loads(json.dumps({"keywords": dict(keywords), "env_options": options}))
+
+
+def describe_engines(summary: pd.DataFrame) -> str:
+    """A few sentences from notebook 12's summary table (``engines_summary_<profile>``): per kind of
+    flight, the grid's four-leg mean, its slow-and-steep mean and its Spearman correlations with V
+    and phi under each run, and whether any run shows the paper's finding (a rate that rises with V
+    more than it falls with phi, lowest slow and steep, docs/reference.md §8.3); then the held-out
+    agreement of each MuJoCo run with ODE beside ODE's agreement with itself."""
+    for col in ("run", "flights", "mean", "slow_steep_mean", "spearman_v", "spearman_phi"):
+        if col not in summary.columns:
+            raise ValueError(f"engines summary lacks column {col!r}")
+    parts = []
+    maps = summary[summary["mean"].notna()]
+    for flights, group in maps.groupby("flights", sort=False):
+        runs = "; ".join(
+            f"{r['run']} {r['mean']:.2f} (slow and steep {r['slow_steep_mean']:.2f}, Spearman with V "
+            f"{r['spearman_v']:+.2f}, with phi {r['spearman_phi']:+.2f})"
+            for r in group.to_dict("records")
+        )
+        velocity_first = (group["spearman_v"] > 0) & (group["spearman_v"] > -group["spearman_phi"])
+        shows = sorted(group.loc[velocity_first & (group["slow_steep_mean"] < group["mean"]), "run"])
+        finding = (
+            f"the paper's finding (V first, slow and steep lowest) appears under {', '.join(shows)}"
+            if shows
+            else "under no run does the rate both follow V first and dip slow and steep, the paper's finding"
+        )
+        parts.append(f"Four-leg rate, {flights}: {runs}; {finding}.")
+    held = summary[summary["flights"] == "heldout_scripted"].set_index("run") if "flights" in summary else None
+    if held is not None and not held.empty and "per_landing_agreement" in held.columns:
+        bits = [
+            f"{run} {r['per_landing_agreement']:.2f} of landings and {r['cells_within']:.2f} of cells within 0.15"
+            + (f" (slow-steep difference {r['slow_steep_difference']:+.2f})" if run.startswith("mujoco") else "")
+            for run, r in held.iterrows()
+        ]
+        parts.append("Held out, agreement with ODE: " + "; ".join(bits) + ".")
+    return " ".join(parts)

@@ -587,6 +587,7 @@ def index(profile: str, timings_json: str, data: str = "data", figures: str = "f
         seeds_df=table("seed_trends.parquet"),
         classes_df=table("landing_classes.parquet"),
         twin_df=table("twin_latency.parquet"),
+        engines_df=table("engines_summary.parquet"),
     )
 
 

@@ -29,6 +29,7 @@ from invland_lib.analysis.claims import (
     describe_tensions,
     seed_headline,
 )
+from invland_lib.analysis.engines import describe_engines
 from invland_lib.analysis.fidelity import (
     MIN_TRIALS_PER_CELL,
     PRESET,
@@ -327,6 +328,32 @@ def _approach_context(approach_df: pd.DataFrame | None) -> dict[str, Any] | None
     }
 
 
+def _engines_context(engines_df: pd.DataFrame | None) -> dict[str, Any] | None:
+    """Notebook 12's summary (engines_summary_<profile>): its sentences and per-run rows, or None."""
+    if engines_df is None or engines_df.empty:
+        return None
+
+    def cell(x: Any, fmt: str) -> str:
+        return "" if pd.isna(x) else format(float(x), fmt)
+
+    maps = engines_df[engines_df["mean"].notna()]
+    return {
+        "text": describe_engines(engines_df),
+        "rows": [
+            {
+                "flights": r["flights"],
+                "run": r["run"],
+                "mean": cell(r["mean"], ".2f"),
+                "slow_steep": cell(r["slow_steep_mean"], ".2f"),
+                "spearman_v": cell(r["spearman_v"], "+.2f"),
+                "spearman_phi": cell(r["spearman_phi"], "+.2f"),
+                "diverged": cell(r.get("n_diverged"), ".0f"),
+            }
+            for r in maps.to_dict("records")
+        ],
+    }
+
+
 def render_index(
     reports_dir: str | os.PathLike[str],
     notebooks: Iterable[tuple[str, str, str]],
@@ -339,6 +366,7 @@ def render_index(
     seeds_df: pd.DataFrame | None = None,
     classes_df: pd.DataFrame | None = None,
     twin_df: pd.DataFrame | None = None,
+    engines_df: pd.DataFrame | None = None,
 ) -> str:
     """The HTML of ``index.html`` (see :func:`write_index` for the arguments), without writing it."""
     out = Path(reports_dir)
@@ -379,6 +407,7 @@ def render_index(
         "seeds_text": _seeds_text(seeds_df),
         "classes": _classes_context(classes_df),
         "twin": _twin_context(twin_df),
+        "engines": _engines_context(engines_df),
         "figures": _figure_entries(figures or [], out),
         "provenance_rows": _provenance_rows(prov),
         "versions": list((prov.get("versions") or {}).items()),
@@ -399,6 +428,7 @@ def write_index(
     whatif_df: pd.DataFrame | None = None,
     classes_df: pd.DataFrame | None = None,
     twin_df: pd.DataFrame | None = None,
+    engines_df: pd.DataFrame | None = None,
 ) -> Path:
     """Write ``reports_dir/index.html`` atomically: notebooks, claims, fidelity, figures, provenance.
 
@@ -420,7 +450,9 @@ def write_index(
     :func:`invland_lib.analysis.fidelity.landing_class_trends`, adds the trends under each landing
     class. ``twin_df``, the table of :func:`invland_lib.hardware.twin.latency_table` (the simulated
     hardware twin's latency sweep), adds a section that says where the twin contradicts the paper's
-    real flights (:func:`describe_twin`); None or empty leaves it out. ``whatif_df`` is ignored: the
+    real flights (:func:`describe_twin`); None or empty leaves it out. ``engines_df``, notebook 12's
+    summary of the physics engines (:func:`invland_lib.analysis.engines.describe_engines`), adds a
+    section on MuJoCo against ODE; None or empty leaves it out. ``whatif_df`` is ignored: the
     random-loss recount it held was removed (issue 23); the argument stays only until the pipeline
     stops passing it.
     """
@@ -428,7 +460,18 @@ def write_index(
     out.mkdir(parents=True, exist_ok=True)
     path = out / "index.html"
     html = render_index(
-        out, notebooks, claims_df, provenance, figures, title, fidelity_df, approach_df, seeds_df, classes_df, twin_df
+        out,
+        notebooks,
+        claims_df,
+        provenance,
+        figures,
+        title,
+        fidelity_df,
+        approach_df,
+        seeds_df,
+        classes_df,
+        twin_df,
+        engines_df,
     )
     write_text_atomic(path, html)
     return path
