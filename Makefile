@@ -18,7 +18,7 @@ DRY_RUN ?=
 .PHONY: demo setup test test-slow test-all lint reproduce results bench clean-outputs help
 
 help:
-	@echo "make reproduce [PROFILE=quick|paper]  regenerate figures, tables, reports/index.html and README's results"
+	@echo "make reproduce [PROFILE=quick|paper]  regenerate figures, tables, reports/PROFILE/index.html, README's results"
 	@echo "make reproduce DRY_RUN=1              list the jobs that would run, and why (snakemake -n)"
 	@echo "make results                          rewrite README's results block from the tables in data/"
 	@echo "make demo                             map and landing GIF of the shipped policy (figures/demo/), no training"
@@ -67,7 +67,7 @@ lint: $(STAMP)
 
 # The Snakemake workflow (workflow/Snakefile); it ends by rewriting README's results block
 # (scripts/results.py). DRY_RUN=1 lists the jobs that would run and why, and runs nothing.
-# SNAKEMAKE_ARGS passes more options (e.g. --executor slurm, README "The pipeline").
+# SNAKEMAKE_ARGS passes more options (e.g. --executor slurm, docs/pipeline.md).
 reproduce: $(STAMP)
 	$(VENV)/bin/snakemake --cores all --rerun-incomplete --config profile=$(PROFILE) $(if $(DRY_RUN),-n) $(SNAKEMAKE_ARGS)
 
@@ -89,7 +89,7 @@ bench: $(STAMP)
 # correctness: re-runs redo every job whose inputs, config or code digest changed.
 clean-outputs:
 	rm -rf data/runs .snakemake figures/*_quick.* figures/*_paper.* figures/landing.gif \
-	  reports/*.html reports/*.ipynb
+	  reports/*/*.html reports/*/*.ipynb
 	find data -maxdepth 1 -type f \( -name '*_quick.*' -o -name '*_paper.*' \) \
 	  ! -name 'summary_*.parquet' ! -name 'claims_*.parquet' ! -name 'fidelity_*.parquet' \
 	  ! -name 'ablation_effects_*.parquet' ! -name 'landing_rates_authors_gazebo_*.parquet' \

@@ -297,7 +297,7 @@ def _dry_run(root: Path, env: dict) -> dict[str, str]:
 @pytest.mark.slow
 def test_the_workflow_reruns_what_an_edit_touches(repo_copy):
     root, env = repo_copy
-    for path in ("reports/index.html", "data/summary_quick.parquet", "data/fidelity_quick.parquet"):
+    for path in ("reports/quick/index.html", "data/summary_quick.parquet", "data/fidelity_quick.parquet"):
         assert (root / path).is_file(), path
     readme = (root / "README.md").read_text()
     assert "- **Landing-rate map**" in readme and "<!-- results:end -->" in readme

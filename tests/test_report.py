@@ -239,3 +239,64 @@ def test_index_shows_the_simulated_twin_and_where_it_contradicts_the_paper(tmp_p
     assert "Hardware twin" not in render_index(tmp_path, [], None, None)
     path = write_index(tmp_path, [], None, None, twin_df=_twin_table())
     assert "twin-row" in path.read_text()
+
+
+def _saved_figure_keys() -> set[str]:
+    """The figure stems the notebooks save (``save_figure(fig, f"<stem>_{...}", ...)``), without the suffix."""
+    import json
+    import re
+    from pathlib import Path
+
+    keys = set()
+    for nb in sorted(Path(__file__).resolve().parent.parent.joinpath("notebooks").glob("*.ipynb")):
+        source = "".join("".join(c["source"]) for c in json.loads(nb.read_text())["cells"])
+        keys |= set(re.findall(r'f"(fig[\w]*?)_\{', source))
+    return keys
+
+
+def test_every_figure_of_the_notebooks_has_a_caption_naming_real_claims():
+    from invland_lib.analysis.claims import CLAIM_IDS
+    from invland_lib.analysis.report import FIGURES
+
+    saved = _saved_figure_keys()
+    assert len(saved) >= 20  # the parse found the notebooks' figures
+    assert saved <= set(FIGURES), sorted(saved - set(FIGURES))
+    for what, ids in FIGURES.values():
+        assert set(ids) <= set(CLAIM_IDS) and what[0].isupper() and not what.endswith(".")
+
+
+def test_a_figure_caption_is_one_sentence_naming_its_claims():
+    from invland_lib.analysis.report import figure_caption
+
+    cap = figure_caption("fig4b_experiment_comparison_quick")
+    assert cap == (
+        "The paper's real-flight trials on the simulated map (Fig. 4b), for the claim “The three real trials named "
+        "in Fig. 6 land as the simulated map at their cells predicts” (fig6_trials)."
+    )
+    # the longest matching stem wins; the preset is named; a study beyond the claims says so
+    assert figure_caption("fig_ablation_maps_trained_paper").startswith("The fidelity ablation's maps, each preset")
+    preset = figure_caption("fig4a_landing_rates_authors_gazebo_quick")
+    assert "under the authors_gazebo preset, for the claims" in preset
+    assert figure_caption("fig_robustness_quick").endswith("; a study beyond the paper's claims.")
+    three = figure_caption("fig3_reward_convergence_paper")
+    assert three.count("(reward_3000)") == 1 and " and “Final per-run mean reward" in three
+    assert three.endswith(").") and ". " not in three.replace("Fig. ", "Fig ")  # one sentence
+    assert "no caption yet" in figure_caption("fig_unknown_quick")
+
+
+def test_the_index_shows_each_figure_caption_and_its_png_alt_text(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from invland_lib.analysis.plots import save_figure
+
+    fig, ax = plt.subplots()
+    ax.set(title="Four-leg rate", xlabel="V (m/s)")
+    png, _ = save_figure(fig, "fig_efficiency_quick", tmp_path / "figures")
+    plt.close(fig)
+    page = render_index(tmp_path / "reports" / "quick", [], None, None, [png])
+    assert 'alt="Figure fig_efficiency_quick: Four-leg rate (V (m/s))."' in page
+    assert "<figcaption>Total rollouts of the per-condition methods against SAC&#39;s, for the claim “Deep RL" in page
+    assert '<img src="../../figures/fig_efficiency_quick.png"' in page

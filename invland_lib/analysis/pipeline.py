@@ -155,6 +155,12 @@ def runs_dir(profile: str, data: str | os.PathLike[str] = "data") -> Path:
     return Path(data) / "runs" / profile
 
 
+def reports_dir(profile: str, reports: str | os.PathLike[str] = "reports") -> Path:
+    """``reports/<profile>``: each profile's rendered notebooks and index, so that a quick run never
+    overwrites the paper run's reports."""
+    return Path(reports) / profile
+
+
 def run_dirs(profile: str, preset: str, data: str | os.PathLike[str] = "data") -> list[Path]:
     """The seed run directories of ``preset``: ``data/runs/P/seed_<k>``, another preset's in
     ``data/runs/P/<preset>/seed_<k>``."""
@@ -503,11 +509,13 @@ def notebook_params(name: str, profile: str, workers: int, data: str = "data", f
 
 
 def notebook(name: str, profile: str, workers: int, notebooks: str = "notebooks", reports: str = "reports") -> Path:
-    """Execute ``notebooks/<name>.ipynb`` with papermill into ``reports/`` and render it to HTML."""
+    """Execute ``notebooks/<name>.ipynb`` with papermill into ``reports/<profile>/`` (:func:`reports_dir`)
+    and render it to HTML there."""
     import papermill as pm
 
     params = notebook_params(name, profile, workers)
-    out_nb = Path(reports) / f"{name}.ipynb"
+    out_dir = reports_dir(profile, reports)
+    out_nb = out_dir / f"{name}.ipynb"
     out_nb.parent.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     pm.execute_notebook(
@@ -522,11 +530,11 @@ def notebook(name: str, profile: str, workers: int, notebooks: str = "notebooks"
     t1 = time.perf_counter()
     subprocess.run(
         [sys.executable, "-m", "nbconvert", "--to", "html", "--log-level", "WARN", str(out_nb)]
-        + ["--output", f"{name}.html", "--output-dir", str(reports)],
+        + ["--output", f"{name}.html", "--output-dir", str(out_dir)],
         check=True,
     )
     print(f"{name}: {t1 - t0:.1f} s, and {time.perf_counter() - t1:.1f} s to render", flush=True)
-    return Path(reports) / f"{name}.html"
+    return out_dir / f"{name}.html"
 
 
 # ------------------------------------------------------------------------------ report
@@ -559,7 +567,8 @@ def timings(profile: str, bench_dir: str, out: str) -> Path:
 
 
 def index(profile: str, timings_json: str, data: str = "data", figures: str = "figures", reports: str = "reports"):
-    """``reports/index.html``: links to the notebooks, the claims, the fidelity table, the figures."""
+    """``reports/<profile>/index.html`` (:func:`reports_dir`): links to the notebooks, the claims, the
+    fidelity table, the figures (each captioned with the claims it supports)."""
     from invland_lib.analysis.report import write_index
     from invland_lib.learn.training import load_config
 
@@ -577,7 +586,7 @@ def index(profile: str, timings_json: str, data: str = "data", figures: str = "f
         [clip_path] if clip_path.is_file() and clip_path.stat().st_size else []
     )
     return write_index(
-        reports,
+        reports_dir(profile, reports),
         [(title, f"{stem}.html", desc) for stem, title, desc in NOTEBOOKS],
         table("claims.parquet"),
         provenance(cfg.to_dict(), cfg.seeds, profile=profile, pipeline=prof, timings=times),

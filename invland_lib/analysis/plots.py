@@ -71,6 +71,10 @@ def provenance_text(prov: Mapping[str, Any] | str | None) -> str:
     return " | ".join(parts)
 
 
+#: The PNG text key :func:`save_figure` stores a figure's alt text under (read by the report's index).
+PNG_ALT_KEY = "Alt"
+
+
 def figure_alt_text(fig: Figure, stem: str) -> str:
     """A sentence describing ``fig`` for a screen reader: its titles and axis labels, and the file it is."""
     parts = []
@@ -95,25 +99,29 @@ def save_figure(
     """Write ``out_dir/<stem>.png`` and ``out_dir/<stem>.pdf`` atomically; returns both paths.
 
     ``provenance`` (a record from :func:`invland_lib.provenance.provenance`, or a string) is
-    embedded as one line of text in the PNG (``Description``) and the PDF (``Subject``). Inside a
-    notebook the figure is also shown, once, with ``alt`` (by default :func:`figure_alt_text`) as
-    its alternative text, which the HTML reports carry.
+    embedded as one line of text in the PNG (``Description``) and the PDF (``Subject``); ``alt``
+    (by default :func:`figure_alt_text`), the alternative text, in the PNG (``Alt``), which the
+    report's index shows. Inside a notebook the figure is also shown, once, with that alt text,
+    which the HTML reports carry.
     """
     if not stem or Path(stem).name != stem or stem.startswith("."):
         raise ValueError(f"stem must be a plain file name without directories, got {stem!r}")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     text = provenance_text(provenance)
+    alt = alt or figure_alt_text(fig, stem)
     paths = []
     for ext, key in (("png", "Description"), ("pdf", "Subject")):
         path = out / f"{stem}.{ext}"
         metadata = {"Title": stem}
         if text:
             metadata[key] = text
+        if ext == "png":  # the report's index shows it as the thumbnail's alt text (analysis.report.figure_alt)
+            metadata[PNG_ALT_KEY] = alt
         with atomic_path(path, suffix=f".{ext}") as tmp:
             fig.savefig(tmp, format=ext, dpi=dpi, metadata=metadata, bbox_inches="tight")
         paths.append(path)
-    _show_in_notebook(fig, alt or figure_alt_text(fig, stem))
+    _show_in_notebook(fig, alt)
     return paths
 
 

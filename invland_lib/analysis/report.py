@@ -24,6 +24,7 @@ import pandas as pd
 
 from invland_lib.analysis.claims import (
     CHOSEN_SEED_RULE,
+    CLAIMS,
     TWO_LEG_SHARE_HOLDS,
     VERDICTS,
     describe_tensions,
@@ -46,6 +47,93 @@ FIDELITY_COLUMNS = ("trend", "target", "measured", "met", "why")
 #: Shown inline as thumbnails; any other file is listed as a link.
 IMAGE_SUFFIXES = (".png", ".svg", ".jpg", ".jpeg", ".gif")
 
+#: Each figure of the report, by its file stem without the profile (and preset) suffix: what it
+#: shows and the ids of the claims (:data:`invland_lib.analysis.claims.CLAIMS`) it supports, from
+#: which :func:`figure_caption` writes its caption. () marks a study beyond the paper's claims.
+FIGURES: dict[str, tuple[str, tuple[str, ...]]] = {
+    "fig3_reward_convergence": (
+        "Training reward per seed against the paper's mean curve (Fig. 3)",
+        ("reward_3000", "convergence", "final_reward"),
+    ),
+    "fig4a_landing_rates": (
+        "The four-leg landing-rate map over (V, phi) (Fig. 4a)",
+        ("rate_mean", "rate_median", "velocity_dominant", "low_angles_robust", "slow_steep", "fast", "phi30"),
+    ),
+    "fig4a_panels": (
+        "The map's two-leg rate, trigger tau and My per cell",
+        ("tau_trg", "my", "two_leg_failures"),
+    ),
+    "fig4a_presets": (
+        "The paper and authors_gazebo presets' maps and their difference",
+        ("velocity_dominant", "low_angles_robust", "slow_shallow"),
+    ),
+    "fig4b_experiment_comparison": (
+        "The paper's real-flight trials on the simulated map (Fig. 4b)",
+        ("fig6_trials",),
+    ),
+    "fig4b_twin": ("The simulated hardware twin's trials on the simulated map", ()),
+    "fig6_policy_region": (
+        "The trigger head over (theta_x, tau) with the paper's three trajectories (Fig. 6)",
+        ("tau_trg", "fig6_trials"),
+    ),
+    "fig_robustness": ("Landing rate under observation noise and mass/inertia mismatch, with and without DR", ()),
+    "fig_ablation_maps_trained": ("The fidelity ablation's maps, each preset flying its own policy", ()),
+    "fig_ablation_maps": ("The fidelity ablation's maps, one policy under each simulator difference", ()),
+    "fig_reach_limit": ("The reach window of the flip against where the policies trigger", ("phi30",)),
+    "fig_approach_offsets": ("The authors_gazebo approach's velocity at the flip against the authors' data", ()),
+    "fig_seed_trends": ("The landing-map trends of every trained seed", ("rate_mean", "rate_median", "slow_steep")),
+    "fig_per_condition_rollouts": ("Rollouts per cell of EPHE and PGPE tuned per condition", ("pgpe_rollouts",)),
+    "fig_efficiency": ("Total rollouts of the per-condition methods against SAC's", ("pgpe_rollouts",)),
+    "fig_per_condition_four_leg": ("The per-condition methods' four-leg maps", ("pgpe_rollouts",)),
+    "fig_leg_designs_maps": ("Four-leg maps of the six landing gears", ()),
+    "fig_leg_designs_means": ("Grid means over seeds of the six landing gears", ()),
+    "fig_engines_scripted_maps": ("Scripted flips' maps in MuJoCo, ODE and MuJoCo calibrated to ODE", ()),
+    "fig_engines_scripted_difference": ("Where the engines' scripted maps differ", ()),
+    "fig_engines_traces": ("Traces of one flip in each engine", ()),
+    "fig_engines_third_pad": ("When the third pad touches in each engine", ()),
+    "fig_engines_policy_maps": ("The authors_gazebo policy's maps in each engine", ()),
+    "landing": ("A slow-motion clip of one scripted landing", ()),
+}
+_CLAIM_TITLES = {c.id: c.claim for c in CLAIMS}
+
+
+def _figure_key(stem: str) -> str | None:
+    """The :data:`FIGURES` key of a figure file stem (the longest key it starts with), or None."""
+    keys = [k for k in FIGURES if stem == k or stem.startswith(k + "_")]
+    return max(keys, key=len) if keys else None
+
+
+def figure_caption(stem: str) -> str:
+    """One sentence for the figure ``stem``: what it shows and the claims it supports, by title and id
+    (:data:`FIGURES`); a figure missing from :data:`FIGURES` says so."""
+    key = _figure_key(stem)
+    if key is None:
+        return f"{stem}: no caption yet (add it to invland_lib.analysis.report.FIGURES)."
+    what, ids = FIGURES[key]
+    if stem.startswith(f"{key}_authors_gazebo_"):
+        what += ", under the authors_gazebo preset"
+    if not ids:
+        return f"{what}; a study beyond the paper's claims."
+    named = [f"“{_CLAIM_TITLES[i]}” ({i})" for i in ids]
+    said = named[0] if len(named) == 1 else ", ".join(named[:-1]) + " and " + named[-1]
+    return f"{what}, for the claim{'s' if len(ids) > 1 else ''} {said}."
+
+
+def figure_alt(path: str | os.PathLike[str]) -> str | None:
+    """The alt text a PNG carries (written by :func:`invland_lib.analysis.plots.save_figure`), or None."""
+    path = Path(path)
+    if path.suffix.lower() != ".png" or not path.is_file():
+        return None
+    from PIL import Image, UnidentifiedImageError
+
+    from invland_lib.analysis.plots import PNG_ALT_KEY
+
+    try:
+        with Image.open(path) as im:
+            return im.text.get(PNG_ALT_KEY) if hasattr(im, "text") else None
+    except (UnidentifiedImageError, OSError):
+        return None
+
 
 def _environment() -> jinja2.Environment:
     env = jinja2.Environment(
@@ -66,10 +154,13 @@ def _figure_entries(figures: Iterable[str | os.PathLike[str]], out: Path) -> lis
     entries = []
     for f in (Path(x) for x in figures):
         pdf = f.with_suffix(".pdf")
+        caption = figure_caption(f.stem)
         entries.append(
             {
                 "href": _rel(f, out),
                 "stem": f.stem,
+                "caption": caption,
+                "alt": figure_alt(f) or caption,
                 "name": f.name,
                 "is_image": f.suffix.lower() in IMAGE_SUFFIXES,
                 "pdf_href": _rel(pdf, out) if f.suffix.lower() != ".pdf" and pdf.exists() else None,

@@ -16,6 +16,8 @@ TRAIN = load_config(PROFILE["train_config"])
 PY = sys.executable
 STEP = f"{PY} -m invland_lib.analysis.pipeline"
 RUNS = f"data/runs/{P}"
+# this profile's rendered notebooks and index (a quick run never overwrites the paper run's)
+REPORTS = pipeline.reports_dir(P).as_posix()
 BENCH = f"{RUNS}/.bench"
 START = Path(BENCH) / ".started"
 PRESETS = list(pipeline.PRESET_ORDER)

@@ -1,4 +1,4 @@
-# The notebooks, executed with papermill into reports/ and rendered to HTML (pipeline.notebook).
+# The notebooks, executed with papermill into reports/<profile>/ and rendered to HTML (pipeline.notebook).
 # Each one's inputs are the tables and policies it reads; its outputs, the tables it writes.
 NOTEBOOK_INPUTS = {
     "01_reward_convergence": [f"{RUNS}/paper.trained.json", data(f"baselines_{P}.json")],
@@ -45,8 +45,8 @@ for _nb, _title, _desc in pipeline.NOTEBOOKS:
             f"notebooks/{_nb}.ipynb",
             NOTEBOOK_INPUTS[_nb],
         output:
-            f"reports/{_nb}.ipynb",
-            f"reports/{_nb}.html",
+            f"{REPORTS}/{_nb}.ipynb",
+            f"{REPORTS}/{_nb}.html",
             [tables(o) for o in pipeline.NOTEBOOK_OUTPUTS[_nb]],
         params:
             nb=_nb,

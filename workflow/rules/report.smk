@@ -1,4 +1,4 @@
-# Tables made from tables, the landing clip, the wall times and reports/index.html.
+# Tables made from tables, the landing clip, the wall times and reports/<profile>/index.html.
 
 
 rule fidelity:
@@ -32,7 +32,7 @@ rule clip:
 # of them was (a run that reused everything keeps the last run's times).
 rule timings:
     input:
-        [f"reports/{nb}.html" for nb, _, _ in pipeline.NOTEBOOKS],
+        [f"{REPORTS}/{nb}.html" for nb, _, _ in pipeline.NOTEBOOKS],
         tables("fidelity.parquet"),
         tables("reward_convergence.parquet", "authors_gazebo"),
         tables("landing_rates_scripted.parquet"),
@@ -68,13 +68,13 @@ rule summary:
 
 rule index:
     input:
-        [f"reports/{nb}.html" for nb, _, _ in pipeline.NOTEBOOKS],
+        [f"{REPORTS}/{nb}.html" for nb, _, _ in pipeline.NOTEBOOKS],
         tables("claims.parquet"),
         tables("fidelity.parquet"),
         timings=data(f"reproduce_timings_{P}.json"),
         clip="figures/landing.gif",
     output:
-        "reports/index.html",
+        f"{REPORTS}/index.html",
     params:
         code=code("index"),
     shell:
