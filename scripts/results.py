@@ -47,6 +47,7 @@ BLOCK_RE = re.compile(r"<!-- results:begin profile=(?P<profile>\w+) -->\n(?P<bod
 REFERENCE_LOGS = {"fast_sac": "convergence_paper_3000ep.parquet", "sb3": "convergence_sb3_defaults_3000ep.parquet"}
 BENCH_TABLES = ("bench_pipeline.parquet", "bench_sim.parquet")
 QS_BEGIN, QS_END = "<!-- quickstart:begin -->", "<!-- quickstart:end -->"
+CL_BEGIN, CL_END = "<!-- claims:begin -->", "<!-- claims:end -->"
 NUMBER_RE = re.compile(r"(?<![\w.])[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
 
 
@@ -438,6 +439,29 @@ def _landing(s: Mapping[str, float]) -> str:
     return text
 
 
+#: Each verdict in words, for one claim and for several.
+VERDICT_WORDS = {
+    "holds": ("holds", "hold"),
+    "partly": ("holds partly", "hold partly"),
+    "does not hold": ("does not hold", "do not hold"),
+    "not tested": ("not tested", "not tested"),
+}
+
+
+def _verdict_counts(claims: pd.DataFrame) -> list[str]:
+    """["8 hold", "5 hold partly", ...]: how many claims get each verdict."""
+    counts = claims["verdict"].value_counts()
+    return [f"{int(counts[v])} {w[int(counts[v] != 1)]}" for v, w in VERDICT_WORDS.items() if v in counts]
+
+
+def _sources(claims: pd.DataFrame) -> str:
+    """ "sources: 7 paper text, 2 paper figure, 7 authors' data"."""
+    from invland_lib.analysis.claims import SOURCE_KINDS
+
+    kinds = claims["source_kind"].value_counts()
+    return "sources: " + ", ".join(f"{int(kinds.get(k, 0))} {k}" for k in SOURCE_KINDS)
+
+
 #: The paper's two stated conclusions (docs/reference.md §8.3), which the claims line names apart.
 CONCLUSIONS = ("velocity_dominant", "low_angles_robust")
 
@@ -445,17 +469,14 @@ CONCLUSIONS = ("velocity_dominant", "low_angles_robust")
 def _claims(claims: pd.DataFrame, profile: str, others: Mapping[str, pd.DataFrame] | None = None) -> str:
     """The claims: their sources, then their verdicts over training seeds, then the chosen seed's;
     the paper's two conclusions under each preset (``others``: preset -> its claims table)."""
-    from invland_lib.analysis.claims import CHOSEN_SEED_RULE, SOURCE_KINDS, SWEEP_CLAIMS, seed_headline, tensions
+    from invland_lib.analysis.claims import CHOSEN_SEED_RULE, SWEEP_CLAIMS, seed_headline, tensions
 
-    counts = claims["verdict"].value_counts()
-    words = {"holds": ("holds", "hold"), "partly": ("holds partly", "hold partly")}
-    words.update({"does not hold": ("does not hold", "do not hold"), "not tested": ("not tested",) * 2})
-    parts = [f"{int(counts[v])} {words[v][int(counts[v] != 1)]}" for v in words if v in counts]
+    parts = _verdict_counts(claims)
     failing = claims.loc[claims["verdict"] == "does not hold", "id"].tolist()
-    text = f"- **Claims** (`data/claims_{profile}.parquet`, listed in `reports/index.html`): {len(claims)} claims"
+    text = f"- **Claims** (`data/claims_{profile}.parquet`, listed in `reports/{profile}/index.html`): "
+    text += f"{len(claims)} claims"
     if "source_kind" in claims.columns:
-        kinds = claims["source_kind"].value_counts()
-        text += " (sources: " + ", ".join(f"{int(kinds.get(k, 0))} {k}" for k in SOURCE_KINDS) + ")"
+        text += f" ({_sources(claims)})"
     head = seed_headline(claims)
     if head["claims"]:
         text += (
@@ -484,7 +505,7 @@ def _claims(claims: pd.DataFrame, profile: str, others: Mapping[str, pd.DataFram
         if pulls:
             text += (
                 f" {_list(pulls)} (readings of the authors' data) pull against `low_angles_robust` (the text); "
-                "`reports/index.html` gives both verdicts."
+                f"`reports/{profile}/index.html` gives both verdicts."
             )
     return text
 
@@ -781,14 +802,42 @@ def _minutes(seconds: float) -> str:
     return f"{seconds:.0f} s" if seconds < 90 else f"{seconds / 60:.1f} min"
 
 
+def recorded_run(data: Path, profile: str) -> dict[str, float] | None:
+    """The wall times of ``profile``'s last ``make reproduce``: ``data/reproduce_timings_<profile>.json``
+    (the workflow's timings step) when present, else the ``time.*`` figures of its committed summary;
+    None when neither records one."""
+    data = Path(data)
+    timings = data / f"reproduce_timings_{profile}.json"
+    if timings.is_file():
+        try:
+            return {k: float(v) for k, v in json.loads(timings.read_text())["timings"].items()}
+        except (ValueError, KeyError, TypeError) as err:
+            raise ResultsError(f"{timings} is not a timings record ({err}): rerun `make reproduce`") from None
+    path = data / f"summary_{profile}.parquet"
+    s = read_table(path)[0] if path.is_file() else {}
+    times = {k.removeprefix("time."): v for k, v in s.items() if k.startswith("time.")}
+    return times if "total_s" in times else None
+
+
+def _run_cell(times: Mapping[str, float] | None) -> str:
+    """A profile's wall time, counted only from a run that ran every step."""
+    if times is None:
+        return "not measured yet"
+    total = _minutes(times["total_s"])
+    if "steps" not in times or times.get("steps_run") == times["steps"]:
+        return total
+    reused = times["steps"] - times["steps_run"]
+    return f"not measured yet (its last run, {total}, reused {reused:.0f} of its {times['steps']:.0f} steps)"
+
+
 def render_quickstart(data: Path) -> str:
     """The README's quickstart table, from ``data/bench_quickstart.parquet`` (set-up, the demo, the
-    fast tests: ``benchmarks/bench_quickstart.py``) and the profiles' summaries (their wall times,
-    counted only from a run that ran every step)."""
+    fast tests: ``benchmarks/bench_quickstart.py``) and each profile's recorded wall time
+    (:func:`recorded_run`, counted only from a run that ran every step)."""
     data = Path(data)
     rows = ["| step | command | measured here |", "|---|---|---|"]
     bench = data / "bench_quickstart.parquet"
-    q = read_table(bench)[0] if bench.is_file() else {}
+    q, prov = read_table(bench) if bench.is_file() else ({}, {})
     na = "not measured yet (`make bench`)"
     setup = _minutes(q["setup_s"]) if "setup_s" in q else na
     if "venv_mb" in q:
@@ -799,27 +848,89 @@ def render_quickstart(data: Path) -> str:
     rows.append(f"| a map and a landing of the shipped policy | `make demo` | {demo} |")
     rows.append(f"| the fast tests | `make test` | {tests} |")
     for profile in ("quick", "paper"):
-        path = data / f"summary_{profile}.parquet"
-        s = read_table(path)[0] if path.is_file() else {}
-        whole = "time.total_s" in s and s.get("time.steps_run") == s.get("time.steps")
-        cell = _minutes(s["time.total_s"]) if whole else "no run of every step yet"
         command = "`make reproduce`" if profile == "quick" else "`make reproduce PROFILE=paper`"
-        rows.append(f"| every figure, profile {profile} | {command} | {cell} |")
-    note = "On 2 cores; the times come from `data/bench_quickstart.parquet` and `data/summary_<profile>.parquet`."
+        rows.append(f"| every figure, profile {profile} | {command} | {_run_cell(recorded_run(data, profile))} |")
+    cores = (prov.get("host") or {}).get("cpus")
+    note = f"On {cores} cores; the" if cores else "The"
+    note += (
+        " times come from `data/bench_quickstart.parquet` and each profile's last run"
+        " (`data/reproduce_timings_<profile>.json`, or its summary)."
+    )
     return "\n".join(rows) + "\n\n" + note + "\n"
+
+
+# ------------------------------------------------------------------------------ the claims table
+def _short(text: str, limit: int = 90) -> str:
+    """A claims-table cell for the README: the measured text up to its first "; " when it is long,
+    then without its parentheses when still long (the report shows it whole)."""
+    text = str(text)
+    if len(text) > limit and "; " in text:
+        text = text.split("; ")[0] + " …"
+    if len(text) > limit:
+        text = re.sub(r"\s*\([^()]*\)", "", text)
+    return text.replace("|", "\\|")
+
+
+def render_claims(data: Path, profile: str) -> str:
+    """README's claims block: a few sentences of what was measured, then one row per claim of
+    ``data/claims_<profile>.parquet`` (claim, its source's kind, the paper's value, the chosen seed's,
+    its verdict and, for the claims a landing sweep decides, how many training seeds it holds for)."""
+    from invland_lib.analysis.claims import CHOSEN_SEED_RULE
+
+    data = Path(data)
+    s, prov = read_table(data / f"summary_{profile}.parquet")
+    claims_path = data / f"claims_{profile}.parquet"
+    if not claims_path.is_file():
+        raise ResultsError(f"{claims_path} is missing: run `make reproduce PROFILE={profile}`")
+    claims = pd.read_parquet(claims_path)
+    trained = f"{s['conv.n_seeds']:.0f} seeds x {s['conv.n_episodes']:.0f} episodes"
+    grid = f"{s['map.n_v']:.0f} x {s['map.n_phi']:.0f} cells of {s['map.trials_per_cell']:.0f} trials each"
+    commit = str(prov.get("git_commit", "unknown"))[:7]
+    lines = [
+        f"<!-- Generated by `make results` (scripts/results.py) from data/claims_{profile}.parquet and "
+        f"data/summary_{profile}.parquet: edit those, not this block. -->",
+        f"Profile `{profile}` (commit `{commit}`, {str(prov.get('date_utc', ''))[:10]}): SAC trained for {trained} "
+        f"under each preset, each policy's landing-rate map swept over {grid}, and the results judged against "
+        f"the paper's {len(claims)} claims ({_sources(claims)}). For the chosen seed ({CHOSEN_SEED_RULE}), "
+        f"{', '.join(_verdict_counts(claims))}. *here* is that seed's value; `reports/{profile}/index.html` "
+        "gives each claim's rule and every seed's verdict, and *What was measured* below gives the details.",
+        "",
+        "| claim | source | paper | here | verdict |",
+        "|---|---|---|---|---|",
+    ]
+    for r in claims.to_dict("records"):
+        verdict = str(r["verdict"])
+        if int(r.get("seeds_n", 0) or 0) > 0:
+            verdict += f" (seeds: {int(r['seeds_holds'])} of {int(r['seeds_n'])} hold)"
+        cells = [_short(r["claim"], 200), r["source_kind"], _short(r["paper"]), _short(r["measured"]), verdict]
+        lines.append("| " + " | ".join(str(c).replace("\n", " ") for c in cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _marked(text: str, begin: str, end: str) -> str | None:
+    start, stop = text.find(begin), text.find(end)
+    return text[start + len(begin) + 1 : stop] if 0 <= start < stop else None
+
+
+def _replace_marked(text: str, begin: str, end: str, body: str) -> str:
+    start, stop = text.find(begin), text.find(end)
+    if not 0 <= start < stop:
+        return text
+    return text[:start] + f"{begin}\n{body}" + text[stop:]
 
 
 def quickstart_block(text: str) -> str | None:
     """The body of README's quickstart block, or None when it has none."""
-    start, end = text.find(QS_BEGIN), text.find(QS_END)
-    return text[start + len(QS_BEGIN) + 1 : end] if 0 <= start < end else None
+    return _marked(text, QS_BEGIN, QS_END)
 
 
 def replace_quickstart(text: str, body: str) -> str:
-    start, end = text.find(QS_BEGIN), text.find(QS_END)
-    if not 0 <= start < end:
-        return text
-    return text[:start] + f"{QS_BEGIN}\n{body}" + text[end:]
+    return _replace_marked(text, QS_BEGIN, QS_END, body)
+
+
+def claims_block(text: str) -> str | None:
+    """The body of README's claims block, or None when it has none."""
+    return _marked(text, CL_BEGIN, CL_END)
 
 
 def check_readme(readme: Path, data: Path) -> list[str]:
@@ -829,6 +940,9 @@ def check_readme(readme: Path, data: Path) -> list[str]:
     if quick is not None and quick != render_quickstart(data):
         return ["README's quickstart table differs from the one the tables give (make results rewrites it)"]
     profile, body = readme_block(text)
+    claims = claims_block(text)
+    if claims is not None and claims != render_claims(data, profile):
+        return [f"README's claims table differs from the one data/claims_{profile}.parquet gives (make results)"]
     expected = render_block(data, profile)
     if body == expected:
         return []
@@ -850,6 +964,7 @@ def write_readme_block(readme: Path, data: Path, profile: str = "auto") -> Path:
     profile = choose_profile(data, profile)
     text = Path(readme).read_text()
     new = replace_quickstart(replace_block(text, profile, render_block(data, profile)), render_quickstart(data))
+    new = _replace_marked(new, CL_BEGIN, CL_END, render_claims(data, profile))
     if new != text:
         write_text_atomic(readme, new)
     return Path(readme)

@@ -1,4 +1,4 @@
-"""reports/index.html from the Jinja2 template (invland_lib.analysis.report)."""
+"""reports/<profile>/index.html from the Jinja2 template (invland_lib.analysis.report)."""
 
 from __future__ import annotations
 

@@ -40,6 +40,49 @@ def test_readme_block_agrees_with_the_committed_tables(results):
     assert results.numbers(body) == results.numbers(results.render_block(REPO / "data", profile))
 
 
+def test_readme_first_screen_holds_the_generated_quickstart_and_claims_tables(results):
+    """What it is, the demo map and clip, the quickstart table and the claims table, in about 60 lines."""
+    text = (REPO / "README.md").read_text()
+    lines = text.splitlines()
+    end = next(i for i, ln in enumerate(lines) if ln == results.CL_END)
+    assert end < 65, f"the claims table ends on line {end + 1}"
+    first = "\n".join(lines[: end + 1])
+    assert "figures/demo/landing_rates.png" in first and "figures/demo/landing.gif" in first
+    assert results.QS_BEGIN in first and "| claim | source | paper | here | verdict |" in first
+    profile, _ = results.readme_block(text)
+    claims = pd.read_parquet(REPO / "data" / f"claims_{profile}.parquet")
+    assert results.claims_block(text) == results.render_claims(REPO / "data", profile)
+    rows = [ln for ln in results.claims_block(text).splitlines() if ln.startswith("| ") and "---" not in ln][1:]
+    assert len(rows) == len(claims)
+    for row, r in zip(rows, claims.to_dict("records")):
+        cells = [c.strip() for c in row.strip("|").split(" | ")]
+        assert cells[1] == r["source_kind"] and cells[4].split(" (")[0] == r["verdict"]
+    assert "[docs/pipeline.md](docs/pipeline.md)" in text and "### The pipeline" not in text
+
+
+def test_a_claims_table_changed_by_hand_is_caught(results, tmp_path):
+    text = (REPO / "README.md").read_text()
+    block = results.claims_block(text)
+    row = next(ln for ln in block.splitlines() if "| does not hold" in ln)
+    readme = tmp_path / "README.md"
+    readme.write_text(text.replace(row, row.replace("| does not hold", "| holds")))
+    problems = results.check_readme(readme, REPO / "data")
+    assert problems and "claims table differs" in problems[0]
+
+
+def test_a_long_measured_text_is_cut_for_the_readme(results):
+    assert results._short("0.230 s (landing sweep); end of training 0.226-0.230 s (mean 0.228, 2 runs); more text, more") == (
+        "0.230 s (landing sweep) …"
+    )
+    long = (
+        "PGPE 1.4% (SAC 1376 / 96390 rollouts, from 30 measured runs, most at the episode cap, "
+        + "x" * 40
+        + ") over 21x17"
+    )
+    assert results._short(long) == "PGPE 1.4% over 21x17"
+    assert results._short("a | b") == "a \\| b"
+
+
 def test_a_number_changed_by_hand_is_caught(results, tmp_path):
     text = (REPO / "README.md").read_text()
     profile, body = results.readme_block(text)
@@ -359,7 +402,21 @@ def test_the_quickstart_table_comes_from_the_bench_and_summary_tables(results, t
     assert "| set up | `make setup` | 2.5 min, a 2.0 GB `.venv` |" in table
     assert "| `make demo` | 37 s |" in table and "| `make test` | 4.2 min |" in table
     assert "profile quick | `make reproduce` | 9.3 min |" in table
-    assert "profile paper | `make reproduce PROFILE=paper` | no run of every step yet |" in table
+    paper = "not measured yet (its last run, 33.1 min, reused 12 of its 34 steps)"
+    assert f"profile paper | `make reproduce PROFILE=paper` | {paper} |" in table
+    cores = read_parquet_provenance(tmp_path / "bench_quickstart.parquet")["host"]["cpus"]
+    assert f"On {cores} cores; the times come from" in table  # the bench's host
+    # the workflow's own timings record, when present, is read before the summary
+    (tmp_path / "reproduce_timings_paper.json").write_text(
+        json.dumps({"timings": {"total_s": 2520.0, "steps": 34, "steps_run": 34, "train_s": 900.0}})
+    )
+    assert "profile paper | `make reproduce PROFILE=paper` | 42.0 min |" in results.render_quickstart(tmp_path)
+    (tmp_path / "reproduce_timings_paper.json").write_text("{}")
+    with pytest.raises(results.ResultsError, match="reproduce_timings_paper.json is not a timings record"):
+        results.render_quickstart(tmp_path)
+    (tmp_path / "reproduce_timings_paper.json").unlink()
+    (tmp_path / "summary_paper.parquet").unlink()
+    assert "profile paper | `make reproduce PROFILE=paper` | not measured yet |" in results.render_quickstart(tmp_path)
     readme = tmp_path / "README.md"
     readme.write_text(f"x\n{results.QS_BEGIN}\nold\n{results.QS_END}\ny\n")
     assert results.quickstart_block(results.replace_quickstart(readme.read_text(), table)) == table

@@ -53,7 +53,7 @@ from invland_lib.provenance import (
 # the preset (landing_rates_authors_gazebo_<profile>.parquet).
 PRESET_ORDER = ("paper", "authors_gazebo")
 
-# (stem, title, description), in the order they are listed in reports/index.html.
+# (stem, title, description), in the order they are listed in reports/<profile>/index.html.
 NOTEBOOKS = [
     (
         "01_reward_convergence",

@@ -1,4 +1,4 @@
-"""``reports/index.html``, the landing page of a reproduction, rendered from a Jinja2 template.
+"""``reports/<profile>/index.html``, the landing page of a reproduction, rendered from a Jinja2 template.
 
 :func:`write_index` gathers what the page shows (links to the rendered notebooks, the claims
 table, led by its spread over training seeds and then the chosen seed's verdicts, with each
