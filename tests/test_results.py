@@ -71,9 +71,8 @@ def test_a_claims_table_changed_by_hand_is_caught(results, tmp_path):
 
 
 def test_a_long_measured_text_is_cut_for_the_readme(results):
-    assert results._short("0.230 s (landing sweep); end of training 0.226-0.230 s (mean 0.228, 2 runs); more text, more") == (
-        "0.230 s (landing sweep) …"
-    )
+    tau = "0.230 s (landing sweep); end of training 0.226-0.230 s (mean 0.228, 2 runs); more text, more"
+    assert results._short(tau) == "0.230 s (landing sweep) …"
     long = (
         "PGPE 1.4% (SAC 1376 / 96390 rollouts, from 30 measured runs, most at the episode cap, "
         + "x" * 40
