@@ -76,7 +76,10 @@ FIGURES: dict[str, tuple[str, tuple[str, ...]]] = {
         "The trigger head over (theta_x, tau) with the paper's three trajectories (Fig. 6)",
         ("tau_trg", "fig6_trials"),
     ),
-    "fig_robustness": ("Landing rate under observation noise and mass/inertia mismatch, with and without DR", ()),
+    "fig_robustness": (
+        "Landing rate under observation noise and mass/inertia mismatch, with and without domain randomization",
+        (),
+    ),
     "fig_ablation_maps_trained": ("The fidelity ablation's maps, each preset flying its own policy", ()),
     "fig_ablation_maps": ("The fidelity ablation's maps, one policy under each simulator difference", ()),
     "fig_reach_limit": ("The reach window of the flip against where the policies trigger", ("phi30",)),
