@@ -621,6 +621,7 @@ def test_12_engines(work, kernel):
         ("10_per_condition_baseline", {"runs": [-1]}, "runs[0] must be an integer >= 0"),
         ("10_per_condition_baseline", {"methods": ["ppo"]}, "unknown methods[0] 'ppo'; choose one of ['ephe', 'pgpe']"),
         ("10_per_condition_baseline", {"runs_dir": "."}, "holds no seed_*/episodes.parquet"),
+        ("10_per_condition_baseline", {"runs_dir": "", "sac_logs": ""}, "give runs_dir (SAC's training runs) or"),
         ("10_per_condition_baseline", {"v_min": 3.0, "v_max": 2.0}, "need v_min <= v_max"),
         ("11_leg_designs", {"results": "/nonexistent/results.parquet"}, "does not exist"),
         ("09_fidelity", {"policy": "scripted", "n_phi": 1}, "n_phi must be an integer >= 2"),
