@@ -10,8 +10,9 @@ contract in ``pyproject.toml``, checked by ``make lint``)::
     hardware  trial logs, the hardware twin, export to C and ONNX
     cli       the ``invland`` command
 
-``facts`` (the paper's published numbers) and ``provenance`` (what every artifact records, and
-atomic writes) sit under all of them. Sources of every number: ``docs/reference.md``.
+``facts`` (the paper's published numbers), ``provenance`` (what every artifact records, and
+atomic writes) and ``schema`` (the base of the typed configs, pydantic models that each layer
+defines for its own settings) sit under all of them. Sources of every number: ``docs/reference.md``.
 
 Importing the package registers the Gymnasium environment ``invland/InvertedLanding-v0`` and
 re-exports the names most users need.

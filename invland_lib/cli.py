@@ -386,7 +386,8 @@ def _config_sizes() -> str:
     sizes = []
     for path in sorted(CONFIG_DIR.glob("*.yaml")):
         raw = yaml.safe_load(path.read_text()) or {}
-        seeds, episodes = len(raw.get("seeds", TrainConfig().seeds)), raw.get("episodes", TrainConfig.episodes)
+        default = TrainConfig()
+        seeds, episodes = len(raw.get("seeds", default.seeds)), raw.get("episodes", default.episodes)
         sizes.append(f"{path.stem}: {seeds} seed{'s' * (seeds != 1)} x {episodes} episodes")
     return "; ".join(sizes)
 

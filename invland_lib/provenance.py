@@ -49,7 +49,7 @@ _REPO = _PACKAGE.parent
 # import only from its own layer and those before it, so what a layer computes depends only on
 # the files of the layers up to it (a test checks this order against pyproject.toml).
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("facts", "provenance", "extras"),
+    ("facts", "provenance", "extras", "schema"),
     ("sim",),
     ("envs",),
     ("learn",),

@@ -242,9 +242,16 @@ def test_train_defaults_to_the_quick_config(capsys):
 def test_a_failed_train_does_not_block_the_corrected_rerun(tmp_path, capsys):
     out = tmp_path / "run"
     bad = tmp_path / "bad.yaml"
+    # A bad value is refused with the config, before anything is written ...
     bad.write_text(yaml.safe_dump({"name": "bad", "episodes": 4, "seeds": [0], "env": {"tau_gate_s": -1.0}}))
     assert main(["train", "--config", str(bad), "--out", str(out), "--no-progress"]) == 2
-    assert "tau_gate_s must be > 0" in capsys.readouterr().err
+    assert "env.tau_gate_s must be a finite number > 0" in capsys.readouterr().err
+    assert not out.exists()
+    # ... a pair of values that only the environment can judge, when the run starts.
+    env = {"sensing_frame": "body", "surface_angle_range_deg": [90, 180]}
+    bad.write_text(yaml.safe_dump({"name": "bad", "episodes": 4, "seeds": [0], "env": env}))
+    assert main(["train", "--config", str(bad), "--out", str(out), "--no-progress"]) == 2
+    assert "sensing_frame='body'" in capsys.readouterr().err
     assert (out / "config.json").exists()  # the failed start claimed the directory ...
     good = tmp_path / "good.yaml"
     good.write_text(yaml.safe_dump({"name": "good", "episodes": 4, "seeds": [0], "checkpoint_every": 2}))
@@ -265,7 +272,7 @@ def test_robot_fields_from_a_config_work_or_are_refused_by_name(tmp_path, capsys
     env = make_env(TrainConfig(env={"robot": {"total_inertia": [30e-6, 31e-6, 50e-6]}, "world": {"tau0_s": 0.5}}))
     assert env.sim.robot.total_inertia == (30e-6, 31e-6, 50e-6) and env.sim.world.tau0_s == 0.5
     for bad, message in [
-        ({"robot": {"wheels": 4}}, "unknown field(s) ['wheels'] in env.robot"),
+        ({"robot": {"wheels": 4}}, "env.robot: unknown RobotParams field 'wheels'"),
         ({"robot": {"gear": "ZZ"}}, "env.robot: unknown gear preset 'ZZ'"),
         ({"robot": "NL"}, "env.robot must be a mapping of RobotParams fields"),
         ({"motors": {"max_thrust_n": -1}}, "env.motors: max_thrust_n must be"),
@@ -276,7 +283,7 @@ def test_robot_fields_from_a_config_work_or_are_refused_by_name(tmp_path, capsys
     path.write_text(yaml.safe_dump({"name": "r", "env": {"robot": {"wheels": 4}}}))
     assert main(["train", "--config", str(path), "--out", str(tmp_path / "r"), "--no-progress"]) == 2
     err = capsys.readouterr().err
-    assert "unknown field(s) ['wheels'] in env.robot" in err and "TypeError" not in err
+    assert "env.robot: unknown RobotParams field 'wheels'" in err and "TypeError" not in err
     assert not (tmp_path / "r").exists()  # refused before anything was written
 
 

@@ -38,5 +38,5 @@ def test_the_extending_tutorial_runs(fresh_presets, capsys):
 def test_a_bundled_preset_cannot_be_redefined(fresh_presets):
     with pytest.raises(ValueError, match="exists already"):
         presets.register_preset("paper", {})
-    with pytest.raises(ValueError, match="not preset-able"):
+    with pytest.raises(ValueError, match="unknown preset-able option 'wheels'"):
         presets.register_preset("mine", {"wheels": 3})

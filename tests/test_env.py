@@ -9,6 +9,7 @@ import pytest
 import invland_lib  # noqa: F401  (registers the environment)
 from invland_lib.analysis.evaluation import run_episode
 from invland_lib.envs.landing_env import TRIGGER_THRESHOLD, InvertedLandingEnv, my_from_action
+from invland_lib.envs.options import EnvOptions
 from invland_lib.envs.presets import inferred_option
 from invland_lib.learn.policies import ScriptedPolicy
 
@@ -238,3 +239,24 @@ def test_fuzz_reset_and_step_over_random_conditions(preset):
         assert term and info["end_reason"]
         flown += 1
     assert refused > 0 and flown > 160
+
+
+def test_options_are_one_model_and_a_misspelt_one_is_named_with_a_suggestion():
+    with pytest.raises(ValueError, match=r"^unknown option 'tau_gate'; did you mean 'tau_gate_s'\?$"):
+        InvertedLandingEnv(tau_gate=0.3)
+    with pytest.raises(ValueError, match=r"unknown option 'tau_gate'; did you mean 'tau_gate_s'\?"):
+        gym.make("invland/InvertedLanding-v0", preset="authors_gazebo", tau_gate=0.3)
+    with pytest.raises(ValueError, match=r"^decision_phase must be 'random' or a finite number, got True$"):
+        InvertedLandingEnv(decision_phase=True)
+    # gym.make with a preset and overrides; options= gives the same keywords as one value.
+    made = gym.make("invland/InvertedLanding-v0", preset="authors_gazebo", tau0_s=0.5, gear="WL").unwrapped
+    opts = EnvOptions(tau0_s=0.5, gear="WL")
+    by_value = InvertedLandingEnv(preset="authors_gazebo", options=opts)
+    assert made.options_record() == by_value.options_record()
+    assert made.sim.world.tau0_s == 0.5 and made.tau_gate_s == 0.4 and made.sim.robot.gear.name == "WL"
+    # a keyword wins over options=, which wins over the preset
+    env = InvertedLandingEnv(preset="authors_gazebo", options=EnvOptions(tau_gate_s=0.3), tau_gate_s=0.2)
+    assert env.tau_gate_s == 0.2 and env.options.tau_gate_s == 0.2
+    assert InvertedLandingEnv(preset="authors_gazebo", options=EnvOptions(tau_gate_s=0.3)).tau_gate_s == 0.3
+    with pytest.raises(ValueError, match=r"tau_gate_s\s+Value error, must be a finite number > 0, got -1"):
+        EnvOptions(tau_gate_s=-1)  # the model alone: pydantic's own report, naming the field

@@ -32,6 +32,7 @@ from invland_lib.envs.presets import (
     INFERRED_OPTIONS,
     PRESETS,
     SWEEP_PRESETS,
+    check_preset,
     inferred_option,
     preset_kwargs,
     resolved_options,
@@ -541,8 +542,15 @@ def test_presets_only_use_preset_able_keywords():
         assert set(kwargs) <= set(DEFAULTS), name
         assert set(resolved_options(name)) == set(DEFAULTS)
         assert set(SWEEP_PRESETS[name]["env"]) <= set(DEFAULTS)
-    with pytest.raises(ValueError, match="not preset-able"):
+    with pytest.raises(ValueError, match=r"option\(s\) \['gear'\] not preset-able"):
         resolved_options("paper", gear="WL")
+    with pytest.raises(ValueError, match=r"unknown preset-able option 'tau_gate'; did you mean 'tau_gate_s'\?"):
+        resolved_options("paper", tau_gate=0.4)
+    # The tables are plain data that the model checks: a bad value names its table, preset and key.
+    for name, kwargs in PRESETS.items():
+        assert check_preset(kwargs) == kwargs, name
+    with pytest.raises(ValueError, match=r"^PRESETS\['mine'\]: tau_gate_s must be a finite number > 0, got 0$"):
+        check_preset({"tau_gate_s": 0}, "PRESETS['mine']")
 
 
 @pytest.mark.parametrize(

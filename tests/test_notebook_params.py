@@ -12,7 +12,6 @@ import pytest
 from invland_lib.analysis.evaluation import PAPER_PHI_GRID, PAPER_V_GRID
 from invland_lib.analysis.fidelity import MIN_TRIALS_PER_CELL
 from invland_lib.analysis.notebook_params import (
-    Param,
     boolean,
     check_params,
     existing_dir,
@@ -23,6 +22,7 @@ from invland_lib.analysis.notebook_params import (
     number,
     number_list,
     one_of,
+    params_model,
     text,
 )
 from invland_lib.analysis.profiles import PROFILES_PATH, load_profile, pipeline_profiles, profile_names
@@ -30,12 +30,12 @@ from invland_lib.analysis.robustness import wilson_interval
 from invland_lib.learn.training import load_config, train_config_names
 
 
-def _fails(spec: Param, value, message: str) -> None:
+def _fails(spec, value, message: str) -> None:
     with pytest.raises(ValueError, match=re.escape(message)):
         check_params({"x": value}, {"x": spec})
 
 
-def _passes(spec: Param, value) -> None:
+def _passes(spec, value) -> None:
     assert check_params({"x": value}, {"x": spec}) == {"x": value}
 
 
@@ -74,9 +74,9 @@ def test_boolean_text_and_choices():
     _passes(text(), "")
     _fails(text(), 3, "x must be a string, got 3")
     _passes(one_of(["paper", "quick"]), "quick")
-    _fails(one_of(["paper", "quick"]), "sb3_defaults", "unknown x 'sb3_defaults'; choose one of ['paper', 'quick']")
+    _fails(one_of(["paper", "quick"]), "sb3_defaults", "x must be one of ['paper', 'quick'], got 'sb3_defaults'")
     _fails(one_of(["paper", "quick"]), 1, "x must be a string, got 1")
-    _fails(one_of([1, 2]), 3, "unknown x 3; choose one of [1, 2]")
+    _fails(one_of([1, 2]), 3, "x must be one of [1, 2], got 3")
 
 
 # ------------------------------------------------------------------------------ paths
@@ -87,7 +87,7 @@ def test_existing_file_with_special_values_and_a_content_check(tmp_path):
     _passes(spec, "")  # special: accepted without a file and without the check
     _passes(spec, str(good))
     _fails(
-        spec, str(tmp_path / "missing.json"), f'x {str(tmp_path / "missing.json")!r} does not exist (use "" for none)'
+        spec, str(tmp_path / "missing.json"), f'x: {str(tmp_path / "missing.json")!r} does not exist (use "" for none)'
     )
     _fails(spec, str(tmp_path), "does not exist")  # a directory is not a file
     bad = tmp_path / "bad.json"
@@ -99,7 +99,7 @@ def test_existing_file_with_special_values_and_a_content_check(tmp_path):
     _fails(spec, str(bad), "must hold a JSON object of name -> number")
     bad.write_text("{not json")
     _fails(spec, str(bad), "is not valid JSON")
-    _fails(existing_file(), "", "x '' does not exist")  # "" is only special when asked
+    _fails(existing_file(), "", "x: '' does not exist")  # "" is only special when asked
     _fails(existing_file(), None, "x must be a string, got None")
 
 
@@ -118,13 +118,13 @@ def test_existing_dir_and_its_contents(tmp_path):
 def test_number_lists_length_bounds_and_order():
     _passes(number_list(gt=0, le=2.1), [0.3, 2.1])
     _passes(number_list(), (1, 2.5))
-    _fails(number_list(), [], "x must be a non-empty list, each a finite number, got []")
-    _fails(number_list(), 0.3, "x must be a non-empty list, each a finite number, got 0.3")
+    _fails(number_list(), [], "x must be a list of at least 1 item, got []")
+    _fails(number_list(), 0.3, "x must be a list of at least 1 item, got 0.3")
     _fails(number_list(gt=0, le=2.1), [0.3, 2.2], "x[1] must be a finite number > 0 and <= 2.1, got 2.2")
     _fails(number_list(), [1.0, math.nan], "x[1] must be a finite number, got nan")
     rng = number_list(length=2, increasing=True)
     _passes(rng, [0.0, 0.5])
-    _fails(rng, [0.0, 0.5, 1.0], "x must be a list of 2 items, each a finite number, got [0.0, 0.5, 1.0]")
+    _fails(rng, [0.0, 0.5, 1.0], "x must be a list of 2 items, got [0.0, 0.5, 1.0]")
     _fails(rng, [0.5, 0.5], "x must be increasing (each item above the one before), got [0.5, 0.5]")
     _fails(number_list(min_length=3), [1, 2], "x must be a list of at least 3 items")
     _passes(number_list(min_length=0), [])
@@ -135,14 +135,9 @@ def test_per_position_item_specs_name_the_item():
     spec = list_of(pair)
     _passes(spec, [[2.25, 70.0], [2.75, 40]])
     _fails(spec, [[2.25, 70.0], [2.75, 95.0]], "x[1][1] must be a finite number > 0 and <= 90, got 95.0 (phi, deg)")
-    _fails(
-        spec,
-        [[2.25, 70.0, 1.0]],
-        "x[0] must be a list of 2 items (a finite number > 0 and <= 10; a finite number > 0 and <= 90), "
-        "got [2.25, 70.0, 1.0]",
-    )
+    _fails(spec, [[2.25, 70.0, 1.0]], "x[0] must be a list of 2 items, got [2.25, 70.0, 1.0]")
     _fails(spec, [[12.0, 70.0]], "x[0][0] must be a finite number > 0 and <= 10, got 12.0 (V, m/s)")
-    _fails(spec, [], "x must be a non-empty list, each a list of 2 items")
+    _fails(spec, [], "x must be a list of at least 1 item, got []")
 
 
 # ------------------------------------------------------------------------------ the call
@@ -156,14 +151,13 @@ def test_check_params_order_missing_names_and_the_first_error_wins():
     with pytest.raises(ValueError, match="parameter n is not set"):
         check_params({"v_min": 1.5, "v_max": 3.5}, spec)
     # Checked in spec order: v_min's error comes before n's.
-    with pytest.raises(ValueError, match="^v_min must"):
+    with pytest.raises(ValueError, match="^v_min must be a finite number > 0 and <= 10, got -1; n must be an integer"):
         check_params({"v_min": -1, "v_max": 3.5, "n": 0}, spec)
     with pytest.raises(ValueError, match="ordered names w"):
         check_params(ns, spec, ordered=[("v_min", "w")])
-    with pytest.raises(TypeError, match="the spec of n must be a Param"):
-        check_params(ns, {"n": int})
-    with pytest.raises(ValueError, match="kind must be one of"):
-        Param("float")
+    # the model refuses a parameter it does not know
+    with pytest.raises(ValueError, match=r"unknown parameter 'n_v'; known: \['n', 'v_max', 'v_min'\]"):
+        params_model(spec).model_validate({**{k: ns[k] for k in spec}, "n_v": 3})
 
 
 # ------------------------------------------------------------------------------ pipeline profiles
@@ -212,26 +206,24 @@ def test_malformed_pipeline_profiles_are_refused(tmp_path):
     assert pipeline_profiles(path) == pipeline_profiles()
     path.write_text(good.replace("baseline_episodes: 400", "baseline_episode: 400"))
     with pytest.raises(
-        ValueError, match=r"profile 'quick' .*missing key\(s\) \['baseline_episodes'\].*\['baseline_episode'\]"
+        ValueError, match=r"profile 'quick' .*unknown key 'baseline_episode'; did you mean 'baseline_episodes'\?"
     ):
         pipeline_profiles(path)
     path.write_text(
         good.replace("sweep: {n_v: 11, n_phi: 9, trials: 20, seed: 0}", "sweep: {n_v: 11, n_phi: 9, seed: 0}")
     )
-    with pytest.raises(ValueError, match=r"profile 'quick' .*sweep must have exactly the keys"):
+    with pytest.raises(ValueError, match=r"profile 'quick' .*sweep.trials is required"):
         pipeline_profiles(path)
     path.write_text(
         good.replace('eval_landings: 20, max_episodes: 15, results: ""}', 'eval_landings: 20, results: ""}', 1)
     )
-    with pytest.raises(ValueError, match=r"profile 'quick' .*per_condition must have exactly the keys"):
+    with pytest.raises(ValueError, match=r"profile 'quick' .*per_condition.max_episodes is required"):
         pipeline_profiles(path)
     path.write_text(good.replace("  legs: {", "  leg_study: {", 1))
-    with pytest.raises(
-        ValueError, match=r"profile 'quick' .*missing key\(s\) \['legs'\].*unknown key\(s\) \['leg_study'\]"
-    ):
+    with pytest.raises(ValueError, match=r"profile 'quick' .*unknown key 'leg_study'; did you mean 'legs'\?"):
         pipeline_profiles(path)
     path.write_text(good.replace("ablation: {n_v: 5, n_phi: 5, trials: 20, seed: 0}", "ablation: {n_v: 6}"))
-    with pytest.raises(ValueError, match=r"profile 'quick' .*ablation must have exactly the keys"):
+    with pytest.raises(ValueError, match=r"profile 'quick' .*ablation.n_phi is required"):
         pipeline_profiles(path)
     path.write_text("quick: [1, 2]\n")
     with pytest.raises(ValueError, match="must be a mapping"):
@@ -241,4 +233,28 @@ def test_malformed_pipeline_profiles_are_refused(tmp_path):
         pipeline_profiles(path)
     path.write_text("")
     with pytest.raises(ValueError, match="must map profile names"):
+        pipeline_profiles(path)
+
+
+def test_profile_values_are_typed_and_no_dr_takes_one_seed_or_several(tmp_path):
+    path = tmp_path / "profiles.yaml"
+    good = PROFILES_PATH.read_text()
+    path.write_text(good.replace("no_dr: {seed: 0, episodes: 3000}", "no_dr: {seeds: [0, 1], episodes: 3000}"))
+    assert pipeline_profiles(path)["quick"]["no_dr"] == {"seeds": [0, 1], "episodes": 3000}
+    path.write_text(good.replace("no_dr: {seed: 0, episodes: 3000}", "no_dr: {episodes: 3000}"))
+    with pytest.raises(ValueError, match=r"profile 'quick' .*no_dr needs exactly one of seed .* and seeds"):
+        pipeline_profiles(path)
+    path.write_text(
+        good.replace(
+            "sweep: {n_v: 11, n_phi: 9, trials: 20, seed: 0}", "sweep: {n_v: 11, n_phi: 9, trials: 0, seed: 0}"
+        )
+    )
+    with pytest.raises(ValueError, match=r"profile 'quick' .*sweep.trials must be an integer >= 1, got 0"):
+        pipeline_profiles(path)
+    path.write_text(
+        good.replace(
+            "latencies_ms: [0, 10, 20, 30], trials_per_condition: 3", "latencies_ms: [0, -10], trials_per_condition: 3"
+        )
+    )
+    with pytest.raises(ValueError, match=r"profile 'quick' .*twin.latencies_ms\[1\] must be a finite number >= 0"):
         pipeline_profiles(path)

@@ -97,22 +97,22 @@ def test_the_committed_legs_study_is_what_its_yaml_describes():
 @pytest.mark.parametrize(
     "raw, match",
     [
-        (_with(extra=1), r"unknown key\(s\) \['extra'\]"),
-        (_with(grid__gears=["NL"]), r"unknown key\(s\) \['gears'\] in grid"),
-        (_with(sac__lr=0.1), r"unknown key\(s\) \['lr'\] in sac"),
-        (_with(per_condition__trials=3), r"unknown key\(s\) \['trials'\] in per_condition"),
+        (_with(extra=1), r"study: unknown key 'extra'"),
+        (_with(grid__gears=["NL"]), r"grid: unknown key 'gears'; did you mean 'gear'\?"),
+        (_with(sac__lr=0.1), r"sac: unknown key 'lr'"),
+        (_with(per_condition__trials=3), r"per_condition: unknown key 'trials'"),
         (_with(grid__gear=["NL", "XL"]), r"unknown gear 'XL'"),
         (_with(grid__preset=["gazebo"]), r"unknown preset 'gazebo'"),
         (_with(grid__method=["sac", "ppo"]), r"unknown method 'ppo'"),
-        (_with(grid__gear=[]), r"grid.gear is empty"),
-        (_with(grid__seed=[]), r"grid.seed is empty"),
-        (_with(per_condition__v=[]), r"per_condition.v is empty"),
-        (_with(grid__seed=[-1]), r"grid.seed"),
+        (_with(grid__gear=[]), r"grid.gear must not be empty"),
+        (_with(grid__seed=[]), r"grid.seed must not be empty"),
+        (_with(per_condition__v=[]), r"per_condition.v must not be empty"),
+        (_with(grid__seed=[-1]), r"grid.seed\[0\] must be an integer >= 0, got -1"),
         (_with(grid__method=None), r"grid.method is required"),
         (_with(sac__config="nonexistent"), r"sac.config"),
-        (_with(sac__episodes=0), r"sac.episodes"),
+        (_with(sac__episodes=0), r"sac.episodes must be an integer >= 1"),
         (_with(grid__method=["ephe"]), r"sweep sweeps trained SAC policies"),
-        (_with(sweep__v={"min": 1.5, "n": 3}), r"sweep.v"),
+        (_with(sweep__v={"min": 1.5, "n": 3}), r"sweep.v.max is required"),
         (_with(grid__gear=["NL", "NL"]), r"grid.gear lists a value twice"),
         ([1, 2], r"mapping"),
     ],
@@ -130,7 +130,7 @@ def test_tensorboard_option_reaches_the_training_tasks_only(tmp_path):
     assert train_task.tensorboard_dir == str(tmp_path / "tb" / "sac" / "paper" / "NL" / "seed0")
     assert sweep_task.tensorboard_dir is None
     assert train_task.config == parse_study(_with(grid__method=["sac"], per_condition=None)).tasks[0].config
-    with pytest.raises(StudyError, match="tensorboard must be a directory path string"):
+    with pytest.raises(StudyError, match="tensorboard: input should be a valid string, got 3"):
         parse_study({**TINY, "tensorboard": 3})
     short = dataclasses.replace(
         train_task, config={**train_task.config, "train_config": {**train_task.config["train_config"], "episodes": 3}}

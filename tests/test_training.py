@@ -186,3 +186,24 @@ def test_tensorboard_logs_every_episode_of_the_parquet_log(tmp_path):
     my = acc.Scalars("episode/my_nmm")
     assert [e.step for e in my] == trig["episode"].tolist()
     assert np.allclose([e.value for e in my], trig["my_nmm"], atol=1e-5)
+
+
+def test_a_train_config_is_a_model_whose_misspelt_keys_get_a_suggestion(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: x\nepisodez: 10\n")
+    with pytest.raises(ConfigError, match=r"bad.yaml: unknown key 'episodez'; did you mean 'episodes'\?$"):
+        load_config(bad)
+    with pytest.raises(ConfigError, match=r"^unknown env key 'tau_gate'; did you mean 'tau_gate_s'\?$"):
+        TrainConfig(env={"tau_gate": 0.4})
+    with pytest.raises(ConfigError, match=r"^unknown sac key 'gama'; did you mean 'gamma'\?$"):
+        TrainConfig(sac={"gama": 0.9})
+    # The env's options are checked with the config, before any run starts.
+    with pytest.raises(ConfigError, match=r"^env.tau_gate_s must be a finite number > 0, got -1$"):
+        TrainConfig(env={"tau_gate_s": -1})
+    with pytest.raises(ConfigError, match=r"^seeds\[1\] must be an integer, got True$"):
+        TrainConfig(seeds=[0, True])
+    # The config records what it was given (its dict is the run's identity): ints stay ints.
+    cfg = TrainConfig(env={"tau0_s": 1, "phi_range_deg": [30, 60]}, episodes=7)
+    assert cfg.to_dict()["env"] == {"tau0_s": 1, "phi_range_deg": [30, 60]}
+    assert cfg.replace(episodes=8).to_dict() == {**cfg.to_dict(), "episodes": 8}
+    assert load_config("quick").to_dict() == TrainConfig(**load_config("quick").to_dict()).to_dict()

@@ -12,41 +12,105 @@ the pipeline's outputs (``data/*_<profile>.parquet``, ``figures/*_<profile>.png`
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, ClassVar
 
 import yaml
+from pydantic import Field, model_validator
+
+from invland_lib.schema import Config, integer, real, validate
 
 PROFILES_PATH = Path(__file__).resolve().parent / "profiles.yaml"
-REQUIRED_KEYS = (
-    "train_config",
-    "no_dr",
-    "sweep",
-    "baseline_episodes",
-    "robustness",
-    "per_condition",
-    "legs",
-    "ablation",
-    "twin",
-    "engines",
-)
-# The sections that are mappings, with their keys.
-SECTION_KEYS = {
-    "no_dr": ("seed", "episodes"),
-    "sweep": ("n_v", "n_phi", "trials", "seed"),
-    "robustness": ("n_episodes",),
-    # notebooks/10: the per-condition grid (or a finished study's results.parquet in ``results``)
-    "per_condition": ("n_v", "n_phi", "runs", "eval_landings", "max_episodes", "results"),
-    # notebooks/11: the landing-gear study whose results it renders
-    "legs": ("results",),
-    "ablation": ("n_v", "n_phi", "trials", "seed"),  # notebook 09 (invland_lib.analysis.ablation)
-    "twin": ("latencies_ms", "trials_per_condition"),  # notebook 04 (invland_lib.hardware.twin.latency_sweep)
-    # notebook 12 (invland_lib.analysis.engines, .calibration): the map grid and the held-out cells
-    "engines": ("n_v", "n_phi", "trials", "heldout_v", "heldout_phi", "heldout_trials"),
-}
+
+Count = integer(ge=1)
+Seed = integer(ge=0)
+
+
+class Section(Config):
+    """One mapping of a profile: every key is required (a profile states all its sizes)."""
+
+    key_word: ClassVar[str] = "key"
+
+
+class NoDR(Section):
+    """The no-DR training run of the robustness study: one ``seed`` or a list of ``seeds``."""
+
+    seed: Seed | None = None
+    seeds: Annotated[list[Seed], Field(min_length=1)] | None = None
+    episodes: Count
+
+    @model_validator(mode="after")
+    def _one_seed_key(self) -> NoDR:
+        if (self.seed is None) == (self.seeds is None):
+            raise ValueError("no_dr needs exactly one of seed (one seed) and seeds (a list of seeds)")
+        return self
+
+
+class Grid(Section):
+    """A sweep's grid over the paper's V and phi ranges, with trials per cell and a seed."""
+
+    n_v: Count
+    n_phi: Count
+    trials: Count
+    seed: Seed
+
+
+class Robustness(Section):
+    n_episodes: Count
+
+
+class PerCondition(Section):
+    """notebooks/10: the per-condition grid (or a finished study's results.parquet in ``results``)."""
+
+    n_v: Count
+    n_phi: Count
+    runs: Annotated[list[Seed], Field(min_length=1)]
+    eval_landings: Count
+    max_episodes: Count
+    results: str
+
+
+class Legs(Section):
+    """notebooks/11: the landing-gear study whose results it renders."""
+
+    results: str
+
+
+class Twin(Section):
+    """notebook 04 (invland_lib.hardware.twin.latency_sweep): latencies and trials per condition."""
+
+    latencies_ms: Annotated[list[real(ge=0)], Field(min_length=1)]
+    trials_per_condition: Count
+
+
+class Engines(Section):
+    """notebook 12 (invland_lib.analysis.engines, .calibration): the map grid and the held-out cells."""
+
+    n_v: Count
+    n_phi: Count
+    trials: Count
+    heldout_v: Annotated[list[real(gt=0)], Field(min_length=1)]
+    heldout_phi: Annotated[list[real(gt=0)], Field(min_length=1)]
+    heldout_trials: Count
+
+
+class Profile(Section):
+    """One pipeline profile (module docstring)."""
+
+    train_config: str  # a name in invland_lib/learn/configs/
+    no_dr: NoDR
+    sweep: Grid
+    baseline_episodes: Count
+    robustness: Robustness
+    per_condition: PerCondition
+    legs: Legs
+    ablation: Grid  # notebook 09 (invland_lib.analysis.ablation)
+    twin: Twin
+    engines: Engines
 
 
 def pipeline_profiles(path: str | Path = PROFILES_PATH) -> dict[str, dict[str, Any]]:
-    """Every pipeline profile in ``path``: name -> settings (a ValueError when malformed)."""
+    """Every pipeline profile in ``path``: name -> settings, as the file gives them, each checked by
+    :class:`Profile` (a ValueError naming the profile and the key when malformed)."""
     try:
         raw = yaml.safe_load(Path(path).read_text())
     except yaml.YAMLError as err:
@@ -54,18 +118,7 @@ def pipeline_profiles(path: str | Path = PROFILES_PATH) -> dict[str, dict[str, A
     if not isinstance(raw, dict) or not raw:
         raise ValueError(f"pipeline profiles {path} must map profile names to settings")
     for name, prof in raw.items():
-        if not isinstance(prof, dict):
-            raise ValueError(f"profile {name!r} in {path} must be a mapping, got {prof!r}")
-        missing = [k for k in REQUIRED_KEYS if k not in prof]
-        unknown = sorted(set(prof) - set(REQUIRED_KEYS))
-        if missing or unknown:
-            raise ValueError(
-                f"profile {name!r} in {path}: missing key(s) {missing}, unknown key(s) {unknown}; "
-                f"the keys are {list(REQUIRED_KEYS)}"
-            )
-        for section, keys in SECTION_KEYS.items():
-            if not isinstance(prof[section], dict) or sorted(prof[section]) != sorted(keys):
-                raise ValueError(f"profile {name!r} in {path}: {section} must have exactly the keys {list(keys)}")
+        validate(Profile, prof, f"profile {name!r} in {path}")
     return raw
 
 

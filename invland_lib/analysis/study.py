@@ -47,27 +47,24 @@ import socket
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, ClassVar
 
 import numpy as np
 import pandas as pd
 import yaml
+from pydantic import AfterValidator, BeforeValidator, Field, field_validator
 
 from invland_lib.envs.presets import PRESETS, preset_kwargs
 from invland_lib.extras import require
 from invland_lib.learn.ephe import METHODS as PER_CONDITION_METHODS
 from invland_lib.learn.training import flatten_keys
 from invland_lib.provenance import provenance, write_json_atomic, write_parquet_atomic
+from invland_lib.schema import Config, Real, integer, validate
 from invland_lib.sim.params import GEAR_PRESETS
 
 METHODS: tuple[str, ...] = ("sac", *PER_CONDITION_METHODS)
 MARKER = "done.json"
 SWEEP_RATES = "sweep_rates.parquet"  # every finished sweep's per-cell rates, next to results.parquet
-_TOP_KEYS = {"name", "description", "out", "tensorboard", "grid", "sac", "sweep", "per_condition"}
-_GRID_KEYS = {"preset", "optional_preset", "gear", "seed", "method"}
-_SAC_KEYS = {"config", "episodes", "checkpoint_every"}
-_SWEEP_KEYS = {"v", "phi", "trials", "seed"}
-_PER_CONDITION_KEYS = {"v", "phi", "eval_landings", "max_episodes"}
 # docs/reference.md §8.3: the Fig. 4a grid; 30 trials per cell in the paper's text.
 _PAPER_V = {"min": 1.5, "max": 3.5, "n": 21}
 _PAPER_PHI = {"min": 30.0, "max": 90.0, "n": 17}
@@ -78,6 +75,130 @@ class StudyError(ValueError):
 
 
 # ------------------------------------------------------------------------------- the spec
+class _Section(Config):
+    key_word: ClassVar[str] = "key"
+
+
+def _as_list(value: Any) -> Any:
+    """A single value stands for a list of one; None is no value."""
+    if value is None:
+        raise ValueError("is required")
+    return value if isinstance(value, list) else [value]
+
+
+def _not_empty(values: list) -> list:
+    if not values:
+        raise ValueError("must not be empty (the study would have no tasks)")
+    return values
+
+
+def _distinct(values: list) -> list:
+    if len(set(map(str, values))) != len(values):
+        raise ValueError(f"lists a value twice: {values!r}")
+    return values
+
+
+def _member(what: str, known: Any) -> Any:
+    """An after-validator: every item is in ``known()`` (a callable: the tables may grow at run time)."""
+
+    def check(values: list) -> list:
+        for v in values:
+            if v not in known():
+                raise ValueError(f"unknown {what} {v!r}; choose from {sorted(known())}")
+        return values
+
+    return AfterValidator(check)
+
+
+def _axis(item: Any, *checks: Any) -> Any:
+    """A grid axis: a list (or one value) of ``item``, not empty, no value twice."""
+    return Annotated[
+        list[item], BeforeValidator(_as_list), AfterValidator(_not_empty), *checks, AfterValidator(_distinct)
+    ]
+
+
+class _Range(_Section):
+    min: Real
+    max: Real
+    n: integer(ge=1)
+
+
+def _expand(spec: Any) -> Any:
+    """``{min, max, n}``: n evenly spaced values (rounded to 0.1 mm/s, 1e-4 deg); a list as it is."""
+    if isinstance(spec, dict):
+        r = _Range.model_validate(spec)
+        return np.round(np.linspace(float(r.min), float(r.max), r.n), 4).tolist()
+    return spec
+
+
+#: A list of numbers, or {min, max, n} for n evenly spaced values; the values as floats.
+Values = Annotated[
+    list[Real],
+    BeforeValidator(_expand),
+    AfterValidator(_not_empty),
+    AfterValidator(lambda values: [float(v) for v in values]),
+]
+
+
+def _empty_if_none(value: Any) -> Any:
+    return {} if value is None else value
+
+
+class StudyGrid(_Section):
+    preset: _axis(str, _member("preset", lambda: PRESETS)) = ["paper"]
+    # included only where that preset exists (a note otherwise)
+    optional_preset: Annotated[list[str], BeforeValidator(lambda v: [] if v is None else _as_list(v))] = []
+    gear: _axis(str, _member("gear", lambda: GEAR_PRESETS)) = ["NL"]
+    seed: _axis(integer(ge=0)) = [0]
+    method: _axis(str, _member("method", lambda: METHODS))
+
+
+class SacSpec(_Section):
+    """The training task per (preset, gear, seed): a train config and its run length."""
+
+    config: str = "paper"
+    episodes: integer(ge=1) | None = None  # None: the config's own
+    checkpoint_every: integer(ge=1) | None = None
+
+
+class SweepSpec(_Section):
+    v: Values = Field(default_factory=lambda: _expand(_PAPER_V))
+    phi: Values = Field(default_factory=lambda: _expand(_PAPER_PHI))
+    trials: integer(ge=1) = 30
+    seed: integer() = 0
+
+
+class PerConditionSpec(_Section):
+    v: Values = Field(default_factory=lambda: _expand(_PAPER_V))
+    phi: Values = Field(default_factory=lambda: _expand(_PAPER_PHI))
+    eval_landings: integer(ge=1) = 20
+    max_episodes: integer(ge=1) = 15
+
+
+def _section(cls: type) -> Any:
+    return Annotated[cls | None, BeforeValidator(_empty_if_none)]
+
+
+class StudySpec(_Section):
+    """A study file (module docstring); a section given (even empty) is in ``model_fields_set``."""
+
+    name: str | None = None  # default: the file's stem
+    description: str = ""
+    out: str | None = None
+    tensorboard: Annotated[str, Field(min_length=1)] | None = None
+    grid: StudyGrid
+    sac: _section(SacSpec) = None
+    sweep: _section(SweepSpec) = None
+    per_condition: _section(PerConditionSpec) = None
+
+    @field_validator("name")
+    @classmethod
+    def _name(cls, name: str | None) -> str | None:
+        if name is not None and (not name or "/" in name):
+            raise ValueError(f"name must be a non-empty string without '/', got {name!r}")
+        return name
+
+
 @dataclass(frozen=True)
 class Task:
     """One unit of work. ``config`` is everything its result depends on (compared on re-runs)."""
@@ -103,130 +224,50 @@ class Study:
     out: str | None = None
 
 
-def _axis(spec: dict[str, Any], key: str, default: list | None) -> list:
-    values = spec.get(key, default)
-    if values is None:
-        raise StudyError(f"grid.{key} is required")
-    if not isinstance(values, list):
-        values = [values]
-    if not values:
-        raise StudyError(f"grid.{key} is empty: the study would have no tasks")
-    return values
-
-
-def _values(section: str, key: str, spec: Any) -> list[float]:
-    """A list of numbers, or {min, max, n} for n evenly spaced values."""
-    if isinstance(spec, dict):
-        unknown = sorted(set(spec) - {"min", "max", "n"})
-        if unknown or not {"min", "max", "n"} <= set(spec):
-            raise StudyError(f"{section}.{key} must be a list or {{min, max, n}}, got {spec!r}")
-        n = spec["n"]
-        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-            raise StudyError(f"{section}.{key}.n must be a positive integer, got {n!r}")
-        values = np.round(np.linspace(float(spec["min"]), float(spec["max"]), n), 4).tolist()
-    elif isinstance(spec, list):
-        values = spec
-    else:
-        raise StudyError(f"{section}.{key} must be a list or {{min, max, n}}, got {spec!r}")
-    if not values:
-        raise StudyError(f"{section}.{key} is empty: the study would have no tasks")
-    try:
-        out = [float(v) for v in values]
-    except (TypeError, ValueError):
-        raise StudyError(f"{section}.{key} must hold numbers, got {values!r}") from None
-    if not all(math.isfinite(v) for v in out):
-        raise StudyError(f"{section}.{key} must hold finite numbers, got {values!r}")
-    return out
-
-
-def _section(raw: dict[str, Any], name: str, allowed: set[str]) -> dict[str, Any]:
-    sec = raw.get(name) or {}
-    if not isinstance(sec, dict):
-        raise StudyError(f"{name} must be a mapping, got {sec!r}")
-    unknown = sorted(set(sec) - allowed)
-    if unknown:
-        raise StudyError(f"unknown key(s) {unknown} in {name}; allowed: {sorted(allowed)}")
-    return sec
-
-
-def _positive_int(section: str, key: str, value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-        raise StudyError(f"{section}.{key} must be a positive integer, got {value!r}")
-    return value
-
-
 def parse_study(raw: dict[str, Any], source: str = "study") -> Study:
-    """Check a study mapping and expand it into tasks. Every error is a :class:`StudyError`."""
+    """Check a study mapping (:class:`StudySpec`) and expand it into tasks. Every error is a :class:`StudyError`."""
     from invland_lib.analysis.efficiency import condition_seed
     from invland_lib.learn.training import ConfigError, load_config
 
     if not isinstance(raw, dict):
         raise StudyError(f"{source} must be a mapping at the top level")
-    unknown = sorted(set(raw) - _TOP_KEYS)
-    if unknown:
-        raise StudyError(f"unknown key(s) {unknown} in {source}; allowed: {sorted(_TOP_KEYS)}")
-    grid = _section(raw, "grid", _GRID_KEYS)
-    if not grid:
+    if not raw.get("grid"):
         raise StudyError(f"{source} has no grid")
+    spec = validate(StudySpec, raw, source, StudyError)
+    grid = spec.grid
     notes: list[str] = []
-    presets = _axis(grid, "preset", ["paper"])
-    for p in presets:
-        if p not in PRESETS:
-            raise StudyError(f"unknown preset {p!r} in grid.preset; known presets: {sorted(PRESETS)}")
-    optional = grid.get("optional_preset", []) or []
-    if not isinstance(optional, list):
-        optional = [optional]
-    for p in optional:
+    presets = list(grid.preset)
+    for p in grid.optional_preset:
         if p in PRESETS:
             presets = presets + [p] if p not in presets else presets
         else:
             notes.append(f"optional preset {p!r} is not defined here (known: {sorted(PRESETS)}); skipped")
-    gears = _axis(grid, "gear", ["NL"])
-    for g in gears:
-        if g not in GEAR_PRESETS:
-            raise StudyError(f"unknown gear {g!r} in grid.gear; choose from {sorted(GEAR_PRESETS)}")
-    seeds = _axis(grid, "seed", [0])
-    for s in seeds:
-        if isinstance(s, bool) or not isinstance(s, int) or s < 0:
-            raise StudyError(f"grid.seed must hold non-negative integers, got {s!r}")
-    methods = _axis(grid, "method", None)
-    for m in methods:
-        if m not in METHODS:
-            raise StudyError(f"unknown method {m!r} in grid.method; choose from {list(METHODS)}")
-    for axis_name, axis in (("preset", presets), ("gear", gears), ("seed", seeds), ("method", methods)):
-        if len(set(map(str, axis))) != len(axis):
-            raise StudyError(f"grid.{axis_name} lists a value twice: {axis!r}")
+    gears, seeds, methods = grid.gear, grid.seed, grid.method
 
-    tensorboard = raw.get("tensorboard")
-    if tensorboard is not None and (not isinstance(tensorboard, str) or not tensorboard):
-        raise StudyError(f"tensorboard must be a directory path string, got {tensorboard!r}")
-    sac = _section(raw, "sac", _SAC_KEYS)
-    sweep = _section(raw, "sweep", _SWEEP_KEYS)
-    pc = _section(raw, "per_condition", _PER_CONDITION_KEYS)
-    if "sac" in raw and "sac" not in methods:
+    tensorboard = spec.tensorboard
+    sac = spec.sac or SacSpec()
+    pc = spec.per_condition or PerConditionSpec()
+    if spec.sac is not None and "sac" not in methods:
         notes.append("the sac section is unused: grid.method has no 'sac'")
-    if "sweep" in raw and "sac" not in methods:
+    if spec.sweep is not None and "sac" not in methods:
         raise StudyError("sweep sweeps trained SAC policies, but grid.method has no 'sac'")
 
     tasks: list[Task] = []
     if "sac" in methods:
-        config_name = sac.get("config", "paper")
         try:
-            base = load_config(config_name)
+            base = load_config(sac.config)
         except (ConfigError, FileNotFoundError) as err:
             raise StudyError(f"sac.config: {err}") from None
-        episodes = _positive_int("sac", "episodes", sac.get("episodes", base.episodes))
-        ckpt = _positive_int("sac", "checkpoint_every", sac.get("checkpoint_every", base.checkpoint_every))
+        episodes = base.episodes if sac.episodes is None else sac.episodes
+        ckpt = base.checkpoint_every if sac.checkpoint_every is None else sac.checkpoint_every
         sweep_cfg = None
-        if "sweep" in raw:
+        if spec.sweep is not None:
             sweep_cfg = {
-                "v_values": _values("sweep", "v", sweep.get("v", _PAPER_V)),
-                "phi_values": _values("sweep", "phi", sweep.get("phi", _PAPER_PHI)),
-                "trials": _positive_int("sweep", "trials", sweep.get("trials", 30)),
-                "seed": sweep.get("seed", 0),
+                "v_values": spec.sweep.v,
+                "phi_values": spec.sweep.phi,
+                "trials": spec.sweep.trials,
+                "seed": spec.sweep.seed,
             }
-            if isinstance(sweep_cfg["seed"], bool) or not isinstance(sweep_cfg["seed"], int):
-                raise StudyError(f"sweep.seed must be an integer, got {sweep_cfg['seed']!r}")
         for preset in presets:
             for gear in gears:
                 for seed in seeds:
@@ -250,13 +291,11 @@ def parse_study(raw: dict[str, Any], source: str = "study") -> Study:
                             )
                         )
     per_condition_methods = [m for m in methods if m in PER_CONDITION_METHODS]
-    if "per_condition" in raw and not per_condition_methods:
+    if spec.per_condition is not None and not per_condition_methods:
         notes.append("the per_condition section is unused: grid.method has no 'ephe' or 'pgpe'")
     if per_condition_methods:
-        v_values = _values("per_condition", "v", pc.get("v", _PAPER_V))
-        phi_values = _values("per_condition", "phi", pc.get("phi", _PAPER_PHI))
-        eval_landings = _positive_int("per_condition", "eval_landings", pc.get("eval_landings", 20))
-        max_episodes = _positive_int("per_condition", "max_episodes", pc.get("max_episodes", 15))
+        v_values, phi_values = pc.v, pc.phi
+        eval_landings, max_episodes = pc.eval_landings, pc.max_episodes
         for method in per_condition_methods:
             for preset in presets:
                 for gear in gears:
@@ -284,13 +323,11 @@ def parse_study(raw: dict[str, Any], source: str = "study") -> Study:
     ids = [t.task_id for t in tasks]
     if len(set(ids)) != len(ids):
         raise StudyError("two tasks share an id: the grid lists a value twice (e.g. 1.5 and 1.50 in v)")
-    name = raw.get("name", Path(source).stem)
-    if not isinstance(name, str) or not name or "/" in name:
+    name = Path(source).stem if spec.name is None else spec.name
+    if not name or "/" in name:
         raise StudyError(f"name must be a non-empty string without '/', got {name!r}")
-    out = raw.get("out")
-    if out is not None and not isinstance(out, str):
-        raise StudyError(f"out must be a path string, got {out!r}")
-    return Study(name, str(raw.get("description", "")), tasks, json.loads(json.dumps(raw, default=str)), notes, out)
+    spec_json = json.loads(json.dumps(raw, default=str))
+    return Study(name, spec.description, tasks, spec_json, notes, spec.out)
 
 
 def load_study(path: str | os.PathLike[str]) -> Study:

@@ -10,22 +10,36 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from invland_lib.envs.presets import DEFAULTS, PRESETS, preset_kwargs
-from invland_lib.envs.reward import REWARD_VARIANTS, RewardTerms, episode_reward
+from invland_lib.envs.options import (
+    LANDING_CLASSES,
+    PHI_LIMITS_DEG,
+    PHI_RANGE_DEG,
+    RENDER_MODES,
+    TRIGGER_THRESHOLD,
+    V_LIMITS_MPS,
+    V_RANGE_MPS,
+    EnvOptions,
+)
+from invland_lib.envs.presets import DEFAULTS, PRESETS
+from invland_lib.envs.reward import RewardTerms, episode_reward
+from invland_lib.schema import validate
 from invland_lib.sim.contacts import contact_record, mujoco_contact
 from invland_lib.sim.params import MASS_PROPERTIES, MotorParams, Randomization, RobotParams, WorldParams, gear_preset
 from invland_lib.sim.sensing import OBS_HIGH, OBS_LOW, SensorNoise, cues, observe
 from invland_lib.sim.simulator import LandingSim
-from invland_lib.sim.surface import SURFACE_ANGLE_RANGE_DEG, check_surface_angle
+from invland_lib.sim.surface import check_surface_angle
 
-TRIGGER_THRESHOLD = math.tanh(1.5)  # authors: atanh(a_Trg) >= 1.5, i.e. a_Trg >= 0.905
-V_RANGE_MPS = (1.5, 3.5)
-PHI_RANGE_DEG = (30.0, 90.0)
-# What the env accepts at all, the training ranges above included: V in (0, 10] m/s, phi in (0, 90] deg
-# (a collision course with the ceiling). The one place these limits live; sweeps and the CLI use them.
-V_LIMITS_MPS = (0.0, 10.0)
-PHI_LIMITS_DEG = (0.0, 90.0)
-LANDING_CLASSES = ("paper", "authors")
+__all__ = [
+    "LANDING_CLASSES",
+    "PHI_LIMITS_DEG",
+    "PHI_RANGE_DEG",
+    "TRIGGER_THRESHOLD",
+    "V_LIMITS_MPS",
+    "V_RANGE_MPS",
+    "EnvOptions",
+    "InvertedLandingEnv",
+    "my_from_action",
+]
 # Preset-able keywords that set fields of WorldParams / RobotParams of the same name.
 WORLD_KEYWORDS = (
     "tau0_s",
@@ -42,32 +56,9 @@ WORLD_KEYWORDS = (
 ROBOT_KEYWORDS = ("sensing_frame", "pad_friction", "large_pad", "hip_axis_rotation_rad")
 
 
-class _Unset:
-    """Default of the preset-able keywords: take the preset's value, else docs' default."""
-
-    def __repr__(self) -> str:
-        return "<preset>"
-
-
-UNSET: Any = _Unset()
-
-
 def my_from_action(a_my: float, my_max_nmm: float = MotorParams.my_max_nmm) -> float:
     """Map a_My in [-1, 1] to My in [0, my_max_nmm] N mm (paper, Sec. II-B)."""
     return (float(np.clip(a_my, -1.0, 1.0)) + 1.0) / 2.0 * my_max_nmm
-
-
-def _check_range(name: str, rng: tuple[float, float], low: float, high: float, low_open: bool) -> tuple[float, float]:
-    try:
-        a, b = (float(rng[0]), float(rng[1]))
-    except (TypeError, ValueError, IndexError):
-        raise ValueError(f"{name} must be a (min, max) pair, got {rng!r}") from None
-    if not (math.isfinite(a) and math.isfinite(b)) or a > b:
-        raise ValueError(f"{name} must be a finite (min, max) with min <= max, got {rng!r}")
-    if (a <= low if low_open else a < low) or b > high:
-        bound = "(" if low_open else "["
-        raise ValueError(f"{name} = {rng!r} is impossible: it must lie in {bound}{low}, {high}]")
-    return a, b
 
 
 class InvertedLandingEnv(gym.Env):
@@ -97,6 +88,12 @@ class InvertedLandingEnv(gym.Env):
     or on falling away (reward 0 in all three). An episode whose physics diverges ends there,
     with ``info["diverged"]`` True, ``end_reason`` "diverged" and reward 0, before or after the
     trigger (docs/reference.md §11.1).
+
+    **Options.** Every keyword but ``preset`` is a field of :class:`~invland_lib.envs.options.EnvOptions`
+    (pydantic), which checks them all when the env is built: an unknown one is a ``ValueError`` with
+    the nearest known name (``unknown option 'tau_gate'; did you mean 'tau_gate_s'?``). ``options=``
+    takes an ``EnvOptions`` value instead of (or beneath) the keywords; ``env.options`` is the
+    validated set.
 
     **Presets and the authors' simulator.** ``preset`` names a set of the keywords below
     (:mod:`invland_lib.envs.presets`: ``"paper"``, the default, or ``"authors_gazebo"``); a keyword
@@ -164,148 +161,59 @@ class InvertedLandingEnv(gym.Env):
     observation age.
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 25}
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 25}
 
-    def __init__(
-        self,
-        v_range_mps: tuple[float, float] = V_RANGE_MPS,
-        phi_range_deg: tuple[float, float] = PHI_RANGE_DEG,
-        condition: tuple[float, float] | None = None,
-        domain_randomization: bool = True,
-        reward_variant: str = UNSET,
-        trigger_threshold: float = TRIGGER_THRESHOLD,
-        tau_gate_s: float | None = UNSET,
-        obs_noise_std: tuple[float, float, float] | SensorNoise | None = None,
-        gear: str = "NL",
-        c0: float = 15.0,
-        c1: float = 15.0,
-        robot: RobotParams | None = None,
-        motors: MotorParams | None = None,
-        world: WorldParams | None = None,
-        randomization: Randomization | None = None,
-        thrust_gain: float = 1.0,
-        render_mode: str | None = None,
-        preset: str | None = None,
-        tau0_s: float = UNSET,
-        decision_phase: str | float = UNSET,
-        observation_age: str | float = UNSET,
-        approach: str = UNSET,
-        approach_ctrl_mass_kg: float = UNSET,
-        approach_vz_gain_n_per_mps: float = UNSET,
-        approach_pitch_deg: float = UNSET,
-        motor_cut_clock: str = UNSET,
-        mass_properties: str = UNSET,
-        sensing_frame: str = UNSET,
-        landing_class: str = UNSET,
-        ceiling_friction: float = UNSET,
-        pad_friction: float | None = UNSET,
-        large_pad: str | None = UNSET,
-        hip_axis_rotation_rad: float = UNSET,
-        surface_angle_deg: float = UNSET,
-        surface_angle_range_deg: tuple[float, float] | None = None,
-        engine: str = "mujoco",
-        contact: str | dict | None = UNSET,
-    ):
+    def __init__(self, preset: str | None = None, options: EnvOptions | None = None, **overrides: Any):
         super().__init__()
-        explicit = {
-            k: v
-            for k, v in dict(
-                reward_variant=reward_variant,
-                tau_gate_s=tau_gate_s,
-                tau0_s=tau0_s,
-                decision_phase=decision_phase,
-                observation_age=observation_age,
-                approach=approach,
-                approach_ctrl_mass_kg=approach_ctrl_mass_kg,
-                approach_vz_gain_n_per_mps=approach_vz_gain_n_per_mps,
-                approach_pitch_deg=approach_pitch_deg,
-                motor_cut_clock=motor_cut_clock,
-                mass_properties=mass_properties,
-                sensing_frame=sensing_frame,
-                landing_class=landing_class,
-                ceiling_friction=ceiling_friction,
-                pad_friction=pad_friction,
-                large_pad=large_pad,
-                hip_axis_rotation_rad=hip_axis_rotation_rad,
-                contact=contact,
-                surface_angle_deg=surface_angle_deg,
-            ).items()
-            if v is not UNSET
-        }
         self.preset = "paper" if preset is None else preset
         if not isinstance(self.preset, str) or self.preset not in PRESETS:
             raise ValueError(f"unknown preset {preset!r}; known presets: {sorted(PRESETS)}")
-        chosen = preset_kwargs(self.preset, **explicit)
+        # The preset's values, then those of ``options`` the caller set, then the keywords.
+        given = {} if options is None else validate(EnvOptions, options).given()
+        o = validate(EnvOptions, {**PRESETS[self.preset], **given, **overrides})
+        chosen = o.given()
         # Keywords that map onto a robot / world passed in keep that object's value unless set.
         opts = dict(chosen)
         for key, default in DEFAULTS.items():
             if key in opts:
                 continue
-            if (key in WORLD_KEYWORDS and world is not None) or (
-                (key in ROBOT_KEYWORDS or key == "mass_properties") and robot is not None
+            if (key in WORLD_KEYWORDS and o.world is not None) or (
+                (key in ROBOT_KEYWORDS or key == "mass_properties") and o.robot is not None
             ):
                 continue
             opts[key] = default
-        reward_variant = opts["reward_variant"]
-        tau_gate_s = opts["tau_gate_s"]
-        self.v_range_mps = _check_range("v_range_mps", v_range_mps, *V_LIMITS_MPS, low_open=True)
-        self.phi_range_deg = _check_range("phi_range_deg", phi_range_deg, *PHI_LIMITS_DEG, low_open=True)
-        if condition is not None:
-            v, phi = condition
-            _check_range("condition V", (v, v), *V_LIMITS_MPS, low_open=True)
-            _check_range("condition phi", (phi, phi), *PHI_LIMITS_DEG, low_open=True)
-            condition = (float(v), float(phi))
-        self.condition = condition
-        if reward_variant not in REWARD_VARIANTS:
-            raise ValueError(f"unknown reward_variant {reward_variant!r}; choose one of {list(REWARD_VARIANTS)}")
-        self.reward_variant = reward_variant
-        if not (isinstance(trigger_threshold, (int, float)) and -1.0 < trigger_threshold < 1.0):
-            raise ValueError(f"trigger_threshold must be in (-1, 1), got {trigger_threshold!r}")
-        self.trigger_threshold = float(trigger_threshold)
-        if tau_gate_s is not None and not (
-            isinstance(tau_gate_s, (int, float)) and math.isfinite(tau_gate_s) and tau_gate_s > 0
-        ):
-            raise ValueError(f"tau_gate_s must be > 0 or None, got {tau_gate_s!r}")
-        self.tau_gate_s = tau_gate_s
-        self.landing_class = opts.get("landing_class", DEFAULTS["landing_class"])
-        if self.landing_class not in LANDING_CLASSES:
-            raise ValueError(f"landing_class must be one of {list(LANDING_CLASSES)}, got {self.landing_class!r}")
-        self.noise = SensorNoise.from_sequence(obs_noise_std)
-        for name, value in (("c0", c0), ("c1", c1)):
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be > 0, got {value!r}")
-        self.c0, self.c1 = float(c0), float(c1)
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
-        self.render_mode = render_mode
+        self.options = o
+        self.v_range_mps = o.v_range_mps
+        self.phi_range_deg = o.phi_range_deg
+        self.condition = o.condition
+        self.reward_variant = opts["reward_variant"]
+        self.trigger_threshold = float(o.trigger_threshold)
+        self.tau_gate_s = opts["tau_gate_s"]
+        self.landing_class = opts["landing_class"]
+        self.noise = SensorNoise.from_sequence(o.obs_noise_std)
+        self.c0, self.c1 = float(o.c0), float(o.c1)
+        self.render_mode = o.render_mode
 
-        robot = robot or RobotParams(gear=gear_preset(gear))
+        robot = o.robot or RobotParams(gear=gear_preset(o.gear))
         robot_changes = {k: opts[k] for k in ROBOT_KEYWORDS if k in opts}
         self.mass_properties = opts.get("mass_properties", "custom")
         if "mass_properties" in opts:
-            if self.mass_properties not in MASS_PROPERTIES:
-                raise ValueError(
-                    f"mass_properties must be one of {sorted(MASS_PROPERTIES)}, got {self.mass_properties!r}"
-                )
             robot_changes.update(MASS_PROPERTIES[self.mass_properties])
         robot = replace(robot, **robot_changes)
-        world = replace(world or WorldParams(), **{k: opts[k] for k in WORLD_KEYWORDS if k in opts})
+        world = replace(o.world or WorldParams(), **{k: opts[k] for k in WORLD_KEYWORDS if k in opts})
         # The contact settings' name (a world passed in with its own keeps "custom", as mass_properties does).
         self.contact = opts.get("contact", "custom")
         if "contact" in opts:
             world = replace(world, mujoco_contact=mujoco_contact(opts["contact"]))
-        randomization = randomization or Randomization(enabled=bool(domain_randomization))
-        self.sim = LandingSim(robot, motors, world, randomization, thrust_gain=thrust_gain, engine=engine)
-        self.surface_angle_range_deg = None
-        if surface_angle_range_deg is not None:
-            self.surface_angle_range_deg = _check_range(
-                "surface_angle_range_deg", surface_angle_range_deg, *SURFACE_ANGLE_RANGE_DEG, low_open=False
+        randomization = o.randomization or Randomization(enabled=bool(o.domain_randomization))
+        self.sim = LandingSim(robot, o.motors, world, randomization, thrust_gain=o.thrust_gain, engine=o.engine)
+        self.surface_angle_range_deg = o.surface_angle_range_deg
+        if self.sim.robot.sensing_frame == "body" and self.surface_angle_range_deg not in (None, (180.0, 180.0)):
+            raise ValueError(
+                f"surface_angle_range_deg={overrides.get('surface_angle_range_deg', self.surface_angle_range_deg)!r} "
+                f"leaves the ceiling, where sensing_frame='body' (the authors' ceiling sensor) does not apply; "
+                f"use sensing_frame='world'"
             )
-            if self.sim.robot.sensing_frame == "body" and self.surface_angle_range_deg != (180.0, 180.0):
-                raise ValueError(
-                    f"surface_angle_range_deg={surface_angle_range_deg!r} leaves the ceiling, where "
-                    f"sensing_frame='body' (the authors' ceiling sensor) does not apply; use sensing_frame='world'"
-                )
         self.my_max_nmm = self.sim.motor_params.my_max_nmm
 
         self.observation_space = spaces.Box(OBS_LOW, OBS_HIGH, dtype=np.float32)

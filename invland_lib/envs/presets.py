@@ -18,9 +18,11 @@ off in every preset, and is reported as a sensitivity (``invland_lib.analysis.ab
 approach pitch, fitted to the authors' vx excess with a time measured in this simulator and scaled
 by cos(phi), a choice of this bundle (docs/reference.md §10.4).
 
-A preset is data: a dict of environment keywords. :func:`preset_kwargs` resolves a name and
-applies overrides on top; the environment's ``preset=`` keyword does the same, with any keyword
-passed explicitly taking precedence over the preset's value.
+A preset is data: a dict of environment keywords, a partial set of
+:class:`~invland_lib.envs.options.PresetOptions` that the model validates when this module loads (a bad
+value names its preset). :func:`preset_kwargs` resolves a name and applies overrides on top; the
+environment's ``preset=`` keyword does the same, with any keyword passed explicitly taking
+precedence over the preset's value.
 
 Evaluation differs from training in two ways the environment cannot express, so sweeps take them
 from :data:`SWEEP_PRESETS`: the policy mode (the authors' firmware sampled both action heads at
@@ -30,37 +32,17 @@ every decision, docs/reference.md §9.1) and the sweeps' launch distance tau_0 =
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Annotated, Any, Literal, get_args
 
-from invland_lib.sim.params import (
-    APPROACH_CTRL_MASS_KG,
-    APPROACH_PITCH_AT_30_DEG,
-    APPROACH_VZ_GAIN_N_PER_MPS,
-    WorldParams,
-)
+from pydantic import Field, field_validator
 
-# The value of every preset-able keyword when neither the caller nor the preset sets it.
-DEFAULTS: dict[str, Any] = {
-    "reward_variant": "paper",  # docs/reference.md §6, Eq. (6)
-    "tau_gate_s": None,  # trigger on a_Trg alone (docs/reference.md §5)
-    "tau0_s": WorldParams().tau0_s,  # 0.4 s (docs/reference.md §3)
-    "decision_phase": "random",  # docs/reference.md §10.3
-    "observation_age": 0.0,  # the cue of the state now
-    "approach": "constant_velocity",  # docs/reference.md §3
-    "approach_ctrl_mass_kg": APPROACH_CTRL_MASS_KG,  # used by approach="velocity_hold" only
-    "approach_vz_gain_n_per_mps": APPROACH_VZ_GAIN_N_PER_MPS,
-    "approach_pitch_deg": 0.0,  # level (docs/reference.md §3)
-    "motor_cut_clock": "step",  # the 90-degree cut seen at the physics step it happens
-    "mass_properties": "paper",  # 38.1 g, Iyy 30.46e-6, CoM at the origin (docs/reference.md §1)
-    "sensing_frame": "world",  # docs/reference.md §4
-    "landing_class": "paper",  # four-leg = 3-4 pads and no body contact (paper Sec. II-C)
-    "ceiling_friction": WorldParams().ceiling_friction,  # high (docs/reference.md §3)
-    "pad_friction": None,  # frictionless pads, pinned at first touch
-    "large_pad": None,  # all pads 2 mm (docs/reference.md §1)
-    "hip_axis_rotation_rad": 0.0,  # hip hinges perpendicular to the leg
-    "contact": "default",  # MuJoCo's contact settings (invland_lib/sim/contacts.py, docs/reference.md §11.4)
-    "surface_angle_deg": WorldParams().surface_angle_deg,  # 180: the ceiling (docs/reference.md §3.1)
-}
+from invland_lib.envs.options import EnvOptions, PresetOptions
+from invland_lib.schema import Config, validate
+from invland_lib.sim.params import APPROACH_PITCH_AT_30_DEG
+
+# The value of every preset-able keyword when neither the caller nor the preset sets it: the
+# defaults of :class:`~invland_lib.envs.options.PresetOptions`, where each names its source.
+DEFAULTS: dict[str, Any] = {name: f.default for name, f in PresetOptions.model_fields.items()}
 
 PRESETS: dict[str, dict[str, Any]] = {
     "paper": {},
@@ -100,7 +82,28 @@ SWEEP_PRESETS: dict[str, dict[str, Any]] = {
     "paper": {"policy_mode": "mean", "env": {}, "trials": 30},  # paper Sec. III-A
     "authors_gazebo": {"policy_mode": "sampled", "env": {"tau0_s": 0.5}, "trials": 20},  # §9.1, §9.2, §10.1
 }
-POLICY_MODES = ("mean", "sampled")
+PolicyMode = Literal["mean", "sampled"]
+POLICY_MODES: tuple[str, ...] = get_args(PolicyMode)
+
+
+class SweepSettings(Config):
+    """How sweeps under one preset evaluate (:data:`SWEEP_PRESETS`)."""
+
+    policy_mode: PolicyMode = "mean"
+    env: dict[str, Any] = Field(default_factory=dict)  # preset-able options that apply to sweeps only
+    trials: Annotated[int, Field(ge=1)] = 30
+
+    @field_validator("env")
+    @classmethod
+    def _preset_able(cls, env: dict[str, Any]) -> dict[str, Any]:
+        validate(PresetOptions, env)
+        return env
+
+
+def check_preset(options: dict[str, Any], where: str = "") -> dict[str, Any]:
+    """``options`` if they are preset-able options with good values (:class:`PresetOptions`), else a ValueError."""
+    validate(PresetOptions, options, where)
+    return options
 
 
 def _check_name(name: str) -> None:
@@ -109,20 +112,19 @@ def _check_name(name: str) -> None:
 
 
 def preset_kwargs(name: str = DEFAULT_PRESET, **overrides: Any) -> dict[str, Any]:
-    """The environment keywords of preset ``name``, with ``overrides`` on top.
+    """The environment keywords of preset ``name``, with ``overrides`` (any :class:`EnvOptions`) on top.
 
-    An unknown name is a ``ValueError`` that lists the known presets.
+    An unknown name is a ``ValueError`` that lists the known presets; an unknown option, one naming it.
     """
     _check_name(name)
+    validate(EnvOptions, overrides)
     return {**PRESETS[name], **overrides}
 
 
 def resolved_options(name: str = DEFAULT_PRESET, **overrides: Any) -> dict[str, Any]:
     """Every preset-able keyword's value under preset ``name`` with ``overrides``: DEFAULTS, then
     the preset, then the overrides."""
-    unknown = sorted(set(overrides) - set(DEFAULTS))
-    if unknown:
-        raise ValueError(f"not preset-able keyword(s) {unknown}; preset-able: {sorted(DEFAULTS)}")
+    check_preset(overrides)
     return {**DEFAULTS, **preset_kwargs(name, **overrides)}
 
 
@@ -152,10 +154,15 @@ def register_preset(
     already taken is refused, so a bundled preset is never redefined."""
     if name in PRESETS:
         raise ValueError(f"preset {name!r} exists already; choose another name")
-    resolved_options(DEFAULT_PRESET, **options)  # unknown keywords fail here, naming themselves
-    if policy_mode not in POLICY_MODES:
-        raise ValueError(f"policy_mode must be one of {list(POLICY_MODES)}, got {policy_mode!r}")
-    if not isinstance(trials, int) or isinstance(trials, bool) or trials < 1:
-        raise ValueError(f"trials must be a positive integer, got {trials!r}")
+    check_preset(options)  # unknown keywords fail here, naming themselves
+    sweep = validate(SweepSettings, {"policy_mode": policy_mode, "env": dict(sweep_env or {}), "trials": trials})
     PRESETS[name] = dict(options)
-    SWEEP_PRESETS[name] = {"policy_mode": policy_mode, "env": dict(sweep_env or {}), "trials": trials}
+    SWEEP_PRESETS[name] = {"policy_mode": sweep.policy_mode, "env": dict(sweep.env), "trials": sweep.trials}
+
+
+# The tables above are plain data; they are checked here, once, so that a bad value names its preset.
+for _name in PRESETS:
+    check_preset(PRESETS[_name], f"PRESETS[{_name!r}]")
+    validate(SweepSettings, SWEEP_PRESETS[_name], f"SWEEP_PRESETS[{_name!r}]")
+for _name, _options in INFERRED_OPTIONS.items():
+    check_preset(_options, f"INFERRED_OPTIONS[{_name!r}]")

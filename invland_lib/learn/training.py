@@ -36,16 +36,17 @@ import math
 import os
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, ClassVar
 
 import numpy as np
 import pandas as pd
 import yaml
+from pydantic import Field, ValidationError, field_validator, model_validator
 
 from invland_lib.envs.factory import env_class as resolve_env_class
 from invland_lib.envs.landing_env import InvertedLandingEnv
+from invland_lib.envs.options import EnvOptions
 from invland_lib.envs.presets import DEFAULT_PRESET, PRESETS
 from invland_lib.extras import require
 from invland_lib.provenance import (
@@ -56,6 +57,7 @@ from invland_lib.provenance import (
     write_json_atomic,
     write_parquet_atomic,
 )
+from invland_lib.schema import Config, describe, integer, unknown_key_message, validate
 from invland_lib.sim.params import GearPreset, MotorParams, Randomization, RobotParams, WorldParams, gear_preset
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
@@ -116,54 +118,87 @@ class ConfigError(ValueError):
     """A config file or value that cannot be used; the message names the key."""
 
 
-@dataclass
-class TrainConfig:
-    """What one training run needs. ``sac`` goes to the algorithm's constructor (SAC's settings, or
-    those of another of :data:`ALGOS`), ``env`` to the env."""
+# The algorithms a config may name: "module:Class" of each (imported when used). fast_sac is this
+# package's SAC (the same update as SB3's, less overhead; its own settings are SAC's); the others are
+# SB3's own, SAC's off-policy kin TD3 and the on-policy PPO, for comparing learners on one task.
+ALGOS = {
+    "fast_sac": "invland_lib.learn.fast_sac:FastSAC",
+    "sac": "stable_baselines3:SAC",
+    "td3": "stable_baselines3:TD3",
+    "ppo": "stable_baselines3:PPO",
+}
+
+
+class TrainConfig(Config):
+    """What one training run needs (pydantic; a bad value is a :class:`ConfigError` naming its key).
+    ``sac`` goes to the algorithm's constructor (SAC's settings, or those of another of
+    :data:`ALGOS`), ``env`` to the env (:class:`~invland_lib.envs.options.EnvOptions`, plus the
+    keywords of ``env_class``; ``robot``, ``motors``, ``world`` and ``randomization`` as mappings of
+    their fields). ``env`` and ``sac`` are kept as given, so that :meth:`to_dict` (the run's
+    identity and provenance) records what the config said."""
+
+    key_word: ClassVar[str] = "key"
 
     name: str = "paper"
     algo: str = "fast_sac"  # a key of ALGOS: "fast_sac" (SAC's update, less overhead), "sac", "td3", "ppo"
-    episodes: int = 3000
-    seeds: list[int] = field(default_factory=lambda: [0, 1, 2, 3, 4])
-    checkpoint_every: int = 500  # episodes
-    torch_threads: int = 1
-    sac: dict[str, Any] = field(default_factory=lambda: dict(PAPER_SAC))
-    env: dict[str, Any] = field(default_factory=dict)
+    episodes: integer(ge=1) = 3000
+    seeds: Annotated[list[integer()], Field(min_length=1)] = Field(default_factory=lambda: [0, 1, 2, 3, 4])
+    checkpoint_every: integer(ge=1) = 500  # episodes
+    torch_threads: integer(ge=1) = 1
+    sac: dict[str, Any] = Field(default_factory=lambda: dict(PAPER_SAC))
+    env: dict[str, Any] = Field(default_factory=dict)
     preset: str = DEFAULT_PRESET  # environment preset; ``env`` overrides its keywords
     description: str = ""
     # The environment class as an entry point "package.module:Class" (invland_lib.envs.factory): a
     # subclass of InvertedLandingEnv with another reward trains through this pipeline. None: the bundle's.
     env_class: str | None = None
 
-    def __post_init__(self) -> None:
-        if self.algo not in ALGOS:
-            raise ConfigError(f"algo must be one of {sorted(ALGOS)}, got {self.algo!r}")
-        for key in ("episodes", "checkpoint_every", "torch_threads"):
-            value = getattr(self, key)
-            if not isinstance(value, int) or isinstance(value, bool) or value < 1:
-                raise ConfigError(f"{key} must be a positive integer, got {value!r}")
-        if not isinstance(self.seeds, list) or not self.seeds or not all(isinstance(s, int) for s in self.seeds):
-            raise ConfigError(f"seeds must be a non-empty list of integers, got {self.seeds!r}")
-        _check_keys("sac", self.sac, _algo_parameters(self.algo))
-        if self.env_class is not None and not isinstance(self.env_class, str):
-            raise ConfigError(f"env_class must be an entry point 'package.module:Class', got {self.env_class!r}")
+    def __init__(self, **data: Any) -> None:
+        try:
+            super().__init__(**data)
+        except ValidationError as err:
+            raise ConfigError(describe(err)) from None
+
+    @field_validator("algo")
+    @classmethod
+    def _known_algo(cls, algo: str) -> str:
+        if algo not in ALGOS:
+            raise ValueError(f"algo must be one of {sorted(ALGOS)}, got {algo!r}")
+        return algo
+
+    @field_validator("preset")
+    @classmethod
+    def _known_preset(cls, preset: str) -> str:
+        if preset not in PRESETS:  # PRESETS, not a fixed list: register_preset adds to it
+            raise ValueError(f"preset must be one of {sorted(PRESETS)}, got {preset!r}")
+        return preset
+
+    @model_validator(mode="after")
+    def _sections(self) -> TrainConfig:
+        allowed = _algo_parameters(self.algo)
+        unknown = [k for k in self.sac if k not in allowed]
+        if "policy_kwargs" in self.sac:
+            raise ValueError("sac.policy_kwargs: use sac.net_arch (a list of hidden sizes) instead")
+        if unknown:
+            raise ValueError("; ".join(unknown_key_message(k, allowed, "sac key") for k in unknown))
         try:
             cls = resolve_env_class(self.env_class)
         except ValueError as err:
-            raise ConfigError(str(err)) from None
-        _check_keys("env", self.env, _env_parameters(cls))
-        for key in sorted(set(self.env) & set(ENV_OBJECTS)):
-            env_object(key, self.env[key])  # a bad field is an error now, naming itself
-        if self.preset not in PRESETS:
-            raise ConfigError(f"preset must be one of {sorted(PRESETS)}, got {self.preset!r}")
-        if "policy_kwargs" in self.sac:
-            raise ConfigError("sac.policy_kwargs: use sac.net_arch (a list of hidden sizes) instead")
+            raise ValueError(str(err)) from None
+        allowed = _env_parameters(cls)
+        unknown = [k for k in self.env if k not in allowed]
+        if unknown:
+            raise ValueError("; ".join(unknown_key_message(k, allowed, "env key") for k in unknown))
+        # The environment's own options are checked now, so that a bad value fails before a run starts.
+        env = {k: env_object(k, v) if k in ENV_OBJECTS else v for k, v in self.env.items()}
+        validate(EnvOptions, {k: v for k, v in env.items() if k in EnvOptions.model_fields}, prefix="env")
+        return self
 
     def to_dict(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)
+        return self.model_dump()
 
     def replace(self, **changes: Any) -> TrainConfig:
-        return dataclasses.replace(self, **changes)
+        return TrainConfig(**{**{k: getattr(self, k) for k in type(self).model_fields}, **changes})
 
 
 def flatten_keys(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
@@ -175,17 +210,6 @@ def flatten_keys(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
         else:
             out[f"{prefix}{k}"] = v
     return out
-
-
-# The algorithms a config may name: "module:Class" of each (imported when used). fast_sac is this
-# package's SAC (the same update as SB3's, less overhead; its own settings are SAC's); the others are
-# SB3's own, SAC's off-policy kin TD3 and the on-policy PPO, for comparing learners on one task.
-ALGOS = {
-    "fast_sac": "invland_lib.learn.fast_sac:FastSAC",
-    "sac": "stable_baselines3:SAC",
-    "td3": "stable_baselines3:TD3",
-    "ppo": "stable_baselines3:PPO",
-}
 
 
 def _algo_parameters(algo: str = "sac") -> set[str]:
@@ -205,20 +229,12 @@ def _algo_parameters(algo: str = "sac") -> set[str]:
 
 
 def _env_parameters(cls: type = InvertedLandingEnv) -> set[str]:
-    """The keywords env class ``cls`` takes (with ``**kwargs``, also those of InvertedLandingEnv it passes on)."""
+    """The keywords env class ``cls`` takes (with ``**kwargs``, also the options of EnvOptions it passes on)."""
     params = inspect.signature(cls.__init__).parameters
     names = {n for n, p in params.items() if p.kind not in (p.VAR_KEYWORD, p.VAR_POSITIONAL)}
     if any(p.kind == p.VAR_KEYWORD for p in params.values()):
-        names |= set(inspect.signature(InvertedLandingEnv.__init__).parameters)
-    return names - {"self", "render_mode", "preset"}
-
-
-def _check_keys(section: str, values: dict[str, Any], allowed: set[str]) -> None:
-    if not isinstance(values, dict):
-        raise ConfigError(f"{section} must be a mapping, got {values!r}")
-    unknown = sorted(set(values) - allowed)
-    if unknown:
-        raise ConfigError(f"unknown {section} key(s) {unknown}; allowed: {sorted(allowed)}")
+        names |= set(EnvOptions.model_fields)
+    return names - {"self", "render_mode", "preset", "options"}
 
 
 def train_config_names() -> list[str]:
@@ -231,9 +247,10 @@ def _check_fields(raw: Any, cls: type, where: str) -> None:
     if not isinstance(raw, dict):
         raise ConfigError(f"{where} must be a mapping of {cls.__name__} fields, got {raw!r}")
     names = {f.name for f in dataclasses.fields(cls)}
-    unknown = sorted(set(raw) - names)
+    unknown = [k for k in raw if k not in names]
     if unknown:
-        raise ConfigError(f"unknown field(s) {unknown} in {where}; {cls.__name__} has {sorted(names)}")
+        what = f"{cls.__name__} field"
+        raise ConfigError(f"{where}: " + "; ".join(unknown_key_message(k, names, what) for k in unknown))
 
 
 def load_config(path_or_name: str | os.PathLike[str]) -> TrainConfig:
@@ -247,16 +264,19 @@ def load_config(path_or_name: str | os.PathLike[str]) -> TrainConfig:
         raw = yaml.safe_load(path.read_text()) or {}
     except yaml.YAMLError as err:
         raise ConfigError(f"config {path} is not valid YAML: {err}") from None
-    _check_fields(raw, TrainConfig, f"the top level of config {path}")
-    algo = raw.get("algo", TrainConfig.algo)
-    if algo not in ALGOS:
-        raise ConfigError(f"algo must be one of {sorted(ALGOS)}, got {algo!r} in {path}")
+    if not isinstance(raw, dict):
+        raise ConfigError(f"config {path} must be a mapping of TrainConfig keys, got {raw!r}")
     # The paper's settings (docs/reference.md §7) as far as the algorithm takes them (PPO keeps no
     # replay buffer, so buffer_size and learning_starts are not its), then the config's own.
-    allowed = _algo_parameters(algo)
-    sac = {k: v for k, v in PAPER_SAC.items() if k in allowed}
-    sac.update(raw.pop("sac", {}) or {})
-    return TrainConfig(sac=sac, **raw)
+    algo = raw.get("algo", TrainConfig.model_fields["algo"].default)
+    sac = raw.pop("sac", {}) or {}
+    if algo in ALGOS and isinstance(sac, dict):
+        allowed = _algo_parameters(algo)
+        sac = {**{k: v for k, v in PAPER_SAC.items() if k in allowed}, **sac}
+    try:
+        return TrainConfig(sac=sac, **raw)
+    except ConfigError as err:
+        raise ConfigError(f"config {path}: {err}") from None
 
 
 # Env keywords that take a parameter object of invland_lib.sim.params: a config (YAML or JSON) gives
