@@ -121,6 +121,10 @@ class Config(BaseModel):
 _UNION_TAG = re.compile(r"^(float|int|str|bool|none|dict|list|tuple)$|\[")
 
 
+#: Stands for the field's dotted path in a validator's message (a validator does not know where it is):
+#: ``unknown {field} 'ppo'; choose one of [...]`` reads ``unknown methods[0] 'ppo'; ...``.
+FIELD = "{field}"
+
 # How our validators' messages about a field begin: they read on from its name.
 _PREDICATES = ("is ", "must ", "lists ", "needs ")
 
@@ -164,7 +168,9 @@ def describe(err: ValidationError, where: str = "", prefix: str = "") -> str:
             parts = [m.split(", got ")[0] for m in msgs]
             parts = [parts[0], *(p.removeprefix("must be ") for p in parts[1:])]
             line = f"{' or '.join(parts)}, got {inputs[path]!r}"
-        if not path or line.startswith(path):
+        if FIELD in line:
+            lines.append(line.replace(FIELD, path or "value"))
+        elif not path or line.startswith(path):
             lines.append(line)
         else:  # "grid.gear must not be empty", "sweep.trials: input should be..."
             lines.append(f"{path} {line}" if line.startswith(_PREDICATES) else f"{path}: {line}")

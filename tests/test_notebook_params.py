@@ -74,9 +74,9 @@ def test_boolean_text_and_choices():
     _passes(text(), "")
     _fails(text(), 3, "x must be a string, got 3")
     _passes(one_of(["paper", "quick"]), "quick")
-    _fails(one_of(["paper", "quick"]), "sb3_defaults", "x must be one of ['paper', 'quick'], got 'sb3_defaults'")
+    _fails(one_of(["paper", "quick"]), "sb3_defaults", "unknown x 'sb3_defaults'; choose one of ['paper', 'quick']")
     _fails(one_of(["paper", "quick"]), 1, "x must be a string, got 1")
-    _fails(one_of([1, 2]), 3, "x must be one of [1, 2], got 3")
+    _fails(one_of([1, 2]), 3, "unknown x 3; choose one of [1, 2]")
 
 
 # ------------------------------------------------------------------------------ paths
@@ -87,7 +87,7 @@ def test_existing_file_with_special_values_and_a_content_check(tmp_path):
     _passes(spec, "")  # special: accepted without a file and without the check
     _passes(spec, str(good))
     _fails(
-        spec, str(tmp_path / "missing.json"), f'x: {str(tmp_path / "missing.json")!r} does not exist (use "" for none)'
+        spec, str(tmp_path / "missing.json"), f'x {str(tmp_path / "missing.json")!r} does not exist (use "" for none)'
     )
     _fails(spec, str(tmp_path), "does not exist")  # a directory is not a file
     bad = tmp_path / "bad.json"
@@ -99,7 +99,7 @@ def test_existing_file_with_special_values_and_a_content_check(tmp_path):
     _fails(spec, str(bad), "must hold a JSON object of name -> number")
     bad.write_text("{not json")
     _fails(spec, str(bad), "is not valid JSON")
-    _fails(existing_file(), "", "x: '' does not exist")  # "" is only special when asked
+    _fails(existing_file(), "", "x '' does not exist")  # "" is only special when asked
     _fails(existing_file(), None, "x must be a string, got None")
 
 

@@ -31,7 +31,7 @@ from typing import Annotated, Any, ClassVar
 from pydantic import AfterValidator, BeforeValidator, create_model
 
 from invland_lib.learn.pretrained import PREFIX, PRETRAINED_NAMES
-from invland_lib.schema import Config, Flag, validate
+from invland_lib.schema import FIELD, Config, Flag, validate
 from invland_lib.schema import integer as _integer
 from invland_lib.schema import real as _real
 
@@ -85,7 +85,7 @@ def one_of(choices: Sequence[Any], hint: str = "") -> Any:
         if all(isinstance(c, str) for c in choices):
             _string(value)
         if value not in choices:
-            raise ValueError(f"must be one of {list(choices)}, got {value!r}{_hinted(hint)}")
+            raise ValueError(f"unknown {FIELD} {value!r}; choose one of {list(choices)}{_hinted(hint)}")
         return value
 
     return Annotated[Any, AfterValidator(check)]
@@ -98,14 +98,14 @@ def _path(kind: str, special: Sequence[str], contains: str | None, check: Callab
             return value
         path = Path(value)
         if kind == "file" and not path.is_file():
-            raise ValueError(f"{value!r} does not exist{_hinted(hint)}")
+            raise ValueError(f"{FIELD} {value!r} does not exist{_hinted(hint)}")
         if kind == "dir" and not path.is_dir():
-            raise ValueError(f"{value!r} is not a directory{_hinted(hint)}")
+            raise ValueError(f"{FIELD} {value!r} is not a directory{_hinted(hint)}")
         if contains is not None and next(path.glob(contains), None) is None:
-            raise ValueError(f"{value!r} holds no {contains}{_hinted(hint)}")
+            raise ValueError(f"{FIELD} {value!r} holds no {contains}{_hinted(hint)}")
         problem = check(value) if check is not None else None
         if problem:
-            raise ValueError(f"{value!r} {problem}{_hinted(hint)}")
+            raise ValueError(f"{FIELD} {value!r} {problem}{_hinted(hint)}")
         return value
 
     return Annotated[Any, AfterValidator(valid)]
