@@ -15,13 +15,17 @@ from __future__ import annotations
 import difflib
 import math
 import re
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from typing import Annotated, Any, ClassVar, TypeVar
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, PlainValidator, ValidationError, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, PlainValidator, ValidationError, model_validator
 
 M = TypeVar("M", bound="Config")
+
+#: Stands for the field's dotted path in a validator's message (a validator does not know where it is):
+#: ``unknown {field} 'ppo'; choose one of [...]`` reads ``unknown methods[0] 'ppo'; ...``.
+FIELD = "{field}"
 
 
 def _bounds_text(ge: float | None, gt: float | None, le: float | None, lt: float | None) -> str:
@@ -68,6 +72,20 @@ def integer(
         return value
 
     return Annotated[int, PlainValidator(check)]
+
+
+def one_of(choices: Iterable[Any] | Callable[[], Iterable[Any]], hint: str = "") -> AfterValidator:
+    """A check that the value is one of ``choices`` (or of what ``choices()`` returns when called:
+    a table that may grow at run time, such as the presets): ``unknown preset 'x'; choose one of [...]``."""
+    tail = f" ({hint})" if hint else ""
+
+    def check(value: Any) -> Any:
+        known = list(choices() if callable(choices) else choices)
+        if value not in known:
+            raise ValueError(f"unknown {FIELD} {value!r}; choose one of {known}{tail}")
+        return value
+
+    return AfterValidator(check)
 
 
 def _flag(value: Any) -> Any:
@@ -120,10 +138,6 @@ class Config(BaseModel):
 # pydantic's names of the members of a union, which it puts in an error's location after the field's.
 _UNION_TAG = re.compile(r"^(float|int|str|bool|none|dict|list|tuple)$|\[")
 
-
-#: Stands for the field's dotted path in a validator's message (a validator does not know where it is):
-#: ``unknown {field} 'ppo'; choose one of [...]`` reads ``unknown methods[0] 'ppo'; ...``.
-FIELD = "{field}"
 
 # How our validators' messages about a field begin: they read on from its name.
 _PREDICATES = ("is ", "must ", "lists ", "needs ")

@@ -101,9 +101,9 @@ def test_the_committed_legs_study_is_what_its_yaml_describes():
         (_with(grid__gears=["NL"]), r"grid: unknown key 'gears'; did you mean 'gear'\?"),
         (_with(sac__lr=0.1), r"sac: unknown key 'lr'"),
         (_with(per_condition__trials=3), r"per_condition: unknown key 'trials'"),
-        (_with(grid__gear=["NL", "XL"]), r"unknown gear 'XL'"),
-        (_with(grid__preset=["gazebo"]), r"unknown preset 'gazebo'"),
-        (_with(grid__method=["sac", "ppo"]), r"unknown method 'ppo'"),
+        (_with(grid__gear=["NL", "XL"]), r"unknown grid.gear\[1\] 'XL'; choose one of \['NL', 'NS'"),
+        (_with(grid__preset=["gazebo"]), r"unknown grid.preset\[0\] 'gazebo'"),
+        (_with(grid__method=["sac", "ppo"]), r"unknown grid.method\[1\] 'ppo'"),
         (_with(grid__gear=[]), r"grid.gear must not be empty"),
         (_with(grid__seed=[]), r"grid.seed must not be empty"),
         (_with(per_condition__v=[]), r"per_condition.v must not be empty"),
@@ -161,7 +161,7 @@ def test_cli_reports_a_bad_study_before_running(tmp_path, capsys):
     path = tmp_path / "bad.yaml"
     path.write_text(yaml.safe_dump(_with(grid__gear=["ZZ"])))
     assert main(["study", str(path), "--out", str(tmp_path / "out")]) == 2
-    assert "unknown gear 'ZZ'" in capsys.readouterr().err
+    assert "unknown grid.gear[0] 'ZZ'" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
     assert main(["study", str(tmp_path / "missing.yaml")]) == 2
     assert "study file not found" in capsys.readouterr().err

@@ -33,6 +33,7 @@ from pydantic import AfterValidator, BeforeValidator, create_model
 from invland_lib.learn.pretrained import PREFIX, PRETRAINED_NAMES
 from invland_lib.schema import FIELD, Config, Flag, validate
 from invland_lib.schema import integer as _integer
+from invland_lib.schema import one_of as _one_of
 from invland_lib.schema import real as _real
 
 
@@ -80,15 +81,9 @@ def text(hint: str = "") -> Any:
 def one_of(choices: Sequence[Any], hint: str = "") -> Any:
     """One of ``choices`` (strings: :func:`text` with a fixed set of values)."""
     choices = tuple(choices)
-
-    def check(value: Any) -> Any:
-        if all(isinstance(c, str) for c in choices):
-            _string(value)
-        if value not in choices:
-            raise ValueError(f"unknown {FIELD} {value!r}; choose one of {list(choices)}{_hinted(hint)}")
-        return value
-
-    return Annotated[Any, AfterValidator(check)]
+    if all(isinstance(c, str) for c in choices):
+        return Annotated[Any, BeforeValidator(_string), _one_of(choices, hint)]
+    return Annotated[Any, _one_of(choices, hint)]
 
 
 def _path(kind: str, special: Sequence[str], contains: str | None, check: Callable | None, hint: str) -> Any:

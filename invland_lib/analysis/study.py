@@ -59,7 +59,7 @@ from invland_lib.extras import require
 from invland_lib.learn.ephe import METHODS as PER_CONDITION_METHODS
 from invland_lib.learn.training import flatten_keys
 from invland_lib.provenance import provenance, write_json_atomic, write_parquet_atomic
-from invland_lib.schema import Config, Real, integer, validate
+from invland_lib.schema import Config, Real, integer, one_of, validate
 from invland_lib.sim.params import GEAR_PRESETS
 
 METHODS: tuple[str, ...] = ("sac", *PER_CONDITION_METHODS)
@@ -98,23 +98,9 @@ def _distinct(values: list) -> list:
     return values
 
 
-def _member(what: str, known: Any) -> Any:
-    """An after-validator: every item is in ``known()`` (a callable: the tables may grow at run time)."""
-
-    def check(values: list) -> list:
-        for v in values:
-            if v not in known():
-                raise ValueError(f"unknown {what} {v!r}; choose from {sorted(known())}")
-        return values
-
-    return AfterValidator(check)
-
-
-def _axis(item: Any, *checks: Any) -> Any:
+def _axis(item: Any) -> Any:
     """A grid axis: a list (or one value) of ``item``, not empty, no value twice."""
-    return Annotated[
-        list[item], BeforeValidator(_as_list), AfterValidator(_not_empty), *checks, AfterValidator(_distinct)
-    ]
+    return Annotated[list[item], BeforeValidator(_as_list), AfterValidator(_not_empty), AfterValidator(_distinct)]
 
 
 class _Range(_Section):
@@ -145,12 +131,12 @@ def _empty_if_none(value: Any) -> Any:
 
 
 class StudyGrid(_Section):
-    preset: _axis(str, _member("preset", lambda: PRESETS)) = ["paper"]
+    preset: _axis(Annotated[str, one_of(lambda: sorted(PRESETS))]) = ["paper"]
     # included only where that preset exists (a note otherwise)
     optional_preset: Annotated[list[str], BeforeValidator(lambda v: [] if v is None else _as_list(v))] = []
-    gear: _axis(str, _member("gear", lambda: GEAR_PRESETS)) = ["NL"]
+    gear: _axis(Annotated[str, one_of(lambda: sorted(GEAR_PRESETS))]) = ["NL"]
     seed: _axis(integer(ge=0)) = [0]
-    method: _axis(str, _member("method", lambda: METHODS))
+    method: _axis(Annotated[str, one_of(METHODS)])
 
 
 class SacSpec(_Section):

@@ -24,7 +24,7 @@ from typing import Annotated, Any, ClassVar, Literal
 from pydantic import AfterValidator
 
 from invland_lib.envs.reward import REWARD_VARIANTS
-from invland_lib.schema import Config, Flag, Real, real
+from invland_lib.schema import Config, Flag, Real, one_of, real
 from invland_lib.sim.params import (
     APPROACH_CTRL_MASS_KG,
     APPROACH_VZ_GAIN_N_PER_MPS,
@@ -82,21 +82,12 @@ def _condition(value: Any) -> tuple[float, float] | None:
     return float(v), float(phi)
 
 
-def _one_of(name: str, choices: Any) -> Any:
-    def check(value: str) -> str:
-        if value not in choices:
-            raise ValueError(f"{name} must be one of {sorted(choices)}, got {value!r}")
-        return value
-
-    return AfterValidator(check)
-
-
 class PresetOptions(Config):
     """The preset-able options (module docstring). The defaults are the paper's text."""
 
     key_word: ClassVar[str] = "preset-able option"
 
-    reward_variant: Annotated[str, _one_of("reward_variant", REWARD_VARIANTS)] = "paper"  # §6, Eq. (6)
+    reward_variant: Annotated[str, one_of(REWARD_VARIANTS)] = "paper"  # §6, Eq. (6)
     tau_gate_s: real(gt=0) | None = None  # trigger on a_Trg alone (docs/reference.md §5)
     tau0_s: Real = _WORLD.tau0_s  # 0.4 s (docs/reference.md §3)
     decision_phase: Literal["random"] | Real = "random"  # docs/reference.md §10.3
@@ -107,10 +98,10 @@ class PresetOptions(Config):
     approach_pitch_deg: Real = 0.0  # level (docs/reference.md §3)
     motor_cut_clock: str = "step"  # the 90-degree cut seen at the physics step it happens
     # 38.1 g, Iyy 30.46e-6, CoM at the origin (docs/reference.md §1)
-    mass_properties: Annotated[str, _one_of("mass_properties", MASS_PROPERTIES)] = "paper"
+    mass_properties: Annotated[str, one_of(sorted(MASS_PROPERTIES))] = "paper"
     sensing_frame: str = "world"  # docs/reference.md §4
     # four-leg = 3-4 pads and no body contact (paper Sec. II-C)
-    landing_class: Annotated[str, _one_of("landing_class", LANDING_CLASSES)] = "paper"
+    landing_class: Annotated[str, one_of(LANDING_CLASSES)] = "paper"
     ceiling_friction: Real = _WORLD.ceiling_friction  # high (docs/reference.md §3)
     pad_friction: Real | None = None  # frictionless pads, pinned at first touch
     large_pad: str | None = None  # all pads 2 mm (docs/reference.md §1)
@@ -151,7 +142,7 @@ class EnvOptions(PresetOptions):
     world: WorldParams | None = None
     randomization: Randomization | None = None
     thrust_gain: Real = 1.0
-    render_mode: Annotated[str, _one_of("render_mode", RENDER_MODES)] | None = None
+    render_mode: Annotated[str, one_of(RENDER_MODES)] | None = None
     surface_angle_range_deg: _pair("surface_angle_range_deg", SURFACE_ANGLE_RANGE_DEG, False) = None
     engine: str = "mujoco"  # or "ode" (docs/reference.md §11.2); the simulator checks the name
 
