@@ -6,8 +6,11 @@ parameters in :mod:`invland_lib.analysis`); this module gives them one behaviour
 
 * an unknown key fails with the nearest known one (``unknown option 'tau_gate'; did you mean
   'tau_gate_s'?``), at any depth;
-* :func:`validate` turns pydantic's report into one line per problem that starts with the field's
-  dotted path (``sweep.trials: ...``), raised as the caller's own error class (a ``ValueError``).
+* :func:`validate` turns pydantic's report into one line per problem that names the field by its
+  dotted path (``sweep.trials must be an integer >= 1, got 0``, ``twin.latencies_ms[1] ...``),
+  raised as the caller's own error class (a ``ValueError``);
+* numbers and flags (:func:`real`, :func:`integer`, :data:`Flag`) are kept as given, numpy's
+  included, so that a config's record (a cache key) is what the file said.
 """
 
 from __future__ import annotations
@@ -184,8 +187,8 @@ def describe(err: ValidationError, where: str = "", prefix: str = "") -> str:
             line = f"{' or '.join(parts)}, got {inputs[path]!r}"
         if FIELD in line:
             lines.append(line.replace(FIELD, path or "value"))
-        elif not path or line.startswith(path):
-            lines.append(line)
+        elif not path or line.startswith((f"{path} ", f"{path}:", f"{path}=")):
+            lines.append(line)  # it names the field itself
         else:  # "grid.gear must not be empty", "sweep.trials: input should be..."
             lines.append(f"{path} {line}" if line.startswith(_PREDICATES) else f"{path}: {line}")
     return f"{where}: {'; '.join(lines)}" if where else "; ".join(lines)
