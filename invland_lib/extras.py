@@ -27,7 +27,7 @@ EXTRAS: dict[str, str] = {
     "onnx": "export",
     "onnxruntime": "export",
     "tensorboard": "tensorboard",
-    "optuna": "calibrate",
+    "optuna": "studies",  # the leg search's; the calibrate extra has it too
 }
 
 

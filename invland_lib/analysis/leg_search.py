@@ -52,7 +52,7 @@ from typing import Any
 import pandas as pd
 import yaml
 
-from invland_lib.analysis.study import StudyError, _init_ray, _values, check_address
+from invland_lib.analysis.study import StudyError, Values, _init_ray, check_address
 from invland_lib.extras import require
 from invland_lib.provenance import provenance, write_json_atomic, write_parquet_atomic
 from invland_lib.sim.params import GEAR_PRESETS, LEG_DESIGN_BOUNDS, RobotParams, check_leg_design
@@ -107,6 +107,17 @@ def _mapping(raw: dict[str, Any], key: str, allowed: set[str]) -> dict[str, Any]
     if unknown:
         raise StudyError(f"unknown key(s) {unknown} in {key}; allowed: {sorted(allowed)}")
     return sec
+
+
+def _values(section: str, key: str, spec: Any) -> list[float]:
+    """A grid axis as the grid studies take it (:data:`invland_lib.analysis.study.Values`): a list of
+    numbers or ``{min, max, n}``."""
+    from pydantic import TypeAdapter, ValidationError
+
+    try:
+        return TypeAdapter(Values).validate_python(spec)
+    except ValidationError as err:
+        raise StudyError(f"{section}.{key}: {err.errors()[0]['msg']}, got {spec!r}") from None
 
 
 def _int(where: str, value: Any, low: int = 1) -> int:
