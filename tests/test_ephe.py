@@ -14,8 +14,8 @@ from invland_lib.analysis.efficiency import (
     sac_episodes_to_reach,
 )
 from invland_lib.envs.presets import preset_kwargs
-from invland_lib.learn import ephe, pgpe
-from invland_lib.learn.ephe import (
+from invland_lib.learn.percondition import ephe, pgpe
+from invland_lib.learn.percondition.ephe import (
     EPHESettings,
     ephe_reward,
     ephe_update,
@@ -25,7 +25,7 @@ from invland_lib.learn.ephe import (
     run_ephe,
     sample_truncated_normal,
 )
-from invland_lib.learn.pgpe import PGPESettings, run_pgpe
+from invland_lib.learn.percondition.pgpe import PGPESettings, run_pgpe
 
 # ----------------------------------------------------------------------------- the reward
 

@@ -1,6 +1,6 @@
 """PGPE (policy gradients with parameter-based exploration) on the per-condition problem, via evotorch.
 
-The problem is EPHE's (docs/reference.md §13, :mod:`invland_lib.learn.ephe`): one (V, phi)
+The problem is EPHE's (docs/reference.md §13, :mod:`invland_lib.learn.percondition.ephe`): one (V, phi)
 condition, a two-number policy (trigger threshold tau, moment My) flown by the SAC environment with
 domain randomization, scored with EPHE's reward. Only the search differs: evotorch's
 :class:`~evotorch.algorithms.PGPE` with symmetric (antithetic) sampling, centred-rank fitness
@@ -15,7 +15,7 @@ both numbers have a spread of the same order (start std 0.5 and 1.5); samples ou
 **Stopping rule** (documented, not the authors'): stop when both stds are below EPHE's thresholds
 (0.005 s and 0.05 N mm) or after ``max_generations`` generations (default 15, EPHE's episode cap,
 i.e. a budget of 90 rollouts); then fly ``final_episodes`` generations from the final distribution
-without updating it, as EPHE does. The record is EPHE's (:class:`~invland_lib.learn.ephe.ConditionResult`).
+without updating it, as EPHE does. The record is EPHE's (:class:`~invland_lib.learn.percondition.ephe.ConditionResult`).
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from invland_lib.extras import require
-from invland_lib.learn.ephe import (
+from invland_lib.learn.percondition.ephe import (
     TAU0_CHOICES_S,
     ConditionResult,
     EPHESettings,
@@ -74,7 +74,7 @@ def run_pgpe(
     settings: PGPESettings | None = None,
     tau0_s: float | None = None,
 ) -> ConditionResult:
-    """One PGPE run at one condition; start, seeds and record as :func:`~invland_lib.learn.ephe.run_ephe`."""
+    """One PGPE run at one condition; start, seeds and record as :func:`~invland_lib.learn.percondition.ephe.run_ephe`."""
     import torch
 
     Problem = require("evotorch", "the PGPE baseline").Problem

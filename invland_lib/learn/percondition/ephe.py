@@ -21,7 +21,7 @@ is flown at its top (the motors cannot give more); the update uses the sampled v
 distance is the environment's (tau_0 = 0.4 s in the paper preset, docs/reference.md §3; the authors'
 EPHE flights started at 0.5 s, §13.1), so a threshold above tau_0 triggers at the first decision.
 
-:func:`run_condition` runs one condition with EPHE or, through :mod:`invland_lib.learn.pgpe`, with
+:func:`run_condition` runs one condition with EPHE or, through :mod:`invland_lib.learn.percondition.pgpe`, with
 PGPE, and returns a :class:`ConditionResult`: rollouts to convergence, the final policy, and its
 four-leg rate over 20 evaluation landings with fresh seeds.
 """
@@ -376,11 +376,11 @@ def run_condition(
     **options: Any,
 ) -> ConditionResult:
     """One per-condition run with ``method`` "ephe" (:func:`run_ephe`) or "pgpe"
-    (:func:`invland_lib.learn.pgpe.run_pgpe`); ``options`` go to that function."""
+    (:func:`invland_lib.learn.percondition.pgpe.run_pgpe`); ``options`` go to that function."""
     if method == "ephe":
         return run_ephe(condition, run=run, seed=seed, env_kwargs=env_kwargs, **options)
     if method == "pgpe":
-        from invland_lib.learn.pgpe import run_pgpe  # lazy: evotorch imports torch
+        from invland_lib.learn.percondition.pgpe import run_pgpe  # lazy: evotorch imports torch
 
         return run_pgpe(condition, run=run, seed=seed, env_kwargs=env_kwargs, **options)
     raise ValueError(f"unknown method {method!r}; choose one of {list(METHODS)}")

@@ -1,0 +1,1 @@
+"""The per-condition baselines (docs/reference.md §13)."""
