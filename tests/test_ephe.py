@@ -14,18 +14,10 @@ from invland_lib.analysis.efficiency import (
     sac_episodes_to_reach,
 )
 from invland_lib.envs.presets import preset_kwargs
-from invland_lib.learn.percondition import ephe, pgpe
-from invland_lib.learn.percondition.ephe import (
-    EPHESettings,
-    ephe_reward,
-    ephe_update,
-    fly,
-    make_condition_env,
-    run_condition,
-    run_ephe,
-    sample_truncated_normal,
-)
+from invland_lib.learn.percondition import ephe, pgpe, problem, run_condition
+from invland_lib.learn.percondition.ephe import ephe_update, run_ephe, sample_truncated_normal
 from invland_lib.learn.percondition.pgpe import PGPESettings, run_pgpe
+from invland_lib.learn.percondition.problem import EPHESettings, ephe_reward, fly, make_condition_env
 
 # ----------------------------------------------------------------------------- the reward
 
@@ -144,8 +136,14 @@ def _peaked_fly(env, tau_trigger_s, my_nmm, seed):
     return {"ephe_reward": r, "pads_attached": 4 if r > 0.5 else 0, "four_leg": r > 0.5}
 
 
-def test_ephe_converges_by_the_authors_rule(monkeypatch):
+def _peaked_ephe(monkeypatch):
+    """EPHE's training and evaluation rollouts (``problem.evaluate``) both flown by :func:`_peaked_fly`."""
     monkeypatch.setattr(ephe, "fly", _peaked_fly)
+    monkeypatch.setattr(problem, "fly", _peaked_fly)
+
+
+def test_ephe_converges_by_the_authors_rule(monkeypatch):
+    _peaked_ephe(monkeypatch)
     res = run_ephe((2.5, 60.0), run=1, seed=4)
     assert res.converged and res.episodes < 15
     assert res.tau_std_final_s < 0.005 and res.my_std_final_nmm < 0.05
@@ -158,7 +156,7 @@ def test_ephe_converges_by_the_authors_rule(monkeypatch):
 
 
 def test_ephe_stops_after_15_episodes_when_stds_stay_large(monkeypatch):
-    monkeypatch.setattr(ephe, "fly", _peaked_fly)
+    _peaked_ephe(monkeypatch)
     res = run_ephe((2.5, 60.0), run=0, seed=0, settings=EPHESettings(std_stop=(1e-12, 1e-12)))
     assert not res.converged
     assert (res.episodes, res.rollouts_to_convergence, res.rollouts_total) == (15, 90, 108)

@@ -40,7 +40,9 @@ import pandas as pd
 from invland_lib.analysis.evaluation import trial_seed
 from invland_lib.analysis.parallel import parallel_map
 from invland_lib.facts import CONVERGENCE_LEVEL, PUBLISHED
-from invland_lib.learn.percondition.ephe import METHODS, ConditionResult, EPHESettings, run_condition
+from invland_lib.learn.percondition import METHODS, run_condition
+from invland_lib.learn.percondition.pgpe import PGPESettings
+from invland_lib.learn.percondition.problem import ConditionResult, EPHESettings
 from invland_lib.learn.training import episodes_to_reach
 
 # name -> (cells, runs per cell). docs/reference.md §8.3 (21 x 17 map), §13 (three runs per cell).
@@ -85,7 +87,7 @@ def per_condition_rollouts(
 ) -> dict[str, Any]:
     """Total rollouts of one per-condition method over ``n_cells`` x ``runs_per_cell`` runs.
 
-    ``results`` holds one row per measured run (a :class:`~invland_lib.learn.percondition.ephe.ConditionResult`
+    ``results`` holds one row per measured run (a :class:`~invland_lib.learn.percondition.problem.ConditionResult`
     summary). The total is the mean of ``count`` per run times the number of runs the grid holds;
     ``extrapolated`` says whether that number differs from the runs measured.
     """
@@ -348,8 +350,6 @@ def condition_run(cfg: dict[str, Any]) -> ConditionResult:
     if cfg["method"] == "ephe":
         options: dict[str, Any] = {"settings": protocol}
     else:
-        from invland_lib.learn.percondition.pgpe import PGPESettings  # lazy: evotorch imports torch
-
         options = {"settings": PGPESettings(max_generations=cfg["max_episodes"], protocol=protocol)}
     return run_condition(
         (cfg["v_mps"], cfg["phi_deg"]),

@@ -16,7 +16,7 @@ A study YAML crosses preset x gear x seed x method (``sac``, ``ephe``, ``pgpe``)
 
 Tasks: ``train`` (SAC, :func:`invland_lib.learn.training.train`), ``sweep`` (of that run's policy,
 when a ``sweep`` section is given; it waits for its training task), and ``ephe`` / ``pgpe`` (one
-:func:`invland_lib.learn.percondition.ephe.run_condition` per cell; the seed is the run index, which picks the
+:func:`invland_lib.learn.percondition.run_condition` per cell; the seed is the run index, which picks the
 start threshold, docs/reference.md §13). Every task writes into ``<out>/<task id>/`` and finishes
 by writing ``done.json`` with its config; a re-run skips a task whose ``done.json`` has the same
 config and refuses one whose config differs. An interrupted training task resumes from its
@@ -55,7 +55,7 @@ import yaml
 
 from invland_lib.envs.presets import PRESETS, preset_kwargs
 from invland_lib.extras import require
-from invland_lib.learn.percondition.ephe import METHODS as PER_CONDITION_METHODS
+from invland_lib.learn.percondition import METHODS as PER_CONDITION_METHODS
 from invland_lib.learn.training import flatten_keys
 from invland_lib.provenance import provenance, write_json_atomic, write_parquet_atomic
 from invland_lib.sim.params import GEAR_PRESETS

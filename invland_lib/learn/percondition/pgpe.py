@@ -1,6 +1,6 @@
 """PGPE (policy gradients with parameter-based exploration) on the per-condition problem, via evotorch.
 
-The problem is EPHE's (docs/reference.md §13, :mod:`invland_lib.learn.percondition.ephe`): one (V, phi)
+The problem is EPHE's (docs/reference.md §13, :mod:`invland_lib.learn.percondition.problem`): one (V, phi)
 condition, a two-number policy (trigger threshold tau, moment My) flown by the SAC environment with
 domain randomization, scored with EPHE's reward. Only the search differs: evotorch's
 :class:`~evotorch.algorithms.PGPE` with symmetric (antithetic) sampling, centred-rank fitness
@@ -15,7 +15,8 @@ both numbers have a spread of the same order (start std 0.5 and 1.5); samples ou
 **Stopping rule** (documented, not the authors'): stop when both stds are below EPHE's thresholds
 (0.005 s and 0.05 N mm) or after ``max_generations`` generations (default 15, EPHE's episode cap,
 i.e. a budget of 90 rollouts); then fly ``final_episodes`` generations from the final distribution
-without updating it, as EPHE does. The record is EPHE's (:class:`~invland_lib.learn.percondition.ephe.ConditionResult`).
+without updating it, as EPHE does. The record is EPHE's
+(:class:`~invland_lib.learn.percondition.problem.ConditionResult`).
 """
 
 from __future__ import annotations
@@ -28,14 +29,14 @@ from typing import Any
 import numpy as np
 
 from invland_lib.extras import require
-from invland_lib.learn.percondition.ephe import (
-    TAU0_CHOICES_S,
+from invland_lib.learn.percondition.problem import (
     ConditionResult,
     EPHESettings,
-    _rollout_row,
     finish_run,
     fly,
     make_condition_env,
+    rollout_row,
+    start_point,
 )
 
 _TAU_SCALE = 10.0  # search coordinate = 10 tau
@@ -74,7 +75,9 @@ def run_pgpe(
     settings: PGPESettings | None = None,
     tau0_s: float | None = None,
 ) -> ConditionResult:
-    """One PGPE run at one condition; start, seeds and record as :func:`~invland_lib.learn.percondition.ephe.run_ephe`."""
+    """One PGPE run at one condition; start, seeds and record as EPHE's
+    (:func:`~invland_lib.learn.percondition.problem.start_point`,
+    :func:`~invland_lib.learn.percondition.problem.finish_run`)."""
     import torch
 
     Problem = require("evotorch", "the PGPE baseline").Problem
@@ -83,9 +86,7 @@ def run_pgpe(
     logging.getLogger("evotorch").setLevel(logging.WARNING)  # it logs every Problem's dtype and device
     s = settings or PGPESettings()
     p = s.protocol
-    rng = np.random.default_rng([int(seed), 1])
-    tau0 = float(TAU0_CHOICES_S[int(run) % len(TAU0_CHOICES_S)] if tau0_s is None else tau0_s)
-    my0 = float(rng.uniform(*p.my0_range_nmm))
+    rng, tau0, my0 = start_point(run, seed, p.my0_range_nmm, tau0_s)
     scale = np.array([_TAU_SCALE, 1.0])
     low, high = np.array(p.low) * scale, np.array(p.high) * scale
     env = make_condition_env(condition, env_kwargs)
@@ -97,7 +98,7 @@ def run_pgpe(
         seed_k = int(rng.integers(2**31 - 1))
         info = fly(env, theta[0], theta[1], seed_k)
         k = sum(1 for r in rows if r["phase"] == phase["name"] and r["episode"] == phase["episode"])
-        rows.append(_rollout_row(phase["name"], phase["episode"], k, seed_k, theta, info))
+        rows.append(rollout_row(phase["name"], phase["episode"], k, seed_k, theta, info))
         return torch.as_tensor(info["ephe_reward"], dtype=torch.float64)
 
     problem = Problem(
