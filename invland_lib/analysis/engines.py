@@ -48,8 +48,12 @@ SCRIPTED_MY_RANGE_NMM = (6.0, 8.0)
 #: The quick grid of the comparison: every other V and phi of the paper's grid (11 x 9).
 QUICK_V_GRID = PAPER_V_GRID[::2]
 QUICK_PHI_GRID = PAPER_PHI_GRID[::2]
-#: The two engines as runs of :func:`fly_runs` (environment keywords on top of the preset's).
-ENGINE_RUNS: dict[str, dict[str, Any]] = {"mujoco": {"engine": "mujoco"}, "ode": {"engine": "ode"}}
+#: The two engines as runs of :func:`fly_runs` (environment keywords on top of the preset's). MuJoCo
+#: flies its default contacts here, whatever the preset's (the calibrated ones are a run of their own).
+ENGINE_RUNS: dict[str, dict[str, Any]] = {
+    "mujoco": {"engine": "mujoco", "contact": "default"},
+    "ode": {"engine": "ode"},
+}
 #: The traced conditions (V m/s, phi deg) and their flip (issue 22's probe).
 TRACE_CONDITIONS = ((1.8, 75.0), (3.0, 60.0), (2.0, 40.0))
 TRACE_TAU_S, TRACE_MY_NMM = 0.22, 7.8
@@ -236,6 +240,23 @@ def map_trends(rates: pd.DataFrame, column: str = "four_leg_rate") -> pd.DataFra
     return pd.DataFrame(rows)
 
 
+def trigger_by_phi(trials: pd.DataFrame) -> pd.DataFrame:
+    """Where a policy triggers: per run and flight angle, the share of trials that triggered and the
+    median tau (the policy's cue, s) and My (N mm) at the trigger over those that did (docs/reference.md
+    §12 gives the authors' deployed network's timing)."""
+    for col in ("run", "phi_deg", "triggered", "tau_trg_s", "my_nmm"):
+        if col not in trials.columns:
+            raise ValueError(f"trials table lacks column {col!r}")
+    fired = trials[trials["triggered"].astype(bool)]
+    out = (
+        fired.groupby(["run", "phi_deg"], sort=False)
+        .agg(tau_trg_median_s=("tau_trg_s", "median"), my_median_nmm=("my_nmm", "median"))
+        .reset_index()
+    )
+    share = trials.groupby(["run", "phi_deg"], sort=False)["triggered"].mean().rename("triggered_share").reset_index()
+    return share.merge(out, on=["run", "phi_deg"], how="left")
+
+
 def post_impact_traces(
     conditions: Iterable[tuple[float, float]] = TRACE_CONDITIONS,
     runs: Mapping[str, Mapping[str, Any]] = ENGINE_RUNS,
@@ -368,3 +389,39 @@ def _run_record(keywords: Mapping[str, Any], preset: str) -> dict[str, Any]:
     options = env.options_record()
     env.close()
     return json.loads(json.dumps({"keywords": dict(keywords), "env_options": options}))
+
+
+def describe_engines(summary: pd.DataFrame) -> str:
+    """A few sentences from notebook 12's summary table (``engines_summary_<profile>``): per kind of
+    flight, the grid's four-leg mean, its slow-and-steep mean and its Spearman correlations with V
+    and phi under each run, and whether any run shows the paper's finding (a rate that rises with V
+    more than it falls with phi, lowest slow and steep, docs/reference.md §8.3); then the held-out
+    agreement of each MuJoCo run with ODE beside ODE's agreement with itself."""
+    for col in ("run", "flights", "mean", "slow_steep_mean", "spearman_v", "spearman_phi"):
+        if col not in summary.columns:
+            raise ValueError(f"engines summary lacks column {col!r}")
+    parts = []
+    maps = summary[summary["mean"].notna()]
+    for flights, group in maps.groupby("flights", sort=False):
+        runs = "; ".join(
+            f"{r['run']} {r['mean']:.2f} (slow and steep {r['slow_steep_mean']:.2f}, Spearman with V "
+            f"{r['spearman_v']:+.2f}, with phi {r['spearman_phi']:+.2f})"
+            for r in group.to_dict("records")
+        )
+        velocity_first = (group["spearman_v"] > 0) & (group["spearman_v"] > -group["spearman_phi"])
+        shows = sorted(group.loc[velocity_first & (group["slow_steep_mean"] < group["mean"]), "run"])
+        finding = (
+            f"the paper's finding (V first, slow and steep lowest) appears under {', '.join(shows)}"
+            if shows
+            else "under no run does the rate both follow V first and dip slow and steep, the paper's finding"
+        )
+        parts.append(f"Four-leg rate, {flights}: {runs}; {finding}.")
+    held = summary[summary["flights"] == "heldout_scripted"].set_index("run") if "flights" in summary else None
+    if held is not None and not held.empty and "per_landing_agreement" in held.columns:
+        bits = [
+            f"{run} {r['per_landing_agreement']:.2f} of landings and {r['cells_within']:.2f} of cells within 0.15"
+            + (f" (slow-steep difference {r['slow_steep_difference']:+.2f})" if run.startswith("mujoco") else "")
+            for run, r in held.iterrows()
+        ]
+        parts.append("Held out, agreement with ODE: " + "; ".join(bits) + ".")
+    return " ".join(parts)
