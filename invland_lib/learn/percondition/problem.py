@@ -1,29 +1,23 @@
-"""EPHE, the authors' earlier per-condition method, and the runner that flies one condition.
+"""The per-condition problem that EPHE and PGPE both solve: its environment, rollout, reward and record.
 
-docs/reference.md §13: before SAC, the authors tuned a two-number policy (a trigger threshold on tau
-and a flip moment My) for each (V, phi) condition on its own, with EPHE (EM-based policy
-hyperparameter exploration). One EPHE *episode* samples 6 policies from a truncated normal
-(tau in [0, 0.6] s, My in [0, 10] N mm), flies one rollout each, keeps the best 3 and sets the new
-mean and standard deviation to their reward-weighted statistics, with the reward sum + 1e-3 in the
-denominator. The spread is measured about the mean *before* the update (docs/reference.md §13.1).
-A run starts at mean (tau_0, My_0), tau_0 in {0.18, 0.22, 0.24} s (one run each) and
-My_0 ~ U[3, 8] N mm, with std (0.05 s, 1.5 N mm); it stops when both stds are below
-(0.005 s, 0.05 N mm) or after 15 episodes, and then flies 3 more episodes of 6 rollouts with the
-final distribution. Rollouts are scored with EPHE's own reward (:func:`ephe_reward`), not the SAC
-reward of docs/reference.md §6.
-
-The policy is flown by the same environment as SAC
+docs/reference.md §13: the authors tuned a two-number policy (a trigger threshold on tau and a flip
+moment My) for each (V, phi) condition on its own. The policy is flown by the same environment as SAC
 (:class:`~invland_lib.envs.landing_env.InvertedLandingEnv` with ``condition=(V, phi)``, domain
 randomization on by default, docs/reference.md §7) through
-:class:`~invland_lib.learn.policies.ScriptedPolicy`. EPHE samples My up to 10 N mm, but the
+:class:`~invland_lib.learn.policies.ScriptedPolicy`. The search samples My up to 10 N mm, but the
 environment's moment range is [0, 8] N mm (docs/reference.md §2), so a sampled My above the range
 is flown at its top (the motors cannot give more); the update uses the sampled value. The launch
 distance is the environment's (tau_0 = 0.4 s in the paper preset, docs/reference.md §3; the authors'
 EPHE flights started at 0.5 s, §13.1), so a threshold above tau_0 triggers at the first decision.
+Rollouts are scored with EPHE's own reward (:func:`ephe_reward`), not the SAC reward of
+docs/reference.md §6.
 
-:func:`run_condition` runs one condition with EPHE or, through :mod:`invland_lib.learn.pgpe`, with
-PGPE, and returns a :class:`ConditionResult`: rollouts to convergence, the final policy, and its
-four-leg rate over 20 evaluation landings with fresh seeds.
+The protocol (:class:`EPHESettings`) is the authors' EPHE one; PGPE keeps its bounds, start,
+stopping thresholds, final episodes and evaluation. A run starts at mean (tau_0, My_0), tau_0 in
+{0.18, 0.22, 0.24} s (one run each, :func:`start_point`) and My_0 ~ U[3, 8] N mm, with std
+(0.05 s, 1.5 N mm). :func:`finish_run` gives the record both methods return, a
+:class:`ConditionResult`: rollouts to convergence, the final policy, and its four-leg rate over 20
+evaluation landings with fresh seeds.
 """
 
 from __future__ import annotations
@@ -40,7 +34,6 @@ from invland_lib.learn.policies import ScriptedPolicy
 
 # docs/reference.md §13: the three start thresholds, one per run of a cell.
 TAU0_CHOICES_S: tuple[float, float, float] = (0.18, 0.22, 0.24)
-METHODS: tuple[str, ...] = ("ephe", "pgpe")
 
 # docs/reference.md §13: EPHE's reward.
 _D_EPS_M = 1e-3  # added to d_min before inverting
@@ -84,7 +77,11 @@ def ephe_reward_from_info(info: dict[str, Any]) -> float:
 
 @dataclass(frozen=True)
 class EPHESettings:
-    """The authors' EPHE protocol (docs/reference.md §13); every field has their value."""
+    """The authors' EPHE protocol (docs/reference.md §13); every field has their value.
+
+    EPHE uses every field; PGPE (:class:`~invland_lib.learn.percondition.pgpe.PGPESettings`) keeps
+    the bounds, start, stopping thresholds, final episodes and evaluation and sets its own budget.
+    """
 
     rollouts_per_episode: int = 6
     elite: int = 3
@@ -110,61 +107,18 @@ class EPHESettings:
             raise ValueError(f"low {self.low} must lie below high {self.high}")
 
 
-def sample_truncated_normal(
-    rng: np.random.Generator, mean: np.ndarray, std: np.ndarray, low: np.ndarray, high: np.ndarray, size: int
-) -> np.ndarray:
-    """``size`` draws (rows) from independent normals N(mean_i, std_i^2) truncated to [low_i, high_i].
+def start_point(
+    run: int, seed: int, my0_range_nmm: tuple[float, float], tau0_s: float | None = None
+) -> tuple[np.random.Generator, float, float]:
+    """A run's random stream and start mean (docs/reference.md §13): ``(rng, tau_0, My_0)``.
 
-    Exact rejection sampling: out-of-range draws are redrawn. A zero std gives the mean itself. The
-    mean must lie inside the bounds (EPHE's weighted mean of in-range samples always does).
+    ``run`` picks tau_0 = TAU0_CHOICES_S[run % 3] unless ``tau0_s`` is given; My_0 ~ U(``my0_range_nmm``)
+    is the stream's first draw, and the caller draws every rollout seed from the same stream.
     """
-    mean, std = np.asarray(mean, float), np.asarray(std, float)
-    low, high = np.asarray(low, float), np.asarray(high, float)
-    if np.any(std < 0) or not np.all(np.isfinite(std)):
-        raise ValueError(f"std must be finite and >= 0, got {std.tolist()}")
-    if np.any(mean < low) or np.any(mean > high):
-        raise ValueError(f"mean {mean.tolist()} must lie within [{low.tolist()}, {high.tolist()}]")
-    out = np.empty((size, mean.size))
-    for i in range(mean.size):
-        if std[i] == 0.0:
-            out[:, i] = mean[i]
-            continue
-        filled = 0
-        for _ in range(10_000):  # the mean is in range, so each draw is kept with probability >= ~0.5
-            draw = rng.normal(mean[i], std[i], size)
-            keep = draw[(draw >= low[i]) & (draw <= high[i])][: size - filled]
-            out[filled : filled + keep.size, i] = keep
-            filled += keep.size
-            if filled == size:
-                break
-        else:  # pragma: no cover - unreachable for an in-range mean
-            raise RuntimeError("truncated-normal sampling did not finish")
-    return out
-
-
-def ephe_update(
-    theta: np.ndarray, rewards: np.ndarray, mean: np.ndarray, elite: int = 3
-) -> tuple[np.ndarray, np.ndarray]:
-    """One EPHE update (docs/reference.md §13, §13.1): the new (mean, std) from one episode's rollouts.
-
-    ``theta`` is (n, d) sampled parameters, ``rewards`` their n rewards, ``mean`` the distribution's
-    mean when they were sampled. The ``elite`` best rollouts, with weights w = their rewards, give
-    mean' = sum(w theta) / (sum(w) + 1e-3) and std' = sqrt(sum(w (theta - mean)^2) / (sum(w) + 1e-3)).
-    """
-    theta = np.asarray(theta, float)
-    rewards = np.asarray(rewards, float).reshape(-1)
-    if theta.ndim != 2 or theta.shape[0] != rewards.size:
-        raise ValueError(f"theta must be (n, d) with n = len(rewards) = {rewards.size}, got {theta.shape}")
-    if not 1 <= elite <= rewards.size:
-        raise ValueError(f"elite must be in 1..{rewards.size}, got {elite}")
-    if not np.all(np.isfinite(rewards)) or np.any(rewards < 0):
-        raise ValueError(f"rewards must be finite and >= 0 (they are weights), got {rewards.tolist()}")
-    best = np.argsort(-rewards, kind="stable")[:elite]
-    w, th = rewards[best], theta[best]
-    denom = w.sum() + 1e-3
-    new_mean = (w[:, None] * th).sum(axis=0) / denom
-    new_std = np.sqrt((w[:, None] * (th - np.asarray(mean, float)) ** 2).sum(axis=0) / denom)
-    return new_mean, new_std
+    rng = np.random.default_rng([int(seed), 1])
+    tau0 = float(TAU0_CHOICES_S[int(run) % len(TAU0_CHOICES_S)] if tau0_s is None else tau0_s)
+    my0 = float(rng.uniform(*my0_range_nmm))
+    return rng, tau0, my0
 
 
 # ------------------------------------------------------------------------------------ flying
@@ -199,7 +153,9 @@ def fly(env: InvertedLandingEnv, tau_trigger_s: float, my_nmm: float, seed: int)
 _ROLLOUT_COLUMNS = ["phase", "episode", "rollout", "seed", "tau_s", "my_nmm", "reward", "pads_attached", "four_leg"]
 
 
-def _rollout_row(phase: str, episode: int, k: int, seed: int, theta: np.ndarray, info: dict[str, Any]) -> dict:
+def rollout_row(phase: str, episode: int, k: int, seed: int, theta: np.ndarray, info: dict[str, Any]) -> dict:
+    """One row of a run's rollout table: rollout ``k`` of ``episode`` in ``phase`` ("train", "final"
+    or "eval"), flown with ``seed`` at ``theta`` = (tau [s], My [N mm]), and what :func:`fly` returned."""
     return {
         "phase": phase,
         "episode": episode,
@@ -255,7 +211,7 @@ def evaluate(env: InvertedLandingEnv, theta: np.ndarray, landings: int, seed: in
     rows = []
     for k in range(landings):
         s = int(rng.integers(2**31 - 1))
-        rows.append(_rollout_row("eval", -1, k, s, theta, fly(env, theta[0], theta[1], s)))
+        rows.append(rollout_row("eval", -1, k, s, theta, fly(env, theta[0], theta[1], s)))
     return float(np.mean([r["four_leg"] for r in rows])), rows
 
 
@@ -303,84 +259,3 @@ def finish_run(
         final_sample_four_leg_rate=float(final.four_leg.mean()) if len(final) else math.nan,
         rollouts=table,
     )
-
-
-def run_ephe(
-    condition: tuple[float, float],
-    run: int = 0,
-    seed: int = 0,
-    env_kwargs: dict[str, Any] | None = None,
-    settings: EPHESettings | None = None,
-    tau0_s: float | None = None,
-) -> ConditionResult:
-    """One EPHE run at one condition (docs/reference.md §13).
-
-    ``run`` picks the start threshold tau_0 = TAU0_CHOICES_S[run % 3] unless ``tau0_s`` is given;
-    My_0 ~ U[3, 8] N mm and every rollout seed come from ``seed``.
-    """
-    s = settings or EPHESettings()
-    rng = np.random.default_rng([int(seed), 1])
-    tau0 = float(TAU0_CHOICES_S[int(run) % len(TAU0_CHOICES_S)] if tau0_s is None else tau0_s)
-    my0 = float(rng.uniform(*s.my0_range_nmm))
-    mean, std = np.array([tau0, my0]), np.array(s.std0, float)
-    low, high, stop = np.array(s.low), np.array(s.high), np.array(s.std_stop)
-    env = make_condition_env(condition, env_kwargs)
-    rows: list[dict] = []
-
-    def episode(phase: str, k_ep: int) -> tuple[np.ndarray, np.ndarray]:
-        theta = sample_truncated_normal(rng, mean, std, low, high, s.rollouts_per_episode)
-        rewards = np.empty(len(theta))
-        for k, th in enumerate(theta):
-            seed_k = int(rng.integers(2**31 - 1))
-            info = fly(env, th[0], th[1], seed_k)
-            rewards[k] = info["ephe_reward"]
-            rows.append(_rollout_row(phase, k_ep, k, seed_k, th, info))
-        return theta, rewards
-
-    converged, episodes = False, 0
-    for k_ep in range(s.max_episodes):
-        theta, rewards = episode("train", k_ep)
-        mean, std = ephe_update(theta, rewards, mean, s.elite)
-        mean = np.clip(mean, low, high)
-        episodes = k_ep + 1
-        if np.all(std < stop):
-            converged = True
-            break
-    for k in range(s.final_episodes):
-        episode("final", episodes + k)
-    return finish_run(
-        "ephe",
-        env,
-        condition,
-        run,
-        seed,
-        tau0,
-        my0,
-        converged,
-        episodes,
-        rows,
-        mean,
-        std,
-        s.eval_landings,
-        rollouts_to_convergence=episodes * s.rollouts_per_episode,
-        rollouts_total=(episodes + s.final_episodes) * s.rollouts_per_episode,
-    )
-
-
-def run_condition(
-    condition: tuple[float, float],
-    method: str = "ephe",
-    run: int = 0,
-    seed: int = 0,
-    env_kwargs: dict[str, Any] | None = None,
-    **options: Any,
-) -> ConditionResult:
-    """One per-condition run with ``method`` "ephe" (:func:`run_ephe`) or "pgpe"
-    (:func:`invland_lib.learn.pgpe.run_pgpe`); ``options`` go to that function."""
-    if method == "ephe":
-        return run_ephe(condition, run=run, seed=seed, env_kwargs=env_kwargs, **options)
-    if method == "pgpe":
-        from invland_lib.learn.pgpe import run_pgpe  # lazy: evotorch imports torch
-
-        return run_pgpe(condition, run=run, seed=seed, env_kwargs=env_kwargs, **options)
-    raise ValueError(f"unknown method {method!r}; choose one of {list(METHODS)}")
