@@ -68,7 +68,7 @@ def summary_inputs(data: Path, profile: str) -> list[Path]:
         f"twin_comparison_{p}.parquet",
         f"twin_trials_{p}.csv",
         f"twin_latency_{p}.parquet",
-        f"robustness_{p}.parquet",
+        f"robustness_effects_{p}.parquet",
         f"reproduce_timings_{p}.json",
         *REFERENCE_LOGS.values(),
     ]
@@ -79,18 +79,6 @@ def _need(path: Path) -> pd.DataFrame:
     if not path.is_file():
         raise ResultsError(f"{path} is missing: run `make reproduce` (it writes it)")
     return pd.read_parquet(path)
-
-
-def pooled_difference(table: pd.DataFrame, perturbed: pd.Series) -> tuple[float, float, int]:
-    """Pooled four-leg rate of "with DR" minus "without DR" over the rows ``perturbed``, and a
-    conservative 95% half-width for it, 1.96 sqrt(0.5 / n) (each rate's variance at most 1/(4 n)),
-    as notebook 08_robustness states it; returns ``(difference, half_width, n per policy)``."""
-    rates, n = {}, 0
-    for name in ("with DR", "without DR"):
-        sel = table[(table["policy"] == name) & perturbed]
-        rates[name] = float(sel["four_leg"].sum() / sel["n"].sum()) if len(sel) else math.nan
-        n = int(sel["n"].sum())
-    return rates["with DR"] - rates["without DR"], 1.96 * math.sqrt(0.5 / max(n, 1)), n
 
 
 def cells_at_least_as_good(learned: pd.DataFrame, scripted: pd.DataFrame) -> float:
@@ -196,19 +184,15 @@ def build_summary(data: Path, profile: str) -> dict[str, float]:
             for key in ("latency_ms", "four_leg_rate", "body_contact_share_of_failures"):
                 out[f"twin.sweep.{i}.{key}"] = float(r[key])
 
-    robust_path = data / f"robustness_{profile}.parquet"
+    # The robustness study's pooled DR-minus-no-DR effects (notebook 08, robustness.dr_effects).
+    robust_path = data / f"robustness_effects_{profile}.parquet"
     if robust_path.is_file():
-        rob = pd.read_parquet(robust_path)
-        noise, mismatch = rob[rob["study"] == "noise"], rob[rob["study"] == "mismatch"]
-        for name, sub, perturbed in (
-            ("noise", noise, noise["noise_level"] > 0),
-            ("mismatch", mismatch, mismatch["offset"] != 0),
-        ):
-            d, half, n = pooled_difference(sub, perturbed)
-            out[f"robust.{name}.dr_minus_no_dr"] = d
-            out[f"robust.{name}.half_width"] = half
-            out[f"robust.{name}.n"] = n
-        out["robust.n_episodes"] = int(rob["n"].min())
+        from invland_lib.analysis.robustness import EFFECT_NUMBERS
+
+        effects = pd.read_parquet(robust_path)
+        for r in effects[effects["parameter"] == "pooled"].itertuples():
+            for key in EFFECT_NUMBERS:
+                out[f"robust.{r.study}.{key}"] = float(getattr(r, key))
 
     timings_path = data / f"reproduce_timings_{profile}.json"
     if timings_path.is_file():
@@ -526,19 +510,27 @@ def _transfer(s: Mapping[str, float]) -> str:
 
 
 def _robustness(s: Mapping[str, float]) -> str:
-    if "robust.noise.dr_minus_no_dr" not in s:
+    from invland_lib.analysis.robustness import EFFECT_NUMBERS, describe_effect, dr_verdict
+
+    if "robust.noise.effect" not in s:
+        if "robust.noise.dr_minus_no_dr" in s:  # a summary from before the no-DR arm had every seed
+            return (
+                "- **Robustness**: this run compared one policy per arm, so no direction is stated; "
+                "`make reproduce` compares every training seed of both arms."
+            )
         return "- **Robustness**: not measured in this run."
 
-    def one(name: str) -> str:
-        d, half = s[f"robust.{name}.dr_minus_no_dr"], s[f"robust.{name}.half_width"]
-        verdict = "no measurable difference" if abs(d) <= half else ("DR better" if d > 0 else "DR worse")
-        what = "observation noise" if name == "noise" else "mass/inertia mismatch"
-        return f"{d:+.3f} +- {half:.3f} under {what} ({verdict})"
+    def one(name: str, what: str) -> str:
+        row = {key: s[f"robust.{name}.{key}"] for key in EFFECT_NUMBERS}
+        row["verdict"] = dr_verdict(row["effect"], row["ci_low"], row["ci_high"])
+        return describe_effect(row, what)
 
     return (
-        f"- **Robustness** (`08_robustness`, {s['robust.n_episodes']:.0f} approaches per level and policy): "
-        f"four-leg rate with domain randomization minus without, pooled over the perturbed levels: "
-        f"{one('noise')}; {one('mismatch')}."
+        f"- **Robustness** (`08_robustness`, {s['robust.mismatch.n_seeds_dr']:.0f} training seeds with domain "
+        f"randomization and {s['robust.mismatch.n_seeds_no_dr']:.0f} without, {s['robust.mismatch.n_approaches']:.0f} "
+        f"approaches per level and policy): four-leg rate with DR minus without, pooled over the perturbed levels, "
+        f"with a 95 % cluster bootstrap interval over seeds and approaches: {one('noise', 'under observation noise')}; "
+        f"{one('mismatch', 'under mass/inertia mismatch')}."
     )
 
 
@@ -611,7 +603,7 @@ SPEED_TARGETS: tuple[dict[str, Any], ...] = (
      "source": "bench_sac.parquet", "field": "ratio_best", "op": ">=", "goal": 3.0, "unit": "x"},
     {"target": "episode machinery over raw mj_step on the same states",
      "source": "bench_sim.parquet", "field": "machinery_cost_ratio", "op": "<=", "goal": 1.3, "unit": "x"},
-    {"target": "paper profile training (5 seeds x 7000 episodes per preset, both presets, and the no-DR run; "
+    {"target": "paper profile training (5 seeds x 7000 episodes per preset, both presets, and the 5 no-DR seeds; "
      "the baselines and the scripted map run beside it)",
      "source": "summary_paper.parquet", "field": "time.train_s", "op": "<=", "goal": 240.0, "unit": "s"},
     {"target": "make reproduce, quick profile (both presets)",

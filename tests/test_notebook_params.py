@@ -200,6 +200,7 @@ def test_pipeline_profiles_are_not_train_configs():
         cfg = load_config(prof["train_config"])
         assert cfg.name == prof["train_config"], name
         assert prof["no_dr"]["episodes"] == cfg.episodes, name
+        assert prof["no_dr"]["seeds"] == cfg.seeds, name  # the same seeds in both arms
     assert load_config(paper["train_config"]).seeds == [0, 1, 2, 3, 4]
     with pytest.raises(ValueError, match=re.escape("unknown profile 'sb3_defaults'; choose one of ['paper', 'quick']")):
         load_profile("sb3_defaults")

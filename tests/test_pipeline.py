@@ -19,6 +19,7 @@ import pytest
 import yaml
 
 from invland_lib.analysis import pipeline
+from invland_lib.analysis.profiles import load_profile
 from invland_lib.provenance import (
     module_digest,
     module_files,
@@ -92,6 +93,13 @@ def test_every_notebook_parameter_the_pipeline_sets_is_declared_in_the_notebook(
     runs.mkdir(parents=True)
     for preset in pipeline.PRESET_ORDER:
         (runs / f"{preset}.chosen.json").write_text(json.dumps({"policy": str(runs / "seed_0" / "policy.zip")}))
+    entries = [{"seed": s, "dir": str(runs / f"seed_{s}"), "no_dr": False} for s in (0, 1)]
+    entries += [{"seed": s, "dir": str(runs / "no_dr" / f"seed_{s}"), "no_dr": True} for s in (0, 1)]
+    (runs / "paper.trained.json").write_text(json.dumps({"runs": entries}))
+    robust = pipeline.notebook_params("08_robustness", "quick", workers=2)
+    # every seed of both arms, the same seeds
+    assert robust["policies_no_dr"] == [str(runs / "no_dr" / f"seed_{s}" / "policy.zip") for s in (0, 1)]
+    assert robust["seeds_dr"] == robust["seeds_no_dr"] == [0, 1] and len(robust["policies_dr"]) == 2
     for name, _, _ in pipeline.NOTEBOOKS:
         nb = json.loads((REPO / "notebooks" / f"{name}.ipynb").read_text())
         cell = next(c for c in nb["cells"] if "parameters" in c.get("metadata", {}).get("tags", []))
@@ -116,17 +124,47 @@ def test_choose_takes_the_seed_with_the_best_final_reward(tmp_path):
     runs = tmp_path / "runs"
     _log(runs / "seed_0", [0.9] * 100 + [0.2] * 500, 0)  # better early, worse over the last 500
     _log(runs / "seed_1", [0.1] * 100 + [0.5] * 500, 1)
-    _log(runs / "no_dr", [1.0] * 600, 0)  # never chosen: not a seed of the preset
+    _log(runs / "no_dr" / "seed_0", [1.0] * 600, 0)  # never chosen: not a seed of the preset
     manifest = tmp_path / "paper.trained.json"
     entries = [
         {"seed": 0, "dir": str(runs / "seed_0"), "no_dr": False},
         {"seed": 1, "dir": str(runs / "seed_1"), "no_dr": False},
-        {"seed": 0, "dir": str(runs / "no_dr"), "no_dr": True},
+        {"seed": 0, "dir": str(runs / "no_dr" / "seed_0"), "no_dr": True},
     ]
     manifest.write_text(json.dumps({"runs": entries}))
     out = pipeline.choose(manifest, tmp_path / "paper.chosen.json")
     assert json.loads(out.read_text()) == {"policy": str(runs / "seed_1" / "policy.zip"), "seed": 1}
-    assert pipeline.trained_runs(manifest, no_dr=True) == [runs / "no_dr"]
+    assert pipeline.trained_runs(manifest, no_dr=True) == [runs / "no_dr" / "seed_0"]
+
+
+def test_the_no_dr_arm_trains_the_dr_arms_seeds(monkeypatch):
+    seeds, dirs = pipeline.no_dr_runs("quick", "data")
+    assert seeds == [0, 1] and dirs == [Path("data/runs/quick/no_dr/seed_0"), Path("data/runs/quick/no_dr/seed_1")]
+    prof = {**load_profile("quick"), "no_dr": {"seeds": [0], "episodes": 3000}}
+    monkeypatch.setattr(pipeline, "load_profile", lambda name: prof)
+    with pytest.raises(
+        ValueError, match=r"no_dr.seeds must be the seeds of train config 'quick' .*\[0, 1\], got \[0\]"
+    ):
+        pipeline.no_dr_runs("quick")
+
+
+def test_ship_picks_the_no_dr_seed_by_the_same_rule(tmp_path, monkeypatch):
+    import invland_lib.learn.pretrained as pretrained
+
+    runs = tmp_path / "runs"
+    _log(runs / "no_dr" / "seed_0", [0.3] * 600, 0)
+    _log(runs / "no_dr" / "seed_1", [0.6] * 600, 1)  # the higher final reward
+    entries = [{"seed": s, "dir": str(runs / "no_dr" / f"seed_{s}"), "no_dr": True} for s in (0, 1)]
+    manifest = tmp_path / "paper.trained.json"
+    manifest.write_text(json.dumps({"runs": entries}))
+    chosen = tmp_path / "c.json"
+    chosen.write_text(json.dumps({"policy": str(runs / "seed_0" / "policy.zip"), "seed": 0}))
+    shipped = []
+    monkeypatch.setattr(pretrained, "ship_policy", lambda run, name, **kw: shipped.append((run, name, kw)))
+    pipeline.ship(str(chosen), str(chosen), str(manifest))
+    run, name, kw = shipped[-1]
+    assert (run, name) == (runs / "no_dr" / "seed_1", "no_dr")
+    assert kw["chosen_by"].startswith(pretrained.CHOSEN_BY_RULE + " among the paper profile's runs without domain")
 
 
 def test_seed_sweeps_sweep_every_run_but_the_chosen_one(tmp_path, monkeypatch):
@@ -235,7 +273,7 @@ def test_the_step_command_names_a_wrong_option(capsys):
 # ------------------------------------------------------------------------------ the whole workflow
 TINY_PROFILE = {
     "train_config": "quick",
-    "no_dr": {"seed": 0, "episodes": 20},
+    "no_dr": {"seeds": [0, 1], "episodes": 20},
     "sweep": {"n_v": 2, "n_phi": 2, "trials": 1, "seed": 0},
     "baseline_episodes": 3,
     "robustness": {"n_episodes": 1},

@@ -108,7 +108,7 @@ def test_summary_values_come_from_the_tables(results, data):
     assert values["scripted.share_cells_learned_at_least_as_good"] == pytest.approx(0.75)
     assert values["scripted.tau_trigger_s"] == 0.2 and values["scripted.my_nmm"] == 8.0
     assert values["conv.n_seeds"] == 2 and values["conv.seed1.final_tau_trg_s"] == pytest.approx(0.225)
-    assert "twin.n_trials" not in values and "robust.noise.dr_minus_no_dr" not in values
+    assert "twin.n_trials" not in values and "robust.noise.effect" not in values
     body = results.render_block(data, "quick")
     assert "lands on four legs in 31% of the same cells' trials" in body
     assert "the chosen policy does at least as well in 75% of the cells" in body
@@ -177,17 +177,38 @@ def test_learned_and_scripted_maps_must_cover_the_same_cells(results):
         results.cells_at_least_as_good(a, b)
 
 
-def test_pooled_difference_of_the_robustness_study(results):
-    table = pd.DataFrame(
-        {
-            "policy": ["with DR"] * 3 + ["without DR"] * 3,
-            "noise_level": [0.0, 1.0, 2.0] * 2,
-            "four_leg": [10, 8, 6, 10, 5, 5],
-            "n": [10] * 6,
-        }
+def test_the_robustness_line_comes_from_the_effects_table(results, data):
+    """The summary keeps the pooled rows of robustness_effects_<profile>.parquet; the README states a
+    direction only where the interval excludes 0, with the seeds' own rates beside it."""
+    from invland_lib.analysis.robustness import EFFECT_COLUMNS
+
+    base = {"perturbed": True, "dr_rate": 0.7, "no_dr_rate": 0.6, "n_seeds_dr": 2, "n_seeds_no_dr": 2,
+            "n_approaches": 100, "n_resamples": 2000, "offset": float("nan"), "parameter": "pooled"}  # fmt: skip
+    rows = [
+        base | {"study": "noise", "effect": 0.05, "ci_low": -0.01, "ci_high": 0.11, "verdict": "no difference resolved",
+                "dr_seed_min": 0.68, "dr_seed_max": 0.74, "no_dr_seed_min": 0.61, "no_dr_seed_max": 0.66},
+        base | {"study": "mismatch", "effect": -0.04, "ci_low": -0.07, "ci_high": -0.01, "verdict": "DR worse",
+                "dr_seed_min": 0.70, "dr_seed_max": 0.71, "no_dr_seed_min": 0.72, "no_dr_seed_max": 0.77},
+    ]  # fmt: skip
+    effects = pd.DataFrame(rows, columns=EFFECT_COLUMNS)
+    write_parquet_atomic(effects, data / "robustness_effects_quick.parquet", provenance(kind="robustness"))
+    values, _ = results.read_table(results.write_summary(data, "quick"))
+    assert values["robust.noise.effect"] == 0.05 and values["robust.mismatch.ci_high"] == -0.01
+    line = next(ln for ln in results.render_block(data, "quick").splitlines() if ln.startswith("- **Robustness**"))
+    assert "2 training seeds with domain randomization and 2 without, 100 approaches per level and policy" in line
+    assert (
+        "under observation noise: +0.050 (95 % interval -0.010 to +0.110), no difference resolved; the seeds' own "
+        "rates 0.68-0.74 with DR, 0.61-0.66 without (spread between seeds within an arm up to 0.060, larger than "
+        "the effect)"
+    ) in line
+    assert "under mass/inertia mismatch: -0.040 (95 % interval -0.070 to -0.010), DR worse" in line
+    assert "DR better" not in line
+    # A summary from before the seed-level comparison states no direction.
+    old = {"robust.noise.dr_minus_no_dr": 0.105, "robust.noise.half_width": 0.069}
+    assert results._robustness(old) == (
+        "- **Robustness**: this run compared one policy per arm, so no direction is stated; "
+        "`make reproduce` compares every training seed of both arms."
     )
-    d, half, n = results.pooled_difference(table, table["noise_level"] > 0)
-    assert d == pytest.approx(0.7 - 0.5) and n == 20 and half == pytest.approx(1.96 * (0.5 / 20) ** 0.5)
 
 
 # ------------------------------------------------------------------------------ speed targets
@@ -225,8 +246,8 @@ def test_speed_targets_are_judged_at_their_goals(results, tmp_path):
     line = results._targets_line(tmp_path)
     assert line.startswith("- **Speed targets** (2 of 3 met)")
     assert (
-        "Not measured: paper profile training (5 seeds x 7000 episodes per preset, both presets, and the no-DR "
-        "run; the baselines and the scripted map run beside it) (the last run reused 12 of its 34 steps); "
+        "Not measured: paper profile training (5 seeds x 7000 episodes per preset, both presets, and the 5 no-DR "
+        "seeds; the baselines and the scripted map run beside it) (the last run reused 12 of its 34 steps); "
         "make reproduce PROFILE=paper (both presets) (the last run "
         "reused 12 of its 34 steps)." in line
     )

@@ -17,14 +17,13 @@ import pytest
 
 from invland_lib.analysis.robustness import (
     MISMATCH_COLUMNS,
+    MISMATCH_TRIAL_COLUMNS,
     NOISE_COLUMNS,
-    dr_answer,
-    dr_verdict,
     mismatch_study,
+    mismatch_trials,
     noise_study,
-    pooled_difference,
+    rate_table,
     wilson_interval,
-    worst_levels,
 )
 from invland_lib.envs.landing_env import InvertedLandingEnv
 from invland_lib.hardware.trials import load_trials, write_trials
@@ -285,12 +284,6 @@ def test_twin_per_condition_and_against_simulation():
 
 
 # ------------------------------------------------------------------------------ robustness
-def _rate_table(rows):
-    """A study table: (policy, level, n, four_leg) rows, with the rates the studies report."""
-    df = pd.DataFrame(rows, columns=["policy", "level", "n", "four_leg"])
-    return df.assign(four_leg_rate=df.four_leg / df.n)
-
-
 def test_latency_sweep_flies_the_same_trials_at_each_latency():
     """0-30 ms on the 10 ms mocap grid by default; each latency is twin_trials with only the latency
     changed and the same seeds, so the default 10 ms slice is exactly the twin's own trials."""
@@ -380,70 +373,6 @@ def test_describe_twin_says_where_it_contradicts_the_paper():
         describe_twin(table.drop(columns="default"))
 
 
-def test_pooled_difference_by_hand():
-    table = _rate_table(
-        [
-            ("with DR", 0, 10, 9),
-            ("with DR", 1, 10, 6),
-            ("with DR", 2, 10, 4),
-            ("without DR", 0, 10, 8),
-            ("without DR", 1, 10, 5),
-            ("without DR", 2, 10, 1),
-        ]
-    )
-    d, half = pooled_difference(table, table.level > 0)
-    # Perturbed rows only: with DR (6 + 4) / 20 = 0.5, without (5 + 1) / 20 = 0.3;
-    # half-width 1.96 sqrt(1/(4*20) + 1/(4*20)) = 0.3099.
-    assert d == pytest.approx(0.2)
-    assert half == pytest.approx(0.30990, abs=1e-5)
-    assert dr_verdict(d, half) == "no different (+0.200, within +-0.310)"
-    # All rows: (19/30 - 14/30) = 1/6, half-width 1.96 sqrt(1/60) = 0.2530.
-    assert pooled_difference(table, [True] * 6) == pytest.approx((1 / 6, 0.25303), abs=1e-5)
-    # Unequal counts: 40 perturbed episodes with DR against 10 without.
-    uneven = _rate_table([("with DR", 1, 40, 30), ("without DR", 1, 10, 5)])
-    assert pooled_difference(uneven, [True, True]) == pytest.approx((0.25, 0.34648), abs=1e-5)
-    # No perturbed level: nothing measured.
-    d, half = pooled_difference(table, table.level > 5)
-    assert math.isnan(d) and math.isnan(half)
-    assert dr_verdict(d, half) == "not measured (no perturbed level)"
-    with pytest.raises(ValueError, match="policy 'no such' is not in the table"):
-        pooled_difference(table, table.level > 0, policy="no such")
-    with pytest.raises(ValueError, match="one flag per row"):
-        pooled_difference(table, [True, False])
-
-
-def test_dr_verdict_at_its_half_width():
-    assert dr_verdict(0.25, 0.25) == "no different (+0.250, within +-0.250)"  # the boundary counts as none
-    assert dr_verdict(-0.25, 0.25) == "no different (-0.250, within +-0.250)"
-    assert dr_verdict(0.2501, 0.25) == "higher by 0.250 (+-0.250)"
-    assert dr_verdict(-0.3, 0.25) == "lower by 0.300 (+-0.250)"
-    assert dr_verdict(0.0, 0.0) == "no different (+0.000, within +-0.000)"
-
-
-def test_worst_levels_and_the_answer_sentence():
-    mismatch = pd.DataFrame(
-        {
-            "policy": ["with DR"] * 3 + ["without DR"] * 3,
-            "parameter": ["mass", "mass", "iyy"] * 2,
-            "offset": [0.0, 3.0, -9.0] * 2,
-            "offset_std": [0.0, 6.0, -6.0] * 2,
-            "n": 20,
-            "four_leg": [18, 10, 12, 17, 12, 4],
-        }
-    ).assign(four_leg_rate=lambda df: df.four_leg / df.n)
-    assert worst_levels(mismatch) == "with DR 0.50 at mass +6 std; without DR 0.20 at iyy -6 std"
-    noise = _rate_table(
-        [("with DR", 0.0, 20, 18), ("with DR", 2.0, 20, 15), ("without DR", 0.0, 20, 17), ("without DR", 2.0, 20, 14)]
-    )
-    noise = noise.rename(columns={"level": "noise_level"})
-    text = dr_answer(noise, mismatch)
-    # Mismatch, perturbed rows: (10 + 12) / 40 - (12 + 4) / 40 = 0.15 within 1.96 sqrt(1/80) = 0.219;
-    # noise: 15/20 - 14/20 = 0.05 within 1.96 sqrt(1/40) = 0.310.
-    assert "no different (+0.150, within +-0.219) under mass/inertia mismatch" in text
-    assert "no different (+0.050, within +-0.310) under sensor noise" in text
-    assert "20 approaches each; worst level: with DR 0.50 at mass +6 std; without DR 0.20 at iyy -6 std" in text
-
-
 def test_wilson_interval():
     lo, hi = wilson_interval(8, 10)
     assert (lo, hi) == pytest.approx((0.4902, 0.9433), abs=1e-4)
@@ -462,6 +391,17 @@ def test_robustness_studies_on_a_tiny_budget():
         assert (df.ci_low <= df.four_leg_rate).all() and (df.four_leg_rate <= df.ci_high).all()
         assert (df.ci_low >= 0).all() and (df.ci_high <= 1).all()
     assert set(mis.offset_std.round(6)) == {0.0, 2.0, -2.0}
+    assert mis["seed"].isna().all()  # policies given alone: no training seed
+    # One policy per training seed: the same approaches for every seed, and the per-episode table
+    # the rate table is made from (the two zero offsets are one robot, listed under both).
+    by_seed = {"early": {3: policies["early"], 4: policies["late"]}}
+    trials = mismatch_trials(by_seed, [0.0, 1.0], [0.0], n_episodes=6, seed=0, workers=1, progress=False)
+    assert list(trials.columns) == MISMATCH_TRIAL_COLUMNS and len(trials) == 2 * 3 * 6
+    assert trials.groupby("seed")["approach"].apply(list).tolist() == [list(range(6)) * 3] * 2
+    rates = rate_table(trials)
+    assert rates["seed"].tolist() == [3, 3, 3, 4, 4, 4]
+    late = mis[mis.policy == "late"].drop(columns=["policy", "seed"]).iloc[:3].reset_index(drop=True)  # no Iyy -3
+    pd.testing.assert_frame_equal(rates[rates.seed == 4].drop(columns=["policy", "seed"]).reset_index(drop=True), late)
     # Workers do not change results; zero offsets of both parameters are the same robot.
     serial = noise_study(policies, [0.0, 2.0], n_episodes=6, seed=0, workers=1, progress=False)
     pd.testing.assert_frame_equal(serial, noise)
@@ -501,8 +441,11 @@ def test_robustness_notebook_runs(tmp_path, tiny_policies):
     data, figures = tmp_path / "data", tmp_path / "figures"
     _run_notebook(
         tmp_path,
-        policy_dr=str(tiny_policies["quick"]),
-        policy_no_dr=str(tiny_policies["no_dr"]),
+        policies_dr=[str(tiny_policies["quick"])],
+        seeds_dr=[0],
+        policies_no_dr=[str(tiny_policies["no_dr"])],
+        seeds_no_dr=[0],
+        n_resamples=50,
         profile="quick",
         n_episodes=3,
         seed=0,
@@ -516,6 +459,11 @@ def test_robustness_notebook_runs(tmp_path, tiny_policies):
     table = pd.read_parquet(data / "robustness_quick.parquet")
     assert set(table.study) == {"noise", "mismatch"} and set(table.policy) == {"with DR", "without DR"}
     assert read_parquet_provenance(data / "robustness_quick.parquet")["notebook"] == "08_robustness"
+    trials = pd.read_parquet(data / "robustness_trials_quick.parquet")
+    assert len(trials) == 2 * (2 + 3) * 3  # policies x (noise + mismatch levels) x approaches
+    effects = pd.read_parquet(data / "robustness_effects_quick.parquet")
+    pooled = effects[effects.parameter == "pooled"].set_index("study")
+    assert (pooled.n_seeds_dr == 1).all() and (pooled.n_resamples == 50).all() and (pooled.n_approaches == 3).all()
     for ext in ("png", "pdf"):
         assert (figures / f"fig_robustness_quick.{ext}").stat().st_size > 1000
 
@@ -524,11 +472,11 @@ def test_robustness_notebook_runs(tmp_path, tiny_policies):
 def test_robustness_notebook_fails_first_on_a_missing_policy(tmp_path, tiny_policies):
     from papermill.exceptions import PapermillExecutionError
 
-    with pytest.raises(PapermillExecutionError, match="policy_no_dr .* does not exist") as err:
+    with pytest.raises(PapermillExecutionError, match="policies_no_dr.* does not exist") as err:
         _run_notebook(
             tmp_path,
-            policy_dr=str(tiny_policies["quick"]),
-            policy_no_dr=str(tmp_path / "missing.zip"),
+            policies_dr=[str(tiny_policies["quick"])],
+            policies_no_dr=[str(tmp_path / "missing.zip")],
             n_episodes=1,
             data_dir=str(tmp_path / "d"),
             figures_dir=str(tmp_path / "f"),

@@ -10,7 +10,7 @@ by side on the cores Snakemake hands out). A rule's ``code`` parameter is
 Where each step's results go (``P`` is the profile, ``data/runs/P`` its run directory):
 
 - ``train``: every seed of the profile's train config under one preset (and, for the profile's own
-  preset, the run without domain randomization), batched in one process
+  preset, the same seeds without domain randomization, ``data/runs/P/no_dr/seed_<k>``), batched in one process
   (:func:`invland_lib.learn.training.train_many`: finished runs are reused, interrupted ones
   resume from their checkpoint, a run made by another config or other code is moved to
   ``.stale/`` and redone); ``data/runs/P/<preset>.trained.json`` lists the runs;
@@ -116,7 +116,7 @@ NOTEBOOK_OUTPUTS = {
         "twin_latency.parquet",
     ],
     "06_policy_region": ["policy_region.parquet", "policy_region_trajectories.parquet"],
-    "08_robustness": ["robustness.parquet"],
+    "08_robustness": ["robustness.parquet", "robustness_trials.parquet", "robustness_effects.parquet"],
     "10_per_condition_baseline": ["per_condition.parquet", "efficiency.parquet"],
     "11_leg_designs": ["leg_designs.parquet"],
     "09_fidelity": [
@@ -165,6 +165,22 @@ def run_dirs(profile: str, preset: str, data: str | os.PathLike[str] = "data") -
     return [base / f"seed_{s}" for s in cfg.seeds]
 
 
+def no_dr_runs(profile: str, data: str | os.PathLike[str] = "data") -> tuple[list[int], list[Path]]:
+    """The seeds and run directories of the robustness study's arm without domain randomization,
+    ``data/runs/P/no_dr/seed_<k>``: the profile's ``no_dr`` seeds, which must be the train config's
+    (the DR arm's), so that the two arms differ in the randomization alone."""
+    from invland_lib.learn.training import load_config
+
+    prof = load_profile(profile)
+    seeds, dr_seeds = prof["no_dr"]["seeds"], load_config(prof["train_config"]).seeds
+    if not isinstance(seeds, list) or [int(s) for s in seeds] != list(dr_seeds):
+        raise ValueError(
+            f"profile {profile!r}: no_dr.seeds must be the seeds of train config {prof['train_config']!r} "
+            f"(the arm with DR), {list(dr_seeds)}, got {seeds!r}"
+        )
+    return [int(s) for s in seeds], [runs_dir(profile, data) / "no_dr" / f"seed_{s}" for s in seeds]
+
+
 def grid(sweep: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
     """The landing-rate grid of a profile: the paper's V and phi ranges (docs/reference.md §8.3)."""
     from invland_lib.analysis.evaluation import PAPER_PHI_GRID, PAPER_V_GRID
@@ -191,7 +207,7 @@ def _read_json(path: str | os.PathLike[str]) -> dict[str, Any]:
 def train(profile: str, preset: str, out: str | os.PathLike[str], data: str = "data") -> Path:
     """Train every seed of ``profile`` under ``preset`` in one batched process; list them in ``out``.
 
-    The profile's own preset's group holds the run without domain randomization too, as its SAC
+    The profile's own preset's group holds the runs without domain randomization too, as their SAC
     settings are the same (a batch matches single-seed runs only to rounding, so this grouping is
     part of what the policies are). A run made by another config or other code is moved to
     ``<runs>/.stale/`` first and trained anew.
@@ -203,12 +219,12 @@ def train(profile: str, preset: str, out: str | os.PathLike[str], data: str = "d
     cfg = base_cfg if preset == base_cfg.preset else base_cfg.replace(preset=preset)
     dirs = run_dirs(profile, preset, data)
     configs, seeds, episodes = [cfg] * len(dirs), list(cfg.seeds), [None] * len(dirs)
-    if preset == base_cfg.preset:
-        no_dr = prof["no_dr"]
-        dirs.append(runs_dir(profile, data) / "no_dr")
-        configs.append(load_config("no_dr"))
-        seeds.append(int(no_dr["seed"]))
-        episodes.append(int(no_dr["episodes"]))
+    if preset == base_cfg.preset:  # the no-DR arm, one run per seed of the DR arm, in the same batch
+        no_dr_seeds, no_dr_dirs = no_dr_runs(profile, data)
+        dirs += no_dr_dirs
+        configs += [load_config("no_dr")] * len(no_dr_seeds)
+        seeds += no_dr_seeds
+        episodes += [int(prof["no_dr"]["episodes"])] * len(no_dr_seeds)
     for c, s, d, n in zip(configs, seeds, dirs, episodes):
         action, reason = TrainingRun(c, s, d, episodes=n, progress=False).status()
         print(f"train {_rel(d)}: {action} ({reason})", flush=True)
@@ -223,7 +239,7 @@ def train(profile: str, preset: str, out: str | os.PathLike[str], data: str = "d
         {
             "seed": int(s),
             "dir": _rel(d),
-            "no_dr": i == len(cfg.seeds),
+            "no_dr": i >= len(cfg.seeds),
             "policy_sha256": sha256_file(d / "policy.zip"),
             "log_sha256": sha256_file(d / "episodes.parquet"),
         }
@@ -233,7 +249,7 @@ def train(profile: str, preset: str, out: str | os.PathLike[str], data: str = "d
 
 
 def trained_runs(manifest: str | os.PathLike[str], no_dr: bool = False) -> list[Path]:
-    """The run directories a ``train`` manifest lists (the seeds; with ``no_dr``, that run alone)."""
+    """The run directories a ``train`` manifest lists (the seeds with DR; with ``no_dr``, those without)."""
     return [Path(r["dir"]) for r in _read_json(manifest)["runs"] if r["no_dr"] == no_dr]
 
 
@@ -255,19 +271,20 @@ SHIPPING_PROFILE = "paper"
 
 
 def ship(paper_chosen: str, authors_chosen: str, paper_manifest: str) -> list[Path]:
-    """Ship the paper profile's chosen policies and its no-DR run (:mod:`invland_lib.learn.pretrained`):
+    """Ship the paper profile's chosen policies and one no-DR run (:mod:`invland_lib.learn.pretrained`):
     the ``paper`` and ``authors_gazebo`` choices, and the robustness study's run without domain
-    randomization, each with its training provenance."""
-    from invland_lib.learn.pretrained import ship_policy
+    randomization chosen among its seeds by the same rule, each with its training provenance."""
+    from invland_lib.learn.pretrained import CHOSEN_BY_RULE, best_run, ship_policy
 
-    no_dr = trained_runs(paper_manifest, no_dr=True)
+    no_dr = best_run(trained_runs(paper_manifest, no_dr=True))
     return [
         ship_policy(chosen_policy(paper_chosen).parent, "paper"),
         ship_policy(chosen_policy(authors_chosen).parent, "authors_gazebo"),
         ship_policy(
-            no_dr[0],
+            no_dr,
             "no_dr",
-            chosen_by="the paper profile's run without domain randomization (the robustness study's other arm)",
+            chosen_by=f"{CHOSEN_BY_RULE} among the paper profile's runs without domain randomization "
+            "(the robustness study's other arm)",
         ),
     ]
 
@@ -410,8 +427,8 @@ def notebook_params(name: str, profile: str, workers: int, data: str = "data", f
     d = Path(data).resolve()
     runs = runs_dir(profile, d)
     common = {"profile": profile, "data_dir": str(d), "figures_dir": str(Path(figures).resolve())}
-    # the chosen policy, read only by the notebooks that take it (01 runs before it is chosen)
-    takes_policy = name not in ("01_reward_convergence", "11_leg_designs")
+    # the chosen policy, read only by the notebooks that take it (01 runs before it is chosen; 08 flies every seed)
+    takes_policy = name not in ("01_reward_convergence", "11_leg_designs", "08_robustness")
     policy = str(chosen_policy(runs / "paper.chosen.json").resolve()) if takes_policy else ""
     rates_path = str(d / profiled("landing_rates.parquet", profile))
     seeds_path = str(d / profiled("seed_trends.parquet", profile))
@@ -421,14 +438,13 @@ def notebook_params(name: str, profile: str, workers: int, data: str = "data", f
         return {**common, "policy": policy}
     if name == "11_leg_designs":
         return {**common, "results": str(Path(prof["legs"]["results"]).resolve())}
-    if name == "08_robustness":
-        return {
-            **common,
-            "policy_dr": policy,
-            "policy_no_dr": str((runs / "no_dr" / "policy.zip").resolve()),
-            "n_episodes": int(prof["robustness"]["n_episodes"]),
-            "workers": workers,
-        }
+    if name == "08_robustness":  # every seed of both arms (the paper preset's train manifest)
+        arms = {}
+        for arm, no_dr in (("dr", False), ("no_dr", True)):
+            dirs = trained_runs(runs / "paper.trained.json", no_dr=no_dr)
+            arms[f"policies_{arm}"] = [str((r / "policy.zip").resolve()) for r in dirs]
+            arms[f"seeds_{arm}"] = [int(r.name.removeprefix("seed_")) for r in dirs]
+        return {**common, **arms, "n_episodes": int(prof["robustness"]["n_episodes"]), "workers": workers}
     if name == "03_landing_rates":
         v, phi = grid(prof["sweep"])
         return {

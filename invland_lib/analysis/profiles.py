@@ -31,7 +31,8 @@ REQUIRED_KEYS = (
 )
 # The sections that are mappings, with their keys.
 SECTION_KEYS = {
-    "no_dr": ("seed", "episodes"),
+    # the robustness study's arm without domain randomization: the train config's seeds (pipeline.no_dr_runs)
+    "no_dr": ("seeds", "episodes"),
     "sweep": ("n_v", "n_phi", "trials", "seed"),
     "robustness": ("n_episodes",),
     # notebooks/10: the per-condition grid (or a finished study's results.parquet in ``results``)

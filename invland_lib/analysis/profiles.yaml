@@ -6,6 +6,8 @@
 # (docs/reference.md §9.2): a cell's rate is as fine as theirs, where 10 trials on the full grid
 # left cells at exactly 0 or 1 by chance alone, and the sweeps cost half as much.
 # paper: 5 seeds x the paper's episode counts, the full grid with 30 trials per cell.
+# no_dr: the robustness study's arm without domain randomization (train config no_dr), trained with
+# the same seeds as the train config (its DR arm) and beside them in one batch.
 # ablation: notebook 09's grid (n_v x n_phi over the paper's V and phi ranges) and trials per cell,
 # the same in every variant. quick: a coarse 5 x 5 grid (V = 1.5, 2.0, ..., 3.5 m/s; phi = 30, 45,
 # ..., 90 deg keeps the phi = 30 column, the slow-shallow band at 45 and the steep columns) with
@@ -15,7 +17,7 @@
 # latencies (whole 10 ms mocap periods) and the trials per feasible condition at each.
 quick:
   train_config: quick          # 2 seeds x 3000 episodes
-  no_dr: {seed: 0, episodes: 3000}
+  no_dr: {seeds: [0, 1], episodes: 3000}  # the robustness study's other arm: the DR arm's seeds
   sweep: {n_v: 11, n_phi: 9, trials: 20, seed: 0}
   baseline_episodes: 400
   # 100 approaches per level and policy: a four-leg rate to within +-0.1 at worst (95 % Wilson, at 0.5)
@@ -33,7 +35,7 @@ quick:
   engines: {n_v: 11, n_phi: 9, trials: 20, heldout_v: [1.5, 1.8, 2.0, 2.5, 3.1], heldout_phi: [40.0, 60.0, 75.0, 90.0], heldout_trials: 20}
 paper:
   train_config: paper          # 5 seeds x 7000 episodes
-  no_dr: {seed: 0, episodes: 7000}
+  no_dr: {seeds: [0, 1, 2, 3, 4], episodes: 7000}
   sweep: {n_v: 21, n_phi: 17, trials: 30, seed: 0}
   baseline_episodes: 2000
   robustness: {n_episodes: 600}

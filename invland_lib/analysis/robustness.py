@@ -13,7 +13,10 @@ with a 95% Wilson score interval:
 Every level flies the *same* episodes (the same approach conditions and episode seeds, drawn from
 ``seed`` and the episode number only), so differences between levels and between policies are
 not sampling noise of the conditions (common random numbers). Results do not depend on
-``workers``.
+``workers``. A policy may be one policy or one per training seed (``{seed: policy}``); the
+per-episode tables (:func:`noise_trials`, :func:`mismatch_trials`) keep every approach's outcome,
+which :func:`dr_effects` needs: its DR-minus-no-DR effects carry a cluster bootstrap interval over
+the training seeds and the approaches (:func:`cluster_bootstrap`, docs/reference.md §7.1).
 
 Base noise (:data:`BASE_NOISE`, level 1): tau 10 ms (one decision period of trigger timing),
 theta_x 0.1 1/s (about 5% of a typical 2 1/s at the trigger), D_ceil 10 mm (a small time-of-flight
@@ -50,6 +53,9 @@ IYY_STD = Randomization().iyy_std
 WILSON_Z = 1.959963984540054  # two-sided 95%
 CHUNK = 50  # episodes per job: small enough to keep 2 workers busy and the bar moving
 
+N_RESAMPLES = 2000  # bootstrap resamples: the 2.5 % and 97.5 % percentiles move by ~0.002 between generator seeds
+CONFIDENCE = 0.95
+
 RATE_COLUMNS = [
     "n",
     "four_leg",
@@ -61,16 +67,15 @@ RATE_COLUMNS = [
     "trigger_rate",
     "mean_tau_trg_s",
 ]
-NOISE_COLUMNS = ["policy", "noise_level", "tau_std_s", "theta_x_std_per_s", "d_ceil_std_m"] + RATE_COLUMNS
-MISMATCH_COLUMNS = [
-    "policy",
-    "parameter",
-    "offset",
-    "offset_unit",
-    "offset_std",
-    "total_mass_kg",
-    "total_iyy",
-] + RATE_COLUMNS
+NOISE_LEVEL_COLUMNS = ["noise_level", "tau_std_s", "theta_x_std_per_s", "d_ceil_std_m"]
+MISMATCH_LEVEL_COLUMNS = ["parameter", "offset", "offset_unit", "offset_std", "total_mass_kg", "total_iyy"]
+# "seed": the policy's training seed (<NA> for a policy given alone)
+NOISE_COLUMNS = ["policy", "seed"] + NOISE_LEVEL_COLUMNS + RATE_COLUMNS
+MISMATCH_COLUMNS = ["policy", "seed"] + MISMATCH_LEVEL_COLUMNS + RATE_COLUMNS
+# One row per (policy, seed, level, approach); "approach" is the episode's number in episode_plan.
+EPISODE_COLUMNS = ["approach", "v_mps", "phi_deg", "four_leg", "two_leg", "body_contact", "triggered", "tau_trg_s"]
+NOISE_TRIAL_COLUMNS = ["policy", "seed"] + NOISE_LEVEL_COLUMNS + EPISODE_COLUMNS
+MISMATCH_TRIAL_COLUMNS = ["policy", "seed"] + MISMATCH_LEVEL_COLUMNS + EPISODE_COLUMNS
 
 
 def wilson_interval(successes: int, n: int, z: float = WILSON_Z) -> tuple[float, float]:
@@ -115,14 +120,31 @@ def _run_job(job: tuple) -> tuple[Any, list[tuple[bool, bool, bool, bool, float]
     return key, out
 
 
-def _check_policies(policies: Mapping[str, Policy]) -> None:
+Policies = Mapping[str, "Policy | Mapping[int, Policy]"]
+
+
+def _check_policies(policies: Policies) -> list[tuple[str, int | None, Policy]]:
+    """``(name, training seed or None, policy)`` of each policy: a name maps to one policy or to
+    ``{seed: policy}``, one per training seed."""
     if not isinstance(policies, Mapping) or not policies:
-        raise ValueError("policies must be a non-empty dict {name: policy}")
+        raise ValueError("policies must be a non-empty dict {name: policy} or {name: {seed: policy}}")
+    out = []
     for name, pol in policies.items():
         if not isinstance(name, str) or not name:
             raise ValueError(f"policy names must be non-empty strings, got {name!r}")
+        if isinstance(pol, Mapping):
+            if not pol:
+                raise ValueError(f"policy {name!r} has no seeds (an empty {{seed: policy}})")
+            for s, p in pol.items():
+                if isinstance(s, bool) or not isinstance(s, (int, np.integer)):
+                    raise ValueError(f"policy {name!r}: seeds must be integers, got {s!r}")
+                out.append((name, int(s), p))
+        else:
+            out.append((name, None, pol))
+    for name, s, pol in out:
         if not callable(getattr(pol, "act", None)):
-            raise ValueError(f"policy {name!r} has no act(obs, rng) method")
+            raise ValueError(f"policy {name!r}{'' if s is None else f' seed {s}'} has no act(obs, rng) method")
+    return out
 
 
 def _check_count(name: str, value: Any, minimum: int = 1) -> int:
@@ -183,8 +205,35 @@ def _workers(workers: int | None) -> int:
     return check_workers(workers)
 
 
-def noise_study(
-    policies: Mapping[str, Policy],
+def _trial_table(
+    plan: list, flown: list[tuple[str, int | None, dict[str, Any], list]], columns: list[str]
+) -> pd.DataFrame:
+    """The per-episode table: ``flown`` is (policy, seed, level columns, episodes in plan order)."""
+    rows = [
+        {"policy": name, "seed": seed, **level, "approach": k, "v_mps": v, "phi_deg": phi}
+        | dict(zip(EPISODE_COLUMNS[3:], outcome))
+        for name, seed, level, episodes in flown
+        for k, ((v, phi, _), outcome) in enumerate(zip(plan, episodes))
+    ]
+    table = pd.DataFrame(rows, columns=columns)
+    return table.astype({"seed": "Int64", "approach": int, **{c: bool for c in EPISODE_COLUMNS[3:7]}})
+
+
+def rate_table(trials: pd.DataFrame) -> pd.DataFrame:
+    """Four-leg rate and its 95 % Wilson interval per (policy, seed, level) of a per-episode table
+    (:func:`noise_trials`, :func:`mismatch_trials`), in the table's order: :data:`NOISE_COLUMNS` or
+    :data:`MISMATCH_COLUMNS`."""
+    levels = NOISE_LEVEL_COLUMNS if "noise_level" in trials.columns else MISMATCH_LEVEL_COLUMNS
+    keys = ["policy", "seed"] + levels
+    rows = []
+    for key, grp in trials.groupby(keys, sort=False, dropna=False):
+        episodes = list(zip(grp.four_leg, grp.two_leg, grp.body_contact, grp.triggered, grp.tau_trg_s))
+        rows.append(dict(zip(keys, key)) | _rates(episodes))
+    return pd.DataFrame(rows, columns=keys + RATE_COLUMNS).astype({"seed": "Int64"})
+
+
+def noise_trials(
+    policies: Policies,
     noise_levels: Sequence[float] = DEFAULT_NOISE_LEVELS,
     n_episodes: int = 500,
     seed: int = 0,
@@ -192,39 +241,42 @@ def noise_study(
     progress: bool = True,
     base: SensorNoise = BASE_NOISE,
 ) -> pd.DataFrame:
-    """Four-leg landing rate vs observation noise, one row per (policy, level).
-
-    Level ``x`` adds Gaussian noise of ``x * base`` std to (tau, theta_x, D_ceil) independently
-    at every decision; nominal robot. Columns: :data:`NOISE_COLUMNS`.
-    """
-    _check_policies(policies)
+    """Every episode of :func:`noise_study`, one row per (policy, seed, level, approach):
+    :data:`NOISE_TRIAL_COLUMNS`."""
+    flat = _check_policies(policies)
     levels = _check_levels("noise_levels", noise_levels, nonnegative=True)
     n_episodes = _check_count("n_episodes", n_episodes)
     plan = episode_plan(n_episodes, seed)
     specs = {}
-    for name, pol in policies.items():
+    for name, s, pol in flat:
         for i, x in enumerate(levels):
-            std = tuple(float(s) for s in x * base.array)
-            specs[(name, i)] = (pol, {"domain_randomization": False, "obs_noise_std": std}, {})
+            std = tuple(float(v) for v in x * base.array)
+            specs[(name, s, i)] = (pol, {"domain_randomization": False, "obs_noise_std": std}, {})
     res = _run(specs, plan, _workers(workers), progress, "noise study")
-    rows = []
-    for (name, i), episodes in res.items():
+    flown = []
+    for (name, s, i), episodes in res.items():
         x = levels[i]
-        rows.append(
-            {
-                "policy": name,
-                "noise_level": x,
-                "tau_std_s": x * base.tau_std_s,
-                "theta_x_std_per_s": x * base.theta_x_std_per_s,
-                "d_ceil_std_m": x * base.d_ceil_std_m,
-                **_rates(episodes),
-            }
-        )
-    return pd.DataFrame(rows, columns=NOISE_COLUMNS)
+        level = {
+            "noise_level": x,
+            "tau_std_s": x * base.tau_std_s,
+            "theta_x_std_per_s": x * base.theta_x_std_per_s,
+            "d_ceil_std_m": x * base.d_ceil_std_m,
+        }
+        flown.append((name, s, level, episodes))
+    return _trial_table(plan, flown, NOISE_TRIAL_COLUMNS)
 
 
-def mismatch_study(
-    policies: Mapping[str, Policy],
+def noise_study(policies: Policies, *args: Any, **kwargs: Any) -> pd.DataFrame:
+    """Four-leg landing rate vs observation noise, one row per (policy, seed, level).
+
+    Level ``x`` adds Gaussian noise of ``x * base`` std to (tau, theta_x, D_ceil) independently
+    at every decision; nominal robot. Arguments as :func:`noise_trials`. Columns: :data:`NOISE_COLUMNS`.
+    """
+    return rate_table(noise_trials(policies, *args, **kwargs))
+
+
+def mismatch_trials(
+    policies: Policies,
     mass_offsets_g: Sequence[float] = DEFAULT_MASS_OFFSETS_G,
     iyy_offsets: Sequence[float] = DEFAULT_IYY_OFFSETS,
     n_episodes: int = 500,
@@ -232,14 +284,10 @@ def mismatch_study(
     workers: int | None = 2,
     progress: bool = True,
 ) -> pd.DataFrame:
-    """Four-leg landing rate vs mass and Iyy mismatch, one row per (policy, parameter, offset).
-
-    ``mass_offsets_g`` are added to the nominal 38.1 g (Iyy nominal), ``iyy_offsets`` (in units of
-    1e-6 kg m^2) to the nominal 30.46e-6 kg m^2 (mass nominal). ``offset_std`` states each offset
-    in training-randomization std (0.5 g, 1.5e-6 kg m^2). Clean observations. Columns:
-    :data:`MISMATCH_COLUMNS`.
-    """
-    _check_policies(policies)
+    """Every episode of :func:`mismatch_study`, one row per (policy, seed, level, approach):
+    :data:`MISMATCH_TRIAL_COLUMNS` (the two zero offsets, the same robot, are flown once and listed
+    under both)."""
+    flat = _check_policies(policies)
     masses = _check_levels("mass_offsets_g", mass_offsets_g, nonnegative=False)
     iyys = _check_levels("iyy_offsets", iyy_offsets, nonnegative=False)
     n_episodes = _check_count("n_episodes", n_episodes)
@@ -254,98 +302,283 @@ def mismatch_study(
         ("iyy", di, NOMINAL_MASS_KG, NOMINAL_IYY + di * 1e-6) for di in iyys
     ]
     specs = {}
-    for name, pol in policies.items():
+    for name, s, pol in flat:
         for _, _, mass, iyy in levels:
             # Both zero offsets are the same robot: fly it once (the dict key dedups it).
-            specs[(name, round(mass, 12), round(iyy, 15))] = (
+            specs[(name, s, round(mass, 12), round(iyy, 15))] = (
                 pol,
                 {"domain_randomization": False},
                 {"total_mass_kg": mass, "total_iyy": iyy},
             )
     res = _run(specs, plan, _workers(workers), progress, "mismatch study")
-    rows = []
-    for name in policies:
+    flown = []
+    for name, s, _ in flat:
         for param, off, mass, iyy in levels:
-            episodes = res[(name, round(mass, 12), round(iyy, 15))]
-            std = off * 1e-3 / MASS_STD_KG if param == "mass" else off * 1e-6 / IYY_STD
-            rows.append(
-                {
-                    "policy": name,
-                    "parameter": param,
-                    "offset": off,
-                    "offset_unit": "g" if param == "mass" else "1e-6 kg m^2",
-                    "offset_std": std,
-                    "total_mass_kg": mass,
-                    "total_iyy": iyy,
-                    **_rates(episodes),
-                }
-            )
-    return pd.DataFrame(rows, columns=MISMATCH_COLUMNS)
+            level = {
+                "parameter": param,
+                "offset": off,
+                "offset_unit": "g" if param == "mass" else "1e-6 kg m^2",
+                "offset_std": off * 1e-3 / MASS_STD_KG if param == "mass" else off * 1e-6 / IYY_STD,
+                "total_mass_kg": mass,
+                "total_iyy": iyy,
+            }
+            flown.append((name, s, level, res[(name, s, round(mass, 12), round(iyy, 15))]))
+    return _trial_table(plan, flown, MISMATCH_TRIAL_COLUMNS)
+
+
+def mismatch_study(policies: Policies, *args: Any, **kwargs: Any) -> pd.DataFrame:
+    """Four-leg landing rate vs mass and Iyy mismatch, one row per (policy, seed, parameter, offset).
+
+    ``mass_offsets_g`` are added to the nominal 38.1 g (Iyy nominal), ``iyy_offsets`` (in units of
+    1e-6 kg m^2) to the nominal 30.46e-6 kg m^2 (mass nominal). ``offset_std`` states each offset
+    in training-randomization std (0.5 g, 1.5e-6 kg m^2). Clean observations. Arguments as
+    :func:`mismatch_trials`. Columns: :data:`MISMATCH_COLUMNS`.
+    """
+    return rate_table(mismatch_trials(policies, *args, **kwargs))
 
 
 # ------------------------------------------------------------------------------ the answer
 DR_NAME = "with DR"
 NO_DR_NAME = "without DR"
+# The study table's level of each row, and whether it is perturbed (pooled in the answer).
+LEVEL_KEYS = {"noise": ["noise_level"], "mismatch": ["parameter", "offset"]}
+EFFECT_COLUMNS = [
+    "study",
+    "parameter",  # noise | mass | iyy | pooled
+    "offset",  # noise level (x base std), or offset (g, 1e-6 kg m^2); NaN for the pooled row
+    "perturbed",
+    "effect",  # DR minus no-DR four-leg rate, seed-averaged
+    "ci_low",
+    "ci_high",
+    "verdict",
+    "dr_rate",
+    "no_dr_rate",
+    "dr_seed_min",  # the DR arm's seeds' own rates: lowest and highest
+    "dr_seed_max",
+    "no_dr_seed_min",
+    "no_dr_seed_max",
+    "n_seeds_dr",
+    "n_seeds_no_dr",
+    "n_approaches",
+    "n_resamples",
+]
+#: The numbers of an effects row (what the README's summary keeps of each pooled row).
+EFFECT_NUMBERS = [c for c in EFFECT_COLUMNS if c not in ("study", "parameter", "offset", "perturbed", "verdict")]
 
 
-def pooled_difference(
-    table: pd.DataFrame, perturbed: Sequence[bool] | pd.Series, policy: str = DR_NAME, reference: str = NO_DR_NAME
-) -> tuple[float, float]:
-    """(pooled four-leg rate of ``policy`` - that of ``reference``, conservative 95% half-width).
+def cluster_bootstrap(
+    dr: np.ndarray,
+    no_dr: np.ndarray,
+    pooled: Sequence[bool] | np.ndarray,
+    n_resamples: int = N_RESAMPLES,
+    seed: int = 0,
+    confidence: float = CONFIDENCE,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """DR-minus-no-DR effect per level and pooled, with a cluster bootstrap percentile interval
+    (docs/reference.md §7.1).
 
-    Pooled over the rows of ``table`` (a :func:`noise_study` or :func:`mismatch_study` table) where
-    ``perturbed`` is true: rate = sum of ``four_leg`` / sum of ``n`` per policy. The half-width
-    bounds each arm's binomial variance p (1 - p) by its maximum 1/4, so it holds for any rates:
-    ``z * sqrt(1 / (4 n_policy) + 1 / (4 n_reference))``. Both NaN when either policy has no
-    perturbed row.
+    ``dr`` and ``no_dr`` hold the outcomes (1 = four-leg landing) as ``(seeds, levels, approaches)``:
+    every seed of both arms flew the same approaches, in the same order, at every level. The effect
+    at a level is the mean over an arm's seeds of each seed's rate, DR minus no-DR; the pooled
+    effect is the mean of the level effects where ``pooled`` is true (NaN where none is). Each of
+    ``n_resamples`` resamples draws the seeds with replacement within each arm and, independently,
+    the approaches with replacement, an approach keeping all its levels and policies (the
+    cluster). Returns ``(effect, low, high)``, each of length ``levels + 1`` (the pooled value
+    last); ``low``/``high`` are the ``(1 -+ confidence) / 2`` percentiles. Same inputs and ``seed``,
+    same output.
     """
-    mask = np.asarray(perturbed, dtype=bool)
-    if mask.shape != (len(table),):
-        raise ValueError(f"perturbed must hold one flag per row of the table ({len(table)}), got shape {mask.shape}")
-    rates, counts = {}, {}
-    for name in (policy, reference):
-        if name not in set(table["policy"]):
-            raise ValueError(f"policy {name!r} is not in the table (policies: {sorted(set(table['policy']))})")
-        sel = table[mask & (table["policy"] == name).to_numpy()]
-        counts[name] = int(sel["n"].sum())
-        rates[name] = float(sel["four_leg"].sum() / counts[name]) if counts[name] else math.nan
-    if not (counts[policy] and counts[reference]):
-        return math.nan, math.nan
-    half = WILSON_Z * math.sqrt(0.25 / counts[policy] + 0.25 / counts[reference])
-    return rates[policy] - rates[reference], half
+    arms = {}
+    for name, arr in (("dr", dr), ("no_dr", no_dr)):
+        a = np.asarray(arr, dtype=float)
+        if a.ndim != 3:
+            raise ValueError(f"{name} must be a (seeds, levels, approaches) array, got shape {a.shape}")
+        if a.shape[0] == 0:
+            raise ValueError(f"the {name} arm has no seeds")
+        if a.shape[2] == 0:
+            raise ValueError(f"the {name} arm has no approaches")
+        if not np.isin(a, (0.0, 1.0)).all():
+            raise ValueError(f"{name} must hold outcomes 0 or 1")
+        arms[name] = a
+    if arms["dr"].shape[1:] != arms["no_dr"].shape[1:]:
+        raise ValueError(
+            f"the arms flew different designs: (levels, approaches) {arms['dr'].shape[1:]} with DR, "
+            f"{arms['no_dr'].shape[1:]} without; both must fly the same approaches at the same levels"
+        )
+    n_levels, n_app = arms["dr"].shape[1:]
+    mask = np.asarray(pooled, dtype=bool)
+    if mask.shape != (n_levels,):
+        raise ValueError(f"pooled must hold one flag per level ({n_levels}), got shape {mask.shape}")
+    n_resamples = _check_count("n_resamples", n_resamples)
+    if not 0.0 < confidence < 1.0:
+        raise ValueError(f"confidence must be in (0, 1), got {confidence!r}")
+
+    def with_pooled(per_level: np.ndarray) -> np.ndarray:  # (..., levels) -> (..., levels + 1)
+        pool = per_level[..., mask].mean(axis=-1) if mask.any() else np.full(per_level.shape[:-1], np.nan)
+        return np.concatenate([per_level, pool[..., None]], axis=-1)
+
+    effect = with_pooled(arms["dr"].mean(axis=(0, 2)) - arms["no_dr"].mean(axis=(0, 2)))
+    rng = np.random.default_rng(seed)
+    # Resampled approaches as counts (one row per resample), shared by both arms: the clusters.
+    w_app = rng.multinomial(n_app, np.full(n_app, 1.0 / n_app), size=n_resamples) / n_app
+    boot = np.zeros((n_resamples, n_levels))
+    for sign, a in ((1.0, arms["dr"]), (-1.0, arms["no_dr"])):
+        n_seeds = a.shape[0]
+        w_seed = rng.multinomial(n_seeds, np.full(n_seeds, 1.0 / n_seeds), size=n_resamples) / n_seeds
+        rates = np.einsum("sla,ba->bsl", a, w_app)  # each seed's rate at each level, per resample
+        boot += sign * np.einsum("bs,bsl->bl", w_seed, rates)
+    alpha = 1.0 - confidence
+    low, high = np.quantile(with_pooled(boot), [alpha / 2, 1 - alpha / 2], axis=0)
+    return effect, low, high
 
 
-def dr_verdict(difference: float, half_width: float) -> str:
-    """The difference in words: "no different" when ``|difference| <= half_width``."""
-    if math.isnan(difference):
+def dr_verdict(effect: float, low: float, high: float) -> str:
+    """The effect in words: a direction only where the interval excludes 0 (docs/reference.md §7.1)."""
+    if math.isnan(effect):
         return "not measured (no perturbed level)"
-    if abs(difference) <= half_width:
-        return f"no different ({difference:+.3f}, within +-{half_width:.3f})"
-    return f"{'higher' if difference > 0 else 'lower'} by {abs(difference):.3f} (+-{half_width:.3f})"
+    if low > 0:
+        return "DR better"
+    if high < 0:
+        return "DR worse"
+    return "no difference resolved"
+
+
+def _outcome_arrays(
+    trials: pd.DataFrame, study: str, arms: tuple[str, str]
+) -> tuple[list[tuple], dict[str, np.ndarray], int]:
+    """The levels (in the table's order), each arm's ``(seeds, levels, approaches)`` four-leg
+    outcomes and the number of approaches, after checking that the design is complete."""
+    if study not in LEVEL_KEYS:
+        raise ValueError(f"study must be one of {sorted(LEVEL_KEYS)}, got {study!r}")
+    keys = LEVEL_KEYS[study]
+    need = ["policy", "seed", "approach", "v_mps", "phi_deg", "four_leg", *keys]
+    missing = [c for c in need if c not in trials.columns]
+    if missing:
+        raise ValueError(f"the {study} trial table lacks column(s) {missing}")
+    conditions = trials.groupby("approach")[["v_mps", "phi_deg"]].nunique()
+    if (conditions > 1).any(axis=None):
+        bad = conditions.index[(conditions > 1).any(axis=1)].tolist()
+        raise ValueError(f"approach(es) {bad[:5]} were flown at different (V, phi): not the same approaches")
+    levels = list(dict.fromkeys(trials[keys].itertuples(index=False, name=None)))
+    approaches = np.sort(trials["approach"].unique())
+    out = {}
+    for arm in arms:
+        sub = trials[trials["policy"] == arm]
+        if sub.empty:
+            raise ValueError(
+                f"the {arm!r} arm has no seeds in the {study} table (policies: {sorted(set(trials.policy))})"
+            )
+        if sub["seed"].isna().any():
+            raise ValueError(f"the {arm!r} arm has a policy without a training seed (give {{seed: policy}})")
+        cube = sub.pivot_table(index=["seed", *keys], columns="approach", values="four_leg", aggfunc="count")
+        full = pd.MultiIndex.from_tuples([(s, *lv) for s in sorted(sub.seed.unique()) for lv in levels])
+        cube = cube.reindex(index=full, columns=approaches)
+        if cube.isna().any(axis=None) or (cube != 1).any(axis=None):
+            raise ValueError(
+                f"the {arm!r} arm did not fly every approach once at every level for every seed: the arms "
+                "must fly the same approaches (mismatched approaches)"
+            )
+        flown = sub.pivot_table(index=["seed", *keys], columns="approach", values="four_leg", aggfunc="first")
+        flown = flown.reindex(index=full, columns=approaches).to_numpy(dtype=float)
+        out[arm] = flown.reshape(sub.seed.nunique(), len(levels), len(approaches))
+    return levels, out, len(approaches)
+
+
+def dr_effects(
+    trials: pd.DataFrame,
+    study: str,
+    n_resamples: int = N_RESAMPLES,
+    seed: int = 0,
+    arms: tuple[str, str] = (DR_NAME, NO_DR_NAME),
+) -> pd.DataFrame:
+    """DR-minus-no-DR four-leg rate per level of a per-episode table (:func:`noise_trials` or
+    :func:`mismatch_trials`, every policy given as ``{seed: policy}``) and pooled over its
+    perturbed levels (noise level > 0, offset != 0), with the 95 % :func:`cluster_bootstrap`
+    interval, the :func:`dr_verdict` and each arm's range over its seeds. Columns:
+    :data:`EFFECT_COLUMNS`, the pooled row last.
+    """
+    levels, cube, n_app = _outcome_arrays(trials, study, arms)
+    perturbed = np.array([lv[0] > 0 if study == "noise" else lv[1] != 0 for lv in levels], dtype=bool)
+    effect, low, high = cluster_bootstrap(cube[arms[0]], cube[arms[1]], perturbed, n_resamples, seed)
+    # Each seed's rate per level, and pooled over the perturbed levels (the bootstrap's statistic).
+    seed_rates = {
+        arm: np.concatenate([a.mean(axis=2), a[:, perturbed].mean(axis=(1, 2))[:, None]], axis=1)
+        if perturbed.any()
+        else np.concatenate([a.mean(axis=2), np.full((a.shape[0], 1), np.nan)], axis=1)
+        for arm, a in cube.items()
+    }
+    rows = []
+    labels = [("noise", lv[0]) if study == "noise" else (lv[0], lv[1]) for lv in levels] + [("pooled", math.nan)]
+    for i, (param, off) in enumerate(labels):
+        dr_seeds, no_seeds = seed_rates[arms[0]][:, i], seed_rates[arms[1]][:, i]
+        rows.append(
+            {
+                "study": study,
+                "parameter": param,
+                "offset": float(off),
+                "perturbed": bool(perturbed[i]) if i < len(levels) else True,
+                "effect": effect[i],
+                "ci_low": low[i],
+                "ci_high": high[i],
+                "verdict": dr_verdict(effect[i], low[i], high[i]),
+                "dr_rate": float(dr_seeds.mean()),
+                "no_dr_rate": float(no_seeds.mean()),
+                "dr_seed_min": float(dr_seeds.min()),
+                "dr_seed_max": float(dr_seeds.max()),
+                "no_dr_seed_min": float(no_seeds.min()),
+                "no_dr_seed_max": float(no_seeds.max()),
+                "n_seeds_dr": len(dr_seeds),
+                "n_seeds_no_dr": len(no_seeds),
+                "n_approaches": n_app,
+                "n_resamples": int(n_resamples),
+            }
+        )
+    return pd.DataFrame(rows, columns=EFFECT_COLUMNS)
 
 
 def worst_levels(mismatch: pd.DataFrame) -> str:
-    """Each policy's lowest four-leg rate in a :func:`mismatch_study` table and where it occurs.
-
-    Ties go to the first such row of the table.
-    """
-    worst = mismatch.loc[mismatch.groupby("policy", sort=False)["four_leg_rate"].idxmin()]
+    """Each policy's lowest four-leg rate (its seeds' mean) in a :func:`mismatch_study` table and
+    where it occurs. Ties go to the first such level of the table."""
+    mean = mismatch.groupby(["policy", "parameter", "offset_std"], sort=False)["four_leg_rate"].mean().reset_index()
+    worst = mean.loc[mean.groupby("policy", sort=False)["four_leg_rate"].idxmin()]
     return "; ".join(
         f"{r.policy} {r.four_leg_rate:.2f} at {r.parameter} {r.offset_std:+g} std" for r in worst.itertuples()
     )
 
 
-def dr_answer(noise: pd.DataFrame, mismatch: pd.DataFrame) -> str:
-    """The robustness study's answer in one sentence (Markdown), from its two tables.
+def _range(lo: float, hi: float) -> str:
+    return f"{lo:.2f}" if round(lo, 2) == round(hi, 2) else f"{lo:.2f}-{hi:.2f}"
 
-    With vs without domain randomization, pooled over the perturbed levels (mass or Iyy offset
-    not 0; noise level above 0), judged by :func:`dr_verdict` on :func:`pooled_difference`.
-    """
-    n = sorted(set(noise["n"]) | set(mismatch["n"]))
-    mis = dr_verdict(*pooled_difference(mismatch, mismatch["offset"] != 0))
-    noi = dr_verdict(*pooled_difference(noise, noise["noise_level"] > 0))
+
+def describe_effect(row: Mapping[str, Any], what: str) -> str:
+    """One pooled row of :func:`dr_effects` in words: effect, interval, verdict, and the seeds' own
+    rates beside it (the scale of the seed-to-seed spread)."""
+    if math.isnan(row["effect"]):
+        return f"{what}: {row['verdict']}"
+    spread = max(row["dr_seed_max"] - row["dr_seed_min"], row["no_dr_seed_max"] - row["no_dr_seed_min"])
+    text = (
+        f"{what}: {row['effect']:+.3f} (95 % interval {row['ci_low']:+.3f} to {row['ci_high']:+.3f}), "
+        f"{row['verdict']}; the seeds' own rates {_range(row['dr_seed_min'], row['dr_seed_max'])} with DR, "
+        f"{_range(row['no_dr_seed_min'], row['no_dr_seed_max'])} without (spread between seeds within an arm up "
+        f"to {spread:.3f}, {'larger' if spread > abs(row['effect']) else 'smaller'} than the effect)"
+    )
+    if min(row["n_seeds_dr"], row["n_seeds_no_dr"]) < 2:
+        text += " (one seed in an arm: the interval holds no seed-to-seed spread)"
+    return text
+
+
+def dr_answer(effects: pd.DataFrame, mismatch: pd.DataFrame | None = None) -> str:
+    """The robustness study's answer in one sentence (Markdown), from its :func:`dr_effects` table
+    (both studies; their pooled rows) and, for the worst levels, its :func:`mismatch_study` table."""
+    pooled = effects[effects["parameter"] == "pooled"].set_index("study")
+    missing = sorted({"noise", "mismatch"} - set(pooled.index))
+    if missing:
+        raise ValueError(f"the effects table has no pooled row for {missing}")
+    mis, noi = pooled.loc["mismatch"], pooled.loc["noise"]
+    worst = f"; worst level: {worst_levels(mismatch)}" if mismatch is not None else ""
     return (
-        f"**As measured:** with domain randomization the four-leg rate is {mis} under mass/inertia mismatch and "
-        f"{noi} under sensor noise than without it (pooled over the perturbed levels, "
-        f"{'/'.join(str(int(k)) for k in n)} approaches each; worst level: {worst_levels(mismatch)})."
+        f"**As measured** (four-leg rate with domain randomization minus without, pooled over the perturbed "
+        f"levels, {mis['n_seeds_dr']:.0f} training seed(s) with DR and {mis['n_seeds_no_dr']:.0f} without, "
+        f"{mis['n_approaches']:.0f} approaches each; a cluster bootstrap over seeds and approaches, "
+        f"{mis['n_resamples']:.0f} resamples): {describe_effect(mis, 'under mass/inertia mismatch')}; "
+        f"{describe_effect(noi, 'under sensor noise')}{worst}."
     )

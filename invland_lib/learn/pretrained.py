@@ -12,7 +12,8 @@ Which policies ship (the paper profile's choices, ``make reproduce PROFILE=paper
 * ``paper``: the ``paper`` train config under the ``paper`` preset, the seed with the highest mean
   reward over its last 500 episodes;
 * ``authors_gazebo``: the same train config under the ``authors_gazebo`` preset, chosen the same way;
-* ``no_dr``: the ``no_dr`` train config (domain randomization off), for the robustness study.
+* ``no_dr``: the ``no_dr`` train config (domain randomization off), for the robustness study, the seed
+  chosen the same way among its runs.
 
 A policy trained by other code may not be the one the current code would train: loading one whose
 recorded code digest (of the learn layer and below, the digest that keys training runs) differs
@@ -40,7 +41,8 @@ POLICY_FILE, RECORD_FILE = "policy.zip", "provenance.json"
 #: The rule that picks the seed to evaluate and ship among a preset's training runs (the paper
 #: deployed one policy): the highest mean reward over the last CHOICE_WINDOW episodes.
 CHOICE_WINDOW = 500
-CHOSEN_BY = f"highest mean reward over the last {CHOICE_WINDOW} training episodes among the preset's seeds"
+CHOSEN_BY_RULE = f"highest mean reward over the last {CHOICE_WINDOW} training episodes"
+CHOSEN_BY = f"{CHOSEN_BY_RULE} among the preset's seeds"
 
 _warned: set[str] = set()
 

@@ -10,7 +10,7 @@ NOTEBOOK_INPUTS = {
     ],
     "04_experiment_comparison": [f"{RUNS}/paper.chosen.json", tables("landing_rates.parquet")],
     "06_policy_region": [f"{RUNS}/paper.chosen.json"],
-    "08_robustness": [f"{RUNS}/paper.chosen.json", f"{RUNS}/paper.trained.json"],
+    "08_robustness": [f"{RUNS}/paper.trained.json"],
     "10_per_condition_baseline": [f"{RUNS}/paper.trained.json", tables("landing_rates.parquet")]
     + ([PROFILE["per_condition"]["results"]] if PROFILE["per_condition"]["results"] else []),
     "11_leg_designs": [PROFILE["legs"]["results"], str(Path(PROFILE["legs"]["results"]).with_name("sweep_rates.parquet"))],

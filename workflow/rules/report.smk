@@ -58,7 +58,7 @@ rule summary:
         tables("twin_comparison.parquet"),
         tables("twin_trials.csv"),
         tables("twin_latency.parquet"),
-        tables("robustness.parquet"),
+        tables("robustness_effects.parquet"),
         data(f"reproduce_timings_{P}.json"),
     output:
         tables("summary.parquet"),
