@@ -257,3 +257,62 @@ def test_the_committed_calibration_loads_and_beat_the_default_on_its_set():
     prov = cal["provenance"]
     assert prov["agreement"] >= prov["default_agreement"] and prov["preset"] == "authors_gazebo"
     assert prov["n_search_trials"] >= 10 and "ODE" in prov["objective"]
+
+
+def test_trigger_by_phi_takes_medians_over_the_trials_that_triggered():
+    t = pd.DataFrame(
+        {
+            "run": ["a"] * 4 + ["b"] * 2,
+            "phi_deg": [30.0, 30.0, 30.0, 90.0, 30.0, 30.0],
+            "triggered": [True, True, False, True, False, False],
+            "tau_trg_s": [0.20, 0.24, float("nan"), 0.22, float("nan"), float("nan")],
+            "my_nmm": [7.0, 8.0, float("nan"), 6.5, float("nan"), float("nan")],
+        }
+    )
+    out = E.trigger_by_phi(t).set_index(["run", "phi_deg"])
+    assert out.loc[("a", 30.0), "triggered_share"] == pytest.approx(2 / 3)
+    assert out.loc[("a", 30.0), "tau_trg_median_s"] == pytest.approx(0.22)
+    assert out.loc[("a", 30.0), "my_median_nmm"] == pytest.approx(7.5)
+    assert out.loc[("a", 90.0), "tau_trg_median_s"] == 0.22
+    assert out.loc[("b", 30.0), "triggered_share"] == 0.0 and np.isnan(out.loc[("b", 30.0), "tau_trg_median_s"])
+    with pytest.raises(ValueError, match="lacks column 'my_nmm'"):
+        E.trigger_by_phi(t.drop(columns="my_nmm"))
+
+
+def _engines_summary() -> pd.DataFrame:
+    nan = float("nan")
+    return pd.DataFrame(
+        {
+            "run": ["mujoco", "ode", "mujoco", "ode", "mujoco"],
+            "flights": ["scripted", "scripted", "policy", "policy", "heldout_scripted"],
+            "mean": [0.48, 0.54, 0.76, 0.78, nan],
+            "slow_steep_mean": [0.23, 0.27, 0.79, 0.82, nan],
+            "spearman_v": [0.74, 0.78, 0.31, 0.22, nan],
+            "spearman_phi": [-0.24, -0.09, -0.11, -0.14, nan],
+            "n_diverged": [0.0, 0.0, 0.0, 0.0, 0.0],
+            "per_landing_agreement": [nan, nan, nan, nan, 0.9],
+            "cells_within": [nan, nan, nan, nan, 0.85],
+            "slow_steep_difference": [nan, nan, nan, nan, -0.04],
+        }
+    )
+
+
+def test_describe_engines_says_under_which_runs_the_papers_finding_appears():
+    text = E.describe_engines(_engines_summary())
+    assert "Four-leg rate, scripted: mujoco 0.48 (slow and steep 0.23, Spearman with V +0.74, with phi -0.24)" in text
+    assert "the paper's finding (V first, slow and steep lowest) appears under mujoco, ode." in text
+    # the policy's slow-steep corner lands more often than its grid: no run shows the finding
+    assert "Four-leg rate, policy: " in text and "under no run does the rate both follow V first" in text
+    assert "Held out, agreement with ODE: mujoco 0.90 of landings and 0.85 of cells within 0.15" in text
+    with pytest.raises(ValueError, match="lacks column 'flights'"):
+        E.describe_engines(_engines_summary().drop(columns="flights"))
+
+
+def test_the_report_has_an_engines_section_from_the_summary(tmp_path):
+    from invland_lib.analysis.report import render_index
+
+    page = render_index(tmp_path, [], None, None, engines_df=_engines_summary())
+    assert "<h2>Physics engines: MuJoCo against ODE</h2>" in page
+    assert page.count('<tr class="engines-row">') == 4  # the map rows; the held-out one is in the text
+    assert "<td>policy</td><td>ode</td><td>0.78</td><td>0.82</td><td>+0.22</td><td>-0.14</td><td>0</td>" in page
+    assert "Physics engines" not in render_index(tmp_path, [], None, None)
