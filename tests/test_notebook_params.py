@@ -194,6 +194,7 @@ def test_pipeline_profiles_are_not_train_configs():
         cfg = load_config(prof["train_config"])
         assert cfg.name == prof["train_config"], name
         assert prof["no_dr"]["episodes"] == cfg.episodes, name
+        assert prof["no_dr"]["seeds"] == cfg.seeds, name  # the same seeds in both arms
     assert load_config(paper["train_config"]).seeds == [0, 1, 2, 3, 4]
     with pytest.raises(ValueError, match=re.escape("unknown profile 'sb3_defaults'; choose one of ['paper', 'quick']")):
         load_profile("sb3_defaults")
@@ -236,14 +237,20 @@ def test_malformed_pipeline_profiles_are_refused(tmp_path):
         pipeline_profiles(path)
 
 
-def test_profile_values_are_typed_and_no_dr_takes_one_seed_or_several(tmp_path):
+def test_profile_values_are_typed_and_no_dr_takes_a_list_of_seeds(tmp_path):
     path = tmp_path / "profiles.yaml"
     good = PROFILES_PATH.read_text()
-    path.write_text(good.replace("no_dr: {seed: 0, episodes: 3000}", "no_dr: {seeds: [0, 1], episodes: 3000}"))
-    assert pipeline_profiles(path)["quick"]["no_dr"] == {"seeds": [0, 1], "episodes": 3000}
-    path.write_text(good.replace("no_dr: {seed: 0, episodes: 3000}", "no_dr: {episodes: 3000}"))
-    with pytest.raises(ValueError, match=r"profile 'quick' .*no_dr needs exactly one of seed .* and seeds"):
-        pipeline_profiles(path)
+    quick_no_dr = "no_dr: {seeds: [0, 1], episodes: 3000}"
+    assert quick_no_dr in good and pipeline_profiles()["quick"]["no_dr"] == {"seeds": [0, 1], "episodes": 3000}
+    for bad, message in (
+        ("no_dr: {episodes: 3000}", r"no_dr.seeds"),
+        ("no_dr: {seed: 0, episodes: 3000}", r"no_dr"),  # the one-seed form of before is gone
+        ("no_dr: {seeds: [0, 0], episodes: 3000}", r"no_dr.seeds must be distinct, got \[0, 0\]"),
+        ("no_dr: {seeds: [], episodes: 3000}", r"no_dr.seeds"),
+    ):
+        path.write_text(good.replace(quick_no_dr, bad))
+        with pytest.raises(ValueError, match=r"profile 'quick' .*" + message):
+            pipeline_profiles(path)
     path.write_text(
         good.replace(
             "sweep: {n_v: 11, n_phi: 9, trials: 20, seed: 0}", "sweep: {n_v: 11, n_phi: 9, trials: 0, seed: 0}"

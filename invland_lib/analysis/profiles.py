@@ -32,16 +32,17 @@ class Section(Config):
 
 
 class NoDR(Section):
-    """The no-DR training run of the robustness study: one ``seed`` or a list of ``seeds``."""
+    """The robustness study's arm without domain randomization: its ``seeds``, which must be the
+    train config's (the DR arm's; :func:`invland_lib.analysis.pipeline.no_dr_runs` checks), and
+    ``episodes`` per seed."""
 
-    seed: Seed | None = None
-    seeds: Annotated[list[Seed], Field(min_length=1)] | None = None
+    seeds: Annotated[list[Seed], Field(min_length=1)]
     episodes: Count
 
     @model_validator(mode="after")
-    def _one_seed_key(self) -> NoDR:
-        if (self.seed is None) == (self.seeds is None):
-            raise ValueError("no_dr needs exactly one of seed (one seed) and seeds (a list of seeds)")
+    def _distinct_seeds(self) -> NoDR:
+        if len(set(self.seeds)) != len(self.seeds):
+            raise ValueError(f"no_dr.seeds must be distinct, got {self.seeds}")
         return self
 
 
