@@ -21,6 +21,7 @@ def _config(tmp: Path) -> Path:
             f"[importlinter:contract:{i}]",
             f"name = {contract['name']}",
             f"type = {contract['type']}",
+            *(["containers =", *[f"    {c}" for c in contract["containers"]]] if "containers" in contract else []),
             "layers =",
             *[f"    {layer}" for layer in contract["layers"]],
             "",
@@ -51,7 +52,8 @@ def _lint(tmp: Path, inject: tuple[str, str] | None) -> subprocess.CompletedProc
 def test_contract_is_kept(tmp_path):
     run = _lint(tmp_path, None)
     assert run.returncode == 0, run.stdout + run.stderr
-    assert "1 kept, 0 broken" in run.stdout
+    n = len(tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["importlinter"]["contracts"])
+    assert n == 2 and f"{n} kept, 0 broken" in run.stdout
 
 
 @pytest.mark.skipif(not LINT_IMPORTS.exists(), reason="import-linter is not installed (dev extras)")
@@ -61,9 +63,13 @@ def test_contract_is_kept(tmp_path):
         ("sim/params.py", "import invland_lib.envs.reward"),  # physics must not know the task
         ("analysis/plots.py", "from invland_lib import cli"),  # analysis must not know the CLI
         ("learn/policies.py", "import invland_lib.hardware.export"),  # learning must not know the hardware
+        (
+            "learn/percondition/pgpe.py",
+            "from invland_lib.learn.percondition import ephe",
+        ),  # the methods are independent
     ],
 )
 def test_contract_catches_an_upstream_import(tmp_path, inject):
     run = _lint(tmp_path, inject)
     assert run.returncode != 0, run.stdout
-    assert "BROKEN" in run.stdout and "0 kept, 1 broken" in run.stdout
+    assert "BROKEN" in run.stdout and "1 kept, 1 broken" in run.stdout

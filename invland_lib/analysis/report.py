@@ -96,6 +96,9 @@ FIGURES: dict[str, tuple[str, tuple[str, ...]]] = {
     "fig_engines_traces": ("Traces of one flip in each engine", ()),
     "fig_engines_third_pad": ("When the third pad touches in each engine", ()),
     "fig_engines_policy_maps": ("The authors_gazebo policy's maps in each engine", ()),
+    "fig_surfaces_maps": ("Four-leg maps on inclined surfaces of the surfaces policy and the ceiling-only one", ()),
+    "fig_surfaces_trigger": ("The learned trigger and four-leg rate against the surface angle", ()),
+    "fig_leg_search": ("The searched leg designs against the six gear presets, per surface angle", ()),
     "landing": ("A slow-motion clip of one scripted landing", ()),
 }
 _CLAIM_TITLES = {c.id: c.claim for c in CLAIMS}
