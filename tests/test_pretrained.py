@@ -90,7 +90,9 @@ def test_notebook_parameter_accepts_shipped_names():
 # change to the simulator, the environment or the policy file shows here.
 PINNED = {
     "paper": {(3.0, 60.0): 0.95, (2.5, 45.0): 1.0, (1.6, 82.5): 0.15},
-    "authors_gazebo": {(3.0, 60.0): 0.8, (2.5, 45.0): 1.0, (1.6, 82.5): 0.95},
+    # retrained under the authors' approach controller and the ODE-calibrated contacts (issue 22);
+    # (2.0, 60) is one of its weak cells
+    "authors_gazebo": {(3.0, 60.0): 1.0, (2.5, 45.0): 1.0, (1.6, 82.5): 1.0, (2.0, 60.0): 0.25},
 }
 
 
