@@ -367,3 +367,14 @@ def test_the_workflow_reruns_what_an_edit_touches(repo_copy):
     for rule in ("train", "baselines", "sweep_scripted", "clip"):
         assert "Params have changed since last execution" in jobs[rule], (rule, jobs.get(rule))
     assert {"sweep_learned", "seed_trends", "notebook_07_summary", "summary"} <= set(jobs)
+
+
+def test_notebook_12_flies_the_shipped_authors_policy_its_own_default(tmp_path):
+    """The workflow gives notebook 12 the notebook's own default policy (the shipped authors_gazebo
+    one), so a fresh clone running the notebook bare reads the tables the workflow wrote; it needs
+    no training run."""
+    params = pipeline.notebook_params("12_engines", "quick", 2, data=str(tmp_path / "data"))
+    nb = json.loads((REPO / "notebooks" / "12_engines.ipynb").read_text())
+    cell = next(c for c in nb["cells"] if "parameters" in c.get("metadata", {}).get("tags", []))
+    assert params["policy_file"] == "pretrained:authors_gazebo"
+    assert 'policy_file: str = "pretrained:authors_gazebo"' in "".join(cell["source"])

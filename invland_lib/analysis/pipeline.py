@@ -459,7 +459,8 @@ def notebook_params(name: str, profile: str, workers: int, data: str = "data", f
     runs = runs_dir(profile, d)
     common = {"profile": profile, "data_dir": str(d), "figures_dir": str(Path(figures).resolve())}
     # the chosen policy, read only by the notebooks that take it (01 runs before it is chosen; 08 flies every seed)
-    takes_policy = name not in ("01_reward_convergence", "11_leg_designs", "08_robustness")
+    # (12 flies the shipped authors_gazebo policy instead, 13 the shipped ones)
+    takes_policy = name not in ("01_reward_convergence", "11_leg_designs", "08_robustness", "12_engines")
     policy = str(chosen_policy(runs / "paper.chosen.json").resolve()) if takes_policy else ""
     rates_path = str(d / profiled("landing_rates.parquet", profile))
     seeds_path = str(d / profiled("seed_trends.parquet", profile))
@@ -521,7 +522,9 @@ def notebook_params(name: str, profile: str, workers: int, data: str = "data", f
         v, phi = grid(eng)
         return {
             **common,
-            "policy_file": str(chosen_policy(runs / "authors_gazebo.chosen.json").resolve()),
+            # The shipped authors_gazebo policy (the paper config's choice, which the paper profile
+            # ships again first): the notebook's own default, so a fresh clone reads these tables.
+            "policy_file": "pretrained:authors_gazebo",
             "v_values": [float(x) for x in v],
             "phi_values": [float(x) for x in phi],
             "trials": int(eng["trials"]),

@@ -20,7 +20,13 @@ NOTEBOOK_INPUTS = {
         tables("landing_trials.parquet", "authors_gazebo"),
         tables("seed_trends.parquet"),
     ],
-    "12_engines": [f"{RUNS}/authors_gazebo.chosen.json"],
+    # the shipped authors_gazebo policy (pipeline.notebook_params): under the paper profile, after
+    # rule ship has shipped that profile's choice; elsewhere the committed zip (as rule surfaces)
+    "12_engines": [
+        "invland_lib/learn/pretrained/authors_gazebo/provenance.json"
+        if P == pipeline.SHIPPING_PROFILE
+        else "invland_lib/learn/pretrained/authors_gazebo/policy.zip"
+    ],
     "13_surfaces": [
         tables("surfaces.parquet"),
         PROFILE["surfaces"]["leg_search"],
