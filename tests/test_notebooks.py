@@ -545,14 +545,20 @@ def test_09_fidelity(work, kernel, policy_path):
     assert "The inferred **approach pitch** (in no preset, docs/reference.md §10.4), added, changes" in out.read_text()
     reach = pd.read_parquet(work["data"] / f"reach_limit_{PROFILE}.parquet")
     assert set(reach["preset"]) == {"paper", "authors_gazebo"} and len(reach) == 2 * 4
-    assert reach["reach_limit_tau_s"].between(0.2, 0.35).all()
+    # Under the authors' controller the slow, shallow approach sags most (docs/reference.md §10.5): at
+    # 1.5 m/s, 30 deg no flip reaches the ceiling; every other condition reaches at tau 0.2-0.35 s.
+    never = reach["status"] == "never reaches"
+    assert reach.loc[never, ["preset", "v_mps", "phi_deg"]].values.tolist() == [["authors_gazebo", 1.5, 30.0]]
+    assert reach.loc[never, "reach_limit_tau_s"].isna().all()
+    assert reach.loc[~never, "reach_limit_tau_s"].between(0.2, 0.35).all()
     assert read_parquet_provenance(work["data"] / f"ablation_{PROFILE}.parquet")["notebook"] == "09_fidelity"
     # The approach at the flip (no policy): the full grid, and the page's paragraph in the notebook.
     from invland_lib.analysis.fidelity import APPROACH_PHI_DEG, APPROACH_V_MPS, describe_approach
 
     approach = pd.read_parquet(work["data"] / f"approach_offsets_{PROFILE}.parquet")
     assert len(approach) == len(APPROACH_V_MPS) * len(APPROACH_PHI_DEG) * 5
-    assert (-approach["vz_offset_mps"]).between(0.18, 0.215).all()  # near deficit / gain, 0.210 m/s
+    # the deficit over the gain (0.210 m/s) plus the controller's integral, up to 0.071 m/s (§10.5)
+    assert (-approach["vz_offset_mps"]).between(0.21, 0.30).all()
     assert read_parquet_provenance(work["data"] / f"approach_offsets_{PROFILE}.parquet")["kind"] == "approach_offsets"
     assert json.dumps(describe_approach(approach), ensure_ascii=False)[1:-1] in out.read_text()
     from invland_lib.analysis.fidelity import describe_seeds
