@@ -16,7 +16,7 @@ REPO = Path(__file__).resolve().parents[1]
 # The cheapest notebooks, in an order in which none reads a table an earlier one rewrote (07 first: it
 # judges the claims from the committed tables that 01 and 04 write again).
 # 06_policy_region (about 25 s more) is left to the notebook tier, tests/test_notebooks.py: CI is near its limit.
-CHEAP = ("07_summary", "01_reward_convergence", "04_experiment_comparison", "11_leg_designs")
+CHEAP = ("07_summary", "01_reward_convergence", "04_experiment_comparison", "11_leg_designs", "12_engines")
 
 
 def _fresh_copy(dest: Path) -> Path:
@@ -35,7 +35,7 @@ def _fresh_copy(dest: Path) -> Path:
 @pytest.mark.slow
 def test_the_cheapest_notebooks_run_from_a_fresh_clone_with_their_defaults(tmp_path):
     """`papermill notebooks/<name>.ipynb out.ipynb` in a fresh clone, each with no parameter given
-    (about a minute on 2 cores for the four)."""
+    (about a minute and a half on 2 cores for the five)."""
     root = _fresh_copy(tmp_path / "clone")
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(root), os.environ.get("PYTHONPATH", "")])}
     for name in CHEAP:
@@ -63,5 +63,16 @@ def test_the_cheapest_notebooks_run_from_a_fresh_clone_with_their_defaults(tmp_p
     legs = pd.read_parquet(data / "leg_designs_quick.parquet").set_index(["region", "gear"])
     assert legs.loc[("grid", "NL"), "seeds"] == 3 and legs.loc[("grid", "NL"), "cells"] == 99
     assert legs.loc[("grid", "NL"), "mean"] == pytest.approx(0.7098, abs=1e-4)
-    for stem in ("fig3_reward_convergence", "fig4b_experiment_comparison", "fig_leg_designs_maps"):
+    # 12: every engine table is the committed one (none flown again), so the summary comes out the same
+    engines = pd.read_parquet(REPO / "data" / "engines_summary_quick.parquet")
+    pd.testing.assert_frame_equal(pd.read_parquet(data / "engines_summary_quick.parquet"), engines)
+    for name in ("scripted", "policy", "heldout"):
+        rel = Path("data") / f"engines_{name}_trials_quick.parquet"
+        assert (root / rel).read_bytes() == (REPO / rel).read_bytes(), rel
+    for stem in (
+        "fig3_reward_convergence",
+        "fig4b_experiment_comparison",
+        "fig_leg_designs_maps",
+        "fig_engines_policy_maps",
+    ):
         assert (figures / f"{stem}_quick.png").stat().st_size > 10_000, stem
