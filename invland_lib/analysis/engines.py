@@ -37,7 +37,7 @@ from invland_lib.analysis.evaluation import (
     sweep_settings,
 )
 from invland_lib.envs.landing_env import InvertedLandingEnv
-from invland_lib.facts import REGIONS
+from invland_lib.facts import PUBLISHED, REGIONS
 from invland_lib.learn.policies import DrawnScriptedPolicy, Policy
 from invland_lib.sim.params import LEG_NAMES
 
@@ -409,13 +409,20 @@ def describe_engines(summary: pd.DataFrame) -> str:
             for r in group.to_dict("records")
         )
         velocity_first = (group["spearman_v"] > 0) & (group["spearman_v"] > -group["spearman_phi"])
-        shows = sorted(group.loc[velocity_first & (group["slow_steep_mean"] < group["mean"]), "run"])
+        direction = sorted(group.loc[velocity_first & (group["slow_steep_mean"] < group["mean"]), "run"])
+        lo, hi = PUBLISHED["slow_steep_band"]
+        in_band = sorted(group.loc[group["slow_steep_mean"].between(lo, hi), "run"])
         finding = (
-            f"the paper's finding (V first, slow and steep lowest) appears under {', '.join(shows)}"
-            if shows
-            else "under no run does the rate both follow V first and dip slow and steep, the paper's finding"
+            f"the rate follows V more than phi and is lower slow and steep than over the grid (the paper's "
+            f"direction) under {', '.join(direction)}"
+            if direction
+            else "under no run does the rate both follow V more than phi and dip slow and steep (the paper's direction)"
         )
-        parts.append(f"Four-leg rate, {flights}: {runs}; {finding}.")
+        band = f"within it under {', '.join(in_band)}" if in_band else "within it under no run"
+        parts.append(
+            f"Four-leg rate, {flights}: {runs}; {finding}; the paper's slow-and-steep rate is {lo:g}-{hi:g} "
+            f"(Fig. 4a), {band}."
+        )
     held = summary[summary["flights"] == "heldout_scripted"].set_index("run") if "flights" in summary else None
     if held is not None and not held.empty and "per_landing_agreement" in held.columns:
         bits = [
