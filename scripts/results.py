@@ -709,14 +709,19 @@ def print_speed_targets(data: Path) -> None:
         print(f"{r.target:95s} {shown:>10s} {r.op + ' ' + _fmt_speed(r.goal, r.unit):>10s}  {verdict}")
 
 
-def render_block(data: Path, profile: str) -> str:
-    """The block's body (between the markers) from the tables in ``data``."""
-    data = Path(data)
+def _summary_and_claims(data: Path, profile: str) -> tuple[dict[str, float], dict[str, Any], pd.DataFrame]:
+    """``profile``'s summary (values, provenance) and claims table; a missing claims table is an error."""
     s, prov = read_table(data / f"summary_{profile}.parquet")
     claims_path = data / f"claims_{profile}.parquet"
     if not claims_path.is_file():
         raise ResultsError(f"{claims_path} is missing: run `make reproduce PROFILE={profile}`")
-    claims = pd.read_parquet(claims_path)
+    return s, prov, pd.read_parquet(claims_path)
+
+
+def render_block(data: Path, profile: str) -> str:
+    """The block's body (between the markers) from the tables in ``data``."""
+    data = Path(data)
+    s, prov, claims = _summary_and_claims(data, profile)
     others = {
         preset: pd.read_parquet(path)
         for preset in ("authors_gazebo",)
@@ -870,11 +875,7 @@ def render_claims(data: Path, profile: str) -> str:
     from invland_lib.analysis.claims import CHOSEN_SEED_RULE
 
     data = Path(data)
-    s, prov = read_table(data / f"summary_{profile}.parquet")
-    claims_path = data / f"claims_{profile}.parquet"
-    if not claims_path.is_file():
-        raise ResultsError(f"{claims_path} is missing: run `make reproduce PROFILE={profile}`")
-    claims = pd.read_parquet(claims_path)
+    s, prov, claims = _summary_and_claims(data, profile)
     trained = f"{s['conv.n_seeds']:.0f} seeds x {s['conv.n_episodes']:.0f} episodes"
     grid = f"{s['map.n_v']:.0f} x {s['map.n_phi']:.0f} cells of {s['map.trials_per_cell']:.0f} trials each"
     commit = str(prov.get("git_commit", "unknown"))[:7]

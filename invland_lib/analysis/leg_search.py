@@ -50,9 +50,8 @@ from pathlib import Path
 from typing import Any
 
 import pandas as pd
-import yaml
 
-from invland_lib.analysis.study import StudyError, Values, _init_ray, check_address
+from invland_lib.analysis.study import StudyError, Values, _init_ray, check_address, read_study_yaml
 from invland_lib.extras import require
 from invland_lib.provenance import provenance, write_json_atomic, write_parquet_atomic
 from invland_lib.sim.params import GEAR_PRESETS, LEG_DESIGN_BOUNDS, RobotParams, check_leg_design
@@ -203,13 +202,7 @@ def parse_search(raw: dict[str, Any], source: str = "study") -> LegSearch:
 
 
 def load_search(path: str | os.PathLike[str]) -> LegSearch:
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"study file not found: {path}")
-    try:
-        raw = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as err:
-        raise StudyError(f"study {path} is not valid YAML: {err}") from None
+    raw = read_study_yaml(path)
     if not is_search_study(raw):
         raise StudyError(f"{path} has no search section: run it as a grid study")
     return parse_search(raw, str(path))

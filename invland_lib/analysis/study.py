@@ -316,15 +316,20 @@ def parse_study(raw: dict[str, Any], source: str = "study") -> Study:
     return Study(name, spec.description, tasks, spec_json, notes, spec.out)
 
 
-def load_study(path: str | os.PathLike[str]) -> Study:
-    """Read and check a study YAML (see the module docstring)."""
+def read_study_yaml(path: str | os.PathLike[str]) -> Any:
+    """The parsed YAML of a study file (grid or search); a missing file or bad YAML is an error naming it."""
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"study file not found: {path}")
     try:
-        raw = yaml.safe_load(path.read_text())
+        return yaml.safe_load(path.read_text())
     except yaml.YAMLError as err:
         raise StudyError(f"study {path} is not valid YAML: {err}") from None
+
+
+def load_study(path: str | os.PathLike[str]) -> Study:
+    """Read and check a study YAML (see the module docstring)."""
+    raw = read_study_yaml(path)
     return parse_study(raw if raw is not None else {}, source=str(path))
 
 
