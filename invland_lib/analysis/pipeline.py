@@ -30,6 +30,7 @@ import subprocess
 import sys
 import time
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -111,32 +112,41 @@ NOTEBOOKS = [
     ("07_summary", "Claims summary", "each published claim against what this reproduction measured"),
 ]
 
-# What each notebook writes into data/ (as <stem>_<profile>.<ext>): the outputs of its rule.
-NOTEBOOK_OUTPUTS = {
-    "01_reward_convergence": ["reward_convergence.parquet"],
-    "03_landing_rates": [],
-    "04_experiment_comparison": [
-        "experiment_comparison.parquet",
-        "twin_trials.csv",
-        "twin_comparison.parquet",
-        "twin_latency.parquet",
-    ],
-    "06_policy_region": ["policy_region.parquet", "policy_region_trajectories.parquet"],
-    "08_robustness": ["robustness.parquet", "robustness_trials.parquet", "robustness_effects.parquet"],
-    "10_per_condition_baseline": ["per_condition.parquet", "efficiency.parquet"],
-    "11_leg_designs": ["leg_designs.parquet"],
-    "09_fidelity": [
+# What each step of the notebooks' tables writes into data/ (as <stem>_<profile>.<ext>): the outputs
+# of its rule (workflow/rules/tables.smk). No notebook writes a table: each reads these and draws.
+STEP_OUTPUTS = {
+    "convergence": ["reward_convergence.parquet"],  # of the paper preset; authors_gazebo's beside it
+    "experiment-comparison": ["experiment_comparison.parquet"],
+    "twin": ["twin_trials.csv", "twin_comparison.parquet", "twin_latency.parquet"],
+    "policy-region": ["policy_region.parquet", "policy_region_trajectories.parquet"],
+    "robustness": ["robustness.parquet", "robustness_trials.parquet", "robustness_effects.parquet"],
+    "per-condition": ["per_condition.parquet", "efficiency.parquet"],
+    "leg-designs": ["leg_designs.parquet"],
+    "ablation": [
         "ablation.parquet",
         "ablation_trends.parquet",
         "ablation_effects.parquet",
-        "reach_limit.parquet",
-        "approach_offsets.parquet",
-        "landing_classes.parquet",
         "ablation_sensitivity.parquet",
+        "reach_limit.parquet",
     ],
-    "07_summary": ["claims.parquet", "claims_authors_gazebo.parquet", "seed_cells.parquet"],
+    "approach-offsets": ["approach_offsets.parquet"],
+    "landing-classes": ["landing_classes.parquet"],
+    "claims": ["claims.parquet", "claims_authors_gazebo.parquet", "seed_cells.parquet"],
     # its trial tables are caches it reuses while their inputs hold (engines.runs_table), not outputs
-    "12_engines": ["engines_summary.parquet"],
+    "engines": ["engines_summary.parquet", "engines_traces.parquet", "engines_events.parquet"],
+}
+# The tables of STEP_OUTPUTS each notebook reads (its rule's inputs, beside the sweeps' and runs').
+NOTEBOOK_TABLES = {
+    "01_reward_convergence": ["reward_convergence.parquet"],
+    "03_landing_rates": [],
+    "04_experiment_comparison": STEP_OUTPUTS["experiment-comparison"] + STEP_OUTPUTS["twin"],
+    "06_policy_region": STEP_OUTPUTS["policy-region"],
+    "08_robustness": ["robustness.parquet", "robustness_effects.parquet"],  # not the per-approach record
+    "10_per_condition_baseline": STEP_OUTPUTS["per-condition"],
+    "11_leg_designs": STEP_OUTPUTS["leg-designs"],
+    "09_fidelity": STEP_OUTPUTS["ablation"] + STEP_OUTPUTS["approach-offsets"] + STEP_OUTPUTS["landing-classes"],
+    "07_summary": STEP_OUTPUTS["claims"],
+    "12_engines": STEP_OUTPUTS["engines"],
     "13_surfaces": [],  # it reads the surfaces rule's table and the leg search's results
 }
 # The tables invland_lib.analysis.tables.measure_from_data reads for the claims (07_summary).
@@ -451,37 +461,448 @@ def clip(out: str) -> Path | None:
         return None
 
 
+# ------------------------------------------------------------------------------ the notebooks' tables
+# Each table a notebook draws is written by one of these steps (a rule each, workflow/rules/tables.smk);
+# the notebooks only read them (docs/pipeline.md "Notebooks are views").
+
+#: Notebook 06's panels and approaches (paper Fig. 6): ceiling distances (m), (V m/s, phi deg) of the
+#: three trajectories (the paper's Fig. 4b trials), tau (s) and theta_x (1/s) ranges, the episode seed.
+POLICY_REGION = {
+    "d_ceil_values": [0.3, 0.5, 0.8],
+    "conditions": [[2.25, 70.0], [2.75, 40.0], [2.50, 40.0]],
+    "tau_range": [0.0, 0.5],
+    "theta_x_range": [0.0, 15.0],
+    "seed": 0,
+}
+#: The flip moment of notebook 09's scripted reach-limit runs (N mm, docs/reference.md §12).
+REACH_MY_NMM = 7.8
+#: The trained policy notebook 12 flies in each engine: the shipped authors_gazebo one (the paper profile
+#: ships its choice first, rule ship), so that a fresh clone's committed trial tables are this step's.
+ENGINES_POLICY = "pretrained:authors_gazebo"
+
+
+def experiment_comparison(rates: str, out: str, profile: str, trials_csv: str = "") -> Path:
+    """``data/experiment_comparison_<profile>.parquet``: the paper's real-flight trials (or a trial log,
+    docs/trial_log_schema.md) on the nearest cell of the simulated map
+    (:func:`invland_lib.analysis.tables.nearest_cell_rates`; notebook 04)."""
+    from invland_lib.analysis.tables import nearest_cell_rates
+    from invland_lib.hardware.trials import load_trials, paper_trials
+
+    trials_df = load_trials(trials_csv) if trials_csv else paper_trials()
+    inputs = {
+        "rates_path": _rel(rates),
+        "rates_sha256": sha256_file(rates),
+        "trials": _rel(trials_csv) if trials_csv else "paper_trials()",
+    }
+    prov = provenance(inputs, None, profile=profile, kind="experiment_comparison")
+    return write_parquet_atomic(nearest_cell_rates(pd.read_parquet(rates), trials_df), out, prov)
+
+
+def twin(profile: str, chosen: str, rates: str, trials: str, comparison: str, latency: str, seed: int = 0) -> Path:
+    """The chosen policy flown on the simulated hardware twin at each latency of the profile's ``twin``
+    section (:func:`invland_lib.hardware.twin.latency_sweep`; notebook 04): ``trials`` (the default
+    latency's trials, a trial-log CSV), ``comparison`` (per condition, twin against simulation) and
+    ``latency`` (per latency, :func:`invland_lib.hardware.twin.latency_table`)."""
+    from invland_lib.hardware.trials import write_trials
+    from invland_lib.hardware.twin import TwinConfig, latency_sweep, latency_table, twin_per_condition, twin_vs_sim
+    from invland_lib.learn.policies import SACPolicy
+
+    sec = load_profile(profile)["twin"]
+    policy = chosen_policy(chosen)
+    rates_df = pd.read_parquet(rates)
+    latencies_ms = [int(ms) for ms in sec["latencies_ms"]]
+    n = int(sec["trials_per_condition"])
+    # Every latency flies the same conditions with the same trial seeds; the default latency's trials
+    # are the twin's trials, the sweep's table beside them.
+    sweep_df = latency_sweep(SACPolicy.load(str(policy)), [ms / 1e3 for ms in latencies_ms], None, n, seed=seed)
+    by_latency = latency_table(sweep_df, rates_df)
+    default_s = TwinConfig().latency_s  # the smallest latency when the sweep leaves the default out
+    shown_s = default_s if np.isclose(sweep_df["latency_s"], default_s).any() else float(sweep_df["latency_s"].min())
+    shown = sweep_df[np.isclose(sweep_df["latency_s"], shown_s)].drop(columns="latency_s")
+    matched, _ = twin_vs_sim(twin_per_condition(shown), rates_df)
+    inputs = {
+        "rates_path": _rel(rates),
+        "rates_sha256": sha256_file(rates),
+        "policy": _rel(policy),
+        "policy_sha256": sha256_file(policy),
+        "twin": TwinConfig().__dict__,
+        "twin_latencies_ms": latencies_ms,
+        "twin_latency_s_shown": shown_s,
+        "trials_per_condition": n,
+    }
+    prov = provenance(inputs, [seed], profile=profile, kind="hardware_twin")
+    write_trials(shown, trials, prov=prov)
+    write_parquet_atomic(matched, comparison, prov)
+    return write_parquet_atomic(by_latency, latency, prov)
+
+
+def policy_region(profile: str, chosen: str, region: str, trajectories: str) -> Path:
+    """Notebook 06's tables (paper Fig. 6): ``region``, the trigger head over (theta_x, tau) at each
+    ceiling distance of :data:`POLICY_REGION` (:func:`invland_lib.analysis.tables.policy_region_grid`),
+    and ``trajectories``, its approaches flown without domain randomization, every step recorded."""
+    from invland_lib.analysis.evaluation import run_episode
+    from invland_lib.analysis.tables import policy_region_grid
+    from invland_lib.envs.landing_env import InvertedLandingEnv
+    from invland_lib.hardware.trials import outcome
+    from invland_lib.learn.policies import make_policy, policy_sha256
+
+    spec = POLICY_REGION
+    policy = str(chosen_policy(chosen).resolve())
+    pol = make_policy(policy)  # deterministic: the mean action tanh(mu), as the firmware runs it
+    env = InvertedLandingEnv(domain_randomization=False)
+    frames = []
+    for i, (v, phi) in enumerate(spec["conditions"]):
+        info, traj = run_episode(env, pol, (float(v), float(phi)), seed=spec["seed"] + i, record=True)
+        result = outcome(int(info["pads_attached"]), bool(info["body_contact"]))
+        label = f"{v:g} m/s, {phi:g} deg"
+        frames.append(traj.assign(label=label, v_mps=float(v), phi_deg=float(phi), outcome=result))
+    env.close()
+    inputs = {
+        "policy_sha256": policy_sha256(policy),
+        **{k: spec[k] for k in ("conditions", "d_ceil_values", "tau_range", "theta_x_range")},
+        "domain_randomization": False,
+    }
+    prov = provenance(inputs, [spec["seed"]], profile=profile, policy=_rel(policy), kind="policy_region")
+    write_parquet_atomic(pd.concat(frames, ignore_index=True), trajectories, prov)
+    grid_df = policy_region_grid(pol, spec["d_ceil_values"], tuple(spec["tau_range"]), tuple(spec["theta_x_range"]))
+    return write_parquet_atomic(grid_df, region, prov)
+
+
+def robustness(profile: str, manifest: str, rates: str, trials: str, effects: str, workers: int, seed: int = 0) -> Path:
+    """Notebook 08's tables: every seed of both arms (with and without domain randomization, the
+    paper preset's train manifest) under sensor noise and mass/inertia mismatch
+    (:mod:`invland_lib.analysis.robustness`): ``rates`` per seed and level, ``trials`` per approach,
+    ``effects`` the DR-minus-no-DR effect with its cluster bootstrap interval; each table's ``study``
+    column says noise or mismatch."""
+    from invland_lib.analysis import robustness as R
+    from invland_lib.learn.policies import make_policy, policy_sha256
+
+    n_episodes = int(load_profile(profile)["robustness"]["n_episodes"])
+    arms = {
+        arm: {
+            int(r.name.removeprefix("seed_")): str((r / "policy.zip").resolve()) for r in trained_runs(manifest, no_dr)
+        }
+        for arm, no_dr in ((R.DR_NAME, False), (R.NO_DR_NAME, True))
+    }
+    policies = {arm: {s: make_policy(p) for s, p in by_seed.items()} for arm, by_seed in arms.items()}
+    levels = list(R.DEFAULT_NOISE_LEVELS)
+    mass, iyy = list(R.DEFAULT_MASS_OFFSETS_G), list(R.DEFAULT_IYY_OFFSETS)
+    noise_trials = R.noise_trials(policies, levels, n_episodes=n_episodes, seed=seed, workers=workers)
+    mismatch_trials = R.mismatch_trials(policies, mass, iyy, n_episodes=n_episodes, seed=seed, workers=workers)
+    effects_df = pd.concat(
+        [
+            R.dr_effects(noise_trials, "noise", n_resamples=R.N_RESAMPLES, seed=seed),
+            R.dr_effects(mismatch_trials, "mismatch", n_resamples=R.N_RESAMPLES, seed=seed),
+        ],
+        ignore_index=True,
+    )
+
+    def studies(noise: pd.DataFrame, mismatch: pd.DataFrame) -> pd.DataFrame:
+        table = pd.concat([noise.assign(study="noise"), mismatch.assign(study="mismatch")], ignore_index=True)
+        return table[["study"] + [c for c in table.columns if c != "study"]]
+
+    inputs = {
+        "policies": {
+            arm: [{"seed": s, "path": _rel(p), "sha256": policy_sha256(p)} for s, p in by_seed.items()]
+            for arm, by_seed in arms.items()
+        },
+        "n_episodes": n_episodes,
+        "n_resamples": R.N_RESAMPLES,
+        "noise_levels": levels,
+        "base_noise": R.BASE_NOISE.array.tolist(),
+        "mass_offsets_g": mass,
+        "iyy_offsets_1e-6": iyy,
+    }
+    prov = provenance(inputs, [seed], profile=profile, kind="robustness")
+    write_parquet_atomic(studies(R.rate_table(noise_trials), R.rate_table(mismatch_trials)), rates, prov)
+    write_parquet_atomic(studies(noise_trials, mismatch_trials), trials, prov)
+    return write_parquet_atomic(effects_df, effects, prov)
+
+
+def efficiency_grids(runs: pd.DataFrame) -> dict[str, tuple[int, int]]:
+    """The grid definitions the rollout totals are given for: :data:`invland_lib.analysis.efficiency.GRIDS`,
+    and the grid ``runs`` measured (cells, runs per cell) when it is none of them."""
+    from invland_lib.analysis.efficiency import GRIDS
+
+    n_v, n_phi = runs["v_mps"].nunique(), runs["phi_deg"].nunique()
+    per_cell = int(runs.groupby(["method", "v_mps", "phi_deg"]).size().max())
+    grids = dict(GRIDS)
+    if (n_v * n_phi, per_cell) not in grids.values():
+        grids[f"{n_v}x{n_phi}, {per_cell} run(s) per cell (measured)"] = (n_v * n_phi, per_cell)
+    return grids
+
+
+def per_condition(profile: str, manifest: str, table: str, efficiency: str, workers: int) -> Path:
+    """Notebook 10's tables: EPHE and PGPE tuned at each cell of the profile's ``per_condition`` grid
+    (:func:`invland_lib.analysis.efficiency.per_condition_grid`), or a finished study's results, in
+    ``table``; their rollout totals per grid definition against SAC's counts from the training logs of
+    ``manifest`` (:func:`invland_lib.analysis.efficiency.efficiency_tables`) in ``efficiency``."""
+    from invland_lib.analysis import efficiency as eff_mod
+    from invland_lib.envs.presets import preset_kwargs
+
+    pc = load_profile(profile)["per_condition"]
+    methods, preset, gear = ["ephe", "pgpe"], "paper", "NL"
+    if pc["results"]:
+        runs_df = eff_mod.per_condition_from_study(pd.read_parquet(pc["results"]))
+        runs_df = runs_df[runs_df["method"].isin(methods)].reset_index(drop=True)
+        source = {
+            "results": pc["results"],
+            "sha256": sha256_file(pc["results"]),
+            "study": read_parquet_provenance(pc["results"]),
+        }
+    else:
+        from invland_lib.analysis.evaluation import PAPER_PHI_GRID, PAPER_V_GRID
+
+        v_values = np.round(np.linspace(PAPER_V_GRID[0], PAPER_V_GRID[-1], int(pc["n_v"])), 4).tolist()
+        phi_values = np.round(np.linspace(PAPER_PHI_GRID[0], PAPER_PHI_GRID[-1], int(pc["n_phi"])), 4).tolist()
+        runs = [int(r) for r in pc["runs"]]
+        runs_df = eff_mod.per_condition_grid(
+            v_values,
+            phi_values,
+            methods=methods,
+            runs=runs,
+            env_kwargs=preset_kwargs(preset, gear=gear),
+            eval_landings=int(pc["eval_landings"]),
+            max_episodes=int(pc["max_episodes"]),
+            workers=workers,
+        )
+        source = {
+            "v_values": v_values,
+            "phi_values": phi_values,
+            "runs": runs,
+            "preset": preset,
+            "gear": gear,
+            "eval_landings": int(pc["eval_landings"]),
+            "max_episodes": int(pc["max_episodes"]),
+            "methods": methods,
+        }
+    seeds = sorted(int(r) for r in runs_df["run"].unique())
+    write_parquet_atomic(runs_df, table, provenance(source, seeds, profile=profile, kind="per_condition"))
+    logs = sorted(r / "episodes.parquet" for r in trained_runs(manifest))
+    sac_log = pd.concat([pd.read_parquet(p) for p in logs], ignore_index=True)
+    grids = efficiency_grids(runs_df)
+    eff = eff_mod.efficiency_tables(runs_df, sac_log, grids=grids)
+    inputs = {
+        **source,
+        "grids": grids,
+        "sac_logs": {_rel(p): sha256_file(p) for p in logs},
+        "sac_window": int(eff["sac_window"].iloc[0]),
+    }
+    sac_seeds = sorted(int(s) for s in sac_log["seed"].unique())
+    return write_parquet_atomic(eff, efficiency, provenance(inputs, sac_seeds, profile=profile, kind="efficiency"))
+
+
+def leg_designs(profile: str, out: str) -> Path:
+    """``data/leg_designs_<profile>.parquet``: each gear's mean four-leg rate over seeds, with the seeds'
+    range, over the whole grid and the regions of the paper's Fig. 4a trends, from the landing-gear
+    study the profile names (:func:`invland_lib.analysis.legs.gear_region_means`; notebook 11)."""
+    from invland_lib.analysis import legs
+
+    results = load_profile(profile)["legs"]["results"]
+    rates = legs.load_study_rates(results)
+    source = {"results": _rel(results), "sha256": sha256_file(results), "study": read_parquet_provenance(results) or {}}
+    prov = provenance(source, sorted(int(s) for s in rates["seed"].unique()), profile=profile, kind="leg_designs")
+    return write_parquet_atomic(legs.gear_region_means(rates), out, prov)
+
+
+def ablation(
+    profile: str,
+    chosen: str,
+    chosen_authors: str,
+    cells: str,
+    trends: str,
+    effects: str,
+    sensitivity: str,
+    reach: str,
+    workers: int,
+) -> Path:
+    """Notebook 09's ablation tables (:mod:`invland_lib.analysis.ablation`): every variant flown by the
+    paper preset's chosen policy and the authors_gazebo one over the profile's ``ablation`` grid
+    (``cells``), its trends (``trends``), which factor moves which trend (``effects``), the inferred
+    options as sensitivities (``sensitivity``), and the reach limit under each preset's physics (``reach``)."""
+    from invland_lib.analysis import ablation as A
+    from invland_lib.learn.policies import make_policy, policy_sha256
+
+    ab = load_profile(profile)["ablation"]
+    v_values, phi_values = grid(ab)
+    trials, seed = int(ab["trials"]), int(ab["seed"])
+    policies = {"paper-trained": str(chosen_policy(chosen).resolve())}
+    policies["authors-trained"] = str(chosen_policy(chosen_authors).resolve())
+    parts = [
+        A.run_ablation(make_policy(p), (v_values, phi_values), trials=trials, seed=seed, workers=workers).assign(
+            policy=label
+        )
+        for label, p in policies.items()
+    ]
+    cells_df = pd.concat(parts, ignore_index=True)
+    cells_df = cells_df[["policy"] + [c for c in cells_df.columns if c != "policy"]]
+
+    def per_policy(fn: Callable[[pd.DataFrame], pd.DataFrame], table: pd.DataFrame) -> pd.DataFrame:
+        return pd.concat(
+            [fn(g).assign(policy=label) for label, g in table.groupby("policy", sort=False)], ignore_index=True
+        )
+
+    trends_df = per_policy(A.trend_table, cells_df)
+    reach_df = pd.concat(
+        [
+            A.reach_limit(phi_values, v_values, my_nmm=REACH_MY_NMM, preset=p, workers=workers)
+            for p in (A.BASE, A.TARGET)
+        ],
+        ignore_index=True,
+    )
+    inputs = {
+        "policies": {label: {"path": _rel(p), "sha256": policy_sha256(p)} for label, p in policies.items()},
+        "v_values": v_values.tolist(),
+        "phi_values": phi_values.tolist(),
+        "trials": trials,
+        "variants": {v.name: {k: repr(x) for k, x in v.settings.items()} for v in A.variants()},
+        "reach_my_nmm": REACH_MY_NMM,
+    }
+    prov = provenance(inputs, [seed], profile=profile, kind="fidelity_ablation")
+    write_parquet_atomic(cells_df, cells, prov)
+    write_parquet_atomic(trends_df, trends, prov)
+    write_parquet_atomic(per_policy(A.factor_effects, trends_df), effects, prov)
+    write_parquet_atomic(per_policy(A.sensitivity_effects, trends_df), sensitivity, prov)
+    return write_parquet_atomic(reach_df, reach, prov)
+
+
+def approach_offsets(profile: str, out: str, workers: int) -> Path:
+    """``data/approach_offsets_<profile>.parquet``: a scripted flip at the deployed trigger tau under
+    authors_gazebo, the offsets of the approach at the flip (:func:`invland_lib.analysis.fidelity.approach_offsets`;
+    notebook 09, docs/reference.md §10.1)."""
+    from invland_lib.analysis import fidelity as F
+
+    table = F.approach_offsets(workers=workers)
+    inputs = {
+        "preset": F.PRESET,
+        "v_values": list(F.APPROACH_V_MPS),
+        "phi_values": list(F.APPROACH_PHI_DEG),
+        "trigger_tau_s": F.APPROACH_TRIGGER_TAU_S,
+        "my_nmm": F.APPROACH_MY_NMM,
+    }
+    prov = provenance(inputs, sorted(set(table["seed"].tolist())), profile=profile, kind="approach_offsets")
+    return write_parquet_atomic(table, out, prov)
+
+
+def landing_classes(trials: str, out: str, profile: str) -> Path:
+    """``data/landing_classes_<profile>.parquet``: the authors_gazebo sweep's trials counted under each
+    landing class (:func:`invland_lib.analysis.fidelity.landing_class_trends`; notebook 09, docs/reference.md §9.2)."""
+    from invland_lib.analysis.fidelity import LANDING_CLASSES, landing_class_trends
+
+    inputs = {
+        "trials": {"path": _rel(trials), "sha256": sha256_file(trials)},
+        "trials_seeds": (read_parquet_provenance(trials) or {}).get("seeds"),
+        "classes": list(LANDING_CLASSES),
+    }
+    prov = provenance(inputs, [0], profile=profile, kind="landing_classes")
+    return write_parquet_atomic(landing_class_trends(pd.read_parquet(trials)), out, prov)
+
+
+def claims(profile: str, seed_trends: str, out: str, out_authors: str, seed_cells: str, data: str = "data") -> Path:
+    """Notebook 07's tables: every seed's cells (``seed_cells``, from the sweeps ``seed_trends`` lists;
+    :func:`invland_lib.analysis.tables.seed_cells`), and the claims judged from this profile's tables
+    under the paper preset (``out``) and authors_gazebo (``out_authors``), with the sweep's claims
+    judged over every trained seed (:mod:`invland_lib.analysis.claims`)."""
+    from invland_lib.analysis import claims as C
+    from invland_lib.analysis.tables import measure_from_data
+    from invland_lib.analysis.tables import seed_cells as cells_of
+
+    seed_runs = pd.read_parquet(seed_trends)
+    cells = cells_of(
+        (str(r.preset), int(r.seed), bool(r.chosen), pd.read_parquet(r.rates_path)) for r in seed_runs.itertuples()
+    )
+    inputs = {"seed_trends": _rel(seed_trends), "rates": {str(p): sha256_file(p) for p in seed_runs["rates_path"]}}
+    seeds_all = sorted({int(s) for s in seed_runs["seed"]})
+    write_parquet_atomic(cells, seed_cells, provenance(inputs, seeds_all, profile=profile, kind="seed_cells"))
+    rc_path = Path(data) / profiled("reward_convergence.parquet", profile)
+    seeds = (read_parquet_provenance(rc_path) or {}).get("seeds") if rc_path.exists() else None
+    written = []
+    for preset, path in zip(PRESET_ORDER, (out, out_authors)):
+        measured = measure_from_data(data, profile if preset == "paper" else f"{preset}_{profile}")
+        table = C.with_over_seeds(C.claims(measured), C.seed_verdicts_of_cells(cells, preset))
+        prov = provenance(
+            {"data_dir": _rel(data), "measured": measured}, seeds, profile=profile, preset=preset, kind="claims"
+        )
+        written.append(write_parquet_atomic(table, path, prov))
+    return written[0]
+
+
+def engines(profile: str, out: str, traces: str, events: str, workers: int, data: str = "data") -> Path:
+    """Notebook 12's tables (:mod:`invland_lib.analysis.engines`, docs/reference.md §11.5): scripted
+    flips and the shipped authors_gazebo policy in MuJoCo, ODE and (when it exists) MuJoCo calibrated
+    to ODE over the profile's ``engines`` grid, and the calibration's held-out cells; their trial tables
+    ``data/engines_{scripted,policy,heldout}_trials_<profile>.parquet`` are caches read back while their
+    inputs hold (:func:`invland_lib.analysis.engines.runs_table`), ``out`` the summary of the three,
+    ``traces`` and ``events`` the post-impact traces."""
+    from invland_lib.analysis import calibration as Cal
+    from invland_lib.analysis import engines as E
+    from invland_lib.sim.contacts import named_contacts
+
+    eng = load_profile(profile)["engines"]
+    v, phi = grid(eng)
+    v_values, phi_values, trials = [float(x) for x in v], [float(x) for x in phi], int(eng["trials"])
+    policy_file = ENGINES_POLICY
+    d = Path(data)
+    runs = dict(E.ENGINE_RUNS)
+    if Cal.CALIBRATED_NAME in named_contacts():  # MuJoCo with the contacts chosen to agree with ODE (§11.4)
+        runs["mujoco_calibrated"] = Cal.heldout_runs()["mujoco_calibrated"]
+    table = partial(E.runs_table, runs=runs, v_values=v_values, phi_values=phi_values, trials=trials, workers=workers)
+    scripted = table("scripted_drawn", path=d / profiled("engines_scripted_trials.parquet", profile))
+    heldout = Cal.heldout_table(
+        d / profiled("engines_heldout_trials.parquet", profile),
+        workers,
+        v_values=[float(x) for x in eng["heldout_v"]],
+        phi_values=[float(x) for x in eng["heldout_phi"]],
+        trials=int(eng["heldout_trials"]),
+    )
+    policy = table(policy_file, path=d / profiled("engines_policy_trials.parquet", profile))
+    summary = pd.concat(
+        [
+            E.map_trends(E.run_rate_maps(scripted)).assign(flights="scripted"),
+            E.map_trends(E.run_rate_maps(policy)).assign(flights=policy_file),
+            Cal.heldout_summary(heldout).assign(flights="heldout_scripted"),
+        ],
+        ignore_index=True,
+    )
+    inputs = {
+        "v_values": v_values,
+        "phi_values": phi_values,
+        "trials": trials,
+        "runs": runs,
+        "policy_file": policy_file,
+    }
+    prov = provenance(inputs, [0], profile=profile, kind="engines")
+    traces_df, events_df = E.post_impact_traces()
+    write_parquet_atomic(traces_df, traces, prov)
+    write_parquet_atomic(events_df, events, prov)
+    return write_parquet_atomic(summary, out, prov)
+
+
 # ------------------------------------------------------------------------------ notebooks
 def notebook_params(name: str, profile: str, workers: int, data: str = "data", figures: str = "figures") -> dict:
-    """The papermill parameters of notebook ``name`` for ``profile`` (paths absolute)."""
+    """The papermill parameters of notebook ``name`` for ``profile`` (paths absolute): the tables the
+    steps wrote (:data:`NOTEBOOK_TABLES`) and, for notebook 03, its sweep's settings."""
     prof = load_profile(profile)
     d = Path(data).resolve()
     runs = runs_dir(profile, d)
-    common = {"profile": profile, "data_dir": str(d), "figures_dir": str(Path(figures).resolve())}
-    # the chosen policy, read only by the notebooks that take it (01 runs before it is chosen; 08 flies every seed)
-    # (12 flies the shipped authors_gazebo policy instead, 13 the shipped ones)
-    takes_policy = name not in ("01_reward_convergence", "11_leg_designs", "08_robustness", "12_engines")
-    policy = str(chosen_policy(runs / "paper.chosen.json").resolve()) if takes_policy else ""
-    rates_path = str(d / profiled("landing_rates.parquet", profile))
-    seeds_path = str(d / profiled("seed_trends.parquet", profile))
+
+    def table(stem: str, preset: str = "paper") -> str:
+        return str(d / profiled(stem, profile, preset))
+
+    common = {"profile": profile, "figures_dir": str(Path(figures).resolve())}
     if name == "01_reward_convergence":
-        return {**common, "runs_dir": str(runs), "baselines_json": str(d / f"baselines_{profile}.json")}
-    if name == "06_policy_region":
-        return {**common, "policy": policy}
-    if name == "11_leg_designs":
-        return {**common, "results": str(Path(prof["legs"]["results"]).resolve())}
-    if name == "08_robustness":  # every seed of both arms (the paper preset's train manifest)
-        arms = {}
-        for arm, no_dr in (("dr", False), ("no_dr", True)):
-            dirs = trained_runs(runs / "paper.trained.json", no_dr=no_dr)
-            arms[f"policies_{arm}"] = [str((r / "policy.zip").resolve()) for r in dirs]
-            arms[f"seeds_{arm}"] = [int(r.name.removeprefix("seed_")) for r in dirs]
-        return {**common, **arms, "n_episodes": int(prof["robustness"]["n_episodes"]), "workers": workers}
+        return {
+            **common,
+            "runs_dir": str(runs),
+            "table": table("reward_convergence.parquet"),
+            "baselines_json": str(d / f"baselines_{profile}.json"),
+        }
     if name == "03_landing_rates":
         v, phi = grid(prof["sweep"])
         return {
             **common,
-            "policy": policy,
+            "data_dir": str(d),
+            "policy": str(chosen_policy(runs / "paper.chosen.json").resolve()),
             "v_min": float(v[0]),
             "v_max": float(v[-1]),
             "n_v": int(prof["sweep"]["n_v"]),
@@ -491,71 +912,53 @@ def notebook_params(name: str, profile: str, workers: int, data: str = "data", f
             "trials": prof["sweep"]["trials"],
             "seed": prof["sweep"]["seed"],
             "workers": workers,
-            "compare_rates": str(d / profiled("landing_rates.parquet", profile, "authors_gazebo")),
+            "compare_rates": table("landing_rates.parquet", "authors_gazebo"),
             "compare_label": "authors_gazebo",
         }
     if name == "04_experiment_comparison":
         return {
             **common,
-            "rates_path": rates_path,
-            "trials_csv": "",
-            "policy": policy,
-            "twin_latencies_ms": [int(ms) for ms in prof["twin"]["latencies_ms"]],
-            "twin_trials_per_condition": int(prof["twin"]["trials_per_condition"]),
+            "rates_path": table("landing_rates.parquet"),
+            "comparison": table("experiment_comparison.parquet"),
+            "twin_trials": table("twin_trials.csv"),
+            "twin_comparison": table("twin_comparison.parquet"),
+            "twin_latency": table("twin_latency.parquet"),
         }
+    if name == "06_policy_region":
+        return {
+            **common,
+            "region": table("policy_region.parquet"),
+            "trajectories": table("policy_region_trajectories.parquet"),
+        }
+    if name == "08_robustness":
+        return {**common, "rates": table("robustness.parquet"), "effects": table("robustness_effects.parquet")}
     if name == "10_per_condition_baseline":
-        pc = prof["per_condition"]
         return {
             **common,
-            "results": str(Path(pc["results"]).resolve()) if pc["results"] else "",
-            "n_v": int(pc["n_v"]),
-            "n_phi": int(pc["n_phi"]),
-            "runs": [int(r) for r in pc["runs"]],
-            "eval_landings": int(pc["eval_landings"]),
-            "max_episodes": int(pc["max_episodes"]),
-            "workers": workers,
+            "table": table("per_condition.parquet"),
+            "efficiency": table("efficiency.parquet"),
             "runs_dir": str(runs),
-            "sac_rates": rates_path,
+            "sac_rates": table("landing_rates.parquet"),
         }
-    if name == "12_engines":
-        eng = prof["engines"]
-        v, phi = grid(eng)
+    if name == "11_leg_designs":
         return {
             **common,
-            # The shipped authors_gazebo policy (the paper config's choice, which the paper profile
-            # ships again first): the notebook's own default, so a fresh clone reads these tables.
-            "policy_file": "pretrained:authors_gazebo",
-            "v_values": [float(x) for x in v],
-            "phi_values": [float(x) for x in phi],
-            "trials": int(eng["trials"]),
-            "heldout_v": [float(x) for x in eng["heldout_v"]],
-            "heldout_phi": [float(x) for x in eng["heldout_phi"]],
-            "heldout_trials": int(eng["heldout_trials"]),
-            "workers": workers,
+            "results": str(Path(prof["legs"]["results"]).resolve()),
+            "table": table("leg_designs.parquet"),
         }
     if name == "09_fidelity":
-        ab = prof["ablation"]
-        return {
-            **common,
-            "policy": policy,
-            "policy_authors": str(chosen_policy(runs / "authors_gazebo.chosen.json").resolve()),
-            "n_v": int(ab["n_v"]),
-            "n_phi": int(ab["n_phi"]),
-            "trials": int(ab["trials"]),
-            "seed": int(ab["seed"]),
-            "workers": workers,
-            "seed_trends": seeds_path,
-            "trials_authors": str(d / profiled("landing_trials.parquet", profile, "authors_gazebo")),
-        }
+        return {**common, "data_dir": str(d), "seed_trends": table("seed_trends.parquet")}
+    if name == "12_engines":
+        return {**common, "data_dir": str(d)}
     if name == "13_surfaces":
-        sec = prof["surfaces"]
         return {
             **common,
-            "surfaces_table": str(d / profiled("surfaces.parquet", profile)),
-            "leg_search_results": str(Path(sec["leg_search"]).resolve()),
+            "data_dir": str(d),
+            "surfaces_table": table("surfaces.parquet"),
+            "leg_search_results": str(Path(prof["surfaces"]["leg_search"]).resolve()),
         }
     if name == "07_summary":
-        return {**common, "measured_json": "", "presets": list(PRESET_ORDER), "seed_trends": seeds_path}
+        return {"profile": profile, "data_dir": str(d), "presets": list(PRESET_ORDER)}  # it draws no figure
     raise ValueError(f"unknown notebook {name!r}; known: {[n for n, _, _ in NOTEBOOKS]}")
 
 
@@ -663,6 +1066,17 @@ STEPS: dict[str, Callable[..., Any]] = {
     "seed-sweeps": seed_sweeps,
     "seed-trends": seed_trends,
     "fidelity": fidelity,
+    "experiment-comparison": experiment_comparison,
+    "twin": twin,
+    "policy-region": policy_region,
+    "robustness": robustness,
+    "per-condition": per_condition,
+    "leg-designs": leg_designs,
+    "ablation": ablation,
+    "approach-offsets": approach_offsets,
+    "landing-classes": landing_classes,
+    "claims": claims,
+    "engines": engines,
     "clip": clip,
     "notebook": notebook,
     "timings": timings,
