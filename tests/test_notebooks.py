@@ -1,4 +1,5 @@
-"""Run every notebook end to end with papermill on tiny inputs (about 45 s in all on 2 cores).
+"""The notebooks' tables from the workflow's steps (invland_lib.analysis.pipeline) on tiny inputs, and
+every notebook run end to end on them with papermill (the notebooks are views: they read and draw).
 
 Kernel choice: the tests do not rely on whatever ``python3`` kernel happens to be installed. A
 module fixture writes a kernelspec named ``invland-test`` into a temporary directory, with
@@ -8,7 +9,8 @@ runs with ``kernel_name="invland-test"``, so it runs in exactly the interpreter 
 
 Inputs are made here, so nothing outside the temporary directory is needed: a fake two-seed
 training log (600 episodes each), an untrained [12, 12] SB3 SAC policy saved without training
-(it never triggers: a useful edge case for the NaN paths), 2 x 2 sweep cells with 2 trials each.
+(it never triggers: a useful edge case for the NaN paths), 2 x 2 sweep cells with 2 trials each. The
+steps read a tiny profile (``TINY``, patched into ``pipeline.load_profile``).
 """
 
 from __future__ import annotations
@@ -153,11 +155,63 @@ def assert_figure(figures: Path, stem: str) -> None:
 
 
 DIRS = lambda work: {"data_dir": str(work["data"]), "figures_dir": str(work["figures"])}  # noqa: E731
+FIGS = lambda work: {"figures_dir": str(work["figures"])}  # noqa: E731
+# What the steps read from the profile: tiny versions of profiles.yaml's sections.
+TINY = {
+    "robustness": {"n_episodes": 4},
+    "per_condition": {"n_v": 2, "n_phi": 2, "runs": [0], "eval_landings": 2, "max_episodes": 1, "results": ""},
+    "ablation": {"n_v": 2, "n_phi": 2, "trials": 2, "seed": 0},
+    "twin": {"latencies_ms": [0, 10, 20, 30], "trials_per_condition": 1},
+    "engines": {"n_v": 2, "n_phi": 2, "trials": 2, "heldout_v": [1.8], "heldout_phi": [75.0], "heldout_trials": 2},
+}
+
+
+def data(work, stem: str) -> str:
+    """``work/data/<stem>_<profile>.<ext>`` (``stem`` with its extension)."""
+    from invland_lib.analysis.pipeline import profiled
+
+    return str(work["data"] / profiled(stem, PROFILE))
 
 
 @pytest.fixture(scope="module")
-def nb01(work, kernel, runs_dir):
-    return run("01_reward_convergence", work, kernel, runs_dir=str(runs_dir), profile=PROFILE, **DIRS(work))
+def tiny(work, legs_results):
+    """The pipeline's steps read TINY (and the fake leg study) as the quick profile."""
+    from invland_lib.analysis import pipeline
+
+    mp = pytest.MonkeyPatch()
+    mp.setattr(pipeline, "load_profile", lambda name: {**TINY, "legs": {"results": str(legs_results)}})
+    yield
+    mp.undo()
+
+
+@pytest.fixture(scope="module")
+def manifest(work, runs_dir, policy_path):
+    """A train manifest of the fake runs (seeds 0 and 1 with DR, the same without; the untrained policy as
+    each one's policy.zip) and the chosen policy's record."""
+    import shutil
+
+    runs = []
+    for no_dr, base in ((False, runs_dir), (True, work["root"] / "runs" / "no_dr")):
+        for s in (0, 1):
+            (base / f"seed_{s}").mkdir(parents=True, exist_ok=True)
+            shutil.copy2(policy_path, base / f"seed_{s}" / "policy.zip")
+            runs.append({"seed": s, "dir": str(base / f"seed_{s}"), "no_dr": no_dr})
+    path = work["root"] / "paper.trained.json"
+    path.write_text(json.dumps({"runs": runs}))
+    chosen = work["root"] / "paper.chosen.json"
+    chosen.write_text(json.dumps({"policy": str(policy_path), "seed": 0}))
+    return {"trained": str(path), "chosen": str(chosen)}
+
+
+@pytest.fixture(scope="module")
+def nb01(work, kernel, runs_dir, manifest):
+    from invland_lib.analysis import pipeline
+
+    pipeline.convergence(manifest["trained"], data(work, "reward_convergence.parquet"), PROFILE)
+    table = data(work, "reward_convergence.parquet")
+    return run(
+        "01_reward_convergence", work, kernel, runs_dir=str(runs_dir), table=table, profile=PROFILE, **FIGS(work)
+    )
 
 
 @pytest.fixture(scope="module")
@@ -181,33 +235,40 @@ def nb03(work, kernel, policy_path):
 
 
 @pytest.fixture(scope="module")
-def nb04(work, kernel, nb03, policy_path):
-    rates = work["data"] / f"landing_rates_{PROFILE}.parquet"
+def nb04(work, kernel, nb03, manifest, tiny):
+    from invland_lib.analysis import pipeline
+
+    rates = data(work, "landing_rates.parquet")
+    pipeline.experiment_comparison(rates, data(work, "experiment_comparison.parquet"), PROFILE)
+    twin = {
+        k: data(work, f"twin_{k}.{ext}")
+        for k, ext in (("trials", "csv"), ("comparison", "parquet"), ("latency", "parquet"))
+    }
+    pipeline.twin(PROFILE, manifest["chosen"], rates, **twin)
     return run(
         "04_experiment_comparison",
         work,
         kernel,
-        rates_path=str(rates),
-        trials_csv="",
+        rates_path=rates,
+        comparison=data(work, "experiment_comparison.parquet"),
+        twin_trials=twin["trials"],
+        twin_comparison=twin["comparison"],
+        twin_latency=twin["latency"],
         profile=PROFILE,
-        policy=str(policy_path),
-        twin_trials_per_condition=1,
-        **DIRS(work),
+        **FIGS(work),
     )
 
 
 @pytest.fixture(scope="module")
-def nb06(work, kernel, policy_path):
-    return run(
-        "06_policy_region",
-        work,
-        kernel,
-        policy=str(policy_path),
-        profile=PROFILE,
-        d_ceil_values=[0.3, 0.8],
-        seed=0,
-        **DIRS(work),
-    )
+def nb06(work, kernel, manifest):
+    from invland_lib.analysis import pipeline
+
+    paths = {
+        "region": data(work, "policy_region.parquet"),
+        "trajectories": data(work, "policy_region_trajectories.parquet"),
+    }
+    pipeline.policy_region(PROFILE, manifest["chosen"], **paths)
+    return run("06_policy_region", work, kernel, profile=PROFILE, **paths, **FIGS(work))
 
 
 @pytest.fixture(scope="module")
@@ -266,6 +327,22 @@ def legs_results(work):
 
 
 # ------------------------------------------------------------------------------ tests
+def test_no_notebook_but_03_flies_trains_or_writes_a_table():
+    """The notebooks are views: no cell writes a table or flies (notebook 03 may sweep once, when its
+    table is missing: one library call)."""
+    writes = ("write_parquet_atomic", "to_parquet", "write_trials", "to_csv")
+    flies = ("run_episode", "run_ablation", "noise_trials", "mismatch_trials", "per_condition_grid", "latency_sweep")
+    flies += ("runs_table", "heldout_table", "post_impact_traces", "approach_offsets(", "reach_limit(", "train")
+    for path in sorted(NOTEBOOKS.glob("*.ipynb")):
+        nb = json.loads(path.read_text())
+        code = "\n".join("".join(c["source"]) for c in nb["cells"] if c["cell_type"] == "code")
+        found = [w for w in writes + flies if w in code]
+        if path.stem == "03_landing_rates":
+            assert found == ["write_parquet_atomic"] or found == [], found  # its sweep_tables call writes
+        else:
+            assert found == [], (path.stem, found)
+
+
 def test_01_reward_convergence(nb01, work):
     assert_figure(work["figures"], f"fig3_reward_convergence_{PROFILE}")
     table = pd.read_parquet(work["data"] / f"reward_convergence_{PROFILE}.parquet")
@@ -301,15 +378,12 @@ def test_04_experiment_comparison(nb04, work):
     twin = load_trials(work["data"] / f"twin_trials_{PROFILE}.csv")
     assert len(twin) == 38 and twin["source"].str.contains("hardware twin").all()
     matched = pd.read_parquet(work["data"] / f"twin_comparison_{PROFILE}.parquet")
-    assert matched["twin_four_leg_rate"].between(0, 1).all()
+    assert len(matched) == 38 and matched["twin_four_leg_rate"].between(0, 1).all()
     # The latency sweep (0-30 ms): the default 10 ms row is the twin trials' own, the same seeds at each.
     lat = pd.read_parquet(work["data"] / f"twin_latency_{PROFILE}.parquet")
     assert lat["latency_ms"].tolist() == [0.0, 10.0, 20.0, 30.0] and lat["default"].tolist() == [0, 1, 0, 0]
     assert (lat["n_trials"] == 38).all() and lat["sim_four_leg_rate"].between(0, 1).all()
     assert lat.loc[1, "four_leg_rate"] == pytest.approx(twin["outcome"].eq("four_leg").mean())
-    text = nb04.read_text()
-    assert "Simulated twin, no real flights. At 10 ms: 38 twin trials" in text
-    assert "The hardware twin is a simulation, not a real flight" in text
 
 
 def test_06_policy_region(nb06, work):
@@ -317,10 +391,11 @@ def test_06_policy_region(nb06, work):
     traj = pd.read_parquet(work["data"] / f"policy_region_trajectories_{PROFILE}.parquet")
     assert set(traj["label"]) == {"2.25 m/s, 70 deg", "2.75 m/s, 40 deg", "2.5 m/s, 40 deg"}
     region = pd.read_parquet(work["data"] / f"policy_region_{PROFILE}.parquet")
-    assert set(region["d_ceil_m"]) == {0.3, 0.8} and region["p_trigger"].between(0, 1).all()
+    assert set(region["d_ceil_m"]) == {0.3, 0.5, 0.8} and region["p_trigger"].between(0, 1).all()
 
 
 def test_07_summary_and_html(nb01, nb03, nb04, nb06, work, kernel):
+    from invland_lib.analysis import pipeline
     from invland_lib.analysis.fidelity import seed_trends
 
     # Two seeds under the paper preset: the sweep of notebook 03 (chosen) and one landing every trial.
@@ -333,7 +408,16 @@ def test_07_summary_and_html(nb01, nb03, nb04, nb06, work, kernel):
     seeds.assign(rates_path=[str(rates_p), str(rates1_p)], trials_path=[str(trials_p), str(trials1_p)]).to_parquet(
         seeds_p
     )
-    out = run("07_summary", work, kernel, profile=PROFILE, measured_json="", seed_trends=str(seeds_p), **DIRS(work))
+    out_paths = {k: data(work, f"{k}.parquet") for k in ("claims", "claims_authors_gazebo", "seed_cells")}
+    pipeline.claims(
+        PROFILE,
+        str(seeds_p),
+        out_paths["claims"],
+        out_paths["claims_authors_gazebo"],
+        out_paths["seed_cells"],
+        data=str(work["data"]),
+    )
+    out = run("07_summary", work, kernel, profile=PROFILE, data_dir=str(work["data"]))
     claims = pd.read_parquet(work["data"] / f"claims_{PROFILE}.parquet")
     # What the tiny inputs must give: two 600-episode runs whose reward rises past 0.8 near episode
     # 400-500 and ends near 0.88, and an untrained policy that never triggers, so every simulated
@@ -357,6 +441,9 @@ def test_07_summary_and_html(nb01, nb03, nb04, nb06, work, kernel):
         "pgpe_rollouts": "not tested",
     }
     assert claims.set_index("id")["verdict"].to_dict() == expected
+    # Under authors_gazebo there is no table: every claim is not tested.
+    authors = pd.read_parquet(out_paths["claims_authors_gazebo"])
+    assert len(authors) == len(expected) and (authors["verdict"] == "not tested").all()
     # The sweep's claims again for each seed: the chosen one's verdict, and the all-landing seed's.
     over = claims.set_index("id")["over_seeds"]
     assert over["slow_steep"] == "0 to 1 over 2 seeds: holds 1, does not hold 1"
@@ -364,7 +451,7 @@ def test_07_summary_and_html(nb01, nb03, nb04, nb06, work, kernel):
     assert over["rate_mean"] == "0 to 1 over 2 seeds: does not hold 2"  # 0 and 1, both far from 0.65
     assert over["tau_trg"] == "not tested 2 (of 2 seeds)"  # no trial triggered
     assert over["convergence"] == "" and over["fig6_trials"] == ""
-    # ... judged from the committable table of every seed's cells that the notebook wrote
+    # ... judged from the committable table of every seed's cells that the step wrote
     cells = pd.read_parquet(work["data"] / f"seed_cells_{PROFILE}.parquet")
     assert len(cells) == 2 * 4 and sorted(set(cells["seed"])) == [0, 1] and cells["chosen"].sum() == 4
     # The index page (the workflow's index step, pipeline.index) links the figures and shows the verdicts.
@@ -381,33 +468,45 @@ def test_07_summary_and_html(nb01, nb03, nb04, nb06, work, kernel):
     assert "Claims" in body
 
 
-def test_10_per_condition_baseline(work, kernel, runs_dir, nb01, nb03):
+def test_08_robustness(work, kernel, manifest, tiny):
+    """Both arms (the untrained policy as each: it never triggers) at every level, 4 approaches each."""
+    from invland_lib.analysis import pipeline
+
+    paths = {k: data(work, f"{n}.parquet") for k, n in (("rates", "robustness"), ("trials", "robustness_trials"))}
+    paths["effects"] = data(work, "robustness_effects.parquet")
+    pipeline.robustness(PROFILE, manifest["trained"], workers=1, **paths)
+    rates = pd.read_parquet(paths["rates"])
+    # 2 arms x 2 seeds x (5 noise levels + 9 mass + 9 Iyy offsets), 4 approaches per level
+    assert len(rates) == 2 * 2 * (5 + 9 + 9) and (rates["n"] == 4).all()
+    effects = pd.read_parquet(paths["effects"])
+    assert set(effects["study"]) == {"noise", "mismatch"} and effects["effect"].abs().max() == 0  # never triggers
+    pooled = effects[effects.parameter == "pooled"].set_index("study")
+    assert (pooled.n_seeds_dr == 2).all() and (pooled.n_resamples == 2000).all() and (pooled.n_approaches == 4).all()
+    assert rates.groupby("policy")["seed"].nunique().to_dict() == {"with DR": 2, "without DR": 2}
+    assert len(pd.read_parquet(paths["trials"])) == 4 * len(rates)
+    run("08_robustness", work, kernel, profile=PROFILE, rates=paths["rates"], effects=paths["effects"], **FIGS(work))
+    assert_figure(work["figures"], f"fig_robustness_{PROFILE}")
+
+
+def test_10_per_condition_baseline(work, kernel, runs_dir, manifest, nb01, nb03, tiny):
     """EPHE and PGPE at 2 x 2 cells, one run each of one episode (6 rollouts), against the fake SAC logs."""
-    data = work["root"] / "data10"  # its own data dir: notebook 07's test judges the other tables only
-    params = dict(
-        profile=PROFILE,
-        v_min=2.0,
-        v_max=3.0,
-        n_v=2,
-        phi_min=40.0,
-        phi_max=70.0,
-        n_phi=2,
-        eval_landings=2,
-        max_episodes=1,
-        workers=1,
-        runs_dir=str(runs_dir),
-        sac_rates=str(work["data"] / f"landing_rates_{PROFILE}.parquet"),
-        data_dir=str(data),
-        figures_dir=str(work["figures"]),
-    )
-    out = run("10_per_condition_baseline", work, kernel, **params)
+    from invland_lib.analysis import pipeline
+
+    data10 = work["root"] / "data10"  # its own data dir: notebook 07's test judges the other tables only
+    paths = {
+        "table": str(data10 / "per_condition_quick.parquet"),
+        "efficiency": str(data10 / "efficiency_quick.parquet"),
+    }
+    pipeline.per_condition(PROFILE, manifest["trained"], workers=1, **paths)
+    params = dict(profile=PROFILE, runs_dir=str(runs_dir), sac_rates=data(work, "landing_rates.parquet"), **paths)
+    out = run("10_per_condition_baseline", work, kernel, **params, **FIGS(work))
     for stem in ("fig_per_condition_rollouts", "fig_efficiency", "fig_per_condition_four_leg"):
         assert_figure(work["figures"], f"{stem}_{PROFILE}")
-    table = pd.read_parquet(data / f"per_condition_{PROFILE}.parquet")
+    table = pd.read_parquet(paths["table"])
     assert len(table) == 2 * 4 and sorted(set(table["method"])) == ["ephe", "pgpe"]
     assert (table["rollouts_to_convergence"] == 6).all() and (table["rollouts_total"] == 24).all()
     assert table["four_leg_rate"].isin([0.0, 0.5, 1.0]).all()  # 2 evaluation landings
-    eff = pd.read_parquet(data / f"efficiency_{PROFILE}.parquet")
+    eff = pd.read_parquet(paths["efficiency"])
     # 3 SAC counts (convergence, coverage, the paper's 3000) x 2 methods x (3 named grids + the measured 2 x 2)
     assert len(eff) == 24 and "2x2, 1 run(s) per cell (measured)" in set(eff["grid"])
     assert (eff["sac_window"] == 150).all()  # 600-episode runs: a quarter of the run, as in notebook 01
@@ -424,43 +523,47 @@ def test_10_per_condition_baseline(work, kernel, runs_dir, nb01, nb03):
     fixed = eff[eff.sac_source == "paper"]
     assert (fixed["sac_rollouts"] == 3000).all()
     assert np.allclose(fixed["ratio_sac_to_per_condition"], 3000 / fixed["rollouts"])
-    text = out.read_text()
-    # PGPE (the method the paper names) first, EPHE beside it, then the 2 x 2 of the unstated choices.
-    assert "Over the 21x17, 3 runs per cell (authors) grid, PGPE would need 6,426 rollouts" in text
-    assert "Beside it: Over the 21x17, 3 runs per cell (authors) grid, EPHE would need 6,426 rollouts" in text
-    assert "PGPE (paper: about 14%): 1 run per cell with SAC" in text and "3 runs per cell with the paper" in text
-    assert "100% of its runs stopped at the episode cap" in text  # one episode each: every run hits the cap
+    assert "6,426 rollouts" in out.read_text()  # PGPE's and EPHE's totals over the authors' grid
     # The same runs read back from a study's results table give the same efficiency table.
-    study = work["root"] / "study10" / "results.parquet"
     from invland_lib.provenance import write_parquet_atomic
 
+    study = work["root"] / "study10" / "results.parquet"
     results = table.assign(kind=table["method"], status="done", task_id=[f"t{i}" for i in range(len(table))])
     write_parquet_atomic(results, study, {"config": {"name": "tiny"}})
-    run("10_per_condition_baseline", work, kernel, **{**params, "results": str(study), "n_v": 9})
-    again = pd.read_parquet(data / f"efficiency_{PROFILE}.parquet")
-    pd.testing.assert_frame_equal(again, eff)
+    mp = pytest.MonkeyPatch()
+    mp.setattr(
+        pipeline,
+        "load_profile",
+        lambda name: {**TINY, "per_condition": {**TINY["per_condition"], "results": str(study)}},
+    )
+    again = {k: str(work["root"] / "study10" / f"{k}.parquet") for k in ("table", "efficiency")}
+    pipeline.per_condition(PROFILE, manifest["trained"], workers=1, **again)
+    mp.undo()
+    pd.testing.assert_frame_equal(pd.read_parquet(again["efficiency"]), eff)
 
 
-def test_11_leg_designs(work, kernel, legs_results):
-    out = run("11_leg_designs", work, kernel, results=str(legs_results), profile=PROFILE, **DIRS(work))
+def test_11_leg_designs(work, kernel, legs_results, tiny):
+    from invland_lib.analysis import pipeline
+
+    path = data(work, "leg_designs.parquet")
+    pipeline.leg_designs(PROFILE, path)
+    out = run("11_leg_designs", work, kernel, results=str(legs_results), table=path, profile=PROFILE, **FIGS(work))
     for stem in (f"fig_leg_designs_maps_{PROFILE}", f"fig_leg_designs_means_{PROFILE}"):
         assert_figure(work["figures"], stem)
-    table = pd.read_parquet(work["data"] / f"leg_designs_{PROFILE}.parquet").set_index(["region", "gear"])
+    table = pd.read_parquet(path).set_index(["region", "gear"])
     assert table.loc[("grid", "WL"), "mean"] == pytest.approx(0.85)
     assert table.loc[("grid", "NL"), "mean"] == pytest.approx(0.70)  # seeds (0.5 + 1) / 2 and (0.3 + 1) / 2
     assert table.loc[("grid", "NL"), ["seed_min", "seed_max"]].tolist() == pytest.approx([0.65, 0.75])
     assert table.loc[("fast", "NL"), "mean"] == 1.0 and table.loc[("fast", "WL"), "mean"] == pytest.approx(0.85)
     assert table.loc[("slow_shallow", "WL"), "cells"] == 1  # (2.0, 40): V <= 2.0 and 37 <= phi <= 53
     assert table.loc[("slow_shallow", "NL"), "mean"] == pytest.approx(0.4)
-    nb = out.read_text()
-    assert "whole grid: WL (0.85, seeds 0.80-0.90), then NL (0.70), apart from the seeds" in nb
-    assert "V >= 2.6 m/s: NL (1.00, seeds 1.00-1.00), then WL (0.85), apart from the seeds" in nb
-    assert "Study **legs_tiny**" in nb and "30 episodes per run" in nb
+    assert "Study **legs_tiny**" in out.read_text() and "30 episodes per run" in out.read_text()
 
 
-def test_09_fidelity(work, kernel, policy_path):
-    """Both runs of the ablation on 2 x 2 cells with 2 trials: the scripted policy for run (a), the
-    untrained SAC policy (it never triggers) for run (b); a made-up table of trends over seeds."""
+def test_09_fidelity(work, kernel, policy_path, tiny):
+    """The ablation step on 2 x 2 cells with 2 trials: the scripted policy for run (a), the untrained
+    SAC policy (it never triggers) for run (b); a made-up table of trends over seeds."""
+    from invland_lib.analysis import pipeline
     from invland_lib.analysis.fidelity import seed_trends
     from invland_lib.provenance import provenance, write_parquet_atomic
 
@@ -504,24 +607,19 @@ def test_09_fidelity(work, kernel, policy_path):
     trials_path = write_parquet_atomic(
         sweep, work["data"] / f"landing_trials_authors_gazebo_{PROFILE}.parquet", provenance({}, [5], profile=PROFILE)
     )
-    out = run(
-        "09_fidelity",
-        work,
-        kernel,
-        policy="scripted",
-        policy_authors=str(policy_path),
-        profile=PROFILE,
-        n_v=2,
-        n_phi=2,
-        trials=2,
-        seed=0,
-        workers=1,
-        seed_trends=str(seeds_path),
-        trials_authors=str(trials_path),
-        **DIRS(work),
+    chosen = {}
+    for label, spec in (("paper", "scripted"), ("authors", str(policy_path))):
+        chosen[label] = work["root"] / f"{label}_09.chosen.json"
+        chosen[label].write_text(json.dumps({"policy": spec}))
+    stems = ("ablation", "ablation_trends", "ablation_effects", "ablation_sensitivity", "reach_limit")
+    outs = dict(
+        zip(("cells", "trends", "effects", "sensitivity", "reach"), (data(work, f"{s}.parquet") for s in stems))
     )
+    pipeline.ablation(PROFILE, str(chosen["paper"]), str(chosen["authors"]), workers=1, **outs)
+    pipeline.approach_offsets(PROFILE, data(work, "approach_offsets.parquet"), workers=1)
+    pipeline.landing_classes(str(trials_path), data(work, "landing_classes.parquet"), PROFILE)
+    out = run("09_fidelity", work, kernel, profile=PROFILE, seed_trends=str(seeds_path), **DIRS(work))
     from invland_lib.analysis.ablation import variant_names
-    from invland_lib.provenance import read_parquet_provenance
 
     for stem in (
         f"fig_ablation_maps_{PROFILE}",
@@ -531,19 +629,18 @@ def test_09_fidelity(work, kernel, policy_path):
         f"fig_seed_trends_{PROFILE}",
     ):
         assert_figure(work["figures"], stem)
-    cells = pd.read_parquet(work["data"] / f"ablation_{PROFILE}.parquet")
+    cells = pd.read_parquet(outs["cells"])
     names = variant_names()
     assert len(cells) == 2 * len(names) * 4 and (cells["n"] == 2).all()
     assert list(dict.fromkeys(cells["variant"])) == names
     assert set(cells["policy"]) == {"paper-trained", "authors-trained"}
     assert (cells.loc[cells.policy == "authors-trained", "four_leg_rate"] == 0).all()  # never triggers
-    trends = pd.read_parquet(work["data"] / f"ablation_trends_{PROFILE}.parquet")
+    trends = pd.read_parquet(outs["trends"])
     assert len(trends) == 2 * len(names) and trends["all_or_nothing_share"].between(0, 1).all()
     # The inferred approach pitch as a sensitivity of both presets, per policy (7 trends each).
-    sens = pd.read_parquet(work["data"] / f"ablation_sensitivity_{PROFILE}.parquet")
+    sens = pd.read_parquet(outs["sensitivity"])
     assert set(sens["option"]) == {"approach pitch"} and len(sens) == 2 * 7
-    assert "The inferred **approach pitch** (in no preset, docs/reference.md §10.4), added, changes" in out.read_text()
-    reach = pd.read_parquet(work["data"] / f"reach_limit_{PROFILE}.parquet")
+    reach = pd.read_parquet(outs["reach"])
     assert set(reach["preset"]) == {"paper", "authors_gazebo"} and len(reach) == 2 * 4
     # Under the authors' controller the slow, shallow approach sags most (docs/reference.md §10.5): at
     # 1.5 m/s, 30 deg no flip reaches the ceiling; every other condition reaches at tau 0.2-0.35 s.
@@ -551,21 +648,17 @@ def test_09_fidelity(work, kernel, policy_path):
     assert reach.loc[never, ["preset", "v_mps", "phi_deg"]].values.tolist() == [["authors_gazebo", 1.5, 30.0]]
     assert reach.loc[never, "reach_limit_tau_s"].isna().all()
     assert reach.loc[~never, "reach_limit_tau_s"].between(0.2, 0.35).all()
-    assert read_parquet_provenance(work["data"] / f"ablation_{PROFILE}.parquet")["notebook"] == "09_fidelity"
-    # The approach at the flip (no policy): the full grid, and the page's paragraph in the notebook.
-    from invland_lib.analysis.fidelity import APPROACH_PHI_DEG, APPROACH_V_MPS, describe_approach
+    # The approach at the flip (no policy): the full grid.
+    from invland_lib.analysis.fidelity import APPROACH_PHI_DEG, APPROACH_V_MPS
+    from invland_lib.provenance import read_parquet_provenance
 
-    approach = pd.read_parquet(work["data"] / f"approach_offsets_{PROFILE}.parquet")
+    approach = pd.read_parquet(data(work, "approach_offsets.parquet"))
     assert len(approach) == len(APPROACH_V_MPS) * len(APPROACH_PHI_DEG) * 5
     # the deficit over the gain (0.210 m/s) plus the controller's integral, up to 0.071 m/s (§10.5)
     assert (-approach["vz_offset_mps"]).between(0.21, 0.30).all()
-    assert read_parquet_provenance(work["data"] / f"approach_offsets_{PROFILE}.parquet")["kind"] == "approach_offsets"
-    assert json.dumps(describe_approach(approach), ensure_ascii=False)[1:-1] in out.read_text()
-    from invland_lib.analysis.fidelity import describe_seeds
-
-    assert json.dumps(describe_seeds(seeds), ensure_ascii=False)[1:-1] in out.read_text()
+    assert read_parquet_provenance(data(work, "approach_offsets.parquet"))["kind"] == "approach_offsets"
     # The landing classes: the slow and steep cell lands 0.5 with prop strikes as failures; no recount.
-    classes = pd.read_parquet(work["data"] / f"landing_classes_{PROFILE}.parquet").set_index("landing_class")
+    classes = pd.read_parquet(data(work, "landing_classes.parquet")).set_index("landing_class")
     assert (
         classes.loc["authors", "slow_steep_mean"] == 1.0 and classes.loc["authors_no_strike", "slow_steep_mean"] == 0.5
     )
@@ -573,27 +666,20 @@ def test_09_fidelity(work, kernel, policy_path):
         classes.loc["authors", "prop_strike_share"] == 10 / 80
         and classes.loc["authors_no_strike", "prop_strike_share"] == 0
     )
-    prov = read_parquet_provenance(work["data"] / f"landing_classes_{PROFILE}.parquet")
+    prov = read_parquet_provenance(data(work, "landing_classes.parquet"))
     assert prov["kind"] == "landing_classes" and prov["config"]["trials_seeds"] == [5]
-    assert not (work["data"] / f"fidelity_whatif_{PROFILE}.parquet").exists()
+    assert "**Skipped**" not in out.read_text()  # every table was there to draw
 
 
-def test_12_engines(work, kernel):
+def test_12_engines(work, kernel, tiny):
     """Both engines (and calibrated MuJoCo, when the committed table has it) on 2 x 2 cells, 2
-    trials, one held-out cell; a second run reads every table back."""
+    trials, one held-out cell; a second run of the step reads every trial table back."""
     pytest.importorskip("invland_lib.sim.engines.ode_engine", reason="the ODE engine needs libode")
-    tiny = dict(
-        v_values=[1.8, 3.0],
-        phi_values=[40.0, 75.0],
-        trials=2,
-        heldout_v=[1.8],
-        heldout_phi=[75.0],
-        heldout_trials=2,
-        workers=1,
-        profile=PROFILE,
-        **DIRS(work),
-    )
-    out = run("12_engines", work, kernel, **tiny)
+    from invland_lib.analysis import pipeline
+
+    paths = {k: data(work, f"engines_{k}.parquet") for k in ("traces", "events")}
+    pipeline.engines(PROFILE, data(work, "engines_summary.parquet"), workers=1, data=str(work["data"]), **paths)
+    out = run("12_engines", work, kernel, profile=PROFILE, **DIRS(work))
     for stem in ("scripted_maps", "scripted_difference", "traces", "third_pad", "policy_maps"):
         assert_figure(work["figures"], f"fig_engines_{stem}_{PROFILE}")
     trials = pd.read_parquet(work["data"] / f"engines_scripted_trials_{PROFILE}.parquet")
@@ -605,11 +691,12 @@ def test_12_engines(work, kernel):
     assert 0.0 <= held.loc["ode_perturbed", "per_landing_agreement"] <= 1.0
     policy = summary[summary["flights"] == "pretrained:authors_gazebo"].set_index("run")
     assert policy.loc["ode", "n_cells"] == 4
-    nb = out.read_text()
-    assert "Landing by landing the two engines agree on the class of" in nb
+    events = pd.read_parquet(paths["events"])
+    assert len(events) == 3 * 2 and set(events["run"]) == {"mujoco", "ode"}  # three conditions, two engines
+    assert "**Traces skipped**" not in out.read_text()
     mtime = (work["data"] / f"engines_policy_trials_{PROFILE}.parquet").stat().st_mtime
-    run("12_engines", work, kernel, **tiny)  # read back, not flown again
-    assert (work["data"] / f"engines_policy_trials_{PROFILE}.parquet").stat().st_mtime == mtime
+    pipeline.engines(PROFILE, data(work, "engines_summary.parquet"), workers=1, data=str(work["data"]), **paths)
+    assert (work["data"] / f"engines_policy_trials_{PROFILE}.parquet").stat().st_mtime == mtime  # read back
 
 
 @pytest.fixture(scope="module")
@@ -666,7 +753,7 @@ def test_13_surfaces(work, kernel, surfaces_inputs):
     "name, params, message",
     [
         ("03_landing_rates", {"trials": -1}, "trials must be an integer >= 1"),
-        ("06_policy_region", {"policy": "/nonexistent/policy.zip"}, "does not exist"),
+        ("06_policy_region", {"region": "/nonexistent/r.parquet"}, "region '/nonexistent/r.parquet' does not exist"),
         ("01_reward_convergence", {"profile": "no_such_profile"}, "unknown profile"),
         # A train config is not a pipeline profile.
         (
@@ -674,32 +761,31 @@ def test_13_surfaces(work, kernel, surfaces_inputs):
             {"profile": "sb3_defaults"},
             "unknown profile 'sb3_defaults'; choose one of ['paper', 'quick']",
         ),
-        ("06_policy_region", {"policy": "scripted", "tau_range": [0.5, 0.1]}, "tau_range must be increasing"),
-        ("10_per_condition_baseline", {"runs": [-1]}, "runs[0] must be an integer >= 0"),
-        ("10_per_condition_baseline", {"methods": ["ppo"]}, "unknown methods[0] 'ppo'; choose one of ['ephe', 'pgpe']"),
+        (
+            "04_experiment_comparison",
+            {"twin_trials": "data/summary_quick.parquet"},
+            "give twin_trials and twin_latency",
+        ),
+        ("08_robustness", {"effects": "/nonexistent/e.parquet"}, "effects '/nonexistent/e.parquet' does not exist"),
         ("10_per_condition_baseline", {"runs_dir": "."}, "holds no seed_*/episodes.parquet"),
         ("10_per_condition_baseline", {"runs_dir": "", "sac_logs": ""}, "give runs_dir (SAC's training runs) or"),
-        ("10_per_condition_baseline", {"v_min": 3.0, "v_max": 2.0}, "need v_min <= v_max"),
         ("11_leg_designs", {"results": "/nonexistent/results.parquet"}, "does not exist"),
-        ("09_fidelity", {"policy": "scripted", "n_phi": 1}, "n_phi must be an integer >= 2"),
-        ("09_fidelity", {"policy": "scripted", "policy_authors": "/nonexistent/policy.zip"}, "does not exist"),
-        ("12_engines", {"trials": 0}, "trials must be an integer >= 1"),
+        ("09_fidelity", {"data_dir": "docs"}, "holds no ablation_trends_*.parquet"),
+        ("12_engines", {"data_dir": "docs"}, "holds no engines_summary_*.parquet"),
+        ("07_summary", {"presets": ["nope"]}, "unknown presets[0] 'nope'"),
         ("13_surfaces", {"surfaces_table": "/nonexistent/s.parquet"}, "surfaces_table '/nonexistent/s.parquet' does"),
     ],
 )
 def test_bad_parameter_fails_in_first_cell(name, params, message, work, kernel, policy_path, runs_dir):
+    committed = "data/efficiency_quick.parquet"  # a committed table: any existing file passes the other checks
     base = {
         "03_landing_rates": {"policy": str(policy_path)},
-        "06_policy_region": {},
+        "08_robustness": {"rates": committed},
         "01_reward_convergence": {"runs_dir": str(runs_dir)},
-        "10_per_condition_baseline": {"runs_dir": str(runs_dir), "sac_rates": ""},
-        "11_leg_designs": {},
-        "09_fidelity": {},
-        "12_engines": {},
-        "13_surfaces": {},
-    }[name]
+        "10_per_condition_baseline": {"table": committed, "efficiency": committed, "sac_rates": ""},
+    }.get(name, {})
     with pytest.raises(PapermillExecutionError) as err:
-        run(name, work, kernel, **{**base, **DIRS(work), **params})
+        run(name, work, kernel, **{**base, **FIGS(work), **params})
     assert err.value.ename == "ValueError"
     assert message in err.value.evalue
     assert "Validate parameters" in err.value.source

@@ -4,6 +4,7 @@ no training (notebook 03, the slowest of them, is tests/test_pretrained.py's).""
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -19,11 +20,28 @@ REPO = Path(__file__).resolve().parents[1]
 CHEAP = ("07_summary", "01_reward_convergence", "04_experiment_comparison", "11_leg_designs", "12_engines")
 
 
+def _tracked(path: Path) -> bool:
+    return path.is_file() and path.relative_to(REPO).as_posix() in _TRACKED
+
+
+def _text(root: Path, name: str) -> str:
+    """The outputs of an executed notebook, as text."""
+    import json
+
+    nb = json.loads((root / f"{name}.out.ipynb").read_text())
+    outs = [o for c in nb["cells"] for o in c.get("outputs", [])]
+    return "".join("".join(o.get("text", "")) + "".join(o.get("data", {}).get("text/plain", "")) for o in outs)
+
+
+_TRACKED: set[str] = set()
+
+
 def _fresh_copy(dest: Path) -> Path:
     """The files git tracks, copied to ``dest``: what a fresh clone holds (no runs, no untracked tables)."""
     listed = subprocess.run(["git", "ls-files", "-z"], cwd=REPO, capture_output=True, check=False)
     if listed.returncode != 0:
         pytest.skip("not a git checkout: cannot tell the committed files")
+    _TRACKED.update(filter(None, listed.stdout.decode().split("\0")))
     for rel in filter(None, listed.stdout.decode().split("\0")):
         src = REPO / rel
         if src.is_file():
@@ -34,8 +52,8 @@ def _fresh_copy(dest: Path) -> Path:
 
 @pytest.mark.slow
 def test_the_cheapest_notebooks_run_from_a_fresh_clone_with_their_defaults(tmp_path):
-    """`papermill notebooks/<name>.ipynb out.ipynb` in a fresh clone, each with no parameter given
-    (about a minute and a half on 2 cores for the five)."""
+    """`papermill notebooks/<name>.ipynb out.ipynb` in a fresh clone, each with no parameter given: they
+    read the committed tables and write none (about 40 s on 2 cores for the five)."""
     root = _fresh_copy(tmp_path / "clone")
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(root), os.environ.get("PYTHONPATH", "")])}
     for name in CHEAP:
@@ -48,27 +66,23 @@ def test_the_cheapest_notebooks_run_from_a_fresh_clone_with_their_defaults(tmp_p
         )
         assert run.returncode == 0, f"{name}:\n{run.stderr[-3000:]}"
     data, figures = root / "data", root / "figures"
-    # 07: the committed tables give the committed claims table's verdicts
-    committed = pd.read_parquet(REPO / "data" / "claims_quick.parquet").set_index("id")["verdict"]
-    fresh = pd.read_parquet(data / "claims_quick.parquet").set_index("id")["verdict"]
-    assert fresh.to_dict() == committed.to_dict()
-    # 01: the committed 5-seed training logs; seeds 0 and 1 reach 0.8 where README's sample efficiency says
-    conv = pd.read_parquet(data / "reward_convergence_quick.parquet")
-    seeds = conv[conv["run"].isin([str(s) for s in range(5)])].set_index("run")["episodes_to_0p8"]
-    assert len(seeds) == 5 and (seeds["0"], seeds["1"]) == (1613, 1147)
-    # 04: the paper's Fig. 6 trials on the committed map, as the workflow put them
-    expected = pd.read_parquet(REPO / "data" / "experiment_comparison_quick.parquet")
-    pd.testing.assert_frame_equal(pd.read_parquet(data / "experiment_comparison_quick.parquet"), expected)
-    # 11: the committed landing-gear study, three seeds per gear over the 11 x 9 grid
-    legs = pd.read_parquet(data / "leg_designs_quick.parquet").set_index(["region", "gear"])
-    assert legs.loc[("grid", "NL"), "seeds"] == 3 and legs.loc[("grid", "NL"), "cells"] == 99
-    assert legs.loc[("grid", "NL"), "mean"] == pytest.approx(0.7098, abs=1e-4)
-    # 12: every engine table is the committed one (none flown again), so the summary comes out the same
-    engines = pd.read_parquet(REPO / "data" / "engines_summary_quick.parquet")
-    pd.testing.assert_frame_equal(pd.read_parquet(data / "engines_summary_quick.parquet"), engines)
-    for name in ("scripted", "policy", "heldout"):
-        rel = Path("data") / f"engines_{name}_trials_quick.parquet"
+    # The notebooks are views: every committed table is as it was, and none was added.
+    tracked = sorted(p.relative_to(root) for p in data.rglob("*") if p.is_file())
+    assert tracked == sorted(p.relative_to(REPO) for p in (REPO / "data").rglob("*") if _tracked(p)), (
+        "a table was added"
+    )
+    for rel in tracked:
         assert (root / rel).read_bytes() == (REPO / rel).read_bytes(), rel
+    # 01: the committed 5-seed training logs drawn, their convergence episodes shown (seeds 0 and 1 at 1613
+    # and 1147, where README's sample efficiency says)
+    nb01 = (root / "01_reward_convergence.out.ipynb").read_text()
+    assert "5 seeds, 3000-3000 episodes each; trailing-mean window 500" in nb01
+    assert "1613" in nb01 and "1147" in nb01
+    # 07: the committed claims table's verdicts, counted
+    counts = pd.read_parquet(data / "claims_quick.parquet")["verdict"].value_counts()
+    assert counts.sum() == 16
+    for verdict, n in counts.items():
+        assert re.search(rf"{verdict}\s+{n}\n", _text(root, "07_summary")), (verdict, n)
     for stem in (
         "fig3_reward_convergence",
         "fig4b_experiment_comparison",

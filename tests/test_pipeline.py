@@ -91,25 +91,36 @@ def test_every_notebook_parameter_the_pipeline_sets_is_declared_in_the_notebook(
     monkeypatch.chdir(tmp_path)
     runs = tmp_path / "data" / "runs" / "quick"
     runs.mkdir(parents=True)
-    for preset in pipeline.PRESET_ORDER:
-        (runs / f"{preset}.chosen.json").write_text(json.dumps({"policy": str(runs / "seed_0" / "policy.zip")}))
-    entries = [{"seed": s, "dir": str(runs / f"seed_{s}"), "no_dr": False} for s in (0, 1)]
-    entries += [{"seed": s, "dir": str(runs / "no_dr" / f"seed_{s}"), "no_dr": True} for s in (0, 1)]
-    (runs / "paper.trained.json").write_text(json.dumps({"runs": entries}))
-    robust = pipeline.notebook_params("08_robustness", "quick", workers=2)
-    # every seed of both arms, the same seeds
-    assert robust["policies_no_dr"] == [str(runs / "no_dr" / f"seed_{s}" / "policy.zip") for s in (0, 1)]
-    assert robust["seeds_dr"] == robust["seeds_no_dr"] == [0, 1] and len(robust["policies_dr"]) == 2
+    (runs / "paper.chosen.json").write_text(json.dumps({"policy": str(runs / "seed_0" / "policy.zip")}))
     for name, _, _ in pipeline.NOTEBOOKS:
         nb = json.loads((REPO / "notebooks" / f"{name}.ipynb").read_text())
         cell = next(c for c in nb["cells"] if "parameters" in c.get("metadata", {}).get("tags", []))
         declared = set(re.findall(r"^(\w+)\s*:", "".join(cell["source"]), re.M))
         params = pipeline.notebook_params(name, "quick", workers=2)
         assert set(params) <= declared, (name, set(params) - declared)
-        assert params["profile"] == "quick" and Path(params["data_dir"]).is_absolute()
+        assert params["profile"] == "quick"
+        # each table the notebook reads is named by a parameter, or found in data_dir by the profile
+        named = {Path(v).name for v in params.values() if isinstance(v, str)}
+        wanted = {pipeline.profiled(t, "quick") for t in pipeline.NOTEBOOK_TABLES[name]}
+        assert wanted <= named or Path(params.get("data_dir", "")).is_absolute(), (name, wanted - named)
     assert pipeline.notebook_params("03_landing_rates", "quick", 2)["n_v"] == 11
+    assert pipeline.notebook_params("08_robustness", "quick", 2)["rates"] == str(
+        tmp_path / "data" / "robustness_quick.parquet"
+    )
     with pytest.raises(ValueError, match="unknown notebook 'nb99'"):
         pipeline.notebook_params("nb99", "quick", 2)
+
+
+def test_each_table_a_notebook_reads_is_written_by_one_step():
+    """12 steps write the notebooks' 26 tables, one step each; each step is a command."""
+    owners = [(t, step) for step, outs in pipeline.STEP_OUTPUTS.items() for t in outs]
+    assert len(pipeline.STEP_OUTPUTS) == 12 and len(owners) == 26
+    assert len({t for t, _ in owners}) == len(owners)  # one step per table
+    assert set(pipeline.STEP_OUTPUTS) <= set(pipeline.STEPS)
+    read = {t for tables in pipeline.NOTEBOOK_TABLES.values() for t in tables}
+    assert read <= {t for t, _ in owners}  # no notebook reads a table no step makes
+    assert {t for t, _ in owners} - read == {"robustness_trials.parquet"}  # every other table is drawn
+    assert set(pipeline.NOTEBOOK_TABLES) == {nb for nb, _, _ in pipeline.NOTEBOOKS}
 
 
 def _log(path: Path, rewards: list[float], seed: int) -> None:
@@ -369,12 +380,13 @@ def test_the_workflow_reruns_what_an_edit_touches(repo_copy):
     assert {"sweep_learned", "seed_trends", "notebook_07_summary", "summary"} <= set(jobs)
 
 
-def test_notebook_12_flies_the_shipped_authors_policy_its_own_default(tmp_path):
-    """The workflow gives notebook 12 the notebook's own default policy (the shipped authors_gazebo
-    one), so a fresh clone running the notebook bare reads the tables the workflow wrote; it needs
-    no training run."""
-    params = pipeline.notebook_params("12_engines", "quick", 2, data=str(tmp_path / "data"))
-    nb = json.loads((REPO / "notebooks" / "12_engines.ipynb").read_text())
-    cell = next(c for c in nb["cells"] if "parameters" in c.get("metadata", {}).get("tags", []))
-    assert params["policy_file"] == "pretrained:authors_gazebo"
-    assert 'policy_file: str = "pretrained:authors_gazebo"' in "".join(cell["source"])
+def test_the_committed_engine_tables_are_the_engines_steps_policy():
+    """Notebook 12 reads, in a fresh clone, the committed trial tables; they are what the engines step
+    flies (the shipped authors_gazebo policy on the quick profile's grid), so the step reads them back."""
+    from invland_lib.learn.policies import policy_sha256
+
+    config = read_parquet_provenance(REPO / "data" / "engines_policy_trials_quick.parquet")["config"]
+    assert config["policy"] == pipeline.ENGINES_POLICY == "pretrained:authors_gazebo"
+    assert config["policy_sha256"] == policy_sha256(pipeline.ENGINES_POLICY)
+    v, phi = pipeline.grid(load_profile("quick")["engines"])
+    assert config["v_values"] == [float(x) for x in v] and len(v) * len(phi) == 11 * 9
