@@ -143,6 +143,13 @@ def run(name: str, work, kernel: str, **params) -> Path:
     return out
 
 
+def outputs(executed: Path) -> str:
+    """What an executed notebook's cells printed and displayed, as text (not its source)."""
+    cells = json.loads(executed.read_text())["cells"]
+    outs = [o for c in cells for o in c.get("outputs", [])]
+    return "".join("".join(o.get("text", "")) + "".join(o.get("data", {}).get("text/markdown", "")) for o in outs)
+
+
 def assert_figure(figures: Path, stem: str) -> None:
     from PIL import Image
 
@@ -332,15 +339,13 @@ def test_no_notebook_but_03_flies_trains_or_writes_a_table():
     table is missing: one library call)."""
     writes = ("write_parquet_atomic", "to_parquet", "write_trials", "to_csv")
     flies = ("run_episode", "run_ablation", "noise_trials", "mismatch_trials", "per_condition_grid", "latency_sweep")
-    flies += ("runs_table", "heldout_table", "post_impact_traces", "approach_offsets(", "reach_limit(", "train")
+    flies += ("runs_table", "heldout_table", "post_impact_traces", "approach_offsets(", "reach_limit(", "train_many")
     for path in sorted(NOTEBOOKS.glob("*.ipynb")):
         nb = json.loads(path.read_text())
         code = "\n".join("".join(c["source"]) for c in nb["cells"] if c["cell_type"] == "code")
-        found = [w for w in writes + flies if w in code]
-        if path.stem == "03_landing_rates":
-            assert found == ["write_parquet_atomic"] or found == [], found  # its sweep_tables call writes
-        else:
-            assert found == [], (path.stem, found)
+        assert [w for w in writes + flies if w in code] == [], path.stem
+        # 03's sweep, when its table is missing, is one library call (which writes its tables)
+        assert code.count("sweep_tables(") == (1 if path.stem == "03_landing_rates" else 0), path.stem
 
 
 def test_01_reward_convergence(nb01, work):
@@ -668,7 +673,7 @@ def test_09_fidelity(work, kernel, policy_path, tiny):
     )
     prov = read_parquet_provenance(data(work, "landing_classes.parquet"))
     assert prov["kind"] == "landing_classes" and prov["config"]["trials_seeds"] == [5]
-    assert "**Skipped**" not in out.read_text()  # every table was there to draw
+    assert "**Skipped**" not in outputs(out)  # every table was there to draw
 
 
 def test_12_engines(work, kernel, tiny):
@@ -693,7 +698,7 @@ def test_12_engines(work, kernel, tiny):
     assert policy.loc["ode", "n_cells"] == 4
     events = pd.read_parquet(paths["events"])
     assert len(events) == 3 * 2 and set(events["run"]) == {"mujoco", "ode"}  # three conditions, two engines
-    assert "**Traces skipped**" not in out.read_text()
+    assert "**Traces skipped**" not in outputs(out)
     mtime = (work["data"] / f"engines_policy_trials_{PROFILE}.parquet").stat().st_mtime
     pipeline.engines(PROFILE, data(work, "engines_summary.parquet"), workers=1, data=str(work["data"]), **paths)
     assert (work["data"] / f"engines_policy_trials_{PROFILE}.parquet").stat().st_mtime == mtime  # read back

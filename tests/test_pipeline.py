@@ -366,9 +366,9 @@ def test_the_workflow_reruns_what_an_edit_touches(repo_copy):
     plots.write_text(original + "\n# touched\n")
     jobs = _dry_run(root, env)
     notebooks = {f"notebook_{nb}" for nb, _, _ in pipeline.NOTEBOOKS}
-    assert notebooks <= set(jobs)
-    # the notebooks' tables feed the report's tables; nothing trains or sweeps
-    assert set(jobs) - notebooks <= {"all", "summary", "fidelity", "timings", "index"}, jobs
+    # the 10 notebooks that draw with plots.py (07 draws no figure) and the report pages built from
+    # them; no table step, no training, no sweep
+    assert set(jobs) == (notebooks - {"notebook_07_summary"}) | {"all", "timings", "summary", "index"}, jobs
     assert "Params have changed since last execution" in jobs["notebook_06_policy_region"]
     plots.write_text(original)
 
@@ -377,7 +377,15 @@ def test_the_workflow_reruns_what_an_edit_touches(repo_copy):
     jobs = _dry_run(root, env)
     for rule in ("train", "baselines", "sweep_scripted", "clip"):
         assert "Params have changed since last execution" in jobs[rule], (rule, jobs.get(rule))
-    assert {"sweep_learned", "seed_trends", "notebook_07_summary", "summary"} <= set(jobs)
+    assert {
+        "sweep_learned",
+        "seed_trends",
+        "claims",
+        "ablation",
+        "robustness",
+        "notebook_07_summary",
+        "summary",
+    } <= set(jobs)
 
 
 def test_the_committed_engine_tables_are_the_engines_steps_policy():

@@ -289,6 +289,13 @@ def chosen_policy(chosen: str | os.PathLike[str]) -> Path:
     return Path(_read_json(chosen)["policy"])
 
 
+def chosen_spec(chosen: str | os.PathLike[str]) -> str:
+    """The chosen policy as a :func:`invland_lib.learn.policies.make_policy` spec: its file's absolute
+    path, or the record's spec as written when it names no file (``scripted``, ``pretrained:...``)."""
+    path = chosen_policy(chosen)
+    return str(path.resolve()) if path.is_file() else str(path)
+
+
 #: The profile whose chosen policies the repository ships (invland_lib.learn.pretrained).
 SHIPPING_PROFILE = "paper"
 
@@ -547,7 +554,7 @@ def policy_region(profile: str, chosen: str, region: str, trajectories: str) -> 
     from invland_lib.learn.policies import make_policy, policy_sha256
 
     spec = POLICY_REGION
-    policy = str(chosen_policy(chosen).resolve())
+    policy = chosen_spec(chosen)
     pol = make_policy(policy)  # deterministic: the mean action tanh(mu), as the firmware runs it
     env = InvertedLandingEnv(domain_randomization=False)
     frames = []
@@ -726,8 +733,7 @@ def ablation(
     ab = load_profile(profile)["ablation"]
     v_values, phi_values = grid(ab)
     trials, seed = int(ab["trials"]), int(ab["seed"])
-    policies = {"paper-trained": str(chosen_policy(chosen).resolve())}
-    policies["authors-trained"] = str(chosen_policy(chosen_authors).resolve())
+    policies = {"paper-trained": chosen_spec(chosen), "authors-trained": chosen_spec(chosen_authors)}
     parts = [
         A.run_ablation(make_policy(p), (v_values, phi_values), trials=trials, seed=seed, workers=workers).assign(
             policy=label
