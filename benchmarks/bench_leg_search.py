@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from invland_lib.analysis.leg_search import load_search, run_leg_search
+from invland_lib.experiments.leg_search import load_search, run_leg_search
 from invland_lib.provenance import provenance, write_parquet_atomic
 
 REPO = Path(__file__).resolve().parent.parent

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from invland_lib.analysis.evaluation import PAPER_PHI_GRID, PAPER_V_GRID, landing_rates, summarize_rates, sweep
+from invland_lib.eval.sweep import PAPER_PHI_GRID, PAPER_V_GRID, landing_rates, summarize_rates, sweep
 from invland_lib.learn.policies import SACPolicy
 from invland_lib.learn.training import episodes_to_reach, load_config, read_log, train
 from invland_lib.provenance import provenance, write_parquet_atomic

@@ -2,7 +2,7 @@
 
 1. ``make setup``: its wall time, which the Makefile writes to ``.venv/.setup_seconds`` when it
    builds the venv, and the venv's size on disk;
-2. ``make demo`` (:func:`invland_lib.analysis.demo.run_demo`, into a temporary folder): the quick
+2. ``make demo`` (:func:`invland_lib.pipeline.demo.run_demo`, into a temporary folder): the quick
    grid swept with the shipped policy, the map and the GIF;
 3. ``make test`` (the fast tier, ``pytest -m "not slow"``) in a subprocess; ``--no-tests`` skips it.
 
@@ -22,7 +22,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from invland_lib.analysis.demo import run_demo
+from invland_lib.pipeline.demo import run_demo
 from invland_lib.provenance import provenance, write_parquet_atomic
 
 REPO = Path(__file__).resolve().parent.parent

@@ -36,8 +36,8 @@ import numpy as np
 import pandas as pd
 
 import invland_lib.sim.engines.mujoco_engine as engine_module
-from invland_lib.analysis.evaluation import run_episode
 from invland_lib.envs.landing_env import InvertedLandingEnv
+from invland_lib.eval.sweep import run_episode
 from invland_lib.learn.policies import ScriptedPolicy
 from invland_lib.provenance import provenance, write_parquet_atomic
 from invland_lib.sim.params import RobotParams

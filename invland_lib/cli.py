@@ -107,7 +107,7 @@ def _note(text: str) -> None:
 
 # ---------------------------------------------------------------------------------------- fly
 def _cmd_fly(args: argparse.Namespace) -> int:
-    from invland_lib.analysis.evaluation import explain_landing
+    from invland_lib.eval.sweep import explain_landing
 
     render = Path(args.render) if args.render else None
     if render is not None and render.suffix.lower() not in (".gif", ".mp4"):
@@ -177,7 +177,7 @@ def _fly_scripted_sim(args: argparse.Namespace, render: Path | None) -> tuple[di
 
 def _fly_policy(args: argparse.Namespace, render: Path | None) -> tuple[dict[str, Any], str]:
     """One approach flown by a policy in the environment, as one trial of a sweep flies it."""
-    from invland_lib.analysis.evaluation import fly_policy, render_flight
+    from invland_lib.eval.sweep import fly_policy, render_flight
     from invland_lib.learn.policies import ScriptedPolicy, make_policy
     from invland_lib.learn.pretrained import trained_preset
 
@@ -265,8 +265,8 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
 # --------------------------------------------------------------------------------------- demo
 def _cmd_demo(args: argparse.Namespace) -> int:
-    from invland_lib.analysis.demo import run_demo
     from invland_lib.learn.pretrained import trained_preset
+    from invland_lib.pipeline.demo import run_demo
 
     preset = args.preset or trained_preset(args.policy) or DEFAULT_PRESET
     res = run_demo(args.out, args.policy, preset, workers=args.workers, clip=not args.no_clip)
@@ -288,8 +288,8 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 def _cmd_sweep(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from invland_lib.analysis.evaluation import summarize_rates, sweep_tables
     from invland_lib.envs.presets import sweep_preset
+    from invland_lib.eval.sweep import summarize_rates, sweep_tables
 
     for name in ("v", "phi"):
         lo, hi = getattr(args, f"{name}_min"), getattr(args, f"{name}_max")
@@ -336,7 +336,7 @@ def _cmd_export(args: argparse.Namespace) -> int:
 
 # -------------------------------------------------------------------------------------- study
 def _cmd_study(args: argparse.Namespace) -> int:
-    from invland_lib.analysis.study import load_study, plan, run_study
+    from invland_lib.experiments.study import load_study, plan, run_study
 
     if _is_search(args.study):
         return _cmd_search(args)
@@ -366,10 +366,10 @@ def _cmd_study(args: argparse.Namespace) -> int:
 
 
 def _is_search(path: str) -> bool:
-    """Whether a study YAML is a search (a ``search`` section: :mod:`invland_lib.analysis.leg_search`)."""
+    """Whether a study YAML is a search (a ``search`` section: :mod:`invland_lib.experiments.leg_search`)."""
     import yaml
 
-    from invland_lib.analysis.leg_search import is_search_study
+    from invland_lib.experiments.leg_search import is_search_study
 
     p = Path(path)
     try:
@@ -379,7 +379,7 @@ def _is_search(path: str) -> bool:
 
 
 def _cmd_search(args: argparse.Namespace) -> int:
-    from invland_lib.analysis.leg_search import load_search, run_leg_search
+    from invland_lib.experiments.leg_search import load_search, run_leg_search
 
     search = load_search(args.study)
     out = Path(args.out or search.out or Path("runs") / "studies" / search.name)

@@ -7,7 +7,7 @@ installs all of them, from requirements.lock):
 * ``studies``: Ray (``invland study``), evotorch (the PGPE baseline) and cma;
 * ``export``: onnx and onnxruntime (``invland export``'s ONNX file and its check);
 * ``tensorboard``: TensorBoard event files (``invland train --tensorboard``);
-* ``calibrate``: Optuna (the search of MuJoCo's contact settings, :mod:`invland_lib.analysis.calibration`).
+* ``calibrate``: Optuna (the search of MuJoCo's contact settings, :mod:`invland_lib.experiments.calibration`).
 
 Those packages are imported only where they are used, through :func:`require`, so that
 ``import invland_lib`` and the environment work without them (tests/test_cli.py blocks their

@@ -53,8 +53,10 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("sim",),
     ("envs",),
     ("learn",),
-    ("analysis",),
-    ("hardware",),
+    ("eval", "hardware"),
+    ("experiments",),
+    ("report",),
+    ("pipeline",),
     ("cli",),
 )
 
@@ -178,7 +180,7 @@ def _files_digest(
 
 # ------------------------------------------------------------------------------ per-module digests
 def _module_file(name: str, pkg: Path) -> Path | None:
-    """The file of library module ``name`` (``invland_lib.analysis.plots``) under ``pkg``, if any."""
+    """The file of library module ``name`` (``invland_lib.report.figures``) under ``pkg``, if any."""
     parts = name.split(".")
     if parts[0] != pkg.name:
         return None
@@ -279,7 +281,7 @@ def module_digest(
 ) -> str:
     """A 16-hex-digit digest of the files :func:`module_files` lists for ``modules`` (and of
     ``extra`` files): a workflow step keyed on it reruns when the code it imports changes, and
-    not when another module does (an edit to ``analysis/plots.py`` leaves the training and sweep
+    not when another module does (an edit to ``report/figures.py`` leaves the training and sweep
     steps' digests as they were)."""
     pkg = Path(root) if root is not None else _PACKAGE
     return _files_digest(module_files(modules, pkg), pkg, extra)

@@ -2,7 +2,7 @@
 
 Each layer owns its models (the environment's options in :mod:`invland_lib.envs.options`, the train
 config in :mod:`invland_lib.learn.training`, the pipeline profile, the study spec and the notebooks'
-parameters in :mod:`invland_lib.analysis`); this module gives them one behaviour:
+parameters in :mod:`invland_lib.pipeline`); this module gives them one behaviour:
 
 * an unknown key fails with the nearest known one (``unknown option 'tau_gate'; did you mean
   'tau_gate_s'?``), at any depth;

@@ -1,7 +1,7 @@
 """Calibrate MuJoCo's contact settings against the ODE engine (issue 22 item 4, docs/reference.md §11.4).
 
 Flies ODE's scripted landings on the calibration set once (``data/engines_calibration_ode.parquet``,
-read back on a rerun), runs the Optuna search (:func:`invland_lib.analysis.calibration.calibrate_contact`:
+read back on a rerun), runs the Optuna search (:func:`invland_lib.experiments.calibration.calibrate_contact`:
 the objective is per-landing agreement with ODE, never a landing-map trend), writes its trials to
 ``data/engines_calibration_search.parquet`` and the chosen setting, as ``"ode_calibrated"``, with its
 provenance to ``invland_lib/sim/contacts.yaml``. Then flies the held-out cells
@@ -17,7 +17,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from invland_lib.analysis import calibration as C
+from invland_lib.experiments import calibration as C
 
 DATA = Path(__file__).resolve().parent.parent / "data"
 

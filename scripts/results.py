@@ -96,7 +96,7 @@ def cells_at_least_as_good(learned: pd.DataFrame, scripted: pd.DataFrame) -> flo
 
 def build_summary(data: Path, profile: str) -> dict[str, float]:
     """The summary figures of one profile's run, from its tables in ``data`` (key -> value)."""
-    from invland_lib.analysis.evaluation import all_or_nothing_share, summarize_rates
+    from invland_lib.eval.sweep import all_or_nothing_share, summarize_rates
     from invland_lib.learn.training import episodes_to_reach
 
     data = Path(data)
@@ -176,7 +176,7 @@ def build_summary(data: Path, profile: str) -> dict[str, float]:
         out["twin.sim_four_leg_rate"] = float(twin["sim_four_leg_rate"].mean())
         out["twin.correlation"] = float(twin["twin_four_leg_rate"].corr(twin["sim_four_leg_rate"]))
         out["twin.body_contact_share_of_failures"] = float(fail["body_contact"].mean()) if len(fail) else math.nan
-    # The twin's latency sweep (notebook 04, invland_lib.hardware.twin.latency_table), one entry per latency.
+    # The twin's latency sweep (notebook 04, invland_lib.experiments.twin.latency_table), one entry per latency.
     sweep_path = data / f"twin_latency_{profile}.parquet"
     if sweep_path.is_file():
         sweep = pd.read_parquet(sweep_path).sort_values("latency_ms").reset_index(drop=True)
@@ -188,7 +188,7 @@ def build_summary(data: Path, profile: str) -> dict[str, float]:
     # The robustness study's pooled DR-minus-no-DR effects (notebook 08, robustness.dr_effects).
     robust_path = data / f"robustness_effects_{profile}.parquet"
     if robust_path.is_file():
-        from invland_lib.analysis.robustness import EFFECT_NUMBERS
+        from invland_lib.experiments.robustness import EFFECT_NUMBERS
 
         effects = pd.read_parquet(robust_path)
         for r in effects[effects["parameter"] == "pooled"].itertuples():
@@ -297,7 +297,7 @@ def _range(values: list[float], digits: int = 3) -> str:
 
 
 def _list(items: list[str]) -> str:
-    from invland_lib.analysis.fidelity import join_and
+    from invland_lib.report.fidelity import join_and
 
     return join_and(items)
 
@@ -389,7 +389,7 @@ def _seeds(s: Mapping[str, float]) -> str:
 
 def _landing(s: Mapping[str, float]) -> str:
     """The landing-rate map: the ranges over every trained seed first, then the chosen seed's map."""
-    from invland_lib.analysis.claims import CHOSEN_SEED_RULE
+    from invland_lib.report.claims import CHOSEN_SEED_RULE
 
     dr = "on" if s.get("map.domain_randomization", 1.0) else "off"
     text = (
@@ -440,7 +440,7 @@ def _verdict_counts(claims: pd.DataFrame) -> list[str]:
 
 def _sources(claims: pd.DataFrame) -> str:
     """ "sources: 7 paper text, 2 paper figure, 7 authors' data"."""
-    from invland_lib.analysis.claims import SOURCE_KINDS
+    from invland_lib.report.claims import SOURCE_KINDS
 
     kinds = claims["source_kind"].value_counts()
     return "sources: " + ", ".join(f"{int(kinds.get(k, 0))} {k}" for k in SOURCE_KINDS)
@@ -453,7 +453,7 @@ CONCLUSIONS = ("velocity_dominant", "low_angles_robust")
 def _claims(claims: pd.DataFrame, profile: str, others: Mapping[str, pd.DataFrame] | None = None) -> str:
     """The claims: their sources, then their verdicts over training seeds, then the chosen seed's;
     the paper's two conclusions under each preset (``others``: preset -> its claims table)."""
-    from invland_lib.analysis.claims import CHOSEN_SEED_RULE, SWEEP_CLAIMS, seed_headline, tensions
+    from invland_lib.report.claims import CHOSEN_SEED_RULE, SWEEP_CLAIMS, seed_headline, tensions
 
     parts = _verdict_counts(claims)
     failing = claims.loc[claims["verdict"] == "does not hold", "id"].tolist()
@@ -499,7 +499,7 @@ def _transfer(s: Mapping[str, float]) -> str:
         return "- **Transfer**: not measured in this run (notebook 04 flies the hardware twin when given a policy)."
     per = s["twin.n_trials"] / max(s["twin.n_conditions"], 1)
     text = (
-        f"- **Transfer** (a simulated hardware twin, `invland_lib.hardware.twin`, not real flights: the policy flown "
+        f"- **Transfer** (a simulated hardware twin, `experiments.twin`, not real flights: the policy flown "
         f"once per trial, with no further training, on a perturbed copy of the simulator, {per:.0f} trials at each of "
         f"{s['twin.n_conditions']:.0f} feasible conditions): {_pct(s['twin.four_leg_rate'])} four-leg landings "
         f"against {_pct(s['twin.sim_four_leg_rate'])} in simulation at the same conditions (per-condition "
@@ -531,7 +531,7 @@ def _transfer(s: Mapping[str, float]) -> str:
 
 
 def _robustness(s: Mapping[str, float]) -> str:
-    from invland_lib.analysis.robustness import EFFECT_NUMBERS, describe_effect, dr_verdict
+    from invland_lib.experiments.robustness import EFFECT_NUMBERS, describe_effect, dr_verdict
 
     if "robust.noise.effect" not in s:
         if "robust.noise.dr_minus_no_dr" in s:  # a summary from before the no-DR arm had every seed
@@ -872,7 +872,7 @@ def render_claims(data: Path, profile: str) -> str:
     """README's claims block: a few sentences of what was measured, then one row per claim of
     ``data/claims_<profile>.parquet`` (claim, its source's kind, the paper's value, the chosen seed's,
     its verdict and, for the claims a landing sweep decides, how many training seeds it holds for)."""
-    from invland_lib.analysis.claims import CHOSEN_SEED_RULE
+    from invland_lib.report.claims import CHOSEN_SEED_RULE
 
     data = Path(data)
     s, prov, claims = _summary_and_claims(data, profile)

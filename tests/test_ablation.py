@@ -1,4 +1,4 @@
-"""The fidelity ablation (invland_lib.analysis.ablation): factors from the presets, the variant
+"""The fidelity ablation (invland_lib.experiments.ablation): factors from the presets, the variant
 design, the trend table and the effects, and the reach limit."""
 
 from __future__ import annotations
@@ -10,9 +10,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from invland_lib.analysis import ablation as A
-from invland_lib.analysis.robustness import wilson_interval
 from invland_lib.envs.presets import DEFAULTS, PRESETS, SWEEP_PRESETS
+from invland_lib.eval.stats import wilson_interval
+from invland_lib.experiments import ablation as A
 from invland_lib.learn.policies import ScriptedPolicy
 
 

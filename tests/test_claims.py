@@ -1,4 +1,4 @@
-"""The claim judges of invland_lib.analysis.claims, at the edges of their bands (docs/reference.md §8)."""
+"""The claim judges of invland_lib.report.claims, at the edges of their bands (docs/reference.md §8)."""
 
 from __future__ import annotations
 
@@ -9,9 +9,9 @@ import math
 import pandas as pd
 import pytest
 
-from invland_lib.analysis import claims as claims_mod
-from invland_lib.analysis.claims import CLAIMS, VERDICTS, Band, claims, load_measured, ratio_choice_verdicts
 from invland_lib.facts import PUBLISHED
+from invland_lib.report import claims as claims_mod
+from invland_lib.report.claims import CLAIMS, VERDICTS, Band, claims, load_measured, ratio_choice_verdicts
 
 IDS = [c.id for c in CLAIMS]
 
@@ -392,7 +392,7 @@ def _sweep(rates: list[float], two_leg_failures: bool = True):
     the failures two-leg landings or body contacts."""
     from synthetic import sweep_trials
 
-    from invland_lib.analysis.evaluation import landing_rates
+    from invland_lib.eval.sweep import landing_rates
 
     four = [round(4 * r) for r in rates]
     two = [4 - n if two_leg_failures else 0 for n in four]
@@ -401,7 +401,7 @@ def _sweep(rates: list[float], two_leg_failures: bool = True):
 
 
 def test_seed_verdicts_judge_each_seeds_sweep():
-    from invland_lib.analysis.claims import SWEEP_CLAIMS, over_seeds, seed_verdicts
+    from invland_lib.report.claims import SWEEP_CLAIMS, over_seeds, seed_verdicts
 
     good = _sweep([0.75, 0.25, 1.0, 0.75])  # mean 0.6875, slow and steep 0.25, phi = 60 the weakest
     bad = _sweep([0.0, 1.0, 1.0, 1.0], two_leg_failures=False)  # phi = 30 weakest; failures body contacts
@@ -414,7 +414,7 @@ def test_seed_verdicts_judge_each_seeds_sweep():
     assert by[("phi30", 0)] == "does not hold" and by[("phi30", 3)] == "holds"
     assert by[("two_leg_failures", 0)] == "holds" and by[("two_leg_failures", 3)] == "does not hold"
     # The chosen seed's verdicts are those of the claims table of its own sweep.
-    from invland_lib.analysis.tables import sweep_measures
+    from invland_lib.report.summary import sweep_measures
 
     table = claims(sweep_measures(*good)).set_index("id")["verdict"]
     assert all(by[(i, 0)] == table[i] for i in SWEEP_CLAIMS)
@@ -431,7 +431,7 @@ def test_seed_verdicts_judge_each_seeds_sweep():
 
 
 def test_with_over_seeds_fills_the_sweep_claims_only():
-    from invland_lib.analysis.claims import SWEEP_CLAIMS, seed_verdicts, with_over_seeds
+    from invland_lib.report.claims import SWEEP_CLAIMS, seed_verdicts, with_over_seeds
 
     table = claims({"rate_mean": 0.65})
     v = seed_verdicts([(0, True, *_sweep([0.75, 0.25, 0.75, 1.0]))])
@@ -447,7 +447,7 @@ def test_with_over_seeds_fills_the_sweep_claims_only():
 
 
 def test_seed_headline_counts_claims_holding_for_every_seed_some_and_none():
-    from invland_lib.analysis.claims import seed_headline, seed_verdicts, with_over_seeds
+    from invland_lib.report.claims import seed_headline, seed_verdicts, with_over_seeds
 
     v = seed_verdicts([(0, True, *_sweep([0.75, 0.25, 1.0, 0.75])), (1, False, *_sweep([0.0, 1.0, 1.0, 1.0]))])
     table = with_over_seeds(claims({}), v)
@@ -462,7 +462,7 @@ def test_seed_headline_counts_claims_holding_for_every_seed_some_and_none():
 
 # ------------------------------------------------------------------------------ sources
 def test_every_claim_has_a_source_with_its_reference_entry():
-    from invland_lib.analysis.claims import SOURCE_KINDS, Source
+    from invland_lib.report.claims import SOURCE_KINDS, Source
 
     table = claims({}).set_index("id")
     assert set(table["source_kind"]) == set(SOURCE_KINDS)
@@ -480,7 +480,7 @@ def test_every_claim_has_a_source_with_its_reference_entry():
 
 
 def test_tensions_pair_the_authors_data_readings_with_the_text():
-    from invland_lib.analysis.claims import describe_tensions, tensions
+    from invland_lib.report.claims import describe_tensions, tensions
 
     table = claims({"weakest_phi": 30.0, "low_minus_steep_at_low_v": 0.2, "slow_shallow_mean": 0.5})
     pairs = {(t["claim"], t["against"]): (t["claim_verdict"], t["against_verdict"]) for t in tensions(table)}
@@ -522,7 +522,8 @@ def _grid(rate_of):
 
 
 def test_conclusion_measures_on_the_paper_grid():
-    from invland_lib.analysis.tables import conclusion_measures, spearman
+    from invland_lib.eval.stats import spearman
+    from invland_lib.report.summary import conclusion_measures
 
     # rate rises with V only: rank correlation 1 with V (over distinct ranks), none with phi
     m = conclusion_measures(_grid(lambda v, phi: (v - 1.5) / 2))
@@ -540,12 +541,12 @@ def test_conclusion_measures_on_the_paper_grid():
 
 
 def test_trigger_measures_from_rates_equal_those_from_trials():
-    from invland_lib.analysis.tables import cell_trigger_measures, sweep_measures
+    from invland_lib.report.summary import cell_trigger_measures, sweep_measures
 
     rates, trials = _sweep([0.75, 0.25, 1.0, 0.5], two_leg_failures=False)
     trials.loc[trials.index % 3 == 0, "two_leg"] = ~trials.loc[trials.index % 3 == 0, "four_leg"]
     trials.loc[trials.index % 4 == 1, ["triggered", "tau_trg_s", "my_nmm"]] = [False, math.nan, math.nan]
-    from invland_lib.analysis.evaluation import landing_rates
+    from invland_lib.eval.sweep import landing_rates
 
     rates = landing_rates(trials)
     by_trials, by_rates = sweep_measures(rates, trials), cell_trigger_measures(rates)
@@ -555,8 +556,8 @@ def test_trigger_measures_from_rates_equal_those_from_trials():
 
 
 def test_seed_cells_and_their_verdicts():
-    from invland_lib.analysis.claims import seed_verdicts, seed_verdicts_of_cells
-    from invland_lib.analysis.tables import seed_cells
+    from invland_lib.report.claims import seed_verdicts, seed_verdicts_of_cells
+    from invland_lib.report.summary import seed_cells
 
     a, b = _sweep([0.75, 0.25, 1.0, 0.75]), _sweep([0.0, 1.0, 1.0, 1.0])
     cells = seed_cells([("paper", 0, True, a[0]), ("paper", 1, False, b[0]), ("authors_gazebo", 0, True, b[0])])
@@ -574,7 +575,7 @@ def test_seed_cells_and_their_verdicts():
 
 
 def test_seed_headline_counts_the_sweep_claims_not_yet_judged_over_seeds():
-    from invland_lib.analysis.claims import SWEEP_CLAIMS, seed_headline
+    from invland_lib.report.claims import SWEEP_CLAIMS, seed_headline
 
     table = claims({}).assign(seeds_n=0, seeds_holds=0)
     table.loc[table["id"].isin(["rate_mean", "fast"]), ["seeds_n", "seeds_holds"]] = [5, 5]

@@ -16,9 +16,9 @@ import pytest
 import yaml
 
 from invland_lib import __version__
-from invland_lib.analysis.evaluation import explain_landing, fly_policy, replay_launch
 from invland_lib.cli import MY_MAX_NMM, build_parser, main
 from invland_lib.envs.landing_env import V_LIMITS_MPS, InvertedLandingEnv
+from invland_lib.eval.sweep import explain_landing, fly_policy, replay_launch
 from invland_lib.learn.policies import SACPolicy, ScriptedPolicy
 from invland_lib.learn.training import ConfigError, TrainConfig, load_config, make_env
 from invland_lib.sim.params import MotorParams

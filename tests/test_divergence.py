@@ -6,8 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from invland_lib.analysis.evaluation import landing_rates, sweep
 from invland_lib.envs.landing_env import InvertedLandingEnv
+from invland_lib.eval.sweep import landing_rates, sweep
 from invland_lib.learn.policies import ScriptedPolicy
 from invland_lib.sim.params import RobotParams
 from invland_lib.sim.simulator import LandingSim, fly_scripted

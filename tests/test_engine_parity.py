@@ -12,9 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
-from invland_lib.analysis.evaluation import run_episode
 from invland_lib.envs.landing_env import InvertedLandingEnv
 from invland_lib.envs.presets import inferred_option, preset_kwargs
+from invland_lib.eval.sweep import run_episode
 from invland_lib.learn.policies import RandomPolicy, ScriptedPolicy
 from invland_lib.sim.simulator import fly_scripted
 

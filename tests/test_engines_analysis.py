@@ -1,4 +1,4 @@
-"""The cross-engine comparison's library (invland_lib.analysis.engines, .calibration; docs/reference.md
+"""The cross-engine comparison's library (invland_lib.experiments.engines, .calibration; docs/reference.md
 §11.4-§11.5), pinned with numbers on small synthetic tables and a few real landings."""
 
 import math
@@ -7,8 +7,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from invland_lib.analysis import engines as E
-from invland_lib.analysis.evaluation import third_pad_after_impact_s
+from invland_lib.eval.sweep import third_pad_after_impact_s
+from invland_lib.experiments import engines as E
 from invland_lib.learn.policies import DrawnScriptedPolicy
 from invland_lib.sim.contacts import mujoco_contact, named_contacts, write_named_contact
 from invland_lib.sim.model import build_model
@@ -203,7 +203,7 @@ def test_runs_table_reads_back_and_flies_only_missing_runs(tmp_path):
 # ------------------------------------------------------------------------------ calibration
 def test_search_space_holds_the_default_and_the_ceiling_run_is_a_nanometre_off():
     optuna = pytest.importorskip("optuna")
-    from invland_lib.analysis import calibration as C
+    from invland_lib.experiments import calibration as C
 
     assert C.suggest_contact(optuna.trial.FixedTrial(C.default_trial_params())) == MujocoContact()
     runs = C.heldout_runs(contact={"impratio": 2.0})
@@ -213,7 +213,7 @@ def test_search_space_holds_the_default_and_the_ceiling_run_is_a_nanometre_off()
 
 
 def test_heldout_summary_and_the_bar():
-    from invland_lib.analysis import calibration as C
+    from invland_lib.experiments import calibration as C
 
     ref = _trials("ode", ["4", "4", "2", "0", "4", "4", "4", "2"])
     close = _trials("near", ["4", "4", "2", "2", "4", "4", "4", "2"])  # same four-leg rates, one class differs
@@ -226,7 +226,7 @@ def test_heldout_summary_and_the_bar():
 
 def test_a_tiny_search_runs_and_counts_agreement(tmp_path):
     pytest.importorskip("optuna")
-    from invland_lib.analysis import calibration as C
+    from invland_lib.experiments import calibration as C
 
     reference = E.runs_table(
         "scripted_drawn",
@@ -311,7 +311,7 @@ def test_describe_engines_says_under_which_runs_the_papers_finding_appears():
 
 
 def test_the_report_has_an_engines_section_from_the_summary(tmp_path):
-    from invland_lib.analysis.report import render_index
+    from invland_lib.report.index import render_index
 
     page = render_index(tmp_path, [], None, None, engines_df=_engines_summary())
     assert "<h2>Physics engines: MuJoCo against ODE</h2>" in page

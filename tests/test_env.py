@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 import invland_lib  # noqa: F401  (registers the environment)
-from invland_lib.analysis.evaluation import run_episode
 from invland_lib.envs.landing_env import TRIGGER_THRESHOLD, InvertedLandingEnv, my_from_action
 from invland_lib.envs.options import EnvOptions
 from invland_lib.envs.presets import inferred_option
+from invland_lib.eval.sweep import run_episode
 from invland_lib.learn.policies import ScriptedPolicy
 
 

@@ -6,14 +6,14 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from invland_lib.analysis.efficiency import (
+from invland_lib.envs.presets import preset_kwargs
+from invland_lib.experiments.efficiency import (
     GRIDS,
     efficiency_table,
     grid_mean_four_leg,
     per_condition_rollouts,
     sac_episodes_to_reach,
 )
-from invland_lib.envs.presets import preset_kwargs
 from invland_lib.learn.percondition import ephe, pgpe, problem, run_condition
 from invland_lib.learn.percondition.ephe import ephe_update, run_ephe, sample_truncated_normal
 from invland_lib.learn.percondition.pgpe import PGPESettings, run_pgpe
@@ -298,7 +298,7 @@ def test_efficiency_input_errors():
 
 
 def test_efficiency_tables_and_sentence():
-    from invland_lib.analysis.efficiency import CLAIM_GRID, efficiency_sentence, efficiency_tables
+    from invland_lib.experiments.efficiency import CLAIM_GRID, efficiency_sentence, efficiency_tables
 
     results = _results()
     ep = np.arange(1, 2001)
@@ -321,7 +321,7 @@ def test_efficiency_tables_and_sentence():
 
 
 def test_capped_share_counts_the_runs_stopped_at_the_episode_cap():
-    from invland_lib.analysis.efficiency import capped_share
+    from invland_lib.experiments.efficiency import capped_share
 
     runs = _results().assign(converged=[True, False])
     assert capped_share(runs) == 0.5
@@ -332,7 +332,7 @@ def test_capped_share_counts_the_runs_stopped_at_the_episode_cap():
 def test_ratio_choices_give_the_2x2_and_its_direction():
     """runs per cell (1 or 3) x SAC's count (its own 1400 episodes or the paper's 3000): per-condition
     72 rollouts per run over 357 cells, so 1400 / (72 x 357) = 5.4 %, ... 3000 / (72 x 357) = 11.7 %."""
-    from invland_lib.analysis.efficiency import (
+    from invland_lib.experiments.efficiency import (
         RATIO_CHOICE_COLUMNS,
         describe_ratio_choices,
         direction_of,
@@ -368,7 +368,7 @@ def test_ratio_choices_give_the_2x2_and_its_direction():
 
 
 def test_per_condition_grid_matches_the_study_seeding_and_reads_back_from_a_study():
-    from invland_lib.analysis.efficiency import (
+    from invland_lib.experiments.efficiency import (
         RESULT_COLUMNS,
         condition_seed,
         per_condition_from_study,

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from invland_lib.analysis.evaluation import landing_rates, plan_sweep, run_episode, run_sweeps, summarize_rates, sweep
 from invland_lib.envs.landing_env import InvertedLandingEnv
+from invland_lib.eval.sweep import landing_rates, plan_sweep, run_episode, run_sweeps, summarize_rates, sweep
 from invland_lib.learn.policies import RandomPolicy, SACPolicy, ScriptedPolicy, make_policy
 
 

@@ -10,10 +10,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from invland_lib.analysis.evaluation import sweep, sweep_tables
 from invland_lib.cli import main
 from invland_lib.envs.factory import ENV_ENTRY_POINT, entry_point, env_class
 from invland_lib.envs.landing_env import InvertedLandingEnv
+from invland_lib.eval.sweep import sweep, sweep_tables
 from invland_lib.learn.policies import ScriptedPolicy
 from invland_lib.learn.training import ALGOS, ConfigError, TrainConfig, load_config, make_env, read_log, train
 from invland_lib.provenance import read_parquet_provenance

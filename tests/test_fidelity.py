@@ -13,19 +13,6 @@ import pandas as pd
 import pytest
 
 import invland_lib  # noqa: F401  (registers the env)
-from invland_lib.analysis.evaluation import apply_policy_mode, landing_rates, run_episode, sweep, sweep_tables
-from invland_lib.analysis.fidelity import (
-    APPROACH_COLUMNS,
-    TARGETS,
-    approach_by_phi,
-    approach_offsets,
-    describe_approach,
-    fidelity_table,
-    run_summary,
-)
-from invland_lib.analysis.fidelity import PRESET as PRESET_NAME
-from invland_lib.analysis.profiles import load_profile
-from invland_lib.analysis.report import FIDELITY_COLUMNS
 from invland_lib.envs.landing_env import InvertedLandingEnv
 from invland_lib.envs.presets import (
     DEFAULTS,
@@ -38,9 +25,15 @@ from invland_lib.envs.presets import (
     resolved_options,
     sweep_preset,
 )
+from invland_lib.eval.sweep import apply_policy_mode, landing_rates, run_episode, sweep, sweep_tables
+from invland_lib.experiments.approach import APPROACH_COLUMNS, approach_by_phi, approach_offsets
 from invland_lib.learn.policies import ScriptedPolicy
 from invland_lib.learn.training import ConfigError, load_config, make_env
+from invland_lib.pipeline.profiles import load_profile
 from invland_lib.provenance import read_parquet_provenance, sha256_file
+from invland_lib.report.fidelity import PRESET as PRESET_NAME
+from invland_lib.report.fidelity import TARGETS, describe_approach, fidelity_table, run_summary
+from invland_lib.report.index import FIDELITY_COLUMNS
 from invland_lib.sim import simulator as simulator_module
 from invland_lib.sim.model import gear_mass_properties, leg_geometry, swing_hinge_axis, total_mass_properties
 from invland_lib.sim.params import GRAVITY, MASS_PROPERTIES, RobotParams, WorldParams
@@ -208,8 +201,8 @@ def test_approach_figure_draws_vz_and_vx_beside_the_authors():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from invland_lib.analysis.fidelity import approach_figure
     from invland_lib.facts import AUTHORS_APPROACH_OFFSETS_MPS as ref
+    from invland_lib.report.fidelity import approach_figure
 
     table = pd.DataFrame(
         {
@@ -703,7 +696,7 @@ def test_cli_train_with_a_preset_records_the_options(tmp_path):
 
 
 # ------------------------------------------------------------------------------ the fidelity table
-# invland_lib.analysis.fidelity: the paper's Fig. 4a trends under authors_gazebo, met or not, and
+# invland_lib.report.fidelity: the paper's Fig. 4a trends under authors_gazebo, met or not, and
 # the factors of the ablation that push a missed trend away from its target.
 REPO = Path(__file__).resolve().parents[1]
 MET = {"mean_four_leg_rate": 0.65, "median_four_leg_rate": 0.75, "slow_steep_mean": 0.2, "all_or_nothing_share": 0.13}
@@ -767,7 +760,7 @@ def test_fidelity_targets_are_the_published_values_with_their_tolerances():
     assert table.loc["mean_four_leg_rate", "why"] == "Met: 0.65 is in [0.58, 0.72]."
     assert table.loc["all_or_nothing_share", "why"] == "Met: 0.13 is in [0.065, 0.26]."
     # one tolerance for the median: the claims' band
-    from invland_lib.analysis.claims import CLAIMS
+    from invland_lib.report.claims import CLAIMS
 
     rule = {c.id: c.rule for c in CLAIMS}["rate_median"]
     assert "in [0.68, 0.82]" in rule
@@ -907,7 +900,7 @@ def _seed_rates(rates: list[float], tau: float = 0.23) -> pd.DataFrame:
 
 
 def _seed_table():
-    from invland_lib.analysis.fidelity import seed_trends
+    from invland_lib.report.fidelity import seed_trends
 
     return seed_trends(
         [
@@ -921,7 +914,7 @@ def _seed_table():
 
 
 def test_seed_trends_are_each_runs_summary():
-    from invland_lib.analysis.fidelity import SEED_COLUMNS
+    from invland_lib.report.fidelity import SEED_COLUMNS
 
     table = _seed_table()
     assert list(table.columns) == SEED_COLUMNS and len(table) == 4
@@ -939,7 +932,7 @@ def test_seed_trends_are_each_runs_summary():
 
 
 def test_seed_trends_reject_bad_runs():
-    from invland_lib.analysis.fidelity import seed_trends
+    from invland_lib.report.fidelity import seed_trends
 
     rates = _seed_rates([0.5] * 4)
     with pytest.raises(ValueError, match="at least one run"):
@@ -955,7 +948,7 @@ def test_seed_trends_reject_bad_runs():
 
 
 def test_seed_spread_counts_the_seeds_on_target():
-    from invland_lib.analysis.fidelity import seed_spread
+    from invland_lib.report.fidelity import seed_spread
 
     spread = seed_spread(_seed_table()).set_index("trend")
     assert spread["n_seeds"].tolist() == [3, 3, 3, 3]
@@ -973,7 +966,7 @@ def test_seed_spread_counts_the_seeds_on_target():
 
 
 def test_describe_seeds_reads_the_spread():
-    from invland_lib.analysis.fidelity import describe_seeds
+    from invland_lib.report.fidelity import describe_seeds
 
     text = describe_seeds(_seed_table())
     assert text.startswith(
@@ -1004,8 +997,8 @@ def test_landing_rates_give_the_spread_of_the_trigger_over_the_trials_that_lande
     NaN with fewer than two; the phase-only spread is a uniform 10 ms draw's, as §10.3 gives it."""
     from synthetic import sweep_trials
 
-    from invland_lib.analysis.fidelity import PHASE_ONLY_SPREAD_MS
     from invland_lib.facts import PUBLISHED
+    from invland_lib.report.fidelity import PHASE_ONLY_SPREAD_MS
 
     trials = sweep_trials([(1.5, 30.0), (2.0, 30.0)], four=[3, 1], two=[0, 0], n=4)
     trials["tau_trg_s"] = [0.230, 0.233, 0.239, 0.200, 0.240, 0.241, 0.242, 0.243]  # the 4th of cell 1 did not land
@@ -1032,7 +1025,7 @@ def test_fidelity_table_carries_the_spread_over_seeds():
 def test_landing_classes_count_the_same_trials_three_ways():
     """docs/reference.md §9.2: the paper's class needs no body contact, the authors' counts 3 or more
     pads whatever touched, and the prop-strike class fails the authors' landings that struck a prop."""
-    from invland_lib.analysis.fidelity import LANDING_CLASSES, landing_class_trends
+    from invland_lib.report.fidelity import LANDING_CLASSES, landing_class_trends
 
     n = 10
     cells = [(1.5, 60.0), (3.0, 30.0)]
@@ -1060,7 +1053,7 @@ def test_landing_classes_count_the_same_trials_three_ways():
     assert table.loc["authors_no_strike", "prop_strike_share"] == 0.0
     assert table.loc["authors", "targets_met"] == 0  # mean 1, median 1, slow and steep 1, all cells at 1
     with pytest.raises(ValueError, match="landing_class must be one of"):
-        from invland_lib.analysis.fidelity import class_outcomes
+        from invland_lib.report.fidelity import class_outcomes
 
         class_outcomes(pd.DataFrame(rows), "mine")
     with pytest.raises(ValueError, match=r"lacks column\(s\) \['prop_contact'\]"):

@@ -61,8 +61,9 @@ def test_contract_is_kept(tmp_path):
     "inject",
     [
         ("sim/params.py", "import invland_lib.envs.reward"),  # physics must not know the task
-        ("analysis/plots.py", "from invland_lib import cli"),  # analysis must not know the CLI
+        ("report/figures.py", "from invland_lib import cli"),  # the report must not know the CLI
         ("learn/policies.py", "import invland_lib.hardware.export"),  # learning must not know the hardware
+        ("experiments/engines.py", "import invland_lib.report.claims"),  # an experiment must not know its verdict
         (
             "learn/percondition/pgpe.py",
             "from invland_lib.learn.percondition import ephe",

@@ -13,7 +13,7 @@ starter that reaches 0.70 by episode 2000 and 0.89 by 3000. The test uses seed 1
 import numpy as np
 import pytest
 
-from invland_lib.analysis.evaluation import landing_rates, sweep
+from invland_lib.eval.sweep import landing_rates, sweep
 from invland_lib.learn.policies import SACPolicy, ScriptedPolicy
 from invland_lib.learn.training import load_config, read_log, train
 

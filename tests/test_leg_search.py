@@ -1,4 +1,4 @@
-"""Legs by search (invland_lib.analysis.leg_search): the design space's bounds, the study file's
+"""Legs by search (invland_lib.experiments.leg_search): the design space's bounds, the study file's
 checks, the results' forms, and (slow) a tiny search killed mid-way and resumed."""
 
 from __future__ import annotations
@@ -14,8 +14,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from invland_lib.analysis import leg_search
-from invland_lib.analysis.study import StudyError
+from invland_lib.experiments import leg_search
+from invland_lib.experiments.study import StudyError
 from invland_lib.learn.training import env_object
 from invland_lib.sim.params import LEG_DESIGN_BOUNDS, check_leg_design, leg_design
 

@@ -1,5 +1,5 @@
-"""The notebooks' parameter checks (invland_lib.analysis.notebook_params) and the pipeline profiles
-they validate ``profile`` against (invland_lib.analysis.profiles)."""
+"""The notebooks' parameter checks (invland_lib.pipeline.notebook_params) and the pipeline profiles
+they validate ``profile`` against (invland_lib.pipeline.profiles)."""
 
 from __future__ import annotations
 
@@ -9,9 +9,10 @@ import re
 import numpy as np
 import pytest
 
-from invland_lib.analysis.evaluation import PAPER_PHI_GRID, PAPER_V_GRID
-from invland_lib.analysis.fidelity import MIN_TRIALS_PER_CELL
-from invland_lib.analysis.notebook_params import (
+from invland_lib.eval.stats import wilson_interval
+from invland_lib.eval.sweep import PAPER_PHI_GRID, PAPER_V_GRID
+from invland_lib.learn.training import load_config, train_config_names
+from invland_lib.pipeline.notebook_params import (
     boolean,
     check_params,
     existing_dir,
@@ -25,9 +26,8 @@ from invland_lib.analysis.notebook_params import (
     params_model,
     text,
 )
-from invland_lib.analysis.profiles import PROFILES_PATH, load_profile, pipeline_profiles, profile_names
-from invland_lib.analysis.robustness import wilson_interval
-from invland_lib.learn.training import load_config, train_config_names
+from invland_lib.pipeline.profiles import PROFILES_PATH, load_profile, pipeline_profiles, profile_names
+from invland_lib.report.fidelity import MIN_TRIALS_PER_CELL
 
 
 def _fails(spec, value, message: str) -> None:
@@ -162,7 +162,7 @@ def test_check_params_order_missing_names_and_the_first_error_wins():
 
 # ------------------------------------------------------------------------------ pipeline profiles
 def test_pipeline_profiles_are_not_train_configs():
-    assert PROFILES_PATH.name == "profiles.yaml" and PROFILES_PATH.parent.name == "analysis"
+    assert PROFILES_PATH.name == "profiles.yaml" and PROFILES_PATH.parent.name == "pipeline"
     assert profile_names() == ["paper", "quick"]
     assert set(profile_names()) < set(train_config_names())  # same names, different things
     quick, paper = load_profile("quick"), load_profile("paper")

@@ -321,7 +321,7 @@ def test_06_policy_region(nb06, work):
 
 
 def test_07_summary_and_html(nb01, nb03, nb04, nb06, work, kernel):
-    from invland_lib.analysis.fidelity import seed_trends
+    from invland_lib.report.fidelity import seed_trends
 
     # Two seeds under the paper preset: the sweep of notebook 03 (chosen) and one landing every trial.
     rates_p, trials_p = (work["data"] / f"landing_{k}_{PROFILE}.parquet" for k in ("rates", "trials"))
@@ -368,7 +368,7 @@ def test_07_summary_and_html(nb01, nb03, nb04, nb06, work, kernel):
     cells = pd.read_parquet(work["data"] / f"seed_cells_{PROFILE}.parquet")
     assert len(cells) == 2 * 4 and sorted(set(cells["seed"])) == [0, 1] and cells["chosen"].sum() == 4
     # The index page (the workflow's index step, pipeline.index) links the figures and shows the verdicts.
-    from invland_lib.analysis.report import write_index
+    from invland_lib.report.index import write_index
 
     figures = sorted(work["figures"].glob(f"*_{PROFILE}.png"))
     write_index(work["reports"], [("Claims", "07_summary.html", "")], claims, {"profile": PROFILE}, figures)
@@ -461,8 +461,8 @@ def test_11_leg_designs(work, kernel, legs_results):
 def test_09_fidelity(work, kernel, policy_path):
     """Both runs of the ablation on 2 x 2 cells with 2 trials: the scripted policy for run (a), the
     untrained SAC policy (it never triggers) for run (b); a made-up table of trends over seeds."""
-    from invland_lib.analysis.fidelity import seed_trends
     from invland_lib.provenance import provenance, write_parquet_atomic
+    from invland_lib.report.fidelity import seed_trends
 
     cells = pd.DataFrame({"v_mps": [1.5, 1.5, 3.0, 3.0], "phi_deg": [30.0, 60.0] * 2, "n": 20})
     seeds = seed_trends(
@@ -520,7 +520,7 @@ def test_09_fidelity(work, kernel, policy_path):
         trials_authors=str(trials_path),
         **DIRS(work),
     )
-    from invland_lib.analysis.ablation import variant_names
+    from invland_lib.experiments.ablation import variant_names
     from invland_lib.provenance import read_parquet_provenance
 
     for stem in (
@@ -553,7 +553,8 @@ def test_09_fidelity(work, kernel, policy_path):
     assert reach.loc[~never, "reach_limit_tau_s"].between(0.2, 0.35).all()
     assert read_parquet_provenance(work["data"] / f"ablation_{PROFILE}.parquet")["notebook"] == "09_fidelity"
     # The approach at the flip (no policy): the full grid, and the page's paragraph in the notebook.
-    from invland_lib.analysis.fidelity import APPROACH_PHI_DEG, APPROACH_V_MPS, describe_approach
+    from invland_lib.experiments.approach import APPROACH_PHI_DEG, APPROACH_V_MPS
+    from invland_lib.report.fidelity import describe_approach
 
     approach = pd.read_parquet(work["data"] / f"approach_offsets_{PROFILE}.parquet")
     assert len(approach) == len(APPROACH_V_MPS) * len(APPROACH_PHI_DEG) * 5
@@ -561,7 +562,7 @@ def test_09_fidelity(work, kernel, policy_path):
     assert (-approach["vz_offset_mps"]).between(0.21, 0.30).all()
     assert read_parquet_provenance(work["data"] / f"approach_offsets_{PROFILE}.parquet")["kind"] == "approach_offsets"
     assert json.dumps(describe_approach(approach), ensure_ascii=False)[1:-1] in out.read_text()
-    from invland_lib.analysis.fidelity import describe_seeds
+    from invland_lib.report.fidelity import describe_seeds
 
     assert json.dumps(describe_seeds(seeds), ensure_ascii=False)[1:-1] in out.read_text()
     # The landing classes: the slow and steep cell lands 0.5 with prop strikes as failures; no recount.

@@ -241,7 +241,7 @@ def test_a_sweep_runs_on_ode_through_the_usual_path():
     """sweep() and landing_rates() with engine="ode" in env_kwargs, in worker processes: the
     engine is recorded in the env's options, the trials are seeded as in MuJoCo's sweeps (the
     same masses), and none diverges."""
-    from invland_lib.analysis.evaluation import landing_rates, sweep
+    from invland_lib.eval.sweep import landing_rates, sweep
     from invland_lib.learn.policies import ScriptedPolicy
 
     policy = ScriptedPolicy(tau_trigger_s=0.22, my_nmm=7.8)

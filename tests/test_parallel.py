@@ -1,4 +1,4 @@
-"""invland_lib.analysis.parallel.parallel_map: job order, workers, the progress bar's weights."""
+"""invland_lib.eval.parallel.parallel_map: job order, workers, the progress bar's weights."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import os
 import numpy as np
 import pytest
 
-from invland_lib.analysis.parallel import check_workers, parallel_map
+from invland_lib.eval.parallel import check_workers, parallel_map
 
 
 def _draws(job: tuple[int, int]) -> tuple[int, list[float]]:

@@ -1,4 +1,4 @@
-"""`make reproduce`: the steps of invland_lib.analysis.pipeline, the digests that decide what the
+"""`make reproduce`: the steps of invland_lib.pipeline.steps, the digests that decide what the
 Snakemake workflow reruns, and (slow) the whole workflow on a tiny profile in a copy of the
 repository, with what its dry run lists after nothing changed, after a plot edit and after a
 simulator edit.
@@ -18,8 +18,8 @@ import pandas as pd
 import pytest
 import yaml
 
-from invland_lib.analysis import pipeline
-from invland_lib.analysis.profiles import load_profile
+from invland_lib.pipeline import steps as pipeline
+from invland_lib.pipeline.profiles import load_profile
 from invland_lib.provenance import (
     module_digest,
     module_files,
@@ -33,26 +33,26 @@ REPO = Path(__file__).resolve().parents[1]
 
 # ------------------------------------------------------------------------------ digests
 def test_a_module_digest_follows_the_files_its_module_imports_and_no_other(package_copy):
-    evaluation = module_files(["invland_lib.analysis.evaluation"], package_copy)
+    evaluation = module_files(["invland_lib.eval.sweep"], package_copy)
     rel = {p.relative_to(package_copy).as_posix() for p in evaluation}
     # its own file, the packages above it, the simulator stack it imports and the facts' CSV
-    assert {"analysis/evaluation.py", "analysis/__init__.py", "__init__.py", "sim/simulator.py"} <= rel
+    assert {"eval/sweep.py", "eval/__init__.py", "__init__.py", "sim/simulator.py"} <= rel
     assert "facts/paper_trials.csv" in rel
-    assert "analysis/plots.py" not in rel and "analysis/report.py" not in rel
+    assert "report/figures.py" not in rel and "report/index.py" not in rel
     # a module naming a data folder of its own depends on its files
     training = {
         p.relative_to(package_copy).as_posix() for p in module_files(["invland_lib.learn.training"], package_copy)
     }
-    assert "learn/configs/quick.yaml" in training and "analysis/plots.py" not in training
+    assert "learn/configs/quick.yaml" in training and "report/figures.py" not in training
 
-    names = ["invland_lib.analysis.evaluation", "invland_lib.learn.training", "invland_lib.analysis.plots"]
+    names = ["invland_lib.eval.sweep", "invland_lib.learn.training", "invland_lib.report.figures"]
     before = {n: module_digest([n], root=package_copy) for n in names}
     assert all(re.fullmatch(r"[0-9a-f]{16}", d) for d in before.values())
-    plots = package_copy / "analysis" / "plots.py"
+    plots = package_copy / "report" / "figures.py"
     plots.write_text(plots.read_text() + "\n# an edit to a plot\n")
     after = {n: module_digest([n], root=package_copy) for n in names}
-    assert after["invland_lib.analysis.plots"] != before["invland_lib.analysis.plots"]
-    assert after["invland_lib.analysis.evaluation"] == before["invland_lib.analysis.evaluation"]
+    assert after["invland_lib.report.figures"] != before["invland_lib.report.figures"]
+    assert after["invland_lib.eval.sweep"] == before["invland_lib.eval.sweep"]
     assert after["invland_lib.learn.training"] == before["invland_lib.learn.training"]
     sim = package_copy / "sim" / "simulator.py"
     sim.write_text(sim.read_text() + "\n# an edit to the simulator\n")
@@ -73,7 +73,7 @@ def test_an_import_inside_a_function_is_not_a_dependency_of_its_module(tmp_path)
 
 def test_notebook_modules_are_the_library_imports_of_its_cells():
     mods = notebook_modules(REPO / "notebooks" / "03_landing_rates.ipynb")
-    assert "invland_lib.analysis.plots" in mods and "invland_lib.analysis.evaluation" in mods
+    assert "invland_lib.report.figures" in mods and "invland_lib.eval.sweep" in mods
     assert all(m.startswith("invland_lib") for m in mods)
 
 
@@ -310,7 +310,7 @@ def repo_copy(tmp_path_factory):
     cfg = yaml.safe_load(cfg_path.read_text())
     cfg.update(seeds=[0, 1], episodes=20, checkpoint_every=10)
     cfg_path.write_text(yaml.safe_dump(cfg))
-    path = root / "invland_lib" / "analysis" / "profiles.yaml"
+    path = root / "invland_lib" / "pipeline" / "profiles.yaml"
     profiles = yaml.safe_load(path.read_text())
     profiles["quick"] = TINY_PROFILE
     path.write_text(yaml.safe_dump(profiles))
@@ -350,7 +350,7 @@ def test_the_workflow_reruns_what_an_edit_touches(repo_copy):
     assert json.loads((root / "data/reproduce_timings_quick.json").read_text())["timings"]["train_steps_run"] == 2
     assert _dry_run(root, env) == {}  # nothing changed: nothing to do
 
-    plots = root / "invland_lib" / "analysis" / "plots.py"
+    plots = root / "invland_lib" / "report" / "figures.py"
     original = plots.read_text()
     plots.write_text(original + "\n# touched\n")
     jobs = _dry_run(root, env)

@@ -1,4 +1,4 @@
-"""The figures of invland_lib.analysis.plots: what they draw, checked on the drawn artists."""
+"""The figures of invland_lib.report.figures: what they draw, checked on the drawn artists."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
 from matplotlib.collections import QuadMesh  # noqa: E402
 
-from invland_lib.analysis import plots  # noqa: E402
+from invland_lib.report import figures as plots  # noqa: E402
 
 V = np.round(np.linspace(1.5, 3.5, 21), 3)
 PHI = np.round(np.linspace(30.0, 90.0, 17), 3)
@@ -137,7 +137,7 @@ def test_every_saved_figure_gets_alternative_text(tmp_path):
     """save_figure's alt text (shown in notebooks and the HTML reports): titles and axis labels."""
     import matplotlib.pyplot as plt
 
-    from invland_lib.analysis.plots import figure_alt_text, save_figure
+    from invland_lib.report.figures import figure_alt_text, save_figure
 
     fig, ax = plt.subplots()
     ax.plot([0, 1], [0, 1])

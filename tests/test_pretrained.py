@@ -11,11 +11,11 @@ import imageio.v3 as iio
 import pandas as pd
 import pytest
 
-from invland_lib.analysis.evaluation import landing_rates, sweep
-from invland_lib.analysis.notebook_params import check_params, policy_file
+from invland_lib.eval.sweep import landing_rates, sweep
 from invland_lib.learn import pretrained
 from invland_lib.learn.policies import SACPolicy, make_policy, policy_sha256
 from invland_lib.learn.pretrained import PRETRAINED_NAMES, StalePretrainedWarning, pretrained_path, pretrained_record
+from invland_lib.pipeline.notebook_params import check_params, policy_file
 from invland_lib.provenance import sha256_file
 
 
@@ -140,7 +140,7 @@ def test_landing_rate_notebook_runs_from_a_fresh_clone(tmp_path):
 def test_demo_maps_the_quick_grid_and_renders_a_four_leg_landing(tmp_path):
     """`make demo` (invland demo): the quick grid swept with the shipped policy, its map, and a GIF of
     a learned four-leg landing."""
-    from invland_lib.analysis.demo import CLIP_CONDITION, run_demo
+    from invland_lib.pipeline.demo import CLIP_CONDITION, run_demo
     from invland_lib.sim import render
 
     try:

@@ -32,14 +32,17 @@ def test_library_files_cover_code_configs_and_facts_by_layer():
     assert not any("__pycache__" in n or n.endswith(".pyc") for n in names)
     sim = {p.relative_to(PACKAGE).as_posix() for p in library_files("sim")}
     assert "sim/simulator.py" in sim and "provenance.py" in sim and "facts/__init__.py" in sim
-    assert not any(n.startswith(("envs/", "learn/", "analysis/", "hardware/")) or n == "cli.py" for n in sim)
+    assert not any(
+        n.startswith(("envs/", "learn/", "eval/", "experiments/", "report/", "pipeline/", "hardware/")) or n == "cli.py"
+        for n in sim
+    )
     assert {p.relative_to(PACKAGE).as_posix() for p in library_files("cli")} == names
     with pytest.raises(ValueError, match="upto"):
         library_files("plots")
 
 
 def test_digest_follows_the_code_of_a_layer_and_below(package_copy):
-    before = {u: code_digest(u, root=package_copy) for u in ("facts", "sim", "envs", "learn", "analysis", None)}
+    before = {u: code_digest(u, root=package_copy) for u in ("facts", "sim", "envs", "learn", "report", None)}
     # A copy of the package has the package's digests: paths are relative, contents the same.
     assert before[None] == code_digest() and before["sim"] == code_digest("sim")
     sim_file = package_copy / "sim" / "simulator.py"
@@ -47,13 +50,14 @@ def test_digest_follows_the_code_of_a_layer_and_below(package_copy):
     sim_file.write_text(original + "\n# touched\n")
     after = {u: code_digest(u, root=package_copy) for u in before}
     assert after["facts"] == before["facts"]
-    assert all(after[u] != before[u] for u in ("sim", "envs", "learn", "analysis", None))
+    assert all(after[u] != before[u] for u in ("sim", "envs", "learn", "report", None))
     sim_file.write_text(original)
     assert code_digest(None, root=package_copy) == before[None]  # back to the same content, same digest
-    plots = package_copy / "analysis" / "plots.py"
+    plots = package_copy / "report" / "figures.py"
     plots.write_text(plots.read_text() + "\n# touched\n")
     assert code_digest("learn", root=package_copy) == before["learn"]  # training does not depend on plots
-    assert code_digest("analysis", root=package_copy) != before["analysis"]
+    assert code_digest("report", root=package_copy) != before["report"]
+    assert code_digest("experiments", root=package_copy) == code_digest("experiments")  # below the report
     # A new module outside the known layers counts for every layer.
     (package_copy / "extra.py").write_text("X = 1\n")
     assert code_digest("facts", root=package_copy) != before["facts"]

@@ -1,7 +1,7 @@
 """Every claim's verdict re-derived from the tables committed in data/ alone (issue 23).
 
 A claims table records the measured values it judged (its provenance ``config.measured``). Where
-the small table a value comes from is committed (:data:`invland_lib.analysis.tables.CLAIM_TABLES`,
+the small table a value comes from is committed (:data:`invland_lib.report.summary.CLAIM_TABLES`,
 ``seed_cells``, ``seed_trends``), the value is measured again from it and must equal the recorded
 one; the verdicts, the rule texts, the sources and the spread over seeds must be what the current
 rules give. Tables made before a small table was committed fall back on the recorded value, and
@@ -18,10 +18,10 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from invland_lib.analysis import claims as C
-from invland_lib.analysis import tables
-from invland_lib.analysis.fidelity import fidelity_table, run_summary
 from invland_lib.provenance import read_parquet_provenance
+from invland_lib.report import claims as C
+from invland_lib.report import summary as tables
+from invland_lib.report.fidelity import fidelity_table, run_summary
 
 REPO = Path(__file__).resolve().parents[1]
 DATA = REPO / "data"

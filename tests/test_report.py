@@ -1,12 +1,12 @@
-"""reports/<profile>/index.html from the Jinja2 template (invland_lib.analysis.report)."""
+"""reports/<profile>/index.html from the Jinja2 template (invland_lib.report.index)."""
 
 from __future__ import annotations
 
 import pandas as pd
 import pytest
 
-from invland_lib.analysis.claims import claims
-from invland_lib.analysis.report import render_index, write_index
+from invland_lib.report.claims import claims
+from invland_lib.report.index import render_index, write_index
 
 
 @pytest.fixture
@@ -67,7 +67,7 @@ def test_no_claims_and_no_figures(tmp_path):
 
 
 def _fidelity(**measured) -> pd.DataFrame:
-    from invland_lib.analysis.fidelity import fidelity_table
+    from invland_lib.report.fidelity import fidelity_table
 
     summary = {
         "mean_four_leg_rate": 0.75,
@@ -88,7 +88,7 @@ def _fidelity(**measured) -> pd.DataFrame:
 def test_index_shows_the_approach_beside_the_authors_data(tmp_path):
     import pandas as pd
 
-    from invland_lib.analysis.fidelity import describe_approach
+    from invland_lib.report.fidelity import describe_approach
 
     approach = pd.DataFrame(
         {"phi_deg": [30.0, 30.0, 60.0, 90.0], "vz_offset_mps": [-0.21, -0.19, -0.2, -0.19], "vx_offset_mps": 0.0}
@@ -137,7 +137,7 @@ def test_index_shows_the_fidelity_table(tmp_path):
 
 
 def test_index_shows_the_landing_classes_and_no_recount(tmp_path):
-    from invland_lib.analysis.fidelity import landing_class_trends
+    from invland_lib.report.fidelity import landing_class_trends
 
     n = 20
     trials = pd.DataFrame(
@@ -163,7 +163,7 @@ def test_index_shows_the_landing_classes_and_no_recount(tmp_path):
 def test_index_shows_the_trends_over_training_seeds(tmp_path):
     from markupsafe import escape
 
-    from invland_lib.analysis.fidelity import describe_seeds, fidelity_table, seed_trends
+    from invland_lib.report.fidelity import describe_seeds, fidelity_table, seed_trends
 
     def rates(r):
         cells = [(1.5, 30.0), (1.5, 60.0), (3.0, 30.0), (3.0, 60.0)]
@@ -207,7 +207,7 @@ def test_index_shows_the_claims_over_training_seeds(tmp_path):
 
 
 def _twin_table() -> pd.DataFrame:
-    """A twin latency table (invland_lib.hardware.twin.latency_table's columns): 0, 10 (default), 20 ms."""
+    """A twin latency table (invland_lib.experiments.twin.latency_table's columns): 0, 10 (default), 20 ms."""
     return pd.DataFrame(
         {
             "latency_ms": [0.0, 10.0, 20.0],
@@ -255,8 +255,8 @@ def _saved_figure_keys() -> set[str]:
 
 
 def test_every_figure_of_the_notebooks_has_a_caption_naming_real_claims():
-    from invland_lib.analysis.claims import CLAIM_IDS
-    from invland_lib.analysis.report import FIGURES
+    from invland_lib.report.claims import CLAIM_IDS
+    from invland_lib.report.index import FIGURES
 
     saved = _saved_figure_keys()
     assert len(saved) >= 20  # the parse found the notebooks' figures
@@ -266,7 +266,7 @@ def test_every_figure_of_the_notebooks_has_a_caption_naming_real_claims():
 
 
 def test_a_figure_caption_is_one_sentence_naming_its_claims():
-    from invland_lib.analysis.report import figure_caption
+    from invland_lib.report.index import figure_caption
 
     cap = figure_caption("fig4b_experiment_comparison_quick")
     assert cap == (
@@ -290,7 +290,7 @@ def test_the_index_shows_each_figure_caption_and_its_png_alt_text(tmp_path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from invland_lib.analysis.plots import save_figure
+    from invland_lib.report.figures import save_figure
 
     fig, ax = plt.subplots()
     ax.set(title="Four-leg rate", xlabel="V (m/s)")

@@ -12,10 +12,10 @@ import pandas as pd
 import pytest
 from synthetic import sweep_trials
 
-from invland_lib.analysis import claims as claims_module
-from invland_lib.analysis import tables
-from invland_lib.analysis.evaluation import landing_rates
+from invland_lib.eval.sweep import landing_rates
 from invland_lib.provenance import code_digest, provenance, read_parquet_provenance, write_parquet_atomic
+from invland_lib.report import claims as claims_module
+from invland_lib.report import summary as tables
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -222,7 +222,7 @@ def test_learned_and_scripted_maps_must_cover_the_same_cells(results):
 def test_the_robustness_line_comes_from_the_effects_table(results, data):
     """The summary keeps the pooled rows of robustness_effects_<profile>.parquet; the README states a
     direction only where the interval excludes 0, with the seeds' own rates beside it."""
-    from invland_lib.analysis.robustness import EFFECT_COLUMNS
+    from invland_lib.experiments.robustness import EFFECT_COLUMNS
 
     base = {"perturbed": True, "dr_rate": 0.7, "no_dr_rate": 0.6, "n_seeds_dr": 2, "n_seeds_no_dr": 2,
             "n_approaches": 100, "n_resamples": 2000, "offset": float("nan"), "parameter": "pooled"}  # fmt: skip
@@ -312,7 +312,7 @@ def test_the_committed_speed_targets_line_is_in_the_readme(results):
 
 
 def test_the_trends_over_training_seeds_come_from_the_seed_table(results, data):
-    from invland_lib.analysis.fidelity import seed_trends
+    from invland_lib.report.fidelity import seed_trends
 
     cells = pd.DataFrame({"v_mps": [1.5, 1.5, 3.0, 3.0], "phi_deg": [30.0, 60.0] * 2, "n": 20})
     runs = [
@@ -340,7 +340,7 @@ def test_the_trends_over_training_seeds_come_from_the_seed_table(results, data):
 
 def test_the_claims_line_leads_with_the_seeds_and_names_sources_and_conclusions(results, data):
     """Over seeds first, then the chosen seed with the rule that chose it; no hypothetical recount."""
-    from invland_lib.analysis.claims import seed_verdicts, with_over_seeds
+    from invland_lib.report.claims import seed_verdicts, with_over_seeds
 
     results.write_summary(data, "quick")
     rates = pd.read_parquet(data / "landing_rates_quick.parquet")
@@ -381,7 +381,9 @@ def test_the_transfer_line_calls_the_twin_simulated_and_gives_its_latency_sweep(
         "twin.body_contact_share_of_failures": 0.87,
     }
     line = results._transfer(s)
-    assert line.startswith("- **Transfer** (a simulated hardware twin, `invland_lib.hardware.twin`, not real flights")
+    assert line.startswith(
+        "- **Transfer** (a simulated hardware twin, `experiments.twin`, not real flights"
+    )
     assert "3 trials at each of 38 feasible conditions): 32% four-leg landings against 71%" in line
     assert line.endswith(
         "87% of the twin's failures are body contacts, against the paper's real flights, whose "

@@ -1,4 +1,4 @@
-"""The DR-versus-no-DR comparison of the robustness study (invland_lib.analysis.robustness).
+"""The DR-versus-no-DR comparison of the robustness study (invland_lib.experiments.robustness).
 
 Pinned with numbers on synthetic trial tables: the cluster bootstrap (docs/reference.md §7.1)
 recovers a known effect inside its interval and states its direction, resolves none where there
@@ -14,12 +14,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from invland_lib.analysis.robustness import (
+from invland_lib.eval.stats import WILSON_Z, cluster_bootstrap
+from invland_lib.experiments.robustness import (
     DR_NAME,
     EFFECT_COLUMNS,
     NO_DR_NAME,
-    WILSON_Z,
-    cluster_bootstrap,
     describe_effect,
     dr_answer,
     dr_effects,

@@ -9,9 +9,9 @@ import pytest
 
 import invland_lib.sim.engines.mujoco_engine as mujoco_engine
 import invland_lib.sim.simulator as sim_module
-from invland_lib.analysis.evaluation import run_episode
 from invland_lib.envs.landing_env import InvertedLandingEnv
 from invland_lib.envs.presets import PRESETS, preset_kwargs
+from invland_lib.eval.sweep import run_episode
 from invland_lib.learn.policies import ScriptedPolicy
 from invland_lib.sim.params import Randomization, RobotParams
 from invland_lib.sim.simulator import LandingSim, fly_scripted

@@ -10,7 +10,8 @@ import pandas as pd
 import pytest
 import yaml
 
-from invland_lib.analysis.study import (
+from invland_lib.cli import main
+from invland_lib.experiments.study import (
     MARKER,
     StudyError,
     check_address,
@@ -19,7 +20,6 @@ from invland_lib.analysis.study import (
     plan,
     run_study,
 )
-from invland_lib.cli import main
 from invland_lib.learn.training import TrainConfig, TrainingRun, read_log
 from invland_lib.provenance import read_parquet_provenance
 
@@ -76,7 +76,7 @@ def test_shipped_studies_parse():
 
 def test_the_committed_legs_study_is_what_its_yaml_describes():
     """data/studies/legs_small/: the results of studies/legs_small.yaml, every task done."""
-    from invland_lib.analysis.legs import gear_grid_means, load_study_rates
+    from invland_lib.experiments.legs import gear_grid_means, load_study_rates
 
     results = REPO / "data" / "studies" / "legs_small" / "results.parquet"
     prov = read_parquet_provenance(results)
@@ -123,7 +123,7 @@ def test_bad_study_input_is_a_clear_error(raw, match):
 
 
 def test_tensorboard_option_reaches_the_training_tasks_only(tmp_path):
-    from invland_lib.analysis.study import execute_task
+    from invland_lib.experiments.study import execute_task
 
     study = parse_study({**_with(grid__method=["sac"], per_condition=None), "tensorboard": str(tmp_path / "tb")})
     train_task, sweep_task = study.tasks
@@ -140,7 +140,7 @@ def test_tensorboard_option_reaches_the_training_tasks_only(tmp_path):
 
 
 def test_a_sweep_row_carries_its_training_seed(tmp_path):
-    from invland_lib.analysis.study import _results_table
+    from invland_lib.experiments.study import _results_table
 
     study = parse_study(_with(grid__method=["sac"], grid__seed=[0, 1], sweep__seed=5, per_condition=None))
     assert [t.config["seed"] for t in study.tasks] == [0, 5, 1, 5]  # a sweep's own seed key is the sweep seed
@@ -283,7 +283,7 @@ def _sac_study(seeds, gears=("NL",), **sac):
 
 
 def test_train_groups_batch_seeds_only_when_tasks_outnumber_cpus():
-    from invland_lib.analysis.study import train_groups
+    from invland_lib.experiments.study import train_groups
 
     def ids(groups):
         return [[t.config["seed"] for t in g] for g in groups]
@@ -305,7 +305,7 @@ def test_train_groups_batch_seeds_only_when_tasks_outnumber_cpus():
 
 
 def test_tasks_with_tensorboard_train_on_their_own():
-    from invland_lib.analysis.study import train_groups
+    from invland_lib.experiments.study import train_groups
 
     raw = {
         "name": "tb",

@@ -1,4 +1,4 @@
-"""Landing on tilted surfaces in numbers (invland_lib.analysis.surfaces): sweeps per surface angle,
+"""Landing on tilted surfaces in numbers (invland_lib.experiments.surfaces): sweeps per surface angle,
 the trigger by surface, the sentence; and the surfaces train config's per-episode draw."""
 
 from __future__ import annotations
@@ -9,8 +9,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from invland_lib.analysis import surfaces
-from invland_lib.analysis.evaluation import landing_rates, sweep
+from invland_lib.eval.sweep import landing_rates, sweep
+from invland_lib.experiments import surfaces
 from invland_lib.learn.policies import ScriptedPolicy
 from invland_lib.learn.training import load_config, make_env
 

@@ -1,4 +1,4 @@
-"""Tables of invland_lib.analysis.tables, on small inputs whose answers are known."""
+"""Tables of invland_lib.report.summary, on small inputs whose answers are known."""
 
 from __future__ import annotations
 
@@ -8,16 +8,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from invland_lib.analysis.claims import claims
-from invland_lib.analysis.tables import (
-    measure_from_data,
-    nearest_cell_rates,
-    policy_region_grid,
-    reward_convergence_table,
-    trigger_boundary_tau,
-)
+from invland_lib.eval.sweep import nearest_cell_rates
+from invland_lib.experiments.policy_region import policy_region_grid, trigger_boundary_tau
 from invland_lib.facts import PAPER_FIG3, PUBLISHED
 from invland_lib.provenance import write_parquet_atomic
+from invland_lib.report.claims import claims
+from invland_lib.report.summary import measure_from_data, reward_convergence_table
 
 
 def step_logs(steps: dict[int, int], n: int) -> pd.DataFrame:
@@ -122,7 +118,7 @@ def test_measure_from_data_feeds_the_claims(tmp_path):
 
 def test_measure_from_data_reads_the_rollout_ratio(tmp_path):
     """PGPE's row is the judged one, EPHE's beside it; the 2 x 2 of choices and the cap share come along."""
-    from invland_lib.analysis.efficiency import efficiency_tables
+    from invland_lib.experiments.efficiency import efficiency_tables
 
     cells = {"v_mps": [2.0, 2.0, 3.0, 3.0], "phi_deg": [40.0, 70.0, 40.0, 70.0], "run": 0, "four_leg_rate": 0.5}
     results = pd.concat(

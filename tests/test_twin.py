@@ -1,4 +1,4 @@
-"""The hardware twin (invland_lib.hardware.twin) and the robustness studies (invland_lib.analysis.robustness).
+"""The hardware twin (invland_lib.experiments.twin) and the robustness studies (invland_lib.experiments.robustness).
 
 Pinned with numbers: the observation lag, the cue noise, the weaker and slower motors, the mass
 draw outside the training randomization, the acceleration-limited feasible region (the paper's
@@ -15,7 +15,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from invland_lib.analysis.robustness import (
+from invland_lib.envs.landing_env import InvertedLandingEnv
+from invland_lib.eval.stats import wilson_interval
+from invland_lib.experiments.robustness import (
     MISMATCH_COLUMNS,
     MISMATCH_TRIAL_COLUMNS,
     NOISE_COLUMNS,
@@ -23,11 +25,8 @@ from invland_lib.analysis.robustness import (
     mismatch_trials,
     noise_study,
     rate_table,
-    wilson_interval,
 )
-from invland_lib.envs.landing_env import InvertedLandingEnv
-from invland_lib.hardware.trials import load_trials, write_trials
-from invland_lib.hardware.twin import (
+from invland_lib.experiments.twin import (
     LATENCY_COLUMNS,
     LATENCY_SWEEP_S,
     TRAINING_IYY,
@@ -47,6 +46,7 @@ from invland_lib.hardware.twin import (
     twin_trials,
     twin_vs_sim,
 )
+from invland_lib.hardware.trials import load_trials, write_trials
 from invland_lib.learn.policies import ScriptedPolicy
 from invland_lib.sim.simulator import LandingSim
 
@@ -352,7 +352,7 @@ def test_latency_table_counts_outcomes_per_latency():
 
 def test_describe_twin_says_where_it_contradicts_the_paper():
     """Sec. III-B: failures two-leg without body contact; low angles reliable; four-leg where the map is high."""
-    from invland_lib.analysis.report import describe_twin
+    from invland_lib.report.index import describe_twin
 
     table = latency_table(_latency_trials())
     text = describe_twin(table)

@@ -14,7 +14,7 @@ the top, and §9-§11), each difference is its own keyword of
   names its section.
 
 A value this bundle inferred rather than read is an option of its own in :data:`INFERRED_OPTIONS`,
-off in every preset, and is reported as a sensitivity (``invland_lib.analysis.ablation``): the
+off in every preset, and is reported as a sensitivity (``invland_lib.experiments.ablation``): the
 approach pitch, fitted to the authors' vx excess with a time measured in this simulator and scaled
 by cos(phi), a choice of this bundle (docs/reference.md §10.4), flown with the plain velocity hold
 it was fitted with in place of the authors' controller (§10.5).

@@ -24,7 +24,7 @@ top of it (``env:``; ``robot``, ``motors``, ``world`` and ``randomization`` as m
 fields), the environment class (``env_class:``, an entry point of a subclass,
 :mod:`invland_lib.envs.factory`) and the run length. Unknown keys are errors. Each run's provenance
 records every simulator option as the environment resolved it. (A train config is not a pipeline
-*profile*: see :mod:`invland_lib.analysis.profiles`.)
+*profile*: see :mod:`invland_lib.pipeline.profiles`.)
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@ committed table of them (``contacts.yaml``, docs/reference.md §11.4).
 
 ``"default"`` is the bundle's own choice; ``"ode_calibrated"`` (when the table has it) is the
 setting a search chose for agreeing landing by landing with the ODE engine, with the search's
-provenance beside it (:mod:`invland_lib.analysis.engines` writes it). The environment's
+provenance beside it (:mod:`invland_lib.experiments.engines` writes it). The environment's
 ``contact=`` keyword takes a name, a mapping of :class:`MujocoContact` fields, or a
 :class:`MujocoContact`.
 """

@@ -61,7 +61,7 @@ class GtcGains:
 # The approach pitch (docs/reference.md §10.3, inferred): the authors' robot reached the flip with
 # vx above V cos(phi), +0.06 m/s at phi = 30 deg (§10.1), which a small nose-down tilt explains:
 # its thrust's horizontal share, g tan(theta), builds that excess over the sweeps' launch-to-flip
-# time at phi = 30 (APPROACH_TIME_AT_30_S, measured with analysis.fidelity.approach_offsets;
+# time at phi = 30 (APPROACH_TIME_AT_30_S, measured with experiments.approach.approach_offsets;
 # tests/test_fidelity.py checks it, the excess it gives and that the pitch lies in the
 # reference's "about 1-2 deg").
 APPROACH_TIME_AT_30_S = 0.344

@@ -4,8 +4,8 @@ import sys
 import time
 from pathlib import Path
 
-from invland_lib.analysis import pipeline
-from invland_lib.analysis.profiles import load_profile, profile_names
+from invland_lib.pipeline import steps as pipeline
+from invland_lib.pipeline.profiles import load_profile, profile_names
 from invland_lib.learn.training import load_config
 
 P = config.get("profile", "quick")
@@ -14,7 +14,7 @@ if P not in profile_names():
 PROFILE = load_profile(P)
 TRAIN = load_config(PROFILE["train_config"])
 PY = sys.executable
-STEP = f"{PY} -m invland_lib.analysis.pipeline"
+STEP = f"{PY} -m invland_lib.pipeline.steps"
 RUNS = f"data/runs/{P}"
 # this profile's rendered notebooks and index (a quick run never overwrites the paper run's)
 REPORTS = pipeline.reports_dir(P).as_posix()

@@ -32,7 +32,7 @@ NOTEBOOK_INPUTS = {
         PROFILE["surfaces"]["leg_search"],
         str(Path(PROFILE["surfaces"]["leg_search"]).with_name("sweep_rates.parquet")),
     ],
-    # the tables invland_lib.analysis.tables.measure_from_data reads, of each preset
+    # the tables invland_lib.report.summary.measure_from_data reads, of each preset
     "07_summary": [tables(f"{n}.parquet") for n in pipeline.CLAIM_INPUTS]
     + [tables(f"{n}.parquet", "authors_gazebo") for n in ("reward_convergence", "landing_rates", "landing_trials")]
     + [tables("seed_trends.parquet")],

@@ -33,9 +33,10 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from invland_lib.analysis.evaluation import run_episode
-from invland_lib.analysis.parallel import check_workers, parallel_map
 from invland_lib.envs.landing_env import PHI_RANGE_DEG, V_RANGE_MPS, InvertedLandingEnv
+from invland_lib.eval.parallel import check_workers, parallel_map
+from invland_lib.eval.stats import N_RESAMPLES, check_count, cluster_bootstrap, wilson_interval
+from invland_lib.eval.sweep import run_episode
 from invland_lib.learn.policies import Policy
 from invland_lib.sim.params import Randomization, RobotParams
 from invland_lib.sim.sensing import SensorNoise
@@ -50,11 +51,8 @@ NOMINAL_MASS_KG = RobotParams().total_mass_kg
 NOMINAL_IYY = RobotParams().total_inertia[1]
 MASS_STD_KG = Randomization().mass_std_kg
 IYY_STD = Randomization().iyy_std
-WILSON_Z = 1.959963984540054  # two-sided 95%
 CHUNK = 50  # episodes per job: small enough to keep 2 workers busy and the bar moving
 
-N_RESAMPLES = 2000  # bootstrap resamples: the 2.5 % and 97.5 % percentiles move by ~0.002 between generator seeds
-CONFIDENCE = 0.95
 
 RATE_COLUMNS = [
     "n",
@@ -76,18 +74,6 @@ MISMATCH_COLUMNS = ["policy", "seed"] + MISMATCH_LEVEL_COLUMNS + RATE_COLUMNS
 EPISODE_COLUMNS = ["approach", "v_mps", "phi_deg", "four_leg", "two_leg", "body_contact", "triggered", "tau_trg_s"]
 NOISE_TRIAL_COLUMNS = ["policy", "seed"] + NOISE_LEVEL_COLUMNS + EPISODE_COLUMNS
 MISMATCH_TRIAL_COLUMNS = ["policy", "seed"] + MISMATCH_LEVEL_COLUMNS + EPISODE_COLUMNS
-
-
-def wilson_interval(successes: int, n: int, z: float = WILSON_Z) -> tuple[float, float]:
-    """Wilson score interval for a binomial rate (stays inside [0, 1], sane at 0 and n)."""
-    if n <= 0:
-        return math.nan, math.nan
-    p = successes / n
-    denom = 1.0 + z * z / n
-    centre = (p + z * z / (2 * n)) / denom
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    # min/max: at k = 0 or n rounding would otherwise put a bound 1e-17 on the wrong side of p.
-    return max(0.0, min(p, centre - half)), min(1.0, max(p, centre + half))
 
 
 def episode_plan(n_episodes: int, seed: int) -> list[tuple[float, float, int]]:
@@ -145,12 +131,6 @@ def _check_policies(policies: Policies) -> list[tuple[str, int | None, Policy]]:
         if not callable(getattr(pol, "act", None)):
             raise ValueError(f"policy {name!r}{'' if s is None else f' seed {s}'} has no act(obs, rng) method")
     return out
-
-
-def _check_count(name: str, value: Any, minimum: int = 1) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
 
 
 def _check_levels(name: str, values: Sequence[float], nonnegative: bool) -> list[float]:
@@ -245,7 +225,7 @@ def noise_trials(
     :data:`NOISE_TRIAL_COLUMNS`."""
     flat = _check_policies(policies)
     levels = _check_levels("noise_levels", noise_levels, nonnegative=True)
-    n_episodes = _check_count("n_episodes", n_episodes)
+    n_episodes = check_count("n_episodes", n_episodes)
     plan = episode_plan(n_episodes, seed)
     specs = {}
     for name, s, pol in flat:
@@ -290,7 +270,7 @@ def mismatch_trials(
     flat = _check_policies(policies)
     masses = _check_levels("mass_offsets_g", mass_offsets_g, nonnegative=False)
     iyys = _check_levels("iyy_offsets", iyy_offsets, nonnegative=False)
-    n_episodes = _check_count("n_episodes", n_episodes)
+    n_episodes = check_count("n_episodes", n_episodes)
     for dm in masses:
         if NOMINAL_MASS_KG + dm * 1e-3 <= 0.5 * NOMINAL_MASS_KG:
             raise ValueError(f"mass offset {dm:g} g leaves less than half the robot's {NOMINAL_MASS_KG * 1e3:g} g")
@@ -364,71 +344,6 @@ EFFECT_COLUMNS = [
 ]
 #: The numbers of an effects row (what the README's summary keeps of each pooled row).
 EFFECT_NUMBERS = [c for c in EFFECT_COLUMNS if c not in ("study", "parameter", "offset", "perturbed", "verdict")]
-
-
-def cluster_bootstrap(
-    dr: np.ndarray,
-    no_dr: np.ndarray,
-    pooled: Sequence[bool] | np.ndarray,
-    n_resamples: int = N_RESAMPLES,
-    seed: int = 0,
-    confidence: float = CONFIDENCE,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """DR-minus-no-DR effect per level and pooled, with a cluster bootstrap percentile interval
-    (docs/reference.md §7.1).
-
-    ``dr`` and ``no_dr`` hold the outcomes (1 = four-leg landing) as ``(seeds, levels, approaches)``:
-    every seed of both arms flew the same approaches, in the same order, at every level. The effect
-    at a level is the mean over an arm's seeds of each seed's rate, DR minus no-DR; the pooled
-    effect is the mean of the level effects where ``pooled`` is true (NaN where none is). Each of
-    ``n_resamples`` resamples draws the seeds with replacement within each arm and, independently,
-    the approaches with replacement, an approach keeping all its levels and policies (the
-    cluster). Returns ``(effect, low, high)``, each of length ``levels + 1`` (the pooled value
-    last); ``low``/``high`` are the ``(1 -+ confidence) / 2`` percentiles. Same inputs and ``seed``,
-    same output.
-    """
-    arms = {}
-    for name, arr in (("dr", dr), ("no_dr", no_dr)):
-        a = np.asarray(arr, dtype=float)
-        if a.ndim != 3:
-            raise ValueError(f"{name} must be a (seeds, levels, approaches) array, got shape {a.shape}")
-        if a.shape[0] == 0:
-            raise ValueError(f"the {name} arm has no seeds")
-        if a.shape[2] == 0:
-            raise ValueError(f"the {name} arm has no approaches")
-        if not np.isin(a, (0.0, 1.0)).all():
-            raise ValueError(f"{name} must hold outcomes 0 or 1")
-        arms[name] = a
-    if arms["dr"].shape[1:] != arms["no_dr"].shape[1:]:
-        raise ValueError(
-            f"the arms flew different designs: (levels, approaches) {arms['dr'].shape[1:]} with DR, "
-            f"{arms['no_dr'].shape[1:]} without; both must fly the same approaches at the same levels"
-        )
-    n_levels, n_app = arms["dr"].shape[1:]
-    mask = np.asarray(pooled, dtype=bool)
-    if mask.shape != (n_levels,):
-        raise ValueError(f"pooled must hold one flag per level ({n_levels}), got shape {mask.shape}")
-    n_resamples = _check_count("n_resamples", n_resamples)
-    if not 0.0 < confidence < 1.0:
-        raise ValueError(f"confidence must be in (0, 1), got {confidence!r}")
-
-    def with_pooled(per_level: np.ndarray) -> np.ndarray:  # (..., levels) -> (..., levels + 1)
-        pool = per_level[..., mask].mean(axis=-1) if mask.any() else np.full(per_level.shape[:-1], np.nan)
-        return np.concatenate([per_level, pool[..., None]], axis=-1)
-
-    effect = with_pooled(arms["dr"].mean(axis=(0, 2)) - arms["no_dr"].mean(axis=(0, 2)))
-    rng = np.random.default_rng(seed)
-    # Resampled approaches as counts (one row per resample), shared by both arms: the clusters.
-    w_app = rng.multinomial(n_app, np.full(n_app, 1.0 / n_app), size=n_resamples) / n_app
-    boot = np.zeros((n_resamples, n_levels))
-    for sign, a in ((1.0, arms["dr"]), (-1.0, arms["no_dr"])):
-        n_seeds = a.shape[0]
-        w_seed = rng.multinomial(n_seeds, np.full(n_seeds, 1.0 / n_seeds), size=n_resamples) / n_seeds
-        rates = np.einsum("sla,ba->bsl", a, w_app)  # each seed's rate at each level, per resample
-        boot += sign * np.einsum("bs,bsl->bl", w_seed, rates)
-    alpha = 1.0 - confidence
-    low, high = np.quantile(with_pooled(boot), [alpha / 2, 1 - alpha / 2], axis=0)
-    return effect, low, high
 
 
 def dr_verdict(effect: float, low: float, high: float) -> str:

@@ -8,7 +8,7 @@ seed ships as ``pretrained:surfaces``; ``pretrained:paper`` saw only the ceiling
 * :func:`surface_trials`: every policy flown over a (V, phi) grid at every surface angle, one row
   per trial (one pool of workers for all the sweeps);
 * :func:`surface_rates`: per policy, angle and cell, the rates and the mean trigger tau and My
-  (:func:`invland_lib.analysis.evaluation.landing_rates`);
+  (:func:`invland_lib.eval.sweep.landing_rates`);
 * :func:`trigger_by_surface`: per policy and angle, the grid-mean four-leg rate, the mean tau and
   My at the trigger over triggered trials, and the share of cells at a four-leg rate >= 0.5;
 * :func:`surfaces_sentence`: one sentence of what the table shows.
@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from invland_lib.analysis.evaluation import landing_rates, plan_sweep, run_sweeps
+from invland_lib.eval.sweep import landing_rates, plan_sweep, run_sweeps
 from invland_lib.learn.policies import make_policy
 from invland_lib.sim.surface import check_surface_angle
 

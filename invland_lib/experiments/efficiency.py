@@ -15,7 +15,7 @@ count (docs/reference.md §8.6, §13). These functions make the count explicit f
   (:data:`GRIDS`: the 21 x 17 map with one run per cell, with the authors' three runs per cell, and
   a coarser 6 x 5 grid);
 * :func:`per_condition_grid`: run EPHE and/or PGPE at every cell of a (V, phi) grid, in parallel,
-  with the seeds a study (:mod:`invland_lib.analysis.study`) gives the same cells, and
+  with the seeds a study (:mod:`invland_lib.experiments.study`) gives the same cells, and
   :func:`per_condition_from_study`: the same table from a finished study's ``results.parquet``.
 
 The claim of docs/reference.md §8.6 is judged on :data:`CLAIM_METHOD` (PGPE, the method the paper
@@ -37,8 +37,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from invland_lib.analysis.evaluation import trial_seed
-from invland_lib.analysis.parallel import parallel_map
+from invland_lib.eval.parallel import parallel_map
+from invland_lib.eval.sweep import trial_seed
 from invland_lib.facts import CONVERGENCE_LEVEL, PUBLISHED
 from invland_lib.learn.percondition import METHODS, run_condition
 from invland_lib.learn.percondition.pgpe import PGPESettings
@@ -224,8 +224,8 @@ def efficiency_tables(
     (the trailing-mean reward reaches ``CONVERGENCE_LEVEL``, as the convergence claim counts it),
     ``coverage`` (the trailing four-leg rate reaches the method's grid mean) and ``paper`` (fixed
     at the paper's about 3000 episodes). The trailing window is
-    :func:`invland_lib.analysis.tables.choose_window` of ``window`` (a quarter of short runs)."""
-    from invland_lib.analysis.tables import choose_window
+    :func:`invland_lib.report.summary.choose_window` of ``window`` (a quarter of short runs)."""
+    from invland_lib.eval.stats import choose_window
 
     win = choose_window(sac_log, window)
     common = {"grids": grids, "count": count, "window": win}

@@ -12,12 +12,12 @@
   claims of their own; ``phi30`` and ``slow_shallow`` are readings of the authors' per-cell data,
   and :func:`tensions` says where such a reading pulls against the text.
 * :func:`claims`: the claims table for a ``measured`` dict (see
-  :func:`invland_lib.analysis.tables.measure_from_data`, or :func:`load_measured` for a JSON file).
+  :func:`invland_lib.report.summary.measure_from_data`, or :func:`load_measured` for a JSON file).
 * :data:`VERDICTS`: "holds", "partly", "does not hold", "not tested".
 * :func:`seed_verdicts` and :func:`over_seeds`: the claims one landing sweep decides
   (:data:`SWEEP_CLAIMS`), judged again for the sweep of every trained seed, so a verdict can be
   read against the spread between training seeds; :func:`seed_verdicts_of_cells` does the same
-  from one committed table of every seed's cells (:func:`invland_lib.analysis.tables.seed_cells`).
+  from one committed table of every seed's cells (:func:`invland_lib.report.summary.seed_cells`).
 """
 
 from __future__ import annotations
@@ -33,9 +33,21 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from invland_lib.analysis.efficiency import BESIDE_METHOD, CHOICE_SAC_SOURCES, CLAIM_GRID, CLAIM_METHOD
-from invland_lib.analysis.tables import is_finite_number, sweep_measures
-from invland_lib.facts import CONVERGENCE_LEVEL, PUBLISHED, REGIONS
+from invland_lib.eval.regions import (
+    DOMINANT_FAST_V_MPS,
+    DOMINANT_SLOW_V_MPS,
+    ROBUST_LOW_PHI_MAX_DEG,
+    ROBUST_STEEP_PHI_MIN_DEG,
+    ROBUST_V_MAX_MPS,
+)
+from invland_lib.eval.stats import is_finite_number
+from invland_lib.experiments.efficiency import BESIDE_METHOD, CHOICE_SAC_SOURCES, CLAIM_GRID, CLAIM_METHOD
+from invland_lib.facts import (
+    CONVERGENCE_LEVEL,
+    PUBLISHED,
+    REGIONS,
+)
+from invland_lib.report.summary import sweep_measures
 
 VERDICTS = ("holds", "partly", "does not hold", "not tested")
 
@@ -63,16 +75,9 @@ TWO_LEG_SHARE_HOLDS = 0.5
 TWO_LEG_SHARE_PARTLY = 0.30
 #: The Fig. 6 trials (docs/reference.md §8.4): a simulated cell is "high" when its four-leg rate is at least this.
 EXPERIMENT_HIGH_RATE = 0.5
-#: Velocity dominant (docs/reference.md §8.3, paper Sec. IV): the fast and slow rows compared, m/s, and
-#: by how much the fast rows' mean rate must exceed the slow rows'.
-DOMINANT_FAST_V_MPS = 3.0
-DOMINANT_SLOW_V_MPS = 2.0
+#: Velocity dominant (docs/reference.md §8.3, paper Sec. IV): by how much the fast rows' mean rate
+#: (eval.regions.DOMINANT_FAST_V_MPS) must exceed the slow rows' (DOMINANT_SLOW_V_MPS).
 DOMINANT_MIN_GAIN = 0.2
-#: Low angles most robust (docs/reference.md §8.3, paper Sec. III-A, IV): the low speeds compared, m/s,
-#: and the low and steep angles, deg.
-ROBUST_V_MAX_MPS = 2.5
-ROBUST_LOW_PHI_MAX_DEG = 52.5
-ROBUST_STEEP_PHI_MIN_DEG = 67.5
 #: Rollout ratio (docs/reference.md §8.6): "holds" within this factor of the paper's ratio, "partly" within the second.
 RATIO_FACTOR_HOLDS = 1.5
 RATIO_FACTOR_PARTLY = 3.0
@@ -445,7 +450,7 @@ def _judge_ratio(m: Mapping[str, Any]) -> tuple[str, str]:
 
 
 def ratio_choice_verdicts(choices: pd.DataFrame) -> pd.DataFrame:
-    """:func:`~invland_lib.analysis.efficiency.ratio_choices` with ``ratio_pct`` and the ``verdict`` the
+    """:func:`~invland_lib.experiments.efficiency.ratio_choices` with ``ratio_pct`` and the ``verdict`` the
     claim's bands give each of the 2 x 2 choices (docs/reference.md §8.6; NaN ratio: "not tested")."""
     if "ratio" not in choices.columns:
         raise ValueError("pass the table efficiency.ratio_choices() returns (it lacks 'ratio')")
@@ -641,7 +646,7 @@ def claims(measured: Mapping[str, Any]) -> pd.DataFrame:
     Returns :data:`COLUMNS` (``claim, paper, source, source_kind, measured, verdict, rule, id``)
     with verdict one of :data:`VERDICTS` and ``source_kind`` one of :data:`SOURCE_KINDS`. A claim
     whose keys are missing (or None/NaN) is "not tested". Keys of ``measured`` (all optional;
-    :func:`invland_lib.analysis.tables.measure_from_data` fills them from a profile's tables):
+    :func:`invland_lib.report.summary.measure_from_data` fills them from a profile's tables):
 
     ==============================  ===========================================================
     key                             meaning
@@ -680,7 +685,7 @@ def claims(measured: Mapping[str, Any]) -> pd.DataFrame:
     ``ephe_rollout_ratio_min``,     not judged
     ``ephe_rollouts``
     ``rollout_ratio_choices``       list of {method, runs_per_cell, sac_source, ratio}: the 2 x 2 of
-                                    :func:`~invland_lib.analysis.efficiency.ratio_choices` (shown only)
+                                    :func:`~invland_lib.experiments.efficiency.ratio_choices` (shown only)
     ==============================  ===========================================================
     """
     measured = dict(measured)
@@ -713,7 +718,7 @@ def claims(measured: Mapping[str, Any]) -> pd.DataFrame:
 
 
 #: The claims whose measured values come from one landing sweep alone (its rates and trials,
-#: :func:`invland_lib.analysis.tables.sweep_measures`): :func:`seed_verdicts` judges them again for
+#: :func:`invland_lib.report.summary.sweep_measures`): :func:`seed_verdicts` judges them again for
 #: every trained seed's sweep.
 SWEEP_CLAIMS = (
     "tau_trg",
@@ -738,7 +743,7 @@ def seed_verdicts(runs: Iterable[tuple[int, bool, pd.DataFrame, pd.DataFrame | N
 
     ``runs`` holds ``(seed, chosen, rates, trials)``: a seed's landing-rate and trial tables under
     one preset (``trials`` may be None: the per-cell rates then give the trigger and failure
-    figures, :func:`invland_lib.analysis.tables.sweep_measures`), ``chosen`` marking the policy
+    figures, :func:`invland_lib.report.summary.sweep_measures`), ``chosen`` marking the policy
     the claims table judges. Columns :data:`SEED_VERDICT_COLUMNS`, one row per claim and seed;
     ``value`` is the claim's first measured number (its first key), whose range over the seeds
     :func:`over_seeds` gives.
@@ -772,7 +777,7 @@ def seed_verdicts(runs: Iterable[tuple[int, bool, pd.DataFrame, pd.DataFrame | N
 
 def seed_verdicts_of_cells(cells: pd.DataFrame, preset: str) -> pd.DataFrame | None:
     """:func:`seed_verdicts` of the seeds of ``preset`` in a table of every seed's cells
-    (:func:`invland_lib.analysis.tables.seed_cells`); None when the table has no seed of it."""
+    (:func:`invland_lib.report.summary.seed_cells`); None when the table has no seed of it."""
     missing = [c for c in ("preset", "seed", "chosen") if c not in cells.columns]
     if missing:
         raise ValueError(f"seed cells table lacks column(s) {missing}; pass tables.seed_cells()")

@@ -4,20 +4,21 @@ Under the ``authors_gazebo`` preset (the authors' Gazebo settings, docs/referenc
 a policy trained under it and at least the authors' trials per cell, the landing map should show
 the published Fig. 4a trends (docs/reference.md §8.3, §10.3). :data:`TARGETS` holds the four
 target bands; :func:`fidelity_table` judges a sweep's summary (:func:`run_summary`) against them
-and, for each trend that misses its band, reads the ablation (:func:`invland_lib.analysis.ablation.
+and, for each trend that misses its band, reads the ablation (:func:`invland_lib.experiments.ablation.
 factor_effects`) for the factors that push it away: a factor whose removal from ``authors_gazebo``
 moves the trend towards its target is one that, as the authors' simulator has it, moves the trend
 away. Every sentence is generated from the two tables.
 
-The approach comes first in that simulator: :func:`approach_offsets` measures how far vz and vx at
-the flip fall from the commanded velocity under ``authors_gazebo``, and :func:`approach_by_phi`
-sets them beside the authors' per-cell data (docs/reference.md §10.1).
+The approach comes first in that simulator:
+:func:`invland_lib.experiments.approach.approach_offsets` measures how far vz and vx at the flip
+fall from the commanded velocity under ``authors_gazebo``, and ``approach_by_phi`` sets them beside
+the authors' per-cell data (docs/reference.md §10.1).
 
 The preset holds only values read from the authors' code or data, plus the contact settings
 matched to their engine (docs/reference.md §11); none of them is fitted to the trends. The one value
 this bundle inferred from a result, the approach pitch (fitted to the authors' vx excess with a time
 measured in this simulator, docs/reference.md §10.4), is in no preset: the primary run flies without
-it, and the ablation reports it as a sensitivity (:func:`invland_lib.analysis.ablation.sensitivity_effects`).
+it, and the ablation reports it as a sensitivity (:func:`invland_lib.experiments.ablation.sensitivity_effects`).
 :func:`landing_class_trends` gives the trends under each landing class, the paper's, the authors'
 and the authors' with prop strikes as failures.
 """
@@ -32,15 +33,13 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from invland_lib.analysis.ablation import MOVES_SE, TARGET
-from invland_lib.analysis.claims import RATE_MEAN, RATE_MEAN_HOLDS, RATE_MEDIAN, RATE_MEDIAN_HOLDS, Band
-from invland_lib.analysis.evaluation import all_or_nothing_share, summarize_rates
-from invland_lib.analysis.parallel import parallel_map
-from invland_lib.envs.landing_env import InvertedLandingEnv
 from invland_lib.envs.presets import sweep_preset
-from invland_lib.facts import AUTHORS_APPROACH_OFFSETS_MPS, DEPLOYED_TRIGGER, PUBLISHED, REGIONS
+from invland_lib.eval.sweep import all_or_nothing_share, summarize_rates
+from invland_lib.experiments.ablation import MOVES_SE, TARGET
+from invland_lib.experiments.approach import APPROACH_TREND_TOL_MPS, approach_by_phi
+from invland_lib.facts import AUTHORS_APPROACH_OFFSETS_MPS, PUBLISHED, REGIONS
+from invland_lib.report.claims import RATE_MEAN, RATE_MEAN_HOLDS, RATE_MEDIAN, RATE_MEDIAN_HOLDS, Band
 from invland_lib.sim.params import WorldParams
-from invland_lib.sim.simulator import fly_scripted
 
 PRESET = TARGET  # authors_gazebo, the ablation's target preset
 #: The ablation's policy whose leave-one-out effects explain a miss: the one trained under the
@@ -122,8 +121,8 @@ EFFECT_COLUMNS = ("factor", "trend", "left_out_delta", "left_out_se")
 
 def run_summary(rates: pd.DataFrame) -> dict[str, float]:
     """The figures :func:`fidelity_table` judges, of a landing-rate table (one row per cell, the
-    sweep's landing class in ``four_leg_rate``): :func:`~invland_lib.analysis.evaluation.summarize_rates`,
-    the :func:`~invland_lib.analysis.evaluation.all_or_nothing_share`, the cells and trials per cell."""
+    sweep's landing class in ``four_leg_rate``): :func:`~invland_lib.eval.sweep.summarize_rates`,
+    the :func:`~invland_lib.eval.sweep.all_or_nothing_share`, the cells and trials per cell."""
     missing = [c for c in ("v_mps", "phi_deg", "n", "four_leg_rate", "two_leg_rate") if c not in rates.columns]
     if missing:
         raise ValueError(f"landing-rate table lacks column(s) {missing}")
@@ -215,12 +214,12 @@ def fidelity_table(
     """One row per :data:`TARGETS` trend: :data:`COLUMNS`.
 
     ``summary`` is :func:`run_summary` of the ``authors_gazebo`` sweep of the policy trained under
-    it; ``effects`` the ablation's :func:`~invland_lib.analysis.ablation.factor_effects` table (with
+    it; ``effects`` the ablation's :func:`~invland_lib.experiments.ablation.factor_effects` table (with
     an optional ``policy`` column: the rows of the first of :data:`POLICY_ORDER` present are read,
     named in ``ablation_policy``). ``met`` says whether ``measured`` lies in the target band;
     ``why`` is a generated sentence: "Met: ..." or, for a miss, the factors (up to
     :data:`MAX_FACTORS_NAMED`, largest first) whose leave-one-out change moves the trend towards
-    its target by more than :data:`~invland_lib.analysis.ablation.MOVES_SE` standard errors (any
+    its target by more than :data:`~invland_lib.experiments.ablation.MOVES_SE` standard errors (any
     change, without a standard error, for the median and the all-or-nothing share), or that no
     single factor explains it.
 
@@ -316,76 +315,6 @@ def landing_class_trends(trials: pd.DataFrame) -> pd.DataFrame:
 
 
 # ------------------------------------------------------------------------------ the approach
-#: The grid of :func:`approach_offsets` (V m/s, phi deg): the paper's range, and every phi that
-#: docs/reference.md §10.1 gives an offset for.
-APPROACH_V_MPS = (1.5, 2.0, 2.5, 3.0, 3.5)
-APPROACH_PHI_DEG = (30.0, 45.0, 60.0, 75.0, 90.0)
-#: The flip of :func:`approach_offsets`: the deployed network's trigger tau (docs/reference.md §12)
-#: and a near-cap moment (§8.2). Only the state at the flip is read.
-APPROACH_TRIGGER_TAU_S = DEPLOYED_TRIGGER["tau_s"]
-APPROACH_MY_NMM = 7.8
-#: The bundle's tolerance (not a published number) on the sag's growth from phi = 90 to 30 deg: a
-#: few hundredths of a m/s, the resolution of the §10.1 values.
-APPROACH_TREND_TOL_MPS = 0.03
-APPROACH_COLUMNS = ["v_mps", "phi_deg", "seed", "vz_offset_mps", "vx_offset_mps", "t_trigger_s"]
-BY_PHI_COLUMNS = ["phi_deg", "vz_offset_mps", "vx_offset_mps", "authors_vz_offset_mps", "authors_vx_offset_mps"]
-
-
-def _approach_job(job: tuple) -> dict[str, Any]:
-    preset, options, v, phi, seed = job
-    # The preset's sweep: its launch (tau0 0.5 s for authors_gazebo), approach, clock and robot,
-    # without domain randomization, so that only the clock's phase differs between seeds.
-    env = InvertedLandingEnv(
-        preset=preset, domain_randomization=False, **{**sweep_preset(preset)["env"], **dict(options)}
-    )
-    o = fly_scripted(env.sim, v, phi, tau_trigger_s=APPROACH_TRIGGER_TAU_S, my_nmm=APPROACH_MY_NMM, seed=seed)
-    rad = math.radians(phi)
-    triggered = bool(o.triggered)
-    return {
-        "v_mps": float(v),
-        "phi_deg": float(phi),
-        "seed": int(seed),
-        "vz_offset_mps": o.vz_trg_mps - v * math.sin(rad) if triggered else math.nan,
-        "vx_offset_mps": o.vx_trg_mps - v * math.cos(rad) if triggered else math.nan,
-        "t_trigger_s": o.t_trigger_s if triggered else math.nan,
-    }
-
-
-def approach_offsets(
-    v_values=APPROACH_V_MPS,
-    phi_values=APPROACH_PHI_DEG,
-    seeds: int = 5,
-    preset: str = PRESET,
-    workers: int = 1,
-    options: Mapping[str, Any] | None = None,
-) -> pd.DataFrame:
-    """vz and vx at the flip minus the commanded V sin(phi) and V cos(phi), per (V, phi, seed).
-
-    Each run is the sweep launch of ``preset`` flown to a scripted flip at the deployed trigger
-    tau; the seeds draw the decision clock's phase. ``options``: environment keywords on top, e.g.
-    an inferred option (:func:`~invland_lib.envs.presets.inferred_option`, docs/reference.md §10.4).
-    Columns: :data:`APPROACH_COLUMNS` (m/s, s).
-    """
-    if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
-        raise ValueError(f"seeds must be an integer >= 1, got {seeds!r}")
-    opts = tuple(sorted(dict(options or {}).items()))
-    jobs = [(preset, opts, float(v), float(phi), s) for v in v_values for phi in phi_values for s in range(seeds)]
-    if not jobs:
-        raise ValueError("approach_offsets needs at least one V and one phi")
-    return pd.DataFrame(parallel_map(_approach_job, jobs, workers), columns=APPROACH_COLUMNS)
-
-
-def approach_by_phi(offsets: pd.DataFrame) -> pd.DataFrame:
-    """Per phi, the mean offsets over V and seeds beside the authors' (docs/reference.md §10.1;
-    NaN where their data give none). Columns: :data:`BY_PHI_COLUMNS`."""
-    missing = [c for c in ("phi_deg", "vz_offset_mps", "vx_offset_mps") if c not in offsets.columns]
-    if missing:
-        raise ValueError(f"approach offsets table lacks column(s) {missing}; pass approach_offsets()")
-    by = offsets.groupby("phi_deg", sort=True)[["vz_offset_mps", "vx_offset_mps"]].mean().reset_index()
-    ref = AUTHORS_APPROACH_OFFSETS_MPS
-    by["authors_vz_offset_mps"] = [ref["vz_by_phi"].get(float(p), math.nan) for p in by["phi_deg"]]
-    by["authors_vx_offset_mps"] = [ref["vx_by_phi"].get(float(p), math.nan) for p in by["phi_deg"]]
-    return by[BY_PHI_COLUMNS]
 
 
 def describe_approach(offsets: pd.DataFrame) -> str:

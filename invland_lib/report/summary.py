@@ -3,12 +3,7 @@
 * :func:`reward_convergence_table`: per seed, episodes to a trailing mean of 0.8, the trailing
   mean at the paper's Fig. 3 episodes and the final means; plus a ``mean`` and a ``paper`` row
   (docs/reference.md §8.1, §8.2).
-* :func:`nearest_cell_rates`: each real trial beside the simulated rates of its nearest
-  (V, phi) cell (docs/reference.md §8.4).
-* :func:`policy_region_grid`: the trigger head on a (D_ceil, theta_x, tau) grid, the table that
-  Fig. 6 is drawn from (docs/reference.md §8.5); :func:`trigger_boundary_tau` reads the
-  trigger boundary off it.
-* :func:`measure_from_data`: the ``measured`` dict that :func:`invland_lib.analysis.claims.claims`
+* :func:`measure_from_data`: the ``measured`` dict that :func:`invland_lib.report.claims.claims`
   judges, from the tables the notebooks write into ``data/`` for one profile;
   :func:`sweep_measures` is its part that one landing sweep gives (from its per-cell rates alone
   when its trials are not at hand), and :func:`seed_cells` the committable table of every trained
@@ -26,7 +21,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from invland_lib.analysis.efficiency import (
+from invland_lib.eval.stats import choose_window, is_finite_number, spearman, trailing_mean_rewards
+from invland_lib.eval.sweep import summarize_rates
+from invland_lib.experiments.efficiency import (
     BESIDE_METHOD,
     CHOICE_GRIDS,
     CHOICE_SAC_SOURCES,
@@ -35,56 +32,12 @@ from invland_lib.analysis.efficiency import (
     CLAIM_SAC_SOURCE,
     ratio_choices,
 )
-from invland_lib.analysis.evaluation import summarize_rates
-from invland_lib.envs.landing_env import TRIGGER_THRESHOLD
+from invland_lib.experiments.policy_region import trigger_boundary_tau
 from invland_lib.facts import CONVERGENCE_LEVEL, PAPER_FIG3, PUBLISHED, REGIONS
 from invland_lib.learn.training import episodes_to_reach
 
 #: The episodes at which the paper's Fig. 3 mean curve is read (docs/reference.md §8.1).
 CHECKPOINT_EPISODES = tuple(sorted(PAPER_FIG3))
-
-
-def is_finite_number(x: Any) -> bool:
-    """True when ``x`` converts to a finite float (None, NaN, inf and non-numbers give False)."""
-    try:
-        return x is not None and math.isfinite(float(x))
-    except (TypeError, ValueError):
-        return False
-
-
-def choose_window(logs: pd.DataFrame, window: int = 500) -> int:
-    """The trailing-mean window: ``window``, or a quarter of the shortest run when runs are short.
-
-    A run needs at least two windows for its curve to show anything; shorter runs get
-    ``max(10, shortest // 4)`` (a 600-episode run gets 150, a 3000-episode run keeps 500).
-    """
-    if not isinstance(window, (int, np.integer)) or isinstance(window, bool) or window < 1:
-        raise ValueError(f"window must be a positive integer, got {window!r}")
-    if logs.empty:
-        raise ValueError("the training log is empty")
-    shortest = int(logs.groupby("seed")["episode"].size().min())
-    if shortest >= 2 * window:
-        return int(window)
-    return int(max(1, min(window, max(10, shortest // 4))))
-
-
-def trailing_mean_rewards(logs: pd.DataFrame, window: int, min_periods: int | None = None) -> pd.DataFrame:
-    """Wide table: index = episode, one column per seed, the mean reward of the last ``window`` episodes.
-
-    ``min_periods`` defaults to ``window`` (NaN until a full window exists, as
-    :func:`invland_lib.learn.training.episodes_to_reach` counts).
-    """
-    missing = {"seed", "episode", "reward"} - set(logs.columns)
-    if missing:
-        raise ValueError(f"training log lacks column(s) {sorted(missing)}")
-    min_periods = window if min_periods is None else min_periods
-    out = {}
-    for seed, grp in logs.sort_values(["seed", "episode"]).groupby("seed", sort=True):
-        series = pd.Series(grp["reward"].to_numpy(dtype=float), index=grp["episode"].to_numpy())
-        out[seed] = series.rolling(window, min_periods=min_periods).mean()
-    wide = pd.DataFrame(out)
-    wide.index.name = "episode"
-    return wide
 
 
 def reward_convergence_table(
@@ -159,120 +112,13 @@ def reward_convergence_table(
     return table
 
 
-def nearest_cell_rates(rates: pd.DataFrame, trials_df: pd.DataFrame) -> pd.DataFrame:
-    """Each real trial with the simulated rates of its nearest (V, phi) cell.
-
-    A trial outside the simulated grid (beyond half a grid step from its edge) gets NaN rates.
-    """
-    v = np.unique(rates["v_mps"].to_numpy(float))
-    phi = np.unique(rates["phi_deg"].to_numpy(float))
-    dv = float(np.min(np.diff(v))) if v.size > 1 else 0.1
-    dphi = float(np.min(np.diff(phi))) if phi.size > 1 else 2.0
-    indexed = rates.set_index(["v_mps", "phi_deg"])
-    out = []
-    for _, trial in trials_df.iterrows():
-        tv, tp = float(trial["V_mps"]), float(trial["phi_deg"])
-        cv, cp = float(v[np.argmin(np.abs(v - tv))]), float(phi[np.argmin(np.abs(phi - tp))])
-        inside = (v[0] - dv / 2 <= tv <= v[-1] + dv / 2) and (phi[0] - dphi / 2 <= tp <= phi[-1] + dphi / 2)
-        row = {
-            "trial_id": trial.get("trial_id", ""),
-            "V_mps": tv,
-            "phi_deg": tp,
-            "outcome": trial["outcome"],
-            "cell_v_mps": cv,
-            "cell_phi_deg": cp,
-            "inside_grid": bool(inside),
-        }
-        for col in ("four_leg_rate", "two_leg_rate", "n"):
-            val = indexed[col].get((cv, cp), math.nan) if col in indexed else math.nan
-            row[f"sim_{col}"] = float(val) if inside and val is not None else math.nan
-        out.append(row)
-    return pd.DataFrame(out)
-
-
-def trigger_fields(policy, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
-    """Per observation row (tau, theta_x, D_ceil): the trigger probability, the mean a_Trg and the threshold.
-
-    For a policy without Gaussian heads (e.g. the scripted one) the probability is 1 where its action
-    crosses the threshold and 0 elsewhere, and the "mean" is that action.
-    """
-    threshold = float(getattr(policy, "trigger_threshold", TRIGGER_THRESHOLD))
-    if hasattr(policy, "trigger_probability") and hasattr(policy, "mean_action"):
-        return (
-            np.asarray(policy.trigger_probability(obs), dtype=float),
-            np.asarray(policy.mean_action(obs), dtype=float)[..., 0],
-            threshold,
-        )
-    # A policy without Gaussian heads (e.g. the scripted one): probability = its action crosses.
-    acts = np.array([policy.act(o.astype(np.float32), np.random.default_rng(0)) for o in obs], dtype=float)
-    return (acts[:, 0] >= threshold).astype(float), acts[:, 0], threshold
-
-
-def policy_region_grid(
-    policy,
-    d_ceil_values: Iterable[float],
-    tau_range: tuple[float, float] = (0.0, 0.5),
-    theta_x_range: tuple[float, float] = (0.0, 15.0),
-    n_tau: int = 51,
-    n_theta: int = 61,
-) -> pd.DataFrame:
-    """The trigger head on a (D_ceil, theta_x, tau) grid: one row per point.
-
-    Columns ``d_ceil_m, theta_x_per_s, tau_s, p_trigger`` (probability that one step's sampled
-    a_Trg crosses the threshold), ``mean_trg`` (the mean action tanh(mu_Trg)) and ``threshold``.
-    """
-    d = np.asarray([float(x) for x in d_ceil_values])
-    th = np.linspace(float(theta_x_range[0]), float(theta_x_range[1]), n_theta)
-    ta = np.linspace(float(tau_range[0]), float(tau_range[1]), n_tau)
-    D, TH, TA = np.meshgrid(d, th, ta, indexing="ij")
-    obs = np.stack([TA.ravel(), TH.ravel(), D.ravel()], axis=1)
-    prob, mean_trg, threshold = trigger_fields(policy, obs)
-    return pd.DataFrame(
-        {
-            "d_ceil_m": D.ravel(),
-            "theta_x_per_s": TH.ravel(),
-            "tau_s": TA.ravel(),
-            "p_trigger": prob,
-            "mean_trg": mean_trg,
-            "threshold": threshold,
-        }
-    )
-
-
-def trigger_boundary_tau(region: pd.DataFrame) -> pd.DataFrame:
-    """Per (D_ceil, theta_x) column of a policy-region grid: the largest tau at which the mean
-    trigger action reaches the threshold (where an approach, tau falling, first triggers).
-
-    ``region`` has columns ``d_ceil_m, theta_x_per_s, tau_s, mean_trg, threshold``. Columns with
-    no trigger get NaN.
-    """
-    rows = []
-    for (d, th), grp in region.groupby(["d_ceil_m", "theta_x_per_s"], sort=True):
-        hit = grp[grp["mean_trg"] >= grp["threshold"]]
-        rows.append(
-            {"d_ceil_m": d, "theta_x_per_s": th, "boundary_tau_s": float(hit["tau_s"].max()) if len(hit) else math.nan}
-        )
-    return pd.DataFrame(rows)
-
-
-def spearman(x, y) -> float:
-    """Spearman's rank correlation of two equal-length sequences (ties get their mean rank); NaN
-    when either is constant."""
-    a, b = pd.Series(np.asarray(x, float)).rank(), pd.Series(np.asarray(y, float)).rank()
-    if len(a) != len(b):
-        raise ValueError(f"spearman needs sequences of one length, got {len(a)} and {len(b)}")
-    if len(a) < 2 or a.nunique() < 2 or b.nunique() < 2:
-        return math.nan
-    return float(np.corrcoef(a, b)[0, 1])
-
-
 def conclusion_measures(rates: pd.DataFrame) -> dict[str, float]:
     """The figures that judge the paper's two stated conclusions (docs/reference.md §8.3), of a
     landing-rate table: the four-leg rate's Spearman correlation over the cells with V and with phi,
     the mean at V >= 3.0 m/s minus the mean at V <= 2.0 m/s, and, among the cells at V <= 2.5 m/s,
     the mean at phi <= 52.5 deg minus the mean at phi >= 67.5 deg (the limits:
-    :mod:`invland_lib.analysis.claims`). A figure whose cells the grid lacks is left out."""
-    from invland_lib.analysis import claims as c  # the limits live beside the rules that use them
+    :mod:`invland_lib.report.claims`). A figure whose cells the grid lacks is left out."""
+    from invland_lib.eval import regions as c  # the bounds the claims' rules name (docs/reference.md §8.3)
 
     v, phi, r = (rates[k].to_numpy(float) for k in ("v_mps", "phi_deg", "four_leg_rate"))
     m: dict[str, float] = {}
@@ -369,7 +215,7 @@ SEED_CELL_COLUMNS = (
 
 def seed_cells(runs: Iterable[tuple[str, int, bool, pd.DataFrame]]) -> pd.DataFrame:
     """Every trained seed's landing-rate cells in one table, the input of the claims over seeds
-    (:func:`invland_lib.analysis.claims.seed_verdicts_of_cells`): ``runs`` holds ``(preset, seed,
+    (:func:`invland_lib.report.claims.seed_verdicts_of_cells`): ``runs`` holds ``(preset, seed,
     chosen, rates)``; columns ``preset, seed, chosen`` and :data:`SEED_CELL_COLUMNS`."""
     frames = []
     for preset, seed, chosen, rates in runs:
@@ -433,14 +279,14 @@ def _ratio_measures(e: pd.DataFrame, method: str, where: Path) -> dict[str, Any]
 
 
 def measure_from_data(data_dir: str | os.PathLike[str], profile: str) -> dict[str, Any]:
-    """The ``measured`` dict for :func:`invland_lib.analysis.claims.claims`, from ``data_dir/*_<profile>.parquet``.
+    """The ``measured`` dict for :func:`invland_lib.report.claims.claims`, from ``data_dir/*_<profile>.parquet``.
 
     Reads whichever of these exist (a missing file leaves its keys out, so those claims come out
     "not tested"): ``reward_convergence_``, ``landing_rates_``, ``landing_trials_``,
     ``experiment_comparison_``, ``policy_region_`` and ``efficiency_<profile>.parquet`` (its row
-    for :data:`~invland_lib.analysis.efficiency.CLAIM_METHOD` and ``BESIDE_METHOD`` over
-    :data:`~invland_lib.analysis.efficiency.CLAIM_GRID`, with SAC's count to convergence, and the
-    2 x 2 of :func:`~invland_lib.analysis.efficiency.ratio_choices`).
+    for :data:`~invland_lib.experiments.efficiency.CLAIM_METHOD` and ``BESIDE_METHOD`` over
+    :data:`~invland_lib.experiments.efficiency.CLAIM_GRID`, with SAC's count to convergence, and the
+    2 x 2 of :func:`~invland_lib.experiments.efficiency.ratio_choices`).
     """
     d = Path(data_dir)
     m: dict[str, Any] = {}

@@ -57,9 +57,9 @@ import gymnasium as gym
 import numpy as np
 import pandas as pd
 
-from invland_lib.analysis.claims import ROBUST_LOW_PHI_MAX_DEG, ROBUST_STEEP_PHI_MIN_DEG
-from invland_lib.analysis.evaluation import run_episode, trial_seed
 from invland_lib.envs.landing_env import InvertedLandingEnv
+from invland_lib.eval.regions import ROBUST_LOW_PHI_MAX_DEG, ROBUST_STEEP_PHI_MIN_DEG
+from invland_lib.eval.sweep import run_episode, trial_seed
 from invland_lib.hardware.trials import outcome as trial_outcome
 from invland_lib.learn.policies import Policy
 from invland_lib.sim.params import MotorParams, Randomization, RobotParams, WorldParams
@@ -558,14 +558,14 @@ def twin_vs_sim(per_condition: pd.DataFrame, rates: pd.DataFrame) -> tuple[pd.Da
     """Each twin condition beside the simulated rates of its nearest cell, and summary numbers.
 
     ``per_condition`` comes from :func:`twin_per_condition`, ``rates`` from
-    :func:`invland_lib.analysis.evaluation.landing_rates`. The table is
-    :func:`invland_lib.analysis.tables.nearest_cell_rates` plus ``twin_four_leg_rate`` and
+    :func:`invland_lib.eval.sweep.landing_rates`. The table is
+    :func:`invland_lib.report.summary.nearest_cell_rates` plus ``twin_four_leg_rate`` and
     ``n_trials``. The summary: ``n_trials``, ``n_conditions``, ``twin_four_leg_rate`` (over all
     trials), ``sim_four_leg_rate`` (mean over the matched conditions inside the grid) and
     ``correlation`` (Pearson, over conditions inside the grid; NaN when either side is constant or
     fewer than two conditions match).
     """
-    from invland_lib.analysis.tables import nearest_cell_rates  # here: tables imports matplotlib (via plots)
+    from invland_lib.eval.sweep import nearest_cell_rates
 
     for col in ("n_trials", "twin_four_leg_rate"):
         if col not in per_condition.columns:

@@ -2,7 +2,7 @@
 
 A *profile* is not a *train config*. A train config (``invland_lib/learn/configs/<name>.yaml``,
 ``invland train --config NAME``, :func:`invland_lib.learn.training.load_config`) sets up one
-training run. A profile (``invland_lib/analysis/profiles.yaml``, ``make reproduce PROFILE=NAME``,
+training run. A profile (``invland_lib/pipeline/profiles.yaml``, ``make reproduce PROFILE=NAME``,
 the notebooks' ``profile`` parameter) picks a train config for the pipeline and sizes the sweep,
 the baselines, the robustness study, the per-condition baselines, the fidelity ablation and the
 hardware twin's latency sweep, and names the landing-gear study results to render; it also names
@@ -33,7 +33,7 @@ class Section(Config):
 
 class NoDR(Section):
     """The robustness study's arm without domain randomization: its ``seeds``, which must be the
-    train config's (the DR arm's; :func:`invland_lib.analysis.pipeline.no_dr_runs` checks), and
+    train config's (the DR arm's; :func:`invland_lib.pipeline.steps.no_dr_runs` checks), and
     ``episodes`` per seed."""
 
     seeds: Annotated[list[Seed], Field(min_length=1)]
@@ -77,14 +77,14 @@ class Legs(Section):
 
 
 class Twin(Section):
-    """notebook 04 (invland_lib.hardware.twin.latency_sweep): latencies and trials per condition."""
+    """notebook 04 (invland_lib.experiments.twin.latency_sweep): latencies and trials per condition."""
 
     latencies_ms: Annotated[list[real(ge=0)], Field(min_length=1)]
     trials_per_condition: Count
 
 
 class Engines(Section):
-    """notebook 12 (invland_lib.analysis.engines, .calibration): the map grid and the held-out cells."""
+    """notebook 12 (invland_lib.experiments.engines, .calibration): the map grid and the held-out cells."""
 
     n_v: Count
     n_phi: Count
@@ -95,7 +95,7 @@ class Engines(Section):
 
 
 class Surfaces(Section):
-    """notebook 13 (invland_lib.analysis.surfaces): the coarse grid, its surface angles (deg, 0 a
+    """notebook 13 (invland_lib.experiments.surfaces): the coarse grid, its surface angles (deg, 0 a
     floor, 180 the ceiling), and the committed leg search (studies/leg_search.yaml) it renders."""
 
     n_v: Count
@@ -116,7 +116,7 @@ class Profile(Section):
     robustness: Robustness
     per_condition: PerCondition
     legs: Legs
-    ablation: Grid  # notebook 09 (invland_lib.analysis.ablation)
+    ablation: Grid  # notebook 09 (invland_lib.experiments.ablation)
     twin: Twin
     engines: Engines
     surfaces: Surfaces

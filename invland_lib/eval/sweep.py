@@ -33,11 +33,11 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from invland_lib.analysis.parallel import parallel_map
 from invland_lib.envs.factory import entry_point
 from invland_lib.envs.factory import env_class as resolve_env_class
 from invland_lib.envs.landing_env import PHI_LIMITS_DEG, V_LIMITS_MPS, InvertedLandingEnv
 from invland_lib.envs.presets import DEFAULT_PRESET, POLICY_MODES, sweep_preset
+from invland_lib.eval.parallel import parallel_map
 from invland_lib.facts import REGIONS
 from invland_lib.learn.policies import FIRMWARE_NOISE, Policy
 
@@ -631,3 +631,34 @@ def all_or_nothing_share(rates: pd.DataFrame) -> float:
     Fig. 4a data, docs/reference.md §10.3: a map of many such cells has too little spread)."""
     r = rates["four_leg_rate"].to_numpy(float)
     return float(np.mean((r == 0.0) | (r == 1.0)))
+
+
+def nearest_cell_rates(rates: pd.DataFrame, trials_df: pd.DataFrame) -> pd.DataFrame:
+    """Each real trial with the simulated rates of its nearest (V, phi) cell.
+
+    A trial outside the simulated grid (beyond half a grid step from its edge) gets NaN rates.
+    """
+    v = np.unique(rates["v_mps"].to_numpy(float))
+    phi = np.unique(rates["phi_deg"].to_numpy(float))
+    dv = float(np.min(np.diff(v))) if v.size > 1 else 0.1
+    dphi = float(np.min(np.diff(phi))) if phi.size > 1 else 2.0
+    indexed = rates.set_index(["v_mps", "phi_deg"])
+    out = []
+    for _, trial in trials_df.iterrows():
+        tv, tp = float(trial["V_mps"]), float(trial["phi_deg"])
+        cv, cp = float(v[np.argmin(np.abs(v - tv))]), float(phi[np.argmin(np.abs(phi - tp))])
+        inside = (v[0] - dv / 2 <= tv <= v[-1] + dv / 2) and (phi[0] - dphi / 2 <= tp <= phi[-1] + dphi / 2)
+        row = {
+            "trial_id": trial.get("trial_id", ""),
+            "V_mps": tv,
+            "phi_deg": tp,
+            "outcome": trial["outcome"],
+            "cell_v_mps": cv,
+            "cell_phi_deg": cp,
+            "inside_grid": bool(inside),
+        }
+        for col in ("four_leg_rate", "two_leg_rate", "n"):
+            val = indexed[col].get((cv, cp), math.nan) if col in indexed else math.nan
+            row[f"sim_{col}"] = float(val) if inside and val is not None else math.nan
+        out.append(row)
+    return pd.DataFrame(out)

@@ -13,7 +13,7 @@
 # ..., 90 deg keeps the phi = 30 column, the slow-shallow band at 45 and the steep columns) with
 # 20 trials, to keep the simulated variants (ablation.variants(), for each of two policies) to
 # a few minutes on 2 cores; paper: an 11 x 9 grid, 20 trials.
-# twin: notebook 04's latency sweep of the simulated hardware twin (invland_lib.hardware.twin): the
+# twin: notebook 04's latency sweep of the simulated hardware twin (invland_lib.experiments.twin): the
 # latencies (whole 10 ms mocap periods) and the trials per feasible condition at each.
 quick:
   train_config: quick          # 2 seeds x 3000 episodes

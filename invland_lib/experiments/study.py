@@ -212,7 +212,7 @@ class Study:
 
 def parse_study(raw: dict[str, Any], source: str = "study") -> Study:
     """Check a study mapping (:class:`StudySpec`) and expand it into tasks. Every error is a :class:`StudyError`."""
-    from invland_lib.analysis.efficiency import condition_seed
+    from invland_lib.experiments.efficiency import condition_seed
     from invland_lib.learn.training import ConfigError, load_config
 
     if not isinstance(raw, dict):
@@ -474,7 +474,7 @@ def _train_summary(out: Path, policy: Path) -> dict[str, Any]:
 
 
 def _run_sweep(cfg: dict[str, Any], out: Path, policy_path: Path) -> dict[str, Any]:
-    from invland_lib.analysis.evaluation import landing_rates, summarize_rates, sweep
+    from invland_lib.eval.sweep import landing_rates, summarize_rates, sweep
     from invland_lib.learn.policies import SACPolicy
 
     if not policy_path.exists():
@@ -498,7 +498,7 @@ def _run_sweep(cfg: dict[str, Any], out: Path, policy_path: Path) -> dict[str, A
 
 
 def _run_per_condition(cfg: dict[str, Any], out: Path) -> dict[str, Any]:
-    from invland_lib.analysis.efficiency import condition_run
+    from invland_lib.experiments.efficiency import condition_run
 
     result = condition_run(cfg)
     summary = result.summary()

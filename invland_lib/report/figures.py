@@ -32,7 +32,8 @@ import pandas as pd
 import seaborn as sns
 from matplotlib.figure import Figure
 
-from invland_lib.facts import CONVERGENCE_LEVEL, PAPER_FIG3
+from invland_lib.experiments.ablation import BASE, TARGET
+from invland_lib.facts import CONVERGENCE_LEVEL, DEPLOYED_TRIGGER, PAPER_FIG3
 from invland_lib.provenance import atomic_path
 
 # Default colour scales per landing-rate column: (vmin, vmax, colour-bar label, colormap).
@@ -160,12 +161,12 @@ def reward_convergence(
 ) -> Figure:
     """Fig. 3: trailing-mean reward vs episode per seed (faint), their mean (bold), the paper's curve.
 
-    ``window`` is shortened for short runs (:func:`invland_lib.analysis.tables.choose_window`);
+    ``window`` is shortened for short runs (:func:`invland_lib.report.summary.choose_window`);
     curves start once a fifth of a window exists. ``baselines`` maps a name to a mean reward, drawn as a
     horizontal line.
     """
     # here, not at the top: tables imports the simulator stack, which drawing does not need
-    from invland_lib.analysis.tables import choose_window, trailing_mean_rewards
+    from invland_lib.eval.stats import choose_window, trailing_mean_rewards
 
     win = choose_window(logs, window)
     wide = trailing_mean_rewards(logs, win, min_periods=max(1, win // 5))
@@ -475,13 +476,13 @@ def policy_region(
 ) -> Figure:
     """Fig. 6: one panel per D_ceil over (theta_x, tau), coloured by the trigger head.
 
-    ``region`` is the policy-region table of :func:`invland_lib.analysis.tables.policy_region_grid`
+    ``region`` is the policy-region table of :func:`invland_lib.experiments.policy_region.policy_region_grid`
     (columns ``d_ceil_m, theta_x_per_s, tau_s, p_trigger, mean_trg, threshold``), the one the
     notebook saves, so the figure shows exactly the saved numbers: each grid point is one cell.
     Colour = probability that one step's sampled a_Trg crosses the threshold. The black line is
     where the mean action tanh(mu_Trg) equals the threshold: the deterministic policy triggers
     inside it. ``trajectories`` (label -> DataFrame with ``theta_x_per_s``, ``tau_s`` and optional
-    ``triggered_here``, as :func:`invland_lib.analysis.evaluation.run_episode` records) are drawn,
+    ``triggered_here``, as :func:`invland_lib.eval.sweep.run_episode` records) are drawn,
     projected, on every panel, with a star at the trigger (docs/reference.md §8.5).
     """
     panels = _region_panels(region)
@@ -548,4 +549,111 @@ def policy_region(
     fig.suptitle(
         title or "Policy region: trigger head over (θx, τ) (paper Fig. 6); trajectories projected", fontsize=11
     )
+    return fig
+
+
+def ablation_maps(rates: pd.DataFrame, title: str | None = None, ncols: int = 5):
+    """A grid of small polar four-leg maps, one per variant: the paper group (baseline, then each
+    factor alone) above the authors' group (baseline, then each factor left out); each group
+    wraps after ``ncols`` maps."""
+    import matplotlib.pyplot as plt
+
+    from invland_lib.report.figures import landing_rate_polar
+
+    names = list(dict.fromkeys(rates["variant"]))
+    paper_row = [n for n in names if n == BASE or n.startswith(f"{BASE} + ")]
+    authors_row = [n for n in names if n == TARGET or n.startswith(f"{TARGET} - ")]
+    rest = [n for n in names if n not in paper_row and n not in authors_row]
+    rows = [r for r in (paper_row, authors_row, rest) if r]
+    ncols = min(ncols, max(len(r) for r in rows))
+    # Rows longer than ncols wrap.
+    layout = [r[i : i + ncols] for r in rows for i in range(0, len(r), ncols)]
+    fig, axes = plt.subplots(
+        len(layout),
+        ncols,
+        figsize=(2.5 * ncols + 1.0, 2.9 * len(layout)),
+        subplot_kw={"projection": "polar"},
+        squeeze=False,
+        layout="constrained",
+    )
+    mesh_ax = None
+    for r, row in enumerate(layout):
+        for c in range(ncols):
+            ax = axes[r, c]
+            if c >= len(row):
+                ax.set_visible(False)
+                continue
+            name = row[c]
+            grp = rates[rates["variant"] == name]
+            mean = grp["four_leg_rate"].mean()
+            landing_rate_polar(grp, ax=ax, colorbar=False)
+            weight = "bold" if name in (BASE, TARGET) else "normal"
+            ax.set_title(f"{name.replace(' - ', ' − ')}\nmean {mean:.2f}", fontsize=9, fontweight=weight)
+            for t in ax.texts:  # the axis labels of a big map crowd a small one
+                t.set_visible(False)
+            ax.tick_params(labelsize=6)
+            mesh_ax = ax
+    if mesh_ax is not None:
+        fig.colorbar(mesh_ax.collections[0], ax=axes, shrink=0.6, label="four-leg landing rate (variant's class)")
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def reach_limit_figure(reach: pd.DataFrame, margins: pd.DataFrame, title: str | None = None):
+    """One panel per preset's physics: the reach window against phi at each V (solid: its early
+    edge, the reach limit; dotted: its late edge), each
+    policy's mean true trigger tau per phi in that preset (mean over V), and the deployed network's
+    trigger at phi = 30 (docs/reference.md §12)."""
+    import matplotlib.pyplot as plt
+
+    presets = list(dict.fromkeys(reach["preset"]))
+    fig, axes = plt.subplots(
+        1, len(presets), figsize=(6.0 * len(presets), 4.8), sharey=True, squeeze=False, layout="constrained"
+    )
+    v_all = np.unique(reach["v_mps"].to_numpy(float))
+    cmap = plt.get_cmap("viridis")
+    colour = {v: cmap(0.9 * i / max(1, len(v_all) - 1)) for i, v in enumerate(v_all)}
+    keys = ["policy"] if "policy" in margins.columns else []
+    markers = ["s", "o", "^", "D"]
+    for ax, preset in zip(axes[0], presets):
+        for v, grp in reach[reach["preset"] == preset].groupby("v_mps"):
+            grp = grp.sort_values("phi_deg")
+            ax.plot(grp["phi_deg"], grp["reach_limit_tau_s"], "-", color=colour[v], lw=1.5, label=f"V {v:g} m/s")
+            ax.plot(grp["phi_deg"], grp["late_limit_tau_s"], ":", color=colour[v], lw=1.5)
+        sub = margins[margins["physics"] == preset] if not margins.empty else margins
+        for i, (key, grp) in enumerate(sub.groupby(keys, sort=False) if keys else [("policy", sub)]):
+            if grp.empty:
+                continue
+            name = key[0] if isinstance(key, tuple) else key
+            grp = grp.sort_values("phi_deg")
+            ax.plot(
+                grp["phi_deg"],
+                grp["mean_tau_trg_true_s"],
+                ls="--",
+                color="0.15",
+                marker=markers[i % len(markers)],
+                mfc="white" if i % 2 else "0.15",
+                label=f"{name} policy: mean trigger",
+            )
+        ax.plot(
+            [DEPLOYED_TRIGGER["phi_deg"]],
+            [DEPLOYED_TRIGGER["tau_s"]],
+            "r*",
+            ms=13,
+            label="deployed network's trigger (reference §12)",
+        )
+        ax.set_title(f"{preset} physics", fontsize=10)
+        ax.set_xlabel("flight angle φ (deg)")
+        ax.grid(True, alpha=0.3)
+    axes[0, 0].set_ylabel("true τ at trigger (s)")
+    # One legend below the panels (the lines are the same in each; in the axes they hide data).
+    from matplotlib.lines import Line2D
+
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    handles += [Line2D([], [], color="0.4", ls="-"), Line2D([], [], color="0.4", ls=":")]
+    labels += ["earliest flip that reaches (reach limit)", "latest flip that reaches"]
+    fig.legend(handles, labels, loc="outside lower center", ncol=4, fontsize=8)
+    if title:
+        fig.suptitle(title, fontsize=11)
     return fig

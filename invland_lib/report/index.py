@@ -22,7 +22,10 @@ import jinja2
 import numpy as np
 import pandas as pd
 
-from invland_lib.analysis.claims import (
+from invland_lib.experiments.approach import approach_by_phi
+from invland_lib.experiments.engines import describe_engines
+from invland_lib.provenance import write_text_atomic
+from invland_lib.report.claims import (
     CHOSEN_SEED_RULE,
     CLAIMS,
     TWO_LEG_SHARE_HOLDS,
@@ -30,26 +33,23 @@ from invland_lib.analysis.claims import (
     describe_tensions,
     seed_headline,
 )
-from invland_lib.analysis.engines import describe_engines
-from invland_lib.analysis.fidelity import (
+from invland_lib.report.fidelity import (
     MIN_TRIALS_PER_CELL,
     PRESET,
     TARGET_PROFILE,
     TARGETS,
-    approach_by_phi,
     describe_approach,
     describe_seeds,
 )
-from invland_lib.provenance import write_text_atomic
 
 TEMPLATE = "index.html.j2"
-#: The columns of a fidelity table (invland_lib.analysis.fidelity.fidelity_table) the page shows.
+#: The columns of a fidelity table (invland_lib.report.fidelity.fidelity_table) the page shows.
 FIDELITY_COLUMNS = ("trend", "target", "measured", "met", "why")
 #: Shown inline as thumbnails; any other file is listed as a link.
 IMAGE_SUFFIXES = (".png", ".svg", ".jpg", ".jpeg", ".gif")
 
 #: Each figure of the report, by its file stem without the profile (and preset) suffix: what it
-#: shows and the ids of the claims (:data:`invland_lib.analysis.claims.CLAIMS`) it supports, from
+#: shows and the ids of the claims (:data:`invland_lib.report.claims.CLAIMS`) it supports, from
 #: which :func:`figure_caption` writes its caption. () marks a study beyond the paper's claims.
 FIGURES: dict[str, tuple[str, tuple[str, ...]]] = {
     "fig3_reward_convergence": (
@@ -115,7 +115,7 @@ def figure_caption(stem: str) -> str:
     (:data:`FIGURES`); a figure missing from :data:`FIGURES` says so."""
     key = _figure_key(stem)
     if key is None:
-        return f"{stem}: no caption yet (add it to invland_lib.analysis.report.FIGURES)."
+        return f"{stem}: no caption yet (add it to invland_lib.report.index.FIGURES)."
     what, ids = FIGURES[key]
     if stem.startswith(f"{key}_authors_gazebo_"):
         what += ", under the authors_gazebo preset"
@@ -127,13 +127,13 @@ def figure_caption(stem: str) -> str:
 
 
 def figure_alt(path: str | os.PathLike[str]) -> str | None:
-    """The alt text a PNG carries (written by :func:`invland_lib.analysis.plots.save_figure`), or None."""
+    """The alt text a PNG carries (written by :func:`invland_lib.report.figures.save_figure`), or None."""
     path = Path(path)
     if path.suffix.lower() != ".png" or not path.is_file():
         return None
     from PIL import Image, UnidentifiedImageError
 
-    from invland_lib.analysis.plots import PNG_ALT_KEY
+    from invland_lib.report.figures import PNG_ALT_KEY
 
     try:
         with Image.open(path) as im:
@@ -144,7 +144,7 @@ def figure_alt(path: str | os.PathLike[str]) -> str | None:
 
 def _environment() -> jinja2.Environment:
     env = jinja2.Environment(
-        loader=jinja2.PackageLoader("invland_lib.analysis", "templates"),
+        loader=jinja2.PackageLoader("invland_lib.report", "templates"),
         autoescape=True,
         undefined=jinja2.StrictUndefined,
         keep_trailing_newline=True,
@@ -243,13 +243,13 @@ def _fidelity_context(fidelity_df: pd.DataFrame | None, profile: str = "") -> di
 
 
 def _seeds_text(seeds_df: pd.DataFrame | None) -> str:
-    """The trends over training seeds as :func:`~invland_lib.analysis.fidelity.describe_seeds`
+    """The trends over training seeds as :func:`~invland_lib.report.fidelity.describe_seeds`
     reads them ("" without a table)."""
     return "" if seeds_df is None or seeds_df.empty else describe_seeds(seeds_df)
 
 
 def _classes_context(classes_df: pd.DataFrame | None) -> dict[str, Any] | None:
-    """The trends under each landing class (:func:`~invland_lib.analysis.fidelity.landing_class_trends`),
+    """The trends under each landing class (:func:`~invland_lib.report.fidelity.landing_class_trends`),
     or None without a table."""
     if classes_df is None or classes_df.empty:
         return None
@@ -268,7 +268,7 @@ def _classes_context(classes_df: pd.DataFrame | None) -> dict[str, Any] | None:
     }
 
 
-#: The columns of a twin latency table (invland_lib.hardware.twin.latency_table) the page reads.
+#: The columns of a twin latency table (invland_lib.experiments.twin.latency_table) the page reads.
 TWIN_COLUMNS = (
     "latency_ms",
     "default",
@@ -301,7 +301,7 @@ def describe_twin(twin_df: pd.DataFrame) -> str:
     """
     missing = [c for c in TWIN_COLUMNS if c not in twin_df.columns]
     if missing:
-        raise ValueError(f"twin table lacks column(s) {missing}; pass invland_lib.hardware.twin.latency_table()")
+        raise ValueError(f"twin table lacks column(s) {missing}; pass invland_lib.experiments.twin.latency_table()")
     if twin_df.empty:
         raise ValueError("twin table is empty")
     t = twin_df.sort_values("latency_ms")
@@ -532,23 +532,23 @@ def write_index(
     ``notebooks`` holds ``(title, html_filename, description)`` with file names relative to
     ``reports_dir``, linked whether or not they exist yet (the page is often written before the
     last notebook is rendered). ``claims_df`` is the table of
-    :func:`invland_lib.analysis.claims.claims` (None or empty: "No claims table."). ``figures``
+    :func:`invland_lib.report.claims.claims` (None or empty: "No claims table."). ``figures``
     are file paths, linked relative to ``reports_dir``: images (PNG, SVG, JPG, GIF, such as the
     landing clip) as thumbnails with a link to a PDF of the same stem when one exists, anything
     else as a plain link. ``provenance`` is a :func:`invland_lib.provenance.provenance` record.
-    ``fidelity_df`` is the table of :func:`invland_lib.analysis.fidelity.fidelity_table` (columns
+    ``fidelity_df`` is the table of :func:`invland_lib.report.fidelity.fidelity_table` (columns
     :data:`FIDELITY_COLUMNS`, optionally ``label``, ``n_cells``, ``trials_per_cell`` and
     ``ablation_policy``); None or empty leaves the "Fidelity" section out. ``approach_df`` is the
-    table of :func:`invland_lib.analysis.fidelity.approach_offsets`, shown in that section beside
+    table of :func:`invland_lib.experiments.approach.approach_offsets`, shown in that section beside
     the authors' data; None or empty leaves it out. ``seeds_df``, the table of
-    :func:`invland_lib.analysis.fidelity.seed_trends`, adds its generated reading to that section
+    :func:`invland_lib.report.fidelity.seed_trends`, adds its generated reading to that section
     (the fidelity table's ``n_seeds``, ``seeds_met``, ``seeds_min`` and ``seeds_max`` fill its
     "over seeds" column). ``classes_df``, the table of
-    :func:`invland_lib.analysis.fidelity.landing_class_trends`, adds the trends under each landing
-    class. ``twin_df``, the table of :func:`invland_lib.hardware.twin.latency_table` (the simulated
+    :func:`invland_lib.report.fidelity.landing_class_trends`, adds the trends under each landing
+    class. ``twin_df``, the table of :func:`invland_lib.experiments.twin.latency_table` (the simulated
     hardware twin's latency sweep), adds a section that says where the twin contradicts the paper's
     real flights (:func:`describe_twin`); None or empty leaves it out. ``engines_df``, notebook 12's
-    summary of the physics engines (:func:`invland_lib.analysis.engines.describe_engines`), adds a
+    summary of the physics engines (:func:`invland_lib.experiments.engines.describe_engines`), adds a
     section on MuJoCo against ODE; None or empty leaves it out. ``whatif_df`` is ignored: the
     random-loss recount it held was removed (issue 23); the argument stays only until the pipeline
     stops passing it.

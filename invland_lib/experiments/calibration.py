@@ -3,7 +3,7 @@
 The objective is agreement with ODE only: the share of scripted landings of a calibration set
 (:data:`CALIBRATION_V` x :data:`CALIBRATION_PHI`, :data:`CALIBRATION_TRIALS` each, domain
 randomization on, the ``authors_gazebo`` preset) that MuJoCo classes as ODE does, with the same
-trial seeds (:func:`~invland_lib.analysis.engines.landing_agreement`; a diverged landing agrees
+trial seeds (:func:`~invland_lib.experiments.engines.landing_agreement`; a diverged landing agrees
 with nothing). No landing-map trend enters it, and the robot's values are left as they are: only
 :class:`~invland_lib.sim.params.MujocoContact` is searched (:func:`suggest_contact`), by Optuna's
 TPE sampler from a fixed seed, with the bundle's own setting as the first trial.
@@ -24,8 +24,8 @@ from typing import Any
 
 import pandas as pd
 
-from invland_lib.analysis.engines import PRESET, agreement_summary, fly_runs, runs_table, scripted_policy
 from invland_lib.envs.presets import sweep_preset
+from invland_lib.experiments.engines import PRESET, agreement_summary, fly_runs, runs_table, scripted_policy
 from invland_lib.sim.contacts import CONTACTS_FILE, contact_record, mujoco_contact, named_contacts, write_named_contact
 from invland_lib.sim.params import MUJOCO_CONES, MUJOCO_SOLVERS, MujocoContact
 
@@ -203,7 +203,7 @@ def save_calibration(
         "agreement": float(best["agreement"]),
         "default_agreement": float(search.iloc[0]["agreement"]),
         "date_utc": utc_now(),
-        "code_digest": code_digest("analysis"),
+        "code_digest": code_digest("experiments"),
         "search_table": Path(search_path).name,
     }
     return write_named_contact(name, contact, record, contacts_path)

@@ -36,7 +36,7 @@ refused (``<out>/search.json``).
 Results: ``<out>/results.parquet`` (one row per completed trial: design, objective, per-surface
 means, training figures, wall times) and ``<out>/sweep_rates.parquet`` (per trial, surface and
 cell), with provenance (the spec, Optuna's and Ray's versions, the git commit and code digest).
-Ray: embedded by default, ``address`` joins a cluster (:func:`invland_lib.analysis.study.check_address`).
+Ray: embedded by default, ``address`` joins a cluster (:func:`invland_lib.experiments.study.check_address`).
 """
 
 from __future__ import annotations
@@ -51,7 +51,7 @@ from typing import Any
 
 import pandas as pd
 
-from invland_lib.analysis.study import StudyError, Values, _init_ray, check_address, read_study_yaml
+from invland_lib.experiments.study import StudyError, Values, _init_ray, check_address, read_study_yaml
 from invland_lib.extras import require
 from invland_lib.provenance import provenance, write_json_atomic, write_parquet_atomic
 from invland_lib.sim.params import GEAR_PRESETS, LEG_DESIGN_BOUNDS, RobotParams, check_leg_design
@@ -109,7 +109,7 @@ def _mapping(raw: dict[str, Any], key: str, allowed: set[str]) -> dict[str, Any]
 
 
 def _values(section: str, key: str, spec: Any) -> list[float]:
-    """A grid axis as the grid studies take it (:data:`invland_lib.analysis.study.Values`): a list of
+    """A grid axis as the grid studies take it (:data:`invland_lib.experiments.study.Values`): a list of
     numbers or ``{min, max, n}``."""
     from pydantic import TypeAdapter, ValidationError
 
@@ -242,8 +242,8 @@ def evaluate_design(design: dict[str, float], label: str, settings: dict[str, An
     Returns the summary: the objective (mean four-leg rate on the target surface), each surface's
     mean, the training figures and the wall times. A done design's marker is read, not rerun.
     """
-    from invland_lib.analysis.evaluation import summarize_rates
-    from invland_lib.analysis.surfaces import surface_rates, surface_trials
+    from invland_lib.eval.sweep import summarize_rates
+    from invland_lib.experiments.surfaces import surface_rates, surface_trials
     from invland_lib.learn.training import env_object, load_config, read_log, train
 
     root = Path(out)

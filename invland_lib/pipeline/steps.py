@@ -2,7 +2,7 @@
 
 The workflow (``workflow/Snakefile``, ``workflow/rules/*.smk``) names each step's inputs, outputs
 and parameters and decides what reruns; this module does the work of one step and knows nothing
-of the others. Every step is also a command, ``python -m invland_lib.analysis.pipeline STEP
+of the others. Every step is also a command, ``python -m invland_lib.pipeline.steps STEP
 --profile P ...``, which is how the rules run them (one process per step, so that steps run side
 by side on the cores Snakemake hands out). A rule's ``code`` parameter is
 :func:`step_digest` of its step: an edit to a module reruns the steps that import it, and no other.
@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from invland_lib.analysis.profiles import load_profile, profile_names
+from invland_lib.pipeline.profiles import load_profile, profile_names
 from invland_lib.provenance import (
     function_digest,
     module_digest,
@@ -139,7 +139,7 @@ NOTEBOOK_OUTPUTS = {
     "12_engines": ["engines_summary.parquet"],
     "13_surfaces": [],  # it reads the surfaces rule's table and the leg search's results
 }
-# The tables invland_lib.analysis.tables.measure_from_data reads for the claims (07_summary).
+# The tables invland_lib.report.summary.measure_from_data reads for the claims (07_summary).
 CLAIM_INPUTS = [
     "reward_convergence",
     "landing_rates",
@@ -196,7 +196,7 @@ def no_dr_runs(profile: str, data: str | os.PathLike[str] = "data") -> tuple[lis
 
 def grid(sweep: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
     """The landing-rate grid of a profile: the paper's V and phi ranges (docs/reference.md §8.3)."""
-    from invland_lib.analysis.evaluation import PAPER_PHI_GRID, PAPER_V_GRID
+    from invland_lib.eval.sweep import PAPER_PHI_GRID, PAPER_V_GRID
 
     v = np.round(np.linspace(float(PAPER_V_GRID[0]), float(PAPER_V_GRID[-1]), int(sweep["n_v"])), 3)
     phi = np.round(np.linspace(float(PAPER_PHI_GRID[0]), float(PAPER_PHI_GRID[-1]), int(sweep["n_phi"])), 3)
@@ -305,8 +305,8 @@ def ship(paper_chosen: str, authors_chosen: str, paper_manifest: str) -> list[Pa
 # ------------------------------------------------------------------------------ baselines and sweeps
 def baselines(profile: str, out: str | os.PathLike[str], seed: int = 0) -> Path:
     """Mean reward of the scripted and random baselines on the training distribution."""
-    from invland_lib.analysis.evaluation import run_episode
     from invland_lib.envs.landing_env import InvertedLandingEnv
+    from invland_lib.eval.sweep import run_episode
     from invland_lib.learn.policies import RandomPolicy, ScriptedPolicy
 
     episodes = int(load_profile(profile)["baseline_episodes"])
@@ -324,8 +324,8 @@ def sweep(
     profile: str, policy: str, rates: str, trials: str, workers: int, preset: str = "paper", step: str = "sweep"
 ) -> None:
     """The landing-rate map of ``policy`` (a policy.zip, ``scripted``, or a ``.chosen.json``) over the
-    profile's grid under ``preset`` (:func:`invland_lib.analysis.evaluation.sweep_tables`)."""
-    from invland_lib.analysis.evaluation import sweep_tables
+    profile's grid under ``preset`` (:func:`invland_lib.eval.sweep.sweep_tables`)."""
+    from invland_lib.eval.sweep import sweep_tables
 
     if policy.endswith(".json"):
         policy = str(chosen_policy(policy).resolve())
@@ -349,8 +349,8 @@ def sweep(
 
 def convergence(manifest: str, out: str, profile: str) -> Path:
     """The reward-convergence table (what notebook 01 writes for the paper preset) of a preset's runs."""
-    from invland_lib.analysis.tables import reward_convergence_table
     from invland_lib.learn.training import read_log
+    from invland_lib.report.summary import reward_convergence_table
 
     dirs = trained_runs(manifest)
     table = reward_convergence_table(pd.concat([read_log(r) for r in dirs], ignore_index=True))
@@ -386,9 +386,9 @@ def derived_key(inputs: list[str | os.PathLike[str]]) -> dict[str, Any]:
 
 def seed_trends(entry_lists: list[str], out: str, profile: str) -> Path:
     """``data/seed_trends_<profile>.parquet``: the target trends of every trained run
-    (:func:`invland_lib.analysis.fidelity.seed_trends`), with its sweep's tables (``rates_path``,
+    (:func:`invland_lib.report.fidelity.seed_trends`), with its sweep's tables (``rates_path``,
     ``trials_path``, relative to the repository) for the claims per seed."""
-    from invland_lib.analysis.fidelity import seed_trends as trends
+    from invland_lib.report.fidelity import seed_trends as trends
 
     by_preset = {}
     for path in entry_lists:
@@ -404,8 +404,8 @@ def seed_trends(entry_lists: list[str], out: str, profile: str) -> Path:
 
 def fidelity(effects: str, rates: str, seeds: str, out: str, profile: str) -> Path:
     """``data/fidelity_<profile>.parquet``: each target trend under authors_gazebo, met or not and
-    why, with its spread over training seeds (:func:`invland_lib.analysis.fidelity.fidelity_table`)."""
-    from invland_lib.analysis.fidelity import fidelity_table, run_summary
+    why, with its spread over training seeds (:func:`invland_lib.report.fidelity.fidelity_table`)."""
+    from invland_lib.report.fidelity import fidelity_table, run_summary
 
     table = fidelity_table(run_summary(pd.read_parquet(rates)), pd.read_parquet(effects), pd.read_parquet(seeds))
     prov = provenance(
@@ -420,8 +420,8 @@ def fidelity(effects: str, rates: str, seeds: str, out: str, profile: str) -> Pa
 def surfaces(profile: str, out: str, workers: int) -> Path:
     """``data/surfaces_<profile>.parquet``: the surfaces policy and the ceiling-only one flown over
     the profile's coarse grid at each of its surface angles, per-cell rates with the mean trigger
-    tau and My (:func:`invland_lib.analysis.surfaces.surface_rates`; notebook 13)."""
-    from invland_lib.analysis.surfaces import SURFACE_POLICIES, surface_rates, surface_trials
+    tau and My (:func:`invland_lib.experiments.surfaces.surface_rates`; notebook 13)."""
+    from invland_lib.experiments.surfaces import SURFACE_POLICIES, surface_rates, surface_trials
     from invland_lib.learn.policies import policy_sha256
 
     sec = load_profile(profile)["surfaces"]
@@ -620,8 +620,8 @@ def timings(profile: str, bench_dir: str, out: str) -> Path:
 def index(profile: str, timings_json: str, data: str = "data", figures: str = "figures", reports: str = "reports"):
     """``reports/<profile>/index.html`` (:func:`reports_dir`): links to the notebooks, the claims, the
     fidelity table, the figures (each captioned with the claims it supports)."""
-    from invland_lib.analysis.report import write_index
     from invland_lib.learn.training import load_config
+    from invland_lib.report.index import write_index
 
     d, f = Path(data), Path(figures)
     prof = load_profile(profile)
@@ -682,7 +682,7 @@ def step_digest(step: str, notebook_path: str | os.PathLike[str] | None = None) 
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m invland_lib.analysis.pipeline STEP --profile P [--arg value ...]``: one step,
+    """``python -m invland_lib.pipeline.steps STEP --profile P [--arg value ...]``: one step,
     its keyword arguments given as ``--name value`` (``--name`` repeated for a list)."""
     parser = argparse.ArgumentParser(description="Run one step of the reproduce workflow.")
     parser.add_argument("step", choices=sorted(STEPS))

@@ -2,7 +2,7 @@
 in MuJoCo and in ODE set up as the authors' Gazebo world, landing by landing.
 
 * :func:`fly_runs`: one policy over a grid under several environment settings ("runs", e.g. the
-  two engines), through the sweep machinery (:func:`~invland_lib.analysis.evaluation.plan_sweep`,
+  two engines), through the sweep machinery (:func:`~invland_lib.eval.sweep.plan_sweep`,
   one worker pool), so trial seeds, workers and domain randomization behave as in every sweep.
   With the same sweep seed every run flies the same launches, masses and clocks.
 * :func:`run_rate_maps`, :func:`map_difference`: four-leg, two-leg and neither rates per cell and run,
@@ -14,7 +14,7 @@ in MuJoCo and in ODE set up as the authors' Gazebo world, landing by landing.
   flip, physics step by physics step, in each engine.
 * :func:`map_trends`: a map's mean, slow-and-steep mean and Spearman correlations with V and phi.
 
-The calibration of MuJoCo's contacts against ODE is :mod:`invland_lib.analysis.calibration`.
+The calibration of MuJoCo's contacts against ODE is :mod:`invland_lib.experiments.calibration`.
 Landing classes are the preset's (``authors_gazebo``: the authors' classes, docs/reference.md §9.2).
 """
 
@@ -28,7 +28,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from invland_lib.analysis.evaluation import (
+from invland_lib.envs.landing_env import InvertedLandingEnv
+from invland_lib.eval.sweep import (
     PAPER_PHI_GRID,
     PAPER_V_GRID,
     landing_rates,
@@ -36,7 +37,6 @@ from invland_lib.analysis.evaluation import (
     run_sweeps,
     sweep_settings,
 )
-from invland_lib.envs.landing_env import InvertedLandingEnv
 from invland_lib.facts import PUBLISHED, REGIONS
 from invland_lib.learn.policies import DrawnScriptedPolicy, Policy
 from invland_lib.sim.params import LEG_NAMES
@@ -83,7 +83,7 @@ def fly_runs(
     sweep settings), all in one worker pool; the trial tables stacked, with a ``run`` column.
 
     Every run uses the same sweep ``seed``, so trial k of a cell has the same seed, launch, mass,
-    inertia and clock in every run (:func:`~invland_lib.analysis.evaluation.trial_seed`)."""
+    inertia and clock in every run (:func:`~invland_lib.eval.sweep.trial_seed`)."""
     if not runs:
         raise ValueError("runs is empty: give at least one name -> environment keywords")
     v_values, phi_values = list(v_values), list(phi_values)
@@ -117,7 +117,7 @@ def landing_class(trials: pd.DataFrame) -> pd.Series:
 
 
 def run_rate_maps(trials: pd.DataFrame) -> pd.DataFrame:
-    """Per run and cell: :func:`~invland_lib.analysis.evaluation.landing_rates` plus
+    """Per run and cell: :func:`~invland_lib.eval.sweep.landing_rates` plus
     ``neither_rate`` (neither four-leg nor two-leg, diverged included) and the median time from
     the first impact to the third pad (s, over trials with three pads)."""
     tables = []

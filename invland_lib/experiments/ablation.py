@@ -45,7 +45,11 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from invland_lib.analysis.evaluation import (
+from invland_lib.envs.landing_env import PHI_LIMITS_DEG, V_LIMITS_MPS, InvertedLandingEnv
+from invland_lib.envs.presets import INFERRED_OPTIONS, resolved_options, sweep_preset
+from invland_lib.eval.parallel import check_workers, parallel_map
+from invland_lib.eval.stats import wilson_interval
+from invland_lib.eval.sweep import (
     FIXED_POLICY,
     SweepPlan,
     all_or_nothing_share,
@@ -55,10 +59,6 @@ from invland_lib.analysis.evaluation import (
     run_sweeps,
     summarize_rates,
 )
-from invland_lib.analysis.parallel import check_workers, parallel_map
-from invland_lib.analysis.robustness import wilson_interval
-from invland_lib.envs.landing_env import PHI_LIMITS_DEG, V_LIMITS_MPS, InvertedLandingEnv
-from invland_lib.envs.presets import INFERRED_OPTIONS, resolved_options, sweep_preset
 from invland_lib.facts import DEPLOYED_TRIGGER, PUBLISHED, REGIONS
 from invland_lib.learn.policies import Policy
 from invland_lib.sim.params import MotorParams
@@ -206,9 +206,9 @@ CELL_KEYS = ["v_mps", "phi_deg"]
 def cell_rates(trials: pd.DataFrame, landing_class: str) -> pd.DataFrame:
     """Per-cell rates of a sweep's trials under ``landing_class`` ("paper" | "authors").
 
-    :func:`~invland_lib.analysis.evaluation.landing_rates`, with ``four_leg_rate`` and
+    :func:`~invland_lib.eval.sweep.landing_rates`, with ``four_leg_rate`` and
     ``two_leg_rate`` set to the given class, the four-leg successes, a 95 % Wilson interval
-    (:func:`~invland_lib.analysis.robustness.wilson_interval`) and the mean *true* tau at the
+    (:func:`~invland_lib.experiments.robustness.wilson_interval`) and the mean *true* tau at the
     trigger (the observed tau differs from it under body-frame sensing and old samples).
     """
     if landing_class not in ("paper", "authors"):
@@ -777,111 +777,6 @@ def trigger_margins(rates: pd.DataFrame, reach: pd.DataFrame, pairs: Mapping[str
 
 
 # ---------------------------------------------------------------------------------- figures
-def ablation_maps(rates: pd.DataFrame, title: str | None = None, ncols: int = 5):
-    """A grid of small polar four-leg maps, one per variant: the paper group (baseline, then each
-    factor alone) above the authors' group (baseline, then each factor left out); each group
-    wraps after ``ncols`` maps."""
-    import matplotlib.pyplot as plt
-
-    from invland_lib.analysis.plots import landing_rate_polar
-
-    names = list(dict.fromkeys(rates["variant"]))
-    paper_row = [n for n in names if n == BASE or n.startswith(f"{BASE} + ")]
-    authors_row = [n for n in names if n == TARGET or n.startswith(f"{TARGET} - ")]
-    rest = [n for n in names if n not in paper_row and n not in authors_row]
-    rows = [r for r in (paper_row, authors_row, rest) if r]
-    ncols = min(ncols, max(len(r) for r in rows))
-    # Rows longer than ncols wrap.
-    layout = [r[i : i + ncols] for r in rows for i in range(0, len(r), ncols)]
-    fig, axes = plt.subplots(
-        len(layout),
-        ncols,
-        figsize=(2.5 * ncols + 1.0, 2.9 * len(layout)),
-        subplot_kw={"projection": "polar"},
-        squeeze=False,
-        layout="constrained",
-    )
-    mesh_ax = None
-    for r, row in enumerate(layout):
-        for c in range(ncols):
-            ax = axes[r, c]
-            if c >= len(row):
-                ax.set_visible(False)
-                continue
-            name = row[c]
-            grp = rates[rates["variant"] == name]
-            mean = grp["four_leg_rate"].mean()
-            landing_rate_polar(grp, ax=ax, colorbar=False)
-            weight = "bold" if name in (BASE, TARGET) else "normal"
-            ax.set_title(f"{name.replace(' - ', ' − ')}\nmean {mean:.2f}", fontsize=9, fontweight=weight)
-            for t in ax.texts:  # the axis labels of a big map crowd a small one
-                t.set_visible(False)
-            ax.tick_params(labelsize=6)
-            mesh_ax = ax
-    if mesh_ax is not None:
-        fig.colorbar(mesh_ax.collections[0], ax=axes, shrink=0.6, label="four-leg landing rate (variant's class)")
-    if title:
-        fig.suptitle(title)
-    return fig
-
-
-def reach_limit_figure(reach: pd.DataFrame, margins: pd.DataFrame, title: str | None = None):
-    """One panel per preset's physics: the reach window against phi at each V (solid: its early
-    edge, the reach limit; dotted: its late edge), each
-    policy's mean true trigger tau per phi in that preset (mean over V), and the deployed network's
-    trigger at phi = 30 (docs/reference.md §12)."""
-    import matplotlib.pyplot as plt
-
-    presets = list(dict.fromkeys(reach["preset"]))
-    fig, axes = plt.subplots(
-        1, len(presets), figsize=(6.0 * len(presets), 4.8), sharey=True, squeeze=False, layout="constrained"
-    )
-    v_all = np.unique(reach["v_mps"].to_numpy(float))
-    cmap = plt.get_cmap("viridis")
-    colour = {v: cmap(0.9 * i / max(1, len(v_all) - 1)) for i, v in enumerate(v_all)}
-    keys = ["policy"] if "policy" in margins.columns else []
-    markers = ["s", "o", "^", "D"]
-    for ax, preset in zip(axes[0], presets):
-        for v, grp in reach[reach["preset"] == preset].groupby("v_mps"):
-            grp = grp.sort_values("phi_deg")
-            ax.plot(grp["phi_deg"], grp["reach_limit_tau_s"], "-", color=colour[v], lw=1.5, label=f"V {v:g} m/s")
-            ax.plot(grp["phi_deg"], grp["late_limit_tau_s"], ":", color=colour[v], lw=1.5)
-        sub = margins[margins["physics"] == preset] if not margins.empty else margins
-        for i, (key, grp) in enumerate(sub.groupby(keys, sort=False) if keys else [("policy", sub)]):
-            if grp.empty:
-                continue
-            name = key[0] if isinstance(key, tuple) else key
-            grp = grp.sort_values("phi_deg")
-            ax.plot(
-                grp["phi_deg"],
-                grp["mean_tau_trg_true_s"],
-                ls="--",
-                color="0.15",
-                marker=markers[i % len(markers)],
-                mfc="white" if i % 2 else "0.15",
-                label=f"{name} policy: mean trigger",
-            )
-        ax.plot(
-            [DEPLOYED_TRIGGER["phi_deg"]],
-            [DEPLOYED_TRIGGER["tau_s"]],
-            "r*",
-            ms=13,
-            label="deployed network's trigger (reference §12)",
-        )
-        ax.set_title(f"{preset} physics", fontsize=10)
-        ax.set_xlabel("flight angle φ (deg)")
-        ax.grid(True, alpha=0.3)
-    axes[0, 0].set_ylabel("true τ at trigger (s)")
-    # One legend below the panels (the lines are the same in each; in the axes they hide data).
-    from matplotlib.lines import Line2D
-
-    handles, labels = axes[0, 0].get_legend_handles_labels()
-    handles += [Line2D([], [], color="0.4", ls="-"), Line2D([], [], color="0.4", ls=":")]
-    labels += ["earliest flip that reaches (reach limit)", "latest flip that reaches"]
-    fig.legend(handles, labels, loc="outside lower center", ncol=4, fontsize=8)
-    if title:
-        fig.suptitle(title, fontsize=11)
-    return fig
 
 
 def describe_reach(margins: pd.DataFrame, reach: pd.DataFrame) -> str:

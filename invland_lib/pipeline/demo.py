@@ -17,8 +17,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from invland_lib.analysis import plots
-from invland_lib.analysis.evaluation import (
+from invland_lib.eval.sweep import (
     PAPER_PHI_GRID,
     PAPER_V_GRID,
     fly_policy,
@@ -26,9 +25,10 @@ from invland_lib.analysis.evaluation import (
     summarize_rates,
     sweep_tables,
 )
-from invland_lib.analysis.profiles import load_profile
 from invland_lib.learn.policies import make_policy
+from invland_lib.pipeline.profiles import load_profile
 from invland_lib.provenance import provenance
+from invland_lib.report import figures as plots
 
 #: The landing the clip shows: a fast approach (V >= 2.6 m/s), where the paper's map lands (Fig. 4a).
 CLIP_CONDITION = (3.0, 60.0)

@@ -1,6 +1,6 @@
 """The landing-gear study in numbers: per-gear maps, grid means over seeds, and where each gear lands best.
 
-The study (``invland study studies/legs.yaml``, :mod:`invland_lib.analysis.study`) trains SAC with
+The study (``invland study studies/legs.yaml``, :mod:`invland_lib.experiments.study`) trains SAC with
 each gear design of docs/reference.md §1 and sweeps every policy over a (V, phi) grid; it gathers
 the sweeps' per-cell rates into ``sweep_rates.parquet`` next to its ``results.parquet``.
 
@@ -23,8 +23,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from invland_lib.analysis.robustness import wilson_interval
-from invland_lib.analysis.study import SWEEP_RATES, gather_sweep_rates
+from invland_lib.eval.stats import wilson_interval
+from invland_lib.experiments.study import SWEEP_RATES, gather_sweep_rates
 from invland_lib.facts import REGIONS
 from invland_lib.sim.params import GEAR_PRESETS
 
