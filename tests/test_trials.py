@@ -269,3 +269,138 @@ def test_trace_off_rate_warns(tmp_path: Path) -> None:
     with pytest.warns(UserWarning, match="Hz"):
         df = load_trace(p)
     assert math.isclose(df["t_s"].iloc[-1], 0.4)
+
+
+# --------------------------------------------------------------------------- the row models and their messages
+
+
+def test_row_model_holds_the_column_rules() -> None:
+    row = tr.TrialRow.model_validate(
+        {"trial_id": "a", "V_mps": "2.5", "phi_deg": "40", "pads_attached": "3", "body_contact": "YES"}
+    )
+    assert (row.V_mps, row.phi_deg, row.pads_attached, row.body_contact) == (2.5, 40.0, 3, True)
+    assert math.isnan(row.tau_trg_s) and math.isnan(row.my_nmm)
+    assert tr.REQUIRED_COLUMNS == ("trial_id", "V_mps", "phi_deg", "pads_attached", "body_contact")
+    assert tr.OPTIONAL_COLUMNS == ("tau_trg_s", "my_nmm", "source", "notes")
+    assert tr.TRACE_COLUMNS == ("trial_id", "t_s", "tau_s", "theta_x_per_s", "d_ceil_m")
+
+
+@pytest.mark.parametrize(
+    ("bad_row", "message"),
+    [
+        # unit mix-ups of the speed, each mapped back to the 2.5 m/s it probably was
+        ("t2,250,40,4,false", "250 out of range (must be > 0 and <= 6); looks like cm/s (= 2.5 m/s?)"),
+        ("t2,2500,40,4,false", "2500 out of range (must be > 0 and <= 6); looks like mm/s (= 2.5 m/s?)"),
+        ("t2,9,40,4,false", "9 out of range (must be > 0 and <= 6); looks like km/h (= 2.5 m/s?)"),
+        ("t2,0,40,4,false", "0 out of range (must be > 0 and <= 6)"),
+        ("t2,inf,40,4,false", "'inf' is not finite"),
+        ("t2,2.5,120,4,false", "120 out of range (must be >= 0 and <= 90); phi is measured from the horizontal"),
+        ("t2,2.5,-10,4,false", "-10 out of range (must be >= 0 and <= 90); phi is measured upward"),
+        ("t2,2.5,40,5,false", "5 out of range (must be >= 0 and <= 4); the robot has 4 legs"),
+        ("t2,2.5,40,2.5,false", "'2.5' is not a whole number"),
+        ("t2,2.5,40,4,", "missing value (column is required)"),
+    ],
+)
+def test_cell_message_with_numbers(tmp_path: Path, bad_row: str, message: str) -> None:
+    with pytest.raises(TrialLogError) as info:
+        load_trials(_log(tmp_path, ["t1,2.25,70,2,false", bad_row]))
+    (problem,) = info.value.problems
+    assert problem.startswith("row 2 (line 3, trial_id 't2'), column ")
+    assert message in problem
+
+
+def test_180_minus_phi_hint_gives_the_angle(tmp_path: Path) -> None:
+    with pytest.raises(TrialLogError, match=r"use 180 - phi = 60$"):
+        load_trials(_log(tmp_path, ["t1,2.5,120,4,false"]))
+
+
+@pytest.mark.parametrize("text", ["on", "off", "t", "f", "y", "n", "2", "-1", "truee"])
+def test_body_contact_only_documented_spellings(tmp_path: Path, text: str) -> None:
+    # pydantic's lax bool would take on/off, t/f and y/n; the schema documents true/false, 1/0, yes/no
+    with pytest.raises(TrialLogError) as info:
+        load_trials(_log(tmp_path, [f"t1,2.0,60,4,{text}"]))
+    assert info.value.problems == [
+        f"row 1 (line 2, trial_id 't1'), column 'body_contact': {text!r} is not a boolean; "
+        "use true/false, 1/0 or yes/no"
+    ]
+
+
+def test_single_radian_phi_is_flagged(tmp_path: Path) -> None:
+    # 1.2 rad = 68.8 deg: a lone value at or below pi/2 = 1.5708 is already suspicious
+    with pytest.raises(TrialLogError, match=r"'phi_deg', row 1 \(trial_id 't1'\): every value is <= pi/2 \(max 1.2\)"):
+        load_trials(_log(tmp_path, ["t1,2.25,1.2,2,false"]))
+    # one value above pi/2 (here 1.6) clears the column
+    assert list(load_trials(_log(tmp_path, ["t1,2.25,1.2,2,false", "t2,2.25,1.6,2,false"]))["phi_deg"]) == [1.2, 1.6]
+
+
+def test_moment_in_newton_metres_is_flagged(tmp_path: Path) -> None:
+    p = _log(tmp_path, ["t1,2.0,60,4,false,0.008", "t2,2.0,60,4,false,"], header=HEADER + ",my_nmm")
+    with pytest.raises(
+        TrialLogError, match=r"'my_nmm', row 1 \(trial_id 't1'\): every value is <= 0.01 -- looks like N m"
+    ):
+        load_trials(p)
+    assert load_trials(p, check_units=False)["my_nmm"].iloc[0] == 0.008
+
+
+def test_optional_numbers_blank_nan_and_inf(tmp_path: Path) -> None:
+    p = _log(tmp_path, ["t1,2.0,60,4,false,,NaN", "t2,2.0,60,4,false,0.25,8"], header=HEADER + ",tau_trg_s,my_nmm")
+    df = load_trials(p)
+    assert df["tau_trg_s"].isna().tolist() == [True, False] and df["my_nmm"].isna().tolist() == [True, False]
+    assert (df["tau_trg_s"].iloc[1], df["my_nmm"].iloc[1]) == (0.25, 8.0)
+    bad = _log(tmp_path, ["t1,2.0,60,4,false,-inf,"], header=HEADER + ",tau_trg_s,my_nmm")
+    with pytest.raises(TrialLogError, match=r"row 1 .*column 'tau_trg_s': '-inf' is not finite"):
+        load_trials(bad)
+
+
+def test_extra_columns_kept_as_text_and_outcome_recomputed(tmp_path: Path) -> None:
+    p = _log(tmp_path, ["t1,2.0,60,4,false, 007 ,four_leg", "t2,2.0,60,1,true,,"], header=HEADER + ",pilot,outcome")
+    df = load_trials(p)
+    assert list(df.columns) == [*tr.REQUIRED_COLUMNS, *tr.OPTIONAL_COLUMNS, "pilot", "outcome"]
+    assert list(df["pilot"]) == ["007", ""] and df["pilot"].dtype == "str"
+    assert list(df["outcome"]) == ["four_leg", "failure"]  # the empty stored outcome is filled in
+
+
+def test_comment_lines_keep_line_numbers(tmp_path: Path) -> None:
+    p = _write(tmp_path, ["# flown 2024-05-01", "# second comment", HEADER, "t1,2.25,70,2,false", "t2,2.5,40,9,false"])
+    with pytest.raises(TrialLogError, match=r"^.*\n  - row 2 \(line 5, trial_id 't2'\), column 'pads_attached'"):
+        load_trials(p)
+
+
+def test_row_numbers_count_malformed_records(tmp_path: Path) -> None:
+    p = _log(tmp_path, ["t1,2.0,60,4,false,extra", "t2,2.0", "t3,2.0,60,4,x"])
+    with pytest.raises(TrialLogError) as info:
+        load_trials(p)
+    assert info.value.problems == [
+        "row 1 (line 2): expected 5 fields, got 6 (unquoted comma in a text field?)",
+        "row 2 (line 3): expected 5 fields, got 2 (unquoted comma in a text field?)",
+        "row 3 (line 4, trial_id 't3'), column 'body_contact': 'x' is not a boolean; use true/false, 1/0 or yes/no",
+    ]
+
+
+def test_trace_cell_messages_with_numbers(tmp_path: Path) -> None:
+    rows = _trace_rows("t1")
+    rows[1] = "t1,0.01,-1,inf,-0.06"
+    rows[2] = "t1,0.02,12,-3.0,25"
+    with pytest.raises(TrialLogError) as info:
+        load_trace(_write(tmp_path, [TRACE_HEADER, *rows], "trace.csv"))
+    assert info.value.problems == [
+        "row 2 (line 3, trial_id 't1'), column 'tau_s': -1 out of range (must be >= 0 and <= 10); "
+        "clamp tau to [0, 10] s as the emulated sensor does",
+        "row 2 (line 3, trial_id 't1'), column 'theta_x_per_s': 'inf' is not finite",
+        "row 2 (line 3, trial_id 't1'), column 'd_ceil_m': -0.06 out of range (must be >= -0.05 and <= 10)",
+        "row 3 (line 4, trial_id 't1'), column 'tau_s': 12 out of range (must be >= 0 and <= 10); "
+        "looks like milliseconds",
+        "row 3 (line 4, trial_id 't1'), column 'd_ceil_m': 25 out of range (must be >= -0.05 and <= 10); "
+        "looks like mm or cm",
+    ]
+
+
+def test_trace_interleaved_trials_and_unknown_count(tmp_path: Path) -> None:
+    rows = [r for pair in zip(_trace_rows("t1"), _trace_rows("t2")) for r in pair]
+    df = load_trace(_write(tmp_path, [TRACE_HEADER, *rows], "trace.csv"), ["t1", "t2"])
+    assert list(df["trial_id"][:4]) == ["t1", "t2", "t1", "t2"] and df["t_s"].iloc[-1] == 0.04
+    with pytest.raises(TrialLogError) as info:
+        load_trace(_write(tmp_path, [TRACE_HEADER, *rows], "trace.csv"), ["t1"])
+    assert info.value.problems == [
+        "row 2, column 'trial_id': trial_id 't2' is not in the trial table (5 row(s), first at row 2)"
+    ]

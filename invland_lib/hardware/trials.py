@@ -24,7 +24,9 @@ column             required  unit      rule
 ``notes``          no        --        free text
 =================  ========  ========  ==============================================
 
-Empty cells are allowed only in optional columns. Unknown extra columns are kept as text.
+The column rules are the fields of :class:`TrialRow` (and :class:`TraceRow` below), pydantic models
+that validate each CSV row. Empty cells are allowed only in optional columns (an optional
+number may also read ``nan``). Unknown extra columns are kept as text.
 Lines before the header that start with ``#`` are comments; :func:`write_trials` puts the
 file's provenance record there, as one line ``# invland_provenance: {...json...}``
 (:func:`read_trials_provenance` reads it back).
@@ -75,17 +77,20 @@ from __future__ import annotations
 import csv
 import difflib
 import errno
+import functools
 import io
 import json
 import math
 import os
 import warnings
-from collections.abc import Iterable
-from dataclasses import dataclass, field
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Annotated, Any
 
 import numpy as np
 import pandas as pd
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, ValidationInfo, field_validator
 
 from invland_lib.facts import paper_trials_path
 from invland_lib.provenance import provenance, write_text_atomic
@@ -97,6 +102,8 @@ __all__ = [
     "OUTCOMES",
     "MAX_REPORTED",
     "TrialLogError",
+    "TrialRow",
+    "TraceRow",
     "outcome",
     "load_trials",
     "load_trace",
@@ -105,9 +112,6 @@ __all__ = [
     "write_trials",
 ]
 
-REQUIRED_COLUMNS: tuple[str, ...] = ("trial_id", "V_mps", "phi_deg", "pads_attached", "body_contact")
-OPTIONAL_COLUMNS: tuple[str, ...] = ("tau_trg_s", "my_nmm", "source", "notes")
-TRACE_COLUMNS: tuple[str, ...] = ("trial_id", "t_s", "tau_s", "theta_x_per_s", "d_ceil_m")
 OUTCOMES: tuple[str, ...] = ("four_leg", "two_leg", "failure")
 MAX_REPORTED = 20
 
@@ -122,14 +126,6 @@ D_CEIL_RANGE_M = (-0.05, 10.0)
 TRACE_RATE_HZ = 100.0
 
 PROVENANCE_PREFIX = "# invland_provenance: "
-
-_TRUE = frozenset({"true", "1", "yes"})
-_FALSE = frozenset({"false", "0", "no"})
-
-
-# --------------------------------------------------------------------------------------
-# outcome rule
-# --------------------------------------------------------------------------------------
 
 
 def outcome(pads_attached: int, body_contact: bool) -> str:
@@ -151,7 +147,134 @@ def outcome(pads_attached: int, body_contact: bool) -> str:
 
 
 # --------------------------------------------------------------------------------------
-# error collection
+# the column rules: one pydantic model per CSV row
+# --------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Hint:
+    """Field metadata: what an out-of-range value of the column probably is (a unit mix-up), or ``""``."""
+
+    say: str | Callable[[float], str]
+
+    def __call__(self, value: float) -> str:
+        return self.say(value) if callable(self.say) else self.say
+
+
+def _speed_hint(v: float) -> str:
+    # Typical real trials are 1.5-3.5 m/s; map the value back through common wrong units.
+    if 100 <= v <= 600:
+        return f"looks like cm/s (= {v / 100:g} m/s?)"
+    if 1000 <= v <= 6000:
+        return f"looks like mm/s (= {v / 1000:g} m/s?)"
+    if V_MAX_MPS < v <= 25:
+        return f"looks like km/h (= {v / 3.6:.3g} m/s?)"
+    return ""
+
+
+def _phi_hint(phi: float) -> str:
+    if 90 < phi <= 180:
+        return (
+            "phi is measured from the horizontal with 90 = straight up; approaching from the other side? "
+            f"use 180 - phi = {180 - phi:g}"
+        )
+    if phi < 0:
+        return "phi is measured upward from the horizontal; the robot must climb toward the ceiling"
+    return ""
+
+
+def _ms_hint(tau: float) -> str:
+    return "looks like milliseconds" if tau > TAU_RANGE_S[1] else ""
+
+
+def _tau_hint(tau: float) -> str:
+    return _ms_hint(tau) or f"clamp tau to [{TAU_RANGE_S[0]:g}, {TAU_RANGE_S[1]:g}] s as the emulated sensor does"
+
+
+_MY_HINT = "My is in N mm (0..8 commanded; about 9.6 N mm is the physical maximum)"
+
+
+_SPELLED_BOOL = {"true": True, "1": True, "yes": True, "false": False, "0": False, "no": False}
+
+
+def _csv_bool(raw: Any) -> Any:
+    # Exactly the documented spellings: pydantic's own lax bool would also take on/off, t/f, y/n.
+    if str(raw).lower() not in _SPELLED_BOOL:
+        raise ValueError(f"{raw!r} is not a boolean; use true/false, 1/0 or yes/no")
+    return _SPELLED_BOOL[str(raw).lower()]
+
+
+def _finite(lo: float | None = None, hi: float | None = None, *, lo_open: bool = False) -> Any:
+    """Field constraints of a finite number within [lo, hi] (or (lo, hi] when ``lo_open``)."""
+    return Field(gt=lo if lo_open else None, ge=None if lo_open else lo, le=hi, allow_inf_nan=False)
+
+
+class TrialRow(BaseModel):
+    """One row of the trial table (columns, units and ranges as in the module docstring).
+
+    Cells arrive as stripped text and an empty cell as an absent key, so that a required column
+    reports "missing" and an optional one takes its default. ``outcome`` is read only to be checked
+    against :func:`outcome`; the loaded table always recomputes it.
+    """
+
+    model_config = ConfigDict(extra="ignore")
+
+    trial_id: str
+    V_mps: Annotated[float, _finite(0.0, V_MAX_MPS, lo_open=True), Hint(_speed_hint)]
+    phi_deg: Annotated[float, _finite(*PHI_RANGE_DEG), Hint(_phi_hint)]
+    pads_attached: Annotated[int, Field(ge=PADS_RANGE[0], le=PADS_RANGE[1]), Hint("the robot has 4 legs")]
+    body_contact: Annotated[bool, BeforeValidator(_csv_bool)]
+    tau_trg_s: Annotated[float, _finite(*TAU_RANGE_S), Hint(_ms_hint)] = math.nan
+    my_nmm: Annotated[float, _finite(*MY_RANGE_NMM), Hint(_MY_HINT)] = math.nan
+    source: str = ""
+    notes: str = ""
+    outcome: str = ""
+
+    @field_validator("outcome")
+    @classmethod
+    def _agrees_with_rule(cls, given: str, info: ValidationInfo) -> str:
+        pads, body = info.data.get("pads_attached"), info.data.get("body_contact")
+        if pads is not None and body is not None and given != (expect := outcome(pads, body)):
+            raise ValueError(
+                f"{given!r} disagrees with pads_attached={pads}, body_contact={str(body).lower()} "
+                f"(rule gives {expect!r})"
+            )
+        return given
+
+
+class TraceRow(BaseModel):
+    """One sample of the observation trace (module docstring); extra columns are ignored."""
+
+    model_config = ConfigDict(extra="ignore")
+
+    trial_id: str
+    t_s: Annotated[float, _finite()]
+    tau_s: Annotated[float, _finite(*TAU_RANGE_S), Hint(_tau_hint)]
+    theta_x_per_s: Annotated[float, _finite()]
+    d_ceil_m: Annotated[
+        float, _finite(*D_CEIL_RANGE_M), Hint(lambda d: "looks like mm or cm" if d > D_CEIL_RANGE_M[1] else "")
+    ]
+
+
+REQUIRED_COLUMNS: tuple[str, ...] = tuple(c for c, f in TrialRow.model_fields.items() if f.is_required())
+OPTIONAL_COLUMNS: tuple[str, ...] = tuple(
+    c for c, f in TrialRow.model_fields.items() if not f.is_required() and c != "outcome"
+)
+TRACE_COLUMNS: tuple[str, ...] = tuple(TraceRow.model_fields)
+
+_DTYPES = {float: "float64", int: "int64", bool: "bool", str: "str"}
+_BOUND_OPS = (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<="))
+# pydantic's error types in plain words (the out-of-range ones are worded with the bounds and a hint)
+_WORDS = {
+    "missing": "missing value (column is required)",
+    "finite_number": "{raw!r} is not finite",
+    "float_parsing": "{raw!r} is not a number",
+    "int_parsing": "{raw!r} is not a whole number",
+}
+
+
+# --------------------------------------------------------------------------------------
+# errors: every problem of a file, each naming row, line, trial_id and column
 # --------------------------------------------------------------------------------------
 
 
@@ -168,30 +291,65 @@ class TrialLogError(ValueError):
         super().__init__("\n".join(lines))
 
 
-@dataclass
-class _Problems:
-    where: str
-    items: list[str] = field(default_factory=list)
-
-    def add(self, msg: str) -> None:
-        self.items.append(msg)
-
-    def raise_if_any(self) -> None:
-        if self.items:
-            raise TrialLogError(self.where, self.items)
+def _raise_if_any(where: str, problems: list[str]) -> None:
+    if problems:
+        raise TrialLogError(where, problems)
 
 
 @dataclass(frozen=True)
 class _Record:
     row: int  # 1-based data row (first record after the header is 1)
     line: int  # 1-based physical line in the file where the record ends
-    cells: dict[str, str]
+    cells: dict[str, str]  # stripped
 
     def label(self, column: str | None = None) -> str:
-        tid = self.cells.get("trial_id", "").strip()
+        tid = self.cells.get("trial_id", "")
         s = f"row {self.row} (line {self.line}"
         s += f", trial_id {tid!r})" if tid else ")"
         return s + (f", column {column!r}" if column else "")
+
+
+def _cell_message(model: type[BaseModel], err: dict[str, Any]) -> str:
+    """Plain words for one of pydantic's per-field errors, with the field's unit hint when out of range."""
+    kind, raw = err["type"], err.get("input")
+    if kind == "value_error":
+        return str(err["ctx"]["error"])
+    if kind == "finite_number" and str(raw).lower() == "nan":
+        return "NaN in a required column"
+    if kind in _WORDS:
+        return _WORDS[kind].format(raw=raw)
+    if kind in ("greater_than", "greater_than_equal", "less_than", "less_than_equal"):
+        meta = model.model_fields[err["loc"][0]].metadata
+        bounds = " and ".join(f"{op} {getattr(m, k):g}" for m in meta for k, op in _BOUND_OPS if hasattr(m, k))
+        hint = next((m(float(raw)) for m in meta if isinstance(m, Hint)), "")
+        return f"{float(raw):g} out of range (must be {bounds}){hint and '; ' + hint}"
+    return err["msg"]
+
+
+@functools.cache
+def _optional_numbers(model: type[BaseModel]) -> frozenset[str]:
+    # An optional number may read "nan" as well as nothing: both load as NaN.
+    return frozenset(c for c, f in model.model_fields.items() if f.annotation is float and not f.is_required())
+
+
+def _validated(model: type[BaseModel], rec: _Record, problems: list[str]) -> Any:
+    """``rec`` as a ``model``, or None after adding one problem per bad cell."""
+    blank = _optional_numbers(model)
+    cells = {c: v for c, v in rec.cells.items() if v and not (c in blank and v.lower() == "nan")}
+    try:
+        return model.model_validate(cells)
+    except ValidationError as err:
+        for e in err.errors(include_url=False):
+            problems.append(f"{rec.label(str(e['loc'][0]))}: {_cell_message(model, e)}")
+        return None
+
+
+def _frame(model: type[BaseModel], rows: list[Any], records: list[_Record], text_columns: list[str]) -> pd.DataFrame:
+    """The validated rows as columns of the fields' dtypes, then ``text_columns`` from the cells, as text."""
+    fields = [(c, f) for c, f in model.model_fields.items() if c != "outcome"]
+    data = {c: pd.Series([getattr(r, c) for r in rows], dtype=_DTYPES[f.annotation]) for c, f in fields}
+    data.update({c: pd.Series([rec.cells.get(c, "") for rec in records], dtype="str") for c in text_columns})
+    return pd.DataFrame(data)
 
 
 # --------------------------------------------------------------------------------------
@@ -225,11 +383,14 @@ def _strip_comments(text: str) -> tuple[list[str], str]:
     return comments, "\n".join(lines)
 
 
-def _read_records(text: str, probs: _Problems) -> tuple[list[str], list[_Record]]:
+def _read_records(text: str, where: str, required: Iterable[str]) -> tuple[list[str], list[_Record], list[str]]:
+    """(header, records, problems) of a CSV text; raises at once when a required column is missing."""
     _, text = _strip_comments(text)
     reader = csv.reader(io.StringIO(text, newline=""))
     header: list[str] | None = None
     records: list[_Record] = []
+    problems: list[str] = []
+    row_no = 0
     try:
         for raw in reader:
             if not raw or all(not c.strip() for c in raw):
@@ -238,142 +399,35 @@ def _read_records(text: str, probs: _Problems) -> tuple[list[str], list[_Record]
                 header = [c.strip() for c in raw]
                 dupes = sorted({c for c in header if header.count(c) > 1})
                 if dupes:
-                    probs.add(f"header: duplicate column name(s) {dupes}")
+                    problems.append(f"header: duplicate column name(s) {dupes}")
                 if any(not c for c in header):
-                    probs.add("header: empty column name")
+                    problems.append("header: empty column name")
                 continue
-            row_no = len(records) + 1
+            row_no += 1
             if len(raw) != len(header):
-                probs.add(
+                problems.append(
                     f"row {row_no} (line {reader.line_num}): expected {len(header)} fields, "
                     f"got {len(raw)} (unquoted comma in a text field?)"
                 )
                 continue
-            records.append(_Record(row_no, reader.line_num, dict(zip(header, raw))))
+            records.append(_Record(row_no, reader.line_num, {h: c.strip() for h, c in zip(header, raw)}))
     except csv.Error as exc:
-        probs.add(f"line {reader.line_num}: malformed CSV ({exc})")
+        problems.append(f"line {reader.line_num}: malformed CSV ({exc})")
     if header is None:
-        probs.add("file is empty (no header line)")
+        problems.append("file is empty (no header line)")
         header = []
-    return header, records
-
-
-def _check_columns(header: list[str], required: Iterable[str], probs: _Problems) -> None:
     missing = [c for c in required if c not in header]
-    if not missing:
-        return
-    hints = []
-    for c in missing:
-        close = difflib.get_close_matches(c, header, n=1, cutoff=0.6)
-        close += [h for h in header if h.lower() == c.lower() and h not in close]
-        if close:
-            hints.append(f"{c!r} (found {close[0]!r} -- names are case-sensitive and carry the unit)")
-    msg = f"missing required column(s): {', '.join(repr(c) for c in missing)}"
-    if hints:
-        msg += "; did you mean: " + "; ".join(hints)
-    probs.add(msg)
-    probs.raise_if_any()  # per-cell checks are meaningless without the columns
-
-
-# --------------------------------------------------------------------------------------
-# cell parsers: return the parsed value, or None after recording a problem
-# --------------------------------------------------------------------------------------
-
-
-def _parse_float(
-    rec: _Record,
-    col: str,
-    probs: _Problems,
-    *,
-    required: bool,
-    lo: float | None = None,
-    hi: float | None = None,
-    lo_open: bool = False,
-    hint: str = "",
-) -> float | None:
-    raw = rec.cells.get(col, "").strip()
-    if raw == "":
-        if required:
-            probs.add(f"{rec.label(col)}: missing value (column is required)")
-            return None
-        return math.nan
-    try:
-        val = float(raw)
-    except ValueError:
-        probs.add(f"{rec.label(col)}: {raw!r} is not a number")
-        return None
-    if math.isnan(val):
-        if required:
-            probs.add(f"{rec.label(col)}: NaN in a required column")
-            return None
-        return math.nan
-    if math.isinf(val):
-        probs.add(f"{rec.label(col)}: {raw!r} is not finite")
-        return None
-    too_low = lo is not None and (val <= lo if lo_open else val < lo)
-    too_high = hi is not None and val > hi
-    if too_low or too_high:
-        lo_s = "" if lo is None else (f"> {lo:g}" if lo_open else f">= {lo:g}")
-        hi_s = "" if hi is None else f"<= {hi:g}"
-        rng = " and ".join(s for s in (lo_s, hi_s) if s)
-        probs.add(f"{rec.label(col)}: {val:g} out of range (must be {rng}){hint and '; ' + hint}")
-        return None
-    return val
-
-
-def _speed_hint(v: float) -> str:
-    # Typical real trials are 1.5-3.5 m/s; map the value back through common wrong units.
-    if 100 <= v <= 600:
-        return f"looks like cm/s (= {v / 100:g} m/s?)"
-    if 1000 <= v <= 6000:
-        return f"looks like mm/s (= {v / 1000:g} m/s?)"
-    if V_MAX_MPS < v <= 25:
-        return f"looks like km/h (= {v / 3.6:.3g} m/s?)"
-    return ""
-
-
-def _phi_hint(phi: float) -> str:
-    if 90 < phi <= 180:
-        return (
-            "phi is measured from the horizontal with 90 = straight up; approaching from the other side? "
-            f"use 180 - phi = {180 - phi:g}"
-        )
-    if phi < 0:
-        return "phi is measured upward from the horizontal; the robot must climb toward the ceiling"
-    return ""
-
-
-def _raw_float(rec: _Record, col: str) -> float | None:
-    try:
-        return float(rec.cells.get(col, "").strip())
-    except ValueError:
-        return None
-
-
-def _parse_pads(rec: _Record, probs: _Problems) -> int | None:
-    col = "pads_attached"
-    val = _parse_float(rec, col, probs, required=True)
-    if val is None:
-        return None
-    if val != int(val):
-        probs.add(f"{rec.label(col)}: {val:g} is not a whole number of pads")
-        return None
-    if not PADS_RANGE[0] <= val <= PADS_RANGE[1]:
-        probs.add(f"{rec.label(col)}: {int(val)} out of range (the robot has 4 legs: 0..4)")
-        return None
-    return int(val)
-
-
-def _parse_bool(rec: _Record, col: str, probs: _Problems) -> bool | None:
-    raw = rec.cells.get(col, "").strip()
-    low = raw.lower()
-    if low in _TRUE:
-        return True
-    if low in _FALSE:
-        return False
-    what = "missing value (column is required)" if raw == "" else f"{raw!r} is not a boolean"
-    probs.add(f"{rec.label(col)}: {what}; use true/false, 1/0 or yes/no")
-    return None
+    if missing:
+        hints = []
+        for c in missing:
+            close = difflib.get_close_matches(c, header, n=1, cutoff=0.6)
+            close += [h for h in header if h.lower() == c.lower() and h not in close]
+            if close:
+                hints.append(f"{c!r} (found {close[0]!r} -- names are case-sensitive and carry the unit)")
+        msg = f"missing required column(s): {', '.join(repr(c) for c in missing)}"
+        problems.append(msg + ("; did you mean: " + "; ".join(hints) if hints else ""))
+        raise TrialLogError(where, problems)  # per-cell checks are meaningless without the columns
+    return header, records, problems
 
 
 # --------------------------------------------------------------------------------------
@@ -382,133 +436,40 @@ def _parse_bool(rec: _Record, col: str, probs: _Problems) -> bool | None:
 
 
 def _parse_trials(text: str, where: str, check_units: bool) -> pd.DataFrame:
-    probs = _Problems(where)
-    header, records = _read_records(text, probs)
-    _check_columns(header, REQUIRED_COLUMNS, probs)
-
-    out: dict[str, list] = {c: [] for c in REQUIRED_COLUMNS + OPTIONAL_COLUMNS}
-    extras = [c for c in header if c not in out and c != "outcome"]
-    for c in extras:
-        out[c] = []
+    header, records, problems = _read_records(text, where, REQUIRED_COLUMNS)
     seen: dict[str, int] = {}
-    ok_records: list[_Record] = []
-
+    rows = []
     for rec in records:
-        n_before = len(probs.items)
-        tid = rec.cells["trial_id"].strip()
-        if not tid:
-            probs.add(f"{rec.label('trial_id')}: missing value (column is required)")
-        elif tid in seen:
-            probs.add(f"{rec.label('trial_id')}: duplicate trial_id {tid!r} (first used in row {seen[tid]})")
-        else:
+        tid = rec.cells["trial_id"]
+        if tid in seen:
+            problems.append(f"{rec.label('trial_id')}: duplicate trial_id {tid!r} (first used in row {seen[tid]})")
+        elif tid:
             seen[tid] = rec.row
-
-        raw_v = _raw_float(rec, "V_mps")
-        v = _parse_float(
-            rec,
-            "V_mps",
-            probs,
-            required=True,
-            lo=0.0,
-            hi=V_MAX_MPS,
-            lo_open=True,
-            hint=_speed_hint(raw_v) if raw_v is not None else "",
-        )
-        raw_phi = _raw_float(rec, "phi_deg")
-        phi = _parse_float(
-            rec,
-            "phi_deg",
-            probs,
-            required=True,
-            lo=PHI_RANGE_DEG[0],
-            hi=PHI_RANGE_DEG[1],
-            hint=_phi_hint(raw_phi) if raw_phi is not None else "",
-        )
-        pads = _parse_pads(rec, probs)
-        body = _parse_bool(rec, "body_contact", probs)
-        raw_tau = _raw_float(rec, "tau_trg_s")
-        tau = _parse_float(
-            rec,
-            "tau_trg_s",
-            probs,
-            required=False,
-            lo=TAU_RANGE_S[0],
-            hi=TAU_RANGE_S[1],
-            hint="looks like milliseconds" if raw_tau is not None and raw_tau > TAU_RANGE_S[1] else "",
-        )
-        my = _parse_float(
-            rec,
-            "my_nmm",
-            probs,
-            required=False,
-            lo=MY_RANGE_NMM[0],
-            hi=MY_RANGE_NMM[1],
-            hint="My is in N mm (0..8 commanded; about 9.6 N mm is the physical maximum)",
-        )
-
-        if "outcome" in rec.cells and pads is not None and body is not None:
-            given = rec.cells["outcome"].strip()
-            expect = outcome(pads, body)
-            if given and given != expect:
-                probs.add(
-                    f"{rec.label('outcome')}: {given!r} disagrees with pads_attached={pads}, "
-                    f"body_contact={str(body).lower()} (rule gives {expect!r})"
-                )
-
-        if len(probs.items) > n_before:
-            continue
-        ok_records.append(rec)
-        for c, val in (
-            ("trial_id", tid),
-            ("V_mps", v),
-            ("phi_deg", phi),
-            ("pads_attached", pads),
-            ("body_contact", body),
-            ("tau_trg_s", tau),
-            ("my_nmm", my),
-        ):
-            out[c].append(val)
-        for c in ("source", "notes", *extras):
-            out[c].append(rec.cells.get(c, "").strip())
-
+        rows.append(_validated(TrialRow, rec, problems))
     # File-level unit heuristics: only meaningful once the cells themselves parsed.
-    if check_units and ok_records and not probs.items:
-        phis = np.asarray(out["phi_deg"], dtype=float)
+    if check_units and records and not problems:
+        phis = np.array([r.phi_deg for r in rows])
         if np.all(phis <= math.pi / 2 + 1e-9):
-            rows = _row_list(ok_records)
-            probs.add(
-                f"column 'phi_deg', {rows}: every value is <= pi/2 (max {phis.max():g}) -- looks like "
-                "radians; convert with numpy.degrees (or pass check_units=False if real)"
+            problems.append(
+                f"column 'phi_deg', {_row_list(records)}: every value is <= pi/2 (max {phis.max():g}) -- looks "
+                "like radians; convert with numpy.degrees (or pass check_units=False if real)"
             )
-        mys = np.asarray(out["my_nmm"], dtype=float)
-        finite = mys[np.isfinite(mys)]
-        if finite.size and np.all((finite > 0) & (finite <= 0.0101)):
-            rows = _row_list([r for r, m in zip(ok_records, mys) if np.isfinite(m)])
-            probs.add(
-                f"column 'my_nmm', {rows}: every value is <= 0.01 -- looks like N m; multiply by 1000 "
-                "for N mm (or pass check_units=False if real)"
+        given = [(rec, r.my_nmm) for rec, r in zip(records, rows) if math.isfinite(r.my_nmm)]
+        if given and all(0 < m <= 0.0101 for _, m in given):
+            problems.append(
+                f"column 'my_nmm', {_row_list([rec for rec, _ in given])}: every value is <= 0.01 -- looks like "
+                "N m; multiply by 1000 for N mm (or pass check_units=False if real)"
             )
-    probs.raise_if_any()
-
-    df = pd.DataFrame(
-        {
-            "trial_id": pd.Series(out["trial_id"], dtype="str"),
-            "V_mps": pd.Series(out["V_mps"], dtype="float64"),
-            "phi_deg": pd.Series(out["phi_deg"], dtype="float64"),
-            "pads_attached": pd.Series(out["pads_attached"], dtype="int64"),
-            "body_contact": pd.Series(out["body_contact"], dtype="bool"),
-            "tau_trg_s": pd.Series(out["tau_trg_s"], dtype="float64"),
-            "my_nmm": pd.Series(out["my_nmm"], dtype="float64"),
-            **{c: pd.Series(out[c], dtype="str") for c in ("source", "notes", *extras)},
-        }
-    )
-    df["outcome"] = pd.Series([outcome(p, b) for p, b in zip(out["pads_attached"], out["body_contact"])], dtype="str")
+    _raise_if_any(where, problems)
+    extras = [c for c in header if c not in TrialRow.model_fields]
+    df = _frame(TrialRow, rows, records, extras)
+    df["outcome"] = pd.Series([outcome(r.pads_attached, r.body_contact) for r in rows], dtype="str")
     return df
 
 
 def _row_list(records: list[_Record]) -> str:
     # Same "row N (trial_id ...)" wording as per-cell messages, so one grep finds both.
-    shown = [f"row {r.row} (trial_id {r.cells['trial_id'].strip()!r})" for r in records[:10]]
+    shown = [f"row {r.row} (trial_id {r.cells['trial_id']!r})" for r in records[:10]]
     return ", ".join(shown) + (f", ... ({len(records)} rows)" if len(records) > 10 else "")
 
 
@@ -613,90 +574,43 @@ def load_trace(
     "seconds" is reported as milliseconds; any other rate far from 100 Hz only warns.
     """
     where = str(path)
-    text = _open_text(path, "observation trace")
-    probs = _Problems(where)
-    header, records = _read_records(text, probs)
-    _check_columns(header, TRACE_COLUMNS, probs)
-
+    _, records, problems = _read_records(_open_text(path, "observation trace"), where, TRACE_COLUMNS)
     known: set[str] | None = None
     if trials is not None:
-        ids = trials["trial_id"] if isinstance(trials, pd.DataFrame) else trials
-        known = {str(t) for t in ids}
+        known = {str(t) for t in (trials["trial_id"] if isinstance(trials, pd.DataFrame) else trials)}
 
-    out: dict[str, list] = {c: [] for c in TRACE_COLUMNS}
+    rows = []
     last: dict[str, tuple[float, int]] = {}  # trial_id -> (last t_s, its row)
     unknown: dict[str, list[int]] = {}
     for rec in records:
-        n_before = len(probs.items)
-        tid = rec.cells["trial_id"].strip()
-        if not tid:
-            probs.add(f"{rec.label('trial_id')}: missing value (column is required)")
-        elif known is not None and tid not in known:
-            unknown.setdefault(tid, []).append(rec.row)
-        t = _parse_float(rec, "t_s", probs, required=True)
-        raw_tau = _raw_float(rec, "tau_s")
-        tau = _parse_float(
-            rec,
-            "tau_s",
-            probs,
-            required=True,
-            lo=TAU_RANGE_S[0],
-            hi=TAU_RANGE_S[1],
-            hint=(
-                "looks like milliseconds"
-                if raw_tau is not None and raw_tau > TAU_RANGE_S[1]
-                else "clamp tau to [0, 10] s as the emulated sensor does"
-            ),
-        )
-        th = _parse_float(rec, "theta_x_per_s", probs, required=True)
-        raw_d = _raw_float(rec, "d_ceil_m")
-        d = _parse_float(
-            rec,
-            "d_ceil_m",
-            probs,
-            required=True,
-            lo=D_CEIL_RANGE_M[0],
-            hi=D_CEIL_RANGE_M[1],
-            hint="looks like mm or cm" if raw_d is not None and raw_d > D_CEIL_RANGE_M[1] else "",
-        )
-        if t is not None and tid:
-            if tid in last and not t > last[tid][0]:
-                prev_t, prev_row = last[tid]
-                probs.add(
-                    f"{rec.label('t_s')}: time {t:g} s does not increase after {prev_t:g} s "
-                    f"(row {prev_row}); t_s must be strictly increasing within a trial"
-                )
-            else:
-                last[tid] = (t, rec.row)
-        if len(probs.items) > n_before:
+        row = _validated(TraceRow, rec, problems)
+        rows.append(row)
+        if known is not None and rec.cells["trial_id"] and rec.cells["trial_id"] not in known:
+            unknown.setdefault(rec.cells["trial_id"], []).append(rec.row)
+        if row is None:
             continue
-        for c, val in zip(TRACE_COLUMNS, (tid, t, tau, th, d)):
-            out[c].append(val)
-    for tid, rows in unknown.items():
-        first = rows[0]
-        probs.add(
-            f"row {first}, column 'trial_id': trial_id {tid!r} is not in the trial table "
-            f"({len(rows)} row(s), first at row {first})"
+        if row.trial_id in last and not row.t_s > last[row.trial_id][0]:
+            prev_t, prev_row = last[row.trial_id]
+            problems.append(
+                f"{rec.label('t_s')}: time {row.t_s:g} s does not increase after {prev_t:g} s "
+                f"(row {prev_row}); t_s must be strictly increasing within a trial"
+            )
+        else:
+            last[row.trial_id] = (row.t_s, rec.row)
+    for tid, at in unknown.items():
+        problems.append(
+            f"row {at[0]}, column 'trial_id': trial_id {tid!r} is not in the trial table "
+            f"({len(at)} row(s), first at row {at[0]})"
         )
-    probs.raise_if_any()
+    _raise_if_any(where, problems)
 
-    df = pd.DataFrame(
-        {
-            "trial_id": pd.Series(out["trial_id"], dtype="str"),
-            **{c: pd.Series(out[c], dtype="float64") for c in TRACE_COLUMNS[1:]},
-        }
-    )
-    _check_rate(df, where, probs, check_units)
-    return df
-
-
-def _check_rate(df: pd.DataFrame, where: str, probs: _Problems, check_units: bool) -> None:
+    df = _frame(TraceRow, rows, records, [])
     for tid, grp in df.groupby("trial_id", sort=False):
         if len(grp) < 3:
             continue
         dt = float(np.median(np.diff(np.sort(grp["t_s"].to_numpy()))))
         if check_units and 5.0 <= dt <= 20.0:
-            probs.add(
+            problems.append(
                 f"trial_id {tid!r}, column 't_s': median step {dt:g} -- looks like milliseconds "
                 f"(expected about {1 / TRACE_RATE_HZ:g} s at {TRACE_RATE_HZ:g} Hz)"
             )
@@ -704,6 +618,7 @@ def _check_rate(df: pd.DataFrame, where: str, probs: _Problems, check_units: boo
             warnings.warn(
                 f"{where}: trial_id {tid!r} is sampled at about {1 / dt:.3g} Hz, not "
                 f"~{TRACE_RATE_HZ:g} Hz like the motion-capture stream",
-                stacklevel=3,
+                stacklevel=2,
             )
-    probs.raise_if_any()
+    _raise_if_any(where, problems)
+    return df
