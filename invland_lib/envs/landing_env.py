@@ -334,7 +334,7 @@ class InvertedLandingEnv(gym.Env):
     def _refuse_finished_launch(self, v: float, phi: float, d_ceil_m: float | None) -> None:
         """A launch so close to the ceiling that the run ended before the first decision: an
         episode that is over before it starts is refused rather than handed back (the launch
-        distance is tau0 * V sin(phi), docs/reference.md §3; tests/test_env.py fuzzes where that happens)."""
+        distance is tau0 * V sin(phi), docs/reference.md §3; tests/envs/test_env.py fuzzes where that happens)."""
         o = self.sim.outcome
         d = d_ceil_m if d_ceil_m is not None else self.sim.world.tau0_s * v * math.sin(math.radians(phi))
         raise ValueError(

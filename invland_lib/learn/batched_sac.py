@@ -10,7 +10,7 @@ axis). The environments are stepped one after the other in a plain loop (each se
 env, episode boundaries, counters and logs); the update is batched.
 
 Exactness. Seed k of a batch computes what a single-seed :class:`FastSAC` run with that seed
-computes, bit for bit (``tests/test_batched_sac.py`` asserts a difference of exactly 0 in
+computes, bit for bit (``tests/learn/test_batched_sac.py`` asserts a difference of exactly 0 in
 every parameter and Adam moment, K = 1, 2, 5; ``train_many`` and ``train`` write the same
 logs and policies):
 

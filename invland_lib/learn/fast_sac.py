@@ -56,7 +56,7 @@ different orders, and torch's Adam uses fused multiply-adds), not bit for bit. O
 run, as for any two float implementations, trajectories eventually diverge; the learning
 algorithm is the same. Against itself FastSAC is exact: one seed gives the same bits run
 after run on one machine, and the same bits as that seed in a BatchedSAC batch
-(``tests/test_batched_sac.py``, tolerance 0); ``tests/test_sac_kernel.py`` pins the bits
+(``tests/learn/test_batched_sac.py``, tolerance 0); ``tests/learn/test_sac_kernel.py`` pins the bits
 against a record made on this machine.
 
 Supported fast path: CPU, ``Box`` observations (not images) and actions, ``MlpPolicy`` with
@@ -64,7 +64,7 @@ Supported fast path: CPU, ``Box`` observations (not images) and actions, ``MlpPo
 else (or ``fast_train=False`` / ``fast_collect=False``) silently uses SB3's own code, so
 FastSAC is always at least SB3. ``FastSAC.fast_path_reason()`` says why the fast path is off.
 
-Equivalence is tested in ``tests/test_fast_sac.py``: SAC and FastSAC start from identical
+Equivalence is tested in ``tests/learn/test_fast_sac.py``: SAC and FastSAC start from identical
 weights, optimizer states and replay buffer, are given the same NumPy/torch seeds (hence the
 same minibatch indices and noise), run k gradient steps, and all actor, critic and target
 parameters, Adam moments and ``log_ent_coef`` must agree within 1e-5 (they agree to ~1e-7);

@@ -10,7 +10,7 @@ a second axis ``(K, n_critics, out, in)``, minibatches ``(K, N, features)``. Eac
 is made once for all K seeds; ``np.matmul`` over stacked operands makes, for every seed, the
 BLAS call an unstacked product would make, elementwise maths is elementwise and the
 reductions run over one seed's own contiguous values, so seed k computes the same bits
-whatever K is (``tests/test_batched_sac.py`` pins this, K = 1, 2, 5).
+whatever K is (``tests/learn/test_batched_sac.py`` pins this, K = 1, 2, 5).
 """
 
 from __future__ import annotations

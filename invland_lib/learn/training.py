@@ -14,7 +14,7 @@ A run lives in one directory::
 Several seeds: :func:`train_many` writes one such directory per seed, by default training the
 seeds together in one process with one batched update per env step
 (:mod:`invland_lib.learn.batched_sac`; each seed's directory holds what :func:`train` writes
-for it, tested in ``tests/test_batched_sac.py``).
+for it, tested in ``tests/learn/test_batched_sac.py``).
 
 Train configs are YAML files (``invland_lib/learn/configs/<name>.yaml``, chosen with ``invland train
 --config NAME``; ``quick`` by default): the SAC settings of docs/reference.md §7 (the "Training" table),

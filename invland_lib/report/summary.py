@@ -242,7 +242,7 @@ def seed_cells(runs: Iterable[tuple[str, int, bool, pd.DataFrame]]) -> pd.DataFr
 #: The small tables of one preset and profile (``<stem>_<profile>.parquet``, or
 #: ``<stem>_<preset>_<profile>.parquet``) that the claims' verdicts are judged from
 #: (:func:`measure_from_data`): committed to git, they make every verdict re-derivable
-#: (tests/test_rederive.py). The policy region is shown beside ``tau_trg`` only, and the trials are
+#: (tests/report/test_rederive.py). The policy region is shown beside ``tau_trg`` only, and the trials are
 #: not needed (:func:`cell_trigger_measures`), so neither large table is among them.
 CLAIM_TABLES = ("reward_convergence", "landing_rates", "experiment_comparison", "efficiency")
 #: The table of every trained seed's cells (:func:`seed_cells`), one per profile: the claims over seeds.

@@ -62,7 +62,7 @@ class GtcGains:
 # vx above V cos(phi), +0.06 m/s at phi = 30 deg (§10.1), which a small nose-down tilt explains:
 # its thrust's horizontal share, g tan(theta), builds that excess over the sweeps' launch-to-flip
 # time at phi = 30 (APPROACH_TIME_AT_30_S, measured with experiments.approach.approach_offsets;
-# tests/test_fidelity.py checks it, the excess it gives and that the pitch lies in the
+# tests/report/test_fidelity.py checks it, the excess it gives and that the pitch lies in the
 # reference's "about 1-2 deg").
 APPROACH_TIME_AT_30_S = 0.344
 APPROACH_PITCH_AT_30_DEG = round(
@@ -225,7 +225,7 @@ class RobotParams:
     # default: once pinned, the Velcro connect constraint is itself a ball joint at the pad's
     # centre, and before that the sphere's spin changes no contact. The joint's 12 extra DOFs
     # slow a landing (benchmarks/bench_sim.py measures by how much) and change no outcome:
-    # tests/test_stepping.py compares 60 random landings with and without them.
+    # tests/sim/test_stepping.py compares 60 random landings with and without them.
     pad_ball_joints: bool = False
     # Frame of the velocities behind tau and theta_x: "world" (paper, docs/reference.md §4) or
     # "body" (the authors' sensor plugin, docs/reference.md §10.3).

@@ -60,7 +60,7 @@ quaternion to compute) wait for the end of a stretch of steps: the next tick tha
 while flipping, the first step at which the cut could happen (the pitch against the fastest
 possible spin). Such a stretch runs in a bare loop, one engine step a call. Every outcome, d_min
 included, is therefore the same bit for bit as with ``max_chunk_steps=1`` (every check after
-every step; tests/test_stepping.py compares the two), and it does not depend on how callers
+every step; tests/sim/test_stepping.py compares the two), and it does not depend on how callers
 split their ``advance`` calls. ``make bench`` measures the cost against raw stepping.
 """
 
@@ -203,7 +203,7 @@ class LandingSim:
         if not (isinstance(thrust_gain, (int, float)) and math.isfinite(thrust_gain) and 0.2 <= thrust_gain <= 2.0):
             raise ValueError(f"thrust_gain must be in [0.2, 2], got {thrust_gain!r}")
         self.thrust_gain = float(thrust_gain)
-        # A stronger motor flips harder, so the cut's bound scales with it (tests/test_stepping.py
+        # A stronger motor flips harder, so the cut's bound scales with it (tests/sim/test_stepping.py
         # measures the peak pitch acceleration before any impact against it).
         self._max_angular_accel = MAX_ANGULAR_ACCEL * max(1.0, self.thrust_gain)
         self.max_chunk_steps = max_chunk_steps
@@ -595,7 +595,7 @@ class LandingSim:
 
         Every rule (d_min, a new contact, falling away, settled) is evaluated after every
         physics step, so the outcome is the same, bit for bit, as stepping one at a time
-        (``max_chunk_steps=1``; tests/test_stepping.py compares the two). Only the work of the
+        (``max_chunk_steps=1``; tests/sim/test_stepping.py compares the two). Only the work of the
         100 Hz loops and the 90-degree cut wait for a stretch's last step: a stretch ends at the
         next tick that has work, and while flipping, before the cut could first happen.
         """

@@ -116,7 +116,7 @@ def test_landing_rate_notebook_runs_from_a_fresh_clone(tmp_path):
     import sys
     from pathlib import Path
 
-    repo = Path(__file__).resolve().parents[1]
+    repo = Path(__file__).resolve().parents[2]
     (tmp_path / "notebooks").mkdir()
     shutil.copy(repo / "notebooks" / "03_landing_rates.ipynb", tmp_path / "notebooks")
     subprocess.run(

@@ -19,7 +19,7 @@ from invland_lib.experiments.study import StudyError
 from invland_lib.learn.training import env_object
 from invland_lib.sim.params import LEG_DESIGN_BOUNDS, check_leg_design, leg_design
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(__file__).resolve().parents[2]
 TINY = {
     "name": "tiny",
     "search": {"trials": 3, "batch": 1, "presets": ["NL", "WS"], "target_surface_deg": 135},

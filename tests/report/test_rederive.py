@@ -23,7 +23,7 @@ from invland_lib.report import claims as C
 from invland_lib.report import summary as tables
 from invland_lib.report.fidelity import fidelity_table, run_summary
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 DATA = REPO / "data"
 PROFILES = ("quick", "paper")
 PRESETS = ("paper", "authors_gazebo")

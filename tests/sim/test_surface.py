@@ -1,7 +1,7 @@
 """A landing surface at any inclination (docs/reference.md §3.1, issue 26 items 1-2): the frame, the
 cues along the normal, the approach's arrival time, the velocity hold and the Velcro on a tilted plane.
 
-The paper's ceiling (180 deg) staying bit-identical is tests/test_engine_parity.py's record."""
+The paper's ceiling (180 deg) staying bit-identical is tests/sim/test_engine_parity.py's record."""
 
 import math
 

@@ -17,7 +17,7 @@ from invland_lib.provenance import code_digest, provenance, read_parquet_provena
 from invland_lib.report import claims as claims_module
 from invland_lib.report import summary as tables
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")
@@ -381,9 +381,7 @@ def test_the_transfer_line_calls_the_twin_simulated_and_gives_its_latency_sweep(
         "twin.body_contact_share_of_failures": 0.87,
     }
     line = results._transfer(s)
-    assert line.startswith(
-        "- **Transfer** (a simulated hardware twin, `experiments.twin`, not real flights"
-    )
+    assert line.startswith("- **Transfer** (a simulated hardware twin, `experiments.twin`, not real flights")
     assert "3 trials at each of 38 feasible conditions): 32% four-leg landings against 71%" in line
     assert line.endswith(
         "87% of the twin's failures are body contacts, against the paper's real flights, whose "

@@ -165,7 +165,7 @@ def test_both_engines_fly_the_same_flips_and_hip_angles_agree_before_impact():
     t = E.fly_runs(E.scripted_policy(), E.ENGINE_RUNS, [3.0], [60.0], trials=2, seed=0, workers=1)
     m, o = t[t["run"] == "mujoco"], t[t["run"] == "ode"]
     # Same seeds, same drawn flips, same masses: the approach is the same to within the engines'
-    # free-flight agreement (tests/test_ode.py: 1 mm), so the trigger comes at the same decision.
+    # free-flight agreement (tests/sim/test_ode.py: 1 mm), so the trigger comes at the same decision.
     assert m["seed"].tolist() == o["seed"].tolist()
     assert m["my_nmm"].tolist() == o["my_nmm"].tolist()
     assert m["total_mass_kg"].tolist() == o["total_mass_kg"].tolist()

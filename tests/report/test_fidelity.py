@@ -162,7 +162,7 @@ def test_the_authors_approach_offsets_are_those_of_the_reference_document():
     """invland_lib.facts.AUTHORS_APPROACH_OFFSETS_MPS against docs/reference.md §10.1's table."""
     from invland_lib.facts import AUTHORS_APPROACH_OFFSETS_MPS as ref
 
-    doc = (Path(__file__).resolve().parent.parent / "docs" / "reference.md").read_text()
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "reference.md").read_text()
     section = doc[doc.index("### §10.1") : doc.index("### §10.2")]
     vz = ref["vz_by_phi"]
     assert f"vz offset about {vz[30.0]:.2f} m/s at phi = 30, {vz[45.0]:.2f} at 45, {vz[90.0]:.2f} at 90" in section
@@ -274,7 +274,7 @@ def test_authors_gazebo_holds_read_values_only_and_flies_level():
     )
     pitched.reset(seed=0)
     assert pitched.sim.pitch_deg == pytest.approx(-1.02, abs=1e-6)  # nose-down
-    doc = (Path(__file__).resolve().parent.parent / "docs" / "reference.md").read_text()
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "reference.md").read_text()
     for section in set(AUTHORS_READ.values()):
         assert f"\n### {section} " in doc or f"\n## {section} " in doc, section
     assert "### §11.3 Which pad is the large one (read)" in doc and "pad 1, the front-left pad" in doc
@@ -321,7 +321,7 @@ def test_approach_pitch_builds_the_authors_vx_excess():
     assert table.vx_offset_mps.mean() == pytest.approx(ref["vx_by_phi"][30.0], abs=0.008)
     level = approach_offsets(v_values=(2.5,), phi_values=(30.0,), seeds=1, preset="paper")
     assert level.vx_offset_mps.abs().max() < 1e-12
-    doc = (Path(__file__).resolve().parent.parent / "docs" / "reference.md").read_text()
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "reference.md").read_text()
     section = doc[doc.index("### §10.4") : doc.index("## §11")]
     vx, t = ref["vx_by_phi"][30.0], APPROACH_TIME_AT_30_S
     assert f"atan({vx:.2f} / (g x {t:.3f} s)), about {APPROACH_PITCH_AT_30_DEG:.1f} deg" in section
@@ -698,7 +698,7 @@ def test_cli_train_with_a_preset_records_the_options(tmp_path):
 # ------------------------------------------------------------------------------ the fidelity table
 # invland_lib.report.fidelity: the paper's Fig. 4a trends under authors_gazebo, met or not, and
 # the factors of the ablation that push a missed trend away from its target.
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 MET = {"mean_four_leg_rate": 0.65, "median_four_leg_rate": 0.75, "slow_steep_mean": 0.2, "all_or_nothing_share": 0.13}
 
 
@@ -1005,7 +1005,7 @@ def test_landing_rates_give_the_spread_of_the_trigger_over_the_trials_that_lande
     rates = landing_rates(trials).set_index("v_mps")
     assert rates.loc[1.5, "std_tau_trg_landed_s"] == pytest.approx(np.std([0.230, 0.233, 0.239], ddof=1))
     assert math.isnan(rates.loc[2.0, "std_tau_trg_landed_s"])  # one landing only
-    doc = (Path(__file__).resolve().parent.parent / "docs" / "reference.md").read_text()
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "reference.md").read_text()
     section = doc[doc.index("### §10.3") : doc.index("### §10.4")]
     assert f"a median of about {PUBLISHED['tau_spread_ms']:.1f} ms" in section
     assert f"a random 10 ms phase alone would give about {PHASE_ONLY_SPREAD_MS:.1f} ms" in section

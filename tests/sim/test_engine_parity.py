@@ -2,7 +2,7 @@
 to those recorded before it (tests/data/mujoco_reference.json).
 
 Regenerate the record only for a deliberate change of the MuJoCo physics:
-``python tests/test_engine_parity.py --write``.
+``python tests/sim/test_engine_parity.py --write``.
 """
 
 import json
@@ -18,7 +18,7 @@ from invland_lib.eval.sweep import run_episode
 from invland_lib.learn.policies import RandomPolicy, ScriptedPolicy
 from invland_lib.sim.simulator import fly_scripted
 
-REFERENCE = Path(__file__).resolve().parent / "data" / "mujoco_reference.json"
+REFERENCE = Path(__file__).resolve().parents[1] / "data" / "mujoco_reference.json"
 PRESETS = ("paper", "authors_gazebo")
 # The record was made when authors_gazebo still flew the velocity hold with the inferred approach
 # pitch and MuJoCo's default contacts; the preset has since moved the pitch (and that approach) to

@@ -1,5 +1,5 @@
 """The notebooks run from a fresh clone with their defaults: shipped policies and committed tables,
-no training (notebook 03, the slowest of them, is tests/test_pretrained.py's)."""
+no training (notebook 03, the slowest of them, is tests/learn/test_pretrained.py's)."""
 
 from __future__ import annotations
 
@@ -12,10 +12,11 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 # The cheapest notebooks, in an order in which none reads a table an earlier one rewrote (07 first: it
 # judges the claims from the committed tables that 01 and 04 write again).
-# 06_policy_region (about 25 s more) is left to the notebook tier, tests/test_notebooks.py: CI is near its limit.
+# 06_policy_region (about 25 s more) is left to the notebook tier (tests/pipeline/test_notebooks.py):
+# CI is near its limit.
 CHEAP = ("07_summary", "01_reward_convergence", "04_experiment_comparison", "11_leg_designs", "12_engines")
 
 

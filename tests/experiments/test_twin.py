@@ -50,7 +50,7 @@ from invland_lib.hardware.trials import load_trials, write_trials
 from invland_lib.learn.policies import ScriptedPolicy
 from invland_lib.sim.simulator import LandingSim
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 NOMINAL = {"total_mass_kg": TRAINING_MASS_KG, "total_iyy": TRAINING_IYY}
 QUIET = TwinConfig(
     latency_s=0.020, position_noise_std_m=0.0, velocity_noise_std_mps=0.0, speed_error_frac=0.0, angle_error_deg=0.0

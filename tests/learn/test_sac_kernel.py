@@ -7,7 +7,7 @@ buffer's actions and the ``train/*`` logger values as a record made with the old
 
 The record holds for the machine and library versions it was made with (BLAS and torch pick
 their kernels by CPU); elsewhere the test is skipped and says why. Regenerate it only for a
-deliberate change of the training maths: ``python tests/test_sac_kernel.py --write``.
+deliberate change of the training maths: ``python tests/learn/test_sac_kernel.py --write``.
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ from invland_lib.learn.batched_sac import BatchedSAC, Member, SeedStreams
 from invland_lib.learn.fast_sac import FastSAC
 from invland_lib.provenance import host_record, package_versions
 
-REFERENCE = Path(__file__).resolve().parent / "data" / "sac_kernel_reference.json"
+REFERENCE = Path(__file__).resolve().parents[1] / "data" / "sac_kernel_reference.json"
 STEPS = 1000
 SETTINGS = {
     "authors": AUTHORS,
@@ -54,7 +54,7 @@ def record() -> dict[str, np.ndarray]:
             _state(single, f"{name}/single", out)
             for key, value in single.logger.name_to_value.items():
                 out[f"{name}/single/log/{key}"] = np.asarray(value)
-            if name != "authors":  # BatchedSAC is FastSAC, bit for bit, in tests/test_batched_sac.py
+            if name != "authors":  # BatchedSAC is FastSAC, bit for bit, in tests/learn/test_batched_sac.py
                 continue
             members = []
             for s in (22, 23):

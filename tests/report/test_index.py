@@ -248,7 +248,7 @@ def _saved_figure_keys() -> set[str]:
     from pathlib import Path
 
     keys = set()
-    for nb in sorted(Path(__file__).resolve().parent.parent.joinpath("notebooks").glob("*.ipynb")):
+    for nb in sorted(Path(__file__).resolve().parents[2].joinpath("notebooks").glob("*.ipynb")):
         source = "".join("".join(c["source"]) for c in json.loads(nb.read_text())["cells"])
         keys |= set(re.findall(r'f"(fig[\w]*?)_\{', source))
     return keys

@@ -28,7 +28,7 @@ from invland_lib.provenance import (
     write_parquet_atomic,
 )
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 
 # ------------------------------------------------------------------------------ digests

@@ -23,7 +23,7 @@ from invland_lib.experiments.study import (
 from invland_lib.learn.training import TrainConfig, TrainingRun, read_log
 from invland_lib.provenance import read_parquet_provenance
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 TINY = {
     "name": "tiny",
     "grid": {"preset": ["paper"], "gear": ["NL"], "seed": [0], "method": ["sac", "ephe", "pgpe"]},
