@@ -14,7 +14,7 @@ A run lives in one directory::
 Several seeds: :func:`train_many` writes one such directory per seed, by default training the
 seeds together in one process with one batched update per env step
 (:mod:`invland_lib.learn.batched_sac`; each seed's directory holds what :func:`train` writes
-for it, tested in ``tests/test_batched_sac.py``).
+for it, tested in ``tests/learn/test_batched_sac.py``).
 
 Train configs are YAML files (``invland_lib/learn/configs/<name>.yaml``, chosen with ``invland train
 --config NAME``; ``quick`` by default): the SAC settings of docs/reference.md §7 (the "Training" table),
@@ -24,7 +24,7 @@ top of it (``env:``; ``robot``, ``motors``, ``world`` and ``randomization`` as m
 fields), the environment class (``env_class:``, an entry point of a subclass,
 :mod:`invland_lib.envs.factory`) and the run length. Unknown keys are errors. Each run's provenance
 records every simulator option as the environment resolved it. (A train config is not a pipeline
-*profile*: see :mod:`invland_lib.analysis.profiles`.)
+*profile*: see :mod:`invland_lib.pipeline.profiles`.)
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-# The tables the notebooks draw, one step of invland_lib/analysis/pipeline.py each (pipeline.STEP_OUTPUTS):
+# The tables the notebooks draw, one step of invland_lib/pipeline/steps.py each (pipeline.STEP_OUTPUTS):
 # the notebooks read them and write none (rules/notebooks.smk).
 
 
@@ -22,7 +22,7 @@ rule experiment_comparison:
         "{STEP} experiment-comparison --rates {input} --out {output} --profile {P}"
 
 
-# The chosen policy on the simulated hardware twin (invland_lib.hardware.twin), at each latency.
+# The chosen policy on the simulated hardware twin (invland_lib.experiments.twin), at each latency.
 rule twin:
     input:
         chosen=f"{RUNS}/paper.chosen.json",
@@ -151,7 +151,7 @@ rule landing_classes:
         "{STEP} landing-classes --trials {input} --out {output} --profile {P}"
 
 
-# The claims from the tables invland_lib.analysis.tables.measure_from_data reads, of each preset.
+# The claims from the tables invland_lib.report.summary.measure_from_data reads, of each preset.
 rule claims:
     input:
         [tables(f"{n}.parquet") for n in pipeline.CLAIM_INPUTS]
