@@ -531,7 +531,8 @@ def _transfer(s: Mapping[str, float]) -> str:
 
 
 def _robustness(s: Mapping[str, float]) -> str:
-    from invland_lib.analysis.robustness import EFFECT_NUMBERS, describe_effect, dr_verdict
+    from invland_lib.analysis.robustness import EFFECT_NUMBERS, dr_verdict, effect_values
+    from invland_lib.analysis.sentences import sentence
 
     if "robust.noise.effect" not in s:
         if "robust.noise.dr_minus_no_dr" in s:  # a summary from before the no-DR arm had every seed
@@ -541,17 +542,13 @@ def _robustness(s: Mapping[str, float]) -> str:
             )
         return "- **Robustness**: not measured in this run."
 
-    def one(name: str, what: str) -> str:
+    def one(name: str) -> dict[str, Any]:
         row = {key: s[f"robust.{name}.{key}"] for key in EFFECT_NUMBERS}
         row["verdict"] = dr_verdict(row["effect"], row["ci_low"], row["ci_high"])
-        return describe_effect(row, what)
+        return effect_values(row)
 
-    return (
-        f"- **Robustness** (`08_robustness`, {s['robust.mismatch.n_seeds_dr']:.0f} training seeds with domain "
-        f"randomization and {s['robust.mismatch.n_seeds_no_dr']:.0f} without, {s['robust.mismatch.n_approaches']:.0f} "
-        f"approaches per level and policy): four-leg rate with DR minus without, pooled over the perturbed levels, "
-        f"with a 95 % cluster bootstrap interval over seeds and approaches: {one('noise', 'under observation noise')}; "
-        f"{one('mismatch', 'under mass/inertia mismatch')}."
+    return "- **Robustness** (`08_robustness`): " + sentence(
+        "robustness", noise=one("noise"), mismatch=one("mismatch"), worst=[]
     )
 
 

@@ -12,6 +12,7 @@ import pytest
 
 from invland_lib.analysis import ablation as A
 from invland_lib.analysis.robustness import wilson_interval
+from invland_lib.analysis.sentences import sentence
 from invland_lib.envs.presets import DEFAULTS, PRESETS, SWEEP_PRESETS
 from invland_lib.learn.policies import ScriptedPolicy
 
@@ -148,9 +149,12 @@ def test_factor_effects_and_movers():
     movers = A.biggest_movers(A.factor_effects(trends)).set_index("trend")
     assert movers.loc["mean_four_leg_rate", "alone_factor"] == "mass"
     assert movers.loc["mean_four_leg_rate", "left_out_factor"] == "timing"
-    text = A.describe_effects(trends, A.factor_effects(trends))
-    assert "**mass** moves the grid mean most (+0.20" in text and "**timing** does (-0.20" in text
-    assert "No trend changes at all with **policy sampled**" in text  # every change exactly 0
+    values = A.effects_values(trends, A.factor_effects(trends))
+    assert values["mover"]["alone_factor"] == "mass" and values["mover"]["alone_delta"] == pytest.approx(0.2)
+    assert values["mover"]["left_out_factor"] == "timing" and values["mover"]["left_out_delta"] == pytest.approx(-0.2)
+    assert "policy sampled" in values["quiet"] and "mass" not in values["quiet"]  # every change exactly 0
+    text = sentence("ablation", **values)
+    assert "**mass** moves it most (+0.20" in text and "**timing** does (-0.20" in text
     with pytest.raises(ValueError, match="baseline variant 'paper'"):
         A.factor_effects(trends[trends.variant != "paper"])
 
@@ -174,9 +178,15 @@ def test_sensitivity_effects_add_the_inferred_option_to_each_preset():
     se_paper = math.hypot(math.sqrt(3 * 0.25 / 20 + 3 * 0.09 / 20) / 6, math.sqrt(6 * 0.25 / 20) / 6)
     assert row.on_paper_se == pytest.approx(se_paper) and row.moves
     assert sens.loc[("approach pitch", "phi30_margin"), "on_authors_delta"] == pytest.approx(0.3)
-    text = A.describe_sensitivities(A.sensitivity_effects(trends))
-    assert "The inferred **approach pitch** (in no preset, docs/reference.md §10.4), added, changes" in text
-    assert "mean_four_leg_rate by +0.20 (SE" in text and "-0.15 (SE" in text
+    values = A.sensitivity_values(A.sensitivity_effects(trends))
+    (pitch,) = values["options"]
+    assert pitch["option"] == "approach pitch" and [c["trend"] for c in pitch["changes"]] == [
+        "mean_four_leg_rate",
+        "slow_shallow_mean",
+    ]
+    assert pitch["changes"][0]["on_authors_delta"] == pytest.approx(-0.15)
+    text = sentence("sensitivities", **values)
+    assert f"mean_four_leg_rate by +0.20 (SE {se_paper:.2f}) on `paper` and -0.15 (SE" in text
     # Without the sensitivity variants the deltas are NaN, not an error.
     bare = A.sensitivity_effects(trends[~trends.variant.str.contains("pitch")])
     assert bare.on_paper_delta.isna().all() and not bare.moves.any()
@@ -251,3 +261,11 @@ def test_trigger_margins():
     assert m.loc[60.0, "margin_s"] == pytest.approx(-0.01) and m.loc[60.0, "share_beyond"] == 0.0
     # At phi = 60 two of the three V cells trigger later than their late edge.
     assert m.loc[60.0, "share_late"] == pytest.approx(2 / 3) and m.loc[30.0, "share_late"] == 0.0
+    # What the reach sentence says, at phi = 30: the limit over V and the policy 10 ms beyond it.
+    values = A.reach_values(A.trigger_margins(rates, reach), reach.assign(window_s=[0.05, 0.04, 0.05] * 2))
+    (paper,) = values["presets"]
+    assert paper["limit_mean_s"] == pytest.approx(0.25) and paper["narrowest"]["v_mps"] == 2.0
+    (policy,) = values["policies"]
+    assert policy["beyond"] and policy["margin_s"] == pytest.approx(0.01) and policy["share_beyond"] == 1.0
+    text = sentence("reach", **values)
+    assert "earlier than tau 0.250 s at phi = 30 deg" in text and "triggers at tau 0.260 s" in text

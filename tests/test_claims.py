@@ -480,7 +480,8 @@ def test_every_claim_has_a_source_with_its_reference_entry():
 
 
 def test_tensions_pair_the_authors_data_readings_with_the_text():
-    from invland_lib.analysis.claims import describe_tensions, tensions
+    from invland_lib.analysis.claims import tensions
+    from invland_lib.analysis.sentences import sentence
 
     table = claims({"weakest_phi": 30.0, "low_minus_steep_at_low_v": 0.2, "slow_shallow_mean": 0.5})
     pairs = {(t["claim"], t["against"]): (t["claim_verdict"], t["against_verdict"]) for t in tensions(table)}
@@ -488,9 +489,10 @@ def test_tensions_pair_the_authors_data_readings_with_the_text():
         ("slow_shallow", "low_angles_robust"): ("does not hold", "holds"),
         ("phi30", "low_angles_robust"): ("holds", "holds"),
     }
-    text = describe_tensions(table)
-    assert text.count("pulls against `low_angles_robust`") == 2
-    assert describe_tensions(table[table["id"] != "low_angles_robust"]) == ""
+    text = sentence("tensions", tensions=tensions(table))
+    source = table.set_index("id").loc["phi30", "source"]  # the sentence's words come from the table's cells
+    assert f"`phi30` ({source}; holds) pulls against `low_angles_robust`" in text
+    assert tensions(table[table["id"] != "low_angles_robust"]) == []
 
 
 # ------------------------------------------------------------------------------ the paper's conclusions

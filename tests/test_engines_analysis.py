@@ -297,17 +297,22 @@ def _engines_summary() -> pd.DataFrame:
     )
 
 
-def test_describe_engines_says_under_which_runs_the_papers_finding_appears():
-    text = E.describe_engines(_engines_summary())
-    assert "Four-leg rate, scripted: mujoco 0.48 (slow and steep 0.23, Spearman with V +0.74, with phi -0.24)" in text
-    assert "is lower slow and steep than over the grid (the paper's direction) under mujoco, ode;" in text
-    assert "the paper's slow-and-steep rate is 0-0.35 (Fig. 4a), within it under mujoco, ode." in text
+def test_the_engines_values_say_under_which_runs_the_papers_finding_appears():
+    from invland_lib.analysis.sentences import sentence
+
+    values = E.engines_values(_engines_summary())
+    by = {f["flights"]: f for f in values["flights"]}
+    assert by["scripted"]["direction"] == ["mujoco", "ode"] and by["scripted"]["in_band"] == ["mujoco", "ode"]
     # the policy's slow-steep corner lands more often than its grid, and far above the paper's band
-    assert "Four-leg rate, policy: " in text and "under no run does the rate both follow V more than phi" in text
-    assert text.count("within it under no run") == 1
-    assert "Held out, agreement with ODE: mujoco 0.90 of landings and 0.85 of cells within 0.15" in text
+    assert by["policy"]["direction"] == [] and by["policy"]["in_band"] == []
+    assert values["band"] == (0.0, 0.35)
+    held = {h["run"]: h for h in values["held_out"]}
+    assert held["mujoco"]["per_landing_agreement"] == 0.9 and held["mujoco"]["cells_within"] == 0.85
+    text = sentence("engines", **values)
+    assert "Four-leg rate, scripted: mujoco 0.48 (slow and steep 0.23, Spearman with V +0.74, with phi -0.24)" in text
+    assert "mujoco 0.90 of landings and 0.85 of cells within 0.15" in text
     with pytest.raises(ValueError, match="lacks column 'flights'"):
-        E.describe_engines(_engines_summary().drop(columns="flights"))
+        E.engines_values(_engines_summary().drop(columns="flights"))
 
 
 def test_the_report_has_an_engines_section_from_the_summary(tmp_path):

@@ -297,8 +297,9 @@ def test_efficiency_input_errors():
         sac_episodes_to_reach(_sac_log().drop(columns="four_leg"), 0.5)
 
 
-def test_efficiency_tables_and_sentence():
-    from invland_lib.analysis.efficiency import CLAIM_GRID, efficiency_sentence, efficiency_tables
+def test_efficiency_tables_and_values():
+    from invland_lib.analysis.efficiency import CLAIM_GRID, efficiency_tables, efficiency_values
+    from invland_lib.analysis.sentences import sentence
 
     results = _results()
     ep = np.arange(1, 2001)
@@ -311,13 +312,19 @@ def test_efficiency_tables_and_sentence():
     assert cover["ratio_sac_to_per_condition"].isna().all() and (cover["sac_run_episodes"] == 2000).all()
     assert (table[table.sac_source == "paper"]["sac_rollouts"] == 3000).all()
     method = results["method"].iloc[0]
-    text = efficiency_sentence(table, method=method)
+    values = efficiency_values(table, method=method)
+    assert values["reached"] and values["sac_rollouts"] == 1400 and values["sac_seeds_reached"] == 1
+    assert values["ratio_sac_to_per_condition"] == pytest.approx(1400 / values["rollouts"])
+    assert values["paper_ratio"] == 0.14
+    text = sentence("efficiency", **values)
     assert "mean reward reached 0.8 after 1,400 episodes (mean of the 1 of 1 seeds that got there)" in text
     assert text.endswith("(the paper: about 14%).")
-    none = efficiency_sentence(table, method=method, source="coverage", with_paper=False, sac_only=True)
-    assert none.startswith("no SAC seed's trailing 500-episode four-leg rate reached") and none.endswith(".")
+    none = efficiency_values(table, method=method, source="coverage")
+    assert not none["reached"] and none["bound"] == pytest.approx(2000 / none["rollouts"])
+    text = sentence("efficiency", **none, with_paper=False, sac_only=True)
+    assert text.startswith("no SAC seed's trailing 500-episode four-leg rate reached") and text.endswith(".")
     with pytest.raises(ValueError, match="source must be"):
-        efficiency_sentence(table, method=method, source="paper")
+        efficiency_values(table, method=method, source="paper")
 
 
 def test_capped_share_counts_the_runs_stopped_at_the_episode_cap():
@@ -334,11 +341,12 @@ def test_ratio_choices_give_the_2x2_and_its_direction():
     72 rollouts per run over 357 cells, so 1400 / (72 x 357) = 5.4 %, ... 3000 / (72 x 357) = 11.7 %."""
     from invland_lib.analysis.efficiency import (
         RATIO_CHOICE_COLUMNS,
-        describe_ratio_choices,
         direction_of,
         efficiency_tables,
+        ratio_choice_values,
         ratio_choices,
     )
+    from invland_lib.analysis.sentences import sentence
 
     results = pd.concat([_results().assign(converged=[True, False]), _results(method="pgpe").assign(converged=False)])
     ep = np.arange(1, 2001)
@@ -357,10 +365,14 @@ def test_ratio_choices_give_the_2x2_and_its_direction():
     assert (pg["capped_share"] == 1.0).all() and (ch[ch.method == "ephe"]["capped_share"] == 0.5).all()
     assert direction_of(0.2) == "SAC less efficient than claimed" and direction_of(0.14) == "as claimed"
     assert direction_of(math.nan) == ""
-    text = describe_ratio_choices(ch)
+    values = ratio_choice_values(ch)
+    assert [m["method"] for m in values["methods"]] == ["pgpe", "ephe"]
+    pgpe = values["methods"][0]
+    assert pgpe["directions"] == ["SAC more efficient than claimed"] and pgpe["capped_share"] == 1.0
+    assert [c["ratio"] for c in pgpe["choices"]] == pytest.approx(list(pg["ratio"]))
+    text = sentence("ratio_choices", **values)
     assert text.startswith("PGPE (paper: about 14%): 1 run per cell with SAC's own episodes to convergence: 5.4%;")
     assert "3 runs per cell with the paper's 3000 episodes: 3.9%. Direction: SAC more efficient than claimed." in text
-    assert "100% of its runs stopped at the episode cap." in text and "50% of its runs stopped" in text
     with pytest.raises(ValueError, match="0 rows for 'pgpe', grid '21x17, 1 run per cell'"):
         ratio_choices(table[table.grid != "21x17, 1 run per cell"])
     with pytest.raises(ValueError, match="lacks column"):

@@ -19,13 +19,14 @@ from invland_lib.analysis.fidelity import (
     TARGETS,
     approach_by_phi,
     approach_offsets,
-    describe_approach,
+    approach_values,
     fidelity_table,
     run_summary,
 )
 from invland_lib.analysis.fidelity import PRESET as PRESET_NAME
 from invland_lib.analysis.profiles import load_profile
 from invland_lib.analysis.report import FIDELITY_COLUMNS
+from invland_lib.analysis.sentences import sentence
 from invland_lib.envs.landing_env import InvertedLandingEnv
 from invland_lib.envs.presets import (
     DEFAULTS,
@@ -189,13 +190,14 @@ def test_approach_by_phi_sets_ours_beside_the_authors_and_says_whether_the_trend
     assert by.loc[30.0, "vz_offset_mps"] == pytest.approx(table[table.phi_deg == 30.0].vz_offset_mps.mean())
     growth = by.loc[90.0, "vz_offset_mps"] - by.loc[30.0, "vz_offset_mps"]
     assert 0.02 < growth < 0.05  # the sag grows towards shallow phi (a longer approach: more integral)
-    text = describe_approach(table)
-    assert f"the authors' sag grows by 0.10 m/s and ours by {growth:.2f}" in text
-    assert "the trend with the angle is not reproduced" in text
+    values = approach_values(table)
+    assert values["sag_growth"] == pytest.approx(growth) and values["authors_sag_growth"] == pytest.approx(0.10)
+    assert values["reproduced"] is False and (values["steep_phi_deg"], values["shallow_phi_deg"]) == (90.0, 30.0)
+    assert f"the authors' sag grows by 0.10 m/s and ours by {growth:.2f}" in sentence("approach", **values)
     theirs = pd.DataFrame(
         {"phi_deg": [30.0, 45.0, 90.0], "vz_offset_mps": [-0.25, -0.19, -0.14], "vx_offset_mps": 0.05}
     )
-    assert "the trend with the angle is reproduced." in describe_approach(theirs)
+    assert approach_values(theirs)["reproduced"] is True
     with pytest.raises(ValueError, match="lacks column"):
         approach_by_phi(table.drop(columns="vx_offset_mps"))
 
@@ -972,30 +974,29 @@ def test_seed_spread_counts_the_seeds_on_target():
         seed_spread(_seed_table(), "nope")
 
 
-def test_describe_seeds_reads_the_spread():
-    from invland_lib.analysis.fidelity import describe_seeds
+def test_the_seeds_values_read_the_spread():
+    from invland_lib.analysis.fidelity import seeds_values
 
-    text = describe_seeds(_seed_table())
-    assert text.startswith(
-        "Under authors_gazebo, over the 3 policies trained under it (seed 1 is the one evaluated): "
-        "grid mean 0.65-0.78 (1 of 3 on target), grid median 0.70-1.00 (2 of 3 on target)"
-    )
-    assert "At least one seed meets 4 of the 4 targets; 0 of the 3 seeds meet all 4." in text
-    assert "Under paper, over the 1 policies trained under it (seed 3 is the one evaluated)" in text
-    assert "0 of the 1 seeds meet all 4." in text
+    values = seeds_values(_seed_table())
+    authors, paper = values["presets"]
+    assert (authors["preset"], authors["n"], authors["chosen"]) == ("authors_gazebo", 3, 1)
+    first = authors["trends"][0]
+    assert first["label"] == "grid mean" and first["seeds_met"] == 1
+    assert (first["seeds_min"], first["seeds_max"]) == pytest.approx((0.65, 0.775))
+    assert (authors["met_by_one"], authors["meet_all"], values["n_targets"]) == (4, 0, 4)
+    assert (paper["preset"], paper["n"], paper["chosen"], paper["meet_all"]) == ("paper", 1, 3, 0)
     seeds = _seed_table()
     seeds.loc[seeds.seed == 2, "tau_spread_ms"] = 2.04
-    text = describe_seeds(seeds)
-    assert (
-        "4. Within a cell, the tau seen at the trigger by the trials that landed spreads by 2.0-3.0 ms over "
-        "these seeds (median over cells of its standard deviation), against about 3.5 ms in the authors' data; "
-        "a clock at a random phase over its 10 ms period alone gives 2.9 ms. Under paper"
-    ) in text
-    seeds["tau_spread_ms"] = np.nan  # no run with two landings in any cell: no sentence
-    assert "Within a cell" not in describe_seeds(seeds)
+    values = seeds_values(seeds)
+    assert values["presets"][0]["tau_spread_min_ms"] == 2.04 and values["presets"][0]["tau_spread_max_ms"] == 3.0
+    assert values["authors_tau_spread_ms"] == 3.5 and values["phase_only_spread_ms"] == pytest.approx(2.8868, abs=1e-4)
+    text = sentence("seeds", **values)
+    assert "grid mean 0.65-0.78 (1 of 3 on target)" in text and "spreads by 2.0-3.0 ms over these seeds" in text
+    seeds["tau_spread_ms"] = np.nan  # no run with two landings in any cell: no spread
+    assert math.isnan(seeds_values(seeds)["presets"][0]["tau_spread_min_ms"])
+    assert "Within a cell" not in sentence("seeds", **seeds_values(seeds))
     # A seed table written before the spread was measured reads the same as one without spreads.
-    older = describe_seeds(_seed_table().drop(columns="tau_spread_ms"))
-    assert older == describe_seeds(seeds) and "Within a cell" not in older
+    assert seeds_values(_seed_table().drop(columns="tau_spread_ms")) == seeds_values(seeds)
 
 
 def test_landing_rates_give_the_spread_of_the_trigger_over_the_trials_that_landed():

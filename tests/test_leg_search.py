@@ -102,13 +102,19 @@ def _table() -> pd.DataFrame:
     return t
 
 
-def test_per_surface_and_the_sentence_read_the_results_table():
+def test_per_surface_and_the_sentence_values_read_the_results_table():
     long = leg_search.per_surface(_table())
     assert len(long) == 6 and sorted(long["surface_angle_deg"].unique()) == [135.0, 180.0]
     assert long[(long.label == "WS") & (long.surface_angle_deg == 180.0)]["four_leg_rate"].item() == 0.20
-    sentence = leg_search.search_sentence(_table(), 135.0)
-    assert sentence.startswith("At 135 deg the best searched design, S2 (legs at 12 deg, 60 mm, hip spring 0.050")
-    assert "in 80% of trials, above the best preset WS (55%), over 1 searched designs and 2 presets" in sentence
+    from invland_lib.analysis.sentences import sentence
+
+    values = leg_search.search_values(_table(), 135.0)
+    assert values["best"]["label"] == "S2" and values["best"]["objective"] == 0.8
+    assert values["preset"] == {"label": "WS", "objective": 0.55} and values["verdict"] == "above"
+    assert (values["n_searched"], values["n_presets"]) == (1, 2)
+    text = sentence("leg_search", **values)
+    assert text.startswith("At 135 deg the best searched design, S2 (legs at 12 deg, 60 mm, hip spring 0.050")
+    assert "in 80% of trials, above the best preset WS (55%)" in text
 
 
 def _done_markers(out: Path) -> dict[str, float]:

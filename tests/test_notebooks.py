@@ -542,7 +542,8 @@ def test_09_fidelity(work, kernel, policy_path):
     # The inferred approach pitch as a sensitivity of both presets, per policy (7 trends each).
     sens = pd.read_parquet(work["data"] / f"ablation_sensitivity_{PROFILE}.parquet")
     assert set(sens["option"]) == {"approach pitch"} and len(sens) == 2 * 7
-    assert "The inferred **approach pitch** (in no preset, docs/reference.md §10.4), added, changes" in out.read_text()
+    pitch = sens[(sens.policy == "paper-trained") & (sens.trend == "mean_four_leg_rate")].iloc[0]
+    assert f"changes mean_four_leg_rate by {pitch.on_paper_delta:+.2f}" in out.read_text()  # the table's number
     reach = pd.read_parquet(work["data"] / f"reach_limit_{PROFILE}.parquet")
     assert set(reach["preset"]) == {"paper", "authors_gazebo"} and len(reach) == 2 * 4
     # Under the authors' controller the slow, shallow approach sags most (docs/reference.md §10.5): at
@@ -553,17 +554,16 @@ def test_09_fidelity(work, kernel, policy_path):
     assert reach.loc[~never, "reach_limit_tau_s"].between(0.2, 0.35).all()
     assert read_parquet_provenance(work["data"] / f"ablation_{PROFILE}.parquet")["notebook"] == "09_fidelity"
     # The approach at the flip (no policy): the full grid, and the page's paragraph in the notebook.
-    from invland_lib.analysis.fidelity import APPROACH_PHI_DEG, APPROACH_V_MPS, describe_approach
+    from invland_lib.analysis.fidelity import APPROACH_PHI_DEG, APPROACH_V_MPS, approach_values, seeds_values
+    from invland_lib.analysis.sentences import sentence
 
     approach = pd.read_parquet(work["data"] / f"approach_offsets_{PROFILE}.parquet")
     assert len(approach) == len(APPROACH_V_MPS) * len(APPROACH_PHI_DEG) * 5
     # the deficit over the gain (0.210 m/s) plus the controller's integral, up to 0.071 m/s (§10.5)
     assert (-approach["vz_offset_mps"]).between(0.21, 0.30).all()
     assert read_parquet_provenance(work["data"] / f"approach_offsets_{PROFILE}.parquet")["kind"] == "approach_offsets"
-    assert json.dumps(describe_approach(approach), ensure_ascii=False)[1:-1] in out.read_text()
-    from invland_lib.analysis.fidelity import describe_seeds
-
-    assert json.dumps(describe_seeds(seeds), ensure_ascii=False)[1:-1] in out.read_text()
+    assert json.dumps(sentence("approach", **approach_values(approach)), ensure_ascii=False)[1:-1] in out.read_text()
+    assert json.dumps(sentence("seeds", **seeds_values(seeds)), ensure_ascii=False)[1:-1] in out.read_text()
     # The landing classes: the slow and steep cell lands 0.5 with prop strikes as failures; no recount.
     classes = pd.read_parquet(work["data"] / f"landing_classes_{PROFILE}.parquet").set_index("landing_class")
     assert (

@@ -88,7 +88,7 @@ def _fidelity(**measured) -> pd.DataFrame:
 def test_index_shows_the_approach_beside_the_authors_data(tmp_path):
     import pandas as pd
 
-    from invland_lib.analysis.fidelity import describe_approach
+    from invland_lib.analysis.fidelity import approach_values
 
     approach = pd.DataFrame(
         {"phi_deg": [30.0, 30.0, 60.0, 90.0], "vz_offset_mps": [-0.21, -0.19, -0.2, -0.19], "vx_offset_mps": 0.0}
@@ -97,7 +97,9 @@ def test_index_shows_the_approach_beside_the_authors_data(tmp_path):
     assert page.count('<tr class="approach-row">') == 3  # one per phi
     assert '<tr class="approach-row"><td>30</td><td>-0.20</td><td>-0.24</td><td>+0.00</td><td>+0.06</td></tr>' in page
     assert '<tr class="approach-row"><td>60</td><td>-0.20</td><td></td><td>+0.00</td><td></td></tr>' in page
-    assert describe_approach(approach).replace("'", "&#39;") in page
+    values = approach_values(approach)
+    assert values["vz_mean"] == pytest.approx(-0.1975) and values["reproduced"] is False  # sag growth 0.01 vs 0.10
+    assert "vz at the flip is -0.20 m/s off V sin(phi) on average (authors&#39; data -0.16)" in page
     assert "approach-row" not in render_index(tmp_path, [], None, None, fidelity_df=_fidelity())
 
 
@@ -163,7 +165,8 @@ def test_index_shows_the_landing_classes_and_no_recount(tmp_path):
 def test_index_shows_the_trends_over_training_seeds(tmp_path):
     from markupsafe import escape
 
-    from invland_lib.analysis.fidelity import describe_seeds, fidelity_table, seed_trends
+    from invland_lib.analysis.fidelity import fidelity_table, seed_trends, seeds_values
+    from invland_lib.analysis.sentences import sentence
 
     def rates(r):
         cells = [(1.5, 30.0), (1.5, 60.0), (3.0, 30.0), (3.0, 60.0)]
@@ -181,7 +184,8 @@ def test_index_shows_the_trends_over_training_seeds(tmp_path):
     assert '<td class="seeds-cell">0.65-1.00 (1 of 2 met)</td>' in page  # grid mean
     # all or nothing: 0 and 1, both outside the two-sided band around the authors' 0.13
     assert '<td class="seeds-cell">0.00-1.00 (0 of 2 met)</td>' in page
-    assert "<h3>The trends over training seeds</h3>" in page and str(escape(describe_seeds(seeds))) in page
+    assert "<h3>The trends over training seeds</h3>" in page
+    assert str(escape(sentence("seeds", **seeds_values(seeds)))) in page
     plain = render_index(tmp_path, [], None, None, fidelity_df=_fidelity())
     assert "over training seeds" not in plain and "seeds-cell" not in plain
 
@@ -227,15 +231,17 @@ def _twin_table() -> pd.DataFrame:
 
 
 def test_index_shows_the_simulated_twin_and_where_it_contradicts_the_paper(tmp_path):
+    from invland_lib.analysis.report import twin_reading
+
     page = render_index(tmp_path, [], None, None, twin_df=_twin_table())
     assert "<h2>Hardware twin (simulated; no real flights)</h2>" in page
     assert page.count('<tr class="twin-row">') == 3
     assert "<td>10 (default)</td><td>114</td><td>0.32</td><td>0.64</td><td>13%</td><td>87%</td>" in page
-    assert "The hardware twin is a simulation, not a real flight" in page
-    assert "contradicts the paper&#39;s Sec. III-B at every latency: 54%-100% of its failures had body contact" in page
-    assert "It agrees with Sec. III-B at every latency: the four-leg rate is 0.19-0.89 at low angles" in page
-    assert "It contradicts the paper&#39;s Sec. III-B at 20 ms: the per-condition correlation" in page
-    assert "At the twin&#39;s default 10 ms: four-leg rate 0.32, 87% of the failures with body contact." in page
+    reading = twin_reading(_twin_table())
+    assert [s["where"] for s in reading["statements"]] == ["every", "none", "some"]
+    assert reading["statements"][2]["contradicted_ms"] == [20.0]  # the correlation
+    assert reading["default"]["latency_ms"] == 10.0 and reading["default"]["four_leg_rate"] == 0.32
+    assert "At the default 10 ms: four-leg rate 0.32, 87% of the failures with body contact." in page
     assert "Hardware twin" not in render_index(tmp_path, [], None, None)
     path = write_index(tmp_path, [], None, None, twin_df=_twin_table())
     assert "twin-row" in path.read_text()

@@ -20,12 +20,13 @@ from invland_lib.analysis.robustness import (
     NO_DR_NAME,
     WILSON_Z,
     cluster_bootstrap,
-    describe_effect,
-    dr_answer,
     dr_effects,
+    dr_values,
     dr_verdict,
+    effect_values,
     worst_levels,
 )
+from invland_lib.analysis.sentences import sentence
 
 
 def _trials(effect=0.1, seeds=(0, 1, 2), n_app=400, levels=(0.0, 1.0, 2.0), offsets=(-0.03, 0.0, 0.03), gen=0):
@@ -97,7 +98,7 @@ def test_the_bootstrap_by_hand_and_with_one_seed_per_arm():
     assert effect.tolist() == [0.5, 0.5] and (low[-1], high[-1]) == (0.0, 1.0)
     row = dr_effects(_trials(seeds=(0,), offsets=(0.0,)), "noise").iloc[-1]
     assert row.n_seeds_dr == 1 and row.dr_seed_min == row.dr_seed_max
-    assert "(one seed in an arm: the interval holds no seed-to-seed spread)" in describe_effect(row, "under noise")
+    assert effect_values(row.to_dict())["one_seed"]  # the sentence then says the interval holds no seed spread
     # No perturbed level: nothing pooled, nothing stated.
     effect, low, high = cluster_bootstrap(dr, no_dr, [False])
     assert math.isnan(effect[-1]) and math.isnan(low[-1])
@@ -144,7 +145,7 @@ def test_bad_designs_are_named():
         dr_effects(trials, "weather")
 
 
-def test_worst_levels_and_the_answer_sentence():
+def test_worst_levels_and_the_answer_values():
     mismatch = pd.DataFrame(
         {
             "policy": [DR_NAME] * 6 + [NO_DR_NAME] * 6,
@@ -155,17 +156,22 @@ def test_worst_levels_and_the_answer_sentence():
         }
     )
     # Seed means: with DR mass +6 0.60 (the lowest), without DR iyy -6 0.30.
-    assert worst_levels(mismatch) == "with DR 0.60 at mass +6 std; without DR 0.30 at iyy -6 std"
+    worst = [(w["policy"], w["parameter"], w["offset_std"]) for w in worst_levels(mismatch)]
+    assert worst == [(DR_NAME, "mass", 6.0), (NO_DR_NAME, "iyy", -6.0)]
+    assert [w["four_leg_rate"] for w in worst_levels(mismatch)] == pytest.approx([0.6, 0.3])
     noise = dr_effects(_trials(effect=0.0), "noise")
     mis = dr_effects(_trials(effect=0.1).rename(columns={"noise_level": "offset"}).assign(parameter="mass"), "mismatch")
-    text = dr_answer(pd.concat([noise, mis], ignore_index=True), mismatch)
-    assert "3 training seed(s) with DR and 3 without, 400 approaches each" in text
-    assert (
-        "under mass/inertia mismatch: +0.109 (95 % interval +0.063 to +0.158), DR better; the seeds' own rates "
-        "0.55-0.58 with DR, 0.43-0.49 without (spread between seeds within an arm up to 0.059, smaller than the "
-        "effect)"
-    ) in text
-    assert "under sensor noise: +0.018 (95 % interval -0.026 to +0.065), no difference resolved" in text
+    effects = pd.concat([noise, mis], ignore_index=True)
+    values = dr_values(effects, mismatch)
+    pooled = effects[effects.parameter == "pooled"].set_index("study")
+    m = values["mismatch"]
+    assert m["effect"] == pooled.loc["mismatch", "effect"] and m["verdict"] == "DR better"
+    assert m["spread"] == pytest.approx(
+        max(m["dr_seed_max"] - m["dr_seed_min"], m["no_dr_seed_max"] - m["no_dr_seed_min"])
+    )
+    assert not m["spread_larger"] and not m["one_seed"] and values["noise"]["verdict"] == "no difference resolved"
+    text = sentence("robustness", **values)
+    assert f"under mass/inertia mismatch: {m['effect']:+.3f} (95 % interval {m['ci_low']:+.3f}" in text
     assert text.endswith("worst level: with DR 0.60 at mass +6 std; without DR 0.30 at iyy -6 std.")
     with pytest.raises(ValueError, match=r"no pooled row for \['mismatch'\]"):
-        dr_answer(noise)
+        dr_values(noise)

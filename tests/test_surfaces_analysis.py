@@ -1,5 +1,5 @@
 """Landing on tilted surfaces in numbers (invland_lib.analysis.surfaces): sweeps per surface angle,
-the trigger by surface, the sentence; and the surfaces train config's per-episode draw."""
+the trigger by surface, the sentence's values; and the surfaces train config's per-episode draw."""
 
 from __future__ import annotations
 
@@ -11,6 +11,7 @@ import pytest
 
 from invland_lib.analysis import surfaces
 from invland_lib.analysis.evaluation import landing_rates, sweep
+from invland_lib.analysis.sentences import sentence
 from invland_lib.learn.policies import ScriptedPolicy
 from invland_lib.learn.training import load_config, make_env
 
@@ -65,10 +66,18 @@ def test_the_trigger_by_surface_weights_cells_by_their_triggered_trials():
     assert row["my_nmm"] == pytest.approx((10 * 5.0 + 5 * 8.0) / 15, abs=1e-12)
     assert (row["mean_four_leg_rate"], row["share_cells_landing"], row["trigger_rate"]) == (0.45, 0.5, 0.75)
     assert s.loc[("surfaces", 180.0), "tau_trg_s"] == 0.25  # a cell that never triggered has no weight
-    sentence = surfaces.surfaces_sentence(s.reset_index())
-    assert sentence.startswith("Trained over surfaces, the policy lands on four legs in 100% of trials at 180 deg")
-    assert "and 45% at 90 deg (50% of cells at >= 0.5), where the ceiling-only policy goes from 80% to 5%" in sentence
-    assert "its trigger moves from tau = 0.250 s, My = 6.00 N mm to tau = 0.233 s, My = 6.00 N mm." in sentence
+    values = surfaces.surfaces_values(s.reset_index())
+    assert (values["ceiling_deg"], values["steepest_deg"]) == (180.0, 90.0)
+    assert (values["rate_at_ceiling"], values["rate_at_steepest"], values["share_landing_at_steepest"]) == (
+        1.0,
+        0.45,
+        0.5,
+    )
+    assert (values["ceiling_rate_at_ceiling"], values["ceiling_rate_at_steepest"]) == pytest.approx((0.8, 0.05))
+    assert not values["trigger_same"] and values["tau_at"]["steepest"] == pytest.approx(0.2333, abs=1e-4)
+    text = sentence("surfaces", **values)
+    assert "lands on four legs in 100% of trials at 180 deg and 45% at 90 deg (50% of cells at >= 0.5)" in text
+    assert "its trigger moves from tau = 0.250 s, My = 6.00 N mm to tau = 0.233 s, My = 6.00 N mm." in text
     with pytest.raises(ValueError, match="lack column"):
         surfaces.trigger_by_surface(rates.drop(columns="mean_my_nmm"))
 

@@ -350,27 +350,26 @@ def test_latency_table_counts_outcomes_per_latency():
         latency_table(_latency_trials().drop(columns="latency_s"))
 
 
-def test_describe_twin_says_where_it_contradicts_the_paper():
+def test_the_twin_reading_says_where_it_contradicts_the_paper():
     """Sec. III-B: failures two-leg without body contact; low angles reliable; four-leg where the map is high."""
-    from invland_lib.analysis.report import describe_twin
+    from invland_lib.analysis.report import twin_reading
+    from invland_lib.analysis.sentences import sentence
 
     table = latency_table(_latency_trials())
-    text = describe_twin(table)
-    assert text.startswith("The hardware twin is a simulation, not a real flight")
-    assert "Its four-leg rate is 0.75 at 0 ms, 0.25 at 20 ms." in text
+    reading = twin_reading(table)
+    assert reading["latencies_ms"] == [0.0, 20.0] and reading["n_trials"] == 4
+    assert [r["four_leg_rate"] for r in reading["rates"]] == [0.75, 0.25]
+    two_leg, low_angles = reading["statements"]  # no simulated map: no correlation statement
     # 0 ms: all failures two-leg (agrees); 20 ms: one of three (contradicts).
-    assert (
-        "It contradicts the paper's Sec. III-B at 20 ms: 0%-67% of its failures had body contact and 33%-100% were "
-        "two-leg landings, where the real robot's failures were two-leg contacts without body or propeller collisions."
-    ) in text
-    assert "It agrees with Sec. III-B at every latency: the four-leg rate is 0.50-1.00 at low angles" in text
-    assert "correlation" not in text  # no simulated map, no correlation to read
-    worse = table.assign(body_contact_share_of_failures=1.0, two_leg_share_of_failures=0.0)
-    assert "It contradicts the paper's Sec. III-B at every latency: 100% of its failures had body contact" in (
-        describe_twin(worse)
-    )
+    assert two_leg["contradicted_ms"] == [20.0] and two_leg["where"] == "some"
+    assert low_angles["contradicted_ms"] == [] and low_angles["where"] == "none"
+    text = sentence("twin", **reading)
+    assert "Its four-leg rate is 0.75 at 0 ms, 0.25 at 20 ms." in text  # the table's numbers
+    assert "(failures were two-leg contacts without body or propeller collisions) at 20 ms" in text
+    worse = twin_reading(table.assign(body_contact_share_of_failures=1.0, two_leg_share_of_failures=0.0))
+    assert worse["statements"][0]["where"] == "every" and worse["statements"][0]["contradicted_ms"] == [0.0, 20.0]
     with pytest.raises(ValueError, match="lacks column"):
-        describe_twin(table.drop(columns="default"))
+        twin_reading(table.drop(columns="default"))
 
 
 def test_wilson_interval():

@@ -484,28 +484,20 @@ def sensitivity_effects(trends: pd.DataFrame, trend_names: Sequence[str] = EFFEC
     return pd.DataFrame(rows)
 
 
-def describe_sensitivities(sens: pd.DataFrame, trend: str = "slow_shallow_mean") -> str:
-    """One generated sentence per inferred option: its change of the grid mean and of ``trend`` on
-    each preset (numbers from :func:`sensitivity_effects`)."""
-    parts = []
+def sensitivity_values(sens: pd.DataFrame, trend: str = "slow_shallow_mean") -> dict[str, Any]:
+    """What the ``sensitivities`` sentence says, from :func:`sensitivity_effects`: per inferred option,
+    its change of the grid mean and of ``trend`` on each preset, with their standard errors."""
     by = sens.set_index(["option", "trend"])
+    options = []
     for option in dict.fromkeys(sens["option"]):
-        bits = []
-        for t in dict.fromkeys(["mean_four_leg_rate", trend]):
-            if (option, t) not in by.index:
-                continue
-            r = by.loc[(option, t)]
-            bits.append(
-                f"{t} by {_pm(r.on_paper_delta, r.on_paper_se)} on `{BASE}` and "
-                f"{_pm(r.on_authors_delta, r.on_authors_se)} on `{TARGET}`"
-            )
-        if bits:
-            parts.append(
-                f"The inferred **{option}** (in no preset, docs/reference.md §10.4), added, changes "
-                + "; ".join(bits)
-                + "."
-            )
-    return " ".join(parts)
+        changes = [
+            {"trend": t, **by.loc[(option, t), ["on_paper_delta", "on_paper_se", "on_authors_delta", "on_authors_se"]]}
+            for t in dict.fromkeys(["mean_four_leg_rate", trend])
+            if (option, t) in by.index
+        ]
+        if changes:
+            options.append({"option": option, "changes": changes})
+    return {"options": options, "base": BASE, "target": TARGET}
 
 
 def biggest_movers(effects: pd.DataFrame) -> pd.DataFrame:
@@ -526,40 +518,13 @@ def biggest_movers(effects: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def _yes(flag: bool) -> str:
-    return "yes" if flag else "no"
-
-
-def _pm(delta: float, se: float) -> str:
-    return f"{delta:+.2f}" + (f" (SE {se:.2f})" if np.isfinite(se) else "")
-
-
-def describe_effects(trends: pd.DataFrame, effects: pd.DataFrame, label: str = "") -> str:
-    """A short reading of the ablation, every number taken from ``trends`` and ``effects``."""
+def effects_values(trends: pd.DataFrame, effects: pd.DataFrame, label: str = "") -> dict[str, Any]:
+    """What the ``ablation`` sentence says, from :func:`trend_table` and :func:`factor_effects`: the
+    grid mean under both presets beside the published one, the factor that moves it most alone and
+    the one that moves it most left out (:func:`biggest_movers`), and the factors that move no trend
+    (``quiet``: every change exactly 0; ``still``: none beyond :data:`MOVES_SE` standard errors)."""
     by = trends.set_index("variant")
-    movers = biggest_movers(effects).set_index("trend")
-    parts = []
-    prefix = f"{label}: " if label else ""
-    p, a = by.loc[BASE], by.loc[TARGET]
-    parts.append(
-        f"{prefix}the grid-mean four-leg rate is {p.mean_four_leg_rate:.2f} under `{BASE}` and "
-        f"{a.mean_four_leg_rate:.2f} under `{TARGET}` (published about {PUBLISHED['rate_mean']:.2f})."
-    )
-    m = movers.loc["mean_four_leg_rate"]
-    parts.append(
-        f"Alone, **{m.alone_factor}** moves the grid mean most ({_pm(m.alone_delta, m.alone_se)}); "
-        f"left out of `{TARGET}`, **{m.left_out_factor}** does ({_pm(m.left_out_delta, m.left_out_se)})."
-    )
-    if "phi30_margin" in movers.index and np.isfinite(p.phi30_mean):
-        m30 = movers.loc["phi30_margin"]
-        n30 = int(trends["weakest_is_phi30"].sum())
-        parts.append(
-            f"phi = 30 deg is the weakest column in {n30} of {len(trends)} variants "
-            f"(`{BASE}`: {_yes(p.weakest_is_phi30)}, `{TARGET}`: {_yes(a.weakest_is_phi30)}); "
-            f"its margin to the next-weakest column moves most with **{m30.alone_factor}** alone "
-            f"({_pm(m30.alone_delta, m30.alone_se)}) and with **{m30.left_out_factor}** left out "
-            f"({_pm(m30.left_out_delta, m30.left_out_se)})."
-        )
+    mover = biggest_movers(effects).set_index("trend").loc["mean_four_leg_rate"]
     with_se = effects.dropna(subset=["alone_se", "left_out_se"], how="all")
     quiet = [
         f
@@ -568,21 +533,18 @@ def describe_effects(trends: pd.DataFrame, effects: pd.DataFrame, label: str = "
         and not (effects.loc[effects.factor == f, ["alone_delta", "left_out_delta"]].abs() > 0).any().any()
     ]
     still = [f for f, grp in with_se.groupby("factor", sort=False) if not grp["moves"].any() and f not in quiet]
-    if quiet:
-        parts.append(
-            f"No trend changes at all with {', '.join(f'**{f}**' for f in quiet)} "
-            "(every change exactly 0, alone and left out)."
-        )
-    if still:
-        parts.append(f"No change beyond twice its standard error with {', '.join(f'**{f}**' for f in still)}.")
-    mo = movers.loc["all_or_nothing_share"]
-    parts.append(
-        f"The share of all-or-nothing cells is {p.all_or_nothing_share:.2f} (`{BASE}`) and "
-        f"{a.all_or_nothing_share:.2f} (`{TARGET}`), against about {PUBLISHED['all_or_nothing_share']:.2f} in the "
-        f"authors' data; **{mo.alone_factor}** alone moves it most ({mo.alone_delta:+.2f}), **{mo.left_out_factor}** "
-        f"left out ({mo.left_out_delta:+.2f})."
-    )
-    return " ".join(parts)
+    return {
+        "label": label,
+        "base": BASE,
+        "target": TARGET,
+        "base_mean": float(by.loc[BASE, "mean_four_leg_rate"]),
+        "target_mean": float(by.loc[TARGET, "mean_four_leg_rate"]),
+        "published_mean": float(PUBLISHED["rate_mean"]),
+        "mover": mover.to_dict(),
+        "quiet": quiet,
+        "still": still,
+        "moves_se": MOVES_SE,
+    }
 
 
 # ---------------------------------------------------------------------------------- reach limit
@@ -884,44 +846,43 @@ def reach_limit_figure(reach: pd.DataFrame, margins: pd.DataFrame, title: str | 
     return fig
 
 
-def describe_reach(margins: pd.DataFrame, reach: pd.DataFrame) -> str:
-    """A short reading of the reach limits and the policies' triggers, numbers from the tables."""
-    parts = []
-    at30 = reach[np.isclose(reach["phi_deg"], PHI30)]
-    for preset, grp in at30.groupby("preset", sort=False):
-        parts.append(
-            f"Under `{preset}` physics the pads stop reaching the ceiling for flips earlier than tau "
-            f"{grp['reach_limit_tau_s'].mean():.3f} s at phi = 30 deg (mean over V; "
-            f"{grp['reach_limit_tau_s'].min():.3f}-{grp['reach_limit_tau_s'].max():.3f} s)."
-        )
+def reach_values(margins: pd.DataFrame, reach: pd.DataFrame) -> dict[str, Any]:
+    """What the ``reach`` sentence says, from :func:`reach_limit` and :func:`trigger_margins` at phi = 30
+    deg: per preset, the reach limit's mean and range over V and the narrowest window of flips that
+    reach; per policy, its mean trigger, its margin to the reach limit (``beyond``: too early to reach)
+    and the shares of V cells whose mean trigger is too early or too late."""
+    presets = []
+    for preset, grp in reach[np.isclose(reach["phi_deg"], PHI30)].groupby("preset", sort=False):
         widths = grp.dropna(subset=["window_s"])
-        if len(widths):
-            narrow = widths.loc[widths["window_s"].idxmin()]
-            parts.append(
-                f"The window of flips that reach is narrowest at V {narrow.v_mps:g} m/s: "
-                f"{narrow.late_limit_tau_s:.3f}-{narrow.reach_limit_tau_s:.3f} s ({narrow.window_s * 1e3:.0f} ms)."
-            )
-        if "scripted_pads" in grp:
-            reached = float((grp["scripted_pads"] >= 1).mean())
-            parts.append(
-                f"A scripted flip at the deployed network's tau {DEPLOYED_TRIGGER['tau_s']:.3f} s reaches in "
-                f"{reached:.0%} of those speeds; it lands on four legs in "
-                f"{grp['scripted_four_leg_paper'].mean():.0%} (paper's class) and "
-                f"{grp['scripted_four_leg_authors'].mean():.0%} (authors' class)."
-            )
+        narrow = widths.loc[widths["window_s"].idxmin()] if len(widths) else None
+        presets.append(
+            {
+                "preset": preset,
+                "limit_mean_s": float(grp["reach_limit_tau_s"].mean()),
+                "limit_min_s": float(grp["reach_limit_tau_s"].min()),
+                "limit_max_s": float(grp["reach_limit_tau_s"].max()),
+                "narrowest": None
+                if narrow is None
+                else {k: float(narrow[k]) for k in ("v_mps", "late_limit_tau_s", "reach_limit_tau_s", "window_s")},
+            }
+        )
+    policies = []
     if not margins.empty:
         keys = ["policy", "variant"] if "policy" in margins.columns else ["variant"]
         for key, grp in margins.groupby(keys, sort=False):
-            key = key if isinstance(key, tuple) else (key,)
             g30 = grp[np.isclose(grp["phi_deg"], PHI30)]
+            name = " @ ".join(map(str, key if isinstance(key, tuple) else (key,)))
             if g30.empty or not np.isfinite(g30["mean_tau_trg_true_s"].iloc[0]):
-                parts.append(f"{' @ '.join(map(str, key))}: no trigger at phi = 30 deg.")
+                policies.append({"name": name, "triggers": False})
                 continue
             r = g30.iloc[0]
-            side = "beyond the reach limit (too early to reach)" if r.margin_s > 0 else "inside the reach limit"
-            parts.append(
-                f"{' @ '.join(map(str, key))} triggers at tau {r.mean_tau_trg_true_s:.3f} s at phi = 30 deg "
-                f"(mean over V), {abs(r.margin_s) * 1e3:.0f} ms {side}; V cells whose mean trigger is too "
-                f"early: {r.share_beyond:.0%}, too late: {r.share_late:.0%}; four-leg rate {r.four_leg_rate:.2f}."
+            policies.append(
+                {
+                    "name": name,
+                    "triggers": True,
+                    "beyond": bool(r.margin_s > 0),
+                    **{k: float(r[k]) for k in ("mean_tau_trg_true_s", "margin_s", "share_beyond", "share_late")},
+                    "four_leg_rate": float(r.four_leg_rate),
+                }
             )
-    return " ".join(parts)
+    return {"phi_deg": PHI30, "presets": presets, "policies": policies}

@@ -825,25 +825,6 @@ def tensions(table: pd.DataFrame) -> list[dict[str, str]]:
     return out
 
 
-def describe_tensions(table: pd.DataFrame) -> str:
-    """The :func:`tensions` of a claims table in one generated paragraph ("" when there are none)."""
-    items = tensions(table)
-    if not items:
-        return ""
-    parts = [
-        f"`{t['claim']}` ({t['claim_source']}; {t['claim_verdict']}) pulls against `{t['against']}` "
-        f"({t['against_source']}; {t['against_verdict']})"
-        for t in items
-    ]
-    return (
-        "Readings of the authors' data that pull against the paper's text: "
-        + "; ".join(parts)
-        + ". The text calls low flight angles the most robust; the phi = 30 reading makes the lowest angle the "
-        "weakest column, and the slow_shallow reading puts the best low-speed cells at middle angles. A verdict on "
-        "one is no verdict on the other."
-    )
-
-
 def with_over_seeds(table: pd.DataFrame, verdicts: pd.DataFrame | None) -> pd.DataFrame:
     """``table`` (of :func:`claims`) with the claims' spread over training seeds: ``over_seeds``
     (:func:`over_seeds` of ``verdicts`` for the :data:`SWEEP_CLAIMS`, "" for the other claims and

@@ -312,28 +312,21 @@ def ratio_choices(table: pd.DataFrame, methods: Sequence[str] | None = None) -> 
     return pd.DataFrame(rows, columns=RATIO_CHOICE_COLUMNS)
 
 
-def describe_ratio_choices(choices: pd.DataFrame) -> str:
-    """The 2 x 2 in words, per method: each choice's ratio in percent and its direction, and the
-    share of runs stopped by the cap (numbers from :func:`ratio_choices`)."""
-    paper_pct = 100 * float(PUBLISHED["rollout_ratio"])
-    names = {"convergence": "SAC's own episodes to convergence", "paper": "the paper's 3000 episodes"}
-    parts = []
+def ratio_choice_values(choices: pd.DataFrame) -> dict[str, Any]:
+    """What the ``ratio_choices`` sentence says, from :func:`ratio_choices`: per method, each choice's
+    ratio (or its lower bound), the directions of their differences from the paper's ratio and the
+    share of the method's runs stopped by the episode cap."""
+    methods = []
     for method, grp in choices.groupby("method", sort=False):
-        cells = []
-        for r in grp.itertuples():
-            pct = f"{100 * r.ratio:.1f}%" if math.isfinite(r.ratio) else f"> {100 * r.ratio_min:.1f}%"
-            cells.append(
-                f"{r.runs_per_cell} run{'s' if r.runs_per_cell > 1 else ''} per cell with {names[r.sac_source]}: {pct}"
-            )
-        dirs = sorted(set(grp["direction"]) - {""})
-        cap = grp["capped_share"].iloc[0]
-        parts.append(
-            f"{method.upper()} (paper: about {paper_pct:g}%): "
-            + "; ".join(cells)
-            + (f". Direction: {' / '.join(dirs)}" if dirs else "")
-            + (f". {cap:.0%} of its runs stopped at the episode cap." if math.isfinite(cap) else ".")
+        methods.append(
+            {
+                "method": method,
+                "choices": grp[["runs_per_cell", "sac_source", "ratio", "ratio_min"]].to_dict("records"),
+                "directions": sorted(set(grp["direction"]) - {""}),
+                "capped_share": float(grp["capped_share"].iloc[0]),
+            }
         )
-    return " ".join(parts)
+    return {"methods": methods, "paper_ratio": float(PUBLISHED["rollout_ratio"])}
 
 
 # ------------------------------------------------------------------------------ running a grid
@@ -442,44 +435,25 @@ def per_condition_from_study(table: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
-def efficiency_sentence(
-    table: pd.DataFrame,
-    grid: str = CLAIM_GRID,
-    method: str = CLAIM_METHOD,
-    source: str = CLAIM_SAC_SOURCE,
-    with_paper: bool = True,
-    sac_only: bool = False,
-) -> str:
-    """The efficiency comparison in one sentence, from :func:`efficiency_tables` for one ``grid``,
-    ``method`` and SAC count ``source`` ("convergence" or "coverage"); ``with_paper`` adds the
-    paper's ratio (docs/reference.md §8.6); ``sac_only`` leaves out the per-condition total."""
+def efficiency_values(
+    table: pd.DataFrame, grid: str = CLAIM_GRID, method: str = CLAIM_METHOD, source: str = CLAIM_SAC_SOURCE
+) -> dict[str, Any]:
+    """What the ``efficiency`` sentence says: the row of :func:`efficiency_tables` for one ``grid``,
+    ``method`` and SAC count ``source`` ("convergence" or "coverage"), with ``reached`` (some SAC seed
+    got there) and, when none did, ``bound`` (SAC's run length over the per-condition total, a lower
+    bound of the ratio), beside the paper's ratio (docs/reference.md §8.6)."""
     if source not in ("convergence", "coverage"):
         raise ValueError(f"source must be 'convergence' or 'coverage', got {source!r}")
     sel = table[(table["sac_source"] == source) & (table["grid"] == grid) & (table["method"] == method)]
     if len(sel) != 1:
         raise ValueError(f"the efficiency table has {len(sel)} {source} rows for {method!r} over grid {grid!r}")
-    r = sel.iloc[0]
-    name = method.upper()
-    lead = (
-        f"Over the {grid} grid, {name} would need {r['rollouts']:,.0f} rollouts to converge "
-        f"({r['rollouts_per_run']:.1f} per run, from {int(r['measured_runs'])} measured runs; grid-mean four-leg "
-        f"rate {r['grid_mean_four_leg']:.2f}); "
-    )
-    what = (
-        f"trailing {int(r['sac_window'])}-episode mean reward reached {r['level']:g}"
-        if source == "convergence"
-        else f"trailing {int(r['sac_window'])}-episode four-leg rate reached {name}'s {r['level']:.2f}"
-    )
-    if math.isfinite(r["ratio_sac_to_per_condition"]):
-        text = (
-            f"SAC's {what} after {r['sac_rollouts']:,.0f} episodes (mean of the {int(r['sac_seeds_reached'])} of "
-            f"{int(r['sac_seeds'])} seeds that got there), {100 * r['ratio_sac_to_per_condition']:.1f}% of "
-            f"{name}'s rollouts"
-        )
-    else:
-        bound = r["sac_run_episodes"] / r["rollouts"] if math.isfinite(r["sac_run_episodes"]) else math.nan
-        text = (
-            f"no SAC seed's {what} within its run, so SAC would need more than {100 * bound:.1f}% of {name}'s rollouts"
-        )
-    text = text if sac_only else lead + text
-    return text + (f" (the paper: about {100 * PUBLISHED['rollout_ratio']:g}%)." if with_paper else ".")
+    r = sel.iloc[0].to_dict()
+    reached = math.isfinite(r["ratio_sac_to_per_condition"])
+    run = r.get("sac_run_episodes", math.nan)
+    return {
+        **r,
+        "name": method.upper(),
+        "reached": reached,
+        "bound": math.nan if reached or not math.isfinite(run) else run / r["rollouts"],
+        "paper_ratio": float(PUBLISHED["rollout_ratio"]),
+    }

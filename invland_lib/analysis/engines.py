@@ -57,6 +57,8 @@ ENGINE_RUNS: dict[str, dict[str, Any]] = {
 #: The traced conditions (V m/s, phi deg) and their flip (issue 22's probe).
 TRACE_CONDITIONS = ((1.8, 75.0), (3.0, 60.0), (2.0, 40.0))
 TRACE_TAU_S, TRACE_MY_NMM = 0.22, 7.8
+#: How far a cell's rate may differ between two engines and still count as agreeing.
+AGREEMENT_TOLERANCE = 0.15
 CLASSES = ("four_leg", "two_leg", "neither", "diverged")
 _KEY = ["v_mps", "phi_deg", "trial", "seed"]
 
@@ -175,7 +177,7 @@ def slow_steep_mask(table: pd.DataFrame) -> pd.Series:
     return REGIONS["slow_steep"].mask(table["v_mps"], table["phi_deg"])
 
 
-def agreement_summary(trials: pd.DataFrame, a: str, b: str, tolerance: float = 0.15) -> dict[str, float]:
+def agreement_summary(trials: pd.DataFrame, a: str, b: str, tolerance: float = AGREEMENT_TOLERANCE) -> dict[str, float]:
     """How well run ``b`` agrees with run ``a``: the share of landings classed alike
     (``per_landing_agreement``), the share of cells whose four-leg rates differ by at most
     ``tolerance`` (``cells_within``), the four-leg rate difference b - a over the slow-and-steep
@@ -391,44 +393,37 @@ def _run_record(keywords: Mapping[str, Any], preset: str) -> dict[str, Any]:
     return json.loads(json.dumps({"keywords": dict(keywords), "env_options": options}))
 
 
-def describe_engines(summary: pd.DataFrame) -> str:
-    """A few sentences from notebook 12's summary table (``engines_summary_<profile>``): per kind of
-    flight, the grid's four-leg mean, its slow-and-steep mean and its Spearman correlations with V
-    and phi under each run, and whether any run shows the paper's finding (a rate that rises with V
-    more than it falls with phi, lowest slow and steep, docs/reference.md §8.3); then the held-out
-    agreement of each MuJoCo run with ODE beside ODE's agreement with itself."""
+def engines_values(summary: pd.DataFrame) -> dict[str, Any]:
+    """What the ``engines`` sentence says, from notebook 12's summary table (``engines_summary_<profile>``):
+    per kind of flight, each run's grid four-leg mean, slow-and-steep mean and Spearman correlations
+    with V and phi; the runs that show the paper's direction (the rate follows V more than it falls
+    with phi, and is lower slow and steep than over the grid, docs/reference.md §8.3) and those whose
+    slow-and-steep rate lies in the paper's band (Fig. 4a); then the held-out agreement with ODE."""
     for col in ("run", "flights", "mean", "slow_steep_mean", "spearman_v", "spearman_phi"):
         if col not in summary.columns:
             raise ValueError(f"engines summary lacks column {col!r}")
-    parts = []
-    maps = summary[summary["mean"].notna()]
-    for flights, group in maps.groupby("flights", sort=False):
-        runs = "; ".join(
-            f"{r['run']} {r['mean']:.2f} (slow and steep {r['slow_steep_mean']:.2f}, Spearman with V "
-            f"{r['spearman_v']:+.2f}, with phi {r['spearman_phi']:+.2f})"
-            for r in group.to_dict("records")
-        )
+    lo, hi = PUBLISHED["slow_steep_band"]
+    flights = []
+    for name, group in summary[summary["mean"].notna()].groupby("flights", sort=False):
         velocity_first = (group["spearman_v"] > 0) & (group["spearman_v"] > -group["spearman_phi"])
-        direction = sorted(group.loc[velocity_first & (group["slow_steep_mean"] < group["mean"]), "run"])
-        lo, hi = PUBLISHED["slow_steep_band"]
-        in_band = sorted(group.loc[group["slow_steep_mean"].between(lo, hi), "run"])
-        finding = (
-            f"the rate follows V more than phi and is lower slow and steep than over the grid (the paper's "
-            f"direction) under {', '.join(direction)}"
-            if direction
-            else "under no run does the rate both follow V more than phi and dip slow and steep (the paper's direction)"
+        flights.append(
+            {
+                "flights": name,
+                "runs": group[["run", "mean", "slow_steep_mean", "spearman_v", "spearman_phi"]].to_dict("records"),
+                "direction": sorted(group.loc[velocity_first & (group["slow_steep_mean"] < group["mean"]), "run"]),
+                "in_band": sorted(group.loc[group["slow_steep_mean"].between(lo, hi), "run"]),
+            }
         )
-        band = f"within it under {', '.join(in_band)}" if in_band else "within it under no run"
-        parts.append(
-            f"Four-leg rate, {flights}: {runs}; {finding}; the paper's slow-and-steep rate is {lo:g}-{hi:g} "
-            f"(Fig. 4a), {band}."
-        )
-    held = summary[summary["flights"] == "heldout_scripted"].set_index("run") if "flights" in summary else None
-    if held is not None and not held.empty and "per_landing_agreement" in held.columns:
-        bits = [
-            f"{run} {r['per_landing_agreement']:.2f} of landings and {r['cells_within']:.2f} of cells within 0.15"
-            + (f" (slow-steep difference {r['slow_steep_difference']:+.2f})" if run.startswith("mujoco") else "")
-            for run, r in held.iterrows()
+    held: list[dict[str, Any]] = []
+    if "per_landing_agreement" in summary.columns:
+        rows = summary[summary["flights"] == "heldout_scripted"]
+        held = [
+            {
+                "run": r["run"],
+                "per_landing_agreement": r["per_landing_agreement"],
+                "cells_within": r["cells_within"],
+                "slow_steep_difference": r["slow_steep_difference"] if str(r["run"]).startswith("mujoco") else None,
+            }
+            for r in rows.to_dict("records")
         ]
-        parts.append("Held out, agreement with ODE: " + "; ".join(bits) + ".")
-    return " ".join(parts)
+    return {"flights": flights, "band": (float(lo), float(hi)), "held_out": held, "tolerance": AGREEMENT_TOLERANCE}

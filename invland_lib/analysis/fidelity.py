@@ -36,6 +36,7 @@ from invland_lib.analysis.ablation import MOVES_SE, TARGET
 from invland_lib.analysis.claims import RATE_MEAN, RATE_MEAN_HOLDS, RATE_MEDIAN, RATE_MEDIAN_HOLDS, Band
 from invland_lib.analysis.evaluation import all_or_nothing_share, summarize_rates
 from invland_lib.analysis.parallel import parallel_map
+from invland_lib.analysis.sentences import join_and
 from invland_lib.envs.landing_env import InvertedLandingEnv
 from invland_lib.envs.presets import sweep_preset
 from invland_lib.facts import AUTHORS_APPROACH_OFFSETS_MPS, DEPLOYED_TRIGGER, PUBLISHED, REGIONS
@@ -202,11 +203,6 @@ def _why(target: Target, x: float, rows: pd.DataFrame) -> str:
         f"Not met ({side} the target). Leaving out {join_and(items)}{se_note}: as the authors' simulator has "
         f"{them}, {these} {cause} it."
     )
-
-
-def join_and(items: list[str]) -> str:
-    """ "a", "a and b", "a, b and c"."""
-    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
 
 
 def fidelity_table(
@@ -388,36 +384,40 @@ def approach_by_phi(offsets: pd.DataFrame) -> pd.DataFrame:
     return by[BY_PHI_COLUMNS]
 
 
-def describe_approach(offsets: pd.DataFrame) -> str:
-    """The approach against the authors' data, in one generated paragraph."""
+def approach_values(offsets: pd.DataFrame) -> dict[str, Any]:
+    """What the ``approach`` sentence says (:func:`invland_lib.analysis.sentences.sentence`), from an
+    :func:`approach_offsets` table: the mean offsets beside the authors' (docs/reference.md §10.1),
+    per phi where their data have one, and the growth of the sag from the steepest to the shallowest
+    such phi, ours and theirs, with ``reproduced`` (within :data:`APPROACH_TREND_TOL_MPS`; None with
+    fewer than two such angles)."""
     by = approach_by_phi(offsets)
     ref = AUTHORS_APPROACH_OFFSETS_MPS
-    vz_mean = float(offsets["vz_offset_mps"].mean())
-    vx_mean = float(offsets["vx_offset_mps"].mean())
     at = by.set_index("phi_deg")
     known = [p for p in sorted(ref["vz_by_phi"]) if p in at.index]
-    parts = [
-        f"Under {PRESET}, vz at the flip is {vz_mean:+.2f} m/s off V sin(phi) on average "
-        f"(authors' data {ref['vz_mean']:+.2f}) and vx {vx_mean:+.2f} off V cos(phi) ({ref['vx_mean']:+.2f})."
-    ]
-    if known:
-        ours = ", ".join(f"{at.loc[p, 'vz_offset_mps']:+.2f} at phi = {p:g}" for p in known)
-        theirs = ", ".join(f"{ref['vz_by_phi'][p]:+.2f}" for p in known)
-        parts.append(f"By angle, vz is off by {ours} (authors: {theirs}).")
+    values: dict[str, Any] = {
+        "preset": PRESET,
+        "vz_mean": float(offsets["vz_offset_mps"].mean()),
+        "vx_mean": float(offsets["vx_offset_mps"].mean()),
+        "authors_vz_mean": float(ref["vz_mean"]),
+        "authors_vx_mean": float(ref["vx_mean"]),
+        "by_phi": [
+            {"phi_deg": p, "vz": float(at.loc[p, "vz_offset_mps"]), "authors_vz": float(ref["vz_by_phi"][p])}
+            for p in known
+        ],
+        "reproduced": None,
+    }
     if len(known) >= 2:
         lo, hi = known[0], known[-1]
         ours = float(at.loc[hi, "vz_offset_mps"] - at.loc[lo, "vz_offset_mps"])  # sag growth, 90 -> 30
-        theirs = ref["vz_by_phi"][hi] - ref["vz_by_phi"][lo]
-        growth = f"From phi = {hi:g} to {lo:g} deg the authors' sag grows by {theirs:.2f} m/s and ours by {ours:.2f}"
-        if abs(ours - theirs) <= APPROACH_TREND_TOL_MPS:
-            parts.append(f"{growth}: the trend with the angle is reproduced.")
-        else:
-            parts.append(
-                f"{growth}: the trend with the angle is not reproduced. A feed-forward deficit held by a z "
-                "velocity loop sags by the same deficit over gain at every angle; the position-integral term "
-                "that may add the angle's share is not modelled, as its gain is not known (docs/reference.md §10.1)."
-            )
-    return " ".join(parts)
+        theirs = float(ref["vz_by_phi"][hi] - ref["vz_by_phi"][lo])
+        values.update(
+            steep_phi_deg=hi,
+            shallow_phi_deg=lo,
+            sag_growth=ours,
+            authors_sag_growth=theirs,
+            reproduced=abs(ours - theirs) <= APPROACH_TREND_TOL_MPS,
+        )
+    return values
 
 
 def approach_figure(offsets: pd.DataFrame, title: str | None = None):
@@ -534,36 +534,39 @@ def seed_spread(seeds: pd.DataFrame, preset: str = PRESET) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=["trend", *SPREAD_COLUMNS])
 
 
-def describe_seeds(seeds: pd.DataFrame) -> str:
-    """Each preset's target trends over its training seeds, in one generated paragraph."""
-    parts = []
+def seeds_values(seeds: pd.DataFrame) -> dict[str, Any]:
+    """What the ``seeds`` sentence says, from a :func:`seed_trends` table: per preset, its runs, the
+    chosen seed, each target's range over seeds and how many seeds meet it (:func:`seed_spread`),
+    how many targets some seed meets and how many seeds meet all, and the spread of the trigger's
+    tau within a cell beside the authors' and a random-phase clock's (NaN when no run has one)."""
+    presets = []
     for preset in seeds["preset"].drop_duplicates():
         spread = seed_spread(seeds, preset).set_index("trend")
         runs = seeds[seeds["preset"] == preset]
-        chosen = int(runs.loc[runs["chosen"], "seed"].iloc[0])
-        n = len(runs)
-        items = [
-            f"{t.label} {spread.loc[t.trend, 'seeds_min']:.2f}-{spread.loc[t.trend, 'seeds_max']:.2f} "
-            f"({int(spread.loc[t.trend, 'seeds_met'])} of {n} on target)"
-            for t in TARGETS
-        ]
-        met_by_one = sum(int(spread.loc[t.trend, "seeds_met"]) > 0 for t in TARGETS)
-        every = sum(all(t.met(r[t.trend]) for t in TARGETS) for _, r in runs.iterrows())
-        parts.append(
-            f"Under {preset}, over the {n} policies trained under it (seed {chosen} is the one evaluated): "
-            f"{join_and(items)}. At least one seed meets {met_by_one} of the {len(TARGETS)} targets; "
-            f"{every} of the {n} seeds meet{'s' if every == 1 else ''} all {len(TARGETS)}."
-        )
         spread_ms = runs["tau_spread_ms"].to_numpy(float) if "tau_spread_ms" in runs.columns else np.array([])
-        if np.isfinite(spread_ms).any():
-            parts.append(
-                f"Within a cell, the tau seen at the trigger by the trials that landed spreads by "
-                f"{np.nanmin(spread_ms):.1f}-{np.nanmax(spread_ms):.1f} ms over these seeds (median over cells of "
-                f"its standard deviation), against about {PUBLISHED['tau_spread_ms']:.1f} ms in the authors' data; "
-                f"a clock at a random phase over its {DECISION_PERIOD_MS:.0f} ms period alone "
-                f"gives {PHASE_ONLY_SPREAD_MS:.1f} ms."
-            )
-    return " ".join(parts)
+        finite = spread_ms[np.isfinite(spread_ms)]
+        presets.append(
+            {
+                "preset": str(preset),
+                "n": len(runs),
+                "chosen": int(runs.loc[runs["chosen"], "seed"].iloc[0]),
+                "trends": [
+                    {"label": t.label, **{k: spread.loc[t.trend, k] for k in ("seeds_min", "seeds_max", "seeds_met")}}
+                    for t in TARGETS
+                ],
+                "met_by_one": sum(int(spread.loc[t.trend, "seeds_met"]) > 0 for t in TARGETS),
+                "meet_all": sum(all(t.met(r[t.trend]) for t in TARGETS) for _, r in runs.iterrows()),
+                "tau_spread_min_ms": float(finite.min()) if finite.size else math.nan,
+                "tau_spread_max_ms": float(finite.max()) if finite.size else math.nan,
+            }
+        )
+    return {
+        "presets": presets,
+        "n_targets": len(TARGETS),
+        "authors_tau_spread_ms": float(PUBLISHED["tau_spread_ms"]),
+        "decision_period_ms": DECISION_PERIOD_MS,
+        "phase_only_spread_ms": PHASE_ONLY_SPREAD_MS,
+    }
 
 
 def target_panels(panel_width_in: float = 3.0):

@@ -471,22 +471,24 @@ def per_surface(table: pd.DataFrame) -> pd.DataFrame:
     return long.sort_values(["rank", "surface_angle_deg"], kind="stable").reset_index(drop=True)
 
 
-def search_sentence(table: pd.DataFrame, target_surface_deg: float) -> str:
-    """One sentence: the best searched design against the best preset on the target surface."""
+def search_values(table: pd.DataFrame, target_surface_deg: float) -> dict[str, Any]:
+    """What the ``leg_search`` sentence says: the best searched design against the best preset on the
+    target surface (their rows of the results table), ``verdict`` "above", "level with" or "below",
+    and how many designs and presets were trained alike."""
     searched, presets = table[~table["preset"].astype(bool)], table[table["preset"].astype(bool)]
     if presets.empty or searched.empty:
         raise ValueError("the leg search results need both presets and searched designs to compare")
-    b, p = (
-        searched.sort_values("objective", ascending=False).iloc[0],
-        presets.iloc[presets["objective"].to_numpy().argmax()],
-    )
+    b = searched.sort_values("objective", ascending=False).iloc[0]
+    p = presets.iloc[presets["objective"].to_numpy().argmax()]
     verdict = "above" if b.objective > p.objective else ("level with" if b.objective == p.objective else "below")
-    return (
-        f"At {target_surface_deg:g} deg the best searched design, {b.label} (legs at {b.leg_angle_deg:.0f} deg, "
-        f"{b.leg_length_m * 1000:.0f} mm, hip spring {b.hip_stiffness_nm_per_rad:.3f} N m/rad), lands on four legs "
-        f"in {b.objective:.0%} of trials, {verdict} the best preset {p.label} ({p.objective:.0%}), over "
-        f"{len(searched)} searched designs and {len(presets)} presets trained alike."
-    )
+    return {
+        "target_surface_deg": float(target_surface_deg),
+        "best": b[["label", *PARAMS, "objective"]].to_dict(),
+        "preset": p[["label", "objective"]].to_dict(),
+        "verdict": verdict,
+        "n_searched": len(searched),
+        "n_presets": len(presets),
+    }
 
 
 __all__ = [
@@ -498,7 +500,7 @@ __all__ = [
     "load_search",
     "parse_search",
     "per_surface",
-    "search_sentence",
+    "search_values",
     "preset_design",
     "results_tables",
     "run_leg_search",

@@ -11,7 +11,7 @@ the sweeps' per-cell rates into ``sweep_rates.parquet`` next to its ``results.pa
 * :func:`gear_region_means`: the same for the Fig. 4a regions (docs/reference.md §8.3);
 * :func:`gear_cell_means`: per gear and cell, the rate averaged over seeds, with a Wilson interval
   over the pooled trials (binomial noise only: the seeds' spread is in :func:`gear_grid_means`);
-* :func:`best_design_sentence`: which gear lands best over the grid and in each region, in words.
+* :func:`best_design_values`: which gear lands best over the grid and in each region (the ``legs`` sentence).
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 import os
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -115,28 +116,25 @@ def gear_cell_means(rates: pd.DataFrame) -> pd.DataFrame:
     return out.drop(columns="k")
 
 
-def best_design_sentence(region_means: pd.DataFrame) -> str:
-    """Which gear has the highest mean over seeds, for the whole grid and for each region, with the
-    runner-up and whether the two seed ranges overlap (then the order is within seed noise)."""
-    parts = []
+def best_design_values(region_means: pd.DataFrame) -> dict[str, Any]:
+    """What the ``legs`` sentence says, from :func:`gear_region_means`: per region (the whole grid
+    first), the gear with the highest mean over seeds and its seed range, the runner-up and
+    ``overlap`` (the two seed ranges overlap: the order is within seed noise)."""
+    regions = []
     for name, part in region_means.groupby("region", sort=False):
         part = part.sort_values("mean", ascending=False)
         best = part.iloc[0]
-        text = (
-            f"{best['label']}: {best['gear']} ({best['mean']:.2f}, seeds {best['seed_min']:.2f}-{best['seed_max']:.2f})"
+        second = part.iloc[1] if len(part) > 1 else None
+        regions.append(
+            {
+                "region": name,
+                **best[["label", "gear", "mean", "seed_min", "seed_max"]].to_dict(),
+                "second": None if second is None else second[["gear", "mean"]].to_dict(),
+                "overlap": None if second is None else bool(second["seed_max"] >= best["seed_min"]),
+            }
         )
-        if len(part) > 1:
-            second = part.iloc[1]
-            overlap = second["seed_max"] >= best["seed_min"]
-            text += f", then {second['gear']} ({second['mean']:.2f})" + (
-                ", within the seeds' spread" if overlap else ", apart from the seeds' spread"
-            )
-        parts.append((name, text))
-    grid = [t for n, t in parts if n == "grid"]
-    rest = [t for n, t in parts if n != "grid"]
-    seeds = int(region_means["seeds"].min())
-    lead = f"Highest four-leg rate (mean over {seeds} seed{'s' if seeds != 1 else ''}) - "
-    return lead + "; ".join(grid + rest) + "."
+    regions.sort(key=lambda r: r["region"] != "grid")
+    return {"regions": regions, "seeds": int(region_means["seeds"].min())}
 
 
 def wilson_halfwidth_max(cells: pd.DataFrame) -> float:

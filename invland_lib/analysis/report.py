@@ -12,14 +12,12 @@ autoescaping on, so no value can inject markup. The page is self-contained: plai
 
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
 import jinja2
-import numpy as np
 import pandas as pd
 
 from invland_lib.analysis.claims import (
@@ -27,19 +25,20 @@ from invland_lib.analysis.claims import (
     CLAIMS,
     TWO_LEG_SHARE_HOLDS,
     VERDICTS,
-    describe_tensions,
     seed_headline,
+    tensions,
 )
-from invland_lib.analysis.engines import describe_engines
+from invland_lib.analysis.engines import engines_values
 from invland_lib.analysis.fidelity import (
     MIN_TRIALS_PER_CELL,
     PRESET,
     TARGET_PROFILE,
     TARGETS,
     approach_by_phi,
-    describe_approach,
-    describe_seeds,
+    approach_values,
+    seeds_values,
 )
+from invland_lib.analysis.sentences import sentence
 from invland_lib.provenance import write_text_atomic
 
 TEMPLATE = "index.html.j2"
@@ -242,10 +241,11 @@ def _fidelity_context(fidelity_df: pd.DataFrame | None, profile: str = "") -> di
     }
 
 
-def _seeds_text(seeds_df: pd.DataFrame | None) -> str:
-    """The trends over training seeds as :func:`~invland_lib.analysis.fidelity.describe_seeds`
-    reads them ("" without a table)."""
-    return "" if seeds_df is None or seeds_df.empty else describe_seeds(seeds_df)
+def _tensions_text(claims_df: pd.DataFrame) -> str:
+    """The claims table's :func:`~invland_lib.analysis.claims.tensions` as the ``tensions`` sentence
+    ("" when there are none)."""
+    items = tensions(claims_df)
+    return sentence("tensions", tensions=items) if items else ""
 
 
 def _classes_context(classes_df: pd.DataFrame | None) -> dict[str, Any] | None:
@@ -283,21 +283,19 @@ TWIN_COLUMNS = (
 )
 
 
-def _ms_list(values: Iterable[float]) -> str:
-    ms = [f"{float(v):g}" for v in values]
-    return (", ".join(ms[:-1]) + " and " + ms[-1] if len(ms) > 1 else "".join(ms)) + " ms"
-
-
-def describe_twin(twin_df: pd.DataFrame) -> str:
-    """Where the simulated hardware twin agrees with the paper's real flights (paper Sec. III-B) and
-    where it contradicts them, over its latency sweep; every number from ``twin_df``.
+def twin_reading(twin_df: pd.DataFrame) -> dict[str, Any]:
+    """What the ``twin`` sentence says: where the simulated hardware twin agrees with the paper's real
+    flights (paper Sec. III-B) and where it contradicts them, over its latency sweep, from ``twin_df``.
 
     The three statements of Sec. III-B it is read against: failures were two-leg contacts "without
     body or propeller collisions" (contradicted at a latency where two-leg landings are not more
     than ``TWO_LEG_SHARE_HOLDS`` of the failures, the claims' "mostly two-leg" rule); "low flight
     angles result in reliable four-leg landings" (contradicted where the low angles' four-leg rate
     is not above the steep ones'); high simulated rates go with four-leg landings (contradicted
-    where the per-condition correlation with the simulated map is not positive).
+    where the per-condition correlation with the simulated map is not positive; left out when the
+    table has no correlation). Per statement: the latencies it is ``judged_ms`` at (a latency without
+    failures says nothing about them), those it is ``contradicted_ms`` at, and ``where`` ("every",
+    "some" or "none" of the judged ones).
     """
     missing = [c for c in TWIN_COLUMNS if c not in twin_df.columns]
     if missing:
@@ -306,76 +304,44 @@ def describe_twin(twin_df: pd.DataFrame) -> str:
         raise ValueError("twin table is empty")
     t = twin_df.sort_values("latency_ms")
     lat = t["latency_ms"].to_numpy(float)
-    parts = [
-        f"The hardware twin is a simulation, not a real flight: the trained policy flown once per trial on "
-        f"a perturbed copy of the simulator, at each mocap latency of {_ms_list(lat)} "
-        f"({int(t['n_trials'].iloc[0])} trials at each). Its four-leg rate is "
-        + ", ".join(f"{r:.2f} at {x:g} ms" for r, x in zip(t["four_leg_rate"].astype(float), lat))
-        + (
-            f" (the simulated map at the same conditions: {t['sim_four_leg_rate'].iloc[0]:.2f})."
-            if math.isfinite(float(t["sim_four_leg_rate"].iloc[0]))
-            else "."
-        )
-    ]
 
-    def where(bad: pd.Series, measured: str, paper: str, judged: pd.Series | None = None) -> str:
-        """The sentence for one statement; ``judged`` marks the latencies it can be judged at."""
-        ok = np.ones(len(lat), bool) if judged is None else judged.to_numpy(bool)
+    def statement(paper: str, bad: pd.Series, judged: pd.Series) -> dict[str, Any]:
+        ok = judged.to_numpy(bool)
         at = lat[bad.to_numpy(bool) & ok]
-        skipped = f" (not defined at {_ms_list(lat[~ok])})" if (~ok).any() else ""
-        if len(at) and len(at) == ok.sum():
-            return f"It contradicts the paper's Sec. III-B at every latency{skipped}: {measured}, where {paper}."
-        if len(at):
-            return f"It contradicts the paper's Sec. III-B at {_ms_list(at)}{skipped}: {measured}, where {paper}."
-        return f"It agrees with Sec. III-B at every latency{skipped}: {measured}, as {paper}."
-
-    def span(col: str, pct: bool = False) -> str:
-        lo, hi = float(t[col].min()), float(t[col].max())
-        f = (lambda x: f"{100 * x:.0f}%") if pct else (lambda x: f"{x:.2f}")
-        return f(lo) if math.isclose(lo, hi) else f"{f(lo)}-{f(hi)}"
+        where = "none" if not len(at) else ("every" if len(at) == ok.sum() else "some")
+        return {
+            "paper": paper,
+            "judged_ms": lat[ok].tolist(),
+            "unjudged_ms": lat[~ok].tolist(),
+            "contradicted_ms": at.tolist(),
+            "where": where,
+        }
 
     two = t["two_leg_share_of_failures"].astype(float)
-    parts.append(
-        where(
-            ~(two > TWO_LEG_SHARE_HOLDS),
-            f"{span('body_contact_share_of_failures', True)} of its failures had body contact and "
-            f"{span('two_leg_share_of_failures', True)} were two-leg landings",
-            "the real robot's failures were two-leg contacts without body or propeller collisions",
-            judged=two.notna(),  # a latency without failures says nothing about them
-        )
-    )
     low, steep = t["low_phi_four_leg_rate"].astype(float), t["steep_phi_four_leg_rate"].astype(float)
-    parts.append(
-        where(
-            ~(low > steep),
-            f"the four-leg rate is {span('low_phi_four_leg_rate')} at low angles and "
-            f"{span('steep_phi_four_leg_rate')} at steep ones",
-            "low flight angles gave reliable four-leg landings",
-            judged=low.notna() & steep.notna(),
-        )
-    )
     corr = t["correlation"].astype(float)
+    statements = [
+        statement("failures were two-leg contacts without body or propeller collisions", ~(two > TWO_LEG_SHARE_HOLDS),
+                  two.notna()),
+        statement("low flight angles gave reliable four-leg landings", ~(low > steep), low.notna() & steep.notna()),
+    ]  # fmt: skip
     if corr.notna().any():
-        parts.append(
-            where(
-                ~(corr > 0),
-                f"the per-condition correlation with the simulated map is {span('correlation')}",
-                "high simulated rates went with four-leg landings",
-                judged=corr.notna(),
-            )
-        )
+        statements.append(statement("high simulated rates went with four-leg landings", ~(corr > 0), corr.notna()))
     default = t[t["default"].astype(bool)]
-    if len(default):
-        d = default.iloc[0]
-        parts.append(
-            f"At the twin's default {float(d['latency_ms']):g} ms: four-leg rate {float(d['four_leg_rate']):.2f}, "
-            f"{100 * float(d['body_contact_share_of_failures']):.0f}% of the failures with body contact."
-        )
-    return " ".join(parts)
+    return {
+        "n_trials": int(t["n_trials"].iloc[0]),
+        "rates": t[["latency_ms", "four_leg_rate"]].to_dict("records"),
+        "latencies_ms": lat.tolist(),
+        "sim_four_leg_rate": float(t["sim_four_leg_rate"].iloc[0]),
+        "statements": statements,
+        "default": default.iloc[0][["latency_ms", "four_leg_rate", "body_contact_share_of_failures"]].to_dict()
+        if len(default)
+        else None,
+    }
 
 
 def _twin_context(twin_df: pd.DataFrame | None) -> dict[str, Any] | None:
-    """The twin's latency table and its reading (:func:`describe_twin`), or None without a table."""
+    """The twin's latency table and its reading (:func:`twin_reading`), or None without a table."""
     if twin_df is None or twin_df.empty:
         return None
 
@@ -385,7 +351,7 @@ def _twin_context(twin_df: pd.DataFrame | None) -> dict[str, Any] | None:
         return f"{100 * float(x):.0f}%" if pct else f"{float(x):.2f}"
 
     return {
-        "text": describe_twin(twin_df),
+        "text": sentence("twin", **twin_reading(twin_df)),
         "rows": [
             {
                 "latency": f"{float(r['latency_ms']):g}" + (" (default)" if bool(r["default"]) else ""),
@@ -411,7 +377,7 @@ def _approach_context(approach_df: pd.DataFrame | None) -> dict[str, Any] | None
         return "" if pd.isna(x) else f"{float(x):+.2f}"
 
     return {
-        "text": describe_approach(approach_df),
+        "text": sentence("approach", **approach_values(approach_df)),
         "rows": [
             {
                 "phi": f"{float(r['phi_deg']):g}",
@@ -435,7 +401,7 @@ def _engines_context(engines_df: pd.DataFrame | None) -> dict[str, Any] | None:
 
     maps = engines_df[engines_df["mean"].notna()]
     return {
-        "text": describe_engines(engines_df),
+        "text": sentence("engines", **engines_values(engines_df)),
         "rows": [
             {
                 "flights": r["flights"],
@@ -497,11 +463,11 @@ def render_index(
         "claims_over_seeds": any(r["over_seeds"] for r in claim_rows),
         "seed_headline": seed_headline(claims_df) if has_claims else seed_headline(pd.DataFrame()),
         "chosen_rule": CHOSEN_SEED_RULE,
-        "tensions_text": describe_tensions(claims_df) if has_claims and "source" in claims_df.columns else "",
+        "tensions_text": _tensions_text(claims_df) if has_claims and "source" in claims_df.columns else "",
         "verdict_counts": [(v, int(counts.get(v, 0))) for v in VERDICTS],
         "fidelity": _fidelity_context(fidelity_df, _provenance_profile(prov)),
         "approach": _approach_context(approach_df),
-        "seeds_text": _seeds_text(seeds_df),
+        "seeds_text": "" if seeds_df is None or seeds_df.empty else sentence("seeds", **seeds_values(seeds_df)),
         "classes": _classes_context(classes_df),
         "twin": _twin_context(twin_df),
         "engines": _engines_context(engines_df),
@@ -547,8 +513,8 @@ def write_index(
     :func:`invland_lib.analysis.fidelity.landing_class_trends`, adds the trends under each landing
     class. ``twin_df``, the table of :func:`invland_lib.hardware.twin.latency_table` (the simulated
     hardware twin's latency sweep), adds a section that says where the twin contradicts the paper's
-    real flights (:func:`describe_twin`); None or empty leaves it out. ``engines_df``, notebook 12's
-    summary of the physics engines (:func:`invland_lib.analysis.engines.describe_engines`), adds a
+    real flights (:func:`twin_reading`); None or empty leaves it out. ``engines_df``, notebook 12's
+    summary of the physics engines (:func:`invland_lib.analysis.engines.engines_values`), adds a
     section on MuJoCo against ODE; None or empty leaves it out. ``whatif_df`` is ignored: the
     random-loss recount it held was removed (issue 23); the argument stays only until the pipeline
     stops passing it.

@@ -535,50 +535,40 @@ def dr_effects(
     return pd.DataFrame(rows, columns=EFFECT_COLUMNS)
 
 
-def worst_levels(mismatch: pd.DataFrame) -> str:
+def worst_levels(mismatch: pd.DataFrame) -> list[dict[str, Any]]:
     """Each policy's lowest four-leg rate (its seeds' mean) in a :func:`mismatch_study` table and
-    where it occurs. Ties go to the first such level of the table."""
+    where it occurs (``policy``, ``four_leg_rate``, ``parameter``, ``offset_std``). Ties go to the
+    first such level of the table."""
     mean = mismatch.groupby(["policy", "parameter", "offset_std"], sort=False)["four_leg_rate"].mean().reset_index()
     worst = mean.loc[mean.groupby("policy", sort=False)["four_leg_rate"].idxmin()]
-    return "; ".join(
-        f"{r.policy} {r.four_leg_rate:.2f} at {r.parameter} {r.offset_std:+g} std" for r in worst.itertuples()
-    )
+    return worst[["policy", "four_leg_rate", "parameter", "offset_std"]].to_dict("records")
 
 
-def _range(lo: float, hi: float) -> str:
-    return f"{lo:.2f}" if round(lo, 2) == round(hi, 2) else f"{lo:.2f}-{hi:.2f}"
-
-
-def describe_effect(row: Mapping[str, Any], what: str) -> str:
-    """One pooled row of :func:`dr_effects` in words: effect, interval, verdict, and the seeds' own
-    rates beside it (the scale of the seed-to-seed spread)."""
-    if math.isnan(row["effect"]):
-        return f"{what}: {row['verdict']}"
+def effect_values(row: Mapping[str, Any]) -> dict[str, Any]:
+    """One pooled row of :func:`dr_effects` (or its numbers, :data:`EFFECT_NUMBERS`, with ``verdict``)
+    with what its sentence adds: ``spread``, the widest range of one arm's seed rates (the scale of the
+    seed-to-seed spread), whether it is ``spread_larger`` than the effect, and ``one_seed`` (an arm
+    with a single seed: the interval holds no seed-to-seed spread)."""
+    out = dict(row)
     spread = max(row["dr_seed_max"] - row["dr_seed_min"], row["no_dr_seed_max"] - row["no_dr_seed_min"])
-    text = (
-        f"{what}: {row['effect']:+.3f} (95 % interval {row['ci_low']:+.3f} to {row['ci_high']:+.3f}), "
-        f"{row['verdict']}; the seeds' own rates {_range(row['dr_seed_min'], row['dr_seed_max'])} with DR, "
-        f"{_range(row['no_dr_seed_min'], row['no_dr_seed_max'])} without (spread between seeds within an arm up "
-        f"to {spread:.3f}, {'larger' if spread > abs(row['effect']) else 'smaller'} than the effect)"
+    out.update(
+        measured=not math.isnan(row["effect"]),
+        spread=spread,
+        spread_larger=bool(spread > abs(row["effect"])),
+        one_seed=min(row["n_seeds_dr"], row["n_seeds_no_dr"]) < 2,
     )
-    if min(row["n_seeds_dr"], row["n_seeds_no_dr"]) < 2:
-        text += " (one seed in an arm: the interval holds no seed-to-seed spread)"
-    return text
+    return out
 
 
-def dr_answer(effects: pd.DataFrame, mismatch: pd.DataFrame | None = None) -> str:
-    """The robustness study's answer in one sentence (Markdown), from its :func:`dr_effects` table
-    (both studies; their pooled rows) and, for the worst levels, its :func:`mismatch_study` table."""
+def dr_values(effects: pd.DataFrame, mismatch: pd.DataFrame | None = None) -> dict[str, Any]:
+    """What the ``robustness`` sentence says, from a :func:`dr_effects` table (both studies; their
+    pooled rows, :func:`effect_values`) and, for the worst levels, a :func:`mismatch_study` table."""
     pooled = effects[effects["parameter"] == "pooled"].set_index("study")
     missing = sorted({"noise", "mismatch"} - set(pooled.index))
     if missing:
         raise ValueError(f"the effects table has no pooled row for {missing}")
-    mis, noi = pooled.loc["mismatch"], pooled.loc["noise"]
-    worst = f"; worst level: {worst_levels(mismatch)}" if mismatch is not None else ""
-    return (
-        f"**As measured** (four-leg rate with domain randomization minus without, pooled over the perturbed "
-        f"levels, {mis['n_seeds_dr']:.0f} training seed(s) with DR and {mis['n_seeds_no_dr']:.0f} without, "
-        f"{mis['n_approaches']:.0f} approaches each; a cluster bootstrap over seeds and approaches, "
-        f"{mis['n_resamples']:.0f} resamples): {describe_effect(mis, 'under mass/inertia mismatch')}; "
-        f"{describe_effect(noi, 'under sensor noise')}{worst}."
-    )
+    return {
+        "noise": effect_values(pooled.loc["noise"].to_dict()),
+        "mismatch": effect_values(pooled.loc["mismatch"].to_dict()),
+        "worst": worst_levels(mismatch) if mismatch is not None else [],
+    }

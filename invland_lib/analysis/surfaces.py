@@ -11,7 +11,7 @@ seed ships as ``pretrained:surfaces``; ``pretrained:paper`` saw only the ceiling
   (:func:`invland_lib.analysis.evaluation.landing_rates`);
 * :func:`trigger_by_surface`: per policy and angle, the grid-mean four-leg rate, the mean tau and
   My at the trigger over triggered trials, and the share of cells at a four-leg rate >= 0.5;
-* :func:`surfaces_sentence`: one sentence of what the table shows.
+* :func:`surfaces_values`: what the ``surfaces`` sentence (:mod:`invland_lib.analysis.sentences`) says.
 """
 
 from __future__ import annotations
@@ -125,9 +125,11 @@ def trigger_by_surface(rates: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def surfaces_sentence(summary: pd.DataFrame, trained: str = "surfaces", ceiling: str = "paper") -> str:
-    """One sentence from :func:`trigger_by_surface`: how each policy's grid-mean four-leg rate runs
-    from the ceiling down to the steepest surface in the table, and how the trigger moves."""
+def surfaces_values(summary: pd.DataFrame, trained: str = "surfaces", ceiling: str = "paper") -> dict[str, Any]:
+    """What the ``surfaces`` sentence says, from :func:`trigger_by_surface`: each policy's grid-mean
+    four-leg rate at the ceiling and at the steepest surface of the table, the trained policy's share
+    of cells that land there, and its trigger at both, with ``trigger_same`` when it moves less than
+    :data:`TRIGGER_SAME_TAU_S` and :data:`TRIGGER_SAME_MY_NMM` over every surface."""
     by = {label: g.set_index("surface_angle_deg").sort_index() for label, g in summary.groupby("policy")}
     for label in (trained, ceiling):
         if label not in by:
@@ -136,23 +138,23 @@ def surfaces_sentence(summary: pd.DataFrame, trained: str = "surfaces", ceiling:
     lo, hi = float(t.index.min()), float(t.index.max())
     tau_span = float(t["tau_trg_s"].max() - t["tau_trg_s"].min())
     my_span = float(t["my_nmm"].max() - t["my_nmm"].min())
-    if tau_span < TRIGGER_SAME_TAU_S and my_span < TRIGGER_SAME_MY_NMM:
-        trigger = (
-            f"its trigger stays at tau = {t['tau_trg_s'].mean():.3f} s and My = {t['my_nmm'].mean():.2f} N mm on "
-            f"every surface (spans {tau_span * 1000:.2f} ms and {my_span:.3f} N mm): its cues are measured against "
-            "the plane, so the approach looks the same at every angle"
-        )
-    else:
-        trigger = (
-            f"its trigger moves from tau = {t.loc[hi, 'tau_trg_s']:.3f} s, My = {t.loc[hi, 'my_nmm']:.2f} N mm "
-            f"to tau = {t.loc[lo, 'tau_trg_s']:.3f} s, My = {t.loc[lo, 'my_nmm']:.2f} N mm"
-        )
-    return (
-        f"Trained over surfaces, the policy lands on four legs in {t.loc[hi, 'mean_four_leg_rate']:.0%} of trials "
-        f"at {hi:g} deg and {t.loc[lo, 'mean_four_leg_rate']:.0%} at {lo:g} deg "
-        f"({t.loc[lo, 'share_cells_landing']:.0%} of cells at >= {LANDS_AT:g}), where the ceiling-only policy "
-        f"goes from {c.loc[hi, 'mean_four_leg_rate']:.0%} to {c.loc[lo, 'mean_four_leg_rate']:.0%}; {trigger}."
-    )
+    return {
+        "ceiling_deg": hi,
+        "steepest_deg": lo,
+        "rate_at_ceiling": float(t.loc[hi, "mean_four_leg_rate"]),
+        "rate_at_steepest": float(t.loc[lo, "mean_four_leg_rate"]),
+        "share_landing_at_steepest": float(t.loc[lo, "share_cells_landing"]),
+        "lands_at": LANDS_AT,
+        "ceiling_rate_at_ceiling": float(c.loc[hi, "mean_four_leg_rate"]),
+        "ceiling_rate_at_steepest": float(c.loc[lo, "mean_four_leg_rate"]),
+        "trigger_same": tau_span < TRIGGER_SAME_TAU_S and my_span < TRIGGER_SAME_MY_NMM,
+        "tau_mean_s": float(t["tau_trg_s"].mean()),
+        "my_mean_nmm": float(t["my_nmm"].mean()),
+        "tau_span_s": tau_span,
+        "my_span_nmm": my_span,
+        "tau_at": {"ceiling": float(t.loc[hi, "tau_trg_s"]), "steepest": float(t.loc[lo, "tau_trg_s"])},
+        "my_at": {"ceiling": float(t.loc[hi, "my_nmm"]), "steepest": float(t.loc[lo, "my_nmm"])},
+    }
 
 
 __all__ = [
@@ -161,6 +163,6 @@ __all__ = [
     "SURFACE_POLICIES",
     "surface_rates",
     "surface_trials",
-    "surfaces_sentence",
+    "surfaces_values",
     "trigger_by_surface",
 ]
