@@ -32,7 +32,6 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pandas as pd
 
 from invland_lib.facts import CONVERGENCE_LEVEL, PAPER_FIG3, PUBLISHED, REGIONS
@@ -275,33 +274,9 @@ def read_table(path: Path) -> tuple[dict[str, float], dict[str, Any]]:
 
 
 # ------------------------------------------------------------------------------ the README block
-def _f(x: float, digits: int = 2) -> str:
-    return "n/a" if x is None or not math.isfinite(x) else f"{x:.{digits}f}"
-
-
-def _pct(x: float) -> str:
-    return "n/a" if not math.isfinite(x) else f"{100 * x:.0f}%"
-
-
-def _ep(x: float) -> str:
-    return "never" if not math.isfinite(x) else f"{x:.0f}"
-
-
-def _range(values: list[float], digits: int = 3) -> str:
-    vals = [v for v in values if math.isfinite(v)]
-    if not vals:
-        return "n/a"
-    if len(vals) == 1:
-        return _f(vals[0], digits)
-    return f"{_f(min(vals), digits)}-{_f(max(vals), digits)}"
-
-
-def _list(items: list[str]) -> str:
-    from invland_lib.analysis.fidelity import join_and
-
-    return join_and(items)
-
-
+# Every sentence is a block of invland_lib/analysis/templates/sentences.md.j2 (analysis.sentences), filled
+# from the summary (``s``, the key/value table), the claims table or a bench table; the functions below
+# only gather those values.
 def _per_seed(s: Mapping[str, float], prefix: str, field: str) -> list[float]:
     keys = sorted((k for k in s if k.startswith(prefix) and k.endswith("." + field)), key=_seed_of)
     return [s[k] for k in keys]
@@ -311,47 +286,42 @@ def _seed_of(key: str) -> int:
     return int(re.search(r"\.seed(\d+)\.", key).group(1))
 
 
-def _stamp(prov: Mapping[str, Any]) -> str:
-    commit = str(prov.get("git_commit", "unknown"))[:7]
-    dirty = " with uncommitted changes" if prov.get("git_dirty") else ""
-    date = str(prov.get("date_utc", ""))[:10]
-    return f"code digest `{prov.get('code_digest', 'unknown')}`, commit `{commit}`{dirty}, {date}"
+def _stamp(prov: Mapping[str, Any]) -> dict[str, Any]:
+    """A table's provenance as the blocks show it (code digest, short commit, dirty, date)."""
+    return {
+        "digest": prov.get("code_digest", "unknown"),
+        "commit": str(prov.get("git_commit", "unknown"))[:7],
+        "dirty": bool(prov.get("git_dirty")),
+        "date": str(prov.get("date_utc", ""))[:10],
+    }
+
+
+def _sentence(topic: str, **values: Any) -> str:
+    from invland_lib.analysis.sentences import sentence
+
+    return sentence(topic, **values)
 
 
 def _learning(s: Mapping[str, float], prov: Mapping[str, Any]) -> str:
-    n_ep, win = s["conv.n_episodes"], int(s["conv.window"])
+    win = int(s["conv.window"])
     at3000 = _per_seed(s, "conv.seed", "reward_at_3000")
-    final = _per_seed(s, "conv.seed", "final_reward")
     reach = _per_seed(s, "conv.seed", "episodes_to_0p8")
-    taus = _per_seed(s, "conv.seed", "final_tau_trg_s")
-    mys = _per_seed(s, "conv.seed", "final_my_nmm")
-    cfg = (prov.get("training_config") or {}).get("name", "?")
-    lines = [f"- **Learning** ({int(s['conv.n_seeds'])} seeds x {n_ep:.0f} episodes of the `{cfg}` training config):"]
-    lo, hi = PUBLISHED["final_reward_band"]
-    if all(math.isfinite(x) for x in at3000):
-        # At 3000 episodes the final window is this one: the paper's final band goes here.
-        longer = f"; its longer runs ended at {lo:.2f}-{hi:.2f}" if n_ep <= 3000 else ""
-        lines.append(
-            f"  - mean reward over episodes {3001 - win}-3000: {_range(at3000)} per seed, mean "
-            f"{_f(float(np.mean(at3000)), 3)} (the authors' data for Fig. 3: {PAPER_FIG3[3000]:.2f} at episode "
-            f"3000{longer});"
-        )
-    lines.append(
-        f"  - the trailing {win}-episode mean reaches {CONVERGENCE_LEVEL:g} at episodes "
-        f"{_list([_ep(x) for x in reach])} ({sum(1 for x in reach if math.isfinite(x) and x <= 1500)} of "
-        f"{len(reach)} seeds by episode 1500; the paper's mean curve is {PAPER_FIG3[1500]:.2f} at 1500);"
+    return _sentence(
+        "readme_learning",
+        s=s,
+        config=(prov.get("training_config") or {}).get("name", "?"),
+        first_episode=3001 - win,
+        at3000=at3000 if all(math.isfinite(x) for x in at3000) else None,
+        show_final=s["conv.n_episodes"] > 3000 or not all(math.isfinite(x) for x in at3000),
+        final=_per_seed(s, "conv.seed", "final_reward"),
+        reach=reach,
+        reached_by_1500=sum(1 for x in reach if math.isfinite(x) and x <= 1500),
+        taus=_per_seed(s, "conv.seed", "final_tau_trg_s"),
+        mys=_per_seed(s, "conv.seed", "final_my_nmm"),
+        level=CONVERGENCE_LEVEL,
+        fig3=PAPER_FIG3,
+        published=PUBLISHED,
     )
-    if n_ep > 3000 or not all(math.isfinite(x) for x in at3000):
-        lines.append(
-            f"  - final mean reward (last {win} of {n_ep:.0f}): {_range(final)} (the authors' data: "
-            f"{lo:.2f}-{hi:.2f} per run);"
-        )
-    (tlo, thi), (mlo, mhi) = PUBLISHED["tau_trg_band_s"], PUBLISHED["my_band_nmm"]
-    lines.append(
-        f"  - learned actions over the last {win} episodes: trigger tau {_range(taus)} s and My "
-        f"{_range(mys, 2)} N mm (the authors' data: {tlo:.2f}-{thi:.2f} s and {mlo:.1f}-{mhi:.1f} N mm)."
-    )
-    return "\n".join(lines)
 
 
 # The trends of data/seed_trends_<profile>.parquet the README gives a range for, with their words.
@@ -363,64 +333,23 @@ SEED_TRENDS = {
 }
 
 
-def _seeds(s: Mapping[str, float]) -> str:
-    """The trends' range over every seed trained under each preset ("" without them)."""
+def _landing(s: Mapping[str, float]) -> str:
+    """The landing-rate map: the chosen seed's map, the ranges over every trained seed, the scripted baseline."""
+    from invland_lib.analysis.claims import CHOSEN_SEED_RULE
+
     # paper first, then the other presets by name
     presets = sorted(
         {k.split(".")[1] for k in s if k.startswith("seeds.") and k.endswith(".n")}, key=lambda p: (p != "paper", p)
     )
-    if not presets:
-        return ""
-    parts = []
-    for preset in presets:
-        items = []
-        for trend, words in SEED_TRENDS.items():
-            lo, hi = s[f"seeds.{preset}.{trend}.min"], s[f"seeds.{preset}.{trend}.max"]
-            rng = f"{_pct(lo)}-{_pct(hi)}" if trend == "all_or_nothing_share" else f"{_f(lo)}-{_f(hi)}"
-            items.append(f"{words} {rng}")
-        n = int(s[f"seeds.{preset}.n"])
-        parts.append(f"`{preset}` ({n} seed{'' if n == 1 else 's'}) " + ", ".join(items))
-    return (
-        " Over every seed trained under each preset, each swept under its own (`data/seed_trends_<profile>.parquet`): "
-        + "; ".join(parts)
-        + "."
+    return _sentence(
+        "readme_landing",
+        s=s,
+        chosen_rule=CHOSEN_SEED_RULE,
+        published=PUBLISHED,
+        regions=REGIONS,
+        seed_presets=presets,
+        seed_trends=SEED_TRENDS,
     )
-
-
-def _landing(s: Mapping[str, float]) -> str:
-    """The landing-rate map: the ranges over every trained seed first, then the chosen seed's map."""
-    from invland_lib.analysis.claims import CHOSEN_SEED_RULE
-
-    dr = "on" if s.get("map.domain_randomization", 1.0) else "off"
-    text = (
-        f"- **Landing-rate map** ({s['map.n_v']:.0f} x {s['map.n_phi']:.0f} grid, {s['map.trials_per_cell']:.0f} "
-        f"trials per cell, domain randomization {dr}; the authors' data: mean about {PUBLISHED['rate_mean']:.2f}, "
-        f"median {PUBLISHED['rate_median']:.2f}; paper Fig. 4a: slow and steep ({REGIONS['slow_steep'].label}) "
-        f"{PUBLISHED['slow_steep_band'][0]:g}-{PUBLISHED['slow_steep_band'][1]:g})."
-    )
-    text += _seeds(s)
-    text += (
-        f" The chosen seed ({CHOSEN_SEED_RULE}): four-leg rate mean {_f(s['map.mean'])}, median "
-        f"{_f(s['map.median'])}; {REGIONS['fast'].label}: {_f(s['map.fast_mean'])}; slow and steep "
-        f"{_f(s['map.slow_steep_mean'])}; {_pct(s['map.two_leg_share_of_failures'])} of failures are two-leg "
-        f"contacts; the weakest column is phi = {s['map.weakest_phi_deg']:g} deg (the authors' data: "
-        f"{PUBLISHED['weakest_phi_deg']:g} deg); {_pct(s['map.all_or_nothing_share'])} of the cells are exactly 0 or 1."
-    )
-    if "authors.mean" in s:
-        text += (
-            f" Under the `authors_gazebo` preset, its chosen seed (sampled actions, the authors' landing classes, "
-            f"{s['authors.trials_per_cell']:.0f} trials per cell): mean {_f(s['authors.mean'])}, median "
-            f"{_f(s['authors.median'])}, fast {_f(s['authors.fast_mean'])}, slow and steep "
-            f"{_f(s['authors.slow_steep_mean'])}, weakest column phi = {s['authors.weakest_phi_deg']:g} deg, "
-            f"{_pct(s['authors.all_or_nothing_share'])} of the cells exactly 0 or 1."
-        )
-    text += (
-        f" The scripted baseline (trigger at tau <= {_f(s['scripted.tau_trigger_s'])} s, "
-        f"{s['scripted.my_nmm']:g} N mm) lands on four legs in {_pct(s['scripted.mean'])} of the same cells' "
-        f"trials; the chosen policy does at least as well in "
-        f"{_pct(s['scripted.share_cells_learned_at_least_as_good'])} of the cells."
-    )
-    return text
 
 
 #: Each verdict in words, for one claim and for several.
@@ -432,18 +361,18 @@ VERDICT_WORDS = {
 }
 
 
-def _verdict_counts(claims: pd.DataFrame) -> list[str]:
-    """["8 hold", "5 hold partly", ...]: how many claims get each verdict."""
+def _verdict_counts(claims: pd.DataFrame) -> list[dict[str, Any]]:
+    """How many claims get each verdict, with the verdict's words for that count."""
     counts = claims["verdict"].value_counts()
-    return [f"{int(counts[v])} {w[int(counts[v] != 1)]}" for v, w in VERDICT_WORDS.items() if v in counts]
+    return [{"n": int(counts[v]), "words": w[int(counts[v] != 1)]} for v, w in VERDICT_WORDS.items() if v in counts]
 
 
-def _sources(claims: pd.DataFrame) -> str:
-    """ "sources: 7 paper text, 2 paper figure, 7 authors' data"."""
+def _sources(claims: pd.DataFrame) -> list[dict[str, Any]]:
+    """How many claims come from each kind of source."""
     from invland_lib.analysis.claims import SOURCE_KINDS
 
     kinds = claims["source_kind"].value_counts()
-    return "sources: " + ", ".join(f"{int(kinds.get(k, 0))} {k}" for k in SOURCE_KINDS)
+    return [{"n": int(kinds.get(k, 0)), "kind": k} for k in SOURCE_KINDS]
 
 
 #: The paper's two stated conclusions (docs/reference.md §8.3), which the claims line names apart.
@@ -451,105 +380,96 @@ CONCLUSIONS = ("velocity_dominant", "low_angles_robust")
 
 
 def _claims(claims: pd.DataFrame, profile: str, others: Mapping[str, pd.DataFrame] | None = None) -> str:
-    """The claims: their sources, then their verdicts over training seeds, then the chosen seed's;
-    the paper's two conclusions under each preset (``others``: preset -> its claims table)."""
+    return _sentence("readme_claims", **claims_values(claims, profile, others))
+
+
+def claims_values(
+    claims: pd.DataFrame, profile: str, others: Mapping[str, pd.DataFrame] | None = None
+) -> dict[str, Any]:
+    """What the claims line says: the claims' sources, their verdicts over training seeds
+    (:func:`~invland_lib.analysis.claims.seed_headline`), the chosen seed's verdict counts and the
+    claims that do not hold, the paper's two conclusions under each preset (``others``: preset -> its
+    claims table) and the readings of the authors' data that pull against the text."""
     from invland_lib.analysis.claims import CHOSEN_SEED_RULE, SWEEP_CLAIMS, seed_headline, tensions
 
-    parts = _verdict_counts(claims)
-    failing = claims.loc[claims["verdict"] == "does not hold", "id"].tolist()
-    text = f"- **Claims** (`data/claims_{profile}.parquet`, listed in `reports/{profile}/index.html`): "
-    text += f"{len(claims)} claims"
-    if "source_kind" in claims.columns:
-        text += f" ({_sources(claims)})"
-    head = seed_headline(claims)
-    if head["claims"]:
-        text += (
-            f". Over the training seeds (up to {head['n_seeds']} per preset), of the {head['claims']} claims judged "
-            f"for every seed, {head['every']} hold for every seed, {head['some']} for some and {head['none']} for none"
-        )
-        if head["pending"]:
-            text += f" ({head['pending']} of the {len(SWEEP_CLAIMS)} a landing sweep decides not yet)"
-    text += f". The chosen seed ({CHOSEN_SEED_RULE}): {', '.join(parts)}"
-    text += f" (does not hold: {', '.join(f'`{c}`' for c in failing)})." if failing else "."
-    by_id = claims.set_index("id")
-    tables = {"paper": by_id, **{p: t.set_index("id") for p, t in (others or {}).items()}}
-    said = []
+    tables = {"paper": claims, **dict(others or {})}
+    conclusions = []
     for preset, t in tables.items():
+        by = t.set_index("id")
         items = [
-            f"`{c}` {t.loc[c, 'over_seeds'] or t.loc[c, 'verdict']}"
+            {"id": c, "reading": by.loc[c, "over_seeds"] or by.loc[c, "verdict"]}
             for c in CONCLUSIONS
-            if c in t.index and "over_seeds" in t.columns
+            if c in by.index and "over_seeds" in by.columns
         ]
         if items:
-            said.append(f"under `{preset}`, {'; '.join(items)}")
-    if said:
-        text += " The paper's two stated conclusions (Sec. III-A, IV): " + "; ".join(said) + "."
-    if "source" in claims.columns:
-        pulls = sorted({f"`{t['claim']}`" for t in tensions(claims)})
-        if pulls:
-            text += (
-                f" {_list(pulls)} (readings of the authors' data) pull against `low_angles_robust` (the text); "
-                f"`reports/{profile}/index.html` gives both verdicts."
-            )
-    return text
+            conclusions.append({"preset": preset, "readings": items})
+    return {
+        "profile": profile,
+        "n": len(claims),
+        "sources": _sources(claims) if "source_kind" in claims.columns else [],
+        "head": seed_headline(claims),
+        "n_sweep_claims": len(SWEEP_CLAIMS),
+        "chosen_rule": CHOSEN_SEED_RULE,
+        "counts": _verdict_counts(claims),
+        "failing": claims.loc[claims["verdict"] == "does not hold", "id"].tolist(),
+        "conclusions": conclusions,
+        "pulls": sorted({t["claim"] for t in tensions(claims)}) if "source" in claims.columns else [],
+    }
 
 
 def _transfer(s: Mapping[str, float]) -> str:
-    if "twin.n_trials" not in s:
-        return "- **Transfer**: not measured in this run (notebook 04 flies the hardware twin when given a policy)."
-    per = s["twin.n_trials"] / max(s["twin.n_conditions"], 1)
-    text = (
-        f"- **Transfer** (a simulated hardware twin, `invland_lib.hardware.twin`, not real flights: the policy flown "
-        f"once per trial, with no further training, on a perturbed copy of the simulator, {per:.0f} trials at each of "
-        f"{s['twin.n_conditions']:.0f} feasible conditions): {_pct(s['twin.four_leg_rate'])} four-leg landings "
-        f"against {_pct(s['twin.sim_four_leg_rate'])} in simulation at the same conditions (per-condition "
-        f"correlation {_f(s['twin.correlation'])}); {_pct(s['twin.body_contact_share_of_failures'])} of the twin's "
-        "failures are body contacts"
-    )
-    body = s["twin.body_contact_share_of_failures"]
-    # The paper's flights: failures were two-leg contacts "without body or propeller collisions" (Sec. III-B).
-    text += (
-        ", against the paper's real flights, whose failures were two-leg contacts without body or propeller "
-        "collisions (Sec. III-B)."
-        if math.isfinite(body) and body > 0.5
-        else "."
-    )
+    return _sentence("readme_transfer", **transfer_values(s))
+
+
+def transfer_values(s: Mapping[str, float]) -> dict[str, Any]:
+    """What the transfer line says, from the summary's ``twin.*`` figures: whether the twin was
+    flown, its trials per condition, whether most of its failures are body contacts (which the
+    paper's real flights did not have, Sec. III-B), and its latency sweep."""
     n = int(s.get("twin.sweep.n", 0))
-    if n:
-        rows = [
-            [s[f"twin.sweep.{i}.{k}"] for k in ("latency_ms", "four_leg_rate", "body_contact_share_of_failures")]
-            for i in range(n)
-        ]
-        listed = ", ".join(
-            f"{lat:g} ms: {_pct(four)} four-leg, {_pct(body)} of failures body contacts" for lat, four, body in rows
-        )
-        mostly_body = all(body > 0.5 for _, _, body in rows if math.isfinite(body))
-        text += f" Over the mocap latencies it is flown at: {listed}" + (
-            "; most failures are body contacts at every latency." if mostly_body else "."
-        )
-    return text
+    sweep = [
+        {k: s[f"twin.sweep.{i}.{k}"] for k in ("latency_ms", "four_leg_rate", "body_contact_share_of_failures")}
+        for i in range(n)
+    ]
+    measured = "twin.n_trials" in s
+    body = s["twin.body_contact_share_of_failures"] if measured else math.nan
+    return {
+        "s": s,
+        "measured": measured,
+        "per_condition": s["twin.n_trials"] / max(s["twin.n_conditions"], 1) if measured else math.nan,
+        # The paper's flights: failures were two-leg contacts "without body or propeller collisions" (Sec. III-B).
+        "mostly_body": math.isfinite(body) and body > 0.5,
+        "sweep": sweep,
+        "mostly_body_everywhere": all(
+            r["body_contact_share_of_failures"] > 0.5
+            for r in sweep
+            if math.isfinite(r["body_contact_share_of_failures"])
+        ),
+    }
 
 
-def _robustness(s: Mapping[str, float]) -> str:
+def robustness_values(s: Mapping[str, float]) -> dict[str, Any] | None:
+    """The summary's pooled DR-minus-no-DR rows (``robust.<study>.*``) as the ``robustness`` sentence
+    takes them (:func:`~invland_lib.analysis.robustness.effect_values`, the verdict recomputed from the
+    interval), or None when the summary has none."""
     from invland_lib.analysis.robustness import EFFECT_NUMBERS, dr_verdict, effect_values
-    from invland_lib.analysis.sentences import sentence
 
     if "robust.noise.effect" not in s:
-        if "robust.noise.dr_minus_no_dr" in s:  # a summary from before the no-DR arm had every seed
-            return (
-                "- **Robustness**: this run compared one policy per arm, so no direction is stated; "
-                "`make reproduce` compares every training seed of both arms."
-            )
-        return "- **Robustness**: not measured in this run."
+        return None
 
     def one(name: str) -> dict[str, Any]:
         row = {key: s[f"robust.{name}.{key}"] for key in EFFECT_NUMBERS}
         row["verdict"] = dr_verdict(row["effect"], row["ci_low"], row["ci_high"])
         return effect_values(row)
 
-    return "- **Robustness** (`08_robustness`): " + sentence(
-        "robustness", noise=one("noise"), mismatch=one("mismatch"), worst=[]
-    )
+    return {"noise": one("noise"), "mismatch": one("mismatch"), "worst": []}
+
+
+def _robustness(s: Mapping[str, float]) -> str:
+    values = robustness_values(s)
+    if values is None:
+        # a summary from before the no-DR arm had every seed names no direction
+        return _sentence("readme_robustness", measured=False, old="robust.noise.dr_minus_no_dr" in s)
+    return _sentence("readme_robustness", measured=True, effects=_sentence("robustness", **values))
 
 
 def _reference(s: Mapping[str, float]) -> str:
@@ -557,60 +477,15 @@ def _reference(s: Mapping[str, float]) -> str:
     sb3 = _per_seed(s, "ref.sb3.seed", "episodes_to_0p8")
     if not fast or not sb3:
         return ""
-    n = len(sb3)
-    return (
-        f"- **Sample efficiency** (the committed reference logs, 3000 episodes each, made at the commits their "
-        f"provenance names): plain SB3 SAC reached {CONVERGENCE_LEVEL:g} at episodes {_list([_ep(x) for x in sb3])} "
-        f"on seeds {_list([str(i) for i in range(n)])} (`data/{REFERENCE_LOGS['sb3']}`), FastSAC at "
-        f"{_list([_ep(x) for x in fast[:n]])} (`data/{REFERENCE_LOGS['fast_sac']}`); FastSAC runs the same SAC "
-        f"update, only with less overhead per step."
-    )
+    return _sentence("readme_reference", sb3=sb3, fast=fast[: len(sb3)], level=CONVERGENCE_LEVEL, logs=REFERENCE_LOGS)
 
 
 def _bench(data: Path) -> str:
     lines = []
-    path = data / "bench_pipeline.parquet"
-    if path.is_file():
-        b, prov = read_table(path)
-        text = f"- **Speed** (`make bench`, `data/bench_pipeline.parquet`, {_stamp(prov)}): "
-        if "sb3.wall_s" in b:
-            text += (
-                f"FastSAC trains at {b['fast_sac.steps_per_s']:.0f} env steps/s against {b['sb3.steps_per_s']:.0f} "
-                f"for plain SB3 SAC ({b['sb3.wall_s'] / b['fast_sac.wall_s']:.1f}x; authors' settings, one gradient "
-                f"step per env step); {b['episodes']:.0f} episodes took {b['fast_sac.wall_s']:.0f} s with FastSAC "
-                f"and {b['sb3.wall_s']:.0f} s with plain SB3 for the same seed. "
-            )
-        else:
-            text += (
-                f"FastSAC trains at {b['fast_sac.steps_per_s']:.0f} env steps/s; {b['episodes']:.0f} episodes took "
-                f"{b['fast_sac.wall_s']:.0f} s. "
-            )
-        text += (
-            f"The full {b['sweep.episodes']:,.0f}-landing sweep took {b['sweep.wall_s']:.0f} s on "
-            f"{b['sweep.workers']:.0f} workers."
-        )
-        lines.append(text)
-    else:
-        lines.append("- **Speed**: not measured in this tree (`make bench` writes `data/bench_pipeline.parquet`).")
-    path = data / "bench_sim.parquet"
-    if path.is_file():
-        b, prov = read_table(path)
-        lines.append(
-            f"- **Simulator** (`make bench`, `data/bench_sim.parquet`, {_stamp(prov)}): the episode machinery costs "
-            f"{b['machinery_cost_ratio_min']:.2f}-{b['machinery_cost_ratio_max']:.2f}x raw `mj_step` over the same "
-            f"states (median {b['machinery_cost_ratio']:.2f}x of {b['repeats']:.0f} interleaved runs), and a core "
-            f"flies {b['sim_episodes_per_s']:.0f} scripted landings per second ({b['env_episodes_per_s']:.0f} as "
-            f"Gymnasium episodes with a policy in the loop)."
-            + (
-                f" On the same landings the ODE engine (docs/reference.md §11.2) flies {b['ode_landings_per_s']:.1f} "
-                f"per second against MuJoCo's {b['mujoco_landings_per_s']:.0f} ({b['ode_ms_per_step']:.2f} ms per "
-                "physics step)."
-                if "ode_landings_per_s" in b
-                else ""
-            )
-        )
-    else:
-        lines.append("- **Simulator**: not measured in this tree (`make bench` writes `data/bench_sim.parquet`).")
+    for name, topic in (("bench_pipeline.parquet", "readme_speed"), ("bench_sim.parquet", "readme_simulator")):
+        path = data / name
+        b, prov = read_table(path) if path.is_file() else ({}, {})
+        lines.append(_sentence(topic, measured=path.is_file(), b=b, stamp=_stamp(prov)))
     return "\n".join(lines)
 
 
@@ -673,28 +548,16 @@ def _targets_line(data: Path) -> str:
     measured = t[t["met"].notna()]
     if measured.empty:
         return ""
-    parts = [
-        f"{r.target}: {_fmt_speed(r.measured, r.unit)} against {r.op} {_fmt_speed(r.goal, r.unit)} "
-        f"({'met' if r.met else 'not met'})"
-        for r in measured.itertuples()
-    ]
-    text = f"- **Speed targets** ({int(measured['met'].sum())} of {len(measured)} met): " + "; ".join(parts) + "."
-    unmeasured = t[t["met"].isna() & (t["why_not"] != "")]
-    if len(unmeasured):
-        text += " Not measured: " + "; ".join(f"{r.target} ({r.why_not})" for r in unmeasured.itertuples()) + "."
     path = Path(data) / "bench_sac.parquet"
-    if path.is_file():
-        b = pd.read_parquet(path).iloc[0]
-        if "ratio_bound_free_update" in b:
-            k = int(b["n_seeds"])
-            text += (
-                f" Where a batched step's time goes (`data/bench_sac.parquet`): the {k} envs, stepped one after "
-                f"the other, {k} x {b['env_ms_per_seed_step']:.3f} ms; the stacked update "
-                f"{b['update_ms_batched']:.3f} ms (one seed's update alone {b['update_ms_single']:.3f} ms); the "
-                f"rest {k} x {b['other_ms_per_seed_step']:.3f} ms. Even a free update would give "
-                f"{b['ratio_bound_free_update']:.2f}x: the envs bound the ratio."
-            )
-    return text
+    sac = pd.read_parquet(path).iloc[0].to_dict() if path.is_file() else {}
+    return _sentence(
+        "readme_targets",
+        measured=[{**r, "shown": _fmt_speed(r["measured"], r["unit"]), "goal_shown": _fmt_speed(r["goal"], r["unit"])}
+                  for r in measured.to_dict("records")],
+        n_met=int(measured["met"].sum()),
+        unmeasured=t[t["met"].isna() & (t["why_not"] != "")].to_dict("records"),
+        sac=sac if "ratio_bound_free_update" in sac else None,
+    )  # fmt: skip
 
 
 def print_speed_targets(data: Path) -> None:
@@ -727,8 +590,7 @@ def render_block(data: Path, profile: str) -> str:
     head = (
         f"<!-- Generated by `make results` (scripts/results.py) from data/summary_{profile}.parquet, "
         f"data/claims[_authors_gazebo]_{profile}.parquet and data/bench_*.parquet: edit those, not this block. -->\n"
-        f"Profile `{profile}` (`make reproduce PROFILE={profile}`), {_stamp(prov)}; `make reproduce` rewrites "
-        f"this block from your own run, `make bench` re-measures the speeds."
+        + _sentence("readme_head", profile=profile, stamp=_stamp(prov))
     )
     parts = [head, "", _learning(s, prov), _landing(s), _claims(claims, profile, others), _transfer(s), _robustness(s)]
     ref = _reference(s)
@@ -739,21 +601,7 @@ def render_block(data: Path, profile: str) -> str:
     if targets:
         parts.append(targets)
     if "time.total_s" in s:
-        cores = prov.get("host", {}).get("cpus", "?")
-        minutes = s["time.total_s"] / 60
-        text = f"- **Wall time**: the last `make reproduce PROFILE={profile}` run took {minutes:.1f} minutes"
-        text += f" on {cores} cores"
-        if "time.steps_run" in s:
-            text += f", running {s['time.steps_run']:.0f} of its {s['time.steps']:.0f} steps (the others were reused)"
-            if s["time.train_steps_run"] > 0:
-                text += (
-                    f"; training, with the steps that run beside it, took {s['time.train_s'] / 60:.1f} minutes of it"
-                )
-        else:  # timings of an older pipeline, without step counts
-            if s.get("time.train_s", 0.0) >= 60:
-                text += f" (training {s['time.train_s'] / 60:.1f} minutes)"
-            text += ", reusing what earlier runs had made"
-        parts.append(text + ".")
+        parts.append(_sentence("readme_wall", s=s, profile=profile, cores=prov.get("host", {}).get("cpus", "?")))
     return "\n".join(parts) + "\n"
 
 
@@ -873,17 +721,20 @@ def render_claims(data: Path, profile: str) -> str:
 
     data = Path(data)
     s, prov, claims = _summary_and_claims(data, profile)
-    trained = f"{s['conv.n_seeds']:.0f} seeds x {s['conv.n_episodes']:.0f} episodes"
-    grid = f"{s['map.n_v']:.0f} x {s['map.n_phi']:.0f} cells of {s['map.trials_per_cell']:.0f} trials each"
-    commit = str(prov.get("git_commit", "unknown"))[:7]
+    lead = _sentence(
+        "claims_lead",
+        s=s,
+        profile=profile,
+        stamp=_stamp(prov),
+        n=len(claims),
+        sources=_sources(claims),
+        counts=_verdict_counts(claims),
+        chosen_rule=CHOSEN_SEED_RULE,
+    )
     lines = [
         f"<!-- Generated by `make results` (scripts/results.py) from data/claims_{profile}.parquet and "
         f"data/summary_{profile}.parquet: edit those, not this block. -->",
-        f"Profile `{profile}` (commit `{commit}`, {str(prov.get('date_utc', ''))[:10]}): SAC trained for {trained} "
-        f"under each preset, each policy's landing-rate map swept over {grid}, and the results judged against "
-        f"the paper's {len(claims)} claims ({_sources(claims)}). For the chosen seed ({CHOSEN_SEED_RULE}), "
-        f"{', '.join(_verdict_counts(claims))}. *here* is that seed's value; `reports/{profile}/index.html` "
-        "gives each claim's rule and every seed's verdict, and *What was measured* below gives the details.",
+        lead,
         "",
         "| claim | source | paper | here | verdict |",
         "|---|---|---|---|---|",

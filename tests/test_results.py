@@ -151,16 +151,16 @@ def test_summary_values_come_from_the_tables(results, data):
     assert values["scripted.tau_trigger_s"] == 0.2 and values["scripted.my_nmm"] == 8.0
     assert values["conv.n_seeds"] == 2 and values["conv.seed1.final_tau_trg_s"] == pytest.approx(0.225)
     assert "twin.n_trials" not in values and "robust.noise.effect" not in values
+    # The block's numbers are the summary's, as the template formats them.
     body = results.render_block(data, "quick")
-    assert "lands on four legs in 31% of the same cells' trials" in body
-    assert "the chosen policy does at least as well in 75% of the cells" in body
-    assert "four-leg rate mean 0.44, median 0.38" in body and "67% of failures are two-leg contacts" in body
-    assert "- **Speed**: not measured in this tree" in body
-    assert (
-        "run took 10.0 minutes on" in body
-        and "running 9 of its 16 steps (the others were reused); training, with the steps that run beside it, took 5.0"
-        in body
-    )
+    landing = next(ln for ln in body.splitlines() if ln.startswith("- **Landing-rate map**"))
+    for share in ("scripted.mean", "scripted.share_cells_learned_at_least_as_good", "map.two_leg_share_of_failures"):
+        assert f"{100 * values[share]:.0f}%" in landing, share
+    assert f"mean {values['map.mean']:.2f}, median {values['map.median']:.2f}" in landing
+    assert "- **Speed**: not measured in this tree" in body  # no bench table
+    assert values["time.total_s"] == 600.0 and values["time.steps_run"] == 9.0 and values["time.train_steps_run"] == 3.0
+    wall = next(ln for ln in body.splitlines() if ln.startswith("- **Wall time**"))
+    assert "10.0 minutes" in wall and "9 of its 16 steps" in wall and "took 5.0 minutes of it" in wall
 
 
 def test_the_block_round_trips_through_the_readme(results, data, tmp_path):
@@ -192,9 +192,9 @@ def test_bench_figures_come_from_the_bench_table(results, data):
     frame = pd.DataFrame({"key": list(figures), "value": list(figures.values())})
     write_parquet_atomic(frame, data / "bench_pipeline.parquet", provenance(kind="bench_pipeline"))
     body = results.render_block(data, "quick")
-    assert "FastSAC trains at 719 env steps/s against 157 for plain SB3 SAC (4.1x" in body
-    assert "3000 episodes took 85 s with FastSAC and 350 s with plain SB3" in body
-    assert "The full 10,710-landing sweep took 70 s on 2 workers" in body
+    speed = next(ln for ln in body.splitlines() if ln.startswith("- **Speed**"))
+    # each figure of the bench table, and SB3's wall time over FastSAC's (350 / 85 = 4.1)
+    assert all(x in speed for x in ("719 env", "157 for", "(4.1x", "3000 episodes", "85 s", "350 s", "10,710-", "70 s"))
     sim = {"machinery_cost_ratio": 1.27, "machinery_cost_ratio_min": 1.1, "machinery_cost_ratio_max": 1.5}
     sim.update(repeats=3.0, sim_episodes_per_s=101.0)
     frame_sim = pd.DataFrame({"key": list(sim), "value": list(sim.values())})
@@ -204,9 +204,8 @@ def test_bench_figures_come_from_the_bench_table(results, data):
     sim["env_episodes_per_s"] = 80.0
     frame_sim = pd.DataFrame({"key": list(sim), "value": list(sim.values())})
     write_parquet_atomic(frame_sim, data / "bench_sim.parquet", provenance(kind="bench_sim"))
-    body = results.render_block(data, "quick")
-    assert "costs 1.10-1.50x raw `mj_step` over the same states (median 1.27x of 3 interleaved runs)" in body
-    assert "flies 101 scripted landings per second (80 as Gymnasium episodes" in body
+    simulator = next(ln for ln in results.render_block(data, "quick").splitlines() if ln.startswith("- **Simulator**"))
+    assert all(x in simulator for x in ("1.10-1.50x", "1.27x", "of 3 interleaved", "101 scripted", "(80 as"))
     write_parquet_atomic(frame, data / "bench_pipeline.parquet")  # no provenance: refused
     with pytest.raises(results.ResultsError, match="no provenance"):
         results.render_block(data, "quick")
@@ -236,21 +235,19 @@ def test_the_robustness_line_comes_from_the_effects_table(results, data):
     write_parquet_atomic(effects, data / "robustness_effects_quick.parquet", provenance(kind="robustness"))
     values, _ = results.read_table(results.write_summary(data, "quick"))
     assert values["robust.noise.effect"] == 0.05 and values["robust.mismatch.ci_high"] == -0.01
+    given = results.robustness_values(values)
+    noise, mismatch = given["noise"], given["mismatch"]
+    # the verdict is recomputed from the interval: a direction only where it excludes 0
+    assert noise["verdict"] == "no difference resolved" and mismatch["verdict"] == "DR worse"
+    assert noise["spread"] == pytest.approx(0.06) and noise["spread_larger"]  # 0.74 - 0.68 > 0.05
+    assert mismatch["spread"] == pytest.approx(0.05) and mismatch["spread_larger"]
+    assert noise["n_seeds_dr"] == 2 and noise["n_approaches"] == 100 and not noise["one_seed"]
     line = next(ln for ln in results.render_block(data, "quick").splitlines() if ln.startswith("- **Robustness**"))
-    assert "2 training seeds with domain randomization and 2 without, 100 approaches per level and policy" in line
-    assert (
-        "under observation noise: +0.050 (95 % interval -0.010 to +0.110), no difference resolved; the seeds' own "
-        "rates 0.68-0.74 with DR, 0.61-0.66 without (spread between seeds within an arm up to 0.060, larger than "
-        "the effect)"
-    ) in line
-    assert "under mass/inertia mismatch: -0.040 (95 % interval -0.070 to -0.010), DR worse" in line
+    assert "+0.050 (95 % interval -0.010 to +0.110)" in line and "-0.040 (95 % interval -0.070 to -0.010)" in line
     assert "DR better" not in line
     # A summary from before the seed-level comparison states no direction.
     old = {"robust.noise.dr_minus_no_dr": 0.105, "robust.noise.half_width": 0.069}
-    assert results._robustness(old) == (
-        "- **Robustness**: this run compared one policy per arm, so no direction is stated; "
-        "`make reproduce` compares every training seed of both arms."
-    )
+    assert results.robustness_values(old) is None and "no direction is stated" in results._robustness(old)
 
 
 # ------------------------------------------------------------------------------ speed targets
@@ -287,12 +284,7 @@ def test_speed_targets_are_judged_at_their_goals(results, tmp_path):
     assert paper["met"].isna().all() and (paper["why_not"] == "the last run reused 12 of its 34 steps").all()
     line = results._targets_line(tmp_path)
     assert line.startswith("- **Speed targets** (2 of 3 met)")
-    assert (
-        "Not measured: paper profile training (5 seeds x 7000 episodes per preset, both presets, and the 5 no-DR "
-        "seeds; the baselines and the scripted map run beside it) (the last run reused 12 of its 34 steps); "
-        "make reproduce PROFILE=paper (both presets) (the last run "
-        "reused 12 of its 34 steps)." in line
-    )
+    assert "Not measured:" in line and line.count("(the last run reused 12 of its 34 steps)") == 2
 
 
 def test_the_batched_step_split_in_the_readme_comes_from_bench_sac(results, tmp_path):
@@ -302,8 +294,7 @@ def test_the_batched_step_split_in_the_readme_comes_from_bench_sac(results, tmp_
     write_parquet_atomic(pd.DataFrame([row]), tmp_path / "bench_sac.parquet", provenance(kind="bench_sac"))
     line = results._targets_line(tmp_path)
     assert "(0 of 1 met)" in line and "1.60x against >= 3.00x (not met)" in line
-    assert "the 5 envs, stepped one after the other, 5 x 0.287 ms; the stacked update 1.506 ms" in line
-    assert "(one seed's update alone 0.561 ms); the rest 5 x 0.040 ms. Even a free update would give 3.09x" in line
+    assert all(x in line for x in ("5 x 0.287 ms", "update 1.506 ms", "alone 0.561 ms", "5 x 0.040 ms", "give 3.09x"))
 
 
 def test_the_committed_speed_targets_line_is_in_the_readme(results):
@@ -330,12 +321,13 @@ def test_the_trends_over_training_seeds_come_from_the_seed_table(results, data):
     assert values["seeds.paper.n"] == 2 and values["seeds.authors_gazebo.n"] == 1
     assert values["seeds.paper.mean_four_leg_rate.min"] == pytest.approx(0.65)
     assert values["seeds.paper.all_or_nothing_share.max"] == 1.0
-    body = results.render_block(data, "quick")
+    assert values["seeds.paper.mean_four_leg_rate.max"] == pytest.approx(0.75)
     assert (
-        "Over every seed trained under each preset, each swept under its own (`data/seed_trends_<profile>.parquet`): "
-        "`paper` (2 seeds) mean 0.65-0.75, median 0.70-1.00, slow and steep 0.30-1.00, cells exactly 0 or 1 0%-100%; "
-        "`authors_gazebo` (1 seed) mean 0.50-0.50" in body
+        values["seeds.authors_gazebo.mean_four_leg_rate.min"] == values["seeds.authors_gazebo.mean_four_leg_rate.max"]
     )
+    landing = next(ln for ln in results.render_block(data, "quick").splitlines() if ln.startswith("- **Landing"))
+    assert "`paper` (2 seeds) mean 0.65-0.75" in landing and "cells exactly 0 or 1 0%-100%" in landing
+    assert "`authors_gazebo` (1 seed) mean 0.50-0.50" in landing
 
 
 def test_the_claims_line_leads_with_the_seeds_and_names_sources_and_conclusions(results, data):
@@ -350,21 +342,26 @@ def test_the_claims_line_leads_with_the_seeds_and_names_sources_and_conclusions(
     write_parquet_atomic(claims, data / "claims_quick.parquet", provenance(kind="claims"))
     authors = with_over_seeds(claims_module.claims(tables.sweep_measures(all_land)), verdicts.iloc[:0])
     write_parquet_atomic(authors, data / "claims_authors_gazebo_quick.parquet", provenance(kind="claims"))
-    line = next(ln for ln in results.render_block(data, "quick").splitlines() if ln.startswith("- **Claims**"))
+    values = results.claims_values(claims, "quick", {"authors_gazebo": authors})
     kinds = claims["source_kind"].value_counts()
-    assert (
-        f"{len(claims)} claims (sources: {kinds['paper text']} paper text, {kinds['paper figure']} paper figure, "
-        in line
-    )
-    head = claims_module.seed_headline(claims)
-    assert head["claims"] == 11 and head["n_seeds"] == 2
+    assert values["sources"] == [{"n": int(kinds[k]), "kind": k} for k in claims_module.SOURCE_KINDS]
+    assert values["head"] == claims_module.seed_headline(claims)
+    assert values["head"]["claims"] == 11 and values["head"]["n_seeds"] == 2
+    assert sum(c["n"] for c in values["counts"]) == len(claims)
+    assert values["failing"] == claims.loc[claims.verdict == "does not hold", "id"].tolist()
+    over = claims.set_index("id")["over_seeds"]
+    paper, gazebo = values["conclusions"]
+    assert paper["preset"] == "paper" and paper["readings"][0] == {
+        "id": "velocity_dominant",
+        "reading": over["velocity_dominant"],
+    }
+    # no seeds judged under authors_gazebo: its conclusions carry the chosen seed's verdict
+    assert gazebo["readings"][0]["reading"] == "not tested"  # constant rates: no rank correlation
+    assert values["pulls"] == ["phi30", "slow_shallow"]
+    line = next(ln for ln in results.render_block(data, "quick").splitlines() if ln.startswith("- **Claims**"))
+    head = values["head"]
     seeds_at = line.index(f"of the 11 claims judged for every seed, {head['every']} hold for every seed")
     assert seeds_at < line.index("The chosen seed (the seed with the highest final training reward)")
-    over = claims.set_index("id")["over_seeds"]
-    assert f"under `paper`, `velocity_dominant` {over['velocity_dominant']}; `low_angles_robust`" in line
-    # no seeds judged under authors_gazebo: its conclusions carry the chosen seed's verdict
-    assert "under `authors_gazebo`, `velocity_dominant` not tested" in line  # constant rates: no rank correlation
-    assert "`phi30` and `slow_shallow` (readings of the authors' data) pull against `low_angles_robust`" in line
     # an old recount table in data/ is not read
     pd.DataFrame({"loss": [0.1]}).to_parquet(data / "fidelity_whatif_quick.parquet")
     body = results.render_block(data, "quick")
@@ -380,13 +377,11 @@ def test_the_transfer_line_calls_the_twin_simulated_and_gives_its_latency_sweep(
         "twin.correlation": 0.63,
         "twin.body_contact_share_of_failures": 0.87,
     }
+    values = results.transfer_values(s)
+    assert values["measured"] and values["per_condition"] == 3.0 and values["mostly_body"] and values["sweep"] == []
     line = results._transfer(s)
     assert line.startswith("- **Transfer** (a simulated hardware twin, `invland_lib.hardware.twin`, not real flights")
     assert "3 trials at each of 38 feasible conditions): 32% four-leg landings against 71%" in line
-    assert line.endswith(
-        "87% of the twin's failures are body contacts, against the paper's real flights, whose "
-        "failures were two-leg contacts without body or propeller collisions (Sec. III-B)."
-    )
     sweep = {
         "twin.sweep.n": 2.0,
         "twin.sweep.0.latency_ms": 0.0,
@@ -396,13 +391,12 @@ def test_the_transfer_line_calls_the_twin_simulated_and_gives_its_latency_sweep(
         "twin.sweep.1.four_leg_rate": 0.0,
         "twin.sweep.1.body_contact_share_of_failures": 1.0,
     }
-    line = results._transfer({**s, **sweep})
-    assert line.endswith(
-        " Over the mocap latencies it is flown at: 0 ms: 58% four-leg, 54% of failures body contacts, 30 ms: 0% "
-        "four-leg, 100% of failures body contacts; most failures are body contacts at every latency."
-    )
-    calm = results._transfer({**s, "twin.body_contact_share_of_failures": 0.2})
-    assert calm.endswith("20% of the twin's failures are body contacts.")
+    values = results.transfer_values({**s, **sweep})
+    assert [r["latency_ms"] for r in values["sweep"]] == [0.0, 30.0] and values["mostly_body_everywhere"]
+    assert "30 ms: 0% four-leg, 100% of failures body contacts" in results._transfer({**s, **sweep})
+    calm = {**s, "twin.body_contact_share_of_failures": 0.2}
+    assert not results.transfer_values(calm)["mostly_body"]
+    assert "20% of the twin's failures are body contacts." in results._transfer(calm)
 
 
 def test_the_quickstart_table_comes_from_the_bench_and_summary_tables(results, tmp_path):

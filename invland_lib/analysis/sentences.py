@@ -88,7 +88,8 @@ def environment() -> jinja2.Environment:
     env.filters.update(
         f=_fixed, signed=_signed, pct=_pct, g=_general, count=_count, span=_span, ms=_ms, and_list=join_and
     )
-    env.filters.update(plural=_plural, pm=_pm, bold=lambda x: f"**{x}**")
+    env.filters.update(plural=_plural, pm=_pm, bold=lambda x: f"**{x}**", code=lambda x: f"`{x}`")
+    env.filters["ep"] = lambda x: f"{float(x):.0f}" if _finite(x) else "never"  # an episode count, or never
     env.tests["finite"] = _finite
     return env
 
