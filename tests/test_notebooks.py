@@ -454,7 +454,7 @@ def test_11_leg_designs(work, kernel, legs_results):
     assert table.loc[("slow_shallow", "NL"), "mean"] == pytest.approx(0.4)
     nb = out.read_text()
     assert "whole grid: WL (0.85, seeds 0.80-0.90), then NL (0.70), apart from the seeds" in nb
-    assert "V >= 2.6 m/s: NL (1.00, seeds 1.00-1.00), then WL (0.85), apart from the seeds" in nb
+    assert "V >= 2.6 m/s: NL (1.00, seeds 1.00), then WL (0.85), apart from the seeds" in nb  # both seeds 1.00
     assert "Study **legs_tiny**" in nb and "30 episodes per run" in nb
 
 
