@@ -95,7 +95,7 @@ def cells_at_least_as_good(learned: pd.DataFrame, scripted: pd.DataFrame) -> flo
 
 def build_summary(data: Path, profile: str) -> dict[str, float]:
     """The summary figures of one profile's run, from its tables in ``data`` (key -> value)."""
-    from invland_lib.analysis.evaluation import all_or_nothing_share, summarize_rates
+    from invland_lib.eval.sweep import all_or_nothing_share, summarize_rates
     from invland_lib.learn.training import episodes_to_reach
 
     data = Path(data)
@@ -175,7 +175,7 @@ def build_summary(data: Path, profile: str) -> dict[str, float]:
         out["twin.sim_four_leg_rate"] = float(twin["sim_four_leg_rate"].mean())
         out["twin.correlation"] = float(twin["twin_four_leg_rate"].corr(twin["sim_four_leg_rate"]))
         out["twin.body_contact_share_of_failures"] = float(fail["body_contact"].mean()) if len(fail) else math.nan
-    # The twin's latency sweep (notebook 04, invland_lib.hardware.twin.latency_table), one entry per latency.
+    # The twin's latency sweep (notebook 04, invland_lib.experiments.twin.latency_table), one entry per latency.
     sweep_path = data / f"twin_latency_{profile}.parquet"
     if sweep_path.is_file():
         sweep = pd.read_parquet(sweep_path).sort_values("latency_ms").reset_index(drop=True)
@@ -187,7 +187,7 @@ def build_summary(data: Path, profile: str) -> dict[str, float]:
     # The robustness study's pooled DR-minus-no-DR effects (notebook 08, robustness.dr_effects).
     robust_path = data / f"robustness_effects_{profile}.parquet"
     if robust_path.is_file():
-        from invland_lib.analysis.robustness import EFFECT_NUMBERS
+        from invland_lib.experiments.robustness import EFFECT_NUMBERS
 
         effects = pd.read_parquet(robust_path)
         for r in effects[effects["parameter"] == "pooled"].itertuples():
@@ -274,7 +274,7 @@ def read_table(path: Path) -> tuple[dict[str, float], dict[str, Any]]:
 
 
 # ------------------------------------------------------------------------------ the README block
-# Every sentence is a block of invland_lib/analysis/templates/sentences.md.j2 (analysis.sentences), filled
+# Every sentence is a block of invland_lib/report/templates/sentences.md.j2 (report.sentences), filled
 # from the summary (``s``, the key/value table), the claims table or a bench table; the functions below
 # only gather those values.
 def _per_seed(s: Mapping[str, float], prefix: str, field: str) -> list[float]:
@@ -297,7 +297,7 @@ def _stamp(prov: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def _sentence(topic: str, **values: Any) -> str:
-    from invland_lib.analysis.sentences import sentence
+    from invland_lib.report.sentences import sentence
 
     return sentence(topic, **values)
 
@@ -335,7 +335,7 @@ SEED_TRENDS = {
 
 def _landing(s: Mapping[str, float]) -> str:
     """The landing-rate map: the chosen seed's map, the ranges over every trained seed, the scripted baseline."""
-    from invland_lib.analysis.claims import CHOSEN_SEED_RULE
+    from invland_lib.report.claims import CHOSEN_SEED_RULE
 
     # paper first, then the other presets by name
     presets = sorted(
@@ -369,7 +369,7 @@ def _verdict_counts(claims: pd.DataFrame) -> list[dict[str, Any]]:
 
 def _sources(claims: pd.DataFrame) -> list[dict[str, Any]]:
     """How many claims come from each kind of source."""
-    from invland_lib.analysis.claims import SOURCE_KINDS
+    from invland_lib.report.claims import SOURCE_KINDS
 
     kinds = claims["source_kind"].value_counts()
     return [{"n": int(kinds.get(k, 0)), "kind": k} for k in SOURCE_KINDS]
@@ -387,10 +387,10 @@ def claims_values(
     claims: pd.DataFrame, profile: str, others: Mapping[str, pd.DataFrame] | None = None
 ) -> dict[str, Any]:
     """What the claims line says: the claims' sources, their verdicts over training seeds
-    (:func:`~invland_lib.analysis.claims.seed_headline`), the chosen seed's verdict counts and the
+    (:func:`~invland_lib.report.claims.seed_headline`), the chosen seed's verdict counts and the
     claims that do not hold, the paper's two conclusions under each preset (``others``: preset -> its
     claims table) and the readings of the authors' data that pull against the text."""
-    from invland_lib.analysis.claims import CHOSEN_SEED_RULE, SWEEP_CLAIMS, seed_headline, tensions
+    from invland_lib.report.claims import CHOSEN_SEED_RULE, SWEEP_CLAIMS, seed_headline, tensions
 
     tables = {"paper": claims, **dict(others or {})}
     conclusions = []
@@ -449,9 +449,9 @@ def transfer_values(s: Mapping[str, float]) -> dict[str, Any]:
 
 def robustness_values(s: Mapping[str, float]) -> dict[str, Any] | None:
     """The summary's pooled DR-minus-no-DR rows (``robust.<study>.*``) as the ``robustness`` sentence
-    takes them (:func:`~invland_lib.analysis.robustness.effect_values`, the verdict recomputed from the
+    takes them (:func:`~invland_lib.experiments.robustness.effect_values`, the verdict recomputed from the
     interval), or None when the summary has none."""
-    from invland_lib.analysis.robustness import EFFECT_NUMBERS, dr_verdict, effect_values
+    from invland_lib.experiments.robustness import EFFECT_NUMBERS, dr_verdict, effect_values
 
     if "robust.noise.effect" not in s:
         return None
@@ -717,7 +717,7 @@ def render_claims(data: Path, profile: str) -> str:
     """README's claims block: a few sentences of what was measured, then one row per claim of
     ``data/claims_<profile>.parquet`` (claim, its source's kind, the paper's value, the chosen seed's,
     its verdict and, for the claims a landing sweep decides, how many training seeds it holds for)."""
-    from invland_lib.analysis.claims import CHOSEN_SEED_RULE
+    from invland_lib.report.claims import CHOSEN_SEED_RULE
 
     data = Path(data)
     s, prov, claims = _summary_and_claims(data, profile)
