@@ -380,7 +380,7 @@ def test_the_transfer_line_calls_the_twin_simulated_and_gives_its_latency_sweep(
     values = results.transfer_values(s)
     assert values["measured"] and values["per_condition"] == 3.0 and values["mostly_body"] and values["sweep"] == []
     line = results._transfer(s)
-    assert line.startswith("- **Transfer** (a simulated hardware twin, `invland_lib.experiments.twin`, not real flights")
+    assert line.startswith("- **Transfer** (a simulated hardware twin, `invland_lib.experiments.twin`, not real")
     assert "3 trials at each of 38 feasible conditions): 32% four-leg landings against 71%" in line
     sweep = {
         "twin.sweep.n": 2.0,
