@@ -563,6 +563,7 @@ def test_11_leg_designs(work, kernel, legs_results, tiny):
     assert table.loc[("slow_shallow", "WL"), "cells"] == 1  # (2.0, 40): V <= 2.0 and 37 <= phi <= 53
     assert table.loc[("slow_shallow", "NL"), "mean"] == pytest.approx(0.4)
     assert "Study **legs_tiny**" in out.read_text() and "30 episodes per run" in out.read_text()
+    assert "V >= 2.6 m/s: NL (1.00, seeds 1.00), then WL (0.85), apart from the seeds" in outputs(out)  # both 1.00
 
 
 def test_09_fidelity(work, kernel, policy_path, tiny):
@@ -645,6 +646,8 @@ def test_09_fidelity(work, kernel, policy_path, tiny):
     # The inferred approach pitch as a sensitivity of both presets, per policy (7 trends each).
     sens = pd.read_parquet(outs["sensitivity"])
     assert set(sens["option"]) == {"approach pitch"} and len(sens) == 2 * 7
+    pitch = sens[(sens.policy == "paper-trained") & (sens.trend == "mean_four_leg_rate")].iloc[0]
+    assert f"changes mean_four_leg_rate by {pitch.on_paper_delta:+.2f}" in outputs(out)  # the table's number
     reach = pd.read_parquet(outs["reach"])
     assert set(reach["preset"]) == {"paper", "authors_gazebo"} and len(reach) == 2 * 4
     # Under the authors' controller the slow, shallow approach sags most (docs/reference.md §10.5): at
@@ -662,6 +665,11 @@ def test_09_fidelity(work, kernel, policy_path, tiny):
     # the deficit over the gain (0.210 m/s) plus the controller's integral, up to 0.071 m/s (§10.5)
     assert (-approach["vz_offset_mps"]).between(0.21, 0.30).all()
     assert read_parquet_provenance(data(work, "approach_offsets.parquet"))["kind"] == "approach_offsets"
+    from invland_lib.report.fidelity import approach_values, seeds_values
+    from invland_lib.report.sentences import sentence
+
+    assert sentence("approach", **approach_values(approach)) in outputs(out)
+    assert sentence("seeds", **seeds_values(seeds)) in outputs(out)
     # The landing classes: the slow and steep cell lands 0.5 with prop strikes as failures; no recount.
     classes = pd.read_parquet(data(work, "landing_classes.parquet")).set_index("landing_class")
     assert (
