@@ -69,14 +69,14 @@ lint: $(STAMP)
 	$(VENV)/bin/lint-imports
 
 # The Snakemake workflow (workflow/Snakefile); it ends by rewriting README's results block
-# (scripts/results.py). DRY_RUN=1 lists the jobs that would run and why, and runs nothing.
+# (invland_lib/report/readme.py). DRY_RUN=1 lists the jobs that would run and why, and runs nothing.
 # SNAKEMAKE_ARGS passes more options (e.g. --executor slurm, docs/pipeline.md).
 reproduce: $(STAMP)
 	$(VENV)/bin/snakemake --cores all --rerun-incomplete --config profile=$(PROFILE) $(if $(DRY_RUN),-n) $(SNAKEMAKE_ARGS)
 
 # README's "What was measured" block from data/summary_<profile>.parquet, claims and bench tables.
 results: $(STAMP)
-	$(PY) scripts/results.py
+	$(PY) -m invland_lib.report.readme
 
 # Each benchmark writes its figures to data/bench_*.parquet (with provenance); then the README.
 bench: $(STAMP)
@@ -85,8 +85,8 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_pipeline.py
 	$(PY) benchmarks/bench_quickstart.py
 	$(PY) benchmarks/bench_leg_search.py
-	$(PY) scripts/results.py
-	$(PY) scripts/results.py --targets
+	$(PY) -m invland_lib.report.readme
+	$(PY) -m invland_lib.report.readme --targets
 
 # Everything `make reproduce` wrote, except what is kept in git (the reference curves and the
 # summary and claims tables in data/, figures/robot.png). Cleaning is never needed for

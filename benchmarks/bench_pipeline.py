@@ -8,7 +8,7 @@
    over all cores, with the policy just trained. Target: under 2 minutes on 2 cores.
 
 The figures go to ``data/bench_pipeline.parquet`` (columns key, value; provenance in the file's
-metadata), which ``scripts/results.py`` turns into README's speed line.
+metadata), which ``invland_lib.report.readme`` turns into README's speed line.
 """
 
 from __future__ import annotations

@@ -7,7 +7,7 @@
 3. ``make test`` (the fast tier, ``pytest -m "not slow"``) in a subprocess; ``--no-tests`` skips it.
 
 The figures go to ``data/bench_quickstart.parquet`` (key, value; provenance in the metadata), from
-which ``scripts/results.py`` writes the README's quickstart table beside the two profiles' wall
+which ``invland_lib.report.readme`` writes the README's quickstart table beside the two profiles' wall
 times (``data/summary_<profile>.parquet``).
 """
 

@@ -10,7 +10,7 @@
    stepping on the same model, over the very same states, in the same process.
 
 The ratio (1) / (3) is what the episode machinery (event checks, Velcro, bookkeeping) costs on
-top of the physics (its target is printed by ``scripts/results.py --targets``). Also printed:
+top of the physics (its target is printed by ``python -m invland_lib.report.readme --targets``). Also printed:
 episodes per second on one core, for the simulator alone and for whole Gymnasium episodes with a
 policy in the loop. Target: >= 100.
 Then what the pads' optional ball joints (``RobotParams(pad_ball_joints=True)``) cost: the time
@@ -21,7 +21,7 @@ ratio, and ODE's time per physics step, apart for steps without and with contact
 it solves twice).
 
 The figures go to ``data/bench_sim.parquet`` (columns key, value; provenance in the file's
-metadata), which ``scripts/results.py`` turns into README's simulator line.
+metadata), which ``invland_lib.report.readme`` turns into README's simulator line.
 """
 
 from __future__ import annotations

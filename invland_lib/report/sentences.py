@@ -1,6 +1,6 @@
 """The project's generated sentences: one Jinja2 template, ``templates/sentences.md.j2``, one block per topic.
 
-Every sentence the report (``index.html``), README's generated blocks (``scripts/results.py``) and
+Every sentence the report (``index.html``), README's generated blocks (``invland_lib.report.readme``) and
 the notebooks show is rendered here by :func:`sentence` from a dict of values. The values come from
 the tables the pipeline writes (a row of a summary, claims, effects or sweep table, or a small
 function of one that returns numbers and flags, never words), so a sentence can hold no number

@@ -45,10 +45,10 @@ rule timings:
         "{STEP} timings --profile {P} --bench-dir {BENCH} --out {output}"
 
 
-# scripts/results.py's summary_inputs are its inputs (summary_key in the table's provenance).
+# invland_lib/report/readme.py's summary_inputs are its inputs (summary_key in the table's provenance).
 rule summary:
     input:
-        "scripts/results.py",
+        "invland_lib/report/readme.py",
         tables("reward_convergence.parquet"),
         tables("landing_rates.parquet"),
         tables("landing_trials.parquet"),
@@ -63,7 +63,7 @@ rule summary:
     output:
         tables("summary.parquet"),
     shell:
-        "{PY} scripts/results.py --summary {P}"
+        "{PY} -m invland_lib.report.readme --summary {P}"
 
 
 rule index:
