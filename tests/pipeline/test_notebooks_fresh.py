@@ -14,11 +14,19 @@ import pandas as pd
 import pytest
 
 REPO = Path(__file__).resolve().parents[2]
-# The cheapest notebooks, in an order in which none reads a table an earlier one rewrote (07 first: it
-# judges the claims from the committed tables that 01 and 04 write again).
-# 06_policy_region (about 25 s more) is left to the notebook tier (tests/pipeline/test_notebooks.py):
-# CI is near its limit.
-CHEAP = ("07_summary", "01_reward_convergence", "04_experiment_comparison", "11_leg_designs", "12_engines")
+# Every notebook but 03 (a sweep of its own when its table is missing: tests/learn/test_pretrained.py's):
+# each reads committed tables and draws.
+CHEAP = (
+    "07_summary",
+    "01_reward_convergence",
+    "04_experiment_comparison",
+    "06_policy_region",
+    "08_robustness",
+    "09_fidelity",
+    "10_per_condition_baseline",
+    "11_leg_designs",
+    "12_engines",
+)
 
 
 def _tracked(path: Path) -> bool:
@@ -54,7 +62,7 @@ def _fresh_copy(dest: Path) -> Path:
 @pytest.mark.slow
 def test_the_cheapest_notebooks_run_from_a_fresh_clone_with_their_defaults(tmp_path):
     """`papermill notebooks/<name>.ipynb out.ipynb` in a fresh clone, each with no parameter given: they
-    read the committed tables and write none (about 40 s on 2 cores for the five)."""
+    read the committed tables and write none."""
     root = _fresh_copy(tmp_path / "clone")
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(root), os.environ.get("PYTHONPATH", "")])}
     for name in CHEAP:
