@@ -79,11 +79,16 @@ def _git(*args: str) -> str | None:
     return res.stdout.strip() if res.returncode == 0 else None
 
 
-#: What the pipeline writes into the tree (its committed tables, figures, reports and README's
-#: results block): a change there does not make the code that wrote a table uncommitted, so
-#: :func:`git_state` leaves these out of ``git_dirty``. Otherwise the first committed table a run
-#: rewrites would mark every later one dirty.
-OUTPUT_PATHS = ("data", "figures", "reports", "README.md")
+#: Where the package keeps the policies the pipeline ships (relative to the package): outputs of
+#: training, not source, so they are outside :func:`library_files` and every code digest.
+SHIPPED_POLICIES = "learn/pretrained"
+
+#: What the pipeline writes into the tree (its committed tables, figures, reports, README's
+#: results block and the shipped policies): a change there does not make the code that wrote a
+#: table uncommitted, so :func:`git_state` leaves these out of ``git_dirty``. Otherwise the first
+#: committed file a run rewrites (the paper profile's ``ship`` step rewrites the shipped policies
+#: halfway through) would mark every later table dirty.
+OUTPUT_PATHS = ("data", "figures", "reports", "README.md", f"invland_lib/{SHIPPED_POLICIES}")
 
 
 def git_state() -> dict[str, Any]:
@@ -109,7 +114,8 @@ def library_files(upto: str | None = None, root: str | os.PathLike[str] | None =
     ``upto=None`` gives every file of the package. Otherwise the files of ``upto``'s layer and
     those below it, plus every file outside the known layers (``__init__.py``, a new module):
     those might be imported by anything. ``root`` is the package directory (default: this one).
-    Caches (``__pycache__``, ``*.pyc``) and hidden files are left out.
+    Caches (``__pycache__``, ``*.pyc``), hidden files and the shipped policies
+    (:data:`SHIPPED_POLICIES`, which training writes) are left out.
     """
     pkg = Path(root) if root is not None else _PACKAGE
     allowed: set[str] | None = None
@@ -127,7 +133,7 @@ def library_files(upto: str | None = None, root: str | os.PathLike[str] | None =
         rel = path.relative_to(pkg)
         if not path.is_file() or "__pycache__" in rel.parts or path.suffix == ".pyc":
             continue
-        if any(part.startswith(".") for part in rel.parts):
+        if any(part.startswith(".") for part in rel.parts) or rel.as_posix().startswith(SHIPPED_POLICIES + "/"):
             continue
         layer = _layer_of(rel)
         if allowed is None or layer is None or layer in allowed:

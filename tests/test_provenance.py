@@ -58,6 +58,11 @@ def test_digest_follows_the_code_of_a_layer_and_below(package_copy):
     assert code_digest("learn", root=package_copy) == before["learn"]  # training does not depend on plots
     assert code_digest("report", root=package_copy) != before["report"]
     assert code_digest("experiments", root=package_copy) == code_digest("experiments")  # below the report
+    # a shipped policy is an output of training, not its source: shipping one leaves the digest
+    shipped = package_copy / "learn" / "pretrained" / "paper" / "policy.zip"
+    shipped.write_bytes(shipped.read_bytes() + b"x")
+    assert code_digest("learn", root=package_copy) == before["learn"]
+    assert not any("pretrained/" in p.as_posix() for p in library_files(root=package_copy))
     # A new module outside the known layers counts for every layer.
     (package_copy / "extra.py").write_text("X = 1\n")
     assert code_digest("facts", root=package_copy) != before["facts"]
@@ -171,7 +176,7 @@ def test_git_dirty_leaves_out_what_the_pipeline_writes(tmp_path, monkeypatch):
     import invland_lib.provenance as prov
 
     repo = tmp_path / "repo"
-    for rel in ("data/t.parquet", "README.md", "invland_lib/x.py"):
+    for rel in ("data/t.parquet", "README.md", "invland_lib/x.py", "invland_lib/learn/pretrained/paper/policy.zip"):
         (repo / rel).parent.mkdir(parents=True, exist_ok=True)
         (repo / rel).write_text("a")
 
@@ -185,6 +190,8 @@ def test_git_dirty_leaves_out_what_the_pipeline_writes(tmp_path, monkeypatch):
     assert prov.git_state()["git_dirty"] is False
     (repo / "data" / "t.parquet").write_text("b")
     (repo / "README.md").write_text("b")
+    # the paper profile's ship step rewrites the shipped policies halfway through its run
+    (repo / "invland_lib" / "learn" / "pretrained" / "paper" / "policy.zip").write_text("b")
     assert prov.git_state()["git_dirty"] is False
     (repo / "invland_lib" / "x.py").write_text("b")
     assert prov.git_state()["git_dirty"] is True

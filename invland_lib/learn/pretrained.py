@@ -4,8 +4,9 @@
 one of them; the CLI, the notebooks and the sweeps take the same strings. Each lives in
 ``invland_lib/learn/pretrained/<name>/`` as the SB3 ``policy.zip`` the training run wrote (a few
 tens of kB for the 3 -> 12 -> 12 -> 4 actor and its critics) beside ``provenance.json``: the
-training run's own provenance (train config, seed, episodes, git commit, code digest), the rule
-that chose the seed, the final reward and the zip's SHA-256.
+training run's own provenance (train config, seed, episodes, git commit, code digest), the learn
+digest its run identity was keyed on, the rule that chose the seed, the final reward and the zip's
+SHA-256.
 
 Which policies ship (the paper profile's choices, ``make reproduce PROFILE=paper``):
 
@@ -19,8 +20,10 @@ Which policies ship (the paper profile's choices, ``make reproduce PROFILE=paper
   how), not by the paper profile, for notebook 13.
 
 A policy trained by other code may not be the one the current code would train: loading one whose
-recorded code digest (of the learn layer and below, the digest that keys training runs) differs
-from the current code's warns once per process (:class:`StalePretrainedWarning`).
+recorded ``learn_digest`` (the code digest of the learn layer and below that keyed its training
+run, :meth:`invland_lib.learn.training.TrainRun.status`) differs from the current code's warns
+once per process (:class:`StalePretrainedWarning`). The shipped folder itself is not part of that
+digest (:data:`invland_lib.provenance.SHIPPED_POLICIES`), so shipping a policy does not stale it.
 """
 
 from __future__ import annotations
@@ -40,6 +43,8 @@ PRETRAINED_DIR = Path(__file__).resolve().parent / "pretrained"
 PRETRAINED_NAMES = ("paper", "authors_gazebo", "no_dr", "surfaces")
 PREFIX = "pretrained"
 POLICY_FILE, RECORD_FILE = "policy.zip", "provenance.json"
+#: A training run's identity file (config, seed, learn digest) beside its policy.
+IDENTITY_FILE = "config.json"
 
 #: The rule that picks the seed to evaluate and ship among a preset's training runs (the paper
 #: deployed one policy): the highest mean reward over the last CHOICE_WINDOW episodes.
@@ -92,11 +97,11 @@ def pretrained_path(spec: str | os.PathLike[str] = PREFIX, check: bool = True) -
         record = pretrained_record(f"{PREFIX}:{name}")
         if sha256_file(path) != record["policy_sha256"]:
             raise ValueError(f"{path} does not match the SHA-256 in its {RECORD_FILE}: the file is corrupt")
-        now = code_digest("learn")
-        if record["code_digest"] != now and name not in _warned:
+        now, then = code_digest("learn"), record.get("learn_digest", "(none recorded)")
+        if then != now and name not in _warned:
             _warned.add(name)
             warnings.warn(
-                f"shipped policy {PREFIX}:{name} was trained with code digest {record['code_digest']}; "
+                f"shipped policy {PREFIX}:{name} was trained with learn digest {then}; "
                 f"the learn layer and below are now {now}, whose training may give another policy "
                 f"({record.get('trained_by') or 'make reproduce PROFILE=paper retrains and ships it again'})",
                 StalePretrainedWarning,
@@ -142,19 +147,25 @@ def ship_policy(run_dir: str | os.PathLike[str], name: str, chosen_by: str = CHO
     """Copy a finished training run's policy into the shipped folder ``name``, with its record.
 
     The record is the run's own ``provenance.json`` (less its local ``out`` path) plus
-    ``chosen_by`` (the rule that chose the seed), its :func:`final_reward` and
+    ``learn_digest`` (the code digest in the run's identity, ``config.json``, which
+    :func:`pretrained_path` compares with the current code), ``chosen_by`` (the rule that chose
+    the seed), its :func:`final_reward` and
     :func:`episodes_trained`, the zip's SHA-256 and any ``extra`` fields. Both files are written
     atomically, the record last, so a half-shipped folder fails its checksum.
     """
     if name not in PRETRAINED_NAMES:
         raise ValueError(f"name must be one of {list(PRETRAINED_NAMES)}, got {name!r}")
     run_dir = Path(run_dir)
-    src, prov = run_dir / POLICY_FILE, run_dir / RECORD_FILE
-    for p in (src, prov):
+    src, prov, ident = run_dir / POLICY_FILE, run_dir / RECORD_FILE, run_dir / IDENTITY_FILE
+    for p in (src, prov, ident):
         if not p.is_file():
             raise FileNotFoundError(f"{p} missing: ship a finished training run")
     record = json.loads(prov.read_text(encoding="utf-8"))
     record.pop("out", None)  # where it ran on the machine that trained it
+    try:
+        learn_digest = json.loads(ident.read_text(encoding="utf-8"))["code_digest"]
+    except (ValueError, KeyError) as err:
+        raise ValueError(f"{ident} holds no run identity with a code digest: {err}") from err
     dest = PRETRAINED_DIR / name
     dest.mkdir(parents=True, exist_ok=True)
     tmp = dest / (POLICY_FILE + ".tmp")
@@ -162,6 +173,7 @@ def ship_policy(run_dir: str | os.PathLike[str], name: str, chosen_by: str = CHO
     os.replace(tmp, dest / POLICY_FILE)
     record.update(
         name=name,
+        learn_digest=learn_digest,
         chosen_by=chosen_by,
         final_reward=final_reward(run_dir),
         episodes=episodes_trained(run_dir),

@@ -16,7 +16,7 @@ from invland_lib.learn import pretrained
 from invland_lib.learn.policies import SACPolicy, make_policy, policy_sha256
 from invland_lib.learn.pretrained import PRETRAINED_NAMES, StalePretrainedWarning, pretrained_path, pretrained_record
 from invland_lib.pipeline.notebook_params import check_params, policy_file
-from invland_lib.provenance import sha256_file
+from invland_lib.provenance import code_digest, sha256_file
 
 
 @pytest.fixture
@@ -68,13 +68,45 @@ def test_corrupt_zip_is_an_error_not_a_policy(shipped_copy):
 def test_other_code_digest_warns_once(shipped_copy):
     rec_path = shipped_copy / "paper" / "provenance.json"
     rec = json.loads(rec_path.read_text())
-    rec["code_digest"] = "0000000000000000"
+    rec["learn_digest"] = "0000000000000000"
     rec_path.write_text(json.dumps(rec))
     with pytest.warns(StalePretrainedWarning, match="0000000000000000"):
         make_policy("pretrained")
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         make_policy("pretrained")  # once per process
+
+
+@pytest.mark.parametrize("name", PRETRAINED_NAMES)
+def test_shipped_policies_were_trained_by_the_current_learn_layer(name):
+    """Each record's learn digest is the one the current code keys training on: loading warns not."""
+    assert pretrained_record(f"pretrained:{name}")["learn_digest"] == code_digest("learn")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", StalePretrainedWarning)
+        pretrained_path(f"pretrained:{name}")
+
+
+def test_ship_policy_records_the_runs_learn_digest_and_ships_fresh(shipped_copy, tmp_path):
+    """ship_policy copies a run's zip with its identity's learn digest; the shipped copy loads
+    without a stale warning, and the folder's change leaves the learn digest as it was."""
+    run = tmp_path / "run"
+    run.mkdir()
+    shutil.copyfile(shipped_copy / "paper" / "policy.zip", run / "policy.zip")
+    (run / "provenance.json").write_text(json.dumps({"kind": "training_run", "code_digest": "whole-package", "out": "/x"}))
+    (run / "config.json").write_text(json.dumps({"config": {}, "seed": 3, "code_digest": code_digest("learn")}))
+    pd.DataFrame({"episode": range(600), "reward": [0.5] * 100 + [0.9] * 500}).to_parquet(run / "episodes.parquet")
+    before = code_digest("learn")
+    pretrained.ship_policy(run, "no_dr", chosen_by="test")
+    record = json.loads((shipped_copy / "no_dr" / "provenance.json").read_text())
+    assert record["learn_digest"] == before and record["code_digest"] == "whole-package"
+    assert record["final_reward"] == pytest.approx(0.9) and record["episodes"] == 600 and "out" not in record
+    assert code_digest("learn") == before
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", StalePretrainedWarning)
+        pretrained_path("pretrained:no_dr")
+    (run / "config.json").write_text("{}")
+    with pytest.raises(ValueError, match="config.json holds no run identity"):
+        pretrained.ship_policy(run, "no_dr")
 
 
 def test_notebook_parameter_accepts_shipped_names():
