@@ -5,9 +5,10 @@ the parquet metadata, :func:`invland_lib.provenance.read_parquet_provenance`); t
 numbers come from :mod:`invland_lib.facts` (docs/reference.md §8):
 
 * ``summary_<profile>.parquet``: key/value rows that ``make reproduce`` writes at its end
-  (:func:`write_summary`) from the pipeline's large tables (training convergence, the learned and
-  the scripted landing-rate maps, the hardware twin, robustness, wall times) and from the two
-  committed reference training logs (``convergence_*_3000ep.parquet``);
+  (:func:`invland_lib.report.summary.write_summary`, the claims' own measures and a few more) from
+  the pipeline's large tables (training convergence, the learned and the scripted landing-rate maps,
+  the hardware twin, robustness, wall times) and from the two committed reference training logs
+  (``convergence_*_3000ep.parquet``);
 * ``claims_<profile>.parquet``: the paper's claims with verdicts (notebook 07_summary);
 * ``bench_pipeline.parquet``, ``bench_sim.parquet`` and ``bench_sac.parquet``: what ``make bench``
   measured; with the summaries' wall times they give the speed targets (:data:`SPEED_TARGETS`),
@@ -35,7 +36,8 @@ from typing import Any
 import pandas as pd
 
 from invland_lib.facts import CONVERGENCE_LEVEL, PAPER_FIG3, PUBLISHED, REGIONS
-from invland_lib.provenance import provenance, read_parquet_provenance, sha256_file, write_parquet_atomic
+from invland_lib.provenance import read_parquet_provenance
+from invland_lib.report.summary import REFERENCE_LOGS, SEED_TRENDS, ResultsError, write_summary
 
 REPO = Path(__file__).resolve().parents[2]  # the repository: README.md and data/ sit here
 DATA = REPO / "data"
@@ -43,208 +45,10 @@ README = REPO / "README.md"
 BEGIN = "<!-- results:begin"
 END = "<!-- results:end -->"
 BLOCK_RE = re.compile(r"<!-- results:begin profile=(?P<profile>\w+) -->\n(?P<body>.*?)<!-- results:end -->", re.S)
-REFERENCE_LOGS = {"fast_sac": "convergence_paper_3000ep.parquet", "sb3": "convergence_sb3_defaults_3000ep.parquet"}
 BENCH_TABLES = ("bench_pipeline.parquet", "bench_sim.parquet")
 QS_BEGIN, QS_END = "<!-- quickstart:begin -->", "<!-- quickstart:end -->"
 CL_BEGIN, CL_END = "<!-- claims:begin -->", "<!-- claims:end -->"
 NUMBER_RE = re.compile(r"(?<![\w.])[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
-
-
-class ResultsError(ValueError):
-    """A table the block needs is missing or unreadable; the message names it."""
-
-
-# ------------------------------------------------------------------------------ summary tables
-def summary_inputs(data: Path, profile: str) -> list[Path]:
-    """The tables :func:`write_summary` reads for ``profile`` (present or not)."""
-    p = profile
-    names = [
-        f"reward_convergence_{p}.parquet",
-        f"landing_rates_{p}.parquet",
-        f"landing_trials_{p}.parquet",
-        f"landing_rates_scripted_{p}.parquet",
-        f"landing_rates_authors_gazebo_{p}.parquet",
-        f"seed_trends_{p}.parquet",
-        f"twin_comparison_{p}.parquet",
-        f"twin_trials_{p}.csv",
-        f"twin_latency_{p}.parquet",
-        f"robustness_effects_{p}.parquet",
-        f"reproduce_timings_{p}.json",
-        *REFERENCE_LOGS.values(),
-    ]
-    return [Path(data) / n for n in names]
-
-
-def _need(path: Path) -> pd.DataFrame:
-    if not path.is_file():
-        raise ResultsError(f"{path} is missing: run `make reproduce` (it writes it)")
-    return pd.read_parquet(path)
-
-
-def cells_at_least_as_good(learned: pd.DataFrame, scripted: pd.DataFrame) -> float:
-    """Share of the (V, phi) cells where the learned four-leg rate >= the scripted one.
-
-    Both tables must cover the same cells (the same sweep grid); otherwise an error names them.
-    """
-    keys = ["v_mps", "phi_deg"]
-    merged = learned[keys + ["four_leg_rate"]].merge(scripted[keys + ["four_leg_rate"]], on=keys, how="outer")
-    if merged.isna().any().any() or len(merged) != len(learned):
-        raise ResultsError("the learned and scripted landing-rate tables cover different (V, phi) cells")
-    return float((merged["four_leg_rate_x"] >= merged["four_leg_rate_y"] - 1e-12).mean())
-
-
-def build_summary(data: Path, profile: str) -> dict[str, float]:
-    """The summary figures of one profile's run, from its tables in ``data`` (key -> value)."""
-    from invland_lib.eval.sweep import all_or_nothing_share, summarize_rates
-    from invland_lib.learn.training import episodes_to_reach
-    from invland_lib.report.summary import sweep_measures
-
-    data = Path(data)
-    out: dict[str, float] = {}
-    conv = _need(data / f"reward_convergence_{profile}.parquet")
-    seeds = conv[~conv["run"].isin(["mean", "paper"])]
-    out["conv.n_seeds"] = len(seeds)
-    out["conv.n_episodes"] = int(seeds["n_episodes"].min())
-    out["conv.window"] = int(seeds["window"].iloc[0])
-    for r in seeds.itertuples():
-        k = f"conv.seed{int(r.seed)}"
-        out[f"{k}.episodes_to_0p8"] = math.nan if pd.isna(r.episodes_to_0p8) else float(r.episodes_to_0p8)
-        out[f"{k}.reward_at_3000"] = float(r.reward_at_3000)
-        out[f"{k}.final_reward"] = float(r.final_reward)
-        out[f"{k}.final_tau_trg_s"] = float(r.final_tau_trg_s)
-        out[f"{k}.final_my_nmm"] = float(r.final_my_nmm)
-
-    rates = _need(data / f"landing_rates_{profile}.parquet")
-    trials = _need(data / f"landing_trials_{profile}.parquet")
-    scripted = _need(data / f"landing_rates_scripted_{profile}.parquet")
-    # The map's figures are the claims' measures of the same sweep (one computation for both).
-    m = sweep_measures(rates, trials)
-    out["map.n_v"] = rates["v_mps"].nunique()
-    out["map.n_phi"] = rates["phi_deg"].nunique()
-    out["map.trials_per_cell"] = int(rates["n"].min())
-    out["map.mean"] = m["rate_mean"]
-    out["map.median"] = m["rate_median"]
-    out["map.fast_mean"] = m.get("fast_mean", math.nan)
-    out["map.slow_steep_mean"] = m.get("slow_steep_mean", math.nan)
-    out["map.weakest_phi_deg"] = summarize_rates(rates)["weakest_phi_deg"]
-    authors_path = data / f"landing_rates_authors_gazebo_{profile}.parquet"
-    if authors_path.is_file():  # the same figures under the authors_gazebo preset, with its own policy
-        authors = pd.read_parquet(authors_path)
-        a = summarize_rates(authors)
-        out["authors.trials_per_cell"] = int(authors["n"].min())
-        out["authors.mean"] = a["mean_four_leg_rate"]
-        out["authors.median"] = a["median_four_leg_rate"]
-        out["authors.fast_mean"] = a["fast_mean"]
-        out["authors.slow_steep_mean"] = a["slow_steep_mean"]
-        out["authors.weakest_phi_deg"] = a["weakest_phi_deg"]
-        out["authors.all_or_nothing_share"] = all_or_nothing_share(authors)
-    out["map.all_or_nothing_share"] = all_or_nothing_share(rates)
-    seeds_path = data / f"seed_trends_{profile}.parquet"
-    if seeds_path.is_file():  # every trained seed swept under its own preset (the workflow, workflow/)
-        seeds = pd.read_parquet(seeds_path)
-        for preset, grp in seeds.groupby("preset", sort=False):
-            out[f"seeds.{preset}.n"] = len(grp)
-            for trend in SEED_TRENDS:
-                out[f"seeds.{preset}.{trend}.min"] = float(grp[trend].min())
-                out[f"seeds.{preset}.{trend}.max"] = float(grp[trend].max())
-    out["map.two_leg_share_of_failures"] = m.get("two_leg_share_of_failures", math.nan)
-    out["map.domain_randomization"] = float(
-        bool(
-            (read_parquet_provenance(data / f"landing_rates_{profile}.parquet") or {})
-            .get("config", {})
-            .get("domain_randomization", True)
-        )
-    )
-    out["scripted.mean"] = float(scripted["four_leg_rate"].mean())
-    out["scripted.share_cells_learned_at_least_as_good"] = cells_at_least_as_good(rates, scripted)
-    described = (read_parquet_provenance(data / f"landing_rates_scripted_{profile}.parquet") or {}).get(
-        "policy_describe", {}
-    )
-    out["scripted.tau_trigger_s"] = float(described.get("tau_trigger_s", math.nan))
-    out["scripted.my_nmm"] = float(described.get("my_nmm", math.nan))
-
-    twin_path, twin_csv = data / f"twin_comparison_{profile}.parquet", data / f"twin_trials_{profile}.csv"
-    if twin_path.is_file() and twin_csv.is_file():
-        from invland_lib.hardware.trials import load_trials
-
-        twin = pd.read_parquet(twin_path)
-        logs = load_trials(twin_csv)
-        fail = logs[logs["outcome"] != "four_leg"]
-        out["twin.n_trials"] = len(logs)
-        out["twin.n_conditions"] = len(twin)
-        out["twin.four_leg_rate"] = float(logs["outcome"].eq("four_leg").mean())
-        out["twin.sim_four_leg_rate"] = float(twin["sim_four_leg_rate"].mean())
-        out["twin.correlation"] = float(twin["twin_four_leg_rate"].corr(twin["sim_four_leg_rate"]))
-        out["twin.body_contact_share_of_failures"] = float(fail["body_contact"].mean()) if len(fail) else math.nan
-    # The twin's latency sweep (notebook 04, invland_lib.experiments.twin.latency_table), one entry per latency.
-    sweep_path = data / f"twin_latency_{profile}.parquet"
-    if sweep_path.is_file():
-        sweep = pd.read_parquet(sweep_path).sort_values("latency_ms").reset_index(drop=True)
-        out["twin.sweep.n"] = float(len(sweep))
-        for i, r in sweep.iterrows():
-            for key in ("latency_ms", "four_leg_rate", "body_contact_share_of_failures"):
-                out[f"twin.sweep.{i}.{key}"] = float(r[key])
-
-    # The robustness study's pooled DR-minus-no-DR effects (notebook 08, robustness.dr_effects).
-    robust_path = data / f"robustness_effects_{profile}.parquet"
-    if robust_path.is_file():
-        from invland_lib.experiments.robustness import EFFECT_NUMBERS
-
-        effects = pd.read_parquet(robust_path)
-        for r in effects[effects["parameter"] == "pooled"].itertuples():
-            for key in EFFECT_NUMBERS:
-                out[f"robust.{r.study}.{key}"] = float(getattr(r, key))
-
-    timings_path = data / f"reproduce_timings_{profile}.json"
-    if timings_path.is_file():
-        stored = json.loads(timings_path.read_text())
-        timings = stored.get("timings", stored)
-        for key in ("total_s", "train_s", "notebooks_s", "steps", "steps_run", "train_steps_run"):
-            if key in timings:
-                out[f"time.{key}"] = float(timings[key])
-
-    for algo, name in REFERENCE_LOGS.items():
-        path = data / name
-        if path.is_file():
-            log = pd.read_parquet(path, columns=["seed", "episode", "reward"])
-            for seed, grp in log.sort_values(["seed", "episode"]).groupby("seed"):
-                reach = episodes_to_reach(grp["reward"].to_numpy(), level=CONVERGENCE_LEVEL)
-                out[f"ref.{algo}.seed{int(seed)}.episodes_to_0p8"] = math.nan if reach is None else float(reach)
-    return {k: float(v) for k, v in out.items()}
-
-
-def summary_key(data: Path, profile: str) -> dict[str, Any]:
-    """What the summary depends on: the hashes of its input tables and of this script."""
-    return {
-        "inputs": {_rel(p): sha256_file(p) if p.is_file() else None for p in summary_inputs(data, profile)},
-        "script_sha256": sha256_file(Path(__file__)),
-    }
-
-
-def write_summary(data: Path, profile: str) -> Path:
-    """Write ``data/summary_<profile>.parquet`` (columns key, value); its provenance config is
-    :func:`summary_key` (the hashes of the tables it came from and of this script)."""
-    data = Path(data)
-    values = build_summary(data, profile)
-    conv_prov = read_parquet_provenance(data / f"reward_convergence_{profile}.parquet") or {}
-    rates_prov = read_parquet_provenance(data / f"landing_rates_{profile}.parquet") or {}
-    prov = provenance(
-        summary_key(data, profile),
-        conv_prov.get("seeds"),
-        kind="summary",
-        profile=profile,
-        training_config=conv_prov.get("config", {}).get("training_config"),
-        sweep_config=rates_prov.get("config"),
-    )
-    frame = pd.DataFrame({"key": list(values), "value": list(values.values())})
-    return write_parquet_atomic(frame, data / f"summary_{profile}.parquet", prov)
-
-
-def _rel(path: Path) -> str:
-    try:
-        return str(Path(path).resolve().relative_to(REPO))
-    except ValueError:
-        return Path(path).name
 
 
 class Figures(dict):
@@ -323,15 +127,6 @@ def _learning(s: Mapping[str, float], prov: Mapping[str, Any]) -> str:
         fig3=PAPER_FIG3,
         published=PUBLISHED,
     )
-
-
-# The trends of data/seed_trends_<profile>.parquet the README gives a range for, with their words.
-SEED_TRENDS = {
-    "mean_four_leg_rate": "mean",
-    "median_four_leg_rate": "median",
-    "slow_steep_mean": "slow and steep",
-    "all_or_nothing_share": "cells exactly 0 or 1",
-}
 
 
 def _landing(s: Mapping[str, float]) -> str:

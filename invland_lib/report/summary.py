@@ -7,11 +7,14 @@
   judges, from the tables the notebooks write into ``data/`` for one profile;
   :func:`sweep_measures` is its part that one landing sweep gives (from its per-cell rates alone
   when its trials are not at hand), and :func:`seed_cells` the committable table of every trained
-  seed's cells that the claims over seeds read.
+  seed's cells that the claims over seeds read;
+* :func:`write_summary`: ``data/summary_<profile>.parquet``, the key/value figures that README's
+  results block shows (:func:`summary_values`), built on :func:`measure_from_data`'s values.
 """
 
 from __future__ import annotations
 
+import json
 import math
 import os
 from collections.abc import Iterable, Sequence
@@ -22,7 +25,7 @@ import numpy as np
 import pandas as pd
 
 from invland_lib.eval.stats import choose_window, is_finite_number, spearman, trailing_mean_rewards
-from invland_lib.eval.sweep import summarize_rates
+from invland_lib.eval.sweep import all_or_nothing_share, summarize_rates
 from invland_lib.experiments.efficiency import (
     BESIDE_METHOD,
     CHOICE_GRIDS,
@@ -35,6 +38,7 @@ from invland_lib.experiments.efficiency import (
 from invland_lib.experiments.policy_region import trigger_boundary_tau
 from invland_lib.facts import CONVERGENCE_LEVEL, PAPER_FIG3, PUBLISHED, REGIONS
 from invland_lib.learn.training import episodes_to_reach
+from invland_lib.provenance import provenance, read_parquet_provenance, sha256_file, write_parquet_atomic
 
 #: The episodes at which the paper's Fig. 3 mean curve is read (docs/reference.md §8.1).
 CHECKPOINT_EPISODES = tuple(sorted(PAPER_FIG3))
@@ -158,16 +162,21 @@ def cell_trigger_measures(rates: pd.DataFrame) -> dict[str, float]:
 
 def sweep_measures(rates: pd.DataFrame | None, trials: pd.DataFrame | None = None) -> dict[str, Any]:
     """The ``measured`` keys of one policy's landing sweep: from its per-cell ``rates`` the grid's
-    mean and median, the region means, the weakest column, how often phi = 30 is a row's lowest
-    cell and the figures of the paper's two conclusions (:func:`conclusion_measures`); from its
-    ``trials`` the mean tau and My at the trigger and the two-leg share of the failures (from the
-    rates, :func:`cell_trigger_measures`, when ``trials`` is None). Either table may be None (its
-    keys are left out)."""
+    size, mean and median, the share of its cells that are exactly 0 or 1, the region means, the
+    weakest column, how often phi = 30 is a row's lowest cell and the figures of the paper's two
+    conclusions (:func:`conclusion_measures`); from its ``trials`` the mean tau and My at the
+    trigger and the two-leg share of the failures (from the rates,
+    :func:`cell_trigger_measures`, when ``trials`` is None). Either table may be None (its keys
+    are left out)."""
     m: dict[str, Any] = {}
     if rates is not None:
         s = summarize_rates(rates)
         m["rate_mean"] = s["mean_four_leg_rate"]
         m["rate_median"] = s["median_four_leg_rate"]
+        m["weakest_phi_deg"] = s["weakest_phi_deg"]
+        m["all_or_nothing_share"] = all_or_nothing_share(rates)
+        m["n_v"], m["n_phi"] = int(rates["v_mps"].nunique()), int(rates["phi_deg"].nunique())
+        m["trials_per_cell"] = int(rates["n"].min())
         for key in ("slow_steep_mean", "fast_mean"):
             if is_finite_number(s[key]):
                 m[key] = s[key]
@@ -278,6 +287,32 @@ def _ratio_measures(e: pd.DataFrame, method: str, where: Path) -> dict[str, Any]
     return out
 
 
+#: The per-seed figures of a reward-convergence table that the claims and the README read.
+SEED_CONVERGENCE_FIELDS = (
+    "n_episodes",
+    "window",
+    "episodes_to_0p8",
+    "reward_at_3000",
+    "final_reward",
+    "final_tau_trg_s",
+    "final_my_nmm",
+)
+
+
+def seed_convergence(table: pd.DataFrame) -> list[dict[str, Any]]:
+    """One dict per training seed of a :func:`reward_convergence_table` (its ``seed`` and
+    :data:`SEED_CONVERGENCE_FIELDS`; a figure the run did not reach, such as episodes to 0.8, is None)."""
+    rows = []
+    for r in table[~table["run"].isin(["mean", "paper"])].to_dict("records"):
+        row: dict[str, Any] = {"seed": int(r["seed"])}
+        for key in SEED_CONVERGENCE_FIELDS:
+            x = r.get(key)
+            integer = key in ("n_episodes", "window", "episodes_to_0p8")
+            row[key] = None if not is_finite_number(x) else (int(x) if integer else float(x))
+        rows.append(row)
+    return rows
+
+
 def measure_from_data(data_dir: str | os.PathLike[str], profile: str) -> dict[str, Any]:
     """The ``measured`` dict for :func:`invland_lib.report.claims.claims`, from ``data_dir/*_<profile>.parquet``.
 
@@ -296,16 +331,17 @@ def measure_from_data(data_dir: str | os.PathLike[str], profile: str) -> dict[st
 
     if path("reward_convergence").exists():
         t = pd.read_parquet(path("reward_convergence"))
-        seeds = t[~t["run"].isin(["mean", "paper"])]
         mean = t[t["run"] == "mean"]
-        m["episodes_to_0p8"] = [None if pd.isna(e) else int(e) for e in seeds["episodes_to_0p8"]]
-        m["run_lengths"] = [int(n) for n in seeds["n_episodes"]]
-        m["final_rewards"] = [float(x) for x in seeds["final_reward"]]
+        rows = seed_convergence(t)
+        m["seed_convergence"] = rows
+        m["episodes_to_0p8"] = [r["episodes_to_0p8"] for r in rows]
+        m["run_lengths"] = [r["n_episodes"] for r in rows]
+        m["final_rewards"] = [r["final_reward"] for r in rows]
         m["final_reward"] = float(np.mean(m["final_rewards"]))
         if len(mean) and is_finite_number(mean["reward_at_3000"].iloc[0]):
             m["reward_at_3000"] = float(mean["reward_at_3000"].iloc[0])
-        taus = [float(x) for x in seeds["final_tau_trg_s"] if is_finite_number(x)]
-        mys = [float(x) for x in seeds["final_my_nmm"] if is_finite_number(x)]
+        taus = [r["final_tau_trg_s"] for r in rows if r["final_tau_trg_s"] is not None]
+        mys = [r["final_my_nmm"] for r in rows if r["final_my_nmm"] is not None]
         if taus:
             m["tau_trg_per_seed"] = taus
         if mys:
@@ -354,3 +390,214 @@ def measure_from_data(data_dir: str | os.PathLike[str], profile: str) -> dict[st
                 for r in choices.itertuples()
             ]
     return m
+
+
+# ------------------------------------------------------------------------------ the summary table
+# ``data/summary_<profile>.parquet``: one key/value row per figure that README's "What was
+# measured" block shows (invland_lib.report.readme renders it). The figures the claims judge come
+# from :func:`measure_from_data` itself, so the README and the claims read one computation; the
+# rest (the scripted baseline, every seed's range, the twin, robustness, wall times) are added here.
+
+REPO = Path(__file__).resolve().parents[2]  # the repository: data/ sits here
+#: The committed 3000-episode reference logs (FastSAC and SB3 on the paper's settings).
+REFERENCE_LOGS = {"fast_sac": "convergence_paper_3000ep.parquet", "sb3": "convergence_sb3_defaults_3000ep.parquet"}
+#: The trends of data/seed_trends_<profile>.parquet the README gives a range for, with their words.
+SEED_TRENDS = {
+    "mean_four_leg_rate": "mean",
+    "median_four_leg_rate": "median",
+    "slow_steep_mean": "slow and steep",
+    "all_or_nothing_share": "cells exactly 0 or 1",
+}
+#: The map figures of :func:`sweep_measures` that the summary keeps, by their summary name.
+MAP_FIGURES = {
+    "n_v": "n_v",
+    "n_phi": "n_phi",
+    "trials_per_cell": "trials_per_cell",
+    "mean": "rate_mean",
+    "median": "rate_median",
+    "fast_mean": "fast_mean",
+    "slow_steep_mean": "slow_steep_mean",
+    "weakest_phi_deg": "weakest_phi_deg",
+    "all_or_nothing_share": "all_or_nothing_share",
+}
+
+
+class ResultsError(ValueError):
+    """A table the summary or the README block needs is missing or unreadable; the message names it."""
+
+
+def summary_inputs(data: Path, profile: str) -> list[Path]:
+    """The tables :func:`write_summary` reads for ``profile`` (present or not)."""
+    p = profile
+    names = [
+        f"reward_convergence_{p}.parquet",
+        f"landing_rates_{p}.parquet",
+        f"landing_trials_{p}.parquet",
+        f"landing_rates_scripted_{p}.parquet",
+        f"landing_rates_authors_gazebo_{p}.parquet",
+        f"seed_trends_{p}.parquet",
+        f"twin_comparison_{p}.parquet",
+        f"twin_trials_{p}.csv",
+        f"twin_latency_{p}.parquet",
+        f"robustness_effects_{p}.parquet",
+        f"reproduce_timings_{p}.json",
+        *REFERENCE_LOGS.values(),
+    ]
+    return [Path(data) / n for n in names]
+
+
+def _need(path: Path) -> pd.DataFrame:
+    if not path.is_file():
+        raise ResultsError(f"{path} is missing: run `make reproduce` (it writes it)")
+    return pd.read_parquet(path)
+
+
+def cells_at_least_as_good(learned: pd.DataFrame, scripted: pd.DataFrame) -> float:
+    """Share of the (V, phi) cells where the learned four-leg rate >= the scripted one.
+
+    Both tables must cover the same cells (the same sweep grid); otherwise an error names them.
+    """
+    keys = ["v_mps", "phi_deg"]
+    merged = learned[keys + ["four_leg_rate"]].merge(scripted[keys + ["four_leg_rate"]], on=keys, how="outer")
+    if merged.isna().any().any() or len(merged) != len(learned):
+        raise ResultsError("the learned and scripted landing-rate tables cover different (V, phi) cells")
+    return float((merged["four_leg_rate_x"] >= merged["four_leg_rate_y"] - 1e-12).mean())
+
+
+def _number(x: Any) -> float:
+    return float(x) if is_finite_number(x) else math.nan
+
+
+def summary_values(data: str | os.PathLike[str], profile: str) -> dict[str, float]:
+    """The summary's figures of one profile's run (key -> value), from its tables in ``data``.
+
+    ``conv.*`` and ``map.*`` are :func:`measure_from_data`'s own values (the training seeds'
+    convergence, the chosen policy's map), ``authors.*`` :func:`sweep_measures` of the
+    authors_gazebo map; the scripted baseline, the seeds' ranges, the twin, the robustness
+    effects, the wall times and the reference logs are read here. A table the block cannot do
+    without (convergence, the learned map and its trials, the scripted map) missing is a
+    :class:`ResultsError`.
+    """
+    from invland_lib.experiments.robustness import EFFECT_NUMBERS
+
+    data = Path(data)
+    for name in ("reward_convergence", "landing_rates", "landing_trials", "landing_rates_scripted"):
+        _need(data / f"{name}_{profile}.parquet")
+    m = measure_from_data(data, profile)
+    out: dict[str, float] = {}
+    rows = m["seed_convergence"]
+    out["conv.n_seeds"] = len(rows)
+    out["conv.n_episodes"] = min(r["n_episodes"] for r in rows)
+    out["conv.window"] = rows[0]["window"]
+    for r in rows:
+        for key in ("episodes_to_0p8", "reward_at_3000", "final_reward", "final_tau_trg_s", "final_my_nmm"):
+            out[f"conv.seed{r['seed']}.{key}"] = _number(r[key])
+
+    rates = pd.read_parquet(data / f"landing_rates_{profile}.parquet")
+    for name, key in MAP_FIGURES.items():
+        out[f"map.{name}"] = _number(m.get(key))
+    authors_path = data / f"landing_rates_authors_gazebo_{profile}.parquet"
+    if authors_path.is_file():  # the same figures under the authors_gazebo preset, with its own policy
+        a = sweep_measures(pd.read_parquet(authors_path))
+        for name, key in MAP_FIGURES.items():
+            if name not in ("n_v", "n_phi"):
+                out[f"authors.{name}"] = _number(a.get(key))
+    seeds_path = data / f"seed_trends_{profile}.parquet"
+    if seeds_path.is_file():  # every trained seed swept under its own preset (the workflow, workflow/)
+        for preset, grp in pd.read_parquet(seeds_path).groupby("preset", sort=False):
+            out[f"seeds.{preset}.n"] = len(grp)
+            for trend in SEED_TRENDS:
+                out[f"seeds.{preset}.{trend}.min"] = float(grp[trend].min())
+                out[f"seeds.{preset}.{trend}.max"] = float(grp[trend].max())
+    out["map.two_leg_share_of_failures"] = _number(m.get("two_leg_share_of_failures"))
+    sweep_config = (read_parquet_provenance(data / f"landing_rates_{profile}.parquet") or {}).get("config", {})
+    out["map.domain_randomization"] = float(bool(sweep_config.get("domain_randomization", True)))
+
+    scripted_path = data / f"landing_rates_scripted_{profile}.parquet"
+    scripted = pd.read_parquet(scripted_path)
+    out["scripted.mean"] = float(scripted["four_leg_rate"].mean())
+    out["scripted.share_cells_learned_at_least_as_good"] = cells_at_least_as_good(rates, scripted)
+    described = (read_parquet_provenance(scripted_path) or {}).get("policy_describe", {})
+    out["scripted.tau_trigger_s"] = float(described.get("tau_trigger_s", math.nan))
+    out["scripted.my_nmm"] = float(described.get("my_nmm", math.nan))
+
+    twin_path, twin_csv = data / f"twin_comparison_{profile}.parquet", data / f"twin_trials_{profile}.csv"
+    if twin_path.is_file() and twin_csv.is_file():
+        from invland_lib.hardware.trials import load_trials
+
+        twin = pd.read_parquet(twin_path)
+        logs = load_trials(twin_csv)
+        fail = logs[logs["outcome"] != "four_leg"]
+        out["twin.n_trials"] = len(logs)
+        out["twin.n_conditions"] = len(twin)
+        out["twin.four_leg_rate"] = float(logs["outcome"].eq("four_leg").mean())
+        out["twin.sim_four_leg_rate"] = float(twin["sim_four_leg_rate"].mean())
+        out["twin.correlation"] = float(twin["twin_four_leg_rate"].corr(twin["sim_four_leg_rate"]))
+        out["twin.body_contact_share_of_failures"] = float(fail["body_contact"].mean()) if len(fail) else math.nan
+    # The twin's latency sweep (invland_lib.experiments.twin.latency_table), one entry per latency.
+    latency_path = data / f"twin_latency_{profile}.parquet"
+    if latency_path.is_file():
+        latency = pd.read_parquet(latency_path).sort_values("latency_ms").reset_index(drop=True)
+        out["twin.sweep.n"] = float(len(latency))
+        for i, r in latency.iterrows():
+            for key in ("latency_ms", "four_leg_rate", "body_contact_share_of_failures"):
+                out[f"twin.sweep.{i}.{key}"] = float(r[key])
+
+    # The robustness study's pooled DR-minus-no-DR effects (robustness.dr_effects).
+    robust_path = data / f"robustness_effects_{profile}.parquet"
+    if robust_path.is_file():
+        effects = pd.read_parquet(robust_path)
+        for r in effects[effects["parameter"] == "pooled"].itertuples():
+            for key in EFFECT_NUMBERS:
+                out[f"robust.{r.study}.{key}"] = float(getattr(r, key))
+
+    timings_path = data / f"reproduce_timings_{profile}.json"
+    if timings_path.is_file():
+        stored = json.loads(timings_path.read_text())
+        timings = stored.get("timings", stored)
+        for key in ("total_s", "train_s", "notebooks_s", "steps", "steps_run", "train_steps_run"):
+            if key in timings:
+                out[f"time.{key}"] = float(timings[key])
+
+    for algo, name in REFERENCE_LOGS.items():
+        path = data / name
+        if path.is_file():
+            log = pd.read_parquet(path, columns=["seed", "episode", "reward"])
+            for seed, grp in log.sort_values(["seed", "episode"]).groupby("seed"):
+                reach = episodes_to_reach(grp["reward"].to_numpy(), level=CONVERGENCE_LEVEL)
+                out[f"ref.{algo}.seed{int(seed)}.episodes_to_0p8"] = math.nan if reach is None else float(reach)
+    return {k: float(v) for k, v in out.items()}
+
+
+def _rel(path: Path) -> str:
+    try:
+        return str(Path(path).resolve().relative_to(REPO))
+    except ValueError:
+        return Path(path).name
+
+
+def summary_key(data: Path, profile: str) -> dict[str, Any]:
+    """What the summary depends on: the hashes of its input tables and of this module."""
+    return {
+        "inputs": {_rel(p): sha256_file(p) if p.is_file() else None for p in summary_inputs(data, profile)},
+        "script_sha256": sha256_file(Path(__file__)),
+    }
+
+
+def write_summary(data: str | os.PathLike[str], profile: str) -> Path:
+    """Write ``data/summary_<profile>.parquet`` (columns key, value, :func:`summary_values`); its
+    provenance config is :func:`summary_key` (the hashes of the tables it came from and of this module)."""
+    data = Path(data)
+    values = summary_values(data, profile)
+    conv_prov = read_parquet_provenance(data / f"reward_convergence_{profile}.parquet") or {}
+    rates_prov = read_parquet_provenance(data / f"landing_rates_{profile}.parquet") or {}
+    prov = provenance(
+        summary_key(data, profile),
+        conv_prov.get("seeds"),
+        kind="summary",
+        profile=profile,
+        training_config=conv_prov.get("config", {}).get("training_config"),
+        sweep_config=rates_prov.get("config"),
+    )
+    frame = pd.DataFrame({"key": list(values), "value": list(values.values())})
+    return write_parquet_atomic(frame, data / f"summary_{profile}.parquet", prov)

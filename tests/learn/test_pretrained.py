@@ -92,7 +92,8 @@ def test_ship_policy_records_the_runs_learn_digest_and_ships_fresh(shipped_copy,
     run = tmp_path / "run"
     run.mkdir()
     shutil.copyfile(shipped_copy / "paper" / "policy.zip", run / "policy.zip")
-    (run / "provenance.json").write_text(json.dumps({"kind": "training_run", "code_digest": "whole-package", "out": "/x"}))
+    record = {"kind": "training_run", "code_digest": "whole-package", "out": "/x"}
+    (run / "provenance.json").write_text(json.dumps(record))
     (run / "config.json").write_text(json.dumps({"config": {}, "seed": 3, "code_digest": code_digest("learn")}))
     pd.DataFrame({"episode": range(600), "reward": [0.5] * 100 + [0.9] * 500}).to_parquet(run / "episodes.parquet")
     before = code_digest("learn")

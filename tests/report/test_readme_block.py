@@ -211,7 +211,7 @@ def test_learned_and_scripted_maps_must_cover_the_same_cells(results):
     a = pd.DataFrame({"v_mps": [1.5, 2.0], "phi_deg": [30.0, 30.0], "four_leg_rate": [1.0, 0.0]})
     b = pd.DataFrame({"v_mps": [1.5, 2.5], "phi_deg": [30.0, 30.0], "four_leg_rate": [0.0, 0.0]})
     with pytest.raises(results.ResultsError, match="different"):
-        results.cells_at_least_as_good(a, b)
+        tables.cells_at_least_as_good(a, b)
 
 
 def test_the_robustness_line_comes_from_the_effects_table(results, data):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -165,3 +166,19 @@ def test_measure_from_data_reads_the_rollout_ratio(tmp_path):
     write_parquet_atomic(never, tmp_path / "efficiency_t.parquet", {"config": {}})
     m = measure_from_data(tmp_path, "t")
     assert "pgpe_rollout_ratio" not in m and m["pgpe_rollout_ratio_min"] == pytest.approx(2000 / (21 * 17 * 3 * 90))
+
+
+def test_the_readme_summary_is_built_on_the_claims_measures():
+    """One computation: the summary's convergence and map figures are measure_from_data's values of
+    the same committed tables, and its table matches the committed summary figure for figure."""
+    from invland_lib.report.summary import summary_values
+
+    data = Path(__file__).resolve().parents[2] / "data"
+    m, s = measure_from_data(data, "quick"), summary_values(data, "quick")
+    assert s["map.mean"] == m["rate_mean"] and s["map.median"] == m["rate_median"]
+    assert s["map.slow_steep_mean"] == m["slow_steep_mean"] and s["map.fast_mean"] == m["fast_mean"]
+    assert [s[f"conv.seed{r['seed']}.final_reward"] for r in m["seed_convergence"]] == m["final_rewards"]
+    assert s["conv.n_seeds"] == len(m["final_rewards"]) >= 2
+    committed = pd.read_parquet(data / "summary_quick.parquet").set_index("key")["value"].to_dict()
+    assert committed.keys() == s.keys()
+    assert all(committed[k] == s[k] or (math.isnan(committed[k]) and math.isnan(s[k])) for k in s)

@@ -45,10 +45,10 @@ rule timings:
         "{STEP} timings --profile {P} --bench-dir {BENCH} --out {output}"
 
 
-# invland_lib/report/readme.py's summary_inputs are its inputs (summary_key in the table's provenance).
+# invland_lib/report/summary.py's summary_inputs are its inputs (summary_key in the table's provenance).
 rule summary:
     input:
-        "invland_lib/report/readme.py",
+        "invland_lib/report/summary.py",
         tables("reward_convergence.parquet"),
         tables("landing_rates.parquet"),
         tables("landing_trials.parquet"),
