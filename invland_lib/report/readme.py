@@ -37,7 +37,7 @@ import pandas as pd
 
 from invland_lib.facts import CONVERGENCE_LEVEL, PAPER_FIG3, PUBLISHED, REGIONS
 from invland_lib.provenance import read_parquet_provenance
-from invland_lib.report.summary import REFERENCE_LOGS, SEED_TRENDS, ResultsError, write_summary
+from invland_lib.report.summary import REFERENCE_LOGS, ResultsError, write_summary
 
 REPO = Path(__file__).resolve().parents[2]  # the repository: README.md and data/ sit here
 DATA = REPO / "data"
@@ -107,44 +107,74 @@ def _sentence(topic: str, **values: Any) -> str:
     return sentence(topic, **values)
 
 
-def _learning(s: Mapping[str, float], prov: Mapping[str, Any]) -> str:
-    win = int(s["conv.window"])
+#: The landing-rate map's rows of the figures table: the summary key (``map.<key>``,
+#: ``authors.<key>``), the seed-trend key (``seeds.<preset>.<trend>``, None: not kept per seed),
+#: the words, how the value shows (report.sentences' ``shown`` filter) and the published value
+#: with where it comes from (docs/reference.md §8.3, §10.3).
+MAP_ROWS: tuple[dict[str, Any], ...] = (
+    {"key": "mean", "trend": "mean_four_leg_rate", "words": "four-leg rate, grid mean", "kind": "f",
+     "paper": PUBLISHED["rate_mean"], "source": "about; authors' data"},
+    {"key": "median", "trend": "median_four_leg_rate", "words": "four-leg rate, grid median", "kind": "f",
+     "paper": PUBLISHED["rate_median"], "source": "authors' data"},
+    {"key": "slow_steep_mean", "trend": "slow_steep_mean", "words": f"slow and steep ({REGIONS['slow_steep'].label})",
+     "kind": "f", "paper": PUBLISHED["slow_steep_band"], "source": "paper Fig. 4a"},
+    {"key": "fast_mean", "trend": None, "words": f"fast ({REGIONS['fast'].label})", "kind": "f",
+     "paper": PUBLISHED["fast_band"], "source": "paper Fig. 4a"},
+    {"key": "all_or_nothing_share", "trend": "all_or_nothing_share", "words": "cells exactly 0 or 1", "kind": "pct",
+     "paper": PUBLISHED["all_or_nothing_share"], "source": "authors' data"},
+    {"key": "weakest_phi_deg", "trend": None, "words": "weakest column, phi (deg)", "kind": "g",
+     "paper": PUBLISHED["weakest_phi_deg"], "source": "authors' data"},
+)  # fmt: skip
+
+
+def _map_rows(s: Mapping[str, float], prefix: str, preset: str) -> list[dict[str, Any]]:
+    """:data:`MAP_ROWS` with the chosen seed's value (``<prefix>.<key>``) and, where the summary
+    keeps it, the range over every seed trained under ``preset`` (``span``, else None)."""
+    rows = []
+    for r in MAP_ROWS:
+        here = s.get(f"{prefix}.{r['key']}")
+        if here is None:
+            continue
+        trend = f"seeds.{preset}.{r['trend']}" if r["trend"] else ""
+        span = (s[f"{trend}.min"], s[f"{trend}.max"]) if f"{trend}.min" in s else None
+        rows.append({**r, "here": here, "span": span})
+    return rows
+
+
+def _figures(s: Mapping[str, float], prov: Mapping[str, Any]) -> str:
+    """The learning and landing figures: one table, every seed's range first, the chosen seed second
+    (the seed the seed table marks chosen, ``seeds.paper.chosen_seed``)."""
+    from invland_lib.report.claims import CHOSEN_SEED_RULE
+
+    chosen_seed = int(s["seeds.paper.chosen_seed"]) if "seeds.paper.chosen_seed" in s else None
+    chosen: dict[str, Any] = {"seed": "?" if chosen_seed is None else chosen_seed}
+    for field in ("reward_at_3000", "episodes_to_0p8", "final_reward", "final_tau_trg_s", "final_my_nmm"):
+        chosen[field] = s.get(f"conv.seed{chosen_seed}.{field}", math.nan)
     at3000 = _per_seed(s, "conv.seed", "reward_at_3000")
-    reach = _per_seed(s, "conv.seed", "episodes_to_0p8")
+    fast = _per_seed(s, "ref.fast_sac.seed", "episodes_to_0p8")
+    sb3 = _per_seed(s, "ref.sb3.seed", "episodes_to_0p8")
     return _sentence(
-        "readme_learning",
+        "readme_figures",
         s=s,
+        main="paper",
         config=(prov.get("training_config") or {}).get("name", "?"),
-        first_episode=3001 - win,
+        chosen_rule=CHOSEN_SEED_RULE,
+        chosen=chosen,
+        first_episode=3001 - int(s["conv.window"]),
         at3000=at3000 if all(math.isfinite(x) for x in at3000) else None,
-        show_final=s["conv.n_episodes"] > 3000 or not all(math.isfinite(x) for x in at3000),
+        reach=_per_seed(s, "conv.seed", "episodes_to_0p8"),
         final=_per_seed(s, "conv.seed", "final_reward"),
-        reach=reach,
-        reached_by_1500=sum(1 for x in reach if math.isfinite(x) and x <= 1500),
         taus=_per_seed(s, "conv.seed", "final_tau_trg_s"),
         mys=_per_seed(s, "conv.seed", "final_my_nmm"),
+        map_rows=_map_rows(s, "map", "paper"),
+        authors_rows=[r for r in _map_rows(s, "authors", "authors_gazebo") if r["key"] != "fast_mean"],
+        authors_seed=int(s["seeds.authors_gazebo.chosen_seed"]) if "seeds.authors_gazebo.chosen_seed" in s else "?",
+        sb3=sb3,
+        fast=fast[: len(sb3)],
+        logs=REFERENCE_LOGS,
         level=CONVERGENCE_LEVEL,
         fig3=PAPER_FIG3,
         published=PUBLISHED,
-    )
-
-
-def _landing(s: Mapping[str, float]) -> str:
-    """The landing-rate map: the chosen seed's map, the ranges over every trained seed, the scripted baseline."""
-    from invland_lib.report.claims import CHOSEN_SEED_RULE
-
-    # paper first, then the other presets by name
-    presets = sorted(
-        {k.split(".")[1] for k in s if k.startswith("seeds.") and k.endswith(".n")}, key=lambda p: (p != "paper", p)
-    )
-    return _sentence(
-        "readme_landing",
-        s=s,
-        chosen_rule=CHOSEN_SEED_RULE,
-        published=PUBLISHED,
-        regions=REGIONS,
-        seed_presets=presets,
-        seed_trends=SEED_TRENDS,
     )
 
 
@@ -268,23 +298,6 @@ def _robustness(s: Mapping[str, float]) -> str:
     return _sentence("readme_robustness", measured=True, effects=_sentence("robustness", **values))
 
 
-def _reference(s: Mapping[str, float]) -> str:
-    fast = _per_seed(s, "ref.fast_sac.seed", "episodes_to_0p8")
-    sb3 = _per_seed(s, "ref.sb3.seed", "episodes_to_0p8")
-    if not fast or not sb3:
-        return ""
-    return _sentence("readme_reference", sb3=sb3, fast=fast[: len(sb3)], level=CONVERGENCE_LEVEL, logs=REFERENCE_LOGS)
-
-
-def _bench(data: Path) -> str:
-    lines = []
-    for name, topic in (("bench_pipeline.parquet", "readme_speed"), ("bench_sim.parquet", "readme_simulator")):
-        path = data / name
-        b, prov = read_table(path) if path.is_file() else ({}, {})
-        lines.append(_sentence(topic, measured=path.is_file(), b=b, stamp=_stamp(prov)))
-    return "\n".join(lines)
-
-
 # The project's speed targets (benchmark targets on 2 cores, never test assertions): what is
 # measured, where it is read, the comparison and the goal.
 SPEED_TARGETS: tuple[dict[str, Any], ...] = (
@@ -339,21 +352,40 @@ def _fmt_speed(x: float, unit: str) -> str:
     return f"{x:.2f}x"
 
 
-def _targets_line(data: Path) -> str:
-    t = speed_targets(data)
-    measured = t[t["met"].notna()]
-    if measured.empty:
-        return ""
-    path = Path(data) / "bench_sac.parquet"
-    sac = pd.read_parquet(path).iloc[0].to_dict() if path.is_file() else {}
+def _speed(data: Path, s: Mapping[str, float], prov: Mapping[str, Any], profile: str) -> str:
+    """The speed table: what ``make bench`` measured (``bench_pipeline``, ``bench_sim``,
+    ``bench_sac``), every speed target beside its goal and the last run's wall time."""
+    data = Path(data)
+    benches: dict[str, Any] = {}
+    stamps: dict[str, str] = {}
+    for name, short in (("bench_pipeline.parquet", "pipeline"), ("bench_sim.parquet", "sim")):
+        path = data / name
+        if path.is_file():
+            benches[short], table_prov = read_table(path)
+            st = _stamp(table_prov)
+            dirty = ", uncommitted changes" if st["dirty"] else ""
+            stamps[short] = f"`data/{name}` (commit `{st['commit']}`{dirty}, {st['date']})"
+    rows = [
+        {**r, "shown": _fmt_speed(r["measured"], r["unit"]) if r["met"] is not None else "",
+         "goal_shown": _fmt_speed(r["goal"], r["unit"])}
+        for r in speed_targets(data).to_dict("records")
+    ]  # fmt: skip
+    sac_path = data / "bench_sac.parquet"
+    sac = pd.read_parquet(sac_path).iloc[0].to_dict() if sac_path.is_file() else {}
     return _sentence(
-        "readme_targets",
-        measured=[{**r, "shown": _fmt_speed(r["measured"], r["unit"]), "goal_shown": _fmt_speed(r["goal"], r["unit"])}
-                  for r in measured.to_dict("records")],
-        n_met=int(measured["met"].sum()),
-        unmeasured=t[t["met"].isna() & (t["why_not"] != "")].to_dict("records"),
+        "readme_speed",
+        p=benches.get("pipeline"),
+        m=benches.get("sim"),
+        stamps=stamps,
+        machinery=next((r for r in rows if r["source"] == "bench_sim.parquet" and r["met"] is not None), None),
+        measured=[r for r in rows if r["met"] is not None and r["source"] != "bench_sim.parquet"],
+        unmeasured=[r for r in rows if r["met"] is None and r["why_not"]],
         sac=sac if "ratio_bound_free_update" in sac else None,
-    )  # fmt: skip
+        wall="time.total_s" in s,
+        s=s,
+        profile=profile,
+        cores=prov.get("host", {}).get("cpus", "?"),
+    )
 
 
 def print_speed_targets(data: Path) -> None:
@@ -388,16 +420,8 @@ def render_block(data: Path, profile: str) -> str:
         f"data/claims[_authors_gazebo]_{profile}.parquet and data/bench_*.parquet: edit those, not this block. -->\n"
         + _sentence("readme_head", profile=profile, stamp=_stamp(prov))
     )
-    parts = [head, "", _learning(s, prov), _landing(s), _claims(claims, profile, others), _transfer(s), _robustness(s)]
-    ref = _reference(s)
-    if ref:
-        parts.append(ref)
-    parts.append(_bench(data))
-    targets = _targets_line(data)
-    if targets:
-        parts.append(targets)
-    if "time.total_s" in s:
-        parts.append(_sentence("readme_wall", s=s, profile=profile, cores=prov.get("host", {}).get("cpus", "?")))
+    parts = [head, "", _claims(claims, profile, others), _transfer(s), _robustness(s), ""]
+    parts += [_figures(s, prov), _speed(data, s, prov, profile)]
     return "\n".join(parts) + "\n"
 
 

@@ -72,6 +72,15 @@ def _ms(values: Iterable[Any]) -> str:
     return join_and(_general(v) for v in values) + " ms"
 
 
+def _shown(x: Any, kind: str = "f") -> str:
+    """``x`` as a table cell shows it: ``kind`` f (two decimals), pct or g; a pair as a range; None as nothing."""
+    if x is None:
+        return ""
+    if isinstance(x, (tuple, list)):
+        return "-".join(_shown(v, kind) for v in x)
+    return {"f": _fixed, "pct": _pct, "g": _general}[kind](x)
+
+
 def _plural(n: Any, word: str, many: str | None = None) -> str:
     return f"{int(n)} {word if int(n) == 1 else (many or word + 's')}"
 
@@ -89,6 +98,7 @@ def environment() -> jinja2.Environment:
         f=_fixed, signed=_signed, pct=_pct, g=_general, count=_count, span=_span, ms=_ms, and_list=join_and
     )
     env.filters.update(plural=_plural, pm=_pm, bold=lambda x: f"**{x}**", code=lambda x: f"`{x}`")
+    env.filters["shown"] = _shown
     env.filters["ep"] = lambda x: f"{float(x):.0f}" if _finite(x) else "never"  # an episode count, or never
     env.tests["finite"] = _finite
     return env
@@ -99,9 +109,15 @@ def topics() -> list[str]:
     return list(environment().get_template(TEMPLATE).blocks)
 
 
+#: Between a block's paragraph and its table (a block with a table keeps the table's lines).
+TABLE_MARK = "\n@@\n"
+
+
 def sentence(topic: str, **values: Any) -> str:
     """Block ``topic`` of ``templates/sentences.md.j2`` rendered with ``values``, its whitespace
-    folded to single spaces (a block is one paragraph or one Markdown list item)."""
+    folded to single spaces (a block is one paragraph or one Markdown list item). A block with a
+    table (:data:`TABLE_MARK` after its paragraph) gives the paragraph, a blank line and the
+    table's non-empty lines."""
     template = environment().get_template(TEMPLATE)
     if topic not in template.blocks:
         raise ValueError(f"no sentence topic {topic!r}; the template has {sorted(template.blocks)}")
@@ -109,7 +125,12 @@ def sentence(topic: str, **values: Any) -> str:
         text = "".join(template.blocks[topic](template.new_context(values)))
     except jinja2.UndefinedError as err:
         raise ValueError(f"sentence {topic!r}: {err.message}") from None
-    return " ".join(text.split())
+    head, mark, table = text.partition(TABLE_MARK)
+    paragraph = " ".join(head.split())
+    if not mark:
+        return paragraph
+    rows = [" ".join(line.split()) for line in table.splitlines() if line.strip()]
+    return paragraph + "\n\n" + "\n".join(rows) + "\n"
 
 
 __all__ = ["TEMPLATE", "environment", "join_and", "sentence", "topics"]

@@ -506,6 +506,8 @@ def summary_values(data: str | os.PathLike[str], profile: str) -> dict[str, floa
     if seeds_path.is_file():  # every trained seed swept under its own preset (the workflow, workflow/)
         for preset, grp in pd.read_parquet(seeds_path).groupby("preset", sort=False):
             out[f"seeds.{preset}.n"] = len(grp)
+            if "chosen" in grp and grp["chosen"].astype(bool).sum() == 1:
+                out[f"seeds.{preset}.chosen_seed"] = int(grp.loc[grp["chosen"].astype(bool), "seed"].iloc[0])
             for trend in SEED_TRENDS:
                 out[f"seeds.{preset}.{trend}.min"] = float(grp[trend].min())
                 out[f"seeds.{preset}.{trend}.max"] = float(grp[trend].max())

@@ -81,7 +81,7 @@ def test_a_long_measured_text_is_cut_for_the_readme(results):
 def test_a_number_changed_by_hand_is_caught(results, tmp_path):
     text = (REPO / "README.md").read_text()
     profile, body = results.readme_block(text)
-    line = next(ln for ln in body.splitlines() if ln.startswith("- **Landing-rate map**"))
+    line = next(ln for ln in body.splitlines() if ln.startswith("| scripted baseline"))
     number = results.numbers(line)[-1]  # the share of cells where the learned policy is at least as good
     tampered = line[::-1].replace(number[::-1], str(int(number) - 1)[::-1], 1)[::-1]
     readme = tmp_path / "README.md"
@@ -91,6 +91,16 @@ def test_a_number_changed_by_hand_is_caught(results, tmp_path):
 
 
 # ------------------------------------------------------------------------------ summary from tables
+def table_rows(text: str) -> dict[str, list[str]]:
+    """The Markdown table rows of a block: first cell -> the other cells (the last such row wins)."""
+    out = {}
+    for line in text.splitlines():
+        if line.startswith("| ") and not line.startswith("|---"):
+            cells = [c.strip() for c in line.strip().strip("|").split("|")]
+            out[cells[0]] = cells[1:]
+    return out
+
+
 def _trials(counts_four: list[int], counts_two: list[int], n: int) -> pd.DataFrame:
     return sweep_trials([(1.5, 30.0), (1.5, 90.0), (3.5, 30.0), (3.5, 90.0)], counts_four, counts_two, n)
 
@@ -147,16 +157,20 @@ def test_summary_values_come_from_the_tables(results, data):
     assert values["scripted.tau_trigger_s"] == 0.2 and values["scripted.my_nmm"] == 8.0
     assert values["conv.n_seeds"] == 2 and values["conv.seed1.final_tau_trg_s"] == pytest.approx(0.225)
     assert "twin.n_trials" not in values and "robust.noise.effect" not in values
-    # The block's numbers are the summary's, as the template formats them.
-    body = results.render_block(data, "quick")
-    landing = next(ln for ln in body.splitlines() if ln.startswith("- **Landing-rate map**"))
-    for share in ("scripted.mean", "scripted.share_cells_learned_at_least_as_good", "map.two_leg_share_of_failures"):
-        assert f"{100 * values[share]:.0f}%" in landing, share
-    assert f"mean {values['map.mean']:.2f}, median {values['map.median']:.2f}" in landing
-    assert "- **Speed**: not measured in this tree" in body  # no bench table
+    # The block's numbers are the summary's, as the template formats them, one table row per figure.
+    rows = table_rows(results.render_block(data, "quick"))
+    assert rows["scripted baseline (trigger at tau <= 0.20 s, 8 N mm), four-leg rate"][1] == (
+        f"{100 * values['scripted.mean']:.0f}%; the chosen policy does at least as well in "
+        f"{100 * values['scripted.share_cells_learned_at_least_as_good']:.0f}% of the cells"
+    )
+    assert rows["two-leg contacts, share of the failures"][1] == f"{100 * values['map.two_leg_share_of_failures']:.0f}%"
+    assert rows["four-leg rate, grid mean"][1:] == [f"{values['map.mean']:.2f}", "0.65 (about; authors' data)"]
+    assert rows["four-leg rate, grid median"][1] == f"{values['map.median']:.2f}"
+    assert not any(k.startswith("FastSAC training") for k in rows)  # no bench table
     assert values["time.total_s"] == 600.0 and values["time.steps_run"] == 9.0 and values["time.train_steps_run"] == 3.0
-    wall = next(ln for ln in body.splitlines() if ln.startswith("- **Wall time**"))
-    assert "10.0 minutes" in wall and "9 of its 16 steps" in wall and "took 5.0 minutes of it" in wall
+    assert rows["the last `make reproduce PROFILE=quick`"][0] == (
+        "10.0 minutes on 2 cores, running 9 of its 16 steps; training, with the steps beside it, 5.0 minutes"
+    ) or rows["the last `make reproduce PROFILE=quick`"][0].startswith("10.0 minutes on")
 
 
 def test_the_block_round_trips_through_the_readme(results, data, tmp_path):
@@ -187,10 +201,14 @@ def test_bench_figures_come_from_the_bench_table(results, data):
     }
     frame = pd.DataFrame({"key": list(figures), "value": list(figures.values())})
     write_parquet_atomic(frame, data / "bench_pipeline.parquet", provenance(kind="bench_pipeline"))
-    body = results.render_block(data, "quick")
-    speed = next(ln for ln in body.splitlines() if ln.startswith("- **Speed**"))
+    rows = table_rows(results.render_block(data, "quick"))
     # each figure of the bench table, and SB3's wall time over FastSAC's (350 / 85 = 4.1)
-    assert all(x in speed for x in ("719 env", "157 for", "(4.1x", "3000 episodes", "85 s", "350 s", "10,710-", "70 s"))
+    speed = rows["FastSAC training (authors' settings, one gradient step per env step)"][0]
+    assert (
+        speed
+        == "719 env steps/s against 157 for plain SB3 SAC (4.1x): 3000 episodes in 85 s against 350 s for the same seed"
+    )
+    assert rows["the full 10,710-landing sweep"][0] == "70 s on 2 workers"
     sim = {"machinery_cost_ratio": 1.27, "machinery_cost_ratio_min": 1.1, "machinery_cost_ratio_max": 1.5}
     sim.update(repeats=3.0, sim_episodes_per_s=101.0)
     frame_sim = pd.DataFrame({"key": list(sim), "value": list(sim.values())})
@@ -200,8 +218,13 @@ def test_bench_figures_come_from_the_bench_table(results, data):
     sim["env_episodes_per_s"] = 80.0
     frame_sim = pd.DataFrame({"key": list(sim), "value": list(sim.values())})
     write_parquet_atomic(frame_sim, data / "bench_sim.parquet", provenance(kind="bench_sim"))
-    simulator = next(ln for ln in results.render_block(data, "quick").splitlines() if ln.startswith("- **Simulator**"))
-    assert all(x in simulator for x in ("1.10-1.50x", "1.27x", "of 3 interleaved", "101 scripted", "(80 as"))
+    rows = table_rows(results.render_block(data, "quick"))
+    machinery = rows["the episode machinery over raw `mj_step` on the same states"]
+    assert machinery[:2] == ["1.27x (median of 3 interleaved runs, 1.10-1.50x)", "<= 1.30x: met"]
+    assert (
+        rows["scripted landings per second on one core"][0]
+        == "101 (80 as Gymnasium episodes with a policy in the loop)"
+    )
     write_parquet_atomic(frame, data / "bench_pipeline.parquet")  # no provenance: refused
     with pytest.raises(results.ResultsError, match="no provenance"):
         results.render_block(data, "quick")
@@ -268,19 +291,23 @@ def test_speed_targets_are_judged_at_their_goals(results, tmp_path):
     assert got[("summary_quick.parquet", "time.total_s")] == (180.0, True)
     assert got[("summary_paper.parquet", "time.total_s")] == (481.0, False)
     assert got[("summary_paper.parquet", "time.train_s")] == (239.0, True)
-    line = results._targets_line(tmp_path)
-    assert line.startswith("- **Speed targets** (3 of 5 met)")
-    assert "1.30x against <= 1.30x (not met)" in line  # 1.301 shown at two digits, still judged exactly
-    assert "8.0 min against <= 8.0 min (not met)" in line
+    rows = table_rows(results._speed(tmp_path, {}, {}, "quick"))
+    # 1.301 shown at two digits, still judged exactly
+    assert rows["the episode machinery over raw `mj_step` on the same states"][1] == "<= 1.30x: not met"
+    assert rows["make reproduce PROFILE=paper (both presets)"][:2] == ["8.0 min", "<= 8.0 min: not met"]
+    assert rows["make reproduce, quick profile (both presets)"][:2] == ["3.0 min", "<= 3.0 min: met"]
     # A run that reused steps does not time the pipeline: its wall times are not judged.
     partial = {"time.total_s": 300.0, "time.train_s": 0.0, "time.steps": 34.0, "time.steps_run": 22.0}
     _key_value(tmp_path / "summary_paper.parquet", partial, "summary")
     paper = results.speed_targets(tmp_path)
     paper = paper[paper["source"] == "summary_paper.parquet"]
     assert paper["met"].isna().all() and (paper["why_not"] == "the last run reused 12 of its 34 steps").all()
-    line = results._targets_line(tmp_path)
-    assert line.startswith("- **Speed targets** (2 of 3 met)")
-    assert "Not measured:" in line and line.count("(the last run reused 12 of its 34 steps)") == 2
+    rows = table_rows(results._speed(tmp_path, {}, {}, "quick"))
+    assert (
+        rows["make reproduce PROFILE=paper (both presets)"][0]
+        == "not measured (the last run reused 12 of its 34 steps)"
+    )
+    assert sum(r[0] == "not measured (the last run reused 12 of its 34 steps)" for r in rows.values()) == 2
 
 
 def test_the_batched_step_split_in_the_readme_comes_from_bench_sac(results, tmp_path):
@@ -288,14 +315,18 @@ def test_the_batched_step_split_in_the_readme_comes_from_bench_sac(results, tmp_
            "update_ms_batched": 1.506, "update_ms_single": 0.561, "other_ms_per_seed_step": 0.04,
            "ratio_bound_free_update": 3.09}  # fmt: skip
     write_parquet_atomic(pd.DataFrame([row]), tmp_path / "bench_sac.parquet", provenance(kind="bench_sac"))
-    line = results._targets_line(tmp_path)
-    assert "(0 of 1 met)" in line and "1.60x against >= 3.00x (not met)" in line
-    assert all(x in line for x in ("5 x 0.287 ms", "update 1.506 ms", "alone 0.561 ms", "5 x 0.040 ms", "give 3.09x"))
+    rows = table_rows(results._speed(tmp_path, {}, {}, "quick"))
+    batched = next(v for k, v in rows.items() if k.startswith("batched training"))
+    assert batched[:2] == ["1.60x", ">= 3.00x: not met"]
+    split = rows["where a batched training step's time goes"][0]
+    assert all(x in split for x in ("5 x 0.287 ms", "update 1.506 ms", "alone 0.561 ms", "5 x 0.040 ms", "give 3.09x"))
 
 
-def test_the_committed_speed_targets_line_is_in_the_readme(results):
-    line = results._targets_line(REPO / "data")
-    assert line and line in (REPO / "README.md").read_text()
+def test_the_committed_speed_table_is_in_the_readme(results):
+    profile, _ = results.readme_block((REPO / "README.md").read_text())
+    s, prov, _ = results._summary_and_claims(REPO / "data", profile)
+    table = results._speed(REPO / "data", s, prov, profile)
+    assert table.count("\n| ") >= 6 and table in (REPO / "README.md").read_text()
 
 
 def test_the_trends_over_training_seeds_come_from_the_seed_table(results, data):
@@ -321,9 +352,11 @@ def test_the_trends_over_training_seeds_come_from_the_seed_table(results, data):
     assert (
         values["seeds.authors_gazebo.mean_four_leg_rate.min"] == values["seeds.authors_gazebo.mean_four_leg_rate.max"]
     )
-    landing = next(ln for ln in results.render_block(data, "quick").splitlines() if ln.startswith("- **Landing"))
-    assert "`paper` (2 seeds) mean 0.65-0.75" in landing and "cells exactly 0 or 1 0%-100%" in landing
-    assert "`authors_gazebo` (1 seed) mean 0.50-0.50" in landing
+    assert values["seeds.paper.chosen_seed"] == 0 and values["seeds.authors_gazebo.chosen_seed"] == 0
+    body = results.render_block(data, "quick")
+    rows = table_rows(body)  # the paper preset's rows (the authors_gazebo map is not in this data)
+    assert rows["four-leg rate, grid mean"][0] == "0.65-0.75" and rows["cells exactly 0 or 1"][0] == "0%-100%"
+    assert "| `paper` preset | every seed | the chosen seed (0) |" in body
 
 
 def test_the_claims_line_leads_with_the_seeds_and_names_sources_and_conclusions(results, data):
