@@ -371,7 +371,12 @@ def convergence(manifest: str, out: str, profile: str) -> Path:
 
     dirs = trained_runs(manifest)
     table = reward_convergence_table(pd.concat([read_log(r) for r in dirs], ignore_index=True))
-    inputs = {"runs": [_rel(r) for r in dirs], "logs_sha256": [sha256_file(r / "episodes.parquet") for r in dirs]}
+    inputs = {
+        "runs": [_rel(r) for r in dirs],
+        "logs_sha256": [sha256_file(r / "episodes.parquet") for r in dirs],
+        # the train config the runs share (the README names it): the first run's own record
+        "training_config": _read_json(dirs[0] / "provenance.json")["config"],
+    }
     seeds = [int(s) for s in table["seed"].dropna()]
     return write_parquet_atomic(table, out, provenance(inputs, seeds, profile=profile, kind="reward_convergence"))
 

@@ -148,6 +148,27 @@ def test_choose_takes_the_seed_with_the_best_final_reward(tmp_path):
     assert pipeline.trained_runs(manifest, no_dr=True) == [runs / "no_dr" / "seed_0"]
 
 
+def test_the_convergence_table_names_the_train_config_of_its_runs(tmp_path):
+    """The README names the training config from this table's provenance (report.readme)."""
+    from invland_lib.report.summary import seed_convergence
+
+    runs = tmp_path / "runs"
+    entries = []
+    for seed in (0, 1):
+        _log(runs / f"seed_{seed}", [0.5] * 300 + [0.9] * 500, seed)
+        (runs / f"seed_{seed}" / "provenance.json").write_text(
+            json.dumps({"config": {"name": "paper", "episodes": 800}})
+        )
+        entries.append({"seed": seed, "dir": str(runs / f"seed_{seed}"), "no_dr": False})
+    manifest = tmp_path / "paper.trained.json"
+    manifest.write_text(json.dumps({"runs": entries}))
+    out = pipeline.convergence(manifest, tmp_path / "reward_convergence_t.parquet", "t")
+    prov = read_parquet_provenance(out)
+    assert prov["config"]["training_config"] == {"name": "paper", "episodes": 800} and prov["seeds"] == [0, 1]
+    rows = seed_convergence(pd.read_parquet(out))
+    assert [r["final_reward"] for r in rows] == [pytest.approx(0.9)] * 2 and rows[0]["n_episodes"] == 800
+
+
 def test_the_no_dr_arm_trains_the_dr_arms_seeds(monkeypatch):
     seeds, dirs = pipeline.no_dr_runs("quick", "data")
     assert seeds == [0, 1] and dirs == [Path("data/runs/quick/no_dr/seed_0"), Path("data/runs/quick/no_dr/seed_1")]
