@@ -169,16 +169,17 @@ def test_measure_from_data_reads_the_rollout_ratio(tmp_path):
 
 
 def test_the_readme_summary_is_built_on_the_claims_measures():
-    """One computation: the summary's convergence and map figures are measure_from_data's values of
-    the same committed tables, and its table matches the committed summary figure for figure."""
-    from invland_lib.report.summary import summary_values
+    """One computation: the committed summary's convergence and map figures are measure_from_data's
+    values of the committed tables (the trial tables are not committed; the map figures need only
+    the per-cell rates)."""
+    from invland_lib.report.summary import MAP_FIGURES
 
     data = Path(__file__).resolve().parents[2] / "data"
-    m, s = measure_from_data(data, "quick"), summary_values(data, "quick")
-    assert s["map.mean"] == m["rate_mean"] and s["map.median"] == m["rate_median"]
-    assert s["map.slow_steep_mean"] == m["slow_steep_mean"] and s["map.fast_mean"] == m["fast_mean"]
-    assert [s[f"conv.seed{r['seed']}.final_reward"] for r in m["seed_convergence"]] == m["final_rewards"]
-    assert s["conv.n_seeds"] == len(m["final_rewards"]) >= 2
-    committed = pd.read_parquet(data / "summary_quick.parquet").set_index("key")["value"].to_dict()
-    assert committed.keys() == s.keys()
-    assert all(committed[k] == s[k] or (math.isnan(committed[k]) and math.isnan(s[k])) for k in s)
+    for profile in ("quick", "paper"):
+        m = measure_from_data(data, profile)
+        s = pd.read_parquet(data / f"summary_{profile}.parquet").set_index("key")["value"].to_dict()
+        for name, key in MAP_FIGURES.items():
+            assert s[f"map.{name}"] == pytest.approx(m[key], rel=1e-12), (profile, name)
+        rows = m["seed_convergence"]
+        assert [s[f"conv.seed{r['seed']}.final_reward"] for r in rows] == m["final_rewards"]
+        assert s["conv.n_seeds"] == len(rows) >= 2 and s["conv.window"] == rows[0]["window"]
