@@ -374,8 +374,8 @@ def convergence(manifest: str, out: str, profile: str) -> Path:
     inputs = {
         "runs": [_rel(r) for r in dirs],
         "logs_sha256": [sha256_file(r / "episodes.parquet") for r in dirs],
-        # the train config the runs share (the README names it): the first run's own record
-        "training_config": _read_json(dirs[0] / "provenance.json")["config"],
+        # the train config the runs share (the README names it), from the first log's own provenance
+        "training_config": (read_parquet_provenance(dirs[0] / "episodes.parquet") or {}).get("config"),
     }
     seeds = [int(s) for s in table["seed"].dropna()]
     return write_parquet_atomic(table, out, provenance(inputs, seeds, profile=profile, kind="reward_convergence"))

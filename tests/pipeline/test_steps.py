@@ -24,6 +24,7 @@ from invland_lib.provenance import (
     module_digest,
     module_files,
     notebook_modules,
+    provenance,
     read_parquet_provenance,
     write_parquet_atomic,
 )
@@ -155,10 +156,10 @@ def test_the_convergence_table_names_the_train_config_of_its_runs(tmp_path):
     runs = tmp_path / "runs"
     entries = []
     for seed in (0, 1):
-        _log(runs / f"seed_{seed}", [0.5] * 300 + [0.9] * 500, seed)
-        (runs / f"seed_{seed}" / "provenance.json").write_text(
-            json.dumps({"config": {"name": "paper", "episodes": 800}})
-        )
+        (runs / f"seed_{seed}").mkdir(parents=True)
+        log = pd.DataFrame({"seed": seed, "episode": range(1, 801), "reward": [0.5] * 300 + [0.9] * 500})
+        prov = provenance({"name": "paper", "episodes": 800}, [seed], kind="training_log")
+        write_parquet_atomic(log, runs / f"seed_{seed}" / "episodes.parquet", prov)
         entries.append({"seed": seed, "dir": str(runs / f"seed_{seed}"), "no_dr": False})
     manifest = tmp_path / "paper.trained.json"
     manifest.write_text(json.dumps({"runs": entries}))
@@ -378,7 +379,7 @@ def test_the_workflow_reruns_what_an_edit_touches(repo_copy):
     for path in ("reports/quick/index.html", "data/summary_quick.parquet", "data/fidelity_quick.parquet"):
         assert (root / path).is_file(), path
     readme = (root / "README.md").read_text()
-    assert "- **Landing-rate map**" in readme and "<!-- results:end -->" in readme
+    assert "- **Learning and landing**" in readme and "<!-- results:end -->" in readme
     assert json.loads((root / "data/reproduce_timings_quick.json").read_text())["timings"]["train_steps_run"] == 2
     assert _dry_run(root, env) == {}  # nothing changed: nothing to do
 
