@@ -141,13 +141,19 @@ def _map_rows(s: Mapping[str, float], prefix: str, preset: str) -> list[dict[str
     return rows
 
 
+def _chosen_seed(s: Mapping[str, float], preset: str) -> int | str:
+    """The seed the summary names chosen for ``preset`` ("?" when its seed table was not there)."""
+    key = f"seeds.{preset}.chosen_seed"
+    return int(s[key]) if key in s else "?"
+
+
 def _figures(s: Mapping[str, float], prov: Mapping[str, Any]) -> str:
     """The learning and landing figures: one table, every seed's range first, the chosen seed second
     (the seed the seed table marks chosen, ``seeds.paper.chosen_seed``)."""
     from invland_lib.report.claims import CHOSEN_SEED_RULE
 
-    chosen_seed = int(s["seeds.paper.chosen_seed"]) if "seeds.paper.chosen_seed" in s else None
-    chosen: dict[str, Any] = {"seed": "?" if chosen_seed is None else chosen_seed}
+    chosen_seed = _chosen_seed(s, "paper")
+    chosen: dict[str, Any] = {"seed": chosen_seed}
     for field in ("reward_at_3000", "episodes_to_0p8", "final_reward", "final_tau_trg_s", "final_my_nmm"):
         chosen[field] = s.get(f"conv.seed{chosen_seed}.{field}", math.nan)
     at3000 = _per_seed(s, "conv.seed", "reward_at_3000")
@@ -168,7 +174,7 @@ def _figures(s: Mapping[str, float], prov: Mapping[str, Any]) -> str:
         mys=_per_seed(s, "conv.seed", "final_my_nmm"),
         map_rows=_map_rows(s, "map", "paper"),
         authors_rows=[r for r in _map_rows(s, "authors", "authors_gazebo") if r["key"] != "fast_mean"],
-        authors_seed=int(s["seeds.authors_gazebo.chosen_seed"]) if "seeds.authors_gazebo.chosen_seed" in s else "?",
+        authors_seed=_chosen_seed(s, "authors_gazebo"),
         sb3=sb3,
         fast=fast[: len(sb3)],
         logs=REFERENCE_LOGS,

@@ -446,10 +446,10 @@ def summary_inputs(data: Path, profile: str) -> list[Path]:
     return [Path(data) / n for n in names]
 
 
-def _need(path: Path) -> pd.DataFrame:
+def _need(path: Path) -> None:
+    """A table the summary cannot do without is there (read later, once)."""
     if not path.is_file():
         raise ResultsError(f"{path} is missing: run `make reproduce` (it writes it)")
-    return pd.read_parquet(path)
 
 
 def cells_at_least_as_good(learned: pd.DataFrame, scripted: pd.DataFrame) -> float:
